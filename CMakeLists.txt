@@ -1,0 +1,69 @@
+cmake_minimum_required(VERSION 3.16)
+project(psp VERSION 0.1 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "build type" FORCE)
+endif()
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+set(PSP_STANDALONE OFF)
+if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
+  set(PSP_STANDALONE ON)
+endif()
+option(PSP_BUILD_TESTS "build the GoogleTest suite" ${PSP_STANDALONE})
+option(PSP_BUILD_BENCHMARKS "build Google Benchmark programs" ${PSP_STANDALONE})
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(fmt REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+
+# the core library: everything but the command-line front end
+add_library(psp
+  src/core/rotation.cpp
+  src/core/progress.cpp
+  src/body/skeleton.cpp
+  src/body/kinematics.cpp
+  src/body/motion.cpp
+  src/io/text_reader.cpp
+  src/io/bvh.cpp
+  src/io/asf_amc.cpp
+  src/io/source_skeleton.cpp
+  src/io/name_maps.cpp
+  src/io/retarget.cpp
+  src/io/motion_file.cpp
+  src/io/data_dir.cpp
+  src/viz/stick_render.cpp
+)
+add_library(psp::psp ALIAS psp)
+target_include_directories(psp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_definitions(psp PRIVATE PSP_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+target_link_libraries(psp PUBLIC Eigen3::Eigen fmt::fmt nlohmann_json::nlohmann_json
+                      PRIVATE PkgConfig::CAIRO)
+target_compile_options(psp PRIVATE -Wall -Wextra)
+
+add_executable(psp_cli
+  apps/psp/main.cpp
+  apps/psp/cmd_convert.cpp
+  apps/psp/cmd_render.cpp
+  apps/psp/cmd_scan.cpp
+  apps/psp/motion_options.cpp
+)
+set_target_properties(psp_cli PROPERTIES OUTPUT_NAME psp RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+target_link_libraries(psp_cli PRIVATE psp CLI11::CLI11 Threads::Threads)
+target_include_directories(psp_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(psp_cli PRIVATE -Wall -Wextra)
+
+if(PSP_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(PSP_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,26 @@
+// psp: real-time motion capture from six IMUs for bodies of any size. One binary, subcommands.
+#include <cstdio>
+
+#include "apps/psp/commands.h"
+#include "core/error.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"PSP: sparse-IMU motion capture for bodies of any size"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "psp 0.1");
+  psp::apps::add_convert(app);
+  psp::apps::add_render(app);
+  psp::apps::add_scan(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const psp::Error& e) {
+    std::fprintf(stderr, "psp: error: %s\n", e.what());
+    return psp::apps::kExitFailure;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "psp: unexpected error: %s\n", e.what());
+    return psp::apps::kExitFailure;
+  }
+  return 0;
+}

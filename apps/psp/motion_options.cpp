@@ -1,0 +1,63 @@
+#include "apps/psp/motion_options.h"
+
+#include "body/skeleton.h"
+#include "core/error.h"
+
+namespace psp::apps {
+
+void add_motion_options(CLI::App& cmd, MotionOptions& o) {
+  cmd.add_option("--fps", o.load.fps, "output frame rate")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd.add_option("--source-fps", o.load.source_fps, "override the file's frame rate (AMC default 120)")
+      ->check(CLI::PositiveNumber);
+  cmd.add_option("--unit", o.unit, "BVH length unit: auto, m, cm, mm, in")->capture_default_str();
+  cmd.add_option("--asf", o.load.asf, "ASF skeleton for an AMC file (default: found next to it)");
+  cmd.add_option("--map", o.load.joint_map, "JSON joint map {\"Pelvis\": \"source name\", ...}");
+  cmd.add_option("--height", o.height_cm, "target stature in cm: the template scaled (paper Eq. 1)")
+      ->check(CLI::Range(40.0, 250.0));
+  cmd.add_option("--rest-frame", o.load.retarget.rest_frame, "use this frame as the source rest pose");
+  cmd.add_option("--skip", o.skip, "drop this many frames from the start")->check(CLI::NonNegativeNumber);
+  cmd.add_flag("--tpose-first", o.tpose_first, "frame 0 is a T-pose: use it as rest and drop it (CMU iClone)");
+  cmd.add_flag("!--no-floor-fit", o.load.retarget.fit_floor, "keep the source height instead of fitting the floor");
+}
+
+body::Motion load_with_options(const std::string& path, MotionOptions& o, io::RetargetReport* rep) {
+  o.load.unit = io::parse_length_unit(o.unit);
+  if (o.height_cm > 0) {
+    o.body = body::scale_to_height(body::template_body(), o.height_cm / 100.0);
+    o.load.body = &*o.body;
+  }
+  if (o.tpose_first) {
+    o.load.retarget.rest_frame = 0;
+    o.skip = std::max(o.skip, 1);
+  }
+  o.load.skip_frames = o.skip;
+  return io::load_motion(path, o.load, rep);
+}
+
+nlohmann::json report_json(const io::RetargetReport& r, const body::Motion& m) {
+  nlohmann::json j;
+  j["family"] = r.family;
+  j["source_frames"] = r.n_frames;
+  j["source_fps"] = r.source_fps;
+  j["frames"] = m.n_frames();
+  j["fps"] = m.fps;
+  j["duration_s"] = m.duration();
+  j["body"] = {{"name", m.shape.name}, {"height_m", m.shape.height}};
+  j["translation_scale"] = r.scale;
+  j["floor_offset_m"] = r.floor_offset;
+  j["lowest_foot_m"] = r.lowest_foot_m;
+  j["frames_below_1cm"] = r.frames_below_1cm;
+  j["bone_direction_error_deg"] = {{"mean", r.mean_bone_error_deg}, {"max", r.max_bone_error_deg}};
+  nlohmann::json bones = nlohmann::json::object();
+  for (int b = 1; b < body::kNumJoints; ++b)
+    if (r.bone_mean_deg[size_t(b)] >= 0)
+      bones[body::kJointNames[size_t(b)]] = {{"mean", r.bone_mean_deg[size_t(b)]}, {"max", r.bone_max_deg[size_t(b)]}};
+  j["per_bone_deg"] = bones;
+  nlohmann::json tw = nlohmann::json::object();
+  for (int b = 1; b < body::kNumJoints; ++b)
+    if (r.twist_fix_deg[size_t(b)] != 0) tw[body::kJointNames[size_t(b)]] = r.twist_fix_deg[size_t(b)];
+  j["twist_fix_deg"] = tw;
+  return j;
+}
+
+}  // namespace psp::apps

@@ -1,0 +1,20 @@
+// Where the shared data lives and where unpacked archives are cached.
+#pragma once
+
+#include <string>
+
+namespace psp::io {
+
+/// The data folder: `explicit_dir` if given, else $PSP_DATA_DIR, else ../shared/data (relative
+/// to the working directory, then to the source tree). Throws psp::Error if none exists.
+std::string resolve_data_dir(const std::string& explicit_dir = "");
+
+/// The cache folder for unpacked data: $PSP_CACHE_DIR, else $XDG_CACHE_HOME/psp, else
+/// ~/.cache/psp. Created if missing.
+std::string cache_dir();
+
+/// Unpacks a .tar.xz archive into cache_dir()/<stem>/ once (a marker file records success) and
+/// returns that folder.
+std::string unpack_archive(const std::string& archive_path);
+
+}  // namespace psp::io

@@ -1,0 +1,113 @@
+#include "io/motion_file.h"
+
+#include <algorithm>
+#include <filesystem>
+
+#include "io/asf_amc.h"
+#include "core/error.h"
+
+namespace psp::io {
+
+namespace {
+
+std::string extension(const std::string& path) {
+  std::string e = std::filesystem::path(path).extension().string();
+  for (auto& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return e;
+}
+
+// a PSP-skeleton BVH back to a motion without retargeting: rotations copied, shape from file
+body::Motion direct_motion(const SourceMotion& src) {
+  using namespace body;
+  Motion m;
+  m.fps = src.fps;
+  m.resize(src.n_frames);
+  BodyShape& s = m.shape;
+  s.name = "from-file";
+  for (int j = 1; j < kNumJoints; ++j) s.offsets[size_t(j)] = src.skeleton.offsets[size_t(j)];
+  // the writer puts the root OFFSET at 0; the soles (toe End Sites) define the rest height
+  s.offsets[0] = Vec3::Zero();
+  for (int side = 0; side < 2; ++side)
+    s.feet[size_t(side)].toe_j = src.skeleton.end_sites[size_t(side == 0 ? kLFoot : kRFoot)];
+  const auto rel = s.rest_positions();
+  s.offsets[0].y() = -0.5 * (rel[kLFoot].y() + s.feet[0].toe_j.y() + rel[kRFoot].y() + s.feet[1].toe_j.y());
+  const auto rest = s.rest_positions();
+  for (int side = 0; side < 2; ++side) {
+    const int ankle = side == 0 ? kLAnkle : kRAnkle;
+    // the heel is not stored in BVH: on the sole (y = 0), behind the ankle as in the template
+    s.feet[size_t(side)].heel_j = Vec3(0, -rest[size_t(ankle)].y(), 0);
+  }
+  s.head_top = src.skeleton.end_sites[kHead].y();
+  s.height = rest[kHead].y() + s.head_top;
+  const double k = s.height / template_body().height;
+  for (auto& f : s.feet) f.heel_j.z() = template_body().feet[0].heel_j.z() * k;
+  for (int f = 0; f < src.n_frames; ++f) {
+    std::copy(src.rotations(f), src.rotations(f) + kNumJoints, m.frame(f));
+    m.root_w[size_t(f)] = src.translations(f)[0];
+  }
+  return m;
+}
+
+}  // namespace
+
+bool is_psp_skeleton(const SourceSkeleton& s) {
+  if (s.size() != body::kNumJoints) return false;
+  for (int j = 0; j < body::kNumJoints; ++j) {
+    const int sj = s.find(body::kJointNames[size_t(j)]);
+    if (sj != j) return false;
+    if (s.parents[size_t(j)] != body::kParents[size_t(j)]) return false;
+  }
+  return true;
+}
+
+SourceMotion read_source_motion(const std::string& path, const MotionLoadParams& params) {
+  const std::string ext = extension(path);
+  if (ext == ".bvh") {
+    BvhReadParams bp;
+    bp.unit = params.unit;
+    bp.fps_override = params.source_fps;
+    return read_bvh(path, bp);
+  }
+  if (ext == ".amc") {
+    const std::string asf_path = params.asf.empty() ? find_asf_for(path) : params.asf;
+    if (asf_path.empty())
+      throw Error(path + ": no ASF skeleton found next to it or in ../asf; give one with --asf");
+    const AsfSkeleton asf = read_asf(asf_path);
+    AmcReadParams ap;
+    if (params.source_fps > 0) ap.fps = params.source_fps;
+    return read_amc(path, asf, ap);
+  }
+  throw Error(path + ": unknown motion format '" + ext + "' (expected .bvh or .amc)");
+}
+
+body::Motion load_motion(const std::string& path, const MotionLoadParams& params,
+                         RetargetReport* report) {
+  const SourceMotion src = read_source_motion(path, params);
+  if (src.n_frames == 0) throw Error(path + ": the motion has no frames");
+  body::Motion m;
+  if (params.keep_psp_skeleton && !params.body && params.joint_map.empty() &&
+      is_psp_skeleton(src.skeleton)) {
+    m = direct_motion(src);
+    if (report) {
+      *report = RetargetReport{};
+      report->family = "psp (direct)";
+      report->n_frames = src.n_frames;
+      report->source_fps = src.fps;
+    }
+  } else {
+    const JointMap map = params.joint_map.empty() ? detect_joint_map(src.skeleton, path)
+                                                  : read_joint_map(params.joint_map, src.skeleton);
+    m = retarget(src, map, params.body ? *params.body : body::template_body(), params.retarget, report);
+  }
+  if (params.skip_frames > 0) {
+    if (params.skip_frames >= m.n_frames())
+      throw Error(path + ": skipping " + std::to_string(params.skip_frames) + " frames leaves none");
+    m.R_local.erase(m.R_local.begin(), m.R_local.begin() + long(params.skip_frames) * body::kNumJoints);
+    m.root_w.erase(m.root_w.begin(), m.root_w.begin() + params.skip_frames);
+  }
+  body::ResampleParams rp;
+  rp.fps = params.fps;
+  return body::resample(m, rp);
+}
+
+}  // namespace psp::io

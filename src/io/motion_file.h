@@ -1,0 +1,34 @@
+// One entry point for motion files: BVH or ASF/AMC in, a 60 Hz motion on a PSP body out.
+#pragma once
+
+#include <string>
+
+#include "body/motion.h"
+#include "io/bvh.h"
+#include "io/retarget.h"
+
+namespace psp::io {
+
+struct MotionLoadParams {
+  LengthUnit unit = LengthUnit::kAuto;  // BVH length unit
+  double source_fps = 0.0;              // > 0 overrides the file's rate (AMC: default 120)
+  std::string asf;                      // AMC: skeleton file ("" = look next to it)
+  std::string joint_map;                // JSON joint map ("" = detect the family)
+  double fps = 60.0;                    // output rate
+  int skip_frames = 0;                  // dropped from the start before resampling (T-pose frame)
+  const body::BodyShape* body = nullptr;  // target body (nullptr = the template)
+  bool keep_psp_skeleton = true;  // a file already on the PSP skeleton keeps its own bone offsets
+  RetargetParams retarget;
+};
+
+/// Reads the source motion of a .bvh or .amc file (no retargeting).
+SourceMotion read_source_motion(const std::string& path, const MotionLoadParams& params = {});
+
+/// Reads, retargets onto the body and resamples. `report` (optional) gets the fidelity numbers.
+body::Motion load_motion(const std::string& path, const MotionLoadParams& params = {},
+                         RetargetReport* report = nullptr);
+
+/// True if the source skeleton is the PSP 24-joint skeleton (as the BVH writer writes it).
+bool is_psp_skeleton(const SourceSkeleton& s);
+
+}  // namespace psp::io
