@@ -1,1 +1,34 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
 
+# one binary for the whole suite (start-up costs add up once torch joins; deps_eval section 1)
+add_executable(psp_tests
+  test_main.cpp
+  rotation_test.cpp
+  skeleton_test.cpp
+  kinematics_test.cpp
+  bvh_test.cpp
+  asf_amc_test.cpp
+  bad_input_test.cpp
+  name_map_test.cpp
+  retarget_test.cpp
+  render_test.cpp
+  shared_data_test.cpp
+)
+target_link_libraries(psp_tests PRIVATE psp GTest::gtest PkgConfig::CAIRO)
+target_compile_definitions(psp_tests PRIVATE PSP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           PSP_BINARY="$<TARGET_FILE:psp_cli>")
+target_include_directories(psp_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+gtest_discover_tests(psp_tests DISCOVERY_TIMEOUT 60)
+
+# end-to-end: the CLI on the committed sample
+set(SAMPLE ${PROJECT_SOURCE_DIR}/samples/hop_wave.bvh)
+add_test(NAME cli.convert_sample
+         COMMAND psp_cli convert ${SAMPLE} ${CMAKE_CURRENT_BINARY_DIR}/sample_out.bvh
+                 --report ${CMAKE_CURRENT_BINARY_DIR}/sample_report.json)
+add_test(NAME cli.render_sample
+         COMMAND psp_cli render ${SAMPLE} ${CMAKE_CURRENT_BINARY_DIR}/sample.png --frames 4)
+add_test(NAME cli.rejects_garbage
+         COMMAND psp_cli convert ${PROJECT_SOURCE_DIR}/tests/fixtures/garbage.bvh ${CMAKE_CURRENT_BINARY_DIR}/x.bvh)
+set_tests_properties(cli.rejects_garbage PROPERTIES WILL_FAIL TRUE)
+set_tests_properties(cli.convert_sample cli.render_sample cli.rejects_garbage PROPERTIES LABELS "cli;quick")

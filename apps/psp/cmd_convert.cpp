@@ -30,9 +30,10 @@ void run_convert(ConvertArgs& a) {
   std::printf("  frames            %d at %.4g fps (source %d at %.4g fps), %.2f s\n", m.n_frames(), m.fps,
               rep.n_frames, rep.source_fps, m.duration());
   std::printf("  body              %s, %.3f m\n", m.shape.name.c_str(), m.shape.height);
-  std::printf("  bone direction    mean %.3f deg, max %.3f deg\n", rep.mean_bone_error_deg, rep.max_bone_error_deg);
-  std::printf("  lowest foot point %.4f m (frames below -1 cm: %.1f%%)\n", rep.lowest_foot_m,
-              100 * rep.frames_below_1cm);
+  std::printf("  bone direction    mean %.3f deg, max %.3f deg (raw, with rest-shape differences: mean %.2f, max %.2f)\n",
+              rep.mean_bone_error_deg, rep.max_bone_error_deg, rep.raw_mean_bone_error_deg, rep.raw_max_bone_error_deg);
+  std::printf("  lowest foot point %.4f m at source frame %d (frames below -1 cm: %.1f%%), floor moved %.3f m\n",
+              rep.lowest_foot_m, rep.lowest_foot_frame, 100 * rep.frames_below_1cm, rep.floor_offset);
   if (!a.report.empty()) {
     std::ofstream f(a.report);
     if (!f) throw Error(a.report + ": cannot write report");

@@ -48,6 +48,8 @@ nlohmann::json report_json(const io::RetargetReport& r, const body::Motion& m) {
   j["lowest_foot_m"] = r.lowest_foot_m;
   j["frames_below_1cm"] = r.frames_below_1cm;
   j["bone_direction_error_deg"] = {{"mean", r.mean_bone_error_deg}, {"max", r.max_bone_error_deg}};
+  j["bone_direction_error_raw_deg"] = {{"mean", r.raw_mean_bone_error_deg}, {"max", r.raw_max_bone_error_deg}};
+  j["lowest_foot_frame"] = r.lowest_foot_frame;
   nlohmann::json bones = nlohmann::json::object();
   for (int b = 1; b < body::kNumJoints; ++b)
     if (r.bone_mean_deg[size_t(b)] >= 0)

@@ -37,9 +37,12 @@ Motion resample(const Motion& in, const ResampleParams& params) {
       if (u < 1e-12) { o[j] = a[j]; continue; }
       o[j] = slerp(Quat(a[j]), Quat(b[j]), u).toRotationMatrix();
     }
-    const Vec3& p0 = in.root_w[std::max(i - 1, 0)];
-    const Vec3& p3 = in.root_w[std::min(i + 2, n_in - 1)];
-    out.root_w[k] = u < 1e-12 ? in.root_w[i] : catmull_rom(p0, in.root_w[i], in.root_w[i1], p3, u);
+    // phantom end points continue the end segments linearly, so a line stays a line
+    const Vec3& p1 = in.root_w[size_t(i)];
+    const Vec3& p2 = in.root_w[size_t(i1)];
+    const Vec3 p0 = i > 0 ? in.root_w[size_t(i - 1)] : Vec3(2 * p1 - p2);
+    const Vec3 p3 = i + 2 < n_in ? in.root_w[size_t(i + 2)] : Vec3(2 * p2 - p1);
+    out.root_w[size_t(k)] = u < 1e-12 ? p1 : catmull_rom(p0, p1, p2, p3, u);
   }
   return out;
 }

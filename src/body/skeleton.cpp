@@ -75,7 +75,7 @@ const BodyShape& template_body() {
     for (int side = 0; side < 2; ++side) {
       const int ankle = side == 0 ? kLAnkle : kRAnkle, foot = side == 0 ? kLFoot : kRFoot;
       s.feet[side].heel_j = Vec3(0, -rest[ankle].y(), -0.05);
-      s.feet[side].toe_j = Vec3(0, -rest[foot].y(), 0.04);
+      s.feet[side].toe_j = Vec3(0, -rest[foot].y(), 0.0);
     }
     // [derived, interim] head top 0.18 m above the Head joint: stature ~1.78 m (digest 5.2 gives
     // no mesh height; the body-model issue measures it on the mesh)

@@ -162,8 +162,9 @@ double geodesic_angle(const Mat3& R_a, const Mat3& R_b) {
 }
 
 double quat_angle(const Quat& a, const Quat& b) {
-  const double d = std::min(1.0, std::abs(a.normalized().dot(b.normalized())));
-  return 2.0 * std::acos(d);
+  // atan2 of the relative rotation: acos(|a.b|) would lose half the digits near 0
+  const Quat d = a.normalized().conjugate() * b.normalized();
+  return 2.0 * std::atan2(d.vec().norm(), std::abs(d.w()));
 }
 
 bool quat_near(const Quat& a, const Quat& b, double tol) { return quat_angle(a, b) <= tol; }

@@ -90,9 +90,18 @@ AsfSkeleton read_asf(const TextFile& f) {
       if (key == "angle") degrees = lower(t[1]) != "rad";
     } else if (section == ":root") {
       if (key == "order") {
-        for (size_t k = 1; k < t.size(); ++k) asf.root_order.push_back(lower(t[k]));
+        for (size_t k = 1; k < t.size(); ++k) {
+          const std::string o = lower(t[k]);
+          if (!valid_dof(o) || o == "l") throw ParseError(f.name(), line, "order", "unknown channel " + printable(t[k]));
+          asf.root_order.push_back(o);
+        }
       } else if (key == "axis" && t.size() >= 2) {
         asf.root_axis = std::string(t[1]);
+        try {
+          EulerOrder::parse(asf.root_axis);
+        } catch (const Error& e) {
+          throw ParseError(f.name(), line, "axis", e.what());
+        }
       } else if (key == "position") {
         asf.root_position = parse_vec3(t, f, line, "position");
       }

@@ -158,7 +158,10 @@ SourceMotion read_bvh(const TextFile& file, const BvhReadParams& params) {
   m.file = file.name();
   m.format = "bvh";
   m.skeleton = std::move(h.skel);
-  m.fps = params.fps_override > 0 ? params.fps_override : 1.0 / frame_time;
+  // "0.0333333" means 30 Hz: snap rates within 1e-4 of a whole number (files print few digits)
+  const double rate = 1.0 / frame_time;
+  const double snapped = std::abs(rate - std::round(rate)) < 1e-4 * rate ? std::round(rate) : rate;
+  m.fps = params.fps_override > 0 ? params.fps_override : snapped;
   const int nj = m.skeleton.size();
   size_t n_channels = 0;
   for (const auto& j : h.joints) n_channels += j.channels.size();

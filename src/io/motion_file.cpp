@@ -24,11 +24,13 @@ body::Motion direct_motion(const SourceMotion& src) {
   m.resize(src.n_frames);
   BodyShape& s = m.shape;
   s.name = "from-file";
-  for (int j = 1; j < kNumJoints; ++j) s.offsets[size_t(j)] = src.skeleton.offsets[size_t(j)];
+  std::array<int, kNumJoints> idx;  // PSP joint -> index in the file (depth-first order there)
+  for (int j = 0; j < kNumJoints; ++j) idx[size_t(j)] = src.skeleton.find(kJointNames[size_t(j)]);
+  for (int j = 1; j < kNumJoints; ++j) s.offsets[size_t(j)] = src.skeleton.offsets[size_t(idx[size_t(j)])];
   // the writer puts the root OFFSET at 0; the soles (toe End Sites) define the rest height
   s.offsets[0] = Vec3::Zero();
   for (int side = 0; side < 2; ++side)
-    s.feet[size_t(side)].toe_j = src.skeleton.end_sites[size_t(side == 0 ? kLFoot : kRFoot)];
+    s.feet[size_t(side)].toe_j = src.skeleton.end_sites[size_t(idx[size_t(side == 0 ? kLFoot : kRFoot)])];
   const auto rel = s.rest_positions();
   s.offsets[0].y() = -0.5 * (rel[kLFoot].y() + s.feet[0].toe_j.y() + rel[kRFoot].y() + s.feet[1].toe_j.y());
   const auto rest = s.rest_positions();
@@ -37,13 +39,13 @@ body::Motion direct_motion(const SourceMotion& src) {
     // the heel is not stored in BVH: on the sole (y = 0), behind the ankle as in the template
     s.feet[size_t(side)].heel_j = Vec3(0, -rest[size_t(ankle)].y(), 0);
   }
-  s.head_top = src.skeleton.end_sites[kHead].y();
+  s.head_top = src.skeleton.end_sites[size_t(idx[kHead])].y();
   s.height = rest[kHead].y() + s.head_top;
   const double k = s.height / template_body().height;
   for (auto& f : s.feet) f.heel_j.z() = template_body().feet[0].heel_j.z() * k;
   for (int f = 0; f < src.n_frames; ++f) {
-    std::copy(src.rotations(f), src.rotations(f) + kNumJoints, m.frame(f));
-    m.root_w[size_t(f)] = src.translations(f)[0];
+    for (int j = 0; j < kNumJoints; ++j) m.frame(f)[j] = src.rotations(f)[idx[size_t(j)]];
+    m.root_w[size_t(f)] = src.translations(f)[idx[0]];
   }
   return m;
 }
@@ -54,8 +56,11 @@ bool is_psp_skeleton(const SourceSkeleton& s) {
   if (s.size() != body::kNumJoints) return false;
   for (int j = 0; j < body::kNumJoints; ++j) {
     const int sj = s.find(body::kJointNames[size_t(j)]);
-    if (sj != j) return false;
-    if (s.parents[size_t(j)] != body::kParents[size_t(j)]) return false;
+    if (sj < 0) return false;
+    const int sp = s.parents[size_t(sj)];
+    const int want = body::kParents[size_t(j)];
+    if ((want < 0) != (sp < 0)) return false;
+    if (want >= 0 && s.names[size_t(sp)] != body::kJointNames[size_t(want)]) return false;
   }
   return true;
 }

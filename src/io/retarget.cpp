@@ -51,24 +51,31 @@ int first_mapped_down(const Plan& pl, int j) {
   return -1;
 }
 
-// frame-defining joints of the two branching joints: hips + first spine; neck + shoulders
-std::vector<int> frame_joints_of(const Plan& pl, int j) {
-  auto pick = [&](std::initializer_list<int> alts) {
-    for (int a : alts)
-      if (pl.src[size_t(a)] >= 0) return a;
-    return -1;
-  };
-  std::vector<int> out;
+// frame-defining joints of the two branching joints: their children (rigid with them) when
+// those span a frame in the source; otherwise one level further (CMU ASF puts the clavicles and
+// the neck at one point, so Spine3 takes the shoulders instead)
+std::vector<int> frame_joints_of(const Plan& pl, int j, const std::vector<Vec3>& p_rest) {
   const std::vector<std::vector<int>> sets =
-      j == kPelvis ? std::vector<std::vector<int>>{{kLHip}, {kRHip}, {kSpine1, kSpine2, kSpine3}}
-                   : std::vector<std::vector<int>>{{kNeck, kHead}, {kLShoulder, kLCollar}, {kRShoulder, kRCollar}};
-  for (const auto& s : sets) {
-    int a = -1;
-    for (int x : s)
-      if ((a = pick({x})) >= 0) break;
-    if (a >= 0) out.push_back(a);
+      j == kPelvis ? std::vector<std::vector<int>>{{kLHip, kRHip, kSpine1}, {kLHip, kRHip, kSpine2}, {kLHip, kRHip, kSpine3}}
+                   : std::vector<std::vector<int>>{{kNeck, kLCollar, kRCollar}, {kNeck, kLShoulder, kRShoulder},
+                                                   {kHead, kLShoulder, kRShoulder}};
+  const Vec3& pj = p_rest[size_t(pl.src[size_t(j)])];
+  for (const auto& set : sets) {
+    std::vector<int> out;
+    std::vector<Vec3> v;
+    for (int k : set) {
+      if (pl.src[size_t(k)] < 0) continue;
+      const Vec3 d = p_rest[size_t(pl.src[size_t(k)])] - pj;
+      if (d.norm() < 1e-6) continue;
+      out.push_back(k);
+      v.push_back(d.normalized());
+    }
+    double spread = 0;  // largest angle between two frame vectors
+    for (size_t a = 0; a < v.size(); ++a)
+      for (size_t b = a + 1; b < v.size(); ++b) spread = std::max(spread, vector_angle(v[a], v[b]));
+    if (out.size() >= 2 && spread > 20 * M_PI / 180) return out;
   }
-  return out;
+  return {};
 }
 
 Mat3 kabsch_frame(const Plan& pl, int j, const std::vector<Vec3>& p_src, const Vec3& p_j,
@@ -111,7 +118,7 @@ Plan make_plan(const SourceMotion& src, const JointMap& map, const BodyShape& ta
     const int s = pl.src[size_t(j)];
     if (s < 0) continue;
     if (is_branch(j)) {
-      pl.frame_joints[size_t(j)] = frame_joints_of(pl, j);
+      pl.frame_joints[size_t(j)] = frame_joints_of(pl, j, p_rest);
       W[size_t(j)] = kabsch_frame(pl, j, p_rest, p_rest[size_t(s)], true);
       pl.C[size_t(j)] = (W[size_t(j)] * G_rest[size_t(s)]).transpose();
       continue;
@@ -233,7 +240,10 @@ std::array<double, kNumJoints> fix_twists(const Plan& pl, std::vector<Mat3>& R_a
     const HingeRule* rule = nullptr;
     for (const auto& h : kHinges)
       if (h.joint == j) rule = &h;
-    const bool spine_like = j == kSpine1 || j == kSpine2 || j == kNeck || j == kLCollar || j == kRCollar;
+    // no twist degree of freedom of their own to speak of: spine segments, neck, collars, and
+    // the wrists (pronation happens in the forearm)
+    const bool spine_like = j == kSpine1 || j == kSpine2 || j == kNeck || j == kLCollar ||
+                            j == kRCollar || j == kLWrist || j == kRWrist;
     if (rule) tau[size_t(j)] = hinge_twist(pl, *rule, R_all, n);
     else if (spine_like) tau[size_t(j)] = mean_zero_twist(pl, j, R_all, n);
     if (tau[size_t(j)] != 0.0) apply_twist(pl, j, tau[size_t(j)], R_all, n);
@@ -320,14 +330,18 @@ Motion retarget(const SourceMotion& src, const JointMap& map, const BodyShape& t
     for (int j = 0; j < kNumJoints; ++j) rep.twist_fix_deg[size_t(j)] = tau[size_t(j)] * kRad2Deg;
     double lo = 1e9;
     int below = 0;
-    for (double v : lowest) {
-      lo = std::min(lo, v - floor_y);
-      below += v - floor_y < -0.01;
+    for (int t = 0; t < n; ++t) {
+      const double v = lowest[size_t(t)] - floor_y;
+      if (v < lo) {
+        lo = v;
+        rep.lowest_foot_frame = t;
+      }
+      below += v < -0.01;
     }
     rep.lowest_foot_m = n ? lo : 0.0;
     rep.frames_below_1cm = n ? double(below) / n : 0.0;
     // bone direction fidelity: bone parent(j) -> j, both mapped
-    double sum = 0;
+    double sum = 0, raw_sum = 0;
     long count = 0;
     for (int j = 1; j < kNumJoints; ++j) {
       const int pj = kParents[size_t(j)];
@@ -348,12 +362,17 @@ Motion retarget(const SourceMotion& src, const JointMap& map, const BodyShape& t
       }
       double bs = 0, bm = 0;
       long bc = 0;
+      const Vec3 bone = target.offsets[size_t(j)];
       for (int t = 0; t < n; ++t) {
         const Vec3 v = p_src_all[size_t(t) * kNumJoints + j] - p_src_all[size_t(t) * kNumJoints + pj];
         if (v.norm() < 1e-6) continue;
-        const double e = vector_angle(v, R_all[size_t(t) * kNumJoints + pj] * u) * kRad2Deg;
+        const Mat3& Rp = R_all[size_t(t) * kNumJoints + pj];
+        const double e = vector_angle(v, Rp * u) * kRad2Deg;
+        const double raw = vector_angle(v, Rp * bone) * kRad2Deg;
         bs += e;
         bm = std::max(bm, e);
+        raw_sum += raw;
+        rep.raw_max_bone_error_deg = std::max(rep.raw_max_bone_error_deg, raw);
         ++bc;
       }
       if (bc == 0) continue;
@@ -364,6 +383,7 @@ Motion retarget(const SourceMotion& src, const JointMap& map, const BodyShape& t
       count += bc;
     }
     rep.mean_bone_error_deg = count ? sum / double(count) : 0.0;
+    rep.raw_mean_bone_error_deg = count ? raw_sum / double(count) : 0.0;
   }
   return out;
 }

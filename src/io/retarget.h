@@ -10,7 +10,7 @@
 //    vectors (hips + spine; neck + shoulders): no single bone fixes them.
 // 3. Twist about each bone is fixed by anatomy, not by the source rig's local axes: thigh,
 //    shank and ankle twists put the knee/ankle hinge on the PSP x axis, upper arm and forearm
-//    twists put the elbow hinge on the y axis, the remaining spine/neck/collar joints get a
+//    twists put the elbow hinge on the y axis, the spine, neck, collar and wrist joints get a
 //    zero mean twist relative to their parent. Each is one constant per clip.
 // 4. Leaves (head, hands, feet without a mapped child) keep their source rotation relative to
 //    their nearest mapped ancestor; unmapped joints get the identity.
@@ -32,7 +32,7 @@ namespace psp::io {
 struct RetargetParams {
   int rest_frame = -1;         // >= 0: use this frame as the source rest (e.g. a T-pose frame 0)
   bool fit_floor = true;       // put the lowest foot points on y = 0
-  double floor_hold_s = 0.05;  // the floor is the lowest height a foot point holds this long
+  double floor_hold_s = 0.02;  // the floor is the lowest height a foot point holds this long
   bool fix_twist = true;       // anatomical twist rules (step 3)
   bool validate(std::string* error) const;
 };
@@ -49,7 +49,10 @@ struct RetargetReport {
   std::array<double, body::kNumJoints> bone_mean_deg{};  // per bone (parent -> j), -1 if unmeasured
   std::array<double, body::kNumJoints> bone_max_deg{};
   std::array<double, body::kNumJoints> twist_fix_deg{};  // constant twist correction per joint
+  double raw_mean_bone_error_deg = 0;  // the same against the PSP bone itself: includes rest-shape
+  double raw_max_bone_error_deg = 0;   // differences (e.g. where the hips sit on the pelvis)
   double lowest_foot_m = 0;       // lowest heel/toe point over the clip (y), after the floor fit
+  int lowest_foot_frame = 0;      // source frame where it happens
   double frames_below_1cm = 0;    // fraction of frames with a foot point below -1 cm
 };
 

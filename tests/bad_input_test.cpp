@@ -1,0 +1,129 @@
+// Mutated fixtures: every bad file must give psp::Error (naming the file) or parse; never crash,
+// hang or throw anything else.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "core/error.h"
+#include "io/asf_amc.h"
+#include "io/bvh.h"
+#include "io/retarget.h"
+#include "test_util.h"
+
+namespace psp::io {
+namespace {
+
+std::string psp_bvh() {
+  std::mt19937 rng(31);
+  body::Motion m = test::random_motion(rng, 8, 60, body::template_body());
+  return write_bvh(m);
+}
+
+// parse, and if that works push it through retargeting too; returns "ok" or the error text
+std::string try_bvh(const std::string& text) {
+  try {
+    BvhReadParams p;
+    p.max_frames = 100000;
+    const SourceMotion m = read_bvh(TextFile::from_string("mut.bvh", text), p);
+    if (m.n_frames > 0) {
+      const JointMap map = detect_joint_map(m.skeleton, "mut.bvh");
+      const body::Motion out = retarget(m, map, body::template_body());
+      for (const auto& r : out.root_w)
+        if (!r.allFinite()) return "non-finite output";
+    }
+    return "ok";
+  } catch (const Error& e) {
+    return e.what();
+  }
+}
+
+std::vector<std::string> mutations(const std::string& base, unsigned seed) {
+  std::vector<std::string> out;
+  for (size_t cut = 0; cut < base.size(); cut += std::max<size_t>(1, base.size() / 97)) out.push_back(base.substr(0, cut));
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<size_t> pos(0, base.size() - 1);
+  std::uniform_int_distribution<int> byte(0, 255);
+  for (int i = 0; i < 200; ++i) {  // random byte changes
+    std::string s = base;
+    for (int k = 0; k < 1 + i % 5; ++k) s[pos(rng)] = char(byte(rng));
+    out.push_back(s);
+  }
+  const char* inserts[] = {" nan", " inf", " 1e999", " -", "\n\n", " 7", "{", "}", "\x00\xff"};
+  for (int i = 0; i < 100; ++i) {
+    std::string s = base;
+    s.insert(pos(rng), inserts[i % 9]);
+    out.push_back(s);
+  }
+  std::string garbage(4096, '\0');
+  for (auto& c : garbage) c = char(byte(rng));
+  out.push_back(garbage);
+  return out;
+}
+
+TEST(BadInput, MutatedBvhNeverCrashes) {
+  const std::string base = psp_bvh();
+  ASSERT_EQ(try_bvh(base), "ok");
+  int rejected = 0;
+  for (const std::string& s : mutations(base, 32)) {
+    const std::string r = try_bvh(s);
+    if (r != "ok") {
+      ++rejected;
+      ASSERT_NE(r.find("mut.bvh"), std::string::npos) << r;  // names the file
+    }
+  }
+  EXPECT_GT(rejected, 100);
+}
+
+TEST(BadInput, SpecificBvhProblemsAreNamed) {
+  const std::string base = psp_bvh();
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string s = base;
+    s.replace(s.find(from), from.size(), to);
+    return try_bvh(s);
+  };
+  EXPECT_NE(with("Frames: 8", "Frames: 99999999999").find("limit"), std::string::npos);
+  EXPECT_NE(with("Frames: 8", "Frames: 800").find("only"), std::string::npos);
+  EXPECT_NE(with("Frames: 8", "Frames: -2").find("Frames"), std::string::npos);
+  EXPECT_NE(with("Frame Time: ", "Frame Time: -").find("Frame Time"), std::string::npos);
+  EXPECT_NE(with("CHANNELS 3", "CHANNELS 9").find("CHANNELS"), std::string::npos);
+  EXPECT_NE(with("CHANNELS 3 Z", "CHANNELS 3 Q").find("unknown channel"), std::string::npos);
+  EXPECT_NE(try_bvh("").find("empty"), std::string::npos);
+  EXPECT_NE(try_bvh("HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\n").find("end of file"), std::string::npos);
+}
+
+TEST(BadInput, DeepNestingIsRefused) {
+  std::string s = "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 0\n";
+  for (int i = 0; i < 400; ++i) s += "JOINT j" + std::to_string(i) + "\n{\nOFFSET 0 1 0\n";
+  EXPECT_NE(try_bvh(s).find("deeper"), std::string::npos);
+}
+
+std::string try_amc(const std::string& asf_text, const std::string& amc_text) {
+  try {
+    const AsfSkeleton asf = read_asf(TextFile::from_string("mut.asf", asf_text));
+    read_amc(TextFile::from_string("mut.amc", amc_text), asf);
+    return "ok";
+  } catch (const Error& e) {
+    return e.what();
+  }
+}
+
+TEST(BadInput, MutatedAsfAmcNeverCrashes) {
+  const std::string asf =
+      ":units\nlength 0.45\nangle deg\n:root\norder TX TY TZ RX RY RZ\naxis XYZ\nposition 0 0 0\n"
+      ":bonedata\nbegin\nid 1\nname a\ndirection 0 1 0\nlength 2\naxis 0 0 0 XYZ\ndof rx ry rz\nend\n"
+      "begin\nid 2\nname b\ndirection 1 0 0\nlength 3\naxis 0 0 10 XYZ\ndof rz\nend\n"
+      ":hierarchy\nbegin\nroot a\na b\nend\n";
+  const std::string amc = "1\nroot 0 1 0 0 0 0\na 1 2 3\nb 4\n2\nroot 0 1 0 0 0 0\na 1 2 3\nb 5\n";
+  ASSERT_EQ(try_amc(asf, amc), "ok");
+  for (const std::string& s : mutations(asf, 41)) {
+    const std::string r = try_amc(s, amc);
+    if (r != "ok") ASSERT_TRUE(r.find("mut.asf") != std::string::npos || r.find("mut.amc") != std::string::npos) << r;
+  }
+  for (const std::string& s : mutations(amc, 42)) {
+    const std::string r = try_amc(asf, s);
+    if (r != "ok") ASSERT_NE(r.find("mut.amc"), std::string::npos) << r;
+  }
+}
+
+}  // namespace
+}  // namespace psp::io
