@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs every Debian package PSP needs. Idempotent and non-interactive.
-# Package choices and pitfalls: docs/dependencies.md (measured in deps_eval).
+# Package choices and pitfalls: docs/architecture.md, "Dependencies" (from the measured deps_eval).
 set -euo pipefail
 
 packages=(

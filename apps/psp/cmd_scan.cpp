@@ -30,7 +30,7 @@ struct ScanArgs {
 struct ClipResult {
   std::string file, group, error;
   int frames = 0;  // at 60 Hz
-  double minutes = 0, mean_err = 0, max_err = 0, lowest = 0, below = 0, floor_offset = 0;
+  double minutes = 0, mean_err = 0, max_err = 0, raw_err = 0, lowest = 0, below = 0, floor_offset = 0;
 };
 
 struct Job {
@@ -104,6 +104,7 @@ ClipResult run_job(const Job& job) {
     r.minutes = m.duration() / 60.0;
     r.mean_err = rep.mean_bone_error_deg;
     r.max_err = rep.max_bone_error_deg;
+    r.raw_err = rep.raw_mean_bone_error_deg;
     r.lowest = rep.lowest_foot_m;
     r.below = rep.frames_below_1cm;
     r.floor_offset = rep.floor_offset;
@@ -115,7 +116,7 @@ ClipResult run_job(const Job& job) {
 
 struct Summary {
   int files = 0, ok = 0, within_2cm = 0;
-  double minutes = 0, err_sum = 0, err_max = 0, lowest_min = 1e9, lowest_max = -1e9, floor_abs_max = 0;
+  double minutes = 0, err_sum = 0, raw_sum = 0, err_max = 0, lowest_min = 1e9, lowest_max = -1e9, floor_abs_max = 0;
   int floor_within_2cm = 0;
   long frames = 0;
   std::vector<std::string> failures;
@@ -129,6 +130,7 @@ struct Summary {
     minutes += r.minutes;
     frames += r.frames;
     err_sum += r.mean_err * r.frames;
+    raw_sum += r.raw_err * r.frames;
     err_max = std::max(err_max, r.max_err);
     lowest_min = std::min(lowest_min, r.lowest);
     lowest_max = std::max(lowest_max, r.lowest);
@@ -139,6 +141,7 @@ struct Summary {
   nlohmann::json json() const {
     return {{"files", files}, {"converted", ok}, {"minutes", minutes}, {"frames_60hz", frames},
             {"bone_error_mean_deg", frames ? err_sum / double(frames) : 0.0}, {"bone_error_max_deg", err_max},
+            {"bone_error_raw_mean_deg", frames ? raw_sum / double(frames) : 0.0},
             {"lowest_foot_min_m", ok ? lowest_min : 0.0}, {"lowest_foot_max_m", ok ? lowest_max : 0.0},
             {"clips_lowest_foot_within_2cm", within_2cm},
             {"floor_fit_abs_max_m", floor_abs_max}, {"clips_floor_fit_within_2cm", floor_within_2cm},
@@ -147,12 +150,13 @@ struct Summary {
 };
 
 void print_table(const std::map<std::string, Summary>& by) {
-  std::printf("| dataset / group | files | converted | minutes | bone dir. mean (deg) | max (deg) | "
+  std::printf("| dataset / group | files | converted | minutes | bone dir. mean (deg) | max (deg) | raw mean (deg) | "
               "lowest foot min..max (cm) | clips within 2 cm | floor fit max (cm) | clips fit within 2 cm |\n"
-              "|---|---|---|---|---|---|---|---|---|---|\n");
+              "|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const auto& [name, s] : by)
-    std::printf("| %s | %d | %d | %.1f | %.3f | %.2f | %.2f..%.2f | %d/%d | %.2f | %d/%d |\n", name.c_str(),
+    std::printf("| %s | %d | %d | %.1f | %.3f | %.2f | %.2f | %.2f..%.2f | %d/%d | %.2f | %d/%d |\n", name.c_str(),
                 s.files, s.ok, s.minutes, s.frames ? s.err_sum / double(s.frames) : 0.0, s.err_max,
+                s.frames ? s.raw_sum / double(s.frames) : 0.0,
                 s.ok ? 100 * s.lowest_min : 0.0, s.ok ? 100 * s.lowest_max : 0.0, s.within_2cm, s.ok,
                 100 * s.floor_abs_max, s.floor_within_2cm, s.ok);
 }
@@ -189,7 +193,7 @@ void run_scan(const ScanArgs& a) {
     for (const auto& [name, s] : by) j["datasets"][name] = s.json();
     for (const auto& r : results)
       j["clips"].push_back({{"file", fs::relative(r.file, io::cache_dir()).string()}, {"frames", r.frames},
-                            {"bone_error_mean_deg", r.mean_err}, {"bone_error_max_deg", r.max_err},
+                            {"bone_error_mean_deg", r.mean_err}, {"bone_error_max_deg", r.max_err}, {"bone_error_raw_mean_deg", r.raw_err},
                             {"lowest_foot_m", r.lowest}, {"frames_below_1cm", r.below}, {"floor_fit_m", r.floor_offset},
                             {"error", r.error}});
     std::ofstream f(a.json);
