@@ -21,6 +21,7 @@ find_package(fmt REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 
@@ -31,6 +32,9 @@ add_library(psp
   src/body/skeleton.cpp
   src/body/kinematics.cpp
   src/body/motion.cpp
+  src/body/mpfb2.cpp
+  src/body/body_model.cpp
+  src/body/skinning.cpp
   src/io/text_reader.cpp
   src/io/bvh.cpp
   src/io/asf_amc.cpp
@@ -39,13 +43,15 @@ add_library(psp
   src/io/retarget.cpp
   src/io/motion_file.cpp
   src/io/data_dir.cpp
+  src/io/obj.cpp
   src/viz/stick_render.cpp
+  src/viz/mesh_render.cpp
 )
 add_library(psp::psp ALIAS psp)
 target_include_directories(psp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_definitions(psp PRIVATE PSP_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(psp PUBLIC Eigen3::Eigen fmt::fmt nlohmann_json::nlohmann_json
-                      PRIVATE PkgConfig::CAIRO)
+                      PRIVATE PkgConfig::CAIRO ZLIB::ZLIB)
 target_compile_options(psp PRIVATE -Wall -Wextra)
 
 add_executable(psp_cli
@@ -53,6 +59,7 @@ add_executable(psp_cli
   apps/psp/cmd_convert.cpp
   apps/psp/cmd_render.cpp
   apps/psp/cmd_scan.cpp
+  apps/psp/cmd_body.cpp
   apps/psp/motion_options.cpp
 )
 set_target_properties(psp_cli PROPERTIES OUTPUT_NAME psp RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
