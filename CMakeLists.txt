@@ -35,6 +35,8 @@ add_library(psp
   src/body/mpfb2.cpp
   src/body/body_model.cpp
   src/body/skinning.cpp
+  src/body/growth.cpp
+  src/body/mass_properties.cpp
   src/io/text_reader.cpp
   src/io/bvh.cpp
   src/io/asf_amc.cpp
@@ -60,6 +62,7 @@ add_executable(psp_cli
   apps/psp/cmd_render.cpp
   apps/psp/cmd_scan.cpp
   apps/psp/cmd_body.cpp
+  apps/psp/cmd_body_report.cpp
   apps/psp/motion_options.cpp
 )
 set_target_properties(psp_cli PROPERTIES OUTPUT_NAME psp RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

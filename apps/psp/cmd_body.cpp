@@ -8,6 +8,8 @@
 
 #include "apps/psp/commands.h"
 #include "body/body_model.h"
+#include "body/growth.h"
+#include "body/mass_properties.h"
 #include "core/error.h"
 #include "io/data_dir.h"
 #include "io/obj.h"
@@ -75,6 +77,15 @@ void run_body(BodyArgs& a) {
   print_shape(m.shape);
   std::printf("sliders     age %.4f gender %.0f height %.4f (residual scale %.4f)\n", m.sliders.age,
               m.sliders.gender, m.sliders.height, m.residual_scale);
+  const body::MassProperties mp = body::mass_properties(m.mesh, m.shape);
+  const body::GrowthTables cdc = body::GrowthTables::load(io::resolve_data_dir(a.data) + "/anthropometry/cdc-growth-2000");
+  const double p50 = cdc.weight_kg(a.params.sex, std::min(a.params.age_years, 20.0));
+  std::printf("mass        %.2f kg (volume %.4f m3 x 985 kg/m3; CDC P50 weight at %g y: %.1f kg, %+.0f%%)\n", mp.mass,
+              mp.volume_m3, std::min(a.params.age_years, 20.0), p50, 100 * (mp.mass / p50 - 1));
+  const auto g = body::group_mass_percent(mp);
+  std::printf("segments %%  ");
+  for (int k = 0; k < body::kNumGroups; ++k) std::printf(" %s %.1f", body::segment_group_name(body::SegmentGroup(k)), g[size_t(k)]);
+  std::printf("\n");
   if (!a.obj.empty()) io::write_obj(a.obj, m.mesh.rest, m.mesh.faces, m.shape.name);
   if (!a.png.empty()) {
     viz::MeshView v{m.mesh.rest, &m.mesh.faces, m.shape.name};
