@@ -75,13 +75,16 @@ void run_body(BodyArgs& a) {
   const auto assets = load_assets(a.data);
   const body::BodyModel m = body::build_body(*assets, a.params);
   print_shape(m.shape);
-  std::printf("sliders     age %.4f gender %.0f height %.4f (residual scale %.4f)\n", m.sliders.age,
-              m.sliders.gender, m.sliders.height, m.residual_scale);
+  std::printf("sliders     age %.4f gender %.0f height %.4f weight %.4f (residual scale %.4f)\n", m.sliders.age,
+              m.sliders.gender, m.sliders.height, m.sliders.weight, m.residual_scale);
+  if (a.params.weight_kg > 0 && (m.sliders.weight < 1e-6 || m.sliders.weight > 1 - 1e-6))
+    std::fprintf(stderr, "psp body: the weight slider is at its limit; MPFB2 cannot reach %.1f kg at this age and height\n",
+                 a.params.weight_kg);
   const body::MassProperties mp = body::mass_properties(m.mesh, m.shape);
   const body::GrowthTables cdc = body::GrowthTables::load(io::resolve_data_dir(a.data) + "/anthropometry/cdc-growth-2000");
   const double p50 = cdc.weight_kg(a.params.sex, std::min(a.params.age_years, 20.0));
-  std::printf("mass        %.2f kg (volume %.4f m3 x 985 kg/m3; CDC P50 weight at %g y: %.1f kg, %+.0f%%)\n", mp.mass,
-              mp.volume_m3, std::min(a.params.age_years, 20.0), p50, 100 * (mp.mass / p50 - 1));
+  std::printf("mass        %.2f kg (voxel volume %.5f m3, surface volume %.5f m3, x 985 kg/m3; CDC P50 weight at %g y: %.1f kg, %+.0f%%)\n", mp.mass,
+              mp.volume_m3, body::mesh_volume(m.mesh.rest, m.mesh.faces), std::min(a.params.age_years, 20.0), p50, 100 * (mp.mass / p50 - 1));
   const auto g = body::group_mass_percent(mp);
   std::printf("segments %%  ");
   for (int k = 0; k < body::kNumGroups; ++k) std::printf(" %s %.1f", body::segment_group_name(body::SegmentGroup(k)), g[size_t(k)]);
@@ -112,6 +115,7 @@ void add_body(CLI::App& app) {
   cmd->add_option("--sex", a->sex, "f or m")->capture_default_str();
   cmd->add_option("--height", a->params.height_cm, "stature in cm (default: MPFB2's for the age and sex)");
   cmd->add_option("--muscle", a->params.muscle, "MakeHuman muscle slider 0..1")->capture_default_str();
+  cmd->add_option("--weight", a->params.weight_kg, "body mass in kg: solves the weight slider");
   cmd->add_option("--weight-slider", a->params.weight, "MakeHuman weight slider 0..1")->capture_default_str();
   cmd->add_option("--mode", a->mode, "paper (template scaled by height, Eq. 1) or realistic (MPFB2)")->capture_default_str();
   cmd->add_option("--obj", a->obj, "write the rest mesh (T-pose) as OBJ");

@@ -69,6 +69,8 @@ std::pair<std::string, std::array<double, body::kNumGroups>> reference_percent(c
     const double rescaled = std::stod(line.substr(c2 + 1));
     for (int k = 0; k < body::kNumGroups; ++k)
       if (name == body::segment_group_name(body::SegmentGroup(k))) out[size_t(k)] = rescaled;
+    // the female Zatsiorsky-Seluyanov table splits the trunk into thorax, abdomen and pelvis
+    if (name == "thorax" || name == "abdo" || name == "pelvis") out[size_t(body::SegmentGroup::kTrunk)] += rescaled;
   }
   return {file, out};
 }

@@ -44,9 +44,20 @@ bool BodyParams::validate(std::string* error) const {
   if (sex != 'f' && sex != 'm') return fail(fmt::format("sex '{}' is not f or m", sex));
   if (height_cm != 0 && !(height_cm >= 50 && height_cm <= 250))
     return fail(fmt::format("height {} cm is outside 50..250", height_cm));
+  if (weight_kg != 0 && !(weight_kg >= 3 && weight_kg <= 250))
+    return fail(fmt::format("weight {} kg is outside 3..250", weight_kg));
   for (auto [name, v] : {std::pair{"muscle", muscle}, {"weight", weight}, {"proportions", proportions}})
     if (!(v >= 0 && v <= 1)) return fail(fmt::format("{} slider {} is outside 0..1", name, v));
   return true;
+}
+
+double mesh_volume(const std::vector<Vec3>& v, const std::vector<std::array<int, 4>>& faces) {
+  double six_v = 0;
+  for (const auto& f : faces) {
+    six_v += v[size_t(f[0])].dot(v[size_t(f[1])].cross(v[size_t(f[2])]));
+    if (f[3] != f[2]) six_v += v[size_t(f[0])].dot(v[size_t(f[2])].cross(v[size_t(f[3])]));
+  }
+  return std::abs(six_v) / 6.0;
 }
 
 double measure_stature(const std::vector<Vec3>& v) {
@@ -199,14 +210,15 @@ BodyModel build_body(const Mpfb2Assets& a, const BodyParams& params) {
   m.sliders.proportions = params.proportions;
   const SkinWeights skin = fold_weights(a);
 
-  Posed p = make_tposed(a, m.sliders, skin);
-  if (params.height_cm > 0) {
-    // the height slider first (bisection: stature grows with it), then the residual by scaling
+  // the height slider first (bisection: stature grows with it), then the residual by scaling
+  auto at_height = [&](MacroSliders& sl, double& residual) {
+    residual = 1.0;
+    if (params.height_cm <= 0) return make_tposed(a, sl, skin);
     const double want = params.height_cm / 100.0;
     auto stature_at = [&](double h) {
-      MacroSliders s = m.sliders;
-      s.height = h;
-      return measure_stature(make_tposed(a, s, skin).verts);
+      MacroSliders t = sl;
+      t.height = h;
+      return measure_stature(make_tposed(a, t, skin).verts);
     };
     double lo = 0, hi = 1;
     if (stature_at(lo) >= want) hi = lo;
@@ -216,11 +228,26 @@ BodyModel build_body(const Mpfb2Assets& a, const BodyParams& params) {
         const double mid = 0.5 * (lo + hi);
         (stature_at(mid) < want ? lo : hi) = mid;
       }
-    m.sliders.height = 0.5 * (lo + hi);
-    p = make_tposed(a, m.sliders, skin);
-    m.residual_scale = want / measure_stature(p.verts);
-    scale_posed(p, m.residual_scale);
+    sl.height = 0.5 * (lo + hi);
+    Posed q = make_tposed(a, sl, skin);
+    residual = want / measure_stature(q.verts);
+    scale_posed(q, residual);
+    return q;
+  };
+  Posed p;
+  if (params.weight_kg > 0) {
+    // the weight slider by bisection on the enclosed mass, the height re-met at each step
+    double lo = 0, hi = 1;
+    for (int it = 0; it < 25; ++it) {
+      MacroSliders t = m.sliders;
+      t.weight = 0.5 * (lo + hi);
+      double r;
+      const Posed q = at_height(t, r);
+      (kBodyDensity * mesh_volume(q.verts, a.body_faces) < params.weight_kg ? lo : hi) = t.weight;
+    }
+    m.sliders.weight = 0.5 * (lo + hi);
   }
+  p = at_height(m.sliders, m.residual_scale);
   m.shape = shape_from(p, fmt::format("mpfb2-{}-{:g}y-{:.0f}cm", params.sex, params.age_years,
                                       100 * measure_stature(p.verts)));
   m.mesh.rest = std::move(p.verts);

@@ -17,6 +17,7 @@ struct BodyParams {
   double age_years = 25.0;  // 1..90 (MakeHuman's range)
   char sex = 'm';           // 'f' or 'm'
   double height_cm = 0.0;   // 0: MPFB2's own stature for that age and sex; else met exactly
+  double weight_kg = 0.0;   // 0: the weight slider below; else the slider is solved for this mass
   double muscle = 0.5;      // MakeHuman sliders, 0..1, 0.5 = average
   double weight = 0.5;
   double proportions = 0.5;
@@ -54,6 +55,10 @@ BodyModel build_body(const Mpfb2Assets& assets, const BodyParams& params);
 
 /// Stature of a rest mesh: top of the head minus the sole (metres).
 double measure_stature(const std::vector<Vec3>& rest_vertices);
+/// Enclosed volume of a closed mesh (divergence theorem), m^3.
+double mesh_volume(const std::vector<Vec3>& vertices, const std::vector<std::array<int, 4>>& faces);
+/// The whole-body density used for masses (kg/m^3; issue 3).
+constexpr double kBodyDensity = 985.0;
 
 /// The MPFB2 bone whose head is each PSP joint (game-engine rig), and back.
 const char* mpfb2_bone_of_joint(int j);
