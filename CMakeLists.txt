@@ -37,6 +37,9 @@ add_library(psp
   src/body/skinning.cpp
   src/body/growth.cpp
   src/body/mass_properties.cpp
+  src/body/imu_sites.cpp
+  src/body/body_tables.cpp
+  src/body/generated/body_tables_data.cpp
   src/io/text_reader.cpp
   src/io/bvh.cpp
   src/io/asf_amc.cpp
@@ -63,6 +66,7 @@ add_executable(psp_cli
   apps/psp/cmd_scan.cpp
   apps/psp/cmd_body.cpp
   apps/psp/cmd_body_report.cpp
+  apps/psp/cmd_body_tables.cpp
   apps/psp/motion_options.cpp
 )
 set_target_properties(psp_cli PROPERTIES OUTPUT_NAME psp RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -19,8 +19,8 @@ TEST(Skeleton, ParentsPrecedeChildrenAndMatchDigest) {
   EXPECT_EQ(mirror_joint(kLWrist), kRWrist);
 }
 
-TEST(Skeleton, TemplateRestPositionsMatchDigestCumulative) {
-  const BodyShape& t = template_body();
+TEST(Skeleton, SmplReferenceMatchesDigestCumulative) {
+  const BodyShape& t = smpl_reference_body();
   const auto p = t.rest_positions();
   // digest 5.2, "pos rel. pelvis" column
   EXPECT_NEAR((p[kLWrist] - p[0]).x(), 0.7223, 2e-4);
@@ -34,26 +34,40 @@ TEST(Skeleton, TemplateRestPositionsMatchDigestCumulative) {
   EXPECT_NEAR(t.height, 1.779, 0.01);
 }
 
+TEST(Skeleton, TemplateIsTheEmbeddedMpfb2Adult) {
+  const BodyShape& t = template_body();
+  std::string err;
+  EXPECT_TRUE(t.validate(&err)) << err;
+  EXPECT_NE(t.name.find("mpfb2-template"), std::string::npos) << t.name;
+  EXPECT_NEAR(t.height, 1.768, 0.002);  // CDC P50 stature of a 20-year-old man (176.8 cm)
+  const auto p = t.rest_positions();
+  EXPECT_GT(p[kLShoulder].x(), 0.1);    // x = left
+  EXPECT_GT(p[kHead].y(), 1.4);
+  EXPECT_LT(std::abs(p[kLElbow].y() - p[kLShoulder].y()), 0.01);  // arms horizontal: a T-pose
+}
+
 TEST(Skeleton, SolesTouchTheFloorAtRest) {
   const BodyShape& t = template_body();
   const auto p = t.rest_positions();
   for (int side = 0; side < 2; ++side) {
-    EXPECT_NEAR(p[side ? kRAnkle : kLAnkle].y() + t.feet[size_t(side)].heel_j.y(), 0.0, 1e-12);
-    EXPECT_NEAR(p[side ? kRFoot : kLFoot].y() + t.feet[size_t(side)].toe_j.y(), 0.0, 1e-12);
+    // the embedded tables keep 9 significant digits
+    EXPECT_NEAR(p[side ? kRAnkle : kLAnkle].y() + t.feet[size_t(side)].heel_j.y(), 0.0, 1e-8);
+    EXPECT_NEAR(p[side ? kRFoot : kLFoot].y() + t.feet[size_t(side)].toe_j.y(), 0.0, 1e-8);
   }
 }
 
 TEST(Skeleton, BoneLengthsAndHeightScalingFollowEq1) {
   const BodyShape& t = template_body();
   const BoneLengths b = bone_lengths(t);
-  EXPECT_NEAR(b[kLKnee - 1], Vec3(0.0435, -0.3865, 0.0080).norm(), 1e-12);
+  EXPECT_NEAR(bone_lengths(smpl_reference_body())[kLKnee - 1], Vec3(0.0435, -0.3865, 0.0080).norm(), 1e-12);
+  EXPECT_NEAR(b[kLKnee - 1], t.offsets[kLKnee].norm(), 1e-15);
   for (double h : {0.8, 1.1, 1.53, 2.0}) {
     const BodyShape s = scale_to_height(t, h);
     EXPECT_NEAR(s.height, h, 1e-12);
     const BoneLengths bs = bone_lengths(s);
     EXPECT_LT((bs - b * (h / t.height)).norm(), 1e-12);  // Bone = h / h_s * Bone_s
     const auto p = s.rest_positions();
-    EXPECT_NEAR(p[kHead].y() + s.head_top, h, 1e-12);
+    EXPECT_NEAR(p[kHead].y() + s.head_top, h, 1e-8);
     EXPECT_NEAR(leg_length(s), leg_length(t) * h / t.height, 1e-12);
   }
 }

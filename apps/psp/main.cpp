@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   psp::apps::add_scan(app);
   psp::apps::add_body(app);
   psp::apps::add_body_report(app);
+  psp::apps::add_body_tables(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

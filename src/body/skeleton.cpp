@@ -1,5 +1,8 @@
 #include "body/skeleton.h"
 
+#include "body/body_tables.h"
+#include "body/generated/body_tables_data.h"
+
 #include <cmath>
 
 namespace psp::body {
@@ -53,9 +56,16 @@ BoneLengths bone_lengths(const BodyShape& shape) {
 }
 
 const BodyShape& template_body() {
+  // the MPFB2 template once the tables are generated; the SMPL reference before that
+  static const BodyShape shape =
+      generated::kNumAges > 0 ? embedded_tables().template_body.shape : smpl_reference_body();
+  return shape;
+}
+
+const BodyShape& smpl_reference_body() {
   static const BodyShape shape = [] {
     BodyShape s;
-    s.name = "smpl-male-interim";
+    s.name = "smpl-male-reference";
     // joint offsets from the parent: digest 5.2 (carticulate SMPL_male.armature "bone" field)
     const double o[kNumJoints][3] = {
         {0, 0, 0},                      {0.0586, -0.0823, -0.0177},  {-0.0603, -0.0905, -0.0135},

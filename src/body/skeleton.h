@@ -57,9 +57,13 @@ struct BodyShape {
 using BoneLengths = Eigen::Matrix<double, kNumBones, 1>;
 BoneLengths bone_lengths(const BodyShape& shape);
 
-/// Interim template body: SMPL male mean-shape offsets (digest 5.2) with a derived sole and head
-/// top; the body-model issue replaces it with the final template.
+/// The template body (the role SMPL's mean male plays in the paper): the MPFB2 adult of the
+/// embedded tables (body_tables.h: male, 30 y, 176.8 cm). Needs no data folder.
 const BodyShape& template_body();
+
+/// SMPL male mean-shape offsets (digest 5.2) with a derived sole (pelvis 0.98 m) and head top
+/// (0.18 m): the first interim template, kept for reference and comparisons.
+const BodyShape& smpl_reference_body();
 
 /// Uniform scaling of a body to a stature in metres (paper Eq. 1: Bone = h / h_s * Bone_s).
 BodyShape scale_to_height(const BodyShape& shape, double height_m);

@@ -73,7 +73,7 @@ std::vector<int> frame_joints_of(const Plan& pl, int j, const std::vector<Vec3>&
     double spread = 0;  // largest angle between two frame vectors
     for (size_t a = 0; a < v.size(); ++a)
       for (size_t b = a + 1; b < v.size(); ++b) spread = std::max(spread, vector_angle(v[a], v[b]));
-    if (out.size() >= 2 && spread > 20 * M_PI / 180) return out;
+    if (out.size() >= 2 && spread > 8 * M_PI / 180) return out;
   }
   return {};
 }

@@ -1,0 +1,32 @@
+// The six IMU sites, valid for every body: base-mesh vertices (one topology for all MPFB2
+// shapes), each sensor riding on its bone (digest section 0: IMU order and joints).
+#pragma once
+
+#include <array>
+
+#include "body/body_model.h"
+
+namespace psp::body {
+
+constexpr int kNumImus = 6;
+/// IMU order (digest 0): left forearm, right forearm, left lower leg, right lower leg, head, pelvis.
+extern const std::array<const char*, kNumImus> kImuNames;
+/// The joint whose global rotation is each sensor's orientation: elbows, knees, head, pelvis.
+extern const std::array<int, kNumImus> kImuJoints;
+
+/// One sensor on one body.
+struct ImuSite {
+  int vertex = -1;             // base-mesh vertex index
+  int joint = -1;              // the bone it rides on (kImuJoints)
+  Vec3 offset_j = Vec3::Zero();  // site position relative to the joint, joint frame (= world at rest), m
+};
+
+/// Picks the site vertices on a body by rule (done once on the template; the indices then serve
+/// every shape): forearms on the back of the forearm 80-90 % of the way to the wrist, shanks on
+/// the front of the shin 15-25 % below the knee, the forehead on the midline, the sacrum.
+std::array<int, kNumImus> choose_imu_vertices(const BodyModel& body);
+
+/// The sites of a body for given vertex indices.
+std::array<ImuSite, kNumImus> imu_sites(const BodyModel& body, const std::array<int, kNumImus>& vertices);
+
+}  // namespace psp::body
