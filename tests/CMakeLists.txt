@@ -14,6 +14,8 @@ add_executable(psp_tests
   retarget_test.cpp
   render_test.cpp
   shared_data_test.cpp
+  body_model_test.cpp
+  mass_test.cpp
 )
 target_link_libraries(psp_tests PRIVATE psp GTest::gtest PkgConfig::CAIRO)
 target_compile_definitions(psp_tests PRIVATE PSP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

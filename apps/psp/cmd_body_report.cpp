@@ -25,18 +25,6 @@ struct ReportArgs {
   std::vector<double> lineup = {3, 6, 10, 30};
 };
 
-// head height: top of the head down to the chin (lowest midline vertex moved mostly by the head)
-double head_height(const body::BodyModel& m) {
-  double chin = 1e9, top = -1e9;
-  for (size_t i = 0; i < m.mesh.rest.size(); ++i) {
-    const Vec3& v = m.mesh.rest[i];
-    top = std::max(top, v.y());
-    if (m.mesh.skin.joint[i][0] == body::kHead && m.mesh.skin.weight[i][0] > 0.9 && std::abs(v.x()) < 0.02 && v.z() > 0)
-      chin = std::min(chin, v.y());
-  }
-  return top - chin;
-}
-
 // arm length: shoulder joint to the fingertip, in the T-pose (mean of sides)
 double arm_length(const body::BodyModel& m) {
   const auto J = m.shape.rest_positions();
@@ -98,7 +86,7 @@ void run_report(const ReportArgs& a) {
       const auto Jr = m.shape.rest_positions();
       const double H = m.shape.height;
       const double leg = 0.5 * (Jr[body::kLHip].y() + Jr[body::kRHip].y());
-      const double hh = head_height(m), arm = arm_length(m);
+      const double hh = body::measure_head_height(m), arm = arm_length(m);
       std::printf("| %g | %c | %.1f | %.2f | 1/%.2f | %.3f | %.3f | %.1f | %.1f | %+.0f%% | %.1f (%.1f) | %.1f (%.1f) | %.1f (%.1f) | %s |\n",
                   age, sex, p.height_cm, 100 * H, H / hh, leg / H, arm / H, mp.mass, wt, 100 * (mp.mass / wt - 1),
                   g[0], ref[0], g[1], ref[1], g[5], ref[5], ref_name.c_str());

@@ -51,6 +51,17 @@ bool BodyParams::validate(std::string* error) const {
   return true;
 }
 
+double measure_head_height(const BodyModel& m) {
+  double chin = 1e9, top = -1e9;
+  for (size_t i = 0; i < m.mesh.rest.size(); ++i) {
+    const Vec3& v = m.mesh.rest[i];
+    top = std::max(top, v.y());
+    if (m.mesh.skin.joint[i][0] == kHead && m.mesh.skin.weight[i][0] > 0.9 && std::abs(v.x()) < 0.02 && v.z() > 0)
+      chin = std::min(chin, v.y());
+  }
+  return top - chin;
+}
+
 double mesh_volume(const std::vector<Vec3>& v, const std::vector<std::array<int, 4>>& faces) {
   double six_v = 0;
   for (const auto& f : faces) {

@@ -55,6 +55,9 @@ BodyModel build_body(const Mpfb2Assets& assets, const BodyParams& params);
 
 /// Stature of a rest mesh: top of the head minus the sole (metres).
 double measure_stature(const std::vector<Vec3>& rest_vertices);
+/// Head height: top of the head down to the chin (the lowest midline face vertex moved by the
+/// head joint alone), metres.
+double measure_head_height(const BodyModel& body);
 /// Enclosed volume of a closed mesh (divergence theorem), m^3.
 double mesh_volume(const std::vector<Vec3>& vertices, const std::vector<std::array<int, 4>>& faces);
 /// The whole-body density used for masses (kg/m^3; issue 3).

@@ -35,7 +35,7 @@ struct VertexGrid {
   void nearest(const std::vector<Vec3>& v, const Vec3& p, int k, std::vector<std::pair<double, int>>& out) const {
     out.clear();
     const long ci = long(std::floor(p.x() / cell)), cj = long(std::floor(p.y() / cell)), ck = long(std::floor(p.z() / cell));
-    for (int r = 1; r <= 4 && int(out.size()) < k; ++r) {
+    for (int r = 1; r <= 64 && int(out.size()) < k; r *= 2) {  // grow until enough are found
       out.clear();
       for (long i = ci - r; i <= ci + r; ++i)
         for (long j = cj - r; j <= cj + r; ++j)
