@@ -4,7 +4,12 @@
 
 #include <random>
 
+#include "body/body_model.h"
 #include "body/kinematics.h"
+#include "body/mass_properties.h"
+#include "body/skinning.h"
+#include "core/error.h"
+#include "io/data_dir.h"
 #include "io/bvh.h"
 #include "io/name_maps.h"
 #include "io/retarget.h"
@@ -70,5 +75,52 @@ void BM_RetargetPerFrame(benchmark::State& state) {
   state.counters["frames/s"] = benchmark::Counter(double(state.iterations()) * 600, benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_RetargetPerFrame)->Unit(benchmark::kMillisecond);
+
+// MPFB2 benchmarks need the data folder; they report an error (and skip) without it
+std::shared_ptr<const body::Mpfb2Assets> assets_or_null() {
+  static std::shared_ptr<const body::Mpfb2Assets> a = []() -> std::shared_ptr<const body::Mpfb2Assets> {
+    try {
+      return body::Mpfb2Assets::load(io::resolve_data_dir() + "/body/mpfb2");
+    } catch (const Error&) {
+      return nullptr;
+    }
+  }();
+  return a;
+}
+
+void BM_BuildBody(benchmark::State& state) {
+  const auto a = assets_or_null();
+  if (!a) return state.SkipWithError("no ../shared/data");
+  body::BodyParams p;
+  p.age_years = 6;
+  p.sex = 'f';
+  p.height_cm = state.range(0) ? 115 : 0;  // with / without the height solve
+  for (auto _ : state) benchmark::DoNotOptimize(body::build_body(*a, p).shape.height);
+}
+BENCHMARK(BM_BuildBody)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+void BM_MassProperties(benchmark::State& state) {
+  const auto a = assets_or_null();
+  if (!a) return state.SkipWithError("no ../shared/data");
+  const body::BodyModel m = body::build_body(*a, {});
+  for (auto _ : state) benchmark::DoNotOptimize(body::mass_properties(m.mesh, m.shape).mass);
+}
+BENCHMARK(BM_MassProperties)->Unit(benchmark::kMillisecond);
+
+void BM_SkinningPerFrame(benchmark::State& state) {
+  const auto a = assets_or_null();
+  if (!a) return state.SkipWithError("no ../shared/data");
+  const body::BodyModel m = body::build_body(*a, {});
+  const body::Motion mo = make_motion(64);
+  std::vector<Vec3> out(m.mesh.rest.size());
+  int f = 0;
+  for (auto _ : state) {
+    body::pose_mesh(m, mo.frame(f), mo.root_w[size_t(f)], out);
+    benchmark::DoNotOptimize(out.data());
+    f = (f + 1) & 63;
+  }
+  state.counters["vertices"] = double(out.size());
+}
+BENCHMARK(BM_SkinningPerFrame)->Unit(benchmark::kMicrosecond);
 
 }  // namespace

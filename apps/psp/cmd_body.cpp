@@ -1,17 +1,24 @@
-// psp body: a body of any age, sex and height; prints height, bone lengths b (and masses), writes
-// OBJ / PNG / JSON. psp body lineup: several bodies side by side at true scale.
+// psp body: a body of any age, sex and height. Prints height, bone lengths b, mass and segment
+// masses; writes OBJ / PNG (rest, or posed by a motion frame) / JSON.
+//   realistic mode: full MPFB2 when the data folder is there, else the embedded shape space;
+//   paper mode: the template scaled uniformly to the height (paper Eq. 1).
 #include <fmt/format.h>
 
 #include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "apps/psp/commands.h"
 #include "body/body_model.h"
+#include "body/body_tables.h"
 #include "body/growth.h"
+#include "body/imu_sites.h"
 #include "body/mass_properties.h"
+#include "body/skinning.h"
 #include "core/error.h"
 #include "io/data_dir.h"
+#include "io/motion_file.h"
 #include "io/obj.h"
 #include "viz/mesh_render.h"
 
@@ -21,12 +28,9 @@ namespace {
 
 struct BodyArgs {
   body::BodyParams params;
-  std::string sex = "m", mode = "realistic", obj, png, json, data;
+  std::string sex = "m", mode = "realistic", obj, png, json, data, motion;
+  int frame = 0;
 };
-
-std::shared_ptr<const body::Mpfb2Assets> load_assets(const std::string& data) {
-  return body::Mpfb2Assets::load(io::resolve_data_dir(data) + "/body/mpfb2");
-}
 
 char parse_sex(const std::string& s) {
   if (s == "f" || s == "female") return 'f';
@@ -34,75 +38,166 @@ char parse_sex(const std::string& s) {
   throw Error("--sex: expected f or m, got '" + s + "'");
 }
 
-nlohmann::json shape_json(const body::BodyShape& s) {
-  nlohmann::json j;
-  j["name"] = s.name;
-  j["height_m"] = s.height;
-  const body::BoneLengths b = body::bone_lengths(s);
-  for (int k = 1; k < body::kNumJoints; ++k) j["bone_lengths_m"][body::kJointNames[size_t(k)]] = b[k - 1];
-  for (int k = 0; k < body::kNumJoints; ++k) {
-    const Vec3& o = s.offsets[size_t(k)];
-    j["offsets_m"][body::kJointNames[size_t(k)]] = {o.x(), o.y(), o.z()};
+// what the command found out about the body, whichever way it was made
+struct Result {
+  body::BodyShape shape;
+  std::array<double, body::kNumJoints> segment_mass{};
+  std::array<Vec3, body::kNumJoints> segment_com{};
+  std::array<Mat3, body::kNumJoints> segment_inertia{};
+  double mass = 0;
+  std::string source;                       // "mpfb2", "shape space", "template x k"
+  std::optional<body::BodyModel> model;     // when a mesh exists
+  double cdc_weight = 0;
+};
+
+void fill_masses(Result& r, const std::array<body::SegmentInertia, body::kNumJoints>& segs) {
+  r.mass = 0;
+  for (int j = 0; j < body::kNumJoints; ++j) {
+    r.segment_mass[size_t(j)] = segs[size_t(j)].mass;
+    r.segment_com[size_t(j)] = segs[size_t(j)].com_j;
+    r.segment_inertia[size_t(j)] = segs[size_t(j)].inertia;
+    r.mass += segs[size_t(j)].mass;
   }
-  j["head_top_m"] = s.head_top;
-  return j;
 }
 
-void print_shape(const body::BodyShape& s) {
-  std::printf("body        %s\n", s.name.c_str());
-  std::printf("height      %.4f m\n", s.height);
-  const body::BoneLengths b = body::bone_lengths(s);
+std::optional<std::string> data_dir(const std::string& explicit_dir) {
+  try {
+    return io::resolve_data_dir(explicit_dir);
+  } catch (const Error&) {
+    if (!explicit_dir.empty()) throw;
+    return std::nullopt;
+  }
+}
+
+Result make_result(const BodyArgs& a) {
+  std::string err;
+  if (!a.params.validate(&err)) throw Error(err);
+  const auto dir = data_dir(a.data);
+  Result r;
+  if (dir && a.mode != "paper") r.cdc_weight = body::GrowthTables::load(*dir + "/anthropometry/cdc-growth-2000")
+                              .weight_kg(a.params.sex, std::min(a.params.age_years, 20.0));
+  if (a.mode == "paper") {
+    if (a.params.height_cm <= 0) throw Error("--mode paper needs --height CM (paper Eq. 1)");
+    const double h = a.params.height_cm / 100;
+    r.shape = body::scale_to_height(body::template_body(), h);
+    fill_masses(r, body::template_segments_at(h));
+    r.source = fmt::format("template x {:.4f} (paper Eq. 1)", h / body::template_body().height);
+    if (dir) {  // the template's mesh, scaled like its bones
+      const auto assets = body::Mpfb2Assets::load(*dir + "/body/mpfb2");
+      body::BodyParams tp;
+      tp.age_years = 30;
+      tp.sex = 'm';
+      tp.height_cm = 100 * body::template_body().height;
+      body::BodyModel m = body::build_body(*assets, tp);
+      const double k = h / m.shape.height;
+      for (Vec3& v : m.mesh.rest) v *= k;
+      m.shape = r.shape;
+      r.model = std::move(m);
+    }
+    return r;
+  }
+  if (a.mode != "realistic") throw Error("--mode: expected paper or realistic, got '" + a.mode + "'");
+  if (!dir) {
+    if (a.params.weight_kg > 0) throw Error("--weight needs the MPFB2 data (--data DIR or PSP_DATA_DIR)");
+    const body::ShapeSample s = body::shape_space_body(body::embedded_tables(), a.params.age_years, a.params.sex,
+                                                       a.params.height_cm / 100);
+    r.shape = s.shape;
+    r.segment_mass = s.segment_mass;
+    r.mass = s.mass;
+    r.source = "embedded shape space (no data folder: masses only, no mesh)";
+    return r;
+  }
+  const auto assets = body::Mpfb2Assets::load(*dir + "/body/mpfb2");
+  body::BodyModel m = body::build_body(*assets, a.params);
+  const body::MassProperties mp = body::mass_properties(m.mesh, m.shape);
+  r.shape = m.shape;
+  fill_masses(r, mp.segments);
+  r.source = fmt::format("MPFB2 (sliders: age {:.4f}, height {:.4f}, weight {:.4f}; residual scale {:.4f})",
+                         m.sliders.age, m.sliders.height, m.sliders.weight, m.residual_scale);
+  if (a.params.weight_kg > 0 && (m.sliders.weight < 1e-6 || m.sliders.weight > 1 - 1e-6))
+    std::fprintf(stderr, "psp body: the weight slider is at its limit; MPFB2 cannot reach %.1f kg at this age and height\n",
+                 a.params.weight_kg);
+  r.model = std::move(m);
+  return r;
+}
+
+void print(const Result& r) {
+  std::printf("body        %s\nsource      %s\nheight      %.4f m\n", r.shape.name.c_str(), r.source.c_str(), r.shape.height);
+  const body::BoneLengths b = body::bone_lengths(r.shape);
   std::printf("bones b (m)");
   for (int k = 1; k < body::kNumJoints; ++k)
-    std::printf("%s %s %.4f", k % 4 == 1 ? "\n           " : "", body::kJointNames[size_t(k)], b[k - 1]);
+    std::printf("%s %-10s %.4f", k % 4 == 1 ? "\n           " : "", body::kJointNames[size_t(k)], b[k - 1]);
+  std::printf("\nmass        %.2f kg", r.mass);
+  if (r.cdc_weight > 0) std::printf(" (CDC P50 weight for the age: %.1f kg, %+.0f%%)", r.cdc_weight, 100 * (r.mass / r.cdc_weight - 1));
+  std::printf("\nsegments (kg)");
+  for (int k = 0; k < body::kNumJoints; ++k)
+    std::printf("%s %-10s %.3f", k % 4 == 0 ? "\n           " : "", body::kJointNames[size_t(k)], r.segment_mass[size_t(k)]);
   std::printf("\n");
+}
+
+nlohmann::json to_json(const Result& r, const BodyArgs& a) {
+  nlohmann::json j;
+  j["name"] = r.shape.name;
+  j["source"] = r.source;
+  j["params"] = {{"age_years", a.params.age_years}, {"sex", std::string(1, a.params.sex)},
+                 {"height_cm", a.params.height_cm}, {"weight_kg", a.params.weight_kg}, {"mode", a.mode}};
+  j["height_m"] = r.shape.height;
+  j["mass_kg"] = r.mass;
+  j["head_top_m"] = r.shape.head_top;
+  const body::BoneLengths b = body::bone_lengths(r.shape);
+  for (int k = 0; k < body::kNumJoints; ++k) {
+    const char* n = body::kJointNames[size_t(k)];
+    const Vec3& o = r.shape.offsets[size_t(k)];
+    j["offsets_m"][n] = {o.x(), o.y(), o.z()};
+    if (k > 0) j["bone_lengths_m"][n] = b[k - 1];
+    const Vec3& c = r.segment_com[size_t(k)];
+    const Mat3& I = r.segment_inertia[size_t(k)];
+    j["segments"][n] = {{"mass_kg", r.segment_mass[size_t(k)]}, {"com_m", {c.x(), c.y(), c.z()}},
+                        {"inertia_kgm2", {I(0, 0), I(1, 1), I(2, 2), I(0, 1), I(0, 2), I(1, 2)}}};
+  }
+  for (int s = 0; s < 2; ++s) {
+    const auto& f = r.shape.feet[size_t(s)];
+    j["feet"][s ? "right" : "left"] = {{"heel_in_ankle_m", {f.heel_j.x(), f.heel_j.y(), f.heel_j.z()}},
+                                       {"toe_in_foot_m", {f.toe_j.x(), f.toe_j.y(), f.toe_j.z()}}};
+  }
+  if (r.model) {
+    const auto sites = body::imu_sites(*r.model, body::embedded_tables().imu_vertices);
+    for (int k = 0; k < body::kNumImus; ++k) {
+      const Vec3& o = sites[size_t(k)].offset_j;
+      j["imu_sites"][body::kImuNames[size_t(k)]] = {{"vertex", sites[size_t(k)].vertex},
+                                                    {"joint", body::kJointNames[size_t(sites[size_t(k)].joint)]},
+                                                    {"offset_m", {o.x(), o.y(), o.z()}}};
+    }
+  }
+  return j;
 }
 
 void run_body(BodyArgs& a) {
   a.params.sex = parse_sex(a.sex);
-  if (a.mode == "paper") {
-    if (a.params.height_cm <= 0) throw Error("--mode paper needs --height CM (paper Eq. 1)");
-    std::string err;
-    body::BodyParams check = a.params;
-    if (!check.validate(&err)) throw Error(err);
-    const body::BodyShape s = body::scale_to_height(body::template_body(), a.params.height_cm / 100);
-    print_shape(s);
-    if (!a.obj.empty() || !a.png.empty()) throw Error("--obj/--png need --mode realistic (the template has no mesh yet)");
-    if (!a.json.empty()) std::ofstream(a.json) << shape_json(s).dump(2) << "\n";
-    return;
+  const Result r = make_result(a);
+  print(r);
+  if ((!a.obj.empty() || !a.png.empty()) && !r.model)
+    throw Error("--obj / --png need the MPFB2 mesh: give --data DIR or set PSP_DATA_DIR");
+  std::vector<Vec3> verts;
+  if (r.model) {
+    verts = r.model->mesh.rest;
+    if (!a.motion.empty()) {  // pose the mesh with one frame of a motion retargeted onto this body
+      io::MotionLoadParams lp;
+      lp.body = &r.model->shape;
+      const body::Motion mo = io::load_motion(a.motion, lp);
+      if (a.frame < 0 || a.frame >= mo.n_frames())
+        throw Error(fmt::format("--frame {} outside the motion's {} frames", a.frame, mo.n_frames()));
+      Vec3 root = mo.root_w[size_t(a.frame)];
+      root.x() = root.z() = 0;  // centred for the picture
+      body::pose_mesh(*r.model, mo.frame(a.frame), root, verts);
+    }
   }
-  if (a.mode != "realistic") throw Error("--mode: expected paper or realistic, got '" + a.mode + "'");
-  const auto assets = load_assets(a.data);
-  const body::BodyModel m = body::build_body(*assets, a.params);
-  print_shape(m.shape);
-  std::printf("sliders     age %.4f gender %.0f height %.4f weight %.4f (residual scale %.4f)\n", m.sliders.age,
-              m.sliders.gender, m.sliders.height, m.sliders.weight, m.residual_scale);
-  if (a.params.weight_kg > 0 && (m.sliders.weight < 1e-6 || m.sliders.weight > 1 - 1e-6))
-    std::fprintf(stderr, "psp body: the weight slider is at its limit; MPFB2 cannot reach %.1f kg at this age and height\n",
-                 a.params.weight_kg);
-  const body::MassProperties mp = body::mass_properties(m.mesh, m.shape);
-  const body::GrowthTables cdc = body::GrowthTables::load(io::resolve_data_dir(a.data) + "/anthropometry/cdc-growth-2000");
-  const double p50 = cdc.weight_kg(a.params.sex, std::min(a.params.age_years, 20.0));
-  std::printf("mass        %.2f kg (voxel volume %.5f m3, surface volume %.5f m3, x 985 kg/m3; CDC P50 weight at %g y: %.1f kg, %+.0f%%)\n", mp.mass,
-              mp.volume_m3, body::mesh_volume(m.mesh.rest, m.mesh.faces), std::min(a.params.age_years, 20.0), p50, 100 * (mp.mass / p50 - 1));
-  const auto g = body::group_mass_percent(mp);
-  std::printf("segments %%  ");
-  for (int k = 0; k < body::kNumGroups; ++k) std::printf(" %s %.1f", body::segment_group_name(body::SegmentGroup(k)), g[size_t(k)]);
-  std::printf("\n");
-  if (!a.obj.empty()) io::write_obj(a.obj, m.mesh.rest, m.mesh.faces, m.shape.name);
-  if (!a.png.empty()) {
-    viz::MeshView v{m.mesh.rest, &m.mesh.faces, m.shape.name};
-    viz::render_meshes_png({v}, a.png);
-  }
+  if (!a.obj.empty()) io::write_obj(a.obj, verts, r.model->mesh.faces, r.shape.name);
+  if (!a.png.empty()) viz::render_meshes_png({{verts, &r.model->mesh.faces, r.shape.name}}, a.png);
   if (!a.json.empty()) {
-    nlohmann::json j = shape_json(m.shape);
-    j["params"] = {{"age_years", a.params.age_years}, {"sex", std::string(1, a.params.sex)},
-                   {"height_cm", a.params.height_cm}};
-    j["sliders"] = {{"age", m.sliders.age}, {"gender", m.sliders.gender}, {"height", m.sliders.height},
-                    {"residual_scale", m.residual_scale}};
     std::ofstream f(a.json);
     if (!f) throw Error(a.json + ": cannot write");
-    f << j.dump(2) << "\n";
+    f << to_json(r, a).dump(2) << "\n";
   }
 }
 
@@ -110,17 +205,20 @@ void run_body(BodyArgs& a) {
 
 void add_body(CLI::App& app) {
   auto a = std::make_shared<BodyArgs>();
-  CLI::App* cmd = app.add_subcommand("body", "make a body of any age, sex and height (MPFB2) and describe it");
+  CLI::App* cmd = app.add_subcommand("body", "make a body of any age, sex and height and describe it");
   cmd->add_option("--age", a->params.age_years, "age in years (1..90)")->capture_default_str();
   cmd->add_option("--sex", a->sex, "f or m")->capture_default_str();
-  cmd->add_option("--height", a->params.height_cm, "stature in cm (default: MPFB2's for the age and sex)");
+  cmd->add_option("--height", a->params.height_cm, "stature in cm (default: MPFB2's own for the age and sex)");
+  cmd->add_option("--weight", a->params.weight_kg, "body mass in kg: solves MakeHuman's weight slider");
   cmd->add_option("--muscle", a->params.muscle, "MakeHuman muscle slider 0..1")->capture_default_str();
-  cmd->add_option("--weight", a->params.weight_kg, "body mass in kg: solves the weight slider");
   cmd->add_option("--weight-slider", a->params.weight, "MakeHuman weight slider 0..1")->capture_default_str();
-  cmd->add_option("--mode", a->mode, "paper (template scaled by height, Eq. 1) or realistic (MPFB2)")->capture_default_str();
-  cmd->add_option("--obj", a->obj, "write the rest mesh (T-pose) as OBJ");
-  cmd->add_option("--png", a->png, "render the rest mesh (front and side)");
-  cmd->add_option("--json", a->json, "write height, bone lengths and offsets as JSON");
+  cmd->add_option("--mode", a->mode, "realistic (MPFB2 by age/sex/height) or paper (template scaled, Eq. 1)")
+      ->capture_default_str();
+  cmd->add_option("--obj", a->obj, "write the mesh as OBJ (rest T-pose, or posed with --motion)");
+  cmd->add_option("--png", a->png, "render the mesh, front and side");
+  cmd->add_option("--motion", a->motion, "pose the mesh with a frame of this motion (BVH/AMC), retargeted onto the body");
+  cmd->add_option("--frame", a->frame, "the frame of --motion (at 60 Hz)")->capture_default_str();
+  cmd->add_option("--json", a->json, "write height, offsets, bone lengths, segment masses/COM/inertia, IMU sites");
   cmd->add_option("--data", a->data, "data folder (default $PSP_DATA_DIR or ../shared/data)");
   cmd->callback([a] { run_body(*a); });
 }
