@@ -22,6 +22,8 @@ std::array<double, kPackedSize> pack(const ShapeSample& s) {
   v[size_t(k++)] = s.shape.height;
   for (double m : s.segment_mass) v[size_t(k++)] = m;
   v[size_t(k++)] = s.mass;
+  for (const Vec3& o : s.imu_offsets)
+    for (int c = 0; c < 3; ++c) v[size_t(k++)] = o[c];
   return v;
 }
 
@@ -38,12 +40,17 @@ ShapeSample unpack(const double* v, const std::string& name) {
   s.shape.height = v[k++];
   for (double& m : s.segment_mass) m = v[k++];
   s.mass = v[k++];
+  for (Vec3& o : s.imu_offsets)
+    for (int c = 0; c < 3; ++c) o[c] = v[k++];
   return s;
 }
 
 const BodyTables& embedded_tables() {
   static const BodyTables t = [] {
     namespace g = generated;
+    if (g::kNumAges > 0 && g::kPacked != kPackedSize)
+      throw Error("src/body/generated/body_tables_data.cpp was written for another layout: regenerate it "
+                  "with psp body-tables");
     BodyTables b;
     b.template_body = unpack(g::kTemplate, "mpfb2-template-m-30y-177cm");
     for (int j = 0; j < kNumJoints; ++j) {

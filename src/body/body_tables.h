@@ -22,10 +22,11 @@ struct ShapeSample {
   BodyShape shape;
   std::array<double, kNumJoints> segment_mass{};  // kg
   double mass = 0;                                // kg
+  std::array<Vec3, kNumImus> imu_offsets{};       // IMU site - its joint, joint frame (rest), m
 };
 
-/// Number of doubles per packed sample: offsets (72), feet (12), head top, height, masses (24), mass.
-constexpr int kPackedSize = 72 + 12 + 2 + 24 + 1;
+/// Doubles per packed sample: offsets (72), feet (12), head top, height, masses (24), mass, IMU (18).
+constexpr int kPackedSize = 72 + 12 + 2 + 24 + 1 + 18;
 std::array<double, kPackedSize> pack(const ShapeSample& s);
 ShapeSample unpack(const double* v, const std::string& name);
 

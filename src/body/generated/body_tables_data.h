@@ -4,6 +4,7 @@
 
 namespace psp::body::generated {
 
+extern const int kPacked;                 // the packed sample size the tables were written with
 extern const double kTemplate[];          // packed template sample (body_tables.h kPackedSize)
 extern const double kTemplateSegments[];  // 24 x (mass, com xyz, Ixx Iyy Izz Ixy Ixz Iyz)
 extern const int kImuVertices[];          // 6 base-mesh vertex indices
