@@ -23,7 +23,7 @@ TEST(MassProperties, BoxMassComAndInertia) {
   const BodyMesh m = box(lo, hi, kSpine2);
   BodyShape shape = smpl_reference_body();
   MassParams p;
-  p.voxel_m = 0.005;
+  p.voxel_m = 0.01;
   const MassProperties mp = mass_properties(m, shape, p);
   const Vec3 d = hi - lo;
   const double mass = 985.0 * d.prod();

@@ -35,7 +35,7 @@ struct VertexGrid {
   void nearest(const std::vector<Vec3>& v, const Vec3& p, int k, std::vector<std::pair<double, int>>& out) const {
     out.clear();
     const long ci = long(std::floor(p.x() / cell)), cj = long(std::floor(p.y() / cell)), ck = long(std::floor(p.z() / cell));
-    for (int r = 1; r <= 64 && int(out.size()) < k; r *= 2) {  // grow until enough are found
+    for (int r = 1; r <= 4 && int(out.size()) < k; ++r) {
       out.clear();
       for (long i = ci - r; i <= ci + r; ++i)
         for (long j = cj - r; j <= cj + r; ++j)
@@ -44,6 +44,10 @@ struct VertexGrid {
             if (it == bins.end()) continue;
             for (int n : it->second) out.emplace_back((v[size_t(n)] - p).squaredNorm(), n);
           }
+    }
+    if (int(out.size()) < k) {  // far from the surface of a coarse mesh: look at every vertex
+      out.clear();
+      for (size_t n = 0; n < v.size(); ++n) out.emplace_back((v[n] - p).squaredNorm(), int(n));
     }
     const size_t m = std::min(out.size(), size_t(k));
     std::partial_sort(out.begin(), out.begin() + long(m), out.end());
