@@ -49,6 +49,9 @@ add_library(psp
   src/io/motion_file.cpp
   src/io/data_dir.cpp
   src/io/obj.cpp
+  src/io/imu_csv.cpp
+  src/synth/eskf.cpp
+  src/synth/orientation_check.cpp
   src/viz/stick_render.cpp
   src/viz/mesh_render.cpp
 )
@@ -67,6 +70,7 @@ add_executable(psp_cli
   apps/psp/cmd_body.cpp
   apps/psp/cmd_body_report.cpp
   apps/psp/cmd_body_tables.cpp
+  apps/psp/cmd_imu_check.cpp
   apps/psp/motion_options.cpp
 )
 set_target_properties(psp_cli PROPERTIES OUTPUT_NAME psp RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

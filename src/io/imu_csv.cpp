@@ -1,0 +1,58 @@
+#include "io/imu_csv.h"
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+#include "io/text_reader.h"
+
+namespace psp::io {
+
+namespace {
+
+// rows of n numbers after a header line
+std::vector<std::vector<double>> read_numeric_csv(const std::string& path, size_t n) {
+  const TextFile f = TextFile::load(path);
+  std::vector<std::vector<double>> rows;
+  for (int i = 1; i < f.n_lines(); ++i) {
+    const std::string_view line = f.line(i);
+    if (line.empty()) continue;
+    std::vector<double> r;
+    size_t start = 0;
+    while (start <= line.size()) {
+      size_t c = line.find(',', start);
+      if (c == std::string_view::npos) c = line.size();
+      double v = 0;
+      if (!parse_double(line.substr(start, c - start), v))
+        throw ParseError(path, i + 1, fmt::format("column {}", r.size() + 1),
+                         "expected a number, got " + printable(line.substr(start, c - start)));
+      r.push_back(v);
+      start = c + 1;
+    }
+    if (r.size() != n) throw ParseError(path, i + 1, "", fmt::format("{} columns, expected {}", r.size(), n));
+    if (!rows.empty() && r[0] <= rows.back()[0])
+      throw ParseError(path, i + 1, "Timestamp", "timestamps must increase");
+    rows.push_back(std::move(r));
+  }
+  if (rows.empty()) throw ParseError(path, 0, "", "no samples");
+  return rows;
+}
+
+}  // namespace
+
+XImu3Recording read_ximu3(const std::string& dir) {
+  XImu3Recording r;
+  r.dir = dir;
+  for (const auto& row : read_numeric_csv(dir + "/Inertial.csv", 7))
+    r.inertial.push_back({row[0] * 1e-6, Vec3(row[1], row[2], row[3]), Vec3(row[4], row[5], row[6])});
+  for (const auto& row : read_numeric_csv(dir + "/Magnetometer.csv", 4)) {
+    r.mag_t.push_back(row[0] * 1e-6);
+    r.mag.emplace_back(row[1], row[2], row[3]);
+  }
+  for (const auto& row : read_numeric_csv(dir + "/Quaternion.csv", 5)) {
+    r.quat_t.push_back(row[0] * 1e-6);
+    r.quat.push_back(Quat(row[1], row[2], row[3], row[4]).normalized());
+  }
+  return r;
+}
+
+}  // namespace psp::io
