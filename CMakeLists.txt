@@ -52,6 +52,8 @@ add_library(psp
   src/io/imu_csv.cpp
   src/synth/eskf.cpp
   src/synth/orientation_check.cpp
+  src/synth/contact_translation.cpp
+  src/synth/imu_sim.cpp
   src/viz/stick_render.cpp
   src/viz/mesh_render.cpp
 )

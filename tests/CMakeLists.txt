@@ -18,6 +18,7 @@ add_executable(psp_tests
   mass_test.cpp
   body_tables_test.cpp
   eskf_test.cpp
+  synth_test.cpp
 )
 target_link_libraries(psp_tests PRIVATE psp GTest::gtest PkgConfig::CAIRO)
 target_compile_definitions(psp_tests PRIVATE PSP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
