@@ -24,6 +24,7 @@ find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)  # its CMake config is broken (deps_eval 4)
 
 # the core library: everything but the command-line front end
 add_library(psp
@@ -50,10 +51,14 @@ add_library(psp
   src/io/data_dir.cpp
   src/io/obj.cpp
   src/io/imu_csv.cpp
+  src/io/npz.cpp
   src/synth/eskf.cpp
   src/synth/orientation_check.cpp
   src/synth/contact_translation.cpp
   src/synth/imu_sim.cpp
+  src/synth/split.cpp
+  src/synth/body_sampling.cpp
+  src/synth/dataset.cpp
   src/viz/stick_render.cpp
   src/viz/mesh_render.cpp
 )
@@ -61,7 +66,7 @@ add_library(psp::psp ALIAS psp)
 target_include_directories(psp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_definitions(psp PRIVATE PSP_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(psp PUBLIC Eigen3::Eigen fmt::fmt nlohmann_json::nlohmann_json
-                      PRIVATE PkgConfig::CAIRO ZLIB::ZLIB)
+                      PRIVATE PkgConfig::CAIRO PkgConfig::LIBZIP ZLIB::ZLIB)
 target_compile_options(psp PRIVATE -Wall -Wextra)
 
 add_executable(psp_cli
@@ -73,6 +78,7 @@ add_executable(psp_cli
   apps/psp/cmd_body_report.cpp
   apps/psp/cmd_body_tables.cpp
   apps/psp/cmd_imu_check.cpp
+  apps/psp/cmd_synth.cpp
   apps/psp/motion_options.cpp
 )
 set_target_properties(psp_cli PROPERTIES OUTPUT_NAME psp RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -17,6 +17,8 @@ packages=(
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   # rendering
   libcairo2-dev
+  # test-only: numpy reads the .npz files back (Debian's /usr/bin/python3)
+  python3-numpy
 )
 
 missing=()

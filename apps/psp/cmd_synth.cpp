@@ -1,0 +1,213 @@
+// psp synth: training / evaluation data from motion capture on sampled bodies. One .npz per
+// (clip, body) under OUT/<split>/, plus OUT/manifest.json (docs/synth.md).
+#include <fmt/format.h>
+
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <thread>
+
+#include "apps/psp/commands.h"
+#include "core/error.h"
+#include "core/progress.h"
+#include "io/data_dir.h"
+#include "io/motion_file.h"
+#include "synth/dataset.h"
+#include "synth/split.h"
+
+namespace psp::apps {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* kDatasetVersion = "psp-synth-1";
+
+struct SynthArgs {
+  std::vector<std::string> motions;
+  std::string out, mode = "paper", noise = "clean", split, shard, data;
+  int bodies = 4, threads = 2;
+  std::uint64_t seed = 1;
+  double source_fps = 0;
+  std::vector<double> height_range, age_range;
+  bool tpose_first = false;
+};
+
+std::vector<std::string> collect(const std::vector<std::string>& inputs) {
+  std::vector<std::string> files;
+  for (const auto& in : inputs) {
+    if (fs::is_directory(in)) {
+      for (const auto& e : fs::recursive_directory_iterator(in)) {
+        const std::string ext = e.path().extension().string();
+        if (ext == ".bvh" || ext == ".amc") files.push_back(e.path().string());
+      }
+    } else if (fs::exists(in)) {
+      files.push_back(in);
+    } else {
+      throw Error(in + ": no such file or folder");
+    }
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+std::pair<int, int> parse_shard(const std::string& s) {
+  if (s.empty()) return {0, 1};
+  const size_t slash = s.find('/');
+  try {
+    const int i = std::stoi(s.substr(0, slash)), n = std::stoi(s.substr(slash + 1));
+    if (slash != std::string::npos && n >= 1 && i >= 0 && i < n) return {i, n};
+  } catch (const std::exception&) {
+  }
+  throw Error("--shard: expected i/n with 0 <= i < n, got '" + s + "'");
+}
+
+struct ItemResult {
+  nlohmann::json entries = nlohmann::json::array();
+  double seconds_of_motion = 0;
+  long bytes = 0;
+  std::string error;
+};
+
+void run_synth(const SynthArgs& a) {
+  synth::BodySamplingParams bp;
+  bp.mode = a.mode == "paper" ? synth::BodySamplingParams::Mode::kPaper
+            : a.mode == "realistic" ? synth::BodySamplingParams::Mode::kRealistic
+                                    : throw Error("--mode: expected paper or realistic, got '" + a.mode + "'");
+  if (a.noise != "clean" && a.noise != "realistic") throw Error("--noise: expected clean or realistic, got '" + a.noise + "'");
+  if (!a.height_range.empty()) {
+    if (a.height_range.size() != 2) throw Error("--height-range takes MIN MAX (cm)");
+    bp.height_min = a.height_range[0];
+    bp.height_max = a.height_range[1];
+  }
+  if (!a.age_range.empty()) {
+    if (a.age_range.size() != 2) throw Error("--age-range takes MIN MAX (years)");
+    bp.age_min = a.age_range[0];
+    bp.age_max = a.age_range[1];
+  }
+  std::string err;
+  if (!bp.validate(&err)) throw Error(err);
+  std::optional<body::GrowthTables> cdc;
+  if (bp.mode == synth::BodySamplingParams::Mode::kRealistic)
+    cdc = body::GrowthTables::load(io::resolve_data_dir(a.data) + "/anthropometry/cdc-growth-2000");
+  const std::optional<synth::Split> only = a.split.empty() ? std::nullopt : std::optional(synth::parse_split(a.split));
+  const auto [shard_i, shard_n] = parse_shard(a.shard);
+
+  std::vector<std::string> files;
+  for (const auto& f : collect(a.motions))
+    if (!only || synth::split_of(f) == *only) files.push_back(f);
+  std::vector<std::string> mine;
+  for (size_t i = 0; i < files.size(); ++i)
+    if (int(i % size_t(shard_n)) == shard_i) mine.push_back(files[i]);
+  if (mine.empty()) throw Error("no motion files to synthesise (check --motions, --split and --shard)");
+  fs::create_directories(a.out);
+
+  std::vector<ItemResult> results(mine.size());
+  std::atomic<size_t> next{0};
+  std::mutex mu;
+  Progress bar("synth", long(mine.size() * size_t(a.bodies)));
+  const auto t0 = std::chrono::steady_clock::now();
+  auto worker = [&] {
+    for (size_t i; (i = next++) < mine.size();) {
+      ItemResult& r = results[i];
+      const std::string& file = mine[i];
+      try {
+        io::MotionLoadParams lp;
+        lp.source_fps = a.source_fps;
+        if (a.tpose_first || file.find("cmu-iclone") != std::string::npos) {
+          lp.retarget.rest_frame = 0;
+          lp.skip_frames = 1;
+        }
+        const body::Motion gt = io::load_motion(file, lp);
+        const synth::Split sp = synth::split_of(file);
+        const fs::path dir = fs::path(a.out) / synth::split_name(sp);
+        fs::create_directories(dir);
+        const std::uint64_t file_seed = a.seed * 7919 + std::hash<std::string>{}(fs::path(file).filename().string());
+        for (int k = 0; k < a.bodies; ++k) {
+          const synth::SampledBody b = synth::sample_body(bp, file_seed, k, cdc ? &*cdc : nullptr);
+          synth::SequenceParams sp_params;
+          sp_params.realistic_noise = a.noise == "realistic";
+          sp_params.seed = file_seed + std::uint64_t(k) * 104729;
+          synth::SequenceInfo info;
+          const auto arrays = synth::make_sequence(gt, b, sp_params, &info);
+          const fs::path npz = dir / fmt::format("{}__b{}.npz", fs::path(file).stem().string(), k);
+          io::write_npz(npz.string(), arrays);
+          r.bytes += long(fs::file_size(npz));
+          r.seconds_of_motion += gt.duration();
+          r.entries.push_back({{"npz", fs::relative(npz, a.out).string()}, {"source", file},
+                               {"split", synth::split_name(sp)}, {"body", b.describe()},
+                               {"height_m", b.shape.height}, {"age", b.age}, {"sex", std::string(1, b.sex)},
+                               {"scale", b.scale}, {"frames", info.frames}, {"seed", sp_params.seed},
+                               {"contact_fraction", info.contact_fraction}, {"lifted_frames", info.lifted_frames},
+                               {"filter_resets", info.filter_resets}});
+          std::lock_guard<std::mutex> lock(mu);
+          bar.tick(1, fs::path(file).filename().string());
+        }
+      } catch (const std::exception& e) {
+        r.error = file + ": " + e.what();
+        std::lock_guard<std::mutex> lock(mu);
+        bar.tick(a.bodies);
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 0; t < std::max(1, a.threads); ++t) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
+  bar.done();
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  nlohmann::json manifest;
+  manifest["version"] = kDatasetVersion;
+  manifest["args"] = {{"mode", a.mode}, {"noise", a.noise}, {"bodies", a.bodies}, {"seed", a.seed},
+                      {"split", a.split}, {"shard", a.shard}, {"motions", a.motions}};
+  manifest["sequences"] = nlohmann::json::array();
+  double motion_s = 0;
+  long bytes = 0;
+  int failed = 0;
+  for (const auto& r : results) {
+    for (const auto& e : r.entries) manifest["sequences"].push_back(e);
+    motion_s += r.seconds_of_motion;
+    bytes += r.bytes;
+    if (!r.error.empty()) {
+      manifest["failures"].push_back(r.error);
+      ++failed;
+      std::fprintf(stderr, "psp synth: %s\n", r.error.c_str());
+    }
+  }
+  const std::string mpath = (fs::path(a.out) / (a.shard.empty() ? "manifest.json" : fmt::format("manifest-{}-of-{}.json", shard_i, shard_n))).string();
+  std::ofstream(mpath) << manifest.dump(1) << "\n";
+  std::printf("synthesised %zu sequences from %zu clips (%d failed): %.1f min of motion in %.1f s on %d threads "
+              "= %.0fx real time per core; %.1f MB, %.0f MB per hour of motion\nmanifest: %s\n",
+              manifest["sequences"].size(), mine.size(), failed, motion_s / 60, wall, a.threads,
+              motion_s / wall / std::max(1, a.threads), bytes / 1e6, motion_s > 0 ? bytes / 1e6 / (motion_s / 3600) : 0.0,
+              mpath.c_str());
+}
+
+}  // namespace
+
+void add_synth(CLI::App& app) {
+  auto a = std::make_shared<SynthArgs>();
+  CLI::App* cmd = app.add_subcommand("synth", "synthesise training data: motions on sampled bodies, IMU signals and labels");
+  cmd->add_option("--motions", a->motions, "motion files or folders (BVH, AMC)")->required();
+  cmd->add_option("--out", a->out, "output folder")->required();
+  cmd->add_option("--bodies", a->bodies, "bodies per clip")->capture_default_str()->check(CLI::Range(1, 10000));
+  cmd->add_option("--mode", a->mode, "paper (template x 0.5-1.2) or realistic (MPFB2 ages 3-60, P5-P95)")->capture_default_str();
+  cmd->add_option("--height-range", a->height_range, "paper mode: MIN MAX stature in cm")->expected(2);
+  cmd->add_option("--age-range", a->age_range, "realistic mode: MIN MAX age in years")->expected(2);
+  cmd->add_option("--noise", a->noise, "clean or realistic target-body signals")->capture_default_str();
+  cmd->add_option("--split", a->split, "only clips of this split: train, val or test");
+  cmd->add_option("--shard", a->shard, "i/n: this machine's share of the clips");
+  cmd->add_option("--seed", a->seed, "master seed")->capture_default_str();
+  cmd->add_option("--threads", a->threads, "worker threads")->capture_default_str()->check(CLI::Range(1, 64));
+  cmd->add_option("--source-fps", a->source_fps, "override the files' frame rate");
+  cmd->add_flag("--tpose-first", a->tpose_first, "frame 0 of every file is a T-pose (automatic for CMU iClone)");
+  cmd->add_option("--data", a->data, "data folder (realistic mode: CDC tables)");
+  cmd->callback([a] { run_synth(*a); });
+}
+
+}  // namespace psp::apps

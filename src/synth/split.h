@@ -1,0 +1,16 @@
+// The fixed train / val / test split, by source clip (docs/synth.md).
+//   HDM05: actor "tr" is test; CMU: subject 5 (dance) is test; everything else (Bandai and the
+//   rest of HDM05 and CMU) is hashed by clip name, 90 / 5 / 5, within Bandai's content label
+//   (the word after "dataset-N_"). FNV-1a of the file name: stable across machines and runs.
+#pragma once
+
+#include <string>
+
+namespace psp::synth {
+
+enum class Split { kTrain, kVal, kTest };
+const char* split_name(Split s);
+Split parse_split(const std::string& s);  // "train", "val", "test"; throws psp::Error otherwise
+Split split_of(const std::string& path);
+
+}  // namespace psp::synth
