@@ -61,6 +61,7 @@ add_library(psp
   src/synth/dataset.cpp
   src/viz/stick_render.cpp
   src/viz/mesh_render.cpp
+  src/viz/plot.cpp
 )
 add_library(psp::psp ALIAS psp)
 target_include_directories(psp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
@@ -79,6 +80,7 @@ add_executable(psp_cli
   apps/psp/cmd_body_tables.cpp
   apps/psp/cmd_imu_check.cpp
   apps/psp/cmd_synth.cpp
+  apps/psp/cmd_acc_plot.cpp
   apps/psp/motion_options.cpp
 )
 set_target_properties(psp_cli PROPERTIES OUTPUT_NAME psp RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   psp::apps::add_body_tables(app);
   psp::apps::add_imu_check(app);
   psp::apps::add_synth(app);
+  psp::apps::add_acc_plot(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
