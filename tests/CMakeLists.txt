@@ -19,6 +19,7 @@ add_executable(psp_tests
   body_tables_test.cpp
   eskf_test.cpp
   synth_test.cpp
+  dataset_test.cpp
 )
 target_link_libraries(psp_tests PRIVATE psp GTest::gtest PkgConfig::CAIRO)
 target_compile_definitions(psp_tests PRIVATE PSP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -37,3 +38,8 @@ add_test(NAME cli.rejects_garbage
          COMMAND psp_cli convert ${PROJECT_SOURCE_DIR}/tests/fixtures/garbage.bvh ${CMAKE_CURRENT_BINARY_DIR}/x.bvh)
 set_tests_properties(cli.rejects_garbage PROPERTIES WILL_FAIL TRUE)
 set_tests_properties(cli.convert_sample cli.render_sample cli.rejects_garbage PROPERTIES LABELS "cli;quick")
+
+# psp synth end to end on the sample (no shared data needed)
+add_test(NAME cli.synth_sample
+         COMMAND psp_cli synth --motions ${SAMPLE} --bodies 2 --noise realistic --out ${CMAKE_CURRENT_BINARY_DIR}/synth_out)
+set_tests_properties(cli.synth_sample PROPERTIES LABELS "cli;quick")

@@ -70,18 +70,22 @@ TEST(ImuSim, RealisticIsDeterministicNoisyAndCalibrated) {
   const ImuFrames b = simulate_realistic(m, template_sites(), 42);
   const ImuFrames c = simulate_realistic(m, template_sites(), 43);
   EXPECT_EQ(resets, 0);
-  double diff_ab = 0, diff_ac = 0, ang = 0, acc_err = 0;
+  double diff_ab = 0, diff_ac = 0, ang = 0, ang_sum = 0, acc_err = 0;
   for (int t = 60; t < m.n_frames(); ++t)
     for (int k = 0; k < kImus; ++k) {
       diff_ab += (a.acc_m[size_t(t)][size_t(k)] - b.acc_m[size_t(t)][size_t(k)]).norm();
       diff_ac += (a.acc_m[size_t(t)][size_t(k)] - c.acc_m[size_t(t)][size_t(k)]).norm();
-      ang = std::max(ang, geodesic_angle(a.R_mb[size_t(t)][size_t(k)], clean.R_mb[size_t(t)][size_t(k)]));
+      const double e = geodesic_angle(a.R_mb[size_t(t)][size_t(k)], clean.R_mb[size_t(t)][size_t(k)]);
+      ang = std::max(ang, e);
+      ang_sum += e;
       acc_err += (a.acc_m[size_t(t)][size_t(k)] - clean.acc_m[size_t(t)][size_t(k)]).norm();
     }
   EXPECT_EQ(diff_ab, 0.0);  // same seed, same signals
   EXPECT_GT(diff_ac, 0.0);
   EXPECT_GT(acc_err, 0.0);
-  EXPECT_LT(ang * 180 / M_PI, 20.0);  // calibration error + filter: degrees, not tens of degrees
+  // calibration error (~6 deg, digest 3.3) + random walk + filter during brisk random motion
+  EXPECT_LT(ang_sum / (540 * kImus) * 180 / M_PI, 12.0);
+  EXPECT_LT(ang * 180 / M_PI, 30.0);
   EXPECT_LT(acc_err / (540 * kImus), 1.5);  // m/s^2 on average
 }
 

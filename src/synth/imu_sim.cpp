@@ -94,7 +94,7 @@ ImuFrames simulate_realistic(const Motion& m, const std::array<Vec3, kImus>& off
   if (!nz.validate(&err)) throw Error("IMU noise: " + err);
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> g(0, 1);
-  auto gauss3 = [&](double s) { return Vec3(g(rng), g(rng), g(rng)) * s; };
+  auto gauss3 = [&](double s) -> Vec3 { return Vec3(g(rng), g(rng), g(rng)) * s; };  // Vec3, not an expression
   const int n = m.n_frames();
   const double dt = 1.0 / m.fps, sq = std::sqrt(dt);
   const Vec3 grav = -kGravity_w;  // (0, 9.81, 0): a static sensor measures +g

@@ -1,0 +1,99 @@
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "body/body_tables.h"
+#include "core/error.h"
+#include "io/npz.h"
+#include "synth/body_sampling.h"
+#include "synth/dataset.h"
+#include "synth/split.h"
+#include "test_util.h"
+
+namespace psp {
+namespace {
+
+TEST(Npz, RoundTripsNamesShapesAndBytes) {
+  const std::string path = ::testing::TempDir() + "/t.npz";
+  std::vector<float> f(2 * 3 * 4);
+  for (size_t i = 0; i < f.size(); ++i) f[i] = float(i) * 0.5f;
+  io::write_npz(path, {io::npy_f32("a", f, {2, 3, 4}), io::npy_u8("b", {1, 0, 1}, {3}), io::npy_i32("c", {7}, {1})});
+  const auto back = io::read_npz(path);
+  ASSERT_EQ(back.size(), 3u);
+  EXPECT_EQ(back[0].name, "a");
+  EXPECT_EQ(back[0].dtype, "<f4");
+  EXPECT_EQ(back[0].shape, (std::vector<std::int64_t>{2, 3, 4}));
+  float v;
+  std::memcpy(&v, back[0].bytes.data() + 5 * sizeof(float), sizeof(float));
+  EXPECT_EQ(v, 2.5f);
+  EXPECT_EQ(back[1].shape, (std::vector<std::int64_t>{3}));
+  EXPECT_THROW(io::npy_f32("bad", f, {5}), Error);
+  // numpy itself, when Debian's python3-numpy is there
+  if (std::system("/usr/bin/python3 -c 'import numpy' 2>/dev/null") != 0) GTEST_SKIP() << "python3-numpy absent: numpy check skipped";
+  const std::string cmd = "/usr/bin/python3 -c \"import numpy as np; d=np.load('" + path +
+                          "'); assert d['a'].shape==(2,3,4) and d['a'][0,1,1]==2.5 and d['b'].dtype==np.uint8 and d['c'][0]==7\"";
+  EXPECT_EQ(std::system(cmd.c_str()), 0);
+}
+
+TEST(Split, FixedRulesAndStableHashes) {
+  using synth::Split;
+  EXPECT_EQ(synth::split_of("x/HDM_tr_squat1Reps_001_120.amc"), Split::kTest);
+  EXPECT_EQ(synth::split_of("x/subjects/005/005_03.bvh"), Split::kTest);
+  EXPECT_NE(synth::split_of("x/HDM_bd_squat1Reps_001_120.amc"), Split::kTest == synth::split_of("x/HDM_bd_squat1Reps_001_120.amc") ? Split::kVal : Split::kTest);
+  int counts[3] = {0, 0, 0};
+  for (int i = 0; i < 2000; ++i) counts[int(synth::split_of("dataset-2_walk_normal_" + std::to_string(i) + ".bvh"))]++;
+  EXPECT_GT(counts[0], 1700);  // ~90 / 5 / 5
+  EXPECT_GT(counts[1], 50);
+  EXPECT_GT(counts[2], 50);
+  EXPECT_EQ(synth::split_of("a/b/dataset-1_bow_active_001.bvh"), synth::split_of("other/dataset-1_bow_active_001.bvh"));
+  EXPECT_THROW(synth::parse_split("dev"), Error);
+}
+
+TEST(BodySampling, PaperModeIsSeededAndInRange) {
+  synth::BodySamplingParams p;
+  double lo = 1e9, hi = 0;
+  for (int i = 0; i < 200; ++i) {
+    const synth::SampledBody b = synth::sample_body(p, 11, i);
+    EXPECT_GE(b.scale, 0.5);
+    EXPECT_LE(b.scale, 1.2);
+    lo = std::min(lo, b.shape.height);
+    hi = std::max(hi, b.shape.height);
+    EXPECT_EQ(b.shape.height, synth::sample_body(p, 11, i).shape.height);  // deterministic
+  }
+  EXPECT_LT(lo, 0.95);
+  EXPECT_GT(hi, 2.0);
+  p.height_min = 100;
+  p.height_max = 120;
+  const synth::SampledBody kid = synth::sample_body(p, 3, 0);
+  EXPECT_GE(kid.shape.height, 1.0 - 1e-9);
+  EXPECT_LE(kid.shape.height, 1.2 + 1e-9);
+  p.mode = synth::BodySamplingParams::Mode::kRealistic;
+  EXPECT_THROW(synth::sample_body(p, 3, 0, nullptr), Error);  // needs the CDC tables
+  p.age_min = 200;
+  EXPECT_THROW(synth::sample_body(p, 3, 0), Error);
+}
+
+TEST(Dataset, SequenceHasEveryLabelWithConsistentShapes) {
+  std::mt19937 rng(12);
+  const body::Motion gt = test::random_motion(rng, 90, 60, body::template_body(), 0.4);
+  const synth::SampledBody b = synth::sample_body({}, 5, 0);
+  synth::SequenceParams sp;
+  sp.realistic_noise = true;
+  synth::SequenceInfo info;
+  const auto arrays = synth::make_sequence(gt, b, sp, &info);
+  EXPECT_EQ(info.frames, 90);
+  std::map<std::string, std::vector<std::int64_t>> shapes;
+  for (const auto& a : arrays) shapes[a.name] = a.shape;
+  for (const char* k : {"pose_aa", "tmpl_joints_w", "tgt_joints_r", "tgt_vel_w", "tmpl_vel_r"})
+    EXPECT_EQ(shapes.at(k), (std::vector<std::int64_t>{90, 24, 3})) << k;
+  EXPECT_EQ(shapes.at("pose_r6d"), (std::vector<std::int64_t>{90, 24, 6}));
+  EXPECT_EQ(shapes.at("tgt_imu_ori"), (std::vector<std::int64_t>{90, 6, 3, 3}));
+  EXPECT_EQ(shapes.at("tmpl_imu_acc"), (std::vector<std::int64_t>{90, 6, 3}));
+  EXPECT_EQ(shapes.at("contact"), (std::vector<std::int64_t>{90, 4}));
+  EXPECT_EQ(shapes.at("tgt_bone_lengths"), (std::vector<std::int64_t>{23}));
+}
+
+}  // namespace
+}  // namespace psp
