@@ -12,6 +12,7 @@
 #include "io/data_dir.h"
 #include "io/bvh.h"
 #include "io/name_maps.h"
+#include "synth/dataset.h"
 #include "io/retarget.h"
 
 namespace {
@@ -75,6 +76,17 @@ void BM_RetargetPerFrame(benchmark::State& state) {
   state.counters["frames/s"] = benchmark::Counter(double(state.iterations()) * 600, benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_RetargetPerFrame)->Unit(benchmark::kMillisecond);
+
+// one sequence of 600 frames (10 s): replay on a body, IMU signals for both bodies, labels
+void BM_SynthSequence(benchmark::State& state) {
+  const body::Motion gt = make_motion(600);
+  const synth::SampledBody b = synth::sample_body({}, 1, 0);
+  synth::SequenceParams p;
+  p.realistic_noise = state.range(0) != 0;
+  for (auto _ : state) benchmark::DoNotOptimize(synth::make_sequence(gt, b, p).size());
+  state.counters["x_real_time"] = benchmark::Counter(10.0 * double(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_SynthSequence)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 // MPFB2 benchmarks need the data folder; they report an error (and skip) without it
 std::shared_ptr<const body::Mpfb2Assets> assets_or_null() {
