@@ -17,6 +17,7 @@
 #include "body/mass_properties.h"
 #include "body/skinning.h"
 #include "core/error.h"
+#include "io/text_reader.h"
 #include "io/data_dir.h"
 #include "io/motion_file.h"
 #include "io/obj.h"
@@ -195,9 +196,7 @@ void run_body(BodyArgs& a) {
   if (!a.obj.empty()) io::write_obj(a.obj, verts, r.model->mesh.faces, r.shape.name);
   if (!a.png.empty()) viz::render_meshes_png({{verts, &r.model->mesh.faces, r.shape.name}}, a.png);
   if (!a.json.empty()) {
-    std::ofstream f(a.json);
-    if (!f) throw Error(a.json + ": cannot write");
-    f << to_json(r, a).dump(2) << "\n";
+    io::write_text_file(a.json, to_json(r, a).dump(2) + "\n");
   }
 }
 

@@ -12,6 +12,7 @@
 #include "body/body_tables.h"
 #include "body/growth.h"
 #include "core/error.h"
+#include "io/text_reader.h"
 #include "core/progress.h"
 #include "io/data_dir.h"
 
@@ -164,11 +165,7 @@ void run_tables(const TablesArgs& a) {
   out += array_text(fmt::format("const double kAtP50[{}]", all50.size()), all50);
   out += array_text(fmt::format("const double kPerMetre[{}]", allpm.size()), allpm);
   out += "\n}  // namespace psp::body::generated\n";
-  {
-    std::ofstream f(a.out);
-    if (!f) throw Error(a.out + ": cannot write");
-    f << out;
-  }
+  io::write_text_file(a.out, out);
   std::printf("wrote %s (%zu bytes): template %.3f m %.1f kg, %zu age knots x 2 sexes\n", a.out.c_str(), out.size(),
               tmpl.shape.height, tmpl.mass, ages.size());
   std::printf("IMU vertices:");

@@ -6,6 +6,7 @@
 
 #include "apps/psp/motion_options.h"
 #include "core/error.h"
+#include "io/text_reader.h"
 #include "io/bvh.h"
 
 namespace psp::apps {
@@ -35,9 +36,7 @@ void run_convert(ConvertArgs& a) {
   std::printf("  lowest foot point %.4f m at source frame %d (frames below -1 cm: %.1f%%), floor moved %.3f m\n",
               rep.lowest_foot_m, rep.lowest_foot_frame, 100 * rep.frames_below_1cm, rep.floor_offset);
   if (!a.report.empty()) {
-    std::ofstream f(a.report);
-    if (!f) throw Error(a.report + ": cannot write report");
-    f << j.dump(2) << "\n";
+    io::write_text_file(a.report, j.dump(2) + "\n");
   }
 }
 }  // namespace

@@ -12,6 +12,7 @@
 
 #include "apps/psp/motion_options.h"
 #include "core/error.h"
+#include "io/text_reader.h"
 #include "core/progress.h"
 #include "io/data_dir.h"
 
@@ -196,9 +197,7 @@ void run_scan(const ScanArgs& a) {
                             {"bone_error_mean_deg", r.mean_err}, {"bone_error_max_deg", r.max_err}, {"bone_error_raw_mean_deg", r.raw_err},
                             {"lowest_foot_m", r.lowest}, {"frames_below_1cm", r.below}, {"floor_fit_m", r.floor_offset},
                             {"error", r.error}});
-    std::ofstream f(a.json);
-    if (!f) throw Error(a.json + ": cannot write");
-    f << j.dump(1) << "\n";
+    io::write_text_file(a.json, j.dump(1) + "\n");
   }
 }
 

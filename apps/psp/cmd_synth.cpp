@@ -14,6 +14,7 @@
 
 #include "apps/psp/commands.h"
 #include "core/error.h"
+#include "io/text_reader.h"
 #include "core/progress.h"
 #include "io/data_dir.h"
 #include "io/motion_file.h"
@@ -180,7 +181,7 @@ void run_synth(const SynthArgs& a) {
     }
   }
   const std::string mpath = (fs::path(a.out) / (a.shard.empty() ? "manifest.json" : fmt::format("manifest-{}-of-{}.json", shard_i, shard_n))).string();
-  std::ofstream(mpath) << manifest.dump(1) << "\n";
+  io::write_text_file(mpath, manifest.dump(1) + "\n");
   std::printf("synthesised %zu sequences from %zu clips (%d failed): %.1f min of motion in %.1f s on %d threads "
               "= %.0fx real time per core; %.1f MB, %.0f MB per hour of motion\nmanifest: %s\n",
               manifest["sequences"].size(), mine.size(), failed, motion_s / 60, wall, a.threads,

@@ -306,15 +306,7 @@ std::string write_bvh(const body::Motion& m, const BvhWriteParams& p) {
 }
 
 void write_bvh_file(const std::string& path, const body::Motion& motion, const BvhWriteParams& p) {
-  const std::string text = write_bvh(motion, p);
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw Error(path + ": cannot write file");
-    out << text;
-    if (!out) throw Error(path + ": write failed");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw Error(path + ": cannot replace file");
+  write_text_file(path, write_bvh(motion, p));
 }
 
 }  // namespace psp::io

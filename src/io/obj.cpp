@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "core/error.h"
+#include "io/text_reader.h"
 
 namespace psp::io {
 
@@ -19,14 +20,7 @@ void write_obj(const std::string& path, const std::vector<Vec3>& v,
     if (f[3] == f[2]) out += fmt::format("f {} {} {}\n", f[0] + 1, f[1] + 1, f[2] + 1);
     else out += fmt::format("f {} {} {} {}\n", f[0] + 1, f[1] + 1, f[2] + 1, f[3] + 1);
   }
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream o(tmp, std::ios::binary);
-    if (!o) throw Error(path + ": cannot write");
-    o << out;
-    if (!o) throw Error(path + ": write failed");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw Error(path + ": cannot replace file");
+  write_text_file(path, out);
 }
 
 }  // namespace psp::io

@@ -1,6 +1,7 @@
 #include "io/text_reader.h"
 
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <charconv>
 #include <cmath>
@@ -41,6 +42,17 @@ void TextFile::split_lines() {
     }
   }
   if (start < n) lines_.emplace_back(s + start, n - start);
+}
+
+void write_text_file(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    if (!out) throw Error(path + ": cannot write file");
+    out << text;
+    if (!out) throw Error(path + ": write failed");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw Error(path + ": cannot replace file");
 }
 
 void split_ws(std::string_view line, std::vector<std::string_view>& out) {

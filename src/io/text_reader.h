@@ -27,6 +27,10 @@ class TextFile {
   std::vector<std::string_view> lines_;
 };
 
+/// Writes a whole file: to PATH.tmp first, then renamed, so an existing file is replaced only by
+/// a complete one. Throws psp::Error naming the file.
+void write_text_file(const std::string& path, const std::string& text);
+
 /// Splits on spaces, tabs and other ASCII whitespace; appends to out (cleared first).
 void split_ws(std::string_view line, std::vector<std::string_view>& out);
 /// Parses a finite double (the whole token); false on garbage, NaN or infinity.
