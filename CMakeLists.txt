@@ -59,6 +59,7 @@ add_library(psp
   src/synth/split.cpp
   src/synth/body_sampling.cpp
   src/synth/dataset.cpp
+  src/physics/qp.cpp
   src/viz/stick_render.cpp
   src/viz/mesh_render.cpp
   src/viz/plot.cpp

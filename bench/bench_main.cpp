@@ -12,6 +12,7 @@
 #include "io/data_dir.h"
 #include "io/bvh.h"
 #include "io/name_maps.h"
+#include "physics/qp.h"
 #include "synth/dataset.h"
 #include "io/retarget.h"
 
@@ -87,6 +88,26 @@ void BM_SynthSequence(benchmark::State& state) {
   state.counters["x_real_time"] = benchmark::Counter(10.0 * double(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_SynthSequence)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+// a QP of the size of PIP's reduced contact problem (deps_eval 3: n = 99, 44 inequalities)
+void BM_QpReducedContactSize(benchmark::State& state) {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> g(0, 1);
+  const int n = 99, mi = 44;
+  Eigen::MatrixXd M = Eigen::MatrixXd::NullaryExpr(n, n, [&] { return g(rng); });
+  const Eigen::MatrixXd G = M * M.transpose() / n + 1e-2 * Eigen::MatrixXd::Identity(n, n);
+  const Eigen::VectorXd a = Eigen::VectorXd::NullaryExpr(n, [&] { return g(rng); });
+  const Eigen::MatrixXd Ci = Eigen::MatrixXd::NullaryExpr(n, mi, [&] { return g(rng); });
+  const Eigen::VectorXd bi = Eigen::VectorXd::NullaryExpr(mi, [&] { return std::abs(g(rng)); });
+  int active = 0;
+  for (auto _ : state) {
+    const physics::QpResult r = physics::solve_qp(G, a, Eigen::MatrixXd(n, 0), Eigen::VectorXd(0), Ci, bi);
+    active = int(r.active.size());
+    benchmark::DoNotOptimize(r.x.data());
+  }
+  state.counters["active"] = active;
+}
+BENCHMARK(BM_QpReducedContactSize)->Unit(benchmark::kMicrosecond);
 
 // MPFB2 benchmarks need the data folder; they report an error (and skip) without it
 std::shared_ptr<const body::Mpfb2Assets> assets_or_null() {

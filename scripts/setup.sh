@@ -19,6 +19,8 @@ packages=(
   libcairo2-dev
   # test-only: numpy reads the .npz files back (Debian's /usr/bin/python3)
   python3-numpy
+  # test-only oracle for the QP solver (GPL-2+, never linked: loaded by the test at run time)
+  r-cran-quadprog
 )
 
 missing=()

@@ -20,8 +20,9 @@ add_executable(psp_tests
   eskf_test.cpp
   synth_test.cpp
   dataset_test.cpp
+  qp_test.cpp
 )
-target_link_libraries(psp_tests PRIVATE psp GTest::gtest PkgConfig::CAIRO)
+target_link_libraries(psp_tests PRIVATE psp GTest::gtest PkgConfig::CAIRO ${CMAKE_DL_LIBS})
 target_compile_definitions(psp_tests PRIVATE PSP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            PSP_BINARY="$<TARGET_FILE:psp_cli>")
 target_include_directories(psp_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -1,0 +1,131 @@
+// The QP solver: KKT conditions on random problems, small known problems, failure statuses, and
+// R quadprog (the same algorithm, Fortran qpgen2_) as an oracle when r-cran-quadprog is installed.
+#include "physics/qp.h"
+
+#include <dlfcn.h>
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <random>
+
+namespace psp::physics {
+namespace {
+
+struct Problem {
+  MatX G, Ce, Ci;
+  VecX a, be, bi;
+};
+
+// random strictly convex problem with a feasible point x0 (so it is feasible by construction)
+Problem random_problem(std::mt19937& rng, int n, int me, int mi) {
+  std::normal_distribution<double> g(0, 1);
+  Problem p;
+  MatX M = MatX::NullaryExpr(n, n, [&] { return g(rng); });
+  p.G = M * M.transpose() + 0.1 * MatX::Identity(n, n);
+  p.a = VecX::NullaryExpr(n, [&] { return g(rng); });
+  const VecX x0 = VecX::NullaryExpr(n, [&] { return g(rng); });
+  p.Ce = MatX::NullaryExpr(n, me, [&] { return g(rng); });
+  p.be = p.Ce.transpose() * x0;
+  p.Ci = MatX::NullaryExpr(n, mi, [&] { return g(rng); });
+  p.bi = p.Ci.transpose() * x0 - VecX::NullaryExpr(mi, [&] { return std::abs(g(rng)); });
+  return p;
+}
+
+void expect_kkt(const Problem& p, const QpResult& r, double tol) {
+  ASSERT_EQ(r.status, QpStatus::kOptimal);
+  // primal feasibility
+  if (p.be.size()) EXPECT_LT((p.Ce.transpose() * r.x - p.be).cwiseAbs().maxCoeff(), tol);
+  if (p.bi.size()) EXPECT_GT((p.Ci.transpose() * r.x - p.bi).minCoeff(), -tol);
+  // dual feasibility, complementarity, stationarity G x + a = Ce le + Ci li
+  if (p.bi.size()) EXPECT_GT(r.lambda_in.minCoeff(), -tol);
+  for (int i = 0; i < p.bi.size(); ++i)
+    EXPECT_LT(std::abs(r.lambda_in[i] * (p.Ci.col(i).dot(r.x) - p.bi[i])), tol) << i;
+  VecX grad = p.G * r.x + p.a;
+  if (p.be.size()) grad -= p.Ce * r.lambda_eq;
+  if (p.bi.size()) grad -= p.Ci * r.lambda_in;
+  EXPECT_LT(grad.cwiseAbs().maxCoeff(), tol);
+}
+
+TEST(Qp, UnconstrainedAndOneConstraint) {
+  MatX G = MatX::Identity(2, 2);
+  VecX a(2);
+  a << -1, -1;  // minimum at (1, 1)
+  QpResult r = solve_qp(G, a, MatX(2, 0), VecX(0), MatX(2, 0), VecX(0));
+  ASSERT_EQ(r.status, QpStatus::kOptimal);
+  EXPECT_LT((r.x - VecX::Ones(2)).norm(), 1e-12);
+  // x0 + x1 <= 1  ->  -x0 - x1 >= -1: the solution is (0.5, 0.5) with multiplier 0.5
+  MatX Ci(2, 1);
+  Ci << -1, -1;
+  VecX bi(1);
+  bi << -1;
+  r = solve_qp(G, a, MatX(2, 0), VecX(0), Ci, bi);
+  ASSERT_EQ(r.status, QpStatus::kOptimal);
+  EXPECT_LT((r.x - VecX::Constant(2, 0.5)).norm(), 1e-12);
+  EXPECT_NEAR(r.lambda_in[0], 0.5, 1e-12);
+  EXPECT_EQ(r.active, std::vector<int>{0});
+}
+
+TEST(Qp, RandomProblemsSatisfyKkt) {
+  std::mt19937 rng(71);
+  for (int trial = 0; trial < 200; ++trial) {
+    const int n = 2 + trial % 30, me = trial % 3 == 0 ? 0 : std::min(n - 1, 1 + trial % 4), mi = 1 + trial % 40;
+    const Problem p = random_problem(rng, n, me, mi);
+    const QpResult r = solve_qp(p.G, p.a, p.Ce, p.be, p.Ci, p.bi);
+    expect_kkt(p, r, 1e-8);
+  }
+}
+
+TEST(Qp, ReportsInfeasibleAndNotPositiveDefinite) {
+  MatX G = MatX::Identity(1, 1);
+  VecX a = VecX::Zero(1);
+  MatX Ci(1, 2);
+  Ci << 1, -1;  // x >= 1 and -x >= 0
+  VecX bi(2);
+  bi << 1, 0;
+  EXPECT_EQ(solve_qp(G, a, MatX(1, 0), VecX(0), Ci, bi).status, QpStatus::kInfeasible);
+  MatX bad = -MatX::Identity(1, 1);
+  EXPECT_EQ(solve_qp(bad, a, MatX(1, 0), VecX(0), Ci, bi).status, QpStatus::kNotPositiveDefinite);
+  EXPECT_EQ(solve_qp(G, VecX::Zero(3), MatX(1, 0), VecX(0), Ci, bi).status, QpStatus::kBadInput);
+}
+
+// R quadprog's Fortran entry point (deps_eval section 3)
+using Qpgen2 = void (*)(double*, double*, int*, int*, double*, double*, double*, double*, double*, int*, int*,
+                        int*, int*, int*, int*, double*, int*);
+
+TEST(Qp, AgreesWithRQuadprog) {
+  void* lib = dlopen("/usr/lib/R/site-library/quadprog/libs/quadprog.so", RTLD_NOW);
+  if (!lib) GTEST_SKIP() << "r-cran-quadprog not installed: oracle test skipped (" << dlerror() << ")";
+  auto qpgen2 = reinterpret_cast<Qpgen2>(dlsym(lib, "qpgen2_"));
+  ASSERT_NE(qpgen2, nullptr);
+  std::mt19937 rng(72);
+  double worst = 0;
+  for (int trial = 0; trial < 100; ++trial) {
+    const int n = 3 + trial % 40, me = trial % 2 ? 2 : 0, mi = 5 + trial % 60;
+    const Problem p = random_problem(rng, n, me, mi);
+    const QpResult r = solve_qp(p.G, p.a, p.Ce, p.be, p.Ci, p.bi);
+    ASSERT_EQ(r.status, QpStatus::kOptimal);
+    // quadprog: min 1/2 x'Dx - d'x, A'x >= b0 with the first meq rows equalities
+    MatX D = p.G;
+    VecX d = -p.a;
+    MatX A(n, me + mi);
+    A << p.Ce, p.Ci;
+    VecX b0(me + mi);
+    b0 << p.be, p.bi;
+    int nn = n, q = me + mi, meq = me, ierr = 0, nact = 0, r_ = std::min(n, q);
+    VecX sol(n), lagr(q);
+    double crval = 0;
+    Eigen::VectorXi iact(q), iter(2);
+    VecX work(2 * n + r_ * (r_ + 5) / 2 + 2 * q + 1);
+    qpgen2(D.data(), d.data(), &nn, &nn, sol.data(), lagr.data(), &crval, A.data(), b0.data(), &nn, &q, &meq,
+           iact.data(), &nact, iter.data(), work.data(), &ierr);
+    ASSERT_EQ(ierr, 0);
+    worst = std::max(worst, (sol - r.x).cwiseAbs().maxCoeff());
+    EXPECT_LT((sol - r.x).cwiseAbs().maxCoeff(), 1e-8) << trial;
+    EXPECT_NEAR(crval, r.objective, 1e-8 * (1 + std::abs(crval)));
+  }
+  std::printf("[ oracle ] 100 random QPs (n 3-42, up to 64 inequalities): max |x - x_quadprog| = %.2e\n", worst);
+  dlclose(lib);
+}
+
+}  // namespace
+}  // namespace psp::physics
