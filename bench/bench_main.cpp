@@ -99,15 +99,19 @@ void BM_QpReducedContactSize(benchmark::State& state) {
   const Eigen::VectorXd a = Eigen::VectorXd::NullaryExpr(n, [&] { return g(rng); });
   const Eigen::MatrixXd Ci = Eigen::MatrixXd::NullaryExpr(n, mi, [&] { return g(rng); });
   const Eigen::VectorXd bi = Eigen::VectorXd::NullaryExpr(mi, [&] { return std::abs(g(rng)); });
-  int active = 0;
+  const std::vector<int> warm = state.range(0)
+      ? physics::solve_qp(G, a, Eigen::MatrixXd(n, 0), Eigen::VectorXd(0), Ci, bi).active : std::vector<int>{};
+  int active = 0, iterations = 0;
   for (auto _ : state) {
-    const physics::QpResult r = physics::solve_qp(G, a, Eigen::MatrixXd(n, 0), Eigen::VectorXd(0), Ci, bi);
+    const physics::QpResult r = physics::solve_qp(G, a, Eigen::MatrixXd(n, 0), Eigen::VectorXd(0), Ci, bi, {}, warm);
     active = int(r.active.size());
+    iterations = r.iterations;
     benchmark::DoNotOptimize(r.x.data());
   }
   state.counters["active"] = active;
+  state.counters["iterations"] = iterations;
 }
-BENCHMARK(BM_QpReducedContactSize)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_QpReducedContactSize)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);  // cold, warm
 
 // MPFB2 benchmarks need the data folder; they report an error (and skip) without it
 std::shared_ptr<const body::Mpfb2Assets> assets_or_null() {

@@ -75,6 +75,33 @@ TEST(Qp, RandomProblemsSatisfyKkt) {
   }
 }
 
+TEST(Qp, WarmStartGivesTheSameSolutionInFewerIterations) {
+  std::mt19937 rng(73);
+  int cold_it = 0, warm_it = 0;
+  for (int trial = 0; trial < 50; ++trial) {
+    Problem p = random_problem(rng, 20 + trial % 20, trial % 2, 30 + trial % 20);
+    const QpResult cold = solve_qp(p.G, p.a, p.Ce, p.be, p.Ci, p.bi);
+    ASSERT_EQ(cold.status, QpStatus::kOptimal);
+    // the next "frame": a slightly changed problem, warm-started from this active set
+    std::normal_distribution<double> g(0, 1e-3);
+    for (int i = 0; i < p.a.size(); ++i) p.a[i] += g(rng);
+    const QpResult warm = solve_qp(p.G, p.a, p.Ce, p.be, p.Ci, p.bi, {}, cold.active);
+    const QpResult ref = solve_qp(p.G, p.a, p.Ce, p.be, p.Ci, p.bi);
+    expect_kkt(p, warm, 1e-8);
+    EXPECT_LT((warm.x - ref.x).cwiseAbs().maxCoeff(), 1e-8);
+    cold_it += ref.iterations;
+    warm_it += warm.iterations;
+    // a wrong guess still gives the right answer
+    std::vector<int> junk;
+    for (int i = 0; i < p.bi.size(); i += 2) junk.push_back(i);
+    const QpResult bad = solve_qp(p.G, p.a, p.Ce, p.be, p.Ci, p.bi, {}, junk);
+    EXPECT_LT((bad.x - ref.x).cwiseAbs().maxCoeff(), 1e-8);
+  }
+  // adds and drops of the warm start count as iterations too
+  EXPECT_LT(warm_it, cold_it) << "warm " << warm_it << " cold " << cold_it;
+  std::printf("[ qp ] 50 perturbed problems: %d iterations cold, %d warm-started\n", cold_it, warm_it);
+}
+
 TEST(Qp, ReportsInfeasibleAndNotPositiveDefinite) {
   MatX G = MatX::Identity(1, 1);
   VecX a = VecX::Zero(1);

@@ -33,10 +33,12 @@ struct ActiveSet {
   MatX J, R;
   std::vector<int> index;  // constraint id: equality k -> -1 - k, inequality i -> i
   std::vector<double> u;   // multipliers of the active constraints
+  std::vector<VecX> N;     // their normals (equalities as approached: possibly flipped)
+  std::vector<double> b;   // and right-hand sides
   int q = 0;
 
   // appends a constraint whose d = J^T n is given; rotates d's tail onto d[q]; false if dependent
-  bool add(VecX d, int id, double mult, double eps) {
+  bool add(VecX d, int id, double mult, double eps, const VecX& nrm, double rhs) {
     const int n = int(J.rows());
     for (int j = n - 1; j > q; --j) {
       const double h = std::hypot(d[j - 1], d[j]);
@@ -54,6 +56,8 @@ struct ActiveSet {
     R.col(q).head(q + 1) = d.head(q + 1);
     index.push_back(id);
     u.push_back(mult);
+    N.push_back(nrm);
+    b.push_back(rhs);
     ++q;
     return true;
   }
@@ -65,6 +69,8 @@ struct ActiveSet {
     R.col(q - 1).setZero();
     index.erase(index.begin() + l);
     u.erase(u.begin() + l);
+    N.erase(N.begin() + l);
+    b.erase(b.begin() + l);
     --q;
     for (int j = l; j < q; ++j) {  // R(j + 1, j) is the sub-diagonal left by the removal
       const double h = std::hypot(R(j, j), R(j + 1, j));
@@ -88,7 +94,7 @@ struct ActiveSet {
 }  // namespace
 
 QpResult solve_qp(const MatX& G, const VecX& a, const MatX& Ce, const VecX& be, const MatX& Ci, const VecX& bi,
-                  const QpParams& params) {
+                  const QpParams& params, const std::vector<int>& warm_start) {
   QpResult res;
   const int n = int(G.rows()), me = int(Ce.cols()), mi = int(Ci.cols());
   std::string err;
@@ -137,7 +143,7 @@ QpResult solve_qp(const MatX& G, const VecX& a, const MatX& Ce, const VecX& be, 
       }
       x += t * z;
       if (t == t2) {  // full step: the constraint becomes active
-        return act.add(d, id, u_new, eps);
+        return act.add(d, id, u_new, eps, nrm, b);
       }
       act.drop(l);  // partial step: constraint l leaves the active set
     }
@@ -155,6 +161,33 @@ QpResult solve_qp(const MatX& G, const VecX& a, const MatX& Ce, const VecX& be, 
     ++res.iterations;
   }
   std::vector<bool> is_active(size_t(mi), false);
+  if (!warm_start.empty()) {
+    // factor the guessed constraints in, then put x and u on their manifold:
+    // u = (R^T R)^-1 (b - N^T x_unc), x = x_unc + J_1 R u (G^-1 = J J^T, J^T N = [R; 0])
+    const VecX x_unc = -llt.solve(a);
+    for (int i : warm_start) {
+      if (i < 0 || i >= mi || is_active[size_t(i)]) continue;
+      if (act.add(act.J.transpose() * Ci.col(i), i, 0, eps, Ci.col(i), bi[i])) is_active[size_t(i)] = true;
+      ++res.iterations;  // an add costs like one iteration
+    }
+    for (;;) {
+      VecX rhs(act.q);
+      for (int j = 0; j < act.q; ++j) rhs[j] = act.b[size_t(j)] - act.N[size_t(j)].dot(x_unc);
+      const auto Rq = act.R.topLeftCorner(act.q, act.q).triangularView<Eigen::Upper>();
+      const VecX w = Rq.transpose().solve(rhs);
+      const VecX u = Rq.solve(w);
+      x = x_unc + act.J.leftCols(act.q) * w;  // J_1 R u = J_1 w
+      int worst = -1;
+      for (int j = 0; j < act.q; ++j) {
+        act.u[size_t(j)] = u[j];
+        if (act.index[size_t(j)] >= 0 && u[j] < 0 && (worst < 0 || u[j] < u[worst])) worst = j;
+      }
+      if (worst < 0) break;
+      is_active[size_t(act.index[size_t(worst)])] = false;
+      act.drop(worst);
+      ++res.iterations;
+    }
+  }
   for (;;) {
     if (res.iterations >= params.max_iterations) {
       res.status = QpStatus::kMaxIterations;

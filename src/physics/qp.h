@@ -37,7 +37,10 @@ struct QpResult {
 };
 
 /// Solves the QP. Never throws on numerical trouble: the status says what happened.
+/// `warm_start`: inequality indices expected to be active (e.g. the previous frame's): they are
+/// made active first, those with negative multipliers dropped, then the method goes on as usual,
+/// so a wrong guess costs iterations, never correctness.
 QpResult solve_qp(const MatX& G, const VecX& a, const MatX& C_eq, const VecX& b_eq, const MatX& C_in,
-                  const VecX& b_in, const QpParams& params = {});
+                  const VecX& b_in, const QpParams& params = {}, const std::vector<int>& warm_start = {});
 
 }  // namespace psp::physics
