@@ -60,6 +60,7 @@ add_library(psp
   src/synth/body_sampling.cpp
   src/synth/dataset.cpp
   src/physics/qp.cpp
+  src/physics/physics_model.cpp
   src/viz/stick_render.cpp
   src/viz/mesh_render.cpp
   src/viz/plot.cpp
@@ -68,7 +69,7 @@ add_library(psp::psp ALIAS psp)
 target_include_directories(psp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_definitions(psp PRIVATE PSP_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(psp PUBLIC Eigen3::Eigen fmt::fmt nlohmann_json::nlohmann_json
-                      PRIVATE PkgConfig::CAIRO PkgConfig::LIBZIP ZLIB::ZLIB)
+                      PRIVATE PkgConfig::CAIRO PkgConfig::LIBZIP ZLIB::ZLIB mujoco)  # plain -lmujoco: its CMake config is broken (deps_eval 2)
 target_compile_options(psp PRIVATE -Wall -Wextra)
 
 add_executable(psp_cli

@@ -12,6 +12,7 @@
 #include "io/data_dir.h"
 #include "io/bvh.h"
 #include "io/name_maps.h"
+#include "physics/physics_model.h"
 #include "physics/qp.h"
 #include "synth/dataset.h"
 #include "io/retarget.h"
@@ -112,6 +113,24 @@ void BM_QpReducedContactSize(benchmark::State& state) {
   state.counters["iterations"] = iterations;
 }
 BENCHMARK(BM_QpReducedContactSize)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);  // cold, warm
+
+// M(q) and h(q, qdot) of the template body in MuJoCo, a new pose each call
+void BM_MassMatrixAndBias(benchmark::State& state) {
+  const body::BodyTables& t = body::embedded_tables();
+  const physics::PhysicsModel m(t.template_body.shape, t.template_segments);
+  physics::PhysicsState s(m);
+  const body::Motion mo = make_motion(64);
+  Eigen::MatrixXd M;
+  Eigen::VectorXd h;
+  int f = 0;
+  for (auto _ : state) {
+    physics::set_pose(m, s, mo.frame(f), mo.root_w[size_t(f)]);
+    physics::mass_matrix_and_bias(m, s, M, h);
+    benchmark::DoNotOptimize(h.data());
+    f = (f + 1) & 63;
+  }
+}
+BENCHMARK(BM_MassMatrixAndBias)->Unit(benchmark::kMicrosecond);
 
 // MPFB2 benchmarks need the data folder; they report an error (and skip) without it
 std::shared_ptr<const body::Mpfb2Assets> assets_or_null() {
