@@ -61,6 +61,7 @@ add_library(psp
   src/synth/dataset.cpp
   src/physics/qp.cpp
   src/physics/physics_model.cpp
+  src/physics/optimizer.cpp
   src/viz/stick_render.cpp
   src/viz/mesh_render.cpp
   src/viz/plot.cpp

@@ -12,6 +12,7 @@
 #include "io/data_dir.h"
 #include "io/bvh.h"
 #include "io/name_maps.h"
+#include "physics/optimizer.h"
 #include "physics/physics_model.h"
 #include "physics/qp.h"
 #include "synth/dataset.h"
@@ -131,6 +132,26 @@ void BM_MassMatrixAndBias(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_MassMatrixAndBias)->Unit(benchmark::kMicrosecond);
+
+// one optimizer frame: standing on both feet (8 contact points, 44 inequalities)
+void BM_OptimizerStepStanding(benchmark::State& state) {
+  const body::BodyTables& t = body::embedded_tables();
+  const physics::PhysicsModel m(t.template_body.shape, t.template_segments);
+  physics::OptimizerState s(m);
+  std::array<Mat3, body::kNumJoints> rest;
+  rest.fill(Mat3::Identity());
+  physics::optimizer_reset(m, s, rest.data(), Vec3::Zero());
+  std::array<Vec3, body::kNumJoints> v0;
+  v0.fill(Vec3::Zero());
+  physics::FrameInput in;
+  in.R_local_ref = rest.data();
+  in.v_ref = &v0;
+  in.contact[0] = in.contact[1] = 1;
+  physics::FrameOutput out;
+  for (auto _ : state) physics::optimizer_step(m, {}, s, in, out);
+  state.counters["qp_iterations"] = out.qp_iterations;
+}
+BENCHMARK(BM_OptimizerStepStanding)->Unit(benchmark::kMicrosecond);
 
 // MPFB2 benchmarks need the data folder; they report an error (and skip) without it
 std::shared_ptr<const body::Mpfb2Assets> assets_or_null() {

@@ -65,3 +65,72 @@ TEST(PhysicsModel, ChildModelFromMassesAlone) {
 
 }  // namespace
 }  // namespace psp::physics
+
+#include "physics/optimizer.h"
+
+namespace psp::physics {
+namespace {
+
+struct Rig {
+  PhysicsModel model;
+  std::array<Mat3, body::kNumJoints> rest;
+  explicit Rig(const body::BodyShape& s, const std::array<body::SegmentInertia, body::kNumJoints>& seg) : model(s, seg) {
+    rest.fill(Mat3::Identity());
+  }
+};
+
+TEST(Optimizer, FreeFallAcceleratesAtG) {
+  const body::BodyTables& t = body::embedded_tables();
+  Rig rig(t.template_body.shape, t.template_segments);
+  OptimizerParams p;
+  OptimizerState s(rig.model);
+  optimizer_reset(rig.model, s, rig.rest.data(), Vec3::Zero());
+  s.qpos[1] += 2.0;  // 2 m above the floor
+  FrameInput in;
+  in.R_local_ref = rig.rest.data();
+  FrameOutput out;
+  std::vector<double> y;
+  for (int f = 0; f < 20; ++f) {
+    optimizer_step(rig.model, p, s, in, out);
+    y.push_back(out.root_w.y());
+  }
+  for (size_t f = 2; f < y.size(); ++f) {
+    const double acc = (y[f] - 2 * y[f - 1] + y[f - 2]) / (p.dt * p.dt);
+    EXPECT_NEAR(acc, -9.81, 0.01 * 9.81) << f;
+  }
+  EXPECT_EQ(s.qp_failures, 0);
+}
+
+TEST(Optimizer, StandingStaysPutAndCarriesItsWeight) {
+  const body::BodyTables& t = body::embedded_tables();
+  for (double height : {1.768, 1.1}) {
+    const body::BodyShape shape = body::scale_to_height(t.template_body.shape, height);
+    Rig rig(shape, body::template_segments_at(height));
+    OptimizerParams p;
+    OptimizerState s(rig.model);
+    optimizer_reset(rig.model, s, rig.rest.data(), Vec3::Zero());
+    std::array<Vec3, body::kNumJoints> v0;
+    v0.fill(Vec3::Zero());
+    FrameInput in;
+    in.R_local_ref = rig.rest.data();
+    in.v_ref = &v0;
+    in.contact[0] = in.contact[1] = 1.0;
+    FrameOutput out;
+    optimizer_step(rig.model, p, s, in, out);
+    const Vec3 start = out.root_w;
+    double grf_err = 0;
+    for (int f = 1; f < 600; ++f) {  // 10 s
+      optimizer_step(rig.model, p, s, in, out);
+      grf_err = std::max(grf_err, std::abs((out.grf[0] + out.grf[1]).y() / (rig.model.total_mass() * 9.81) - 1));
+    }
+    EXPECT_LT((out.root_w - start).norm(), 1e-3) << height;
+    EXPECT_LT(grf_err, 0.02) << height;
+    EXPECT_TRUE(out.foot_contact[0] && out.foot_contact[1]);
+    EXPECT_EQ(s.qp_failures, 0);
+    std::printf("[ physics ] standing %.2f m body, 10 s: drift %.3f mm, GRF/mg - 1 max %.4f\n", height,
+                1000 * (out.root_w - start).norm(), grf_err);
+  }
+}
+
+}  // namespace
+}  // namespace psp::physics

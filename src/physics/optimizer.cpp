@@ -1,0 +1,224 @@
+#include "physics/optimizer.h"
+
+#include <mujoco/mujoco.h>
+
+#include <cmath>
+
+#include "core/error.h"
+
+namespace psp::physics {
+
+using namespace body;
+using MatR = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+bool OptimizerParams::validate(std::string* error) const {
+  if (!(kp_angular >= 0 && kd_angular >= 0 && kp_linear >= 0 && kd_linear >= 0 && coeff_jvel >= 0 &&
+        coeff_lambda > 0 && signorini_floor > 0 && coeff_virtual > 0 && coeff_tau > 0 && mu > 0 && support_half > 0 && dt > 0 && dt < 0.1)) {
+    if (error) *error = "optimizer gains and weights must be non-negative, weights, mu and dt positive";
+    return false;
+  }
+  return true;
+}
+
+OptimizerState::OptimizerState(const PhysicsModel& model) : phys(model) {
+  qpos = Eigen::VectorXd::Zero(model.nq());
+  qvel = Eigen::VectorXd::Zero(model.nv());
+}
+
+namespace {
+
+const int kFeet[2] = {kLFoot, kRFoot};
+
+Mat3 joint_rotation(const PhysicsModel& m, const Eigen::VectorXd& qpos, int j) {
+  const double* q = qpos.data() + m.qpos_adr(j) + (j == 0 ? 3 : 0);
+  return Quat(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
+}
+
+double sole_offset(const BodyShape& s, int side) { return -s.feet[size_t(side)].toe_j.y(); }
+
+// translational Jacobian (3 x nv) of a world point moving with a body
+MatR point_jacobian(const mjModel* m, const mjData* d, const Vec3& p, int body) {
+  MatR J(3, m->nv);
+  mj_jac(m, d, J.data(), nullptr, p.data(), body);
+  return J;
+}
+
+// J-dot qdot of a body origin: accelerations with qacc = 0 (deps_eval 2: cacc carries -g)
+Vec3 jdot_qdot(const mjModel* m, mjData* d, int body) {
+  mjtNum res[6];
+  mj_objectAcceleration(m, d, mjOBJ_BODY, body, res, 0);
+  return Vec3(res[3] + m->opt.gravity[0], res[4] + m->opt.gravity[1], res[5] + m->opt.gravity[2]);
+}
+
+}  // namespace
+
+void optimizer_reset(const PhysicsModel& model, OptimizerState& s, const Mat3* R_local, const Vec3& root_xz) {
+  FkFrame fk;
+  forward_kinematics(model.shape(), R_local, Vec3::Zero(), fk);
+  double lo = 1e9;
+  for (const Vec3& q : foot_points_w(model.shape(), fk)) lo = std::min(lo, q.y());
+  set_pose(model, s.phys, R_local, Vec3(root_xz.x(), -lo, root_xz.z()));
+  for (int i = 0; i < model.nq(); ++i) s.qpos[i] = s.phys.mj()->qpos[i];
+  s.qvel.setZero();
+  s.started = true;
+  s.warm.clear();
+  s.warm_contacts = -1;
+}
+
+void optimizer_step(const PhysicsModel& model, const OptimizerParams& p, OptimizerState& s, const FrameInput& in,
+                    FrameOutput& out) {
+  const mjModel* m = model.mj();
+  mjData* d = s.phys.mj();
+  const int nv = m->nv;
+  if (!s.started) optimizer_reset(model, s, in.R_local_ref, Vec3::Zero());
+  ++s.frames;
+  for (int i = 0; i < m->nq; ++i) d->qpos[i] = s.qpos[i];
+  for (int i = 0; i < nv; ++i) d->qvel[i] = s.qvel[i];
+  Eigen::MatrixXd M;
+  Eigen::VectorXd h;
+  mass_matrix_and_bias(model, s.phys, M, h);
+  for (int i = 0; i < nv; ++i) d->qacc[i] = 0;
+  mj_rnePostConstraint(m, d);  // body accelerations at qacc = 0, for J-dot qdot
+
+  // contacts: a foot whose sole is near the floor with a confident contact probability gets a
+  // support square of 4 points (digest 2.4), sized with the body
+  const double half = p.support_half * model.shape().height / embedded_tables().template_body.shape.height;
+  std::vector<Vec3> cpt;
+  std::vector<int> cbody, cfoot;
+  for (int side = 0; side < 2; ++side) {
+    const Vec3 pj = joint_position(model, s.phys, kFeet[side]);
+    const double sole = pj.y() - sole_offset(model.shape(), side);
+    out.foot_contact[size_t(side)] = in.contact[side] > p.contact_threshold && sole <= p.foot_margin;
+    if (!out.foot_contact[size_t(side)]) continue;
+    for (double dx : {-half, half})
+      for (double dz : {-half, half}) {
+        cpt.emplace_back(pj.x() + dx, pj.y() - sole_offset(model.shape(), side), pj.z() + dz);
+        cbody.push_back(model.body_id(kFeet[side]));
+        cfoot.push_back(side);
+      }
+  }
+  const int nc = int(cpt.size()), nx = nv + 3 * nc;
+  MatR Jc(3 * nc, nv);
+  for (int k = 0; k < nc; ++k) Jc.middleRows(3 * k, 3) = point_jacobian(m, d, cpt[size_t(k)], cbody[size_t(k)]);
+
+  // least-squares rows A x ~ b over x = [qdd (nv); lambda (3 nc)]
+  std::vector<Eigen::RowVectorXd> rows;
+  std::vector<double> rhs;
+  auto add_row = [&](const Eigen::RowVectorXd& r, double b, double w) {
+    rows.push_back(std::sqrt(w) * r);
+    rhs.push_back(std::sqrt(w) * b);
+  };
+  // 1. rotation PD on the root orientation and the 23 ball joints (singularity-free: log map)
+  for (int j = 0; j < kNumJoints; ++j) {
+    const Vec3 err = so3_log(joint_rotation(model, s.qpos, j).transpose() * in.R_local_ref[j]);
+    const int dof = model.dof_adr(j) + (j == 0 ? 3 : 0);
+    for (int k = 0; k < 3; ++k) {
+      Eigen::RowVectorXd r = Eigen::RowVectorXd::Zero(nx);
+      r[dof + k] = 1;
+      add_row(r, p.kp_angular * err[k] - p.kd_angular * s.qvel[dof + k], 1.0);
+    }
+  }
+  // 2. joint-position PD from the reference velocities (joints 0..21 without the feet)
+  if (in.v_ref && p.coeff_jvel > 0)
+    for (int j = 0; j < 22; ++j) {
+      if (j == kLFoot || j == kRFoot) continue;
+      const int b = model.body_id(j);
+      const MatR J = point_jacobian(m, d, joint_position(model, s.phys, j), b);
+      const Vec3 v = J * s.qvel, jd = jdot_qdot(m, d, b);
+      const Vec3 a_des = p.kp_linear * ((*in.v_ref)[size_t(j)] * p.dt) - p.kd_linear * v - jd;
+      for (int k = 0; k < 3; ++k) {
+        Eigen::RowVectorXd r = Eigen::RowVectorXd::Zero(nx);
+        r.head(nv) = J.row(k);
+        add_row(r, a_des[k], p.coeff_jvel);
+      }
+    }
+  // 3. contact forces are cheap only at points touching the floor; per unit of body mass, like
+  // the torques below
+  const double inv_mass = 1.0 / model.total_mass();
+  for (int k = 0; k < nc; ++k) {
+    const double w = p.coeff_lambda * std::max(cpt[size_t(k)].y(), p.signorini_floor);
+    for (int c = 0; c < 3; ++c) {
+      Eigen::RowVectorXd r = Eigen::RowVectorXd::Zero(nx);
+      r[nv + 3 * k + c] = inv_mass;
+      add_row(r, 0.0, w);
+    }
+  }
+  // 4. torques tau = M qdd + h - Jc^T lambda toward 0 (the root's 6 are the residual forces),
+  // in body-relative units: forces per body mass, torques per m h^2. PIP's weights were set for its
+  // 40 kg body with 0.1 kg m^2 links (digest 2.2); normalised, the same weights balance the PD rows
+  // for a 20 kg child and a 90 kg adult alike
+  const double inv_inertia = inv_mass / (model.shape().height * model.shape().height);
+  for (int i = 0; i < nv; ++i) {
+    const double k = i < 3 ? inv_mass : inv_inertia;
+    Eigen::RowVectorXd r(nx);
+    r.head(nv) = k * M.row(i);
+    if (nc) r.tail(3 * nc) = -k * Jc.col(i).transpose();
+    add_row(r, -k * h[i], i < 6 ? p.coeff_virtual : p.coeff_tau);
+  }
+  Eigen::MatrixXd A(rows.size(), nx);
+  Eigen::VectorXd b(rows.size());
+  for (size_t i = 0; i < rows.size(); ++i) {
+    A.row(long(i)) = rows[i];
+    b[long(i)] = rhs[i];
+  }
+  const Eigen::MatrixXd G = A.transpose() * A + 1e-9 * Eigen::MatrixXd::Identity(nx, nx);
+  const Eigen::VectorXd a = -A.transpose() * b;
+
+  // inequalities C^T x >= c: friction pyramid, then the foot velocity bounds (digest 2.6)
+  const int n_in = 4 * nc + 12;
+  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(nx, n_in);
+  Eigen::VectorXd c = Eigen::VectorXd::Zero(n_in);
+  int col = 0;
+  for (int k = 0; k < nc; ++k)
+    for (int axis : {0, 2})
+      for (double sg : {1.0, -1.0}) {
+        C(nv + 3 * k + axis, col) = -sg * std::sqrt(2.0);
+        C(nv + 3 * k + 1, col) = p.mu;  // mu lambda_y >= +-sqrt(2) lambda_{x,z}
+        ++col;
+      }
+  for (int side = 0; side < 2; ++side) {
+    const int bf = model.body_id(kFeet[side]);
+    const Vec3 pf = joint_position(model, s.phys, kFeet[side]);
+    const MatR J = point_jacobian(m, d, pf, bf);
+    const Vec3 v = J * s.qvel;
+    const double cp = std::min(in.contact[side], p.th_saturation - 1e-5);
+    const double th = -std::log(std::max(cp, 1e-12) / p.th_saturation);
+    const double th_y = (0.0 - (pf.y() - sole_offset(model.shape(), side))) / p.dt;
+    const double lo[3] = {-th, th_y, -th}, hi[3] = {th, std::max(th, th_y) + 1e-6, th};
+    for (int k = 0; k < 3; ++k) {  // lo <= v + dt J qdd <= hi
+      C.col(col).head(nv) = p.dt * J.row(k).transpose();
+      c[col++] = lo[k] - v[k];
+      C.col(col).head(nv) = -p.dt * J.row(k).transpose();
+      c[col++] = v[k] - hi[k];
+    }
+  }
+  const std::vector<int> warm = nc == s.warm_contacts ? s.warm : std::vector<int>{};
+  QpResult r = solve_qp(G, a, Eigen::MatrixXd(nx, 0), Eigen::VectorXd(0), C, c, {}, warm);
+  out.qp_ok = r.status == QpStatus::kOptimal && r.x.allFinite() && r.x.norm() < 1e5;
+  out.qp_iterations = r.iterations;
+  Eigen::VectorXd x;
+  if (out.qp_ok) {
+    x = r.x;
+    s.warm = r.active;
+    s.warm_contacts = nc;
+  } else {  // PIP's fallback: drop the inequalities
+    ++s.qp_failures;
+    r = solve_qp(G, a, Eigen::MatrixXd(nx, 0), Eigen::VectorXd(0), Eigen::MatrixXd(nx, 0), Eigen::VectorXd(0));
+    if (r.status == QpStatus::kOptimal && r.x.allFinite()) x = r.x;
+    else {
+      ++s.fallback_failures;
+      x = Eigen::VectorXd::Zero(nx);
+    }
+    s.warm.clear();
+  }
+  // semi-implicit Euler
+  s.qvel += p.dt * x.head(nv);
+  for (int i = 0; i < nv; ++i) d->qvel[i] = s.qvel[i];
+  mj_integratePos(m, s.qpos.data(), d->qvel, p.dt);
+  out.grf = {Vec3::Zero(), Vec3::Zero()};
+  for (int k = 0; k < nc; ++k) out.grf[size_t(cfoot[size_t(k)])] += x.segment<3>(nv + 3 * k);
+  for (int j = 0; j < kNumJoints; ++j) out.R_local[size_t(j)] = joint_rotation(model, s.qpos, j);
+  out.root_w = Vec3(s.qpos[0], s.qpos[1], s.qpos[2]);
+}
+
+}  // namespace psp::physics
