@@ -101,22 +101,26 @@ void optimizer_step(const PhysicsModel& model, const OptimizerParams& p, Optimiz
   MatR Jc(3 * nc, nv);
   for (int k = 0; k < nc; ++k) Jc.middleRows(3 * k, 3) = point_jacobian(m, d, cpt[size_t(k)], cbody[size_t(k)]);
 
-  // least-squares rows A x ~ b over x = [qdd (nv); lambda (3 nc)]
-  std::vector<Eigen::RowVectorXd> rows;
-  std::vector<double> rhs;
-  auto add_row = [&](const Eigen::RowVectorXd& r, double b, double w) {
-    rows.push_back(std::sqrt(w) * r);
-    rhs.push_back(std::sqrt(w) * b);
+  // least-squares rows A x ~ b over x = [qdd (nv); lambda (3 nc)], written in place
+  const int max_rows = 3 * kNumJoints + 3 * 22 + 3 * nc + nv;
+  Eigen::MatrixXd& A = s.A;
+  Eigen::VectorXd& b = s.b;
+  if (A.rows() != max_rows || A.cols() != nx) {
+    A.resize(max_rows, nx);
+    b.resize(max_rows);
+  }
+  A.setZero();
+  b.setZero();
+  int row = 0;
+  auto next_row = [&](double rhs, double w) {  // the caller fills A.row(row) scaled by sqrt(w)
+    b[row] = std::sqrt(w) * rhs;
+    return row++;
   };
   // 1. rotation PD on the root orientation and the 23 ball joints (singularity-free: log map)
   for (int j = 0; j < kNumJoints; ++j) {
     const Vec3 err = so3_log(joint_rotation(model, s.qpos, j).transpose() * in.R_local_ref[j]);
     const int dof = model.dof_adr(j) + (j == 0 ? 3 : 0);
-    for (int k = 0; k < 3; ++k) {
-      Eigen::RowVectorXd r = Eigen::RowVectorXd::Zero(nx);
-      r[dof + k] = 1;
-      add_row(r, p.kp_angular * err[k] - p.kd_angular * s.qvel[dof + k], 1.0);
-    }
+    for (int k = 0; k < 3; ++k) A(next_row(p.kp_angular * err[k] - p.kd_angular * s.qvel[dof + k], 1.0), dof + k) = 1;
   }
   // 2. joint-position PD from the reference velocities (joints 0..21 without the feet)
   if (in.v_ref && p.coeff_jvel > 0)
@@ -126,22 +130,15 @@ void optimizer_step(const PhysicsModel& model, const OptimizerParams& p, Optimiz
       const MatR J = point_jacobian(m, d, joint_position(model, s.phys, j), b);
       const Vec3 v = J * s.qvel, jd = jdot_qdot(m, d, b);
       const Vec3 a_des = p.kp_linear * ((*in.v_ref)[size_t(j)] * p.dt) - p.kd_linear * v - jd;
-      for (int k = 0; k < 3; ++k) {
-        Eigen::RowVectorXd r = Eigen::RowVectorXd::Zero(nx);
-        r.head(nv) = J.row(k);
-        add_row(r, a_des[k], p.coeff_jvel);
-      }
+      const double sw = std::sqrt(p.coeff_jvel);
+      for (int k = 0; k < 3; ++k) A.row(next_row(a_des[k], p.coeff_jvel)).head(nv) = sw * J.row(k);
     }
   // 3. contact forces are cheap only at points touching the floor; per unit of body mass, like
   // the torques below
   const double inv_mass = 1.0 / model.total_mass();
   for (int k = 0; k < nc; ++k) {
     const double w = p.coeff_lambda * std::max(cpt[size_t(k)].y(), p.signorini_floor);
-    for (int c = 0; c < 3; ++c) {
-      Eigen::RowVectorXd r = Eigen::RowVectorXd::Zero(nx);
-      r[nv + 3 * k + c] = inv_mass;
-      add_row(r, 0.0, w);
-    }
+    for (int c = 0; c < 3; ++c) A(next_row(0.0, w), nv + 3 * k + c) = std::sqrt(w) * inv_mass;
   }
   // 4. torques tau = M qdd + h - Jc^T lambda toward 0 (the root's 6 are the residual forces),
   // in body-relative units: forces per body mass, torques per m h^2. PIP's weights were set for its
@@ -149,20 +146,18 @@ void optimizer_step(const PhysicsModel& model, const OptimizerParams& p, Optimiz
   // for a 20 kg child and a 90 kg adult alike
   const double inv_inertia = inv_mass / (model.shape().height * model.shape().height);
   for (int i = 0; i < nv; ++i) {
-    const double k = i < 3 ? inv_mass : inv_inertia;
-    Eigen::RowVectorXd r(nx);
-    r.head(nv) = k * M.row(i);
-    if (nc) r.tail(3 * nc) = -k * Jc.col(i).transpose();
-    add_row(r, -k * h[i], i < 6 ? p.coeff_virtual : p.coeff_tau);
+    const double w = i < 6 ? p.coeff_virtual : p.coeff_tau, k = (i < 3 ? inv_mass : inv_inertia) * std::sqrt(w);
+    const int r = next_row(-(i < 3 ? inv_mass : inv_inertia) * h[i], w);
+    A.row(r).head(nv) = k * M.row(i);
+    if (nc) A.row(r).tail(3 * nc) = -k * Jc.col(i).transpose();
   }
-  Eigen::MatrixXd A(rows.size(), nx);
-  Eigen::VectorXd b(rows.size());
-  for (size_t i = 0; i < rows.size(); ++i) {
-    A.row(long(i)) = rows[i];
-    b[long(i)] = rhs[i];
-  }
-  const Eigen::MatrixXd G = A.transpose() * A + 1e-9 * Eigen::MatrixXd::Identity(nx, nx);
-  const Eigen::VectorXd a = -A.transpose() * b;
+  // G = A^T A on the lower triangle only (rank update), then mirrored
+  const auto Au = A.topRows(row);
+  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(nx, nx);
+  G.selfadjointView<Eigen::Lower>().rankUpdate(Au.transpose());
+  G.triangularView<Eigen::StrictlyUpper>() = G.transpose();
+  G.diagonal().array() += 1e-9;
+  const Eigen::VectorXd a = -Au.transpose() * b.head(row);
 
   // inequalities C^T x >= c: friction pyramid, then the foot velocity bounds (digest 2.6)
   const int n_in = 4 * nc + 12;

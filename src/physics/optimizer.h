@@ -61,6 +61,8 @@ struct OptimizerState {
   long frames = 0, qp_failures = 0, fallback_failures = 0;
   std::vector<int> warm;  // previous active inequality set
   int warm_contacts = -1;
+  Eigen::MatrixXd A;      // least-squares rows workspace (rows x [qdd; lambda])
+  Eigen::VectorXd b;
 };
 
 /// Starts (or restarts) a stream at a pose, with the body's soles on the floor and zero velocity.
