@@ -84,6 +84,7 @@ add_executable(psp_cli
   apps/psp/cmd_imu_check.cpp
   apps/psp/cmd_synth.cpp
   apps/psp/cmd_acc_plot.cpp
+  apps/psp/cmd_physics_track.cpp
   apps/psp/motion_options.cpp
 )
 set_target_properties(psp_cli PROPERTIES OUTPUT_NAME psp RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

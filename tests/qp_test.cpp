@@ -2,6 +2,9 @@
 // R quadprog (the same algorithm, Fortran qpgen2_) as an oracle when r-cran-quadprog is installed.
 #include "physics/qp.h"
 
+#include "body/body_tables.h"
+#include "physics/optimizer.h"
+
 #include <dlfcn.h>
 #include <gtest/gtest.h>
 
@@ -151,6 +154,37 @@ TEST(Qp, AgreesWithRQuadprog) {
     EXPECT_NEAR(crval, r.objective, 1e-8 * (1 + std::abs(crval)));
   }
   std::printf("[ oracle ] 100 random QPs (n 3-42, up to 64 inequalities): max |x - x_quadprog| = %.2e\n", worst);
+  // PIP-like problems: the optimizer's own QPs while standing on both feet and pushed sideways
+  const body::BodyTables& t = body::embedded_tables();
+  const PhysicsModel model(t.template_body.shape, t.template_segments);
+  OptimizerState st(model);
+  st.keep_qp = true;
+  std::array<Mat3, body::kNumJoints> rest;
+  rest.fill(Mat3::Identity());
+  optimizer_reset(model, st, rest.data(), Vec3::Zero());
+  std::array<Vec3, body::kNumJoints> v;
+  double worst_pip = 0;
+  for (int f = 0; f < 30; ++f) {
+    v.fill(Vec3(0.3 * std::sin(f * 0.2), 0, 0.2));
+    FrameInput in;
+    in.R_local_ref = rest.data();
+    in.v_ref = &v;
+    in.contact[0] = in.contact[1] = f % 10 < 8 ? 1.0 : 0.3;
+    FrameOutput out;
+    optimizer_step(model, {}, st, in, out);
+    const int n = int(st.last_G.rows()), q = int(st.last_C.cols());
+    MatX D = st.last_G, A = st.last_C;
+    VecX d = -st.last_a, b0 = st.last_c, sol(n), lagr(q), work(2 * n + std::min(n, q) * (std::min(n, q) + 5) / 2 + 2 * q + 1);
+    int nn = n, qq = q, meq = 0, ierr = 0, nact = 0;
+    double crval = 0;
+    Eigen::VectorXi iact(q), iter(2);
+    qpgen2(D.data(), d.data(), &nn, &nn, sol.data(), lagr.data(), &crval, A.data(), b0.data(), &nn, &qq, &meq,
+           iact.data(), &nact, iter.data(), work.data(), &ierr);
+    ASSERT_EQ(ierr, 0);
+    worst_pip = std::max(worst_pip, (sol - st.last_x).cwiseAbs().maxCoeff() / (1 + sol.cwiseAbs().maxCoeff()));
+  }
+  EXPECT_LT(worst_pip, 1e-8);
+  std::printf("[ oracle ] 30 optimizer QPs (n 75-99, 12-44 inequalities): max relative |x - x_quadprog| = %.2e\n", worst_pip);
   dlclose(lib);
 }
 

@@ -190,6 +190,13 @@ void optimizer_step(const PhysicsModel& model, const OptimizerParams& p, Optimiz
   const std::vector<int> warm = nc == s.warm_contacts ? s.warm : std::vector<int>{};
   QpResult r = solve_qp(G, a, Eigen::MatrixXd(nx, 0), Eigen::VectorXd(0), C, c, {}, warm);
   out.qp_ok = r.status == QpStatus::kOptimal && r.x.allFinite() && r.x.norm() < 1e5;
+  if (s.keep_qp) {
+    s.last_G = G;
+    s.last_a = a;
+    s.last_C = C;
+    s.last_c = c;
+    s.last_x = r.x;
+  }
   out.qp_iterations = r.iterations;
   Eigen::VectorXd x;
   if (out.qp_ok) {

@@ -63,6 +63,9 @@ struct OptimizerState {
   int warm_contacts = -1;
   Eigen::MatrixXd A;      // least-squares rows workspace (rows x [qdd; lambda])
   Eigen::VectorXd b;
+  bool keep_qp = false;   // tests: keep the last QP (G, a, C, c) for an oracle
+  Eigen::MatrixXd last_G, last_C;
+  Eigen::VectorXd last_a, last_c, last_x;
 };
 
 /// Starts (or restarts) a stream at a pose, with the body's soles on the floor and zero velocity.
