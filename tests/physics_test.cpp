@@ -203,3 +203,34 @@ TEST(Optimizer, ShapeAwareModelTracksAChildBetterThanTheTemplate) {
 
 }  // namespace
 }  // namespace psp::physics
+
+namespace psp::physics {
+namespace {
+
+// a body lying on its back: the joints at the floor hold it up (no foot contact at all)
+TEST(Optimizer, JointsAtTheFloorCarryALyingBody) {
+  const body::BodyTables& t = body::embedded_tables();
+  const PhysicsModel m(t.template_body.shape, t.template_segments);
+  OptimizerState s(m);
+  std::array<Mat3, body::kNumJoints> pose;
+  pose.fill(Mat3::Identity());
+  pose[0] = axis_rotation(0, -M_PI / 2);  // pitched back: lying face up along -z
+  optimizer_reset(m, s, pose.data(), Vec3::Zero());
+  // put the back on the floor: the lowest candidate joint at the joint floor height
+  set_pose(m, s.phys, pose.data(), Vec3(s.qpos[0], s.qpos[1], s.qpos[2]));
+  double lowest = 1e9;
+  for (int j : {int(body::kSpine1), int(body::kSpine2), int(body::kSpine3), int(body::kLHip), int(body::kHead)})
+    lowest = std::min(lowest, joint_position(m, s.phys, j).y());
+  s.qpos[1] += -t.template_body.shape.feet[0].toe_j.y() - lowest - 1e-3;
+  FrameInput in;
+  in.R_local_ref = pose.data();
+  FrameOutput out;
+  optimizer_step(m, {}, s, in, out);
+  const double y0 = out.root_w.y();
+  for (int f = 0; f < 300; ++f) optimizer_step(m, {}, s, in, out);
+  EXPECT_GT(out.root_w.y(), y0 - 0.02);  // did not fall through the floor
+  EXPECT_EQ(s.qp_failures, 0);
+}
+
+}  // namespace
+}  // namespace psp::physics

@@ -80,29 +80,44 @@ void optimizer_step(const PhysicsModel& model, const OptimizerParams& p, Optimiz
   for (int i = 0; i < nv; ++i) d->qacc[i] = 0;
   mj_rnePostConstraint(m, d);  // body accelerations at qacc = 0, for J-dot qdot
 
-  // contacts: a foot whose sole is near the floor with a confident contact probability gets a
-  // support square of 4 points (digest 2.4), sized with the body
-  const double half = p.support_half * model.shape().height / embedded_tables().template_body.shape.height;
+  // contacts (digest 2.4): a foot whose sole is near the floor with a confident contact
+  // probability, and any other candidate joint at the floor, gets a support square of 4 points,
+  // sized with the body
+  const double scale = model.shape().height / embedded_tables().template_body.shape.height;
+  const double half = p.support_half * scale;
   std::vector<Vec3> cpt;
   std::vector<int> cbody, cfoot;
+  auto add_square = [&](const Vec3& centre, int body, int foot) {
+    for (double dx : {-half, half})
+      for (double dz : {-half, half}) {
+        cpt.emplace_back(centre.x() + dx, centre.y(), centre.z() + dz);
+        cbody.push_back(body);
+        cfoot.push_back(foot);
+      }
+  };
   for (int side = 0; side < 2; ++side) {
     const Vec3 pj = joint_position(model, s.phys, kFeet[side]);
     const double sole = pj.y() - sole_offset(model.shape(), side);
     out.foot_contact[size_t(side)] = in.contact[side] > p.contact_threshold && sole <= p.foot_margin;
-    if (!out.foot_contact[size_t(side)]) continue;
-    for (double dx : {-half, half})
-      for (double dz : {-half, half}) {
-        cpt.emplace_back(pj.x() + dx, pj.y() - sole_offset(model.shape(), side), pj.z() + dz);
-        cbody.push_back(model.body_id(kFeet[side]));
-        cfoot.push_back(side);
-      }
+    if (out.foot_contact[size_t(side)]) add_square(Vec3(pj.x(), sole, pj.z()), model.body_id(kFeet[side]), side);
+  }
+  // the 14 other candidates (PIP's): a joint centre closer to the floor than a foot joint at rest
+  static const int kCandidates[] = {kLHip, kRHip, kSpine1, kLKnee, kRKnee, kSpine2, kSpine3,
+                                    kLShoulder, kRShoulder, kHead, kLElbow, kRElbow, kLHand, kRHand};
+  const double joint_floor = sole_offset(model.shape(), 0);
+  std::vector<int> touching;
+  for (int j : kCandidates) {
+    const Vec3 pj = joint_position(model, s.phys, j);
+    if (pj.y() > joint_floor) continue;
+    touching.push_back(j);
+    add_square(pj, model.body_id(j), -1);
   }
   const int nc = int(cpt.size()), nx = nv + 3 * nc;
   MatR Jc(3 * nc, nv);
   for (int k = 0; k < nc; ++k) Jc.middleRows(3 * k, 3) = point_jacobian(m, d, cpt[size_t(k)], cbody[size_t(k)]);
 
   // least-squares rows A x ~ b over x = [qdd (nv); lambda (3 nc)], written in place
-  const int max_rows = 3 * kNumJoints + 3 * 22 + 3 * nc + nv;
+  const int max_rows = 3 * kNumJoints + 3 * 22 + 3 * nc + nv;  // rotation, position, forces, torques
   Eigen::MatrixXd& A = s.A;
   Eigen::VectorXd& b = s.b;
   if (A.rows() != max_rows || A.cols() != nx) {
@@ -160,7 +175,7 @@ void optimizer_step(const PhysicsModel& model, const OptimizerParams& p, Optimiz
   const Eigen::VectorXd a = -Au.transpose() * b.head(row);
 
   // inequalities C^T x >= c: friction pyramid, then the foot velocity bounds (digest 2.6)
-  const int n_in = 4 * nc + 12;
+  const int n_in = 4 * nc + 12 + 6 * int(touching.size());
   Eigen::MatrixXd C = Eigen::MatrixXd::Zero(nx, n_in);
   Eigen::VectorXd c = Eigen::VectorXd::Zero(n_in);
   int col = 0;
@@ -181,6 +196,18 @@ void optimizer_step(const PhysicsModel& model, const OptimizerParams& p, Optimiz
     const double th_y = (0.0 - (pf.y() - sole_offset(model.shape(), side))) / p.dt;
     const double lo[3] = {-th, th_y, -th}, hi[3] = {th, std::max(th, th_y) + 1e-6, th};
     for (int k = 0; k < 3; ++k) {  // lo <= v + dt J qdd <= hi
+      C.col(col).head(nv) = p.dt * J.row(k).transpose();
+      c[col++] = lo[k] - v[k];
+      C.col(col).head(nv) = -p.dt * J.row(k).transpose();
+      c[col++] = v[k] - hi[k];
+    }
+  }
+  // a joint at the floor may not sink further, nor slide fast (digest 2.6)
+  for (int j : touching) {
+    const MatR J = point_jacobian(m, d, joint_position(model, s.phys, j), model.body_id(j));
+    const Vec3 v = J * s.qvel;
+    const double lo[3] = {-0.1, 0.0, -0.1}, hi[3] = {0.1, 100.0, 0.1};
+    for (int k = 0; k < 3; ++k) {
       C.col(col).head(nv) = p.dt * J.row(k).transpose();
       c[col++] = lo[k] - v[k];
       C.col(col).head(nv) = -p.dt * J.row(k).transpose();
@@ -218,7 +245,8 @@ void optimizer_step(const PhysicsModel& model, const OptimizerParams& p, Optimiz
   for (int i = 0; i < nv; ++i) d->qvel[i] = s.qvel[i];
   mj_integratePos(m, s.qpos.data(), d->qvel, p.dt);
   out.grf = {Vec3::Zero(), Vec3::Zero()};
-  for (int k = 0; k < nc; ++k) out.grf[size_t(cfoot[size_t(k)])] += x.segment<3>(nv + 3 * k);
+  for (int k = 0; k < nc; ++k)
+    if (cfoot[size_t(k)] >= 0) out.grf[size_t(cfoot[size_t(k)])] += x.segment<3>(nv + 3 * k);
   for (int j = 0; j < kNumJoints; ++j) out.R_local[size_t(j)] = joint_rotation(model, s.qpos, j);
   out.root_w = Vec3(s.qpos[0], s.qpos[1], s.qpos[2]);
 }
