@@ -73,6 +73,14 @@ target_link_libraries(psp PUBLIC Eigen3::Eigen fmt::fmt nlohmann_json::nlohmann_
                       PRIVATE PkgConfig::CAIRO PkgConfig::LIBZIP ZLIB::ZLIB mujoco)  # plain -lmujoco: its CMake config is broken (deps_eval 2)
 target_compile_options(psp PRIVATE -Wall -Wextra)
 
+# the networks: the only target with LibTorch headers (deps_eval 1: ~15 s per TU)
+find_package(Torch REQUIRED)
+add_library(psp_nn src/nn/rnn.cpp)
+target_link_libraries(psp_nn PUBLIC psp PRIVATE ${TORCH_LIBRARIES})
+target_compile_options(psp_nn PRIVATE -Wall)
+# OpenBLAS-OpenMP, not reference BLAS (20x slower training); DT_RPATH reaches libtorch's own lookup
+set(PSP_OPENBLAS_RPATH "-Wl,--disable-new-dtags,-rpath,/usr/lib/x86_64-linux-gnu/openblas-openmp")
+
 add_executable(psp_cli
   apps/psp/main.cpp
   apps/psp/cmd_convert.cpp

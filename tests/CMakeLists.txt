@@ -45,3 +45,9 @@ set_tests_properties(cli.convert_sample cli.render_sample cli.rejects_garbage PR
 add_test(NAME cli.synth_sample
          COMMAND psp_cli synth --motions ${SAMPLE} --bodies 2 --noise realistic --out ${CMAKE_CURRENT_BINARY_DIR}/synth_out)
 set_tests_properties(cli.synth_sample PROPERTIES LABELS "cli;quick")
+
+# networks: a separate binary, so that the main suite does not pay torch's start-up
+add_executable(psp_nn_tests test_main.cpp nn_test.cpp)
+target_link_libraries(psp_nn_tests PRIVATE psp_nn GTest::gtest ${PSP_OPENBLAS_RPATH})
+target_include_directories(psp_nn_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+gtest_discover_tests(psp_nn_tests DISCOVERY_TIMEOUT 120)
