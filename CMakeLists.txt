@@ -75,7 +75,7 @@ target_compile_options(psp PRIVATE -Wall -Wextra)
 
 # the networks: the only target with LibTorch headers (deps_eval 1: ~15 s per TU)
 find_package(Torch REQUIRED)
-add_library(psp_nn src/nn/rnn.cpp)
+add_library(psp_nn src/nn/rnn.cpp src/nn/features.cpp)
 target_link_libraries(psp_nn PUBLIC psp PRIVATE ${TORCH_LIBRARIES})
 target_compile_options(psp_nn PRIVATE -Wall)
 # OpenBLAS-OpenMP, not reference BLAS (20x slower training); DT_RPATH reaches libtorch's own lookup
@@ -93,10 +93,11 @@ add_executable(psp_cli
   apps/psp/cmd_synth.cpp
   apps/psp/cmd_acc_plot.cpp
   apps/psp/cmd_physics_track.cpp
+  apps/psp/cmd_train.cpp
   apps/psp/motion_options.cpp
 )
 set_target_properties(psp_cli PROPERTIES OUTPUT_NAME psp RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
-target_link_libraries(psp_cli PRIVATE psp CLI11::CLI11 Threads::Threads)
+target_link_libraries(psp_cli PRIVATE psp psp_nn CLI11::CLI11 Threads::Threads ${PSP_OPENBLAS_RPATH})
 target_include_directories(psp_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(psp_cli PRIVATE -Wall -Wextra)
 
