@@ -51,3 +51,11 @@ add_executable(psp_nn_tests test_main.cpp nn_test.cpp)
 target_link_libraries(psp_nn_tests PRIVATE psp_nn GTest::gtest ${PSP_OPENBLAS_RPATH})
 target_include_directories(psp_nn_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 gtest_discover_tests(psp_nn_tests DISCOVERY_TIMEOUT 120)
+
+# psp train on the synthesized sample (a tiny network, two epochs): the command runs end to end
+set_tests_properties(cli.synth_sample PROPERTIES FIXTURES_SETUP synth_sample)
+add_test(NAME cli.train_ra_sample
+         COMMAND psp_cli train --net ra --data ${CMAKE_CURRENT_BINARY_DIR}/synth_out
+                 --val ${CMAKE_CURRENT_BINARY_DIR}/synth_out/train --out ${CMAKE_CURRENT_BINARY_DIR}/train_out
+                 --hidden 8 --layers 1 --epochs 2 --batch 2 --window 60)
+set_tests_properties(cli.train_ra_sample PROPERTIES FIXTURES_REQUIRED synth_sample LABELS "cli")
