@@ -62,6 +62,7 @@ add_library(psp
   src/physics/qp.cpp
   src/physics/physics_model.cpp
   src/physics/optimizer.cpp
+  src/physics/tracking.cpp
   src/viz/stick_render.cpp
   src/viz/mesh_render.cpp
   src/viz/plot.cpp

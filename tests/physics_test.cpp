@@ -138,6 +138,7 @@ TEST(Optimizer, StandingStaysPutAndCarriesItsWeight) {
 #include "core/error.h"
 #include "io/data_dir.h"
 #include "io/motion_file.h"
+#include "physics/tracking.h"
 #include "synth/contact_translation.h"
 
 namespace psp::physics {
@@ -156,44 +157,11 @@ TEST(Optimizer, ShapeAwareModelTracksAChildBetterThanTheTemplate) {
   const body::BodyShape child = body::scale_to_height(t.template_body.shape, 1.1);
   synth::ContactTranslation ct;
   const body::Motion gt = synth::replay_on_body(io::load_motion(walk), child, {}, &ct);
-  const auto fk = body::forward_kinematics(gt);
-  const auto vel = body::joint_velocities(fk, gt.fps);
-  auto run = [&](const PhysicsModel& m, double* slip) {
-    OptimizerState s(m);
-    optimizer_reset(m, s, gt.frame(0), gt.root_w[0]);
-    const Vec3 off = Vec3(s.qpos[0], s.qpos[1], s.qpos[2]) - gt.root_w[0];
-    FrameOutput out;
-    double err = 0, lowest = 1e9;
-    *slip = 0;
-    std::array<Vec3, 2> anchor{};
-    std::array<bool, 2> was{};
-    body::FkFrame pf;
-    for (int f = 0; f < gt.n_frames(); ++f) {
-      FrameInput in;
-      in.R_local_ref = gt.frame(f);
-      in.v_ref = &vel[size_t(f)];
-      in.contact[0] = ct.contact[size_t(f)][0] || ct.contact[size_t(f)][1];
-      in.contact[1] = ct.contact[size_t(f)][2] || ct.contact[size_t(f)][3];
-      optimizer_step(m, {}, s, in, out);
-      const Vec3 e = out.root_w - off - gt.root_w[size_t(f)];
-      err = Vec3(e.x(), 0, e.z()).norm();
-      body::forward_kinematics(m.shape(), out.R_local.data(), out.root_w, pf);
-      for (const Vec3& q : body::foot_points_w(m.shape(), pf)) lowest = std::min(lowest, q.y());
-      for (int side = 0; side < 2; ++side) {
-        const Vec3 foot = pf.p_wj[side ? body::kRFoot : body::kLFoot];
-        const bool c = in.contact[side] > 0.5 && out.foot_contact[size_t(side)];
-        if (c && !was[size_t(side)]) anchor[size_t(side)] = foot;
-        if (c) *slip = std::max(*slip, Vec3(foot - anchor[size_t(side)]).cwiseProduct(Vec3(1, 0, 1)).norm());
-        was[size_t(side)] = c;
-      }
-    }
-    EXPECT_GT(lowest, -0.01);  // no foot point more than 1 cm below the floor
-    EXPECT_EQ(s.qp_failures, 0);
-    return err;
-  };
-  double slip_own = 0, slip_tmpl = 0;
-  const double own = run(PhysicsModel(child, body::template_segments_at(1.1)), &slip_own);
-  const double tmpl = run(PhysicsModel(t.template_body.shape, t.template_segments), &slip_tmpl);
+  const TrackStats a = track_ground_truth(PhysicsModel(child, body::template_segments_at(1.1)), gt, ct);
+  const TrackStats b = track_ground_truth(PhysicsModel(t.template_body.shape, t.template_segments), gt, ct);
+  const double own = a.end_error, tmpl = b.end_error, slip_own = a.slip, slip_tmpl = b.slip;
+  EXPECT_LT(a.penetration, 0.01);  // no foot point more than 1 cm below the floor
+  EXPECT_EQ(a.qp_failures, 0);
   std::printf("[ physics ] 1.1 m child, %.1f s walk: translation error %.1f cm shape-aware, %.1f cm template; "
               "stance slip %.2f / %.2f cm\n", gt.duration(), 100 * own, 100 * tmpl, 100 * slip_own, 100 * slip_tmpl);
   EXPECT_LT(own, 0.25 * tmpl);
