@@ -77,5 +77,33 @@ TEST(Rnn, SaveLoadGivesIdenticalOutputs) {
   EXPECT_THROW(b.load("/nonexistent/rnn.pt"), Error);
 }
 
+TEST(Rnn, ResumedTrainingEqualsUninterruptedTraining) {
+  RnnConfig c;
+  c.in = 4;
+  c.out = 2;
+  c.hidden = 12;
+  c.dropout = 0.1;  // the dropout masks come from torch's generator: it must be restored too
+  const std::vector<Sequence> data = {toy(40, 4, 2, 0), toy(40, 4, 2, 1), toy(40, 4, 2, 2)};
+  TrainParams p;
+  p.epochs = 6;
+  p.batch = 2;
+  p.window = 30;
+  p.input_noise = 0.01;
+  p.progress = false;
+  Rnn straight(c, 7);
+  straight.train(data, p);
+  Rnn part(c, 7);
+  p.checkpoint = ::testing::TempDir() + "/ckpt.pt";
+  std::remove(p.checkpoint.c_str());
+  p.epochs = 3;
+  part.train(data, p);  // stopped after 3 epochs
+  Rnn resumed(c, 99);   // other initial weights: everything must come from the checkpoint
+  p.epochs = 6;
+  p.resume = true;
+  const TrainSummary s = resumed.train(data, p);
+  EXPECT_EQ(s.first_epoch, 3);
+  EXPECT_EQ(straight.run(data[0].x, 40), resumed.run(data[0].x, 40));
+}
+
 }  // namespace
 }  // namespace psp::nn

@@ -73,6 +73,7 @@ void run_train(TrainArgs& a) {
   const std::vector<nn::Sequence> val = load_all(a.val.empty() ? (fs::path(a.data) / "val").string() : a.val);
   nn::Rnn net(a.cfg, a.train.seed);
   fs::create_directories(a.out);
+  a.train.checkpoint = (fs::path(a.out) / "ra.ckpt").string();  // every epoch; --resume continues
   const nn::TrainSummary s = net.train(train, a.train);
   std::fprintf(stderr, "psp train: %s\n", s.brief().c_str());
   const std::string model = (fs::path(a.out) / "ra.pt").string();
@@ -106,6 +107,7 @@ void add_train(CLI::App& app) {
   cmd->add_option("--noise", a->train.input_noise, "input noise std (scaled units)")->capture_default_str();
   cmd->add_option("--seed", a->train.seed, "seed")->capture_default_str();
   cmd->add_option("--threads", a->train.threads, "torch threads")->capture_default_str();
+  cmd->add_flag("--resume", a->train.resume, "continue from OUT/ra.ckpt (written after every epoch)");
   cmd->callback([a] { run_train(*a); });
 }
 

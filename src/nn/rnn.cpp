@@ -7,6 +7,11 @@
 #include <random>
 
 #include "core/error.h"
+#include "core/progress.h"
+
+#include <ATen/CPUGeneratorImpl.h>
+#include <filesystem>
+#include <sstream>
 
 namespace psp::nn {
 
@@ -117,12 +122,44 @@ TrainSummary Rnn::train(const std::vector<Sequence>& data, const TrainParams& p)
   torch::set_num_threads(p.threads);
   torch::manual_seed(p.seed);
   std::mt19937_64 rng(p.seed);
+
   torch::optim::Adam opt(impl_->net->parameters(), torch::optim::AdamOptions(p.lr));
-  impl_->net->train();
   TrainSummary sum;
+  int first_epoch = 0;
+  auto cpu_gen = at::detail::getDefaultCPUGenerator();
+  if (p.resume && !p.checkpoint.empty() && std::filesystem::exists(p.checkpoint)) {
+    // weights, Adam moments, the epoch reached, both random generators: a resumed run continues
+    // exactly as an uninterrupted one would
+    try {
+      torch::serialize::InputArchive ar;
+      ar.load_from(p.checkpoint);
+      torch::serialize::InputArchive net_ar, opt_ar;
+      ar.read("net", net_ar);
+      ar.read("adam", opt_ar);
+      impl_->net->load(net_ar);
+      opt.load(opt_ar);
+      torch::Tensor epoch, steps, gen;
+      ar.read("epoch", epoch);
+      ar.read("steps", steps);
+      ar.read("torch_rng", gen);
+      first_epoch = int(epoch.item<int64_t>());
+      sum.steps = int(steps.item<int64_t>());
+      cpu_gen.set_state(gen);
+      torch::Tensor rng_bytes;
+      ar.read("std_rng", rng_bytes);
+      std::istringstream in(std::string(static_cast<const char*>(rng_bytes.data_ptr()), size_t(rng_bytes.numel())));
+      in >> rng;
+    } catch (const c10::Error& e) {
+      throw Error(p.checkpoint + ": cannot resume: " + e.what_without_backtrace());
+    }
+  }
+  sum.first_epoch = first_epoch;
+  impl_->net->train();
   const auto t0 = std::chrono::steady_clock::now();
   const int steps_per_epoch = std::max(1, int(data.size()) / p.batch);
-  for (int e = 0; e < p.epochs; ++e)
+  std::unique_ptr<Progress> bar;
+  if (p.progress) bar = std::make_unique<Progress>("train", long(p.epochs - first_epoch) * steps_per_epoch);
+  for (int e = first_epoch; e < p.epochs; ++e) {
     for (int k = 0; k < steps_per_epoch; ++k) {
       // a batch of equal-length random windows
       std::vector<const Sequence*> pick;
@@ -146,7 +183,30 @@ TrainSummary Rnn::train(const std::vector<Sequence>& data, const TrainParams& p)
       if (sum.steps == 0) sum.first_loss = l;
       sum.last_loss = l;
       ++sum.steps;
+      if (bar) bar->tick(1, fmt::format("epoch {} loss {:.3g}", e + 1, l));
     }
+    if (!p.checkpoint.empty()) {
+      try {
+        torch::serialize::OutputArchive ar, net_ar, opt_ar;
+        impl_->net->save(net_ar);
+        opt.save(opt_ar);
+        ar.write("net", net_ar);
+        ar.write("adam", opt_ar);
+        ar.write("epoch", torch::tensor(int64_t(e + 1)));
+        ar.write("steps", torch::tensor(int64_t(sum.steps)));
+        ar.write("torch_rng", cpu_gen.get_state());
+        std::ostringstream out;
+        out << rng;
+        const std::string text = out.str();
+        ar.write("std_rng", torch::from_blob(const_cast<char*>(text.data()), {int64_t(text.size())}, torch::kInt8).clone());
+        ar.save_to(p.checkpoint + ".tmp");
+        std::filesystem::rename(p.checkpoint + ".tmp", p.checkpoint);
+      } catch (const std::exception& ex) {
+        throw Error(p.checkpoint + ": cannot write the checkpoint: " + ex.what());
+      }
+    }
+  }
+  if (bar) bar->done();
   impl_->net->eval();
   sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return sum;

@@ -35,11 +35,15 @@ struct TrainParams {
   double input_noise = 0.0;   // Gaussian augmentation on the inputs (std)
   std::uint64_t seed = 1;
   int threads = 2;            // torch threads for training (deps_eval 1)
+  std::string checkpoint;     // written after every epoch (weights, Adam state, RNGs, epoch) if set
+  bool resume = false;        // continue from `checkpoint` if it exists
+  bool progress = true;       // a progress bar on stderr
   bool validate(std::string* error) const;
 };
 
 struct TrainSummary {
   int steps = 0;
+  int first_epoch = 0;        // > 0 when resumed
   double first_loss = 0, last_loss = 0, seconds = 0;
   std::string brief() const;
 };
