@@ -15,6 +15,7 @@
 #include "physics/optimizer.h"
 #include "physics/physics_model.h"
 #include "physics/qp.h"
+#include "nn/rnn.h"
 #include "synth/dataset.h"
 #include "io/retarget.h"
 
@@ -152,6 +153,24 @@ void BM_OptimizerStepStanding(benchmark::State& state) {
   state.counters["qp_iterations"] = out.qp_iterations;
 }
 BENCHMARK(BM_OptimizerStepStanding)->Unit(benchmark::kMicrosecond);
+
+// one streaming step of an RNN block, 1 thread (deps_eval 1); args: hidden, layers
+void BM_RnnStep(benchmark::State& state) {
+  nn::set_threads(1);
+  nn::RnnConfig c;
+  c.in = 41;  // R_a's input
+  c.out = 18;
+  c.hidden = int(state.range(0));
+  c.layers = int(state.range(1));
+  const nn::Rnn net(c);
+  nn::RnnStream s;
+  std::vector<float> x(size_t(c.in), 0.1f), y(size_t(c.out));
+  for (auto _ : state) {
+    net.step(s, x.data(), y.data());
+    benchmark::DoNotOptimize(y.data());
+  }
+}
+BENCHMARK(BM_RnnStep)->Args({128, 2})->Args({256, 2})->Args({512, 4})->Unit(benchmark::kMicrosecond);
 
 // MPFB2 benchmarks need the data folder; they report an error (and skip) without it
 std::shared_ptr<const body::Mpfb2Assets> assets_or_null() {
