@@ -34,10 +34,7 @@ Totals convert_all(const std::string& dir, const std::string& filter, bool tpose
     const std::string p = e.path().string(), ext = e.path().extension().string();
     if ((ext != ".bvh" && ext != ".amc") || p.find(filter) == std::string::npos) continue;
     MotionLoadParams lp;
-    if (tpose_first) {
-      lp.retarget.rest_frame = 0;
-      lp.skip_frames = 1;
-    }
+    if (tpose_first) use_tpose_first_frame(lp);
     RetargetReport rep;
     const body::Motion m = load_motion(p, lp, &rep);  // throws on failure: the test fails
     ++t.files;

@@ -30,10 +30,7 @@ void run_acc_plot(const AccPlotArgs& a) {
   if (imu < 0) throw Error("--imu: expected left_forearm, right_forearm, left_lower_leg, right_lower_leg, head or pelvis");
   const int ax = a.axis == "x" ? 0 : a.axis == "y" ? 1 : a.axis == "z" ? 2 : a.axis == "norm" ? 3 : throw Error("--axis: x, y, z or norm");
   io::MotionLoadParams lp;
-  if (a.tpose_first) {
-    lp.retarget.rest_frame = 0;
-    lp.skip_frames = 1;
-  }
+  if (a.tpose_first) io::use_tpose_first_frame(lp);
   const body::Motion gt = io::load_motion(a.motion, lp);
   const auto& tables = body::embedded_tables();
   const double colours[][3] = {{0.1, 0.3, 0.8}, {0.85, 0.3, 0.1}, {0.1, 0.6, 0.2}, {0.5, 0.2, 0.6}};

@@ -26,10 +26,7 @@ struct TrackArgs {
 
 void run_track(const TrackArgs& a) {
   io::MotionLoadParams lp;
-  if (a.tpose_first) {
-    lp.retarget.rest_frame = 0;
-    lp.skip_frames = 1;
-  }
+  if (a.tpose_first) io::use_tpose_first_frame(lp);
   const body::Motion src = io::load_motion(a.motion, lp);
   const body::BodyTables& t = body::embedded_tables();
   const physics::PhysicsModel tmpl(t.template_body.shape, t.template_segments);

@@ -120,10 +120,7 @@ void run_synth(const SynthArgs& a) {
       try {
         io::MotionLoadParams lp;
         lp.source_fps = a.source_fps;
-        if (a.tpose_first || file.find("cmu-iclone") != std::string::npos) {
-          lp.retarget.rest_frame = 0;
-          lp.skip_frames = 1;
-        }
+        if (a.tpose_first || file.find("cmu-iclone") != std::string::npos) io::use_tpose_first_frame(lp);
         const body::Motion gt = io::load_motion(file, lp);
         const synth::Split sp = synth::split_of(file);
         const fs::path dir = fs::path(a.out) / synth::split_name(sp);

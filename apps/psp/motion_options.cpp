@@ -26,11 +26,8 @@ body::Motion load_with_options(const std::string& path, MotionOptions& o, io::Re
     o.body = body::scale_to_height(body::template_body(), o.height_cm / 100.0);
     o.load.body = &*o.body;
   }
-  if (o.tpose_first) {
-    o.load.retarget.rest_frame = 0;
-    o.skip = std::max(o.skip, 1);
-  }
   o.load.skip_frames = o.skip;
+  if (o.tpose_first) io::use_tpose_first_frame(o.load);
   return io::load_motion(path, o.load, rep);
 }
 

@@ -1,6 +1,7 @@
 // One entry point for motion files: BVH or ASF/AMC in, a 60 Hz motion on a PSP body out.
 #pragma once
 
+#include <algorithm>
 #include <string>
 
 #include "body/motion.h"
@@ -20,6 +21,13 @@ struct MotionLoadParams {
   bool keep_psp_skeleton = true;  // a file already on the PSP skeleton keeps its own bone offsets
   RetargetParams retarget;
 };
+
+/// Frame 0 of the file is a T-pose (CMU iClone conversions): use it as the source rest pose and
+/// drop it from the motion.
+inline void use_tpose_first_frame(MotionLoadParams& p) {
+  p.retarget.rest_frame = 0;
+  p.skip_frames = std::max(p.skip_frames, 1);
+}
 
 /// Reads the source motion of a .bvh or .amc file (no retargeting).
 SourceMotion read_source_motion(const std::string& path, const MotionLoadParams& params = {});
