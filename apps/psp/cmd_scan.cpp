@@ -39,10 +39,6 @@ struct Job {
   bool tpose_first = false;
 };
 
-std::string lower(std::string s) {
-  for (auto& c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
 
 // --only "a,b": the archive name contains one of the comma-separated words
 bool selected(const std::string& name, const std::string& only) {
@@ -74,7 +70,7 @@ std::vector<Job> collect_jobs(const std::string& data, const ScanArgs& a) {
     const std::string dir = io::unpack_archive(ar.string());
     std::vector<std::string> files;
     for (const auto& e : fs::recursive_directory_iterator(dir)) {
-      const std::string ext = lower(e.path().extension().string());
+      const std::string ext = io::to_lower(e.path().extension().string());
       if (ext == ".bvh" || ext == ".amc") files.push_back(e.path().string());
     }
     std::sort(files.begin(), files.end());

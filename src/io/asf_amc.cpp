@@ -13,11 +13,7 @@ namespace psp::io {
 
 namespace {
 
-std::string lower(std::string_view s) {
-  std::string r(s);
-  for (auto& c : r) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return r;
-}
+std::string lower(std::string_view s) { return to_lower(s); }
 
 struct BoneData {
   std::string name;
@@ -77,10 +73,7 @@ AsfSkeleton read_asf(const TextFile& f) {
     if (t[0][0] == ':') {
       section = lower(t[0]);
       cur = nullptr;
-      if (section == ":units" || section == ":root" || section == ":bonedata" ||
-          section == ":hierarchy" || section == ":documentation")
-        continue;
-      continue;  // :version, :name, ... carry nothing we need
+      continue;  // :version, :name, :documentation ... carry nothing we need
     }
     const std::string key = lower(t[0]);
     if (section == ":units") {

@@ -152,7 +152,6 @@ SourceMotion read_bvh(const TextFile& file, const BvhReadParams& params) {
   const double frame_time = ts.number("Frame Time");
   if (!(frame_time > 1e-5 && frame_time < 10))
     ts.fail("Frame Time", fmt::format("expected seconds per frame in (1e-5, 10), got {}", frame_time));
-  const long header_line = ts.line();
 
   SourceMotion m;
   m.file = file.name();
@@ -207,8 +206,7 @@ SourceMotion read_bvh(const TextFile& file, const BvhReadParams& params) {
       if (pos.allFinite()) pos_sum[size_t(j)] += pos;
     }
   }
-  // extra non-empty lines after the declared frames are tolerated but noted in the count check
-  (void)header_line;
+  // extra lines after the declared frames are ignored
 
   // position channels: replace the offset or add to it (see BvhReadParams)
   for (int j = 0; j < nj; ++j) {

@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "io/asf_amc.h"
+#include "io/text_reader.h"
 #include "core/error.h"
 
 namespace psp::io {
@@ -11,9 +12,7 @@ namespace psp::io {
 namespace {
 
 std::string extension(const std::string& path) {
-  std::string e = std::filesystem::path(path).extension().string();
-  for (auto& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return e;
+  return to_lower(std::filesystem::path(path).extension().string());
 }
 
 // a PSP-skeleton BVH back to a motion without retargeting: rotations copied, shape from file

@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "core/error.h"
+#include "io/text_reader.h"
 
 namespace psp::io {
 
@@ -71,10 +72,8 @@ const Family kFamilies[] = {
 
 // drops a "namespace:" or "a|b|" path prefix and lower-cases
 std::string normalize(const std::string& name) {
-  size_t cut = name.find_last_of(":|");
-  std::string s = cut == std::string::npos ? name : name.substr(cut + 1);
-  for (auto& c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return s;
+  const size_t cut = name.find_last_of(":|");
+  return to_lower(cut == std::string::npos ? name : name.substr(cut + 1));
 }
 
 int find_normalized(const SourceSkeleton& skel, const std::string& want) {

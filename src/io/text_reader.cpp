@@ -1,5 +1,6 @@
 #include "io/text_reader.h"
 
+#include <cctype>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -84,6 +85,12 @@ bool parse_long(std::string_view tok, long& v) {
   if (*b == '+') ++b;
   auto r = std::from_chars(b, e, v);
   return r.ec == std::errc() && r.ptr == e;
+}
+
+std::string to_lower(std::string_view s) {
+  std::string r(s);
+  for (auto& c : r) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return r;
 }
 
 std::string printable(std::string_view tok) {

@@ -37,6 +37,8 @@ void split_ws(std::string_view line, std::vector<std::string_view>& out);
 bool parse_double(std::string_view tok, double& v);
 /// Parses a whole-token integer; false on garbage or overflow.
 bool parse_long(std::string_view tok, long& v);
+/// ASCII lower case (names, extensions, keywords; bytes above 127 untouched).
+std::string to_lower(std::string_view s);
 /// A token shortened and made printable for error messages.
 std::string printable(std::string_view tok);
 
