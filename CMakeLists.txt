@@ -66,6 +66,13 @@ add_library(psp
   src/viz/stick_render.cpp
   src/viz/mesh_render.cpp
   src/viz/plot.cpp
+  src/nn/rnn_params.cpp
+  src/nn/features.cpp
+  src/nn/fast_net.cpp
+  src/nn/pose_features.cpp
+  src/nn/estimator.cpp
+  src/eval/pose_metrics.cpp
+  src/eval/estimator_eval.cpp
 )
 add_library(psp::psp ALIAS psp)
 target_include_directories(psp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
@@ -76,7 +83,8 @@ target_compile_options(psp PRIVATE -Wall -Wextra)
 
 # the networks: the only target with LibTorch headers (deps_eval 1: ~15 s per TU)
 find_package(Torch REQUIRED)
-add_library(psp_nn src/nn/rnn.cpp src/nn/features.cpp)
+add_library(psp_nn src/nn/rnn.cpp)
+
 target_link_libraries(psp_nn PUBLIC psp PRIVATE ${TORCH_LIBRARIES})
 target_compile_options(psp_nn PRIVATE -Wall)
 # OpenBLAS-OpenMP, not reference BLAS (20x slower training); DT_RPATH reaches libtorch's own lookup

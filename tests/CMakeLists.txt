@@ -22,6 +22,7 @@ add_executable(psp_tests
   dataset_test.cpp
   qp_test.cpp
   physics_test.cpp
+  pose_features_test.cpp
 )
 target_link_libraries(psp_tests PRIVATE psp GTest::gtest PkgConfig::CAIRO ${CMAKE_DL_LIBS})
 target_compile_definitions(psp_tests PRIVATE PSP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -3,9 +3,27 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <new>
 
 #include "core/error.h"
+#include "io/npz.h"
+#include "nn/estimator.h"
+#include "nn/fast_net.h"
+
+// counts heap allocations while armed (the per-frame path must make none)
+static std::atomic<bool> g_count_allocs{false};
+static std::atomic<long> g_allocs{0};
+void* operator new(std::size_t n) {
+  if (g_count_allocs) ++g_allocs;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace psp::nn {
 namespace {
@@ -103,6 +121,173 @@ TEST(Rnn, ResumedTrainingEqualsUninterruptedTraining) {
   const TrainSummary s = resumed.train(data, p);
   EXPECT_EQ(s.first_epoch, 3);
   EXPECT_EQ(straight.run(data[0].x, 40), resumed.run(data[0].x, 40));
+}
+
+// the Eigen inference of an exported network equals LibTorch's whole-sequence output
+double fast_vs_torch(const RnnConfig& c, std::uint64_t seed) {
+  Rnn net(c, seed);
+  const Sequence s = toy(40, c.in, c.out, int(seed));
+  std::vector<float> init(size_t(c.out));
+  for (int k = 0; k < c.out; ++k) init[size_t(k)] = 0.3f * float(k) - 0.2f;
+  const std::vector<float> whole = net.run(s.x, s.frames, init.data());
+  const std::string path = ::testing::TempDir() + "/fast.npz";
+  net.export_npz(path);
+  const FastNet fast = load_fast_net(path);
+  FastState st = make_state(fast);
+  fast_reset(fast, st, init.data());
+  std::vector<float> y(size_t(c.out));
+  double worst = 0;
+  for (int t = 0; t < s.frames; ++t) {
+    fast_step(fast, st, s.x.data() + size_t(t) * size_t(c.in), y.data());
+    for (int k = 0; k < c.out; ++k) worst = std::max(worst, double(std::abs(y[size_t(k)] - whole[size_t(t * c.out + k)])));
+  }
+  return worst;
+}
+
+TEST(FastNet, EqualsTorchForEveryBlock) {
+  RnnConfig c;
+  c.in = 7;
+  c.out = 5;
+  c.hidden = 24;
+  c.layers = 2;
+  EXPECT_LT(fast_vs_torch(c, 1), 1e-5) << "RNN block";
+  c.input_linear = false;
+  c.layers = 3;
+  EXPECT_LT(fast_vs_torch(c, 2), 1e-5) << "raw-input LSTM (PNP)";
+  c.init = InitKind::output;
+  EXPECT_LT(fast_vs_torch(c, 3), 1e-5) << "RNN with initialisation from the first output";
+  c.init = InitKind::zero;
+  c.input_linear = true;
+  EXPECT_LT(fast_vs_torch(c, 4), 1e-5) << "RNN with the learned zero initialisation";
+  c.init = InitKind::none;
+  c.kind = NetKind::mlp;
+  EXPECT_LT(fast_vs_torch(c, 5), 1e-5) << "MLP";
+}
+
+TEST(FastNet, InitialisationChangesTheOutput) {
+  RnnConfig c;
+  c.in = 3;
+  c.out = 2;
+  c.hidden = 8;
+  c.init = InitKind::output;
+  Rnn net(c, 9);
+  const Sequence s = toy(10, 3, 2, 0);
+  const float a[2] = {0, 0}, b[2] = {1, -1};
+  EXPECT_NE(net.run(s.x, s.frames, a), net.run(s.x, s.frames, b));
+  EXPECT_THROW(net.run(s.x, s.frames), Error);  // the first output is required
+}
+
+TEST(FastNet, RejectsBadFiles) {
+  EXPECT_THROW(load_fast_net("/nonexistent/net.npz"), Error);
+  const std::string path = ::testing::TempDir() + "/notnet.npz";
+  io::write_npz(path, {io::npy_f32("x", {1, 2}, {2})});
+  try {
+    load_fast_net(path);
+    FAIL() << "loaded a file without a network";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("psp_net_config"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Rnn, ContactLossLearnsABinaryTarget) {
+  RnnConfig c;
+  c.in = 2;
+  c.out = 1;
+  c.hidden = 16;
+  c.layers = 1;
+  c.dropout = 0;
+  Sequence s;  // target: is the first input positive?
+  s.frames = 80;
+  for (int t = 0; t < s.frames; ++t) {
+    const float v = float(std::sin(0.3 * t));
+    s.x.insert(s.x.end(), {v, 0.5f});
+    s.y.push_back(v > 0 ? 1.0f : 0.0f);
+  }
+  Rnn net(c, 2);
+  TrainParams p;
+  p.epochs = 300;
+  p.batch = 1;
+  p.window = 80;
+  p.lr = 1e-2;
+  p.loss = Loss::bce;
+  p.progress = false;
+  const TrainSummary sum = net.train({s}, p);
+  EXPECT_LT(sum.last_loss, 0.1) << sum.brief();
+  const std::vector<float> y = net.run(s.x, s.frames);
+  int right = 0;
+  for (int t = 0; t < s.frames; ++t) right += (y[size_t(t)] > 0) == (s.y[size_t(t)] > 0.5f);
+  EXPECT_GE(right, 76);
+}
+
+TEST(Rnn, AccumulatedVelocityLossAndEpochCallback) {
+  RnnConfig c;
+  c.in = 4;
+  c.out = 3;
+  c.hidden = 16;
+  c.layers = 1;
+  c.dropout = 0;
+  const std::vector<Sequence> data = {toy(60, 4, 3, 0)};
+  Rnn net(c, 3);
+  TrainParams p;
+  p.epochs = 200;
+  p.batch = 1;
+  p.window = 60;
+  p.lr = 1e-2;
+  p.loss = Loss::accumulated;
+  p.progress = false;
+  p.noise_per_input = {0, 0, 0, 0.01f};
+  int calls = 0;
+  p.on_epoch = [&](int epoch) {
+    EXPECT_EQ(epoch, ++calls);
+    return std::string();
+  };
+  const TrainSummary sum = net.train(data, p);
+  EXPECT_EQ(calls, 200);
+  EXPECT_LT(sum.last_loss, sum.first_loss / 50) << sum.brief();
+  p.noise_per_input = {0.1f};  // wrong size
+  EXPECT_THROW(net.train(data, p), Error);
+}
+
+// untrained estimators of both kinds, exported and streamed: finite, proper rotations, the measured
+// root orientation, no allocation per frame, and a NaN frame held and counted
+TEST(Estimator, StreamsBothKindsWithoutAllocatingOrNaN) {
+  for (const char* kind : {"pip", "pnp"}) {
+    const std::string dir = ::testing::TempDir() + "/est_" + kind;
+    std::filesystem::create_directories(dir);
+    for (SubNet n : subnets_of(kind)) {
+      SubNetSpec spec = subnet_spec(n);
+      spec.config.hidden = 16;
+      if (spec.config.kind == NetKind::lstm) spec.config.layers = 2;
+      Rnn(spec.config, 3).export_npz(dir + "/" + spec.name + ".npz");
+    }
+    const EstimatorModel m = load_estimator(dir, estimator_kind(kind));
+    EstimatorState st = make_state(m);
+    EstimatorOutput out;
+    ImuFrame f;
+    long allocs = 0;
+    for (int t = 0; t < 50; ++t) {
+      for (int i = 0; i < kImus; ++i) {
+        f.R_mb[size_t(i)] = so3_exp(Vec3(0.01 * t, 0.3 * i, 0.1));
+        f.acc_m[size_t(i)] = Vec3(std::sin(0.1 * t), 0.5, i);
+        f.gyro_m[size_t(i)] = Vec3(0.1, 0.2, 0.3);
+      }
+      if (t == 30) f.acc_m[2].x() = std::nan("");
+      g_allocs = 0;
+      g_count_allocs = true;
+      estimator_step(m, st, f, out);
+      g_count_allocs = false;
+      allocs += g_allocs;
+      for (int j = 0; j < 24; ++j) {
+        ASSERT_TRUE(out.R_local[size_t(j)].allFinite()) << kind << " frame " << t;
+        EXPECT_NEAR(out.R_local[size_t(j)].determinant(), 1.0, 1e-4);
+        ASSERT_TRUE(out.vel_w[size_t(j)].allFinite());
+      }
+      if (t != 30) EXPECT_LT((out.R_local[0] - f.R_mb[kRootImu]).norm(), 1e-9);
+    }
+    EXPECT_EQ(allocs, 0) << kind;
+    EXPECT_EQ(st.nonfinite, 1) << kind;
+  }
+  EXPECT_THROW(load_estimator("/nonexistent", EstimatorKind::pnp), Error);
 }
 
 }  // namespace

@@ -1,16 +1,21 @@
-// psp train --net ra: trains the acceleration retargeter R_a on `psp synth` output and reports
-// its validation error against feeding the target body's accelerations unchanged.
+// psp train --net ra|rv|pip|pnp: trains the retargeters or an estimator's sub-networks (one after
+// the other, each separately as PIP does; digest 1.4) on `psp synth` output, validates after every
+// epoch, and exports the weights for real-time inference (DIR/<subnet>.npz, nn/fast_net.h).
 #include <fmt/format.h>
 
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <mutex>
+#include <thread>
 
 #include "apps/psp/commands.h"
 #include "core/error.h"
 #include "core/progress.h"
+#include "eval/estimator_eval.h"
 #include "io/text_reader.h"
 #include "nn/features.h"
+#include "nn/pose_features.h"
 #include "nn/rnn.h"
 
 namespace psp::apps {
@@ -20,94 +25,235 @@ namespace fs = std::filesystem;
 namespace {
 
 struct TrainArgs {
-  std::string net = "ra", data, out, val;
-  nn::RnnConfig cfg;
+  std::string net = "ra", out, val;
+  std::vector<std::string> data;
+  int hidden = 128, layers = 2, contact_hidden = 64, val_clips = 40, val_frames = 600, max_clips = 0;
   nn::TrainParams train;
 };
 
-std::vector<nn::Sequence> load_all(const std::string& dir) {
-  std::vector<nn::Sequence> v;
-  const auto files = nn::npz_files(dir);
-  Progress bar("load " + fs::path(dir).filename().string(), long(files.size()));
-  for (const auto& f : files) {
-    v.push_back(nn::ra_sequence_from_npz(f));
-    bar.tick();
+// npz files of FOLDER/train (or FOLDER itself) for each folder
+std::vector<std::string> files_of(const std::vector<std::string>& dirs, const char* split) {
+  std::vector<std::string> all;
+  for (const std::string& d : dirs) {
+    const fs::path sub = fs::path(d) / split;
+    auto f = nn::npz_files(fs::is_directory(sub) ? sub.string() : d);
+    if (f.empty()) throw Error(d + ": no npz files (in it or in " + split + "/; run psp synth first)");
+    all.insert(all.end(), f.begin(), f.end());
   }
-  return v;
+  return all;
 }
 
-nlohmann::json evaluate(const nn::Rnn& net, const std::vector<nn::Sequence>& val) {
+std::vector<nn::SynthClip> load_clips(const std::vector<std::string>& files, const std::string& what) {
+  std::vector<nn::SynthClip> clips(files.size());
+  Progress bar("load " + what, long(files.size()));
+  std::atomic<size_t> next{0};
+  std::exception_ptr fail;
+  std::mutex m;
+  auto work = [&] {
+    for (size_t i; (i = next++) < files.size();) {
+      try {
+        clips[i] = nn::load_synth_clip(files[i]);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(m);
+        if (!fail) fail = std::current_exception();
+      }
+      std::lock_guard<std::mutex> lock(m);
+      bar.tick();
+    }
+  };
+  std::thread a(work), b(work);
+  a.join();
+  b.join();
+  bar.done();
+  if (fail) std::rethrow_exception(fail);
+  return clips;
+}
+
+std::vector<nn::Sequence> sequences(nn::SubNet net, const std::vector<nn::SynthClip>& clips) {
+  std::vector<nn::Sequence> s;
+  s.reserve(clips.size());
+  for (const auto& c : clips)
+    if (c.frames >= 2) s.push_back(nn::make_sequence(net, c));
+  return s;
+}
+
+// validation of one network on its own inputs: its loss, and an error in physical units
+nlohmann::json own_validation(const nn::Rnn& net, const nn::SubNetSpec& spec, const std::vector<nn::Sequence>& val) {
+  const int out = spec.config.out;
+  double sq = 0, base_sq = 0, bce = 0, correct = 0;
+  long n = 0;
+  for (const nn::Sequence& s : val) {
+    const std::vector<float> p = net.run(s.x, s.frames, spec.config.init == nn::InitKind::output ? s.y.data() : nullptr);
+    for (int t = 0; t < s.frames; ++t)
+      for (int k = 0; k < out; ++k) {
+        const double y = s.y[size_t(t) * size_t(out) + size_t(k)], q = p[size_t(t) * size_t(out) + size_t(k)];
+        if (spec.loss == nn::Loss::bce) {
+          const double pr = 1 / (1 + std::exp(-q));
+          bce -= y * std::log(std::max(pr, 1e-7)) + (1 - y) * std::log(std::max(1 - pr, 1e-7));
+          correct += (pr > 0.5) == (y > 0.5);
+        } else {
+          sq += (q - y) * (q - y);
+          if (spec.net == nn::SubNet::ra || spec.net == nn::SubNet::rv) {
+            const double b = s.x[size_t(t) * size_t(spec.config.in) + size_t(k)];  // unchanged input
+            base_sq += (b - y) * (b - y);
+          }
+        }
+        ++n;
+      }
+  }
+  nlohmann::json j;
+  if (!n) return j;
+  if (spec.loss == nn::Loss::bce) {
+    j["bce"] = bce / double(n);
+    j["accuracy"] = correct / double(n);
+    return j;
+  }
+  j["mse"] = sq / double(n);
+  // physical units: R_a m/s^2 (x 30), R_v m/s (x 2)
+  const double unit = spec.net == nn::SubNet::ra ? 30.0 : spec.net == nn::SubNet::rv ? nn::kRvVelScale : 1.0;
+  j["rmse"] = std::sqrt(sq / double(n)) * unit;
+  if (base_sq > 0) {
+    j["unchanged_rmse"] = std::sqrt(base_sq / double(n)) * unit;
+    j["reduction"] = 1 - std::sqrt(sq / base_sq);
+  }
+  return j;
+}
+
+nlohmann::json score_json(const eval::EstimatorScore& s) {
+  return {{"sip_deg", s.pose.sip_deg},     {"angle_deg", s.pose.angle_deg},       {"joint_cm", s.pose.joint_cm},
+          {"jitter_kms3", s.pose.jitter_kms3}, {"gt_jitter_kms3", s.pose.gt_jitter_kms3}, {"contact_accuracy", s.contact_accuracy},
+          {"velocity_rmse", s.velocity_rmse},  {"frames", s.pose.frames},           {"nonfinite", s.nonfinite},
+          {"us_per_frame", s.us_per_frame}};
+}
+
+// R_a's per-IMU report: validation RMSE against feeding the accelerations unchanged
+nlohmann::json ra_per_imu(const nn::Rnn& net, const std::vector<nn::Sequence>& val) {
   std::vector<double> base(6, 0), ra(6, 0);
   long frames = 0;
   for (const auto& s : val) {
     const auto eb = nn::ra_rmse_per_imu(s, nn::ra_identity_prediction(s));
     const auto er = nn::ra_rmse_per_imu(s, net.run(s.x, s.frames));
-    for (int k = 0; k < 6; ++k) {
-      base[size_t(k)] += eb[size_t(k)] * eb[size_t(k)] * s.frames;
-      ra[size_t(k)] += er[size_t(k)] * er[size_t(k)] * s.frames;
+    for (size_t k = 0; k < 6; ++k) {
+      base[k] += eb[k] * eb[k] * s.frames;
+      ra[k] += er[k] * er[k] * s.frames;
     }
     frames += s.frames;
   }
   nlohmann::json j;
   const char* names[] = {"left_forearm", "right_forearm", "left_lower_leg", "right_lower_leg", "head", "pelvis"};
-  double sb = 0, sr = 0;
-  for (int k = 0; k < 6; ++k) {
-    const double b = std::sqrt(base[size_t(k)] / std::max(1L, frames)), r = std::sqrt(ra[size_t(k)] / std::max(1L, frames));
-    j["per_imu"][names[k]] = {{"unchanged_rmse", b}, {"ra_rmse", r}, {"reduction", b > 0 ? 1 - r / b : 0.0}};
-    sb += base[size_t(k)];
-    sr += ra[size_t(k)];
+  for (size_t k = 0; k < 6; ++k) {
+    const double b = std::sqrt(base[k] / double(std::max(1L, frames))), r = std::sqrt(ra[k] / double(std::max(1L, frames)));
+    j[names[k]] = {{"unchanged_rmse", b}, {"ra_rmse", r}, {"reduction", b > 0 ? 1 - r / b : 0.0}};
   }
-  j["unchanged_rmse"] = std::sqrt(sb / std::max(1L, 6 * frames));
-  j["ra_rmse"] = std::sqrt(sr / std::max(1L, 6 * frames));
-  j["reduction"] = sb > 0 ? 1 - std::sqrt(sr / sb) : 0.0;
-  j["sequences"] = val.size();
   return j;
 }
 
+bool is_estimator(const std::string& net) { return net == "pip" || net == "pnp"; }
+
 void run_train(TrainArgs& a) {
-  if (a.net != "ra") throw Error("--net: only ra is implemented so far (rv, pnp, pip come with issue 5)");
-  a.cfg.in = 18 + 23;
-  a.cfg.out = 18;
-  const std::vector<nn::Sequence> train = load_all(fs::path(a.data) / "train");
-  if (train.empty()) throw Error(a.data + "/train: no npz files (run psp synth first)");
-  const std::vector<nn::Sequence> val = load_all(a.val.empty() ? (fs::path(a.data) / "val").string() : a.val);
-  nn::Rnn net(a.cfg, a.train.seed);
+  const std::vector<nn::SubNet> nets = nn::subnets_of(a.net);  // validates --net
+  std::string err;
+  if (!a.train.validate(&err)) throw Error("psp train: " + err);
   fs::create_directories(a.out);
-  a.train.checkpoint = (fs::path(a.out) / "ra.ckpt").string();  // every epoch; --resume continues
-  const nn::TrainSummary s = net.train(train, a.train);
-  std::fprintf(stderr, "psp train: %s\n", s.brief().c_str());
-  const std::string model = (fs::path(a.out) / "ra.pt").string();
-  net.save(model);
-  nlohmann::json j;
-  j["net"] = "ra";
-  j["config"] = {{"in", a.cfg.in}, {"out", a.cfg.out}, {"hidden", a.cfg.hidden}, {"layers", a.cfg.layers},
-                 {"dropout", a.cfg.dropout}};
-  j["training"] = {{"sequences", train.size()}, {"epochs", a.train.epochs}, {"steps", s.steps}, {"seconds", s.seconds},
-                   {"first_loss", s.first_loss}, {"last_loss", s.last_loss}, {"lr", a.train.lr}, {"seed", a.train.seed}};
-  if (!val.empty()) j["validation"] = evaluate(net, val);
-  io::write_text_file((fs::path(a.out) / "ra.json").string(), j.dump(2) + "\n");
-  std::printf("%s\n", j.dump(2).c_str());
+  std::vector<std::string> train_files = files_of(a.data, "train");
+  if (a.max_clips > 0 && int(train_files.size()) > a.max_clips) train_files.resize(size_t(a.max_clips));
+  const std::vector<nn::SynthClip> train = load_clips(train_files, "train");
+  std::vector<nn::SynthClip> val =
+      load_clips(files_of({a.val.empty() ? (fs::path(a.data[0]) / "val").string() : a.val}, "val"), "val");
+  // a fixed, spread subset for per-epoch validation
+  std::vector<nn::SynthClip> quick;
+  for (size_t k = 0; k < val.size() && int(quick.size()) < a.val_clips; k += std::max<size_t>(1, val.size() / size_t(a.val_clips)))
+    quick.push_back(val[k]);
+  nn::set_threads(a.train.threads);
+  nlohmann::json summary;
+  summary["net"] = a.net;
+  summary["train_clips"] = train.size();
+  summary["val_clips"] = val.size();
+  long train_frames = 0;
+  for (const auto& c : train) train_frames += c.frames;
+  summary["train_minutes"] = double(train_frames) / 60.0 / 60.0;
+  for (nn::SubNet n : nets) {
+    const nn::SubNetSpec spec = nn::subnet_spec(n);
+    const std::string base = (fs::path(a.out) / spec.name).string();
+    if (a.train.resume && fs::exists(base + ".json") && fs::exists(base + ".npz")) {
+      std::fprintf(stderr, "psp train: %s already trained (%s.json), skipped\n", spec.name, base.c_str());
+      summary["subnets"][spec.name] = nlohmann::json::parse(io::TextFile::load(base + ".json").content());
+      continue;
+    }
+    nn::RnnConfig cfg = spec.config;
+    cfg.hidden = spec.loss == nn::Loss::bce ? a.contact_hidden : a.hidden;
+    cfg.layers = cfg.kind == nn::NetKind::mlp ? spec.config.layers : a.layers;
+    std::fprintf(stderr, "psp train: %s (%d -> %d, %s %d x %d)\n", spec.name, cfg.in, cfg.out,
+                 cfg.kind == nn::NetKind::mlp ? "MLP" : "LSTM", cfg.layers, cfg.hidden);
+    const std::vector<nn::Sequence> tr = sequences(n, train), vq = sequences(n, quick);
+    nn::Rnn net(cfg, a.train.seed);
+    nn::TrainParams p = a.train;
+    p.loss = spec.loss;
+    p.noise_per_input = spec.noise;
+    p.checkpoint = base + ".ckpt";
+    nlohmann::json history = nlohmann::json::array();
+    const bool chain = is_estimator(a.net) && (n == nn::SubNet::pip_rot || n == nn::SubNet::pnp_rot);
+    p.on_epoch = [&](int epoch) {
+      nlohmann::json h = own_validation(net, spec, vq);
+      h["epoch"] = epoch;
+      if (chain) {  // the pose is complete once the rotation net exists: the paper's metrics
+        net.export_npz(base + ".npz");
+        const auto model = nn::load_estimator(a.out, nn::estimator_kind(a.net), true);
+        h["pose"] = score_json(eval::score_estimator(model, quick, a.val_frames));
+      }
+      history.push_back(h);
+      return h.dump();
+    };
+    const nn::TrainSummary s = net.train(tr, p);
+    std::fprintf(stderr, "psp train: %s: %s\n", spec.name, s.brief().c_str());
+    net.save(base + ".pt");
+    net.export_npz(base + ".npz");
+    nlohmann::json j;
+    j["config"] = {{"in", cfg.in}, {"out", cfg.out}, {"hidden", cfg.hidden}, {"layers", cfg.layers},
+                   {"kind", cfg.kind == nn::NetKind::mlp ? "mlp" : "lstm"}, {"input_linear", cfg.input_linear},
+                   {"dropout", cfg.dropout}};
+    j["training"] = {{"sequences", tr.size()}, {"epochs", p.epochs}, {"steps", s.steps}, {"seconds", s.seconds},
+                     {"first_loss", s.first_loss}, {"last_loss", s.last_loss}, {"lr", p.lr}, {"seed", p.seed},
+                     {"batch", p.batch}, {"window", p.window}, {"threads", p.threads}, {"resumed_at_epoch", s.first_epoch}};
+    j["history"] = history;
+    const std::vector<nn::Sequence> vall = sequences(n, val);
+    j["validation"] = own_validation(net, spec, vall);
+    if (n == nn::SubNet::ra) j["validation"]["per_imu"] = ra_per_imu(net, vall);
+    io::write_text_file(base + ".json", j.dump(2) + "\n");
+    summary["subnets"][spec.name] = j;
+  }
+  if (is_estimator(a.net)) {
+    const auto model = nn::load_estimator(a.out, nn::estimator_kind(a.net));
+    summary["validation"] = score_json(eval::score_estimator(model, val));
+  }
+  io::write_text_file((fs::path(a.out) / (a.net + ".json")).string(), summary.dump(2) + "\n");
+  nlohmann::json brief = summary;
+  for (auto& [k, v] : brief["subnets"].items()) v.erase("history");
+  std::printf("%s\n", brief.dump(2).c_str());
 }
 
 }  // namespace
 
 void add_train(CLI::App& app) {
   auto a = std::make_shared<TrainArgs>();
-  CLI::App* cmd = app.add_subcommand("train", "train a network on psp synth output (so far: --net ra)");
-  cmd->add_option("--net", a->net, "ra (acceleration retargeter)")->capture_default_str();
-  cmd->add_option("--data", a->data, "psp synth output folder (train/ and val/)")->required();
+  CLI::App* cmd = app.add_subcommand("train", "train R_a, R_v or an estimator (PIP-style, PNP-style) on psp synth output");
+  cmd->add_option("--net", a->net, "ra | rv | pip | pnp")->capture_default_str();
+  cmd->add_option("--data", a->data, "psp synth output folders (their train/ subfolder, or the npz in them)")->required();
   cmd->add_option("--val", a->val, "validation folder (default DATA/val)");
-  cmd->add_option("--out", a->out, "output folder")->required();
-  cmd->add_option("--hidden", a->cfg.hidden, "LSTM width")->capture_default_str();
-  cmd->add_option("--layers", a->cfg.layers, "LSTM layers")->capture_default_str();
+  cmd->add_option("--out", a->out, "output folder: <subnet>.npz (inference), .pt, .ckpt, .json")->required();
+  cmd->add_option("--hidden", a->hidden, "LSTM width (the papers: 256 PIP, 512 PNP / PSP)")->capture_default_str();
+  cmd->add_option("--layers", a->layers, "LSTM layers (the papers: 2 PIP, 3 PNP, 4 PSP)")->capture_default_str();
+  cmd->add_option("--contact-hidden", a->contact_hidden, "width of the contact networks")->capture_default_str();
   cmd->add_option("--epochs", a->train.epochs, "epochs")->capture_default_str();
   cmd->add_option("--batch", a->train.batch, "sequences per step")->capture_default_str();
   cmd->add_option("--window", a->train.window, "frames per window")->capture_default_str();
   cmd->add_option("--lr", a->train.lr, "Adam learning rate")->capture_default_str();
-  cmd->add_option("--noise", a->train.input_noise, "input noise std (scaled units)")->capture_default_str();
   cmd->add_option("--seed", a->train.seed, "seed")->capture_default_str();
   cmd->add_option("--threads", a->train.threads, "torch threads")->capture_default_str();
-  cmd->add_flag("--resume", a->train.resume, "continue from OUT/ra.ckpt (written after every epoch)");
+  cmd->add_option("--val-clips", a->val_clips, "clips for the per-epoch validation")->capture_default_str();
+  cmd->add_option("--val-frames", a->val_frames, "frames per clip for the per-epoch pose validation")->capture_default_str();
+  cmd->add_option("--max-clips", a->max_clips, "use only the first N training clips (0 = all)")->capture_default_str();
+  cmd->add_flag("--resume", a->train.resume, "skip finished sub-networks, continue the current one from its checkpoint");
   cmd->callback([a] { run_train(*a); });
 }
 

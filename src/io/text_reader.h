@@ -20,6 +20,7 @@ class TextFile {
   /// Line i (0-based) without its end-of-line characters.
   std::string_view line(int i) const { return lines_[size_t(i)]; }
   size_t size_bytes() const { return content_.size(); }
+  const std::string& content() const { return content_; }
 
  private:
   void split_lines();

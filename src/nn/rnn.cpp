@@ -8,6 +8,8 @@
 
 #include "core/error.h"
 #include "core/progress.h"
+#include "io/npz.h"
+#include "nn/fast_net.h"
 
 #include <ATen/CPUGeneratorImpl.h>
 #include <filesystem>
@@ -15,43 +17,47 @@
 
 namespace psp::nn {
 
-bool RnnConfig::validate(std::string* error) const {
-  if (in <= 0 || out <= 0 || hidden <= 0 || layers <= 0 || !(dropout >= 0 && dropout < 1)) {
-    if (error) *error = "in, out, hidden and layers must be positive and dropout in [0, 1)";
-    return false;
-  }
-  return true;
-}
-
-bool TrainParams::validate(std::string* error) const {
-  if (epochs <= 0 || batch <= 0 || window <= 1 || !(lr > 0) || input_noise < 0 || threads <= 0) {
-    if (error) *error = "epochs, batch, threads must be positive, window > 1, lr > 0, noise >= 0";
-    return false;
-  }
-  return true;
-}
-
-std::string TrainSummary::brief() const {
-  return fmt::format("{} steps in {:.1f} s, loss {:.3g} -> {:.3g}", steps, seconds, first_loss, last_loss);
-}
-
 void set_threads(int n) { torch::set_num_threads(n); }
 
 namespace {
 
-// the digest 1.1 block; no module named like a Python keyword (deps_eval 1: torch::load pitfall)
+// the digest 1.1 blocks; no module named like a Python keyword (deps_eval 1: torch::load pitfall)
 struct NetImpl : torch::nn::Module {
   explicit NetImpl(const RnnConfig& c) : cfg(c) {
+    if (c.kind == NetKind::mlp) {
+      int w = c.in;
+      for (int k = 0; k < c.layers; ++k, w = c.hidden)
+        mlp.push_back(register_module("mlp" + std::to_string(k), torch::nn::Linear(w, c.hidden)));
+      lin_out = register_module("lin_out", torch::nn::Linear(w, c.out));
+      return;
+    }
     if (c.input_linear) lin_in = register_module("lin_in", torch::nn::Linear(c.in, c.hidden));
     lstm = register_module("lstm", torch::nn::LSTM(torch::nn::LSTMOptions(c.input_linear ? c.hidden : c.in, c.hidden)
                                                        .num_layers(c.layers)
                                                        .dropout(c.layers > 1 ? c.dropout : 0.0)
                                                        .batch_first(true)));
     lin_out = register_module("lin_out", torch::nn::Linear(c.hidden, c.out));
+    if (c.init != InitKind::none) {
+      const int hl = c.hidden * c.layers;
+      init_net.push_back(register_module("init0", torch::nn::Linear(c.out, c.hidden)));
+      init_net.push_back(register_module("init1", torch::nn::Linear(c.hidden, hl)));
+      init_net.push_back(register_module("init2", torch::nn::Linear(hl, 2 * hl)));
+    }
+  }
+  // (h0, c0) [L, B, H] from the first outputs y0 [B, out]: flat order [h|c][layer][unit] (PIP's view)
+  std::tuple<torch::Tensor, torch::Tensor> initial_state(torch::Tensor y0) {
+    torch::Tensor z = torch::relu(init_net[0]->forward(y0));
+    z = torch::relu(init_net[1]->forward(z));
+    z = init_net[2]->forward(z).view({-1, 2, cfg.layers, cfg.hidden}).permute({1, 2, 0, 3}).contiguous();
+    return {z[0], z[1]};
   }
   // x: [B, T, in]; returns y [B, T, out] and the final (h, c)
   std::tuple<torch::Tensor, std::tuple<torch::Tensor, torch::Tensor>> forward(
       torch::Tensor x, torch::optional<std::tuple<torch::Tensor, torch::Tensor>> hx = {}) {
+    if (cfg.kind == NetKind::mlp) {
+      for (auto& l : mlp) x = torch::dropout(torch::relu(l->forward(x)), cfg.dropout, is_training());
+      return {lin_out->forward(x), {}};
+    }
     if (cfg.input_linear) x = torch::dropout(torch::relu(lin_in->forward(x)), cfg.dropout, is_training());
     auto [seq, state] = lstm->forward(x, hx);
     return {lin_out->forward(seq), state};
@@ -59,8 +65,31 @@ struct NetImpl : torch::nn::Module {
   RnnConfig cfg;
   torch::nn::Linear lin_in{nullptr}, lin_out{nullptr};
   torch::nn::LSTM lstm{nullptr};
+  std::vector<torch::nn::Linear> mlp, init_net;
 };
 TORCH_MODULE(Net);
+
+// the first state of a batch: none, or the init net on y0 (InitKind::output) or on zeros
+torch::optional<std::tuple<torch::Tensor, torch::Tensor>> first_state(Net& net, const torch::Tensor& y0) {
+  if (net->cfg.kind == NetKind::mlp || net->cfg.init == InitKind::none) return {};
+  return net->initial_state(net->cfg.init == InitKind::zero ? torch::zeros_like(y0) : y0);
+}
+
+torch::Tensor loss_of(Loss kind, const torch::Tensor& pred, const torch::Tensor& y) {
+  if (kind == Loss::bce) return torch::binary_cross_entropy_with_logits(pred, y);
+  if (kind == Loss::mse) return torch::mse_loss(pred, y);
+  // accumulated (TransPose Eq. 8): errors of n-frame sums, n = 1, 3, 9, 27
+  const torch::Tensor d = pred - y;
+  torch::Tensor total = torch::zeros({}, pred.options());
+  const int64_t T = d.size(1);
+  for (int64_t n : {1, 3, 9, 27}) {
+    if (T < n) break;
+    const int64_t m = T / n;
+    const torch::Tensor w = d.narrow(1, 0, m * n).reshape({d.size(0), m, n, d.size(2)}).sum(2);
+    total = total + w.pow(2).mean();
+  }
+  return total;
+}
 
 }  // namespace
 
@@ -81,20 +110,48 @@ Rnn::~Rnn() = default;
 
 const RnnConfig& Rnn::config() const { return impl_->net->cfg; }
 
-std::vector<float> Rnn::run(const std::vector<float>& x, int frames) const {
+std::vector<float> Rnn::run(const std::vector<float>& x, int frames, const float* init) const {
   const RnnConfig& c = config();
   if (frames < 0 || x.size() != size_t(frames) * size_t(c.in)) throw Error("network input: size does not match frames x in");
+  if (c.init == InitKind::output && !init) throw Error("network input: this network needs its first output (init)");
   c10::InferenceMode guard;
   impl_->net->eval();
   const torch::Tensor in = torch::from_blob(const_cast<float*>(x.data()), {1, frames, c.in}, torch::kFloat32);
-  const torch::Tensor y = std::get<0>(impl_->net->forward(in)).contiguous();
+  const torch::Tensor y0 = init ? torch::from_blob(const_cast<float*>(init), {1, c.out}, torch::kFloat32)
+                                : torch::zeros({1, c.out});
+  const torch::Tensor y = std::get<0>(impl_->net->forward(in, first_state(impl_->net, y0))).contiguous();
   return std::vector<float>(y.data_ptr<float>(), y.data_ptr<float>() + y.numel());
+}
+
+void Rnn::reset(RnnStream& s, const float* init) const {
+  const RnnConfig& c = config();
+  s.started = false;
+  if (c.kind == NetKind::mlp || c.init == InitKind::none) return;
+  if (c.init == InitKind::output && !init) throw Error("network stream: this network needs its first output (init)");
+  c10::InferenceMode guard;
+  impl_->net->eval();
+  const torch::Tensor y0 = init ? torch::from_blob(const_cast<float*>(init), {1, c.out}, torch::kFloat32)
+                                : torch::zeros({1, c.out});
+  auto [h, cc] = impl_->net->initial_state(y0);
+  const size_t n = size_t(c.layers) * size_t(c.hidden);
+  const torch::Tensor hc = h.contiguous(), ccc = cc.contiguous();
+  s.h.assign(hc.data_ptr<float>(), hc.data_ptr<float>() + n);
+  s.c.assign(ccc.data_ptr<float>(), ccc.data_ptr<float>() + n);
+  s.started = true;
 }
 
 void Rnn::step(RnnStream& s, const float* x, float* y) const {
   const RnnConfig& c = config();
   c10::InferenceMode guard;
   impl_->net->eval();
+  if (c.kind == NetKind::mlp) {
+    const torch::Tensor in = torch::from_blob(const_cast<float*>(x), {1, 1, c.in}, torch::kFloat32);
+    const torch::Tensor o = std::get<0>(impl_->net->forward(in)).contiguous();
+    std::copy_n(o.data_ptr<float>(), c.out, y);
+    return;
+  }
+  if (!s.started && c.init == InitKind::zero) reset(s);
+  if (!s.started && c.init == InitKind::output) throw Error("network stream: call reset with the first output first");
   const size_t n = size_t(c.layers) * size_t(c.hidden);
   torch::optional<std::tuple<torch::Tensor, torch::Tensor>> hx;
   if (s.started)
@@ -115,6 +172,8 @@ TrainSummary Rnn::train(const std::vector<Sequence>& data, const TrainParams& p)
   std::string err;
   if (!p.validate(&err)) throw Error("training: " + err);
   const RnnConfig& c = config();
+  if (!p.noise_per_input.empty() && int(p.noise_per_input.size()) != c.in)
+    throw Error("training: noise_per_input must have one value per input");
   for (const Sequence& s : data)
     if (s.frames < 2 || s.x.size() != size_t(s.frames) * size_t(c.in) || s.y.size() != size_t(s.frames) * size_t(c.out))
       throw Error("training data: a sequence's sizes do not match its frames and the network");
@@ -154,6 +213,9 @@ TrainSummary Rnn::train(const std::vector<Sequence>& data, const TrainParams& p)
     }
   }
   sum.first_epoch = first_epoch;
+  torch::Tensor noise;  // [in], broadcast over batch and time
+  if (!p.noise_per_input.empty())
+    noise = torch::from_blob(const_cast<float*>(p.noise_per_input.data()), {c.in}, torch::kFloat32).clone();
   impl_->net->train();
   const auto t0 = std::chrono::steady_clock::now();
   const int steps_per_epoch = std::max(1, int(data.size()) / p.batch);
@@ -174,9 +236,11 @@ TrainSummary Rnn::train(const std::vector<Sequence>& data, const TrainParams& p)
         std::copy_n(pick[size_t(b)]->x.data() + size_t(start) * c.in, size_t(w) * c.in, X[b].data_ptr<float>());
         std::copy_n(pick[size_t(b)]->y.data() + size_t(start) * c.out, size_t(w) * c.out, Y[b].data_ptr<float>());
       }
-      if (p.input_noise > 0) X = X + p.input_noise * torch::randn_like(X);
+      if (!noise.defined() && p.input_noise > 0) X = X + p.input_noise * torch::randn_like(X);
+      if (noise.defined()) X = X + noise * torch::randn_like(X);
       opt.zero_grad();
-      const torch::Tensor loss = torch::mse_loss(std::get<0>(impl_->net->forward(X)), Y);
+      const torch::Tensor pred = std::get<0>(impl_->net->forward(X, first_state(impl_->net, Y.select(1, 0))));
+      const torch::Tensor loss = loss_of(p.loss, pred, Y);
       loss.backward();
       opt.step();
       const double l = loss.item<double>();
@@ -184,6 +248,12 @@ TrainSummary Rnn::train(const std::vector<Sequence>& data, const TrainParams& p)
       sum.last_loss = l;
       ++sum.steps;
       if (bar) bar->tick(1, fmt::format("epoch {} loss {:.3g}", e + 1, l));
+    }
+    if (p.on_epoch) {
+      impl_->net->eval();
+      const std::string line = p.on_epoch(e + 1);
+      impl_->net->train();
+      if (!line.empty()) std::fprintf(stderr, "\n  epoch %d: %s\n", e + 1, line.c_str());
     }
     if (!p.checkpoint.empty()) {
       try {
@@ -215,7 +285,8 @@ TrainSummary Rnn::train(const std::vector<Sequence>& data, const TrainParams& p)
 namespace {
 // the sizes travel with the weights: torch's Module::load would silently take tensors of any shape
 torch::Tensor config_tensor(const RnnConfig& c) {
-  return torch::tensor({int64_t(c.in), int64_t(c.out), int64_t(c.hidden), int64_t(c.layers), int64_t(c.input_linear)});
+  return torch::tensor({int64_t(c.in), int64_t(c.out), int64_t(c.hidden), int64_t(c.layers), int64_t(c.input_linear),
+                        int64_t(c.kind), int64_t(c.init)});
 }
 }  // namespace
 
@@ -237,12 +308,30 @@ void Rnn::load(const std::string& path) {
     torch::Tensor saved;
     ar.read("psp_rnn_config", saved);
     if (!torch::equal(saved, config_tensor(config())))
-      throw Error(path + ": the network in the file has other sizes (in, out, hidden, layers, input_linear) than this one");
+      throw Error(path + ": the network in the file has other sizes (in, out, hidden, layers, input_linear, kind, init) than this one");
     impl_->net->load(ar);
   } catch (const c10::Error& e) {
     throw Error(path + ": cannot load the network (wrong file or sizes?): " + e.what_without_backtrace());
   }
   impl_->net->eval();
+}
+
+}  // namespace psp::nn
+
+namespace psp::nn {
+
+void Rnn::export_npz(const std::string& path) const {
+  const RnnConfig& c = config();
+  std::vector<io::NpyArray> arrays;
+  arrays.push_back(io::npy_i32("psp_net_config",
+                               {kNetFormat, c.in, c.out, c.hidden, c.layers, int(c.input_linear), int(c.kind), int(c.init)},
+                               {8}));
+  for (const auto& kv : impl_->net->named_parameters()) {
+    const torch::Tensor t = kv.value().detach().contiguous().to(torch::kFloat32);
+    std::vector<std::int64_t> shape(t.sizes().begin(), t.sizes().end());
+    arrays.push_back(io::npy_f32(kv.key(), std::vector<float>(t.data_ptr<float>(), t.data_ptr<float>() + t.numel()), shape));
+  }
+  io::write_npz(path, arrays);
 }
 
 }  // namespace psp::nn

@@ -1,18 +1,31 @@
-// The recurrent building block of every PSP network (digest 1.1, PIP/PNP "RNN" block):
-//   [Linear(in -> H) -> ReLU -> Dropout]  ->  LSTM(H, L layers, unidirectional)  ->  Linear(H -> out)
+// The building blocks of every PSP network (digest 1.1):
+//   RNN block:  [Linear(in -> H) -> ReLU -> Dropout]  ->  LSTM(H, L layers, unidirectional)  ->  Linear(H -> out)
+//   RNN with initialisation: the same, with (h0, c0) regressed from a known first output by
+//     Linear(out -> H) -> ReLU -> Linear(H -> H L) -> ReLU -> Linear(H L -> 2 L H) (digest 1.1);
+//   MLP (PNP's fictitious-acceleration net PL-A, digest 1.5): in -> [H -> ReLU -> Dropout] x L -> out.
+// Training (this class, LibTorch) is separate from real-time inference (nn/fast_net.h, Eigen): a
+// trained network is exported as an .npz of named float32 arrays that both can read.
 // LibTorch stays inside src/nn/*.cpp: this header has none (each torch TU costs ~15 s to compile).
 //
 // Data layout: a sequence is T frames of `in` floats, frame-major (T x in); outputs T x out.
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
 namespace psp::nn {
 
+enum class NetKind { lstm, mlp };
+/// Where an RNN-with-initialisation gets its first state from: none (zeros), the known output at
+/// the first frame (PIP rnn1, PNP PL-s1) or a zero vector through the learned init net (PIP rnn4).
+enum class InitKind { none, output, zero };
+
 struct RnnConfig {
+  NetKind kind = NetKind::lstm;
+  InitKind init = InitKind::none;
   int in = 0, out = 0;
   int hidden = 256;          // the papers use 256 (PIP) to 512 (PSP's R_a / R_v)
   int layers = 2;
@@ -20,6 +33,10 @@ struct RnnConfig {
   bool input_linear = true;  // PNP's input_linear flag
   bool validate(std::string* error) const;
 };
+
+/// Training losses (digest 1.3/1.4): L2, binary cross-entropy on logits (contacts), and the
+/// accumulated velocity loss: sum over n in {1, 3, 9, 27} of the squared error of n-frame sums.
+enum class Loss { mse, bce, accumulated };
 
 /// One training sequence: inputs (T x in) and targets (T x out), row-major floats.
 struct Sequence {
@@ -33,11 +50,15 @@ struct TrainParams {
   int window = 200;           // frames per training window (random crops)
   double lr = 1e-3;           // Adam
   double input_noise = 0.0;   // Gaussian augmentation on the inputs (std)
+  std::vector<float> noise_per_input;  // if set (size in): a std per input, replaces input_noise
+  Loss loss = Loss::mse;
   std::uint64_t seed = 1;
   int threads = 2;            // torch threads for training (deps_eval 1)
   std::string checkpoint;     // written after every epoch (weights, Adam state, RNGs, epoch) if set
   bool resume = false;        // continue from `checkpoint` if it exists
   bool progress = true;       // a progress bar on stderr
+  /// Called after every epoch (network in eval mode): validation; the text goes to the progress line.
+  std::function<std::string(int epoch)> on_epoch;
   bool validate(std::string* error) const;
 };
 
@@ -63,8 +84,10 @@ class Rnn {
   Rnn& operator=(const Rnn&) = delete;
 
   const RnnConfig& config() const;
-  /// Whole-sequence inference (eval mode): T x in -> T x out.
-  std::vector<float> run(const std::vector<float>& x, int frames) const;
+  /// Whole-sequence inference (eval mode): T x in -> T x out; `init` (size out) for InitKind::output.
+  std::vector<float> run(const std::vector<float>& x, int frames, const float* init = nullptr) const;
+  /// Starts a stream (the init net's state when the config has one; `init` as for run).
+  void reset(RnnStream& stream, const float* init = nullptr) const;
   /// One frame through a stream's state (eval mode, 1 thread recommended): in -> out.
   void step(RnnStream& stream, const float* x, float* y) const;
   /// Adam on the MSE of the outputs, over random windows of the sequences.
@@ -72,6 +95,9 @@ class Rnn {
   /// Saves / loads the weights (TorchScript archive of named tensors); throws psp::Error.
   void save(const std::string& path) const;
   void load(const std::string& path);
+  /// Writes the weights as an .npz of float32 arrays plus `psp_net_config` (int32), the format
+  /// nn/fast_net.h reads without LibTorch.
+  void export_npz(const std::string& path) const;
 
  private:
   struct Impl;

@@ -1,0 +1,82 @@
+#include "eval/pose_metrics.h"
+
+#include <cmath>
+
+#include "body/kinematics.h"
+#include "core/error.h"
+
+namespace psp::eval {
+
+namespace {
+
+constexpr std::array<int, 9> kIgnored{0, 7, 8, 10, 11, 20, 21, 22, 23};  // digest 4.1
+constexpr std::array<int, 4> kSip{1, 2, 16, 17};
+constexpr double kRadToDeg = 180.0 / M_PI;
+
+std::vector<body::FkFrame> reduced_fk(const body::BodyShape& body, const std::vector<Pose>& poses) {
+  std::vector<body::FkFrame> out(poses.size());
+  for (size_t t = 0; t < poses.size(); ++t) {
+    Pose R = poses[t];
+    for (int j : kIgnored) R[size_t(j)] = Mat3::Identity();
+    body::forward_kinematics(body, R.data(), Vec3::Zero(), out[t]);
+  }
+  return out;
+}
+
+double jitter(const std::vector<body::FkFrame>& fk, double fps) {
+  if (fk.size() < 4) return 0;
+  double sum = 0;
+  for (size_t t = 0; t + 3 < fk.size(); ++t)
+    for (int j = 0; j < body::kNumJoints; ++j)
+      sum += (fk[t + 3].p_wj[size_t(j)] - 3 * fk[t + 2].p_wj[size_t(j)] + 3 * fk[t + 1].p_wj[size_t(j)] - fk[t].p_wj[size_t(j)]).norm();
+  return sum / double((fk.size() - 3) * body::kNumJoints) * fps * fps * fps / 1000.0;
+}
+
+}  // namespace
+
+PoseErrors pose_errors(const body::BodyShape& body, const std::vector<Pose>& pred, const std::vector<Pose>& gt, double fps) {
+  if (pred.size() != gt.size() || pred.empty()) throw Error("pose metrics: prediction and ground truth lengths differ or are empty");
+  const auto fp = reduced_fk(body, pred), fg = reduced_fk(body, gt);
+  PoseErrors e;
+  e.frames = long(pred.size());
+  for (size_t t = 0; t < pred.size(); ++t) {
+    double sip = 0, ang = 0, pos = 0;
+    for (int j = 0; j < body::kNumJoints; ++j) {
+      const double a = geodesic_angle(fp[t].R_wj[size_t(j)], fg[t].R_wj[size_t(j)]) * kRadToDeg;
+      ang += a;
+      pos += (fp[t].p_wj[size_t(j)] - fg[t].p_wj[size_t(j)]).norm();
+    }
+    for (int j : kSip) sip += geodesic_angle(fp[t].R_wj[size_t(j)], fg[t].R_wj[size_t(j)]) * kRadToDeg;
+    e.sip_deg += sip / kSip.size();
+    e.angle_deg += ang / body::kNumJoints;
+    e.joint_cm += pos / body::kNumJoints * 100;
+  }
+  e.sip_deg /= double(e.frames);
+  e.angle_deg /= double(e.frames);
+  e.joint_cm /= double(e.frames);
+  e.jitter_kms3 = jitter(fp, fps);
+  e.gt_jitter_kms3 = jitter(fg, fps);
+  return e;
+}
+
+PoseErrors mean_errors(const std::vector<PoseErrors>& v) {
+  PoseErrors m;
+  if (v.empty()) return m;
+  for (const PoseErrors& e : v) {
+    m.sip_deg += e.sip_deg;
+    m.angle_deg += e.angle_deg;
+    m.joint_cm += e.joint_cm;
+    m.jitter_kms3 += e.jitter_kms3;
+    m.gt_jitter_kms3 += e.gt_jitter_kms3;
+    m.frames += e.frames;
+  }
+  const double n = double(v.size());
+  m.sip_deg /= n;
+  m.angle_deg /= n;
+  m.joint_cm /= n;
+  m.jitter_kms3 /= n;
+  m.gt_jitter_kms3 /= n;
+  return m;
+}
+
+}  // namespace psp::eval

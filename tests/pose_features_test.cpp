@@ -1,0 +1,118 @@
+// Network inputs / targets (digest 1.2, 1.4, 1.5), pose assembly and the pose metrics (digest 4.1).
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "body/body_tables.h"
+#include "eval/pose_metrics.h"
+#include "io/npz.h"
+#include "nn/pose_features.h"
+#include "synth/dataset.h"
+#include "test_util.h"
+
+namespace psp {
+namespace {
+
+using body::kNumJoints;
+
+std::array<Mat3, kNumJoints> random_pose(std::mt19937& rng, double amp) {
+  std::normal_distribution<double> n(0, amp);
+  std::array<Mat3, kNumJoints> R;
+  for (auto& r : R) r = so3_exp(Vec3(n(rng), n(rng), n(rng)));
+  return R;
+}
+
+TEST(PoseFeatures, AssemblyInvertsTheReducedRotations) {
+  std::mt19937 rng(3);
+  std::array<Mat3, kNumJoints> R = random_pose(rng, 0.5);
+  for (int j : nn::kIgnoredJoints)
+    if (j) R[size_t(j)] = Mat3::Identity();  // what the networks cannot observe
+  float r90[90];
+  nn::reduced_r6d(R, r90);
+  std::array<Mat3, kNumJoints> back;
+  nn::assemble_pose(r90, R[0], back.data());
+  for (int j = 0; j < kNumJoints; ++j) EXPECT_LT((back[size_t(j)] - R[size_t(j)]).norm(), 1e-5) << j;
+}
+
+TEST(PoseFeatures, PipInputIsRootRelative) {
+  nn::ImuFrame f;
+  std::mt19937 rng(4);
+  for (int i = 0; i < 6; ++i) {
+    f.R_mb[size_t(i)] = so3_exp(Vec3::Random());
+    f.acc_m[size_t(i)] = Vec3::Random() * 5;
+    f.gyro_m[size_t(i)].setZero();
+  }
+  float x[72];
+  nn::pip_imu_input(f, x);
+  const Mat3 Rt = f.R_mb[5].transpose();
+  const Vec3 a0 = Rt * (f.acc_m[0] - f.acc_m[5]), a5 = Rt * f.acc_m[5];
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(x[k], a0[k], 1e-5);
+    EXPECT_NEAR(x[15 + k], a5[k], 1e-5);
+  }
+  const Mat3 R1 = Rt * f.R_mb[1];
+  EXPECT_NEAR(x[18 + 9 + 5], R1(1, 2), 1e-6);             // leaf: relative to the root, row-major
+  EXPECT_NEAR(x[18 + 45 + 1], f.R_mb[5](0, 1), 1e-6);      // root: global
+}
+
+// A body spinning about the vertical at 2 rad/s with a fixed pose: the leaf sites do not move in the
+// root frame, so the whole measured relative acceleration is centripetal, -w^2 r_perp, and the
+// fictitious-acceleration target must be exactly that (digest 1.5 [derived]).
+TEST(PoseFeatures, FictitiousTargetOfASpinIsCentripetal) {
+  body::Motion m;
+  m.fps = 60;
+  m.resize(120);
+  const double w = 2.0;
+  for (int t = 0; t < 120; ++t) {
+    m.frame(t)[0] = axis_rotation(1, w * t / 60.0);
+    m.root_w[size_t(t)] = Vec3(0, 1.5, 0);
+  }
+  synth::SampledBody b;
+  b.shape = body::template_body();
+  b.imu_offsets = body::embedded_tables().template_imu_offsets;
+  const std::string path = ::testing::TempDir() + "/spin.npz";
+  io::write_npz(path, synth::make_sequence(m, b, {}, nullptr));
+  const nn::SynthClip clip = nn::load_synth_clip(path);
+  const nn::Sequence s = nn::make_sequence(nn::SubNet::pnp_fict, clip);
+  ASSERT_EQ(s.frames, 120);
+  double worst = 0;
+  for (int t = 10; t < 110; ++t) {
+    const float* p = &s.x[size_t(t) * 108 + 93];  // previous p_rb (constant here)
+    const float* f = &s.y[size_t(t) * 15];
+    for (int i = 0; i < 5; ++i) {
+      const Vec3 r(p[3 * i], p[3 * i + 1], p[3 * i + 2]);
+      const Vec3 expect = -w * w * Vec3(r.x(), 0, r.z());
+      const Vec3 got = Vec3(f[3 * i], f[3 * i + 1], f[3 * i + 2]) * nn::kPnpFictScale;
+      worst = std::max(worst, (got - expect).norm() / std::max(0.1, expect.norm()));
+    }
+    EXPECT_NEAR(s.x[size_t(t) * 108 + 73], w / nn::kPnpGyroScale, 1e-3);  // w_rr (y) / 4
+  }
+  EXPECT_LT(worst, 0.01);
+}
+
+TEST(PoseMetrics, ZeroForIdenticalAndExactForAKnownHipError) {
+  std::mt19937 rng(5);
+  std::vector<eval::Pose> gt;
+  for (int t = 0; t < 10; ++t) gt.push_back(random_pose(rng, 0.3));
+  const auto same = eval::pose_errors(body::template_body(), gt, gt, 60);
+  EXPECT_NEAR(same.sip_deg, 0, 1e-9);
+  EXPECT_NEAR(same.joint_cm, 0, 1e-9);
+  std::vector<eval::Pose> pred = gt;
+  for (auto& p : pred) {
+    p[1] = p[1] * axis_rotation(0, 10 * M_PI / 180);  // the left hip 10 degrees off
+    p[0] = so3_exp(Vec3(1, 2, 3));                     // the root is ignored (digest 4.1)
+  }
+  const auto e = eval::pose_errors(body::template_body(), pred, gt, 60);
+  EXPECT_NEAR(e.sip_deg, 10.0 / 4, 1e-6);       // one of the four SIP joints
+  EXPECT_NEAR(e.angle_deg, 4 * 10.0 / 24, 1e-6);  // hip, knee, ankle, foot inherit it
+  EXPECT_GT(e.joint_cm, 0.5);
+  EXPECT_GT(e.jitter_kms3, 0);
+  std::vector<eval::Pose> still(10, gt[0]);
+  EXPECT_NEAR(eval::pose_errors(body::template_body(), still, still, 60).jitter_kms3, 0, 1e-9);
+  const auto m = eval::mean_errors({same, e});
+  EXPECT_NEAR(m.sip_deg, 10.0 / 8, 1e-6);
+  EXPECT_EQ(m.frames, 20);
+}
+
+}  // namespace
+}  // namespace psp
