@@ -4,6 +4,12 @@ project(psp VERSION 0.1 LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
+# every target alike (Eigen's alignment is part of the ABI between translation units): the networks'
+# Eigen inference runs ~2x faster with AVX2 / FMA. Off for binaries meant for other machines.
+option(PSP_NATIVE "optimise for the building machine's CPU (-march=native)" ON)
+if(PSP_NATIVE)
+  add_compile_options(-march=native -Wno-maybe-uninitialized)  # GCC 12 false positives in AVX-512 + Eigen
+endif()
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "build type" FORCE)
 endif()
@@ -67,12 +73,12 @@ add_library(psp
   src/viz/mesh_render.cpp
   src/viz/plot.cpp
   src/nn/rnn_params.cpp
-  src/nn/features.cpp
   src/nn/fast_net.cpp
   src/nn/pose_features.cpp
   src/nn/estimator.cpp
   src/eval/pose_metrics.cpp
   src/eval/estimator_eval.cpp
+  src/eval/retarget_eval.cpp
 )
 add_library(psp::psp ALIAS psp)
 target_include_directories(psp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
@@ -103,6 +109,7 @@ add_executable(psp_cli
   apps/psp/cmd_acc_plot.cpp
   apps/psp/cmd_physics_track.cpp
   apps/psp/cmd_train.cpp
+  apps/psp/cmd_net_eval.cpp
   apps/psp/motion_options.cpp
 )
 set_target_properties(psp_cli PROPERTIES OUTPUT_NAME psp RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

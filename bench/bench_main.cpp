@@ -15,7 +15,10 @@
 #include "physics/optimizer.h"
 #include "physics/physics_model.h"
 #include "physics/qp.h"
+#include "nn/estimator.h"
+#include "nn/fast_net.h"
 #include "nn/rnn.h"
+#include <fmt/format.h>
 #include "synth/dataset.h"
 #include "io/retarget.h"
 
@@ -220,3 +223,72 @@ void BM_SkinningPerFrame(benchmark::State& state) {
 BENCHMARK(BM_SkinningPerFrame)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
+
+// the same step with the Eigen inference used at run time (nn/fast_net.h); args: hidden, layers
+void BM_FastLstmStep(benchmark::State& state) {
+  nn::RnnConfig c;
+  c.in = 41;
+  c.out = 18;
+  c.hidden = int(state.range(0));
+  c.layers = int(state.range(1));
+  const std::string path = "/tmp/psp_bench_fast.npz";
+  nn::Rnn(c).export_npz(path);
+  const nn::FastNet net = nn::load_fast_net(path);
+  nn::FastState s = nn::make_state(net);
+  std::vector<float> x(size_t(c.in), 0.1f), y(size_t(c.out));
+  for (auto _ : state) {
+    nn::fast_step(net, s, x.data(), y.data());
+    benchmark::DoNotOptimize(y.data());
+  }
+}
+BENCHMARK(BM_FastLstmStep)->Args({128, 2})->Args({256, 2})->Args({512, 3})->Args({512, 4})->Unit(benchmark::kMicrosecond);
+
+// every shipped network (models/), one step each, 1 thread; arg: the index in the list
+const std::vector<std::string>& shipped_nets() {
+  static const std::vector<std::string> names = {"ra", "rv", "pip_leaf", "pip_joint", "pip_rot", "pip_vel", "pip_contact",
+                                                 "pnp_fict", "pnp_leaf", "pnp_joint", "pnp_rot", "pnp_vel", "pnp_contact"};
+  return names;
+}
+void BM_ShippedNetStep(benchmark::State& state) {
+  const std::string& name = shipped_nets()[size_t(state.range(0))];
+  nn::FastNet net;
+  try {
+    net = nn::load_fast_net(io::resolve_model_dir() + "/" + name + ".npz");
+  } catch (const Error& e) {
+    return state.SkipWithError(e.what());
+  }
+  state.SetLabel(fmt::format("{} {}x{}", name, net.config.layers, net.config.hidden));
+  nn::FastState s = nn::make_state(net);
+  std::vector<float> x(size_t(net.config.in), 0.1f), y(size_t(net.config.out), 0.0f);
+  nn::fast_reset(net, s, y.data());
+  for (auto _ : state) {
+    nn::fast_step(net, s, x.data(), y.data());
+    benchmark::DoNotOptimize(y.data());
+  }
+}
+BENCHMARK(BM_ShippedNetStep)->DenseRange(0, 12)->Unit(benchmark::kMicrosecond);
+
+// a whole estimator frame (all its networks, pose assembly, FK), shipped weights; 0 = PIP, 1 = PNP
+void BM_EstimatorStep(benchmark::State& state) {
+  const nn::EstimatorKind kind = state.range(0) ? nn::EstimatorKind::pnp : nn::EstimatorKind::pip;
+  nn::EstimatorModel m;
+  try {
+    m = nn::load_estimator(io::resolve_model_dir(), kind);
+  } catch (const Error& e) {
+    return state.SkipWithError(e.what());
+  }
+  state.SetLabel(state.range(0) ? "pnp" : "pip");
+  nn::EstimatorState s = nn::make_state(m);
+  nn::ImuFrame f;
+  for (int i = 0; i < nn::kImus; ++i) {
+    f.R_mb[size_t(i)] = so3_exp(Vec3(0.1, 0.2 * i, 0.3));
+    f.acc_m[size_t(i)] = Vec3(0.5, -0.2, 0.1 * i);
+    f.gyro_m[size_t(i)] = Vec3(0.1, 0.0, -0.1);
+  }
+  nn::EstimatorOutput out;
+  for (auto _ : state) {
+    nn::estimator_step(m, s, f, out);
+    benchmark::DoNotOptimize(out.R_local.data());
+  }
+}
+BENCHMARK(BM_EstimatorStep)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);

@@ -14,7 +14,8 @@
 #include "core/progress.h"
 #include "eval/estimator_eval.h"
 #include "io/text_reader.h"
-#include "nn/features.h"
+#include "eval/retarget_eval.h"
+#include "nn/fast_net.h"
 #include "nn/pose_features.h"
 #include "nn/rnn.h"
 
@@ -126,28 +127,6 @@ nlohmann::json score_json(const eval::EstimatorScore& s) {
           {"us_per_frame", s.us_per_frame}};
 }
 
-// R_a's per-IMU report: validation RMSE against feeding the accelerations unchanged
-nlohmann::json ra_per_imu(const nn::Rnn& net, const std::vector<nn::Sequence>& val) {
-  std::vector<double> base(6, 0), ra(6, 0);
-  long frames = 0;
-  for (const auto& s : val) {
-    const auto eb = nn::ra_rmse_per_imu(s, nn::ra_identity_prediction(s));
-    const auto er = nn::ra_rmse_per_imu(s, net.run(s.x, s.frames));
-    for (size_t k = 0; k < 6; ++k) {
-      base[k] += eb[k] * eb[k] * s.frames;
-      ra[k] += er[k] * er[k] * s.frames;
-    }
-    frames += s.frames;
-  }
-  nlohmann::json j;
-  const char* names[] = {"left_forearm", "right_forearm", "left_lower_leg", "right_lower_leg", "head", "pelvis"};
-  for (size_t k = 0; k < 6; ++k) {
-    const double b = std::sqrt(base[k] / double(std::max(1L, frames))), r = std::sqrt(ra[k] / double(std::max(1L, frames)));
-    j[names[k]] = {{"unchanged_rmse", b}, {"ra_rmse", r}, {"reduction", b > 0 ? 1 - r / b : 0.0}};
-  }
-  return j;
-}
-
 bool is_estimator(const std::string& net) { return net == "pip" || net == "pnp"; }
 
 void run_train(TrainArgs& a) {
@@ -218,7 +197,8 @@ void run_train(TrainArgs& a) {
     j["history"] = history;
     const std::vector<nn::Sequence> vall = sequences(n, val);
     j["validation"] = own_validation(net, spec, vall);
-    if (n == nn::SubNet::ra) j["validation"]["per_imu"] = ra_per_imu(net, vall);
+    if (n == nn::SubNet::ra || n == nn::SubNet::rv)  // streamed through the run-time inference
+      j["validation"]["streamed"] = eval::retarget_score(nn::load_fast_net(base + ".npz"), n, val);
     io::write_text_file(base + ".json", j.dump(2) + "\n");
     summary["subnets"][spec.name] = j;
   }

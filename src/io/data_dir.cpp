@@ -29,6 +29,21 @@ std::string resolve_data_dir(const std::string& explicit_dir) {
   throw Error("data folder not found: give --data DIR or set PSP_DATA_DIR (default ../shared/data)");
 }
 
+std::string resolve_model_dir(const std::string& explicit_dir) {
+  std::error_code ec;
+  if (!explicit_dir.empty()) {
+    if (!fs::is_directory(explicit_dir, ec)) throw Error("--models " + explicit_dir + ": not a directory");
+    return explicit_dir;
+  }
+  if (const char* env = std::getenv("PSP_MODELS"); env && *env) {
+    if (!fs::is_directory(env, ec)) throw Error(std::string("PSP_MODELS=") + env + ": not a directory");
+    return env;
+  }
+  const fs::path p = fs::path(PSP_SOURCE_DIR) / "models";
+  if (fs::is_directory(p, ec)) return p.string();
+  throw Error("models folder not found: give --models DIR or set PSP_MODELS (default: the repository's models/)");
+}
+
 std::string cache_dir() {
   fs::path p;
   if (const char* env = std::getenv("PSP_CACHE_DIR"); env && *env) p = env;

@@ -13,6 +13,10 @@ std::string resolve_data_dir(const std::string& explicit_dir = "");
 /// ~/.cache/psp. Created if missing.
 std::string cache_dir();
 
+/// The trained networks: `explicit_dir` if given, else $PSP_MODELS, else the repository's models/
+/// (the shipped default set); throws psp::Error when none exists.
+std::string resolve_model_dir(const std::string& explicit_dir = "");
+
 /// Unpacks a .tar.xz archive into cache_dir()/<stem>/ once (a marker file records success) and
 /// returns that folder.
 std::string unpack_archive(const std::string& archive_path);

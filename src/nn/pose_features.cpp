@@ -1,6 +1,8 @@
 #include "nn/pose_features.h"
 
+#include <algorithm>
 #include <cstring>
+#include <filesystem>
 #include <map>
 
 #include "core/error.h"
@@ -327,8 +329,8 @@ Sequence make_sequence(SubNet net, const SynthClip& c) {
       case SubNet::ra:
         for (int i = 0; i < kImus; ++i)
           for (int k = 0; k < 3; ++k) {
-            s.x.push_back(float(in.acc_m[size_t(i)][k]) / 30.0f);  // TransPose acc_scale (digest 1.2)
-            s.y.push_back(float(c.tmpl_imu[size_t(t)].acc_m[size_t(i)][k]) / 30.0f);
+            s.x.push_back(float(in.acc_m[size_t(i)][k]) / kRaAccScale);
+            s.y.push_back(float(c.tmpl_imu[size_t(t)].acc_m[size_t(i)][k]) / kRaAccScale);
           }
         append(s.x, c.tgt_b.data(), 23);
         break;
@@ -413,6 +415,16 @@ Sequence make_sequence(SubNet net, const SynthClip& c) {
     }
   }
   return s;
+}
+
+std::vector<std::string> npz_files(const std::string& dir) {
+  std::vector<std::string> f;
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec)) return f;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    if (e.path().extension() == ".npz") f.push_back(e.path().string());
+  std::sort(f.begin(), f.end());
+  return f;
 }
 
 }  // namespace psp::nn

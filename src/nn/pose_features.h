@@ -29,6 +29,7 @@ constexpr float kPnpGyroScale = 4;       // angular velocity / 4
 constexpr float kPnpGyroDotScale = 400;  // angular acceleration / 400
 constexpr float kPnpVelScale = 2;        // velocities / 2, joint-velocity output x 2
 constexpr float kPnpFictScale = 5;       // fictitious-acceleration output x 5
+constexpr float kRaAccScale = 30;        // R_a: accelerations / 30 in and out (TransPose acc_scale, digest 1.2)
 constexpr float kRvVelScale = 2;         // R_v: joint velocities / 2 in and out (as PNP's)
 
 /// One calibrated IMU frame in the global frame M (what a calibrated sensor set delivers).
@@ -107,5 +108,8 @@ std::vector<SubNet> subnets_of(const std::string& estimator);
 /// (targets tmpl_*, inputs the target body's signals: train them on template-sized data);
 /// R_a / R_v map between the target body and the template.
 Sequence make_sequence(SubNet net, const SynthClip& clip);
+
+/// All npz files of a folder (sorted; none if it does not exist).
+std::vector<std::string> npz_files(const std::string& dir);
 
 }  // namespace psp::nn
