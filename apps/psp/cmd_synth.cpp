@@ -41,7 +41,10 @@ struct SynthArgs {
 
 std::vector<std::string> collect(const std::vector<std::string>& inputs) {
   std::vector<std::string> files;
-  for (const auto& in : inputs) {
+  for (const auto& given : inputs) {
+    // a shared-data archive is unpacked into the cache once (docs/data.md)
+    const bool archive = given.size() > 7 && given.compare(given.size() - 7, 7, ".tar.xz") == 0;
+    const std::string in = archive && fs::exists(given) ? io::unpack_archive(given) : given;
     if (fs::is_directory(in)) {
       for (const auto& e : fs::recursive_directory_iterator(in)) {
         const std::string ext = e.path().extension().string();
@@ -191,7 +194,7 @@ void run_synth(const SynthArgs& a) {
 void add_synth(CLI::App& app) {
   auto a = std::make_shared<SynthArgs>();
   CLI::App* cmd = app.add_subcommand("synth", "synthesise training data: motions on sampled bodies, IMU signals and labels");
-  cmd->add_option("--motions", a->motions, "motion files or folders (BVH, AMC)")->required();
+  cmd->add_option("--motions", a->motions, "motion files, folders (BVH, AMC) or shared-data .tar.xz archives")->required();
   cmd->add_option("--out", a->out, "output folder")->required();
   cmd->add_option("--bodies", a->bodies, "bodies per clip")->capture_default_str()->check(CLI::Range(1, 10000));
   cmd->add_option("--mode", a->mode, "paper (template x 0.5-1.2) or realistic (MPFB2 ages 3-60, P5-P95)")->capture_default_str();
