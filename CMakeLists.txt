@@ -79,6 +79,9 @@ add_library(psp
   src/eval/pose_metrics.cpp
   src/eval/estimator_eval.cpp
   src/eval/retarget_eval.cpp
+  src/pipeline/tracker.cpp
+  src/eval/translation_metrics.cpp
+  src/eval/track_eval.cpp
 )
 add_library(psp::psp ALIAS psp)
 target_include_directories(psp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
@@ -110,6 +113,7 @@ add_executable(psp_cli
   apps/psp/cmd_physics_track.cpp
   apps/psp/cmd_train.cpp
   apps/psp/cmd_net_eval.cpp
+  apps/psp/cmd_eval.cpp
   apps/psp/motion_options.cpp
 )
 set_target_properties(psp_cli PROPERTIES OUTPUT_NAME psp RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -12,6 +12,7 @@
 #include "core/error.h"
 #include "io/npz.h"
 #include "nn/estimator.h"
+#include "pipeline/tracker.h"
 #include "nn/fast_net.h"
 
 // counts heap allocations while armed (the per-frame path must make none)
@@ -288,6 +289,51 @@ TEST(Estimator, StreamsBothKindsWithoutAllocatingOrNaN) {
     EXPECT_EQ(st.nonfinite, 1) << kind;
   }
   EXPECT_THROW(load_estimator("/nonexistent", EstimatorKind::pnp), Error);
+}
+
+// every method of the tracker on untrained networks: runs, never NaN, the root stays finite
+// through a NaN sample, and a child body gets its own physics model only under psp
+TEST(Tracker, EveryMethodStreamsFinitePoses) {
+  const std::string dir = ::testing::TempDir() + "/tracker_models";
+  std::filesystem::create_directories(dir);
+  for (const char* e : {"pip", "pnp", "ra", "rv"})
+    for (SubNet n : subnets_of(e)) {
+      SubNetSpec spec = subnet_spec(n);
+      spec.config.hidden = 16;
+      if (spec.config.kind == NetKind::lstm) spec.config.layers = 1;
+      Rnn(spec.config, 5).export_npz(dir + "/" + spec.name + ".npz");
+    }
+  pipeline::BodySpec child;
+  child.height_m = 1.1;
+  const pipeline::TrackerBody body = pipeline::make_body(child);
+  EXPECT_NEAR(body.shape.height, 1.1, 1e-6);
+  for (const char* method : {"pip", "pnp", "pnp+r", "psp"})
+    for (bool physics : {true, false}) {
+      pipeline::TrackerParams p;
+      p.method = pipeline::parse_method(method);
+      p.physics = physics;
+      const pipeline::TrackerModel m(dir, body, p);
+      if (physics) EXPECT_NEAR(m.physics()->shape().height, p.method == pipeline::Method::psp ? 1.1 : body::template_body().height, 1e-6);
+      pipeline::TrackerState s = pipeline::make_state(m);
+      pipeline::TrackerOutput out;
+      ImuFrame f;
+      for (int t = 0; t < 40; ++t) {
+        for (int i = 0; i < kImus; ++i) {
+          f.R_mb[size_t(i)] = so3_exp(Vec3(0.02 * t, 0.1 * i, 0));
+          f.acc_m[size_t(i)] = Vec3(0.3 * std::sin(0.2 * t), 0.1, 0);
+          f.gyro_m[size_t(i)] = Vec3(0, 0.1, 0);
+        }
+        if (t == 20) f.acc_m[0].y() = std::nan("");
+        pipeline::tracker_step(m, s, f, out);
+        ASSERT_TRUE(out.root_w.allFinite()) << method << " " << physics << " frame " << t;
+        for (const Mat3& R : out.R_local) ASSERT_TRUE(R.allFinite());
+      }
+      EXPECT_EQ(s.est.nonfinite, 1) << method;
+    }
+  EXPECT_THROW(pipeline::parse_method("psp2"), Error);
+  pipeline::BodySpec bad;
+  bad.height_m = 4;
+  EXPECT_THROW(pipeline::make_body(bad), Error);
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 
 #include "body/body_tables.h"
 #include "eval/pose_metrics.h"
+#include "eval/translation_metrics.h"
 #include "io/npz.h"
 #include "nn/pose_features.h"
 #include "synth/dataset.h"
@@ -112,6 +113,32 @@ TEST(PoseMetrics, ZeroForIdenticalAndExactForAKnownHipError) {
   const auto m = eval::mean_errors({same, e});
   EXPECT_NEAR(m.sip_deg, 10.0 / 8, 1e-6);
   EXPECT_EQ(m.frames, 20);
+}
+
+}  // namespace
+}  // namespace psp
+
+namespace psp {
+namespace {
+
+TEST(TranslationMetrics, HalfSpeedLosesHalfOfEveryMetre) {
+  std::vector<Vec3> gt, half;
+  for (int t = 0; t < 600; ++t) {  // 10 s at 1.2 m/s in a straight line: 12 m
+    gt.push_back(Vec3(0, 1, 1.2 * t / 60.0));
+    half.push_back(Vec3(0, 1, 0.6 * t / 60.0));
+  }
+  const eval::TranslationErrors e = eval::translation_errors(half, gt);
+  EXPECT_NEAR(e.travelled_m, 1.2 * 599 / 60, 1e-9);
+  EXPECT_NEAR(e.per_metre, 0.5, 1e-9);
+  for (int w = 1; w <= 7; ++w) {
+    EXPECT_GT(e.pairs[size_t(w - 1)], 0);
+    EXPECT_NEAR(e.error_m[size_t(w - 1)], 0.5 * w, 1e-9) << w;
+  }
+  const eval::TranslationErrors same = eval::translation_errors(gt, gt);
+  EXPECT_NEAR(same.per_metre, 0, 1e-12);
+  std::vector<Vec3> still(100, Vec3::Zero());  // no travel: no pairs, no error
+  EXPECT_EQ(eval::translation_errors(still, still).pairs[0], 0);
+  EXPECT_NEAR(eval::mean_translation({e, same}).per_metre, 0.25, 1e-9);
 }
 
 }  // namespace

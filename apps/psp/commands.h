@@ -17,6 +17,7 @@ void add_acc_plot(CLI::App& app);
 void add_physics_track(CLI::App& app);
 void add_train(CLI::App& app);
 void add_net_eval(CLI::App& app);
+void add_eval(CLI::App& app);
 
 /// Exit codes: 0 ok, 1 bad input or failure, 2 usage (CLI11 uses its own codes for parse errors).
 constexpr int kExitFailure = 1;

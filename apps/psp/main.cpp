@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   psp::apps::add_physics_track(app);
   psp::apps::add_train(app);
   psp::apps::add_net_eval(app);
+  psp::apps::add_eval(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

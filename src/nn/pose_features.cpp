@@ -119,6 +119,8 @@ SynthClip load_synth_clip(const std::string& path) {
   c.tgt_joints_r = joints(a, "tgt_joints_r", path, &n);
   c.tmpl_vel_r = joints(a, "tmpl_vel_r", path, &n);
   c.tgt_vel_r = joints(a, "tgt_vel_r", path, &n);
+  const auto tr = floats(a, "tgt_trans", path, 3, &n);
+  for (int t = 0; t < n; ++t) c.tgt_trans.push_back(vec(&tr[size_t(t) * 3]));
   const auto it = a.find("contact");
   if (it == a.end() || it->second.dtype != "|u1" || it->second.bytes.size() != size_t(n) * 4)
     throw Error(path + ": contact: missing or not N x 4 uint8");

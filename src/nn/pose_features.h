@@ -49,6 +49,7 @@ struct SynthClip {
   std::vector<std::array<Mat3, body::kNumJoints>> R_local;  // the pose (both bodies)
   std::vector<std::array<Vec3, body::kNumJoints>> tmpl_joints_r, tgt_joints_r;  // root frame, root-relative
   std::vector<std::array<Vec3, body::kNumJoints>> tmpl_vel_r, tgt_vel_r;        // root frame, m/s
+  std::vector<Vec3> tgt_trans;                              // target body's pelvis, world, m
   std::vector<std::array<float, 2>> foot_contact;           // left, right (heel or toe down)
   std::array<float, body::kNumBones> tgt_b{}, tmpl_b{};
   double tgt_height = 0;

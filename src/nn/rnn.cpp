@@ -200,6 +200,12 @@ TrainSummary Rnn::train(const std::vector<Sequence>& data, const TrainParams& p)
       torch::Tensor epoch, steps, gen;
       ar.read("epoch", epoch);
       ar.read("steps", steps);
+      try {  // older checkpoints have no first loss
+        torch::Tensor first;
+        ar.read("first_loss", first);
+        sum.first_loss = first.item<double>();
+      } catch (const c10::Error&) {
+      }
       ar.read("torch_rng", gen);
       first_epoch = int(epoch.item<int64_t>());
       sum.steps = int(steps.item<int64_t>());
@@ -264,6 +270,7 @@ TrainSummary Rnn::train(const std::vector<Sequence>& data, const TrainParams& p)
         ar.write("adam", opt_ar);
         ar.write("epoch", torch::tensor(int64_t(e + 1)));
         ar.write("steps", torch::tensor(int64_t(sum.steps)));
+        ar.write("first_loss", torch::tensor(sum.first_loss, torch::kFloat64));
         ar.write("torch_rng", cpu_gen.get_state());
         std::ostringstream out;
         out << rng;

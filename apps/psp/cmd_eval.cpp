@@ -1,0 +1,135 @@
+// psp eval --data DIR...: every method (pip, pnp, pnp+r, psp; optionally without physics) on
+// `psp synth` folders, scored on each sequence's own body: Table-1/2-style markdown on stdout,
+// JSON keyed by method name (one number per metric) and CSV.
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "apps/psp/commands.h"
+#include "core/error.h"
+#include "core/progress.h"
+#include "eval/track_eval.h"
+#include "io/data_dir.h"
+#include "io/text_reader.h"
+
+namespace psp::apps {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct EvalArgs {
+  std::vector<std::string> data;
+  std::string models, methods = "pip,pnp,pnp+r,psp", json, csv;
+  bool no_physics = false, with_no_physics = false;
+  int max_clips = 0;
+};
+
+struct Group {
+  std::string name;
+  std::vector<nn::SynthClip> clips;
+  std::vector<pipeline::BodySpec> bodies;
+  double hmin = 1e9, hmax = 0;
+};
+
+Group load_group(const std::string& dir, int max_clips) {
+  Group g;
+  g.name = fs::path(dir).filename().string();
+  if (g.name.empty()) g.name = fs::path(dir).parent_path().filename().string();
+  const auto bodies = eval::manifest_bodies(dir);
+  std::vector<std::string> rel;
+  for (const auto& [k, v] : bodies) rel.push_back(k);
+  if (max_clips > 0 && int(rel.size()) > max_clips) {  // a spread subset
+    std::vector<std::string> pick;
+    for (int i = 0; i < max_clips; ++i) pick.push_back(rel[size_t(i) * rel.size() / size_t(max_clips)]);
+    rel = pick;
+  }
+  Progress bar("load " + g.name, long(rel.size()));
+  for (const auto& r : rel) {
+    g.clips.push_back(nn::load_synth_clip((fs::path(dir) / r).string()));
+    g.bodies.push_back(bodies.at(r));
+    g.hmin = std::min(g.hmin, g.bodies.back().height_m);
+    g.hmax = std::max(g.hmax, g.bodies.back().height_m);
+    bar.tick();
+  }
+  bar.done();
+  if (g.clips.empty()) throw Error(dir + ": no sequences in its manifest");
+  return g;
+}
+
+nlohmann::json score_json(const eval::TrackScore& s) {
+  nlohmann::json w = nlohmann::json::array();
+  for (double e : s.translation.error_m) w.push_back(e);
+  return {{"sip_deg", s.pose.sip_deg},
+          {"angle_deg", s.pose.angle_deg},
+          {"joint_cm", s.pose.joint_cm},
+          {"jitter_kms3", s.pose.jitter_kms3},
+          {"translation_cm_per_m", s.translation.per_metre * 100},
+          {"translation_error_m_at_1_to_7m", w},
+          {"sequences", s.sequences},
+          {"frames", s.pose.frames},
+          {"us_per_frame", s.us_per_frame},
+          {"nonfinite_inputs", s.nonfinite},
+          {"physics_fallbacks", s.physics_fallbacks}};
+}
+
+void run_eval(const EvalArgs& a) {
+  const std::string models = io::resolve_model_dir(a.models);
+  std::vector<std::pair<std::string, pipeline::TrackerParams>> methods;
+  std::stringstream ms(a.methods);
+  for (std::string m; std::getline(ms, m, ',');) {
+    pipeline::TrackerParams p;
+    p.method = pipeline::parse_method(m);
+    p.physics = !a.no_physics;
+    methods.push_back({m + (a.no_physics ? " (no physics)" : ""), p});
+    if (a.with_no_physics && !a.no_physics) {
+      p.physics = false;
+      methods.push_back({m + " (no physics)", p});
+    }
+  }
+  nlohmann::json all;
+  std::ostringstream md, csv;
+  csv << "group,method,sip_deg,angle_deg,joint_cm,jitter_kms3,translation_cm_per_m,sequences,frames,us_per_frame\n";
+  for (const std::string& dir : a.data) {
+    const Group g = load_group(dir, a.max_clips);
+    md << fmt::format("\n### {} ({} sequences, bodies {:.0f}-{:.0f} cm)\n\n", g.name, g.clips.size(), g.hmin * 100, g.hmax * 100)
+       << "| method | SIP err (deg) | angular err (deg) | joint err (cm) | jitter (km/s^3) | translation (cm/m) |\n"
+       << "|---|---|---|---|---|---|\n";
+    for (const auto& [name, p] : methods) {
+      const eval::TrackScore s = eval::score_tracker(models, p, g.clips, g.bodies);
+      md << fmt::format("| {} | {:.2f} | {:.2f} | {:.2f} | {:.3f} | {:.1f} |\n", name, s.pose.sip_deg, s.pose.angle_deg,
+                        s.pose.joint_cm, s.pose.jitter_kms3, s.translation.per_metre * 100);
+      csv << fmt::format("{},{},{:.4f},{:.4f},{:.4f},{:.5f},{:.3f},{},{},{:.1f}\n", g.name, name, s.pose.sip_deg,
+                         s.pose.angle_deg, s.pose.joint_cm, s.pose.jitter_kms3, s.translation.per_metre * 100, s.sequences,
+                         s.pose.frames, s.us_per_frame);
+      nlohmann::json j = score_json(s);
+      if (a.data.size() == 1) all[name] = j;
+      else all[g.name][name] = j;
+    }
+  }
+  std::printf("%s\n", md.str().c_str());
+  if (!a.json.empty()) io::write_text_file(a.json, all.dump(2) + "\n");
+  if (!a.csv.empty()) io::write_text_file(a.csv, csv.str());
+}
+
+}  // namespace
+
+void add_eval(CLI::App& app) {
+  auto a = std::make_shared<EvalArgs>();
+  CLI::App* cmd = app.add_subcommand("eval", "score the tracker's methods on psp synth folders (paper Tables 1, 2)");
+  cmd->add_option("--data", a->data, "psp synth output folders (with manifest.json); one table each")->required();
+  cmd->add_option("--models", a->models, "network folder (default: the shipped models/)");
+  cmd->add_option("--methods", a->methods, "comma list of pip, pnp, pnp+r, psp")->capture_default_str();
+  cmd->add_flag("--no-physics", a->no_physics, "every method without the physics optimizer");
+  cmd->add_flag("--ablations", a->with_no_physics, "also each method without physics");
+  cmd->add_option("--max-clips", a->max_clips, "a spread subset of N sequences per folder (0 = all)")->capture_default_str();
+  cmd->add_option("--json", a->json, "write the scores (keyed by method; by folder then method for several)");
+  cmd->add_option("--csv", a->csv, "write the scores as CSV");
+  cmd->callback([a] { run_eval(*a); });
+}
+
+}  // namespace psp::apps

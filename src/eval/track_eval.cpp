@@ -1,0 +1,83 @@
+#include "eval/track_eval.h"
+
+#include <chrono>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+#include "core/progress.h"
+#include "io/text_reader.h"
+
+namespace psp::eval {
+
+std::map<std::string, pipeline::BodySpec> manifest_bodies(const std::string& dir) {
+  const std::string path = (std::filesystem::path(dir) / "manifest.json").string();
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(io::TextFile::load(path).content());
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(path + ": not valid JSON: " + e.what());
+  }
+  const bool realistic = j.value("/args/mode"_json_pointer, std::string("paper")) == "realistic";
+  std::map<std::string, pipeline::BodySpec> out;
+  if (!j.contains("sequences")) throw Error(path + ": sequences: missing (not a psp synth manifest?)");
+  for (const auto& s : j["sequences"]) {
+    pipeline::BodySpec b;
+    try {
+      b.height_m = s.at("height_m").get<double>();
+      if (realistic) {
+        b.age = s.at("age").get<double>();
+        b.sex = s.at("sex").get<std::string>().at(0);
+      }
+      out[s.at("npz").get<std::string>()] = b;
+    } catch (const std::exception& e) {
+      throw Error(path + ": sequences: " + e.what());
+    }
+  }
+  return out;
+}
+
+TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerParams& params,
+                         const std::vector<nn::SynthClip>& clips, const std::vector<pipeline::BodySpec>& bodies,
+                         bool progress) {
+  if (clips.size() != bodies.size()) throw Error("score_tracker: one body per clip");
+  TrackScore sc;
+  std::vector<PoseErrors> pose;
+  std::vector<TranslationErrors> trans;
+  std::unique_ptr<Progress> bar;
+  if (progress) bar = std::make_unique<Progress>(pipeline::method_name(params.method), long(clips.size()));
+  double seconds = 0;
+  long frames = 0;
+  pipeline::TrackerOutput out;
+  for (size_t i = 0; i < clips.size(); ++i) {
+    const nn::SynthClip& c = clips[i];
+    const pipeline::TrackerBody body = pipeline::make_body(bodies[i]);
+    const pipeline::TrackerModel model(model_dir, body, params);
+    pipeline::TrackerState st = pipeline::make_state(model);
+    pipeline::tracker_reset(model, st, c.R_local[0].data(), Vec3(c.tgt_trans[0].x(), 0, c.tgt_trans[0].z()));
+    std::vector<Pose> pred(static_cast<size_t>(c.frames)), gt(c.R_local.begin(), c.R_local.end());
+    std::vector<Vec3> root(static_cast<size_t>(c.frames));
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int t = 0; t < c.frames; ++t) {
+      pipeline::tracker_step(model, st, c.tgt_imu[size_t(t)], out);
+      pred[size_t(t)] = out.R_local;
+      root[size_t(t)] = out.root_w;
+    }
+    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    frames += c.frames;
+    pose.push_back(pose_errors(body.shape, pred, gt, c.fps));
+    trans.push_back(translation_errors(root, c.tgt_trans));
+    sc.nonfinite += st.est.nonfinite;
+    sc.physics_fallbacks += st.physics_fallbacks;
+    if (bar) bar->tick();
+  }
+  if (bar) bar->done();
+  sc.pose = mean_errors(pose);
+  sc.translation = mean_translation(trans);
+  sc.sequences = long(clips.size());
+  sc.us_per_frame = frames ? seconds / double(frames) * 1e6 : 0;
+  return sc;
+}
+
+}  // namespace psp::eval

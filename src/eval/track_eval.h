@@ -1,0 +1,33 @@
+// Running the tracker (any method) over synthesized sequences and scoring it on each sequence's own
+// body: the digest 4.1 pose metrics by FK on that body, and digest 4.2 translation error.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "eval/pose_metrics.h"
+#include "eval/translation_metrics.h"
+#include "nn/pose_features.h"
+#include "pipeline/tracker.h"
+
+namespace psp::eval {
+
+/// The body of every sequence of a `psp synth` folder, from its manifest (paper or realistic mode),
+/// keyed by the npz path relative to the folder ("val/clip__b0.npz"). Throws naming the file.
+std::map<std::string, pipeline::BodySpec> manifest_bodies(const std::string& synth_dir);
+
+struct TrackScore {
+  PoseErrors pose;
+  TranslationErrors translation;
+  long sequences = 0, nonfinite = 0, physics_fallbacks = 0;
+  double us_per_frame = 0;
+};
+
+/// Scores one method on the clips (bodies[i] is clips[i]'s body), started from the first
+/// ground-truth frame (digest 4.1). The clips' target-body signals are the input.
+TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerParams& params,
+                         const std::vector<nn::SynthClip>& clips, const std::vector<pipeline::BodySpec>& bodies,
+                         bool progress = true);
+
+}  // namespace psp::eval

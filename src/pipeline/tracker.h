@@ -1,0 +1,98 @@
+// The PSP tracker (paper Fig. 1) and its baselines, one calibrated IMU frame at a time:
+//   pip    PIP-style estimator on the measured signals, physics on the template body
+//   pnp    PNP-style estimator on the measured signals, physics on the template body
+//   pnp+r  R_a (accelerations to the template) -> PNP-style estimator -> R_v (velocities back to the
+//          user's body), physics on the template body
+//   psp    R_a -> PNP-style estimator -> R_v, physics on the user's own body (shape-aware)
+// `physics = false` replaces the optimizer by the estimator's pose and the integrated root
+// velocity. TrackerModel is the constant part (networks, body, physics model), TrackerState one
+// stream; tracker_step never throws on numerical trouble and never emits NaN.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <string>
+
+#include "body/body_tables.h"
+#include "nn/estimator.h"
+#include "nn/fast_net.h"
+#include "physics/optimizer.h"
+
+namespace psp::pipeline {
+
+enum class Method { pip, pnp, pnp_r, psp };
+Method parse_method(const std::string& name);  // "pip", "pnp", "pnp+r", "psp"; else psp::Error
+const char* method_name(Method m);
+
+/// The user's body: paper mode (the template scaled to the stature, paper Eq. 1) when age < 0,
+/// else realistic (MPFB2 shape space at that age, sex and stature).
+struct BodySpec {
+  double height_m = 1.768;
+  double age = -1;
+  char sex = 'm';
+  bool validate(std::string* error) const;
+};
+
+struct TrackerBody {
+  body::BodyShape shape;
+  std::array<body::SegmentInertia, body::kNumJoints> segments;
+  std::array<float, body::kNumBones> b{};  // bone lengths, the retargeters' input (paper Eq. 1)
+  std::string describe;
+};
+TrackerBody make_body(const BodySpec& spec);
+
+struct TrackerParams {
+  Method method = Method::psp;
+  bool physics = true;
+  physics::OptimizerParams optimizer;
+};
+
+class TrackerModel {
+ public:
+  /// Loads the networks from `model_dir` (ra, rv, pnp_* or pip_*) and builds the physics model.
+  TrackerModel(const std::string& model_dir, const TrackerBody& body, const TrackerParams& params);
+  ~TrackerModel();
+  const TrackerParams& params() const { return params_; }
+  const TrackerBody& body() const { return body_; }
+  const nn::EstimatorModel& estimator() const { return est_; }
+  const nn::FastNet& ra() const { return ra_; }
+  const nn::FastNet& rv() const { return rv_; }
+  bool retargets() const { return params_.method == Method::pnp_r || params_.method == Method::psp; }
+  const physics::PhysicsModel* physics() const { return phys_.get(); }  // null without physics
+
+ private:
+  TrackerParams params_;
+  TrackerBody body_;
+  nn::EstimatorModel est_;
+  nn::FastNet ra_, rv_;
+  std::unique_ptr<physics::PhysicsModel> phys_;
+};
+
+struct TrackerOutput {
+  std::array<Mat3, body::kNumJoints> R_local;  // pose (SMPL convention local rotations)
+  Vec3 root_w = Vec3::Zero();                  // pelvis, world, m
+  std::array<double, 2> contact{};             // left / right foot contact probability
+  std::array<Vec3, body::kNumJoints> vel_w;    // joint velocities fed to physics (user's body), m/s
+};
+
+struct TrackerState {
+  nn::FastState ra, rv;
+  nn::EstimatorState est;
+  std::unique_ptr<physics::OptimizerState> opt;
+  nn::ImuFrame frame;            // the estimator's input (accelerations retargeted when R_a runs)
+  std::array<float, 96> x{}, y{};
+  Vec3 root_w = Vec3::Zero();    // without physics: integrated root velocity
+  long frames = 0;
+  long physics_fallbacks = 0;    // frames whose physics output was not finite (estimator pose used)
+  TrackerState();
+  ~TrackerState();
+  TrackerState(TrackerState&&) noexcept;
+};
+
+TrackerState make_state(const TrackerModel& m);
+/// Starts a stream at a pose (default T-pose) standing at root_xz.
+void tracker_reset(const TrackerModel& m, TrackerState& s, const Mat3* R_local24 = nullptr,
+                   const Vec3& root_xz = Vec3::Zero());
+void tracker_step(const TrackerModel& m, TrackerState& s, const nn::ImuFrame& f, TrackerOutput& out);
+
+}  // namespace psp::pipeline
