@@ -206,7 +206,8 @@ void run_train(TrainArgs& a) {
     const auto model = nn::load_estimator(a.out, nn::estimator_kind(a.net));
     summary["validation"] = score_json(eval::score_estimator(model, val));
   }
-  io::write_text_file((fs::path(a.out) / (a.net + ".json")).string(), summary.dump(2) + "\n");
+  // <net>-train.json: the run (for ra / rv the sub-network record is ra.json / rv.json itself)
+  io::write_text_file((fs::path(a.out) / (a.net + "-train.json")).string(), summary.dump(2) + "\n");
   nlohmann::json brief = summary;
   for (auto& [k, v] : brief["subnets"].items()) v.erase("history");
   std::printf("%s\n", brief.dump(2).c_str());

@@ -21,6 +21,8 @@ int main(int argc, char** argv) {
   psp::apps::add_train(app);
   psp::apps::add_net_eval(app);
   psp::apps::add_eval(app);
+  psp::apps::add_track(app);
+  psp::apps::add_make_recording(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,5 +1,7 @@
 #include "pipeline/tracker.h"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <filesystem>
 
@@ -74,8 +76,8 @@ TrackerBody make_body(const BodySpec& spec) {
     const body::ShapeSample s = body::shape_space_body(body::embedded_tables(), spec.age, spec.sex, spec.height_m);
     b.shape = s.shape;
     b.segments = physics::segments_from_masses(s.shape, s.segment_mass);
-    b.describe = std::string(spec.sex == 'f' ? "girl/woman" : "boy/man") + " of " + std::to_string(spec.age) + " y, " +
-                 std::to_string(int(std::lround(spec.height_m * 100))) + " cm";
+    b.describe = fmt::format("{} of {:.1f} y, {:.0f} cm", spec.sex == 'f' ? (spec.age < 16 ? "girl" : "woman") : (spec.age < 16 ? "boy" : "man"),
+                             spec.age, spec.height_m * 100);
   }
   const body::BoneLengths L = body::bone_lengths(b.shape);
   for (int k = 0; k < body::kNumBones; ++k) b.b[size_t(k)] = float(L[k]);

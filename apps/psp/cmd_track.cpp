@@ -1,0 +1,132 @@
+// psp track RECORDING --height CM [--age Y --sex S] [--method M] --out FILE.bvh|.npz: the tracker
+// on a calibrated IMU recording (docs/recording.md); BVH at the body's size or SMPL-convention npz,
+// a preview PNG, a latency summary on stderr, and metrics when the recording has ground truth.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <memory>
+
+#include "apps/psp/commands.h"
+#include "core/error.h"
+#include "core/progress.h"
+#include "eval/pose_metrics.h"
+#include "eval/translation_metrics.h"
+#include "io/bvh.h"
+#include "io/data_dir.h"
+#include "io/imu_recording.h"
+#include "io/npz.h"
+#include "io/text_reader.h"
+#include "pipeline/tracker.h"
+#include "viz/stick_render.h"
+
+namespace psp::apps {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct TrackArgs {
+  std::string recording, out, preview, models, method = "psp";
+  double height_cm = 0, age = -1;
+  std::string sex = "m";
+  bool no_physics = false, quiet = false;
+};
+
+void write_smpl_npz(const std::string& path, const body::Motion& m, const pipeline::TrackerBody& b,
+                    const pipeline::BodySpec& spec) {
+  const std::int64_t n = m.n_frames();
+  std::vector<float> poses, trans, bl(b.b.begin(), b.b.end());
+  for (int t = 0; t < n; ++t) {
+    for (int j = 0; j < body::kNumJoints; ++j) {
+      const Vec3 w = so3_log(m.R_local[size_t(t) * body::kNumJoints + size_t(j)]);
+      poses.insert(poses.end(), {float(w.x()), float(w.y()), float(w.z())});
+    }
+    trans.insert(trans.end(), {float(m.root_w[size_t(t)].x()), float(m.root_w[size_t(t)].y()), float(m.root_w[size_t(t)].z())});
+  }
+  io::write_npz(path, {io::npy_f32("poses", poses, {n, 72}), io::npy_f32("trans", trans, {n, 3}),
+                       io::npy_f32("mocap_framerate", {float(m.fps)}, {1}), io::npy_f32("height", {float(b.shape.height)}, {1}),
+                       io::npy_f32("bone_lengths", bl, {23}), io::npy_f32("age", {float(spec.age)}, {1}),
+                       io::npy_u8("gender", {std::uint8_t(spec.sex)}, {1})});
+}
+
+void run_track(const TrackArgs& a) {
+  const io::ImuRecording rec = io::read_imu_recording(a.recording);
+  // the body: the command line, else the wearer stored in the recording
+  pipeline::BodySpec spec;
+  spec.height_m = a.height_cm > 0 ? a.height_cm / 100 : rec.height_m;
+  if (!(spec.height_m > 0)) throw Error("--height: required (the recording does not say how tall its wearer is)");
+  spec.age = a.height_cm > 0 ? a.age : rec.age;
+  spec.sex = a.height_cm > 0 ? (a.sex.empty() ? 'm' : a.sex[0]) : (rec.sex ? rec.sex : 'm');
+  const pipeline::TrackerBody body = pipeline::make_body(spec);
+  pipeline::TrackerParams p;
+  p.method = pipeline::parse_method(a.method);
+  p.physics = !a.no_physics;
+  const pipeline::TrackerModel model(io::resolve_model_dir(a.models), body, p);
+  pipeline::TrackerState st = pipeline::make_state(model);
+  // start from the ground truth's first frame when there is one (digest 4.1), else the T-pose
+  const Mat3* first = rec.gt_pose.empty() ? nullptr : rec.gt_pose[0].data();
+  const Vec3 xz = rec.gt_trans.empty() ? Vec3::Zero() : Vec3(rec.gt_trans[0].x(), 0, rec.gt_trans[0].z());
+  pipeline::tracker_reset(model, st, first, xz);
+  body::Motion m;
+  m.fps = rec.fps;
+  m.shape = body.shape;
+  m.resize(int(rec.frames.size()));
+  std::vector<double> us(rec.frames.size());
+  pipeline::TrackerOutput out;
+  Progress bar("track", long(rec.frames.size()));
+  for (size_t t = 0; t < rec.frames.size(); ++t) {
+    const auto t0 = std::chrono::steady_clock::now();
+    pipeline::tracker_step(model, st, rec.frames[t], out);
+    us[t] = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+    std::copy(out.R_local.begin(), out.R_local.end(), m.frame(int(t)));
+    m.root_w[t] = out.root_w;
+    bar.tick();
+  }
+  bar.done();
+  const std::string ext = io::to_lower(fs::path(a.out).extension().string());
+  if (ext == ".bvh") io::write_bvh_file(a.out, m);
+  else if (ext == ".npz") write_smpl_npz(a.out, m, body, spec);
+  else throw Error("--out " + a.out + ": .bvh or .npz expected");
+  const std::string preview = a.preview.empty() ? fs::path(a.out).replace_extension(".png").string() : a.preview;
+  viz::render_stick_png(m, preview);
+  std::vector<double> sorted = us;
+  std::sort(sorted.begin(), sorted.end());
+  const double median = sorted[sorted.size() / 2], p99 = sorted[std::min(sorted.size() - 1, sorted.size() * 99 / 100)];
+  std::fprintf(stderr, "psp track: %s on %s, %zu frames; per frame median %.0f us, p99 %.0f us (1 thread); %ld NaN samples held, %ld physics fallbacks\n",
+               pipeline::method_name(p.method), body.describe.c_str(), rec.frames.size(), median, p99, st.est.nonfinite,
+               st.physics_fallbacks);
+  std::printf("wrote %s and %s\n", a.out.c_str(), preview.c_str());
+  if (!rec.gt_pose.empty()) {
+    std::vector<eval::Pose> pred(rec.frames.size());
+    for (size_t t = 0; t < pred.size(); ++t) std::copy(m.frame(int(t)), m.frame(int(t)) + body::kNumJoints, pred[t].begin());
+    const eval::PoseErrors e = eval::pose_errors(body.shape, pred, rec.gt_pose, rec.fps);
+    std::printf("against the ground truth: SIP error %.2f deg, angular error %.2f deg, joint error %.2f cm, jitter %.3f km/s^3",
+                e.sip_deg, e.angle_deg, e.joint_cm, e.jitter_kms3);
+    if (!rec.gt_trans.empty()) {
+      const eval::TranslationErrors tr = eval::translation_errors(m.root_w, rec.gt_trans);
+      std::printf(", translation %.1f cm per m travelled (%.1f m)", tr.per_metre * 100, tr.travelled_m);
+    }
+    std::printf("\n");
+  }
+}
+
+}  // namespace
+
+void add_track(CLI::App& app) {
+  auto a = std::make_shared<TrackArgs>();
+  CLI::App* cmd = app.add_subcommand("track", "track a calibrated IMU recording (docs/recording.md) on a body of any size");
+  cmd->add_option("recording", a->recording, "recording (.npz or .csv)")->required();
+  cmd->add_option("--height", a->height_cm, "stature in cm (default: the recording's wearer)")->check(CLI::Range(50.0, 250.0));
+  cmd->add_option("--age", a->age, "age in years: the MPFB2 body of that age (realistic), else the template scaled (paper Eq. 1)");
+  cmd->add_option("--sex", a->sex, "m or f (with --age)")->check(CLI::IsMember({"m", "f"}));
+  cmd->add_option("--method", a->method, "pip, pnp, pnp+r or psp")->capture_default_str();
+  cmd->add_flag("--no-physics", a->no_physics, "the estimator's pose and integrated root velocity, no physics optimizer");
+  cmd->add_option("--models", a->models, "network folder (default: the shipped models/)");
+  cmd->add_option("--out", a->out, "output: .bvh (24-joint skeleton at the body's size) or .npz (SMPL convention)")->required();
+  cmd->add_option("--preview", a->preview, "preview PNG (default: OUT with .png)");
+  cmd->callback([a] { run_track(*a); });
+}
+
+}  // namespace psp::apps
