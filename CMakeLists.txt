@@ -83,6 +83,7 @@ add_library(psp
   src/eval/translation_metrics.cpp
   src/eval/track_eval.cpp
   src/io/imu_recording.cpp
+  src/pipeline/offline.cpp
 )
 add_library(psp::psp ALIAS psp)
 target_include_directories(psp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
@@ -117,6 +118,7 @@ add_executable(psp_cli
   apps/psp/cmd_eval.cpp
   apps/psp/cmd_track.cpp
   apps/psp/cmd_make_recording.cpp
+  apps/psp/cmd_demo.cpp
   apps/psp/motion_options.cpp
 )
 set_target_properties(psp_cli PROPERTIES OUTPUT_NAME psp RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -18,6 +18,7 @@
 #include "io/imu_recording.h"
 #include "io/npz.h"
 #include "io/text_reader.h"
+#include "pipeline/offline.h"
 #include "pipeline/tracker.h"
 #include "viz/stick_render.h"
 
@@ -53,61 +54,27 @@ void write_smpl_npz(const std::string& path, const body::Motion& m, const pipeli
 
 void run_track(const TrackArgs& a) {
   const io::ImuRecording rec = io::read_imu_recording(a.recording);
-  // the body: the command line, else the wearer stored in the recording
-  pipeline::BodySpec spec;
-  spec.height_m = a.height_cm > 0 ? a.height_cm / 100 : rec.height_m;
-  if (!(spec.height_m > 0)) throw Error("--height: required (the recording does not say how tall its wearer is)");
-  spec.age = a.height_cm > 0 ? a.age : rec.age;
-  spec.sex = a.height_cm > 0 ? (a.sex.empty() ? 'm' : a.sex[0]) : (rec.sex ? rec.sex : 'm');
+  const pipeline::BodySpec spec = pipeline::body_for(rec, a.height_cm / 100, a.age, a.sex.empty() ? 'm' : a.sex[0]);
   const pipeline::TrackerBody body = pipeline::make_body(spec);
   pipeline::TrackerParams p;
   p.method = pipeline::parse_method(a.method);
   p.physics = !a.no_physics;
   const pipeline::TrackerModel model(io::resolve_model_dir(a.models), body, p);
-  pipeline::TrackerState st = pipeline::make_state(model);
-  // start from the ground truth's first frame when there is one (digest 4.1), else the T-pose
-  const Mat3* first = rec.gt_pose.empty() ? nullptr : rec.gt_pose[0].data();
-  const Vec3 xz = rec.gt_trans.empty() ? Vec3::Zero() : Vec3(rec.gt_trans[0].x(), 0, rec.gt_trans[0].z());
-  pipeline::tracker_reset(model, st, first, xz);
-  body::Motion m;
-  m.fps = rec.fps;
-  m.shape = body.shape;
-  m.resize(int(rec.frames.size()));
-  std::vector<double> us(rec.frames.size());
-  pipeline::TrackerOutput out;
-  Progress bar("track", long(rec.frames.size()));
-  for (size_t t = 0; t < rec.frames.size(); ++t) {
-    const auto t0 = std::chrono::steady_clock::now();
-    pipeline::tracker_step(model, st, rec.frames[t], out);
-    us[t] = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
-    std::copy(out.R_local.begin(), out.R_local.end(), m.frame(int(t)));
-    m.root_w[t] = out.root_w;
-    bar.tick();
-  }
-  bar.done();
+  const pipeline::TrackResult r = pipeline::track_recording(model, rec);
   const std::string ext = io::to_lower(fs::path(a.out).extension().string());
-  if (ext == ".bvh") io::write_bvh_file(a.out, m);
-  else if (ext == ".npz") write_smpl_npz(a.out, m, body, spec);
+  if (ext == ".bvh") io::write_bvh_file(a.out, r.motion);
+  else if (ext == ".npz") write_smpl_npz(a.out, r.motion, body, spec);
   else throw Error("--out " + a.out + ": .bvh or .npz expected");
   const std::string preview = a.preview.empty() ? fs::path(a.out).replace_extension(".png").string() : a.preview;
-  viz::render_stick_png(m, preview);
-  std::vector<double> sorted = us;
-  std::sort(sorted.begin(), sorted.end());
-  const double median = sorted[sorted.size() / 2], p99 = sorted[std::min(sorted.size() - 1, sorted.size() * 99 / 100)];
-  std::fprintf(stderr, "psp track: %s on %s, %zu frames; per frame median %.0f us, p99 %.0f us (1 thread); %ld NaN samples held, %ld physics fallbacks\n",
-               pipeline::method_name(p.method), body.describe.c_str(), rec.frames.size(), median, p99, st.est.nonfinite,
-               st.physics_fallbacks);
+  viz::render_stick_png(r.motion, preview);
+  std::fprintf(stderr, "psp track: %s on %s, %d frames; per frame median %.0f us, p99 %.0f us (1 thread); %ld NaN samples held, %ld physics fallbacks\n",
+               pipeline::method_name(p.method), body.describe.c_str(), r.motion.n_frames(), r.median_us, r.p99_us, r.nonfinite,
+               r.physics_fallbacks);
   std::printf("wrote %s and %s\n", a.out.c_str(), preview.c_str());
-  if (!rec.gt_pose.empty()) {
-    std::vector<eval::Pose> pred(rec.frames.size());
-    for (size_t t = 0; t < pred.size(); ++t) std::copy(m.frame(int(t)), m.frame(int(t)) + body::kNumJoints, pred[t].begin());
-    const eval::PoseErrors e = eval::pose_errors(body.shape, pred, rec.gt_pose, rec.fps);
+  if (r.pose) {
     std::printf("against the ground truth: SIP error %.2f deg, angular error %.2f deg, joint error %.2f cm, jitter %.3f km/s^3",
-                e.sip_deg, e.angle_deg, e.joint_cm, e.jitter_kms3);
-    if (!rec.gt_trans.empty()) {
-      const eval::TranslationErrors tr = eval::translation_errors(m.root_w, rec.gt_trans);
-      std::printf(", translation %.1f cm per m travelled (%.1f m)", tr.per_metre * 100, tr.travelled_m);
-    }
+                r.pose->sip_deg, r.pose->angle_deg, r.pose->joint_cm, r.pose->jitter_kms3);
+    if (r.translation) std::printf(", translation %.1f cm per m travelled (%.1f m)", r.translation->per_metre * 100, r.translation->travelled_m);
     std::printf("\n");
   }
 }

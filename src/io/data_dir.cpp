@@ -44,6 +44,8 @@ std::string resolve_model_dir(const std::string& explicit_dir) {
   throw Error("models folder not found: give --models DIR or set PSP_MODELS (default: the repository's models/)");
 }
 
+std::string repo_file(const std::string& relative) { return (fs::path(PSP_SOURCE_DIR) / relative).string(); }
+
 std::string cache_dir() {
   fs::path p;
   if (const char* env = std::getenv("PSP_CACHE_DIR"); env && *env) p = env;

@@ -1,0 +1,66 @@
+// psp demo: the README's main job. The shipped networks on the committed recording of a child
+// (samples/demo_child.npz: a Bandai test clip on a 5.5-year-old, 116 cm, with realistic sensor
+// noise, synthesized by the project), every method, metrics against the ground truth; the PSP
+// result as BVH and a preview image. Needs nothing outside the repository.
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <memory>
+
+#include "apps/psp/commands.h"
+#include "core/error.h"
+#include "io/bvh.h"
+#include "io/data_dir.h"
+#include "io/imu_recording.h"
+#include "pipeline/offline.h"
+#include "viz/stick_render.h"
+
+namespace psp::apps {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct DemoArgs {
+  std::string recording, out = "out", models;
+};
+
+void run_demo(const DemoArgs& a) {
+  const std::string path = a.recording.empty() ? io::repo_file("samples/demo_child.npz") : a.recording;
+  const io::ImuRecording rec = io::read_imu_recording(path);
+  const pipeline::BodySpec spec = pipeline::body_for(rec, 0, -1, 0);
+  const pipeline::TrackerBody body = pipeline::make_body(spec);
+  const std::string models = io::resolve_model_dir(a.models);
+  fs::create_directories(a.out);
+  std::printf("%s: %zu frames (%.1f s) of a %s\n\n", path.c_str(), rec.frames.size(), double(rec.frames.size()) / rec.fps,
+              body.describe.c_str());
+  std::printf("| method | SIP err (deg) | angular err (deg) | joint err (cm) | jitter (km/s^3) | translation (cm/m) | median us/frame |\n");
+  std::printf("|---|---|---|---|---|---|---|\n");
+  for (const char* name : {"pip", "pnp", "pnp+r", "psp"}) {
+    pipeline::TrackerParams p;
+    p.method = pipeline::parse_method(name);
+    const pipeline::TrackerModel model(models, body, p);
+    const pipeline::TrackResult r = pipeline::track_recording(model, rec, false);
+    std::printf("| %s | %.2f | %.2f | %.2f | %.3f | %.1f | %.0f |\n", name, r.pose ? r.pose->sip_deg : 0.0,
+                r.pose ? r.pose->angle_deg : 0.0, r.pose ? r.pose->joint_cm : 0.0, r.pose ? r.pose->jitter_kms3 : 0.0,
+                r.translation ? r.translation->per_metre * 100 : 0.0, r.median_us);
+    if (p.method == pipeline::Method::psp) {
+      io::write_bvh_file((fs::path(a.out) / "demo_psp.bvh").string(), r.motion);
+      viz::render_stick_png(r.motion, (fs::path(a.out) / "demo_psp.png").string());
+    }
+  }
+  std::printf("\nwrote %s/demo_psp.bvh and %s/demo_psp.png (PSP on the child's own body)\n", a.out.c_str(), a.out.c_str());
+}
+
+}  // namespace
+
+void add_demo(CLI::App& app) {
+  auto a = std::make_shared<DemoArgs>();
+  CLI::App* cmd = app.add_subcommand("demo", "the shipped tracker on the committed child recording, every method, metrics");
+  cmd->add_option("--recording", a->recording, "another recording with ground truth (docs/recording.md)");
+  cmd->add_option("--out", a->out, "output folder")->capture_default_str();
+  cmd->add_option("--models", a->models, "network folder (default: the shipped models/)");
+  cmd->callback([a] { run_demo(*a); });
+}
+
+}  // namespace psp::apps

@@ -1,0 +1,57 @@
+#include "pipeline/offline.h"
+
+#include <algorithm>
+#include <chrono>
+
+#include "core/error.h"
+#include "core/progress.h"
+
+namespace psp::pipeline {
+
+BodySpec body_for(const io::ImuRecording& rec, double height_m, double age, char sex) {
+  BodySpec s;
+  s.height_m = height_m > 0 ? height_m : rec.height_m;
+  if (!(s.height_m > 0)) throw Error("--height: required (the recording does not say how tall its wearer is)");
+  s.age = height_m > 0 ? age : rec.age;
+  s.sex = height_m > 0 ? (sex ? sex : 'm') : (rec.sex ? rec.sex : 'm');
+  return s;
+}
+
+TrackResult track_recording(const TrackerModel& model, const io::ImuRecording& rec, bool progress) {
+  TrackerState st = make_state(model);
+  const Mat3* first = rec.gt_pose.empty() ? nullptr : rec.gt_pose[0].data();
+  const Vec3 xz = rec.gt_trans.empty() ? Vec3::Zero() : Vec3(rec.gt_trans[0].x(), 0, rec.gt_trans[0].z());
+  tracker_reset(model, st, first, xz);
+  TrackResult r;
+  body::Motion& m = r.motion;
+  m.fps = rec.fps;
+  m.shape = model.body().shape;
+  m.resize(int(rec.frames.size()));
+  std::vector<double> us(rec.frames.size());
+  TrackerOutput out;
+  std::unique_ptr<Progress> bar;
+  if (progress) bar = std::make_unique<Progress>("track", long(rec.frames.size()));
+  for (size_t t = 0; t < rec.frames.size(); ++t) {
+    const auto t0 = std::chrono::steady_clock::now();
+    tracker_step(model, st, rec.frames[t], out);
+    us[t] = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+    std::copy(out.R_local.begin(), out.R_local.end(), m.frame(int(t)));
+    m.root_w[t] = out.root_w;
+    if (bar) bar->tick();
+  }
+  if (bar) bar->done();
+  std::sort(us.begin(), us.end());
+  r.median_us = us[us.size() / 2];
+  r.p99_us = us[std::min(us.size() - 1, us.size() * 99 / 100)];
+  r.nonfinite = st.est.nonfinite;
+  r.physics_fallbacks = st.physics_fallbacks;
+  if (!rec.gt_pose.empty()) {
+    std::vector<eval::Pose> pred(rec.frames.size());
+    for (size_t t = 0; t < pred.size(); ++t) std::copy(m.frame(int(t)), m.frame(int(t)) + body::kNumJoints, pred[t].begin());
+    r.pose = eval::pose_errors(model.body().shape, pred, rec.gt_pose, rec.fps);
+  }
+  if (!rec.gt_trans.empty()) r.translation = eval::translation_errors(m.root_w, rec.gt_trans);
+  return r;
+}
+
+}  // namespace psp::pipeline

@@ -1,0 +1,30 @@
+// The tracker over a whole recording (what `psp track` and `psp demo` do), with per-frame latency
+// and, when the recording carries ground truth, the digest 4.1 / 4.2 metrics on the wearer's body.
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include "body/motion.h"
+#include "eval/pose_metrics.h"
+#include "eval/translation_metrics.h"
+#include "io/imu_recording.h"
+#include "pipeline/tracker.h"
+
+namespace psp::pipeline {
+
+struct TrackResult {
+  body::Motion motion;                      // on the tracker's body, 60 Hz
+  double median_us = 0, p99_us = 0;         // per frame, this thread
+  long nonfinite = 0, physics_fallbacks = 0;
+  std::optional<eval::PoseErrors> pose;     // with ground truth
+  std::optional<eval::TranslationErrors> translation;
+};
+
+/// Runs from the ground truth's first frame when the recording has one (digest 4.1), else the T-pose.
+TrackResult track_recording(const TrackerModel& model, const io::ImuRecording& rec, bool progress = true);
+
+/// The wearer: explicit values win, else the recording's (height_m <= 0 = not given).
+BodySpec body_for(const io::ImuRecording& rec, double height_m, double age, char sex);
+
+}  // namespace psp::pipeline
