@@ -4,7 +4,9 @@
 #include <fmt/format.h>
 
 #include <filesystem>
+#include <cmath>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -15,6 +17,7 @@
 #include "eval/track_eval.h"
 #include "io/data_dir.h"
 #include "io/text_reader.h"
+#include "viz/plot.h"
 
 namespace psp::apps {
 
@@ -24,7 +27,7 @@ namespace {
 
 struct EvalArgs {
   std::vector<std::string> data;
-  std::string models, methods = "pip,pnp,pnp+r,psp", json, csv;
+  std::string models, methods = "pip,pnp,pnp+r,psp", json, csv, plots;
   bool no_physics = false, with_no_physics = false;
   int max_clips = 0;
 };
@@ -77,6 +80,41 @@ nlohmann::json score_json(const eval::TrackScore& s) {
           {"physics_fallbacks", s.physics_fallbacks}};
 }
 
+// joint and SIP error against stature, 10 cm bins, one line per method
+void plot_against_height(const std::map<std::string, std::vector<std::pair<double, eval::PoseErrors>>>& data,
+                         const std::string& dir) {
+  fs::create_directories(dir);
+  const double colours[][3] = {{0.85, 0.37, 0.0}, {0.0, 0.45, 0.70}, {0.8, 0.6, 0.7}, {0.0, 0.62, 0.45},
+                               {0.9, 0.6, 0.0}, {0.35, 0.7, 0.9}, {0.5, 0.5, 0.5}, {0.0, 0.0, 0.0}};
+  for (int metric = 0; metric < 2; ++metric) {
+    std::vector<viz::Series> series;
+    size_t c = 0;
+    for (const auto& [name, v] : data) {
+      std::map<int, std::pair<double, int>> bins;  // 10 cm bin -> (sum, count)
+      for (const auto& [h, e] : v) {
+        auto& b = bins[int(std::floor(h * 10))];
+        b.first += metric ? e.sip_deg : e.joint_cm;
+        ++b.second;
+      }
+      viz::Series s;
+      s.label = name;
+      for (const auto& [bin, sc] : bins) {
+        s.x.push_back((bin + 0.5) * 10);
+        s.y.push_back(sc.first / sc.second);
+      }
+      s.r = colours[c % 8][0], s.g = colours[c % 8][1], s.b = colours[c % 8][2];
+      ++c;
+      if (!s.x.empty()) series.push_back(s);
+    }
+    if (series.empty()) return;
+    viz::PlotParams p;
+    p.title = metric ? "SIP error against stature" : "joint position error against stature";
+    p.x_label = "stature (cm, 10 cm bins)";
+    p.y_label = metric ? "SIP error (deg)" : "joint error (cm)";
+    viz::plot_png(series, (fs::path(dir) / (metric ? "sip_vs_height.png" : "joint_vs_height.png")).string(), p);
+  }
+}
+
 void run_eval(const EvalArgs& a) {
   const std::string models = io::resolve_model_dir(a.models);
   std::vector<std::pair<std::string, pipeline::TrackerParams>> methods;
@@ -92,6 +130,7 @@ void run_eval(const EvalArgs& a) {
     }
   }
   nlohmann::json all;
+  std::map<std::string, std::vector<std::pair<double, eval::PoseErrors>>> by_height;  // method -> (height, errors)
   std::ostringstream md, csv;
   csv << "group,method,sip_deg,angle_deg,joint_cm,jitter_kms3,translation_cm_per_m,sequences,frames,us_per_frame\n";
   for (const std::string& dir : a.data) {
@@ -106,6 +145,7 @@ void run_eval(const EvalArgs& a) {
       csv << fmt::format("{},{},{:.4f},{:.4f},{:.4f},{:.5f},{:.3f},{},{},{:.1f}\n", g.name, name, s.pose.sip_deg,
                          s.pose.angle_deg, s.pose.joint_cm, s.pose.jitter_kms3, s.translation.per_metre * 100, s.sequences,
                          s.pose.frames, s.us_per_frame);
+      for (size_t i = 0; i < s.per_sequence.size(); ++i) by_height[name].push_back({g.bodies[i].height_m, s.per_sequence[i]});
       nlohmann::json j = score_json(s);
       if (a.data.size() == 1) all[name] = j;
       else all[g.name][name] = j;
@@ -114,6 +154,7 @@ void run_eval(const EvalArgs& a) {
   std::printf("%s\n", md.str().c_str());
   if (!a.json.empty()) io::write_text_file(a.json, all.dump(2) + "\n");
   if (!a.csv.empty()) io::write_text_file(a.csv, csv.str());
+  if (!a.plots.empty()) plot_against_height(by_height, a.plots);
 }
 
 }  // namespace
@@ -129,6 +170,7 @@ void add_eval(CLI::App& app) {
   cmd->add_option("--max-clips", a->max_clips, "a spread subset of N sequences per folder (0 = all)")->capture_default_str();
   cmd->add_option("--json", a->json, "write the scores (keyed by method; by folder then method for several)");
   cmd->add_option("--csv", a->csv, "write the scores as CSV");
+  cmd->add_option("--plots", a->plots, "write joint / SIP error against stature (PNG) into this folder");
   cmd->callback([a] { run_eval(*a); });
 }
 

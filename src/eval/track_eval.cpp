@@ -1,6 +1,9 @@
 #include "eval/track_eval.h"
 
+#include <atomic>
 #include <chrono>
+#include <mutex>
+#include <thread>
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -40,43 +43,68 @@ std::map<std::string, pipeline::BodySpec> manifest_bodies(const std::string& dir
 
 TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerParams& params,
                          const std::vector<nn::SynthClip>& clips, const std::vector<pipeline::BodySpec>& bodies,
-                         bool progress) {
+                         bool progress, int threads) {
   if (clips.size() != bodies.size()) throw Error("score_tracker: one body per clip");
-  TrackScore sc;
-  std::vector<PoseErrors> pose;
-  std::vector<TranslationErrors> trans;
+  const size_t n = clips.size();
+  std::vector<PoseErrors> pose(n);
+  std::vector<TranslationErrors> trans(n);
+  std::vector<double> seconds(n, 0.0);
+  std::vector<long> nonfinite(n, 0), fallbacks(n, 0);
   std::unique_ptr<Progress> bar;
-  if (progress) bar = std::make_unique<Progress>(pipeline::method_name(params.method), long(clips.size()));
-  double seconds = 0;
-  long frames = 0;
-  pipeline::TrackerOutput out;
-  for (size_t i = 0; i < clips.size(); ++i) {
-    const nn::SynthClip& c = clips[i];
-    const pipeline::TrackerBody body = pipeline::make_body(bodies[i]);
-    const pipeline::TrackerModel model(model_dir, body, params);
-    pipeline::TrackerState st = pipeline::make_state(model);
-    pipeline::tracker_reset(model, st, c.R_local[0].data(), Vec3(c.tgt_trans[0].x(), 0, c.tgt_trans[0].z()));
-    std::vector<Pose> pred(static_cast<size_t>(c.frames)), gt(c.R_local.begin(), c.R_local.end());
-    std::vector<Vec3> root(static_cast<size_t>(c.frames));
-    const auto t0 = std::chrono::steady_clock::now();
-    for (int t = 0; t < c.frames; ++t) {
-      pipeline::tracker_step(model, st, c.tgt_imu[size_t(t)], out);
-      pred[size_t(t)] = out.R_local;
-      root[size_t(t)] = out.root_w;
+  if (progress) bar = std::make_unique<Progress>(pipeline::method_name(params.method), long(n));
+  std::atomic<size_t> next{0};
+  std::mutex mutex;
+  std::exception_ptr failure;
+  auto work = [&] {
+    pipeline::TrackerOutput out;
+    for (size_t i; (i = next++) < n;) {
+      try {
+        const nn::SynthClip& c = clips[i];
+        const pipeline::TrackerBody body = pipeline::make_body(bodies[i]);
+        const pipeline::TrackerModel model(model_dir, body, params);
+        pipeline::TrackerState st = pipeline::make_state(model);
+        pipeline::tracker_reset(model, st, c.R_local[0].data(), Vec3(c.tgt_trans[0].x(), 0, c.tgt_trans[0].z()));
+        std::vector<Pose> pred(static_cast<size_t>(c.frames));
+        std::vector<Vec3> root(static_cast<size_t>(c.frames));
+        const auto t0 = std::chrono::steady_clock::now();
+        for (int t = 0; t < c.frames; ++t) {
+          pipeline::tracker_step(model, st, c.tgt_imu[size_t(t)], out);
+          pred[size_t(t)] = out.R_local;
+          root[size_t(t)] = out.root_w;
+        }
+        seconds[i] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const std::vector<Pose> gt(c.R_local.begin(), c.R_local.end());
+        pose[i] = pose_errors(body.shape, pred, gt, c.fps);
+        trans[i] = translation_errors(root, c.tgt_trans);
+        nonfinite[i] = st.est.nonfinite;
+        fallbacks[i] = st.physics_fallbacks;
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (!failure) failure = std::current_exception();
+      }
+      std::lock_guard<std::mutex> lock(mutex);
+      if (bar) bar->tick();
     }
-    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    frames += c.frames;
-    pose.push_back(pose_errors(body.shape, pred, gt, c.fps));
-    trans.push_back(translation_errors(root, c.tgt_trans));
-    sc.nonfinite += st.est.nonfinite;
-    sc.physics_fallbacks += st.physics_fallbacks;
-    if (bar) bar->tick();
-  }
+  };
+  std::vector<std::thread> pool;
+  for (int k = 0; k < std::max(1, threads); ++k) pool.emplace_back(work);
+  for (auto& t : pool) t.join();
   if (bar) bar->done();
+  if (failure) std::rethrow_exception(failure);
+  TrackScore sc;
   sc.pose = mean_errors(pose);
   sc.translation = mean_translation(trans);
-  sc.sequences = long(clips.size());
-  sc.us_per_frame = frames ? seconds / double(frames) * 1e6 : 0;
+  sc.sequences = long(n);
+  sc.per_sequence = pose;
+  double sec = 0;
+  long frames = 0;
+  for (size_t i = 0; i < n; ++i) {
+    sec += seconds[i];
+    frames += clips[i].frames;
+    sc.nonfinite += nonfinite[i];
+    sc.physics_fallbacks += fallbacks[i];
+  }
+  sc.us_per_frame = frames ? sec / double(frames) * 1e6 : 0;
   return sc;
 }
 

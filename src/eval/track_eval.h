@@ -22,12 +22,14 @@ struct TrackScore {
   TranslationErrors translation;
   long sequences = 0, nonfinite = 0, physics_fallbacks = 0;
   double us_per_frame = 0;
+  std::vector<PoseErrors> per_sequence;  // in clip order
 };
 
 /// Scores one method on the clips (bodies[i] is clips[i]'s body), started from the first
-/// ground-truth frame (digest 4.1). The clips' target-body signals are the input.
+/// ground-truth frame (digest 4.1). The clips' target-body signals are the input. Clips run on
+/// `threads` threads (results do not depend on it; us_per_frame is per thread).
 TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerParams& params,
                          const std::vector<nn::SynthClip>& clips, const std::vector<pipeline::BodySpec>& bodies,
-                         bool progress = true);
+                         bool progress = true, int threads = 2);
 
 }  // namespace psp::eval
