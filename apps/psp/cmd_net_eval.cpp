@@ -3,6 +3,7 @@
 // the exported weights through the Eigen inference the tracker uses.
 #include <fmt/format.h>
 
+#include <cmath>
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -17,6 +18,7 @@
 #include "io/text_reader.h"
 #include "nn/fast_net.h"
 #include "nn/pose_features.h"
+#include "viz/plot.h"
 
 namespace psp::apps {
 
@@ -25,10 +27,36 @@ namespace fs = std::filesystem;
 namespace {
 
 struct NetEvalArgs {
-  std::string models, data, json;
+  std::string models, data, json, plot;
   std::string nets = "ra,rv,pip,pnp";
   int max_clips = 0;
 };
+
+// paper Fig. 3: the pelvis sensor's vertical acceleration of the small body, what R_a makes of it,
+// and what the template measures doing the same motion
+void plot_fig3(const nn::FastNet& ra, const nn::SynthClip& c, const std::string& path) {
+  const nn::Sequence s = nn::make_sequence(nn::SubNet::ra, c);
+  nn::FastState st = nn::make_state(ra);
+  nn::fast_reset(ra, st);
+  std::vector<float> y(18);
+  viz::Series in{"target body (" + std::to_string(int(std::lround(c.tgt_height * 100))) + " cm), measured", {}, {}, 0.85, 0.37, 0.0};
+  viz::Series out{"R_a: retargeted to the template", {}, {}, 0.0, 0.45, 0.70};
+  viz::Series gt{"template (177 cm), simulated", {}, {}, 0.0, 0.0, 0.0};
+  const int k = 3 * nn::kRootImu + 1;  // pelvis, y
+  for (int t = 0; t < s.frames; ++t) {
+    nn::fast_step(ra, st, &s.x[size_t(t) * 41], y.data());
+    const double time = t / c.fps;
+    in.x.push_back(time), out.x.push_back(time), gt.x.push_back(time);
+    in.y.push_back(s.x[size_t(t) * 41 + size_t(k)] * nn::kRaAccScale);
+    out.y.push_back(y[size_t(k)] * nn::kRaAccScale);
+    gt.y.push_back(s.y[size_t(t) * 18 + size_t(k)] * nn::kRaAccScale);
+  }
+  viz::PlotParams p;
+  p.title = "pelvis vertical free acceleration (" + fs::path(c.path).stem().string() + ")";
+  p.x_label = "time (s)";
+  p.y_label = "m/s^2";
+  viz::plot_png({gt, in, out}, path, p);
+}
 
 void run_net_eval(const NetEvalArgs& a) {
   const std::string dir = io::resolve_model_dir(a.models);
@@ -66,6 +94,7 @@ void run_net_eval(const NetEvalArgs& a) {
                 {"nonfinite", s.nonfinite},          {"us_per_frame", s.us_per_frame},    {"frames", s.pose.frames}};
     }
   }
+  if (!a.plot.empty()) plot_fig3(nn::load_fast_net(dir + "/ra.npz"), clips.front(), a.plot);
   if (!a.json.empty()) io::write_text_file(a.json, out.dump(2) + "\n");
   std::printf("%s\n", out.dump(2).c_str());
 }
@@ -80,6 +109,7 @@ void add_net_eval(CLI::App& app) {
   cmd->add_option("--nets", a->nets, "comma list of ra, rv, pip, pnp")->capture_default_str();
   cmd->add_option("--max-clips", a->max_clips, "only the first N clips (0 = all)")->capture_default_str();
   cmd->add_option("--json", a->json, "also write the result here");
+  cmd->add_option("--plot", a->plot, "paper Fig. 3 for the first clip: pelvis acceleration, measured / R_a / template (PNG)");
   cmd->callback([a] { run_net_eval(*a); });
 }
 
