@@ -13,6 +13,10 @@
 #include "io/npz.h"
 #include "nn/estimator.h"
 #include "pipeline/tracker.h"
+#include "eval/track_eval.h"
+#include "io/npz.h"
+#include "synth/dataset.h"
+#include "test_util.h"
 #include "nn/fast_net.h"
 
 // counts heap allocations while armed (the per-frame path must make none)
@@ -291,9 +295,8 @@ TEST(Estimator, StreamsBothKindsWithoutAllocatingOrNaN) {
   EXPECT_THROW(load_estimator("/nonexistent", EstimatorKind::pnp), Error);
 }
 
-// every method of the tracker on untrained networks: runs, never NaN, the root stays finite
-// through a NaN sample, and a child body gets its own physics model only under psp
-TEST(Tracker, EveryMethodStreamsFinitePoses) {
+// a full model set of small untrained networks (sizes matter here, not values)
+std::string untrained_models() {
   const std::string dir = ::testing::TempDir() + "/tracker_models";
   std::filesystem::create_directories(dir);
   for (const char* e : {"pip", "pnp", "ra", "rv"})
@@ -303,6 +306,13 @@ TEST(Tracker, EveryMethodStreamsFinitePoses) {
       if (spec.config.kind == NetKind::lstm) spec.config.layers = 1;
       Rnn(spec.config, 5).export_npz(dir + "/" + spec.name + ".npz");
     }
+  return dir;
+}
+
+// every method of the tracker on untrained networks: runs, never NaN, the root stays finite
+// through a NaN sample, and a child body gets its own physics model only under psp
+TEST(Tracker, EveryMethodStreamsFinitePoses) {
+  const std::string dir = untrained_models();
   pipeline::BodySpec child;
   child.height_m = 1.1;
   const pipeline::TrackerBody body = pipeline::make_body(child);
@@ -334,6 +344,31 @@ TEST(Tracker, EveryMethodStreamsFinitePoses) {
   pipeline::BodySpec bad;
   bad.height_m = 4;
   EXPECT_THROW(pipeline::make_body(bad), Error);
+}
+
+// scoring over clips: the same numbers on 1 and 2 threads, finite, one entry per clip
+TEST(Tracker, ScoringDoesNotDependOnThreads) {
+  const std::string dir = untrained_models();
+  std::mt19937 rng(21);
+  std::vector<SynthClip> clips;
+  std::vector<pipeline::BodySpec> bodies;
+  for (int k = 0; k < 3; ++k) {
+    const body::Motion gt = test::random_motion(rng, 50, 60, body::template_body(), 0.3);
+    const synth::SampledBody b = synth::sample_body({}, 7, k);
+    const std::string path = ::testing::TempDir() + "/clip" + std::to_string(k) + ".npz";
+    io::write_npz(path, synth::make_sequence(gt, b, {}, nullptr));
+    clips.push_back(load_synth_clip(path));
+    pipeline::BodySpec spec;
+    spec.height_m = b.shape.height;
+    bodies.push_back(spec);
+  }
+  pipeline::TrackerParams p;
+  const eval::TrackScore one = eval::score_tracker(dir, p, clips, bodies, false, 1);
+  const eval::TrackScore two = eval::score_tracker(dir, p, clips, bodies, false, 2);
+  ASSERT_EQ(one.per_sequence.size(), 3u);
+  for (size_t i = 0; i < 3; ++i) EXPECT_EQ(one.per_sequence[i].joint_cm, two.per_sequence[i].joint_cm);
+  EXPECT_TRUE(std::isfinite(one.pose.sip_deg));
+  EXPECT_EQ(one.pose.frames, 150);
 }
 
 }  // namespace
