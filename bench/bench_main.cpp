@@ -16,6 +16,7 @@
 #include "physics/physics_model.h"
 #include "physics/qp.h"
 #include "nn/estimator.h"
+#include "pipeline/tracker.h"
 #include "nn/fast_net.h"
 #include "nn/rnn.h"
 #include <fmt/format.h>
@@ -292,3 +293,35 @@ void BM_EstimatorStep(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_EstimatorStep)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+// the whole tracker frame with the shipped networks, 1 thread; arg: 0 pip, 1 pnp, 2 pnp+r, 3 psp;
+// second arg 1 = with physics. A 110 cm child (paper Eq. 1 body).
+void BM_TrackerStep(benchmark::State& state) {
+  pipeline::TrackerParams p;
+  p.method = pipeline::Method(state.range(0));
+  p.physics = state.range(1) != 0;
+  pipeline::BodySpec spec;
+  spec.height_m = 1.1;
+  std::unique_ptr<pipeline::TrackerModel> m;
+  try {
+    m = std::make_unique<pipeline::TrackerModel>(io::resolve_model_dir(), pipeline::make_body(spec), p);
+  } catch (const Error& e) {
+    return state.SkipWithError(e.what());
+  }
+  state.SetLabel(std::string(pipeline::method_name(p.method)) + (p.physics ? "" : " no physics"));
+  pipeline::TrackerState s = pipeline::make_state(*m);
+  pipeline::TrackerOutput out;
+  nn::ImuFrame f;
+  int t = 0;
+  for (auto _ : state) {
+    for (int i = 0; i < nn::kImus; ++i) {  // a gentle sway, so that the physics has work to do
+      f.R_mb[size_t(i)] = so3_exp(Vec3(0.05 * std::sin(0.05 * t), 0, 0));
+      f.acc_m[size_t(i)] = Vec3(0.2 * std::sin(0.05 * t), 0, 0);
+      f.gyro_m[size_t(i)] = Vec3(0.05 * std::cos(0.05 * t), 0, 0);
+    }
+    ++t;
+    pipeline::tracker_step(*m, s, f, out);
+    benchmark::DoNotOptimize(out.root_w.data());
+  }
+}
+BENCHMARK(BM_TrackerStep)->Args({0, 1})->Args({1, 1})->Args({2, 1})->Args({3, 1})->Args({3, 0})->Unit(benchmark::kMicrosecond);
