@@ -4,6 +4,7 @@
 #include <random>
 
 #include "body/body_tables.h"
+#include "body/kinematics.h"
 #include "eval/pose_metrics.h"
 #include "eval/translation_metrics.h"
 #include "io/npz.h"
@@ -139,6 +140,35 @@ TEST(TranslationMetrics, HalfSpeedLosesHalfOfEveryMetre) {
   std::vector<Vec3> still(100, Vec3::Zero());  // no travel: no pairs, no error
   EXPECT_EQ(eval::translation_errors(still, still).pairs[0], 0);
   EXPECT_NEAR(eval::mean_translation({e, same}).per_metre, 0.25, 1e-9);
+}
+
+}  // namespace
+}  // namespace psp
+
+namespace psp {
+namespace {
+
+// a toy skinned body: one vertex 10 cm below each joint, fully weighted to it
+TEST(PoseMetrics, VertexErrorFollowsTheSkinnedMesh) {
+  body::BodyModel b;
+  b.shape = body::template_body();
+  body::FkFrame fk;
+  std::array<Mat3, body::kNumJoints> rest;
+  rest.fill(Mat3::Identity());
+  body::forward_kinematics(b.shape, rest.data(), b.shape.offsets[0], fk);
+  for (int j = 0; j < body::kNumJoints; ++j) {
+    b.mesh.rest.push_back(fk.p_wj[size_t(j)] - Vec3(0, 0.1, 0));
+    b.mesh.skin.joint.push_back({j, 0, 0, 0});
+    b.mesh.skin.weight.push_back({1, 0, 0, 0});
+  }
+  std::vector<eval::Pose> gt(3, rest), pred = gt;
+  EXPECT_NEAR(eval::vertex_error_cm(b, pred, gt), 0, 1e-9);
+  for (auto& p : pred) p[2] = axis_rotation(0, 0.3);  // the right hip
+  const double e = eval::vertex_error_cm(b, pred, gt);
+  EXPECT_GT(e, 1.0);   // the right leg's vertices move
+  EXPECT_LT(e, 20.0);
+  for (auto& p : pred) p = rest, p[0] = axis_rotation(1, 1.0);  // the root is ignored
+  EXPECT_NEAR(eval::vertex_error_cm(b, pred, gt), 0, 1e-9);
 }
 
 }  // namespace

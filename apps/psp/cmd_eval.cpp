@@ -14,6 +14,7 @@
 #include "apps/psp/commands.h"
 #include "core/error.h"
 #include "core/progress.h"
+#include "body/mpfb2.h"
 #include "eval/track_eval.h"
 #include "io/data_dir.h"
 #include "io/text_reader.h"
@@ -28,7 +29,8 @@ namespace {
 struct EvalArgs {
   std::vector<std::string> data;
   std::string models, methods = "pip,pnp,pnp+r,psp", json, csv, plots;
-  bool no_physics = false, with_no_physics = false;
+  bool no_physics = false, with_no_physics = false, no_vertex = false;
+  std::string data_dir;
   int max_clips = 0;
 };
 
@@ -68,6 +70,7 @@ nlohmann::json score_json(const eval::TrackScore& s) {
   nlohmann::json w = nlohmann::json::array();
   for (double e : s.translation.error_m) w.push_back(e);
   return {{"sip_deg", s.pose.sip_deg},
+          {"vertex_cm", s.pose.vertex_cm >= 0 ? nlohmann::json(s.pose.vertex_cm) : nlohmann::json(nullptr)},
           {"angle_deg", s.pose.angle_deg},
           {"joint_cm", s.pose.joint_cm},
           {"jitter_kms3", s.pose.jitter_kms3},
@@ -129,6 +132,15 @@ void run_eval(const EvalArgs& a) {
       methods.push_back({m + " (no physics)", p});
     }
   }
+  // the vertex error needs the MPFB2 mesh (../shared/data); without it that column stays empty
+  std::shared_ptr<const body::Mpfb2Assets> assets;
+  if (!a.no_vertex) {
+    try {
+      assets = body::Mpfb2Assets::load(io::resolve_data_dir(a.data_dir) + "/body/mpfb2");
+    } catch (const Error& e) {
+      std::fprintf(stderr, "psp eval: no vertex error (%s)\n", e.what());
+    }
+  }
   nlohmann::json all;
   std::map<std::string, std::vector<std::pair<double, eval::PoseErrors>>> by_height;  // method -> (height, errors)
   std::ostringstream md, csv;
@@ -136,12 +148,13 @@ void run_eval(const EvalArgs& a) {
   for (const std::string& dir : a.data) {
     const Group g = load_group(dir, a.max_clips);
     md << fmt::format("\n### {} ({} sequences, bodies {:.0f}-{:.0f} cm)\n\n", g.name, g.clips.size(), g.hmin * 100, g.hmax * 100)
-       << "| method | SIP err (deg) | angular err (deg) | joint err (cm) | jitter (km/s^3) | translation (cm/m) |\n"
-       << "|---|---|---|---|---|---|\n";
+       << "| method | SIP err (deg) | angular err (deg) | joint err (cm) | vertex err (cm) | jitter (km/s^3) | translation (cm/m) |\n"
+       << "|---|---|---|---|---|---|---|\n";
     for (const auto& [name, p] : methods) {
-      const eval::TrackScore s = eval::score_tracker(models, p, g.clips, g.bodies);
-      md << fmt::format("| {} | {:.2f} | {:.2f} | {:.2f} | {:.3f} | {:.1f} |\n", name, s.pose.sip_deg, s.pose.angle_deg,
-                        s.pose.joint_cm, s.pose.jitter_kms3, s.translation.per_metre * 100);
+      const eval::TrackScore s = eval::score_tracker(models, p, g.clips, g.bodies, true, 2, assets.get());
+      md << fmt::format("| {} | {:.2f} | {:.2f} | {:.2f} | {} | {:.3f} | {:.1f} |\n", name, s.pose.sip_deg, s.pose.angle_deg,
+                        s.pose.joint_cm, s.pose.vertex_cm >= 0 ? fmt::format("{:.2f}", s.pose.vertex_cm) : "-",
+                        s.pose.jitter_kms3, s.translation.per_metre * 100);
       csv << fmt::format("{},{},{:.4f},{:.4f},{:.4f},{:.5f},{:.3f},{},{},{:.1f}\n", g.name, name, s.pose.sip_deg,
                          s.pose.angle_deg, s.pose.joint_cm, s.pose.jitter_kms3, s.translation.per_metre * 100, s.sequences,
                          s.pose.frames, s.us_per_frame);
@@ -167,6 +180,8 @@ void add_eval(CLI::App& app) {
   cmd->add_option("--methods", a->methods, "comma list of pip, pnp, pnp+r, psp")->capture_default_str();
   cmd->add_flag("--no-physics", a->no_physics, "every method without the physics optimizer");
   cmd->add_flag("--ablations", a->with_no_physics, "also each method without physics");
+  cmd->add_flag("--no-vertex", a->no_vertex, "skip the vertex error (it needs the MPFB2 mesh from the data folder)");
+  cmd->add_option("--data-dir", a->data_dir, "shared data folder for the MPFB2 mesh (default ../shared/data)");
   cmd->add_option("--max-clips", a->max_clips, "a spread subset of N sequences per folder (0 = all)")->capture_default_str();
   cmd->add_option("--json", a->json, "write the scores (keyed by method; by folder then method for several)");
   cmd->add_option("--csv", a->csv, "write the scores as CSV");

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "body/kinematics.h"
+#include "body/skinning.h"
 #include "core/error.h"
 
 namespace psp::eval {
@@ -59,8 +60,25 @@ PoseErrors pose_errors(const body::BodyShape& body, const std::vector<Pose>& pre
   return e;
 }
 
+double vertex_error_cm(const body::BodyModel& body, const std::vector<Pose>& pred, const std::vector<Pose>& gt) {
+  if (pred.size() != gt.size() || pred.empty()) throw Error("vertex error: prediction and ground truth lengths differ or are empty");
+  std::vector<Vec3> vp, vg;
+  double sum = 0;
+  for (size_t t = 0; t < pred.size(); ++t) {
+    Pose a = pred[t], b = gt[t];
+    for (int j : kIgnored) a[size_t(j)] = b[size_t(j)] = Mat3::Identity();
+    body::pose_mesh(body, a.data(), Vec3::Zero(), vp);
+    body::pose_mesh(body, b.data(), Vec3::Zero(), vg);
+    double s = 0;
+    for (size_t k = 0; k < vp.size(); ++k) s += (vp[k] - vg[k]).norm();
+    sum += s / double(vp.size());
+  }
+  return sum / double(pred.size()) * 100;
+}
+
 PoseErrors mean_errors(const std::vector<PoseErrors>& v) {
   PoseErrors m;
+  long with_vertex = 0;
   if (v.empty()) return m;
   for (const PoseErrors& e : v) {
     m.sip_deg += e.sip_deg;
@@ -68,6 +86,7 @@ PoseErrors mean_errors(const std::vector<PoseErrors>& v) {
     m.joint_cm += e.joint_cm;
     m.jitter_kms3 += e.jitter_kms3;
     m.gt_jitter_kms3 += e.gt_jitter_kms3;
+    if (e.vertex_cm >= 0) m.vertex_cm = (m.vertex_cm < 0 ? 0 : m.vertex_cm) + e.vertex_cm, ++with_vertex;
     m.frames += e.frames;
   }
   const double n = double(v.size());
@@ -76,6 +95,7 @@ PoseErrors mean_errors(const std::vector<PoseErrors>& v) {
   m.joint_cm /= n;
   m.jitter_kms3 /= n;
   m.gt_jitter_kms3 /= n;
+  if (with_vertex) m.vertex_cm /= double(with_vertex);
   return m;
 }
 

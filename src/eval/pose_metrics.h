@@ -10,6 +10,7 @@
 #include <array>
 #include <vector>
 
+#include "body/body_model.h"
 #include "body/skeleton.h"
 #include "core/rotation.h"
 
@@ -19,12 +20,16 @@ using Pose = std::array<Mat3, body::kNumJoints>;  // local rotations
 
 struct PoseErrors {
   double sip_deg = 0, angle_deg = 0, joint_cm = 0, jitter_kms3 = 0, gt_jitter_kms3 = 0;
+  double vertex_cm = -1;  // mean skinned-mesh vertex error (digest 4.1); < 0 when not computed
   long frames = 0;
 };
 
 /// Errors of one sequence (pred and gt the same length, at least 1 frame) on `body`.
 PoseErrors pose_errors(const body::BodyShape& body, const std::vector<Pose>& pred, const std::vector<Pose>& gt,
                        double fps);
+/// Mean vertex distance of the skinned body mesh, ignored joints and root as in pose_errors, cm.
+double vertex_error_cm(const body::BodyModel& body, const std::vector<Pose>& pred, const std::vector<Pose>& gt);
+
 /// Unweighted mean over sequences (digest 4.1 aggregation); frames summed.
 PoseErrors mean_errors(const std::vector<PoseErrors>& per_sequence);
 

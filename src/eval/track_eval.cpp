@@ -41,9 +41,27 @@ std::map<std::string, pipeline::BodySpec> manifest_bodies(const std::string& dir
   return out;
 }
 
+body::BodyModel mesh_body(const body::Mpfb2Assets& assets, const pipeline::BodySpec& spec) {
+  body::BodyParams p;
+  if (spec.age < 0) {  // paper mode: the template (docs/body.md) scaled by k
+    p.age_years = 30;
+    p.sex = 'm';
+    p.height_cm = body::template_body().height * 100;
+    body::BodyModel m = body::build_body(assets, p);
+    const double k = spec.height_m / m.shape.height;
+    for (Vec3& v : m.mesh.rest) v *= k;
+    m.shape = body::scale_to_height(m.shape, spec.height_m);
+    return m;
+  }
+  p.age_years = spec.age;
+  p.sex = spec.sex;
+  p.height_cm = spec.height_m * 100;
+  return body::build_body(assets, p);
+}
+
 TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerParams& params,
                          const std::vector<nn::SynthClip>& clips, const std::vector<pipeline::BodySpec>& bodies,
-                         bool progress, int threads) {
+                         bool progress, int threads, const body::Mpfb2Assets* assets) {
   if (clips.size() != bodies.size()) throw Error("score_tracker: one body per clip");
   const size_t n = clips.size();
   std::vector<PoseErrors> pose(n);
@@ -75,6 +93,7 @@ TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerPa
         seconds[i] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const std::vector<Pose> gt(c.R_local.begin(), c.R_local.end());
         pose[i] = pose_errors(body.shape, pred, gt, c.fps);
+        if (assets) pose[i].vertex_cm = vertex_error_cm(mesh_body(*assets, bodies[i]), pred, gt);
         trans[i] = translation_errors(root, c.tgt_trans);
         nonfinite[i] = st.est.nonfinite;
         fallbacks[i] = st.physics_fallbacks;

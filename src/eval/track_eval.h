@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "body/mpfb2.h"
 #include "eval/pose_metrics.h"
 #include "eval/translation_metrics.h"
 #include "nn/pose_features.h"
@@ -27,9 +28,13 @@ struct TrackScore {
 
 /// Scores one method on the clips (bodies[i] is clips[i]'s body), started from the first
 /// ground-truth frame (digest 4.1). The clips' target-body signals are the input. Clips run on
-/// `threads` threads (results do not depend on it; us_per_frame is per thread).
+/// `threads` threads (results do not depend on it; us_per_frame is per thread). With MPFB2 assets
+/// the vertex error is computed on each sequence's skinned body.
 TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerParams& params,
                          const std::vector<nn::SynthClip>& clips, const std::vector<pipeline::BodySpec>& bodies,
-                         bool progress = true, int threads = 2);
+                         bool progress = true, int threads = 2, const body::Mpfb2Assets* mesh_assets = nullptr);
+
+/// The skinned MPFB2 body of a spec (paper mode: the template mesh scaled), for the vertex error.
+body::BodyModel mesh_body(const body::Mpfb2Assets& assets, const pipeline::BodySpec& spec);
 
 }  // namespace psp::eval
