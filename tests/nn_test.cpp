@@ -112,16 +112,17 @@ TEST(Rnn, ResumedTrainingEqualsUninterruptedTraining) {
   p.batch = 2;
   p.window = 30;
   p.input_noise = 0.01;
+  p.lr_final = 1e-4;  // the decayed rate must be restored on resume too
   p.progress = false;
   Rnn straight(c, 7);
   straight.train(data, p);
   Rnn part(c, 7);
   p.checkpoint = ::testing::TempDir() + "/ckpt.pt";
   std::remove(p.checkpoint.c_str());
-  p.epochs = 3;
+  p.stop_after = 3;
   part.train(data, p);  // stopped after 3 epochs
   Rnn resumed(c, 99);   // other initial weights: everything must come from the checkpoint
-  p.epochs = 6;
+  p.stop_after = 0;
   p.resume = true;
   const TrainSummary s = resumed.train(data, p);
   EXPECT_EQ(s.first_epoch, 3);

@@ -185,6 +185,10 @@ void run_train(TrainArgs& a) {
     };
     const nn::TrainSummary s = net.train(tr, p);
     std::fprintf(stderr, "psp train: %s: %s\n", spec.name, s.brief().c_str());
+    if (s.epochs_done < p.epochs) {  // --stop-after: the checkpoint holds it; --resume continues
+      std::fprintf(stderr, "psp train: %s stopped at epoch %d of %d; run again with --resume\n", spec.name, s.epochs_done, p.epochs);
+      return;
+    }
     net.save(base + ".pt");
     net.export_npz(base + ".npz");
     nlohmann::json j;
@@ -192,7 +196,7 @@ void run_train(TrainArgs& a) {
                    {"kind", cfg.kind == nn::NetKind::mlp ? "mlp" : "lstm"}, {"input_linear", cfg.input_linear},
                    {"dropout", cfg.dropout}};
     j["training"] = {{"sequences", tr.size()}, {"epochs", p.epochs}, {"steps", s.steps}, {"seconds", s.seconds},
-                     {"first_loss", s.first_loss}, {"last_loss", s.last_loss}, {"lr", p.lr}, {"seed", p.seed},
+                     {"first_loss", s.first_loss}, {"last_loss", s.last_loss}, {"lr", p.lr}, {"lr_final", p.lr_final}, {"seed", p.seed},
                      {"batch", p.batch}, {"window", p.window}, {"threads", p.threads}, {"resumed_at_epoch", s.first_epoch}};
     j["history"] = history;
     const std::vector<nn::Sequence> vall = sequences(n, val);
@@ -229,11 +233,13 @@ void add_train(CLI::App& app) {
   cmd->add_option("--batch", a->train.batch, "sequences per step")->capture_default_str();
   cmd->add_option("--window", a->train.window, "frames per window")->capture_default_str();
   cmd->add_option("--lr", a->train.lr, "Adam learning rate")->capture_default_str();
+  cmd->add_option("--lr-final", a->train.lr_final, "decay the learning rate exponentially to this by the last epoch (0 = constant)");
   cmd->add_option("--seed", a->train.seed, "seed")->capture_default_str();
   cmd->add_option("--threads", a->train.threads, "torch threads")->capture_default_str();
   cmd->add_option("--val-clips", a->val_clips, "clips for the per-epoch validation")->capture_default_str();
   cmd->add_option("--val-frames", a->val_frames, "frames per clip for the per-epoch pose validation")->capture_default_str();
   cmd->add_option("--max-clips", a->max_clips, "use only the first N training clips (0 = all)")->capture_default_str();
+  cmd->add_option("--stop-after", a->train.stop_after, "stop after N epochs of this run (continue with --resume)");
   cmd->add_flag("--resume", a->train.resume, "skip finished sub-networks, continue the current one from its checkpoint");
   cmd->callback([a] { run_train(*a); });
 }

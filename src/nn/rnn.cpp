@@ -4,6 +4,7 @@
 #include <torch/torch.h>
 
 #include <chrono>
+#include <cmath>
 #include <random>
 
 #include "core/error.h"
@@ -219,6 +220,7 @@ TrainSummary Rnn::train(const std::vector<Sequence>& data, const TrainParams& p)
     }
   }
   sum.first_epoch = first_epoch;
+  sum.epochs_done = first_epoch;
   torch::Tensor noise;  // [in], broadcast over batch and time
   if (!p.noise_per_input.empty())
     noise = torch::from_blob(const_cast<float*>(p.noise_per_input.data()), {c.in}, torch::kFloat32).clone();
@@ -228,6 +230,12 @@ TrainSummary Rnn::train(const std::vector<Sequence>& data, const TrainParams& p)
   std::unique_ptr<Progress> bar;
   if (p.progress) bar = std::make_unique<Progress>("train", long(p.epochs - first_epoch) * steps_per_epoch);
   for (int e = first_epoch; e < p.epochs; ++e) {
+    if (p.stop_after > 0 && e - first_epoch >= p.stop_after) break;  // a time-boxed session: resume later
+    sum.epochs_done = e + 1;
+    if (p.lr_final > 0) {  // exponential decay from lr to lr_final over the epochs (set each epoch: resumable)
+      const double lr = p.lr * std::pow(p.lr_final / p.lr, p.epochs > 1 ? double(e) / (p.epochs - 1) : 0.0);
+      for (auto& g : opt.param_groups()) static_cast<torch::optim::AdamOptions&>(g.options()).lr(lr);
+    }
     for (int k = 0; k < steps_per_epoch; ++k) {
       // a batch of equal-length random windows
       std::vector<const Sequence*> pick;

@@ -49,6 +49,7 @@ struct TrainParams {
   int batch = 16;             // sequences per step
   int window = 200;           // frames per training window (random crops)
   double lr = 1e-3;           // Adam
+  double lr_final = 0;        // > 0: the learning rate decays exponentially to this by the last epoch
   double input_noise = 0.0;   // Gaussian augmentation on the inputs (std)
   std::vector<float> noise_per_input;  // if set (size in): a std per input, replaces input_noise
   Loss loss = Loss::mse;
@@ -56,6 +57,7 @@ struct TrainParams {
   int threads = 2;            // torch threads for training (deps_eval 1)
   std::string checkpoint;     // written after every epoch (weights, Adam state, RNGs, epoch) if set
   bool resume = false;        // continue from `checkpoint` if it exists
+  int stop_after = 0;         // > 0: stop after this many epochs of this run (resume later)
   bool progress = true;       // a progress bar on stderr
   /// Called after every epoch (network in eval mode): validation; the text goes to the progress line.
   std::function<std::string(int epoch)> on_epoch;
@@ -65,6 +67,7 @@ struct TrainParams {
 struct TrainSummary {
   int steps = 0;
   int first_epoch = 0;        // > 0 when resumed
+  int epochs_done = 0;        // epochs completed in all (== params.epochs when finished)
   double first_loss = 0, last_loss = 0, seconds = 0;
   std::string brief() const;
 };

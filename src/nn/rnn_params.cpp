@@ -23,6 +23,10 @@ bool TrainParams::validate(std::string* error) const {
       if (error) *error = "noise_per_input must be >= 0";
       return false;
     }
+  if (!(lr_final >= 0)) {
+    if (error) *error = "lr_final must be >= 0";
+    return false;
+  }
   if (epochs <= 0 || batch <= 0 || window <= 1 || !(lr > 0) || input_noise < 0 || threads <= 0) {
     if (error) *error = "epochs, batch, threads must be positive, window > 1, lr > 0, noise >= 0";
     return false;
