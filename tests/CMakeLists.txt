@@ -48,6 +48,14 @@ add_test(NAME cli.synth_sample
          COMMAND psp_cli synth --motions ${SAMPLE} --bodies 2 --noise realistic --out ${CMAKE_CURRENT_BINARY_DIR}/synth_out)
 set_tests_properties(cli.synth_sample PROPERTIES LABELS "cli;quick")
 
+# the README's main job: the shipped networks on the committed child recording
+add_test(NAME cli.demo COMMAND psp_cli demo --out ${CMAKE_CURRENT_BINARY_DIR}/demo_out)
+set_tests_properties(cli.demo PROPERTIES LABELS "cli" PASS_REGULAR_EXPRESSION "\\| psp \\| [0-9.]+ \\|")
+# a malformed recording is refused with its file and field named
+add_test(NAME cli.track_rejects_bad_recording
+         COMMAND psp_cli track ${PROJECT_SOURCE_DIR}/tests/fixtures/garbage.bvh --height 110 --out ${CMAKE_CURRENT_BINARY_DIR}/x.bvh)
+set_tests_properties(cli.track_rejects_bad_recording PROPERTIES LABELS "cli" PASS_REGULAR_EXPRESSION "unknown recording type")
+
 # networks: a separate binary, so that the main suite does not pay torch's start-up
 add_executable(psp_nn_tests test_main.cpp nn_test.cpp)
 target_link_libraries(psp_nn_tests PRIVATE psp_nn GTest::gtest ${PSP_OPENBLAS_RPATH})
