@@ -31,5 +31,5 @@ synth adult_paper --motions $BANDAI $HDM --bodies 1 --mode paper --height-range 
 synth adult_real --motions $BANDAI $HDM --bodies 1 --mode realistic --age-range 20 60 --seed 58
 "$P" eval --models "$M" --methods pip,pnp,pnp+r,psp --ablations ${EVAL_ARGS:-} \
   --data child_dance_paper child_dance_real child_bandai_paper child_bandai_real h153_paper h153_real adult_paper adult_real \
-  --json tables.json --csv tables.csv | tee tables.md
+  --json tables.json --csv tables.csv --plots plots | tee tables.md
 echo "tables in $W/tables.md"

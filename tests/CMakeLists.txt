@@ -51,6 +51,14 @@ set_tests_properties(cli.synth_sample PROPERTIES LABELS "cli;quick")
 # the README's main job: the shipped networks on the committed child recording
 add_test(NAME cli.demo COMMAND psp_cli demo --out ${CMAKE_CURRENT_BINARY_DIR}/demo_out)
 set_tests_properties(cli.demo PROPERTIES LABELS "cli" PASS_REGULAR_EXPRESSION "\\| psp \\| [0-9.]+ \\|")
+# a body file from psp body --json drives the tracker
+add_test(NAME cli.body_json COMMAND psp_cli body --age 6 --sex f --height 115 --json ${CMAKE_CURRENT_BINARY_DIR}/body6.json)
+add_test(NAME cli.track_body_file
+         COMMAND psp_cli track ${PROJECT_SOURCE_DIR}/samples/demo_child.npz --body ${CMAKE_CURRENT_BINARY_DIR}/body6.json
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/track_body6.npz)
+set_tests_properties(cli.body_json PROPERTIES FIXTURES_SETUP body6 LABELS "cli")
+set_tests_properties(cli.track_body_file PROPERTIES FIXTURES_REQUIRED body6 LABELS "cli"
+                     PASS_REGULAR_EXPRESSION "SIP error [0-9.]+ deg")
 # a malformed recording is refused with its file and field named
 add_test(NAME cli.track_rejects_bad_recording
          COMMAND psp_cli track ${PROJECT_SOURCE_DIR}/tests/fixtures/garbage.bvh --height 110 --out ${CMAKE_CURRENT_BINARY_DIR}/x.bvh)

@@ -29,7 +29,7 @@ namespace fs = std::filesystem;
 namespace {
 
 struct TrackArgs {
-  std::string recording, out, preview, models, method = "psp";
+  std::string recording, out, preview, models, method = "psp", body_file;
   double height_cm = 0, age = -1;
   std::string sex = "m";
   bool no_physics = false, quiet = false;
@@ -54,8 +54,15 @@ void write_smpl_npz(const std::string& path, const body::Motion& m, const pipeli
 
 void run_track(const TrackArgs& a) {
   const io::ImuRecording rec = io::read_imu_recording(a.recording);
-  const pipeline::BodySpec spec = pipeline::body_for(rec, a.height_cm / 100, a.age, a.sex.empty() ? 'm' : a.sex[0]);
-  const pipeline::TrackerBody body = pipeline::make_body(spec);
+  pipeline::BodySpec spec;
+  pipeline::TrackerBody body;
+  if (!a.body_file.empty()) {
+    body = pipeline::load_body_file(a.body_file);
+    spec.height_m = body.shape.height;
+  } else {
+    spec = pipeline::body_for(rec, a.height_cm / 100, a.age, a.sex.empty() ? 'm' : a.sex[0]);
+    body = pipeline::make_body(spec);
+  }
   pipeline::TrackerParams p;
   p.method = pipeline::parse_method(a.method);
   p.physics = !a.no_physics;
@@ -88,6 +95,7 @@ void add_track(CLI::App& app) {
   cmd->add_option("--height", a->height_cm, "stature in cm (default: the recording's wearer)")->check(CLI::Range(50.0, 250.0));
   cmd->add_option("--age", a->age, "age in years: the MPFB2 body of that age (realistic), else the template scaled (paper Eq. 1)");
   cmd->add_option("--sex", a->sex, "m or f (with --age)")->check(CLI::IsMember({"m", "f"}));
+  cmd->add_option("--body", a->body_file, "a body file written by psp body --json (instead of --height/--age)");
   cmd->add_option("--method", a->method, "pip, pnp, pnp+r or psp")->capture_default_str();
   cmd->add_flag("--no-physics", a->no_physics, "the estimator's pose and integrated root velocity, no physics optimizer");
   cmd->add_option("--models", a->models, "network folder (default: the shipped models/)");

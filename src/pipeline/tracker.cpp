@@ -4,9 +4,11 @@
 
 #include <cmath>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 
 #include "body/kinematics.h"
 #include "core/error.h"
+#include "io/text_reader.h"
 #include "physics/physics_model.h"
 
 namespace psp::pipeline {
@@ -81,6 +83,60 @@ TrackerBody make_body(const BodySpec& spec) {
   }
   const body::BoneLengths L = body::bone_lengths(b.shape);
   for (int k = 0; k < body::kNumBones; ++k) b.b[size_t(k)] = float(L[k]);
+  return b;
+}
+
+namespace {
+Vec3 vec3(const nlohmann::json& j, const std::string& where) {
+  if (!j.is_array() || j.size() != 3) throw Error(where + ": 3 numbers expected");
+  return Vec3(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
+}
+}  // namespace
+
+TrackerBody load_body_file(const std::string& path) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(io::TextFile::load(path).content());
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(path + ": not valid JSON: " + e.what());
+  }
+  TrackerBody b;
+  std::string field = "offsets_m";
+  try {
+    for (int k = 0; k < body::kNumJoints; ++k) {
+      const char* n = body::kJointNames[size_t(k)];
+      field = std::string("offsets_m.") + n;
+      b.shape.offsets[size_t(k)] = vec3(j.at("offsets_m").at(n), path + ": " + field);
+      field = std::string("segments.") + n;
+      const auto& s = j.at("segments").at(n);
+      body::SegmentInertia& g = b.segments[size_t(k)];
+      g.mass = s.at("mass_kg").get<double>();
+      g.com_j = vec3(s.at("com_m"), path + ": " + field + ".com_m");
+      const auto& I = s.at("inertia_kgm2");
+      if (!I.is_array() || I.size() != 6) throw Error(path + ": " + field + ".inertia_kgm2: 6 numbers expected (xx yy zz xy xz yz)");
+      g.inertia << I[0].get<double>(), I[3].get<double>(), I[4].get<double>(), I[3].get<double>(), I[1].get<double>(),
+          I[5].get<double>(), I[4].get<double>(), I[5].get<double>(), I[2].get<double>();
+      if (!(g.mass > 0)) throw Error(path + ": " + field + ".mass_kg: must be positive");
+    }
+    for (int s = 0; s < 2; ++s) {
+      field = std::string("feet.") + (s ? "right" : "left");
+      const auto& f = j.at("feet").at(s ? "right" : "left");
+      b.shape.feet[size_t(s)].heel_j = vec3(f.at("heel_in_ankle_m"), path + ": " + field + ".heel_in_ankle_m");
+      b.shape.feet[size_t(s)].toe_j = vec3(f.at("toe_in_foot_m"), path + ": " + field + ".toe_in_foot_m");
+    }
+    field = "head_top_m";
+    b.shape.head_top = j.at("head_top_m").get<double>();
+    field = "height_m";
+    b.shape.height = j.at("height_m").get<double>();
+    b.shape.name = j.value("name", std::string("body file"));
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(path + ": " + field + ": " + e.what());
+  }
+  std::string err;
+  if (!b.shape.validate(&err)) throw Error(path + ": " + err);
+  const body::BoneLengths L = body::bone_lengths(b.shape);
+  for (int k = 0; k < body::kNumBones; ++k) b.b[size_t(k)] = float(L[k]);
+  b.describe = fmt::format("{} ({:.0f} cm, from {})", b.shape.name, b.shape.height * 100, path);
   return b;
 }
 

@@ -40,6 +40,9 @@ struct TrackerBody {
   std::string describe;
 };
 TrackerBody make_body(const BodySpec& spec);
+/// A body from the JSON `psp body --json` writes (offsets, feet, head top, height, segments);
+/// throws psp::Error naming the file and the field.
+TrackerBody load_body_file(const std::string& path);
 
 struct TrackerParams {
   Method method = Method::psp;
