@@ -84,6 +84,7 @@ add_library(psp
   src/eval/track_eval.cpp
   src/io/imu_recording.cpp
   src/pipeline/offline.cpp
+  src/pipeline/calibration.cpp
 )
 add_library(psp::psp ALIAS psp)
 target_include_directories(psp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -24,6 +24,7 @@ add_executable(psp_tests
   physics_test.cpp
   pose_features_test.cpp
   imu_recording_test.cpp
+  calibration_test.cpp
 )
 target_link_libraries(psp_tests PRIVATE psp GTest::gtest PkgConfig::CAIRO ${CMAKE_DL_LIBS})
 target_compile_definitions(psp_tests PRIVATE PSP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -1,0 +1,129 @@
+#include "pipeline/calibration.h"
+
+#include <fmt/format.h>
+
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+#include "io/imu_recording.h"
+#include "io/text_reader.h"
+
+namespace psp::pipeline {
+
+namespace {
+
+const Vec3 kGravityUp_m(0, 9.81, 0);  // what a still accelerometer reads, expressed in M
+constexpr double kRadToDeg = 180.0 / M_PI;
+
+// chordal mean of a sensor's orientations over [b, e) and the largest deviation from it
+Mat3 mean_rotation(const std::vector<RawImuFrame>& f, int sensor, int b, int e, double* worst_deg) {
+  Mat3 sum = Mat3::Zero();
+  for (int t = b; t < e; ++t) sum += f[size_t(t)].R_is[size_t(sensor)];
+  const Mat3 mean = nearest_rotation(sum);
+  for (int t = b; t < e; ++t) *worst_deg = std::max(*worst_deg, geodesic_angle(mean, f[size_t(t)].R_is[size_t(sensor)]) * kRadToDeg);
+  return mean;
+}
+
+void check_segment(const char* what, int b, int e, int n) {
+  if (b < 0 || e > n || e - b < 1)
+    throw Error(fmt::format("calibration: the {} segment [{}, {}) is empty or outside the {} frames", what, b, e, n));
+}
+
+}  // namespace
+
+bool CalibrationParams::validate(std::string* error) const {
+  if (reference < 0 || reference >= nn::kImus || !(max_motion_deg > 0) || !R_m_ref.allFinite() ||
+      std::abs(R_m_ref.determinant() - 1) > 1e-6) {
+    if (error) *error = "reference must be a sensor index 0-5, max_motion_deg > 0, R_m_ref a rotation";
+    return false;
+  }
+  return true;
+}
+
+Calibration calibrate(const std::vector<RawImuFrame>& f, int a0, int a1, int t0, int t1, const CalibrationParams& p) {
+  std::string err;
+  if (!p.validate(&err)) throw Error("calibration: " + err);
+  const int n = int(f.size());
+  check_segment("alignment", a0, a1, n);
+  check_segment("T-pose", t0, t1, n);
+  Calibration c;
+  double align_motion = 0, pose_motion = 0;
+  // step 1 (digest 6.3): R_MS = R_MI R_IS = known for the reference  =>  R_MI = R_m_ref R_IS^T
+  c.R_mi = p.R_m_ref * mean_rotation(f, p.reference, a0, a1, &align_motion).transpose();
+  if (align_motion > p.max_motion_deg)
+    throw Error(fmt::format("calibration: the reference sensor moved {:.1f} deg during the alignment (limit {:.1f}): "
+                            "hold it still against the body's axes and retry", align_motion, p.max_motion_deg));
+  // step 2: in the T-pose R_MB = I  =>  R_SB = (R_MI R_IS)^T
+  for (int i = 0; i < nn::kImus; ++i) {
+    double m = 0;
+    c.R_sb[size_t(i)] = (c.R_mi * mean_rotation(f, i, t0, t1, &m)).transpose();
+    if (m > p.max_motion_deg)
+      throw Error(fmt::format("calibration: sensor {} moved {:.1f} deg during the T-pose (limit {:.1f}): "
+                              "stand still in the T-pose and retry", io::kSensorNames[size_t(i)], m, p.max_motion_deg));
+    pose_motion = std::max(pose_motion, m);
+  }
+  c.motion_deg = std::max(align_motion, pose_motion);
+  return c;
+}
+
+nn::ImuFrame apply_calibration(const Calibration& c, const RawImuFrame& f) {
+  nn::ImuFrame o;
+  for (int i = 0; i < nn::kImus; ++i) {
+    const Mat3 R_ms = c.R_mi * f.R_is[size_t(i)];
+    o.R_mb[size_t(i)] = R_ms * c.R_sb[size_t(i)];
+    o.acc_m[size_t(i)] = R_ms * f.acc_s[size_t(i)] - kGravityUp_m;
+    o.gyro_m[size_t(i)] = R_ms * f.gyro_s[size_t(i)];
+  }
+  return o;
+}
+
+RawImuFrame raw_from_calibrated(const Calibration& c, const nn::ImuFrame& f) {
+  RawImuFrame r;
+  for (int i = 0; i < nn::kImus; ++i) {
+    const Mat3 R_ms = f.R_mb[size_t(i)] * c.R_sb[size_t(i)].transpose();
+    r.R_is[size_t(i)] = c.R_mi.transpose() * R_ms;
+    r.acc_s[size_t(i)] = R_ms.transpose() * (f.acc_m[size_t(i)] + kGravityUp_m);
+    r.gyro_s[size_t(i)] = R_ms.transpose() * f.gyro_m[size_t(i)];
+  }
+  return r;
+}
+
+namespace {
+nlohmann::json mat_json(const Mat3& R) {
+  return {{R(0, 0), R(0, 1), R(0, 2)}, {R(1, 0), R(1, 1), R(1, 2)}, {R(2, 0), R(2, 1), R(2, 2)}};
+}
+Mat3 json_mat(const nlohmann::json& j) {
+  Mat3 R;
+  for (int r = 0; r < 3; ++r)
+    for (int k = 0; k < 3; ++k) R(r, k) = j.at(size_t(r)).at(size_t(k)).get<double>();
+  return R;
+}
+}  // namespace
+
+void save_calibration(const std::string& path, const Calibration& c) {
+  nlohmann::json j;
+  j["format"] = "psp-calibration-1";
+  j["R_mi"] = mat_json(c.R_mi);
+  for (int i = 0; i < nn::kImus; ++i) j["R_sb"][io::kSensorNames[size_t(i)]] = mat_json(c.R_sb[size_t(i)]);
+  j["motion_deg"] = c.motion_deg;
+  io::write_text_file(path, j.dump(2) + "\n");
+}
+
+Calibration load_calibration(const std::string& path) {
+  Calibration c;
+  std::string field = "R_mi";
+  try {
+    const nlohmann::json j = nlohmann::json::parse(io::TextFile::load(path).content());
+    c.R_mi = json_mat(j.at("R_mi"));
+    for (int i = 0; i < nn::kImus; ++i) {
+      field = std::string("R_sb.") + io::kSensorNames[size_t(i)];
+      c.R_sb[size_t(i)] = json_mat(j.at("R_sb").at(io::kSensorNames[size_t(i)]));
+    }
+    c.motion_deg = j.value("motion_deg", 0.0);
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(path + ": " + field + ": " + e.what());
+  }
+  return c;
+}
+
+}  // namespace psp::pipeline

@@ -1,0 +1,51 @@
+// Calibrating raw sensors into the model frame M (digest 6.3): world alignment R_MI from a
+// reference sensor held with known axes, sensor-to-bone offsets R_SB from a T-pose, then per frame
+//   R_MB = R_MI R_IS R_SB,   a_M = R_MI R_IS a_S - g_up,   w_M = R_MI R_IS w_S
+// (a_S the accelerometer's specific force, which reads +g upward at rest; g_up = (0, 9.81, 0)).
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "nn/pose_features.h"
+
+namespace psp::pipeline {
+
+/// What raw sensors deliver: orientation in the sensor's own inertial frame I (shared by all
+/// sensors, as with a magnetometer), specific force and angular velocity in the sensor frame S.
+struct RawImuFrame {
+  std::array<Mat3, nn::kImus> R_is;
+  std::array<Vec3, nn::kImus> acc_s;   // m/s^2, includes gravity
+  std::array<Vec3, nn::kImus> gyro_s;  // rad/s
+};
+
+struct CalibrationParams {
+  int reference = nn::kRootImu;        // the sensor held with known axes during the alignment
+  Mat3 R_m_ref = Mat3::Identity();     // its orientation in M then (identity: x left, y up, z forward)
+  double max_motion_deg = 4;           // stillness: every sample within this of the segment's mean
+  bool validate(std::string* error) const;
+};
+
+struct Calibration {
+  Mat3 R_mi = Mat3::Identity();
+  std::array<Mat3, nn::kImus> R_sb;
+  double motion_deg = 0;               // largest deviation from the mean seen in the segments
+};
+
+/// Frames [a0, a1) are the alignment (reference sensor held still with known axes), [t0, t1) the
+/// T-pose (every bone frame aligned with M). Throws psp::Error with a retry message if a segment is
+/// empty or not still.
+Calibration calibrate(const std::vector<RawImuFrame>& frames, int a0, int a1, int t0, int t1,
+                      const CalibrationParams& params = {});
+
+/// One raw frame in M.
+nn::ImuFrame apply_calibration(const Calibration& c, const RawImuFrame& f);
+
+/// The inverse, for tests and simulations: what raw sensors with this calibration would read.
+RawImuFrame raw_from_calibrated(const Calibration& c, const nn::ImuFrame& f);
+
+void save_calibration(const std::string& path, const Calibration& c);
+Calibration load_calibration(const std::string& path);
+
+}  // namespace psp::pipeline

@@ -1,0 +1,81 @@
+// T-pose calibration (digest 6.3): unknown mountings and world alignment are recovered.
+#include "pipeline/calibration.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "core/error.h"
+
+namespace psp::pipeline {
+namespace {
+
+constexpr double kDeg = M_PI / 180;
+
+// a session: 1 s holding the reference sensor aligned with M, 2 s of T-pose, 3 s of motion;
+// sensor noise of 0.5 deg on the orientations
+std::vector<RawImuFrame> session(const Calibration& truth, std::mt19937& rng, std::vector<nn::ImuFrame>* calibrated) {
+  std::normal_distribution<double> n(0, 0.5 * kDeg);
+  std::vector<RawImuFrame> raw;
+  for (int t = 0; t < 360; ++t) {
+    nn::ImuFrame f;
+    for (int i = 0; i < nn::kImus; ++i) {
+      f.R_mb[size_t(i)] = t < 180 ? Mat3::Identity() : so3_exp(Vec3(0.3 * std::sin(0.05 * t + i), 0.2 * i, 0.1));
+      f.acc_m[size_t(i)] = t < 180 ? Vec3::Zero() : Vec3(std::sin(0.1 * t), 0.5, -0.2 * i);
+      f.gyro_m[size_t(i)] = t < 180 ? Vec3::Zero() : Vec3(0.1 * i, -0.3, 0.2);
+    }
+    RawImuFrame r = raw_from_calibrated(truth, f);
+    if (t < 60) r.R_is[nn::kRootImu] = truth.R_mi.transpose();  // the reference held with R_MS = I
+    for (auto& R : r.R_is) R = R * so3_exp(Vec3(n(rng), n(rng), n(rng)));
+    raw.push_back(r);
+    if (calibrated) calibrated->push_back(f);
+  }
+  return raw;
+}
+
+TEST(Calibration, RecoversMountingsAndAlignmentWithinTwoDegrees) {
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> u(-M_PI, M_PI);
+  for (int trial = 0; trial < 5; ++trial) {
+    Calibration truth;
+    truth.R_mi = so3_exp(Vec3(u(rng), u(rng), u(rng)).normalized() * u(rng));
+    for (auto& R : truth.R_sb) R = so3_exp(Vec3(u(rng), u(rng), u(rng)).normalized() * u(rng));
+    std::vector<nn::ImuFrame> gt;
+    const auto raw = session(truth, rng, &gt);
+    const Calibration c = calibrate(raw, 0, 60, 60, 180);
+    EXPECT_LT(geodesic_angle(c.R_mi, truth.R_mi) / kDeg, 2.0);
+    for (int i = 0; i < nn::kImus; ++i) EXPECT_LT(geodesic_angle(c.R_sb[size_t(i)], truth.R_sb[size_t(i)]) / kDeg, 2.0) << i;
+    // the calibrated stream reproduces the truth: bones, free accelerations (gravity removed)
+    const nn::ImuFrame f = apply_calibration(c, raw[300]);
+    for (int i = 0; i < nn::kImus; ++i) {
+      EXPECT_LT(geodesic_angle(f.R_mb[size_t(i)], gt[300].R_mb[size_t(i)]) / kDeg, 3.0);
+      EXPECT_LT((f.acc_m[size_t(i)] - gt[300].acc_m[size_t(i)]).norm(), 0.6);  // 9.81 m/s^2 x ~2 deg
+    }
+  }
+}
+
+TEST(Calibration, RefusesMovementWithARetryMessage) {
+  std::mt19937 rng(9);
+  Calibration truth;
+  truth.R_mi = so3_exp(Vec3(0.1, 1.0, 0));
+  for (auto& R : truth.R_sb) R = so3_exp(Vec3(0.5, 0.2, 0));
+  auto raw = session(truth, rng, nullptr);
+  for (int t = 100; t < 180; ++t) raw[size_t(t)].R_is[2] = raw[size_t(t)].R_is[2] * so3_exp(Vec3(0, 0.3, 0));  // a shank moves
+  try {
+    calibrate(raw, 0, 60, 60, 180);
+    FAIL() << "accepted a moving T-pose";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("left_lower_leg moved"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("retry"), std::string::npos);
+  }
+  EXPECT_THROW(calibrate(raw, 0, 0, 60, 180), Error);
+  const std::string path = ::testing::TempDir() + "/cal.json";
+  const Calibration c = calibrate(raw, 0, 60, 60, 100);
+  save_calibration(path, c);
+  const Calibration back = load_calibration(path);
+  EXPECT_LT((back.R_mi - c.R_mi).norm(), 1e-12);
+  EXPECT_LT((back.R_sb[3] - c.R_sb[3]).norm(), 1e-12);
+}
+
+}  // namespace
+}  // namespace psp::pipeline
