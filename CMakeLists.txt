@@ -120,6 +120,7 @@ add_executable(psp_cli
   apps/psp/cmd_track.cpp
   apps/psp/cmd_make_recording.cpp
   apps/psp/cmd_demo.cpp
+  apps/psp/cmd_calibrate.cpp
   apps/psp/motion_options.cpp
 )
 set_target_properties(psp_cli PROPERTIES OUTPUT_NAME psp RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -60,6 +60,19 @@ add_test(NAME cli.track_body_file
 set_tests_properties(cli.body_json PROPERTIES FIXTURES_SETUP body6 LABELS "cli")
 set_tests_properties(cli.track_body_file PROPERTIES FIXTURES_REQUIRED body6 LABELS "cli"
                      PASS_REGULAR_EXPRESSION "SIP error [0-9.]+ deg")
+# raw sensors: simulated mountings, psp calibrate, then tracking through the calibration
+set(RAW ${CMAKE_CURRENT_BINARY_DIR}/raw_demo.npz)
+add_test(NAME cli.make_raw COMMAND psp_cli make-raw ${PROJECT_SOURCE_DIR}/samples/demo_child.npz ${RAW} --seed 3)
+add_test(NAME cli.calibrate COMMAND psp_cli calibrate ${RAW} --align 0:1 --tpose 1:3 --out ${CMAKE_CURRENT_BINARY_DIR}/cal.json)
+add_test(NAME cli.track_raw COMMAND psp_cli track ${RAW} --calibration ${CMAKE_CURRENT_BINARY_DIR}/cal.json
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/raw_track.bvh)
+add_test(NAME cli.track_raw_needs_calibration COMMAND psp_cli track ${RAW} --out ${CMAKE_CURRENT_BINARY_DIR}/x2.bvh)
+set_tests_properties(cli.make_raw PROPERTIES FIXTURES_SETUP raw LABELS "cli")
+set_tests_properties(cli.calibrate PROPERTIES FIXTURES_REQUIRED raw FIXTURES_SETUP cal LABELS "cli"
+                     PASS_REGULAR_EXPRESSION "largest movement in the segments 0.[0-9]+ deg")
+set_tests_properties(cli.track_raw PROPERTIES FIXTURES_REQUIRED "raw;cal" LABELS "cli" PASS_REGULAR_EXPRESSION "SIP error [0-9.]+ deg")
+set_tests_properties(cli.track_raw_needs_calibration PROPERTIES FIXTURES_REQUIRED raw LABELS "cli"
+                     PASS_REGULAR_EXPRESSION "run psp calibrate")
 # a malformed recording is refused with its file and field named
 add_test(NAME cli.track_rejects_bad_recording
          COMMAND psp_cli track ${PROJECT_SOURCE_DIR}/tests/fixtures/garbage.bvh --height 110 --out ${CMAKE_CURRENT_BINARY_DIR}/x.bvh)

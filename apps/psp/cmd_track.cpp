@@ -18,6 +18,7 @@
 #include "io/imu_recording.h"
 #include "io/npz.h"
 #include "io/text_reader.h"
+#include "pipeline/calibration.h"
 #include "pipeline/offline.h"
 #include "pipeline/tracker.h"
 #include "viz/stick_render.h"
@@ -29,7 +30,7 @@ namespace fs = std::filesystem;
 namespace {
 
 struct TrackArgs {
-  std::string recording, out, preview, models, method = "psp", body_file;
+  std::string recording, out, preview, models, method = "psp", body_file, calibration;
   double height_cm = 0, age = -1;
   std::string sex = "m";
   bool no_physics = false, quiet = false;
@@ -53,7 +54,17 @@ void write_smpl_npz(const std::string& path, const body::Motion& m, const pipeli
 }
 
 void run_track(const TrackArgs& a) {
-  const io::ImuRecording rec = io::read_imu_recording(a.recording);
+  io::ImuRecording rec = io::read_imu_recording(a.recording);
+  if (!a.calibration.empty()) {  // raw sensors: into M first (digest 6.3)
+    if (rec.calibrated) throw Error(a.recording + ": calibrated: already calibrated; --calibration is for raw recordings");
+    const pipeline::Calibration c = pipeline::load_calibration(a.calibration);
+    for (auto& f : rec.frames) {
+      pipeline::RawImuFrame r{f.R_mb, f.acc_m, f.gyro_m};
+      f = pipeline::apply_calibration(c, r);
+    }
+    rec.calibrated = true;
+  }
+  if (!rec.calibrated) throw Error(a.recording + ": raw sensors: run psp calibrate and pass --calibration CAL.json");
   pipeline::BodySpec spec;
   pipeline::TrackerBody body;
   if (!a.body_file.empty()) {
@@ -95,6 +106,7 @@ void add_track(CLI::App& app) {
   cmd->add_option("--height", a->height_cm, "stature in cm (default: the recording's wearer)")->check(CLI::Range(50.0, 250.0));
   cmd->add_option("--age", a->age, "age in years: the MPFB2 body of that age (realistic), else the template scaled (paper Eq. 1)");
   cmd->add_option("--sex", a->sex, "m or f (with --age)")->check(CLI::IsMember({"m", "f"}));
+  cmd->add_option("--calibration", a->calibration, "a psp calibrate file, for a raw recording");
   cmd->add_option("--body", a->body_file, "a body file written by psp body --json (instead of --height/--age)");
   cmd->add_option("--method", a->method, "pip, pnp, pnp+r or psp")->capture_default_str();
   cmd->add_flag("--no-physics", a->no_physics, "the estimator's pose and integrated root velocity, no physics optimizer");

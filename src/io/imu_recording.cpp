@@ -88,6 +88,10 @@ ImuRecording read_npz_recording(const std::string& path) {
       for (int j = 0; j < body::kNumJoints; ++j)
         r.gt_pose[t][size_t(j)] = so3_exp(Vec3(p[t * 72 + size_t(j) * 3], p[t * 72 + size_t(j) * 3 + 1], p[t * 72 + size_t(j) * 3 + 2]));
   }
+  if (a.count("calibrated")) {
+    if (a["calibrated"].dtype != "|u1" || a["calibrated"].bytes.size() != 1) throw Error(path + ": calibrated: one uint8 (0 or 1) expected");
+    r.calibrated = a["calibrated"].bytes[0] != 0;
+  }
   if (a.count("height_m")) r.height_m = doubles(a["height_m"], path, {}).at(0);
   if (a.count("age")) r.age = doubles(a["age"], path, {}).at(0);
   if (a.count("sex")) {
@@ -204,6 +208,7 @@ void write_imu_recording_npz(const std::string& path, const ImuRecording& r) {
       }
     a.push_back(npy_f32("gt_pose", p, {n, 24, 3}));
   }
+  if (!r.calibrated) a.push_back(npy_u8("calibrated", {0}, {1}));
   if (r.height_m > 0) a.push_back(npy_f32("height_m", {float(r.height_m)}, {1}));
   if (r.age >= 0) a.push_back(npy_f32("age", {float(r.age)}, {1}));
   if (r.sex) a.push_back(npy_u8("sex", {std::uint8_t(r.sex)}, {1}));

@@ -1,0 +1,137 @@
+// psp calibrate RAW.npz --align A0:A1 --tpose T0:T1 --out CAL.json [--apply OUT.npz]: the T-pose
+// calibration of digest 6.3 on a raw recording (docs/recording.md, `calibrated` = 0): the reference
+// sensor held with its axes along the body's (x left, y up, z forward) during the alignment, then
+// the T-pose. `psp track RAW.npz --calibration CAL.json` applies it.
+#include <fmt/format.h>
+
+#include <memory>
+#include <random>
+
+#include "apps/psp/commands.h"
+#include "core/error.h"
+#include "io/imu_recording.h"
+#include "pipeline/calibration.h"
+
+namespace psp::apps {
+
+namespace {
+
+struct CalibrateArgs {
+  std::string raw, out, apply, align = "0:1", tpose = "1:3", reference = "pelvis";
+  double max_motion = 4;
+};
+
+std::pair<int, int> seconds_range(const std::string& s, double fps, const char* opt) {
+  const size_t c = s.find(':');
+  try {
+    if (c == std::string::npos) throw std::invalid_argument(s);
+    const double a = std::stod(s.substr(0, c)), b = std::stod(s.substr(c + 1));
+    if (!(b > a) || a < 0) throw std::invalid_argument(s);
+    return {int(std::lround(a * fps)), int(std::lround(b * fps))};
+  } catch (const std::exception&) {
+    throw Error(std::string(opt) + " " + s + ": expected START:END in seconds, END > START >= 0");
+  }
+}
+
+}  // namespace
+
+std::vector<pipeline::RawImuFrame> raw_frames(const io::ImuRecording& r) {
+  std::vector<pipeline::RawImuFrame> raw(r.frames.size());
+  for (size_t t = 0; t < raw.size(); ++t) {
+    raw[t].R_is = r.frames[t].R_mb;  // the reader keeps the stored quantities as they are
+    raw[t].acc_s = r.frames[t].acc_m;
+    raw[t].gyro_s = r.frames[t].gyro_m;
+  }
+  return raw;
+}
+
+void run_calibrate(const CalibrateArgs& a) {
+  io::ImuRecording rec = io::read_imu_recording(a.raw);
+  if (rec.calibrated) throw Error(a.raw + ": calibrated: the recording says it is calibrated already (set calibrated = 0 for raw sensors)");
+  pipeline::CalibrationParams p;
+  p.max_motion_deg = a.max_motion;
+  p.reference = -1;
+  for (int i = 0; i < nn::kImus; ++i)
+    if (a.reference == io::kSensorNames[size_t(i)]) p.reference = i;
+  if (p.reference < 0) throw Error("--ref " + a.reference + ": not a sensor name (left_forearm, ..., pelvis)");
+  const auto [a0, a1] = seconds_range(a.align, rec.fps, "--align");
+  const auto [t0, t1] = seconds_range(a.tpose, rec.fps, "--tpose");
+  const std::vector<pipeline::RawImuFrame> raw = raw_frames(rec);
+  const pipeline::Calibration c = pipeline::calibrate(raw, a0, a1, t0, t1, p);
+  pipeline::save_calibration(a.out, c);
+  std::printf("wrote %s (largest movement in the segments %.2f deg)\n", a.out.c_str(), c.motion_deg);
+  if (!a.apply.empty()) {
+    for (size_t t = 0; t < raw.size(); ++t) rec.frames[t] = pipeline::apply_calibration(c, raw[t]);
+    rec.calibrated = true;
+    io::write_imu_recording_npz(a.apply, rec);
+    std::printf("wrote %s (calibrated)\n", a.apply.c_str());
+  }
+}
+
+struct MakeRawArgs {
+  std::string in, out;
+  unsigned seed = 1;
+};
+
+// a calibrated recording as raw sensors would have delivered it: 1 s holding the reference sensor
+// (pelvis) along the body's axes, 2 s of T-pose, then the recording; random world alignment and
+// sensor mountings from the seed (for demos and tests of psp calibrate)
+void run_make_raw(const MakeRawArgs& a) {
+  const io::ImuRecording in = io::read_imu_recording(a.in);
+  if (!in.calibrated) throw Error(a.in + ": already raw");
+  std::mt19937 rng(a.seed);
+  std::normal_distribution<double> n(0, 1);
+  auto random_rotation = [&] { return Mat3(Quat(n(rng), n(rng), n(rng), n(rng)).normalized().toRotationMatrix()); };
+  pipeline::Calibration truth;
+  truth.R_mi = random_rotation();
+  for (auto& R : truth.R_sb) R = random_rotation();
+  io::ImuRecording out = in;
+  out.calibrated = false;
+  out.frames.clear();
+  out.gt_pose.clear();
+  out.gt_trans.clear();
+  nn::ImuFrame still;
+  for (int i = 0; i < nn::kImus; ++i) {
+    still.R_mb[size_t(i)].setIdentity();
+    still.acc_m[size_t(i)].setZero();
+    still.gyro_m[size_t(i)].setZero();
+  }
+  std::array<Mat3, body::kNumJoints> tpose;
+  tpose.fill(Mat3::Identity());
+  const int lead = int(3 * in.fps);
+  for (int t = 0; t < lead + int(in.frames.size()); ++t) {
+    const bool calib = t < lead;
+    pipeline::RawImuFrame r = pipeline::raw_from_calibrated(truth, calib ? still : in.frames[size_t(t - lead)]);
+    if (t < int(in.fps)) r.R_is[nn::kRootImu] = truth.R_mi.transpose();  // reference held with R_MS = I
+    nn::ImuFrame f;
+    f.R_mb = r.R_is, f.acc_m = r.acc_s, f.gyro_m = r.gyro_s;
+    out.frames.push_back(f);
+    if (!in.gt_pose.empty()) out.gt_pose.push_back(calib ? tpose : in.gt_pose[size_t(t - lead)]);
+    if (!in.gt_trans.empty()) out.gt_trans.push_back(calib ? in.gt_trans[0] : in.gt_trans[size_t(t - lead)]);
+  }
+  io::write_imu_recording_npz(a.out, out);
+  std::printf("wrote %s: raw, 1 s alignment + 2 s T-pose + %zu frames (calibrate with --align 0:1 --tpose 1:3)\n",
+              a.out.c_str(), in.frames.size());
+}
+
+void add_calibrate(CLI::App& app) {
+  auto m = std::make_shared<MakeRawArgs>();
+  CLI::App* raw = app.add_subcommand("make-raw", "simulate raw sensors (random mountings, alignment + T-pose lead-in) from a calibrated recording");
+  raw->add_option("in", m->in, "calibrated recording (.npz)")->required();
+  raw->add_option("out", m->out, "raw recording to write (.npz)")->required();
+  raw->add_option("--seed", m->seed, "seed of the mountings")->capture_default_str();
+  raw->callback([m] { run_make_raw(*m); });
+
+  auto a = std::make_shared<CalibrateArgs>();
+  CLI::App* cmd = app.add_subcommand("calibrate", "T-pose calibration of a raw recording (digest 6.3)");
+  cmd->add_option("raw", a->raw, "raw recording (.npz with calibrated = 0)")->required();
+  cmd->add_option("--align", a->align, "seconds START:END: the reference sensor held along the body's axes")->capture_default_str();
+  cmd->add_option("--tpose", a->tpose, "seconds START:END: standing still in the T-pose")->capture_default_str();
+  cmd->add_option("--ref", a->reference, "the reference sensor")->capture_default_str();
+  cmd->add_option("--max-motion", a->max_motion, "stillness limit in degrees")->capture_default_str();
+  cmd->add_option("--out", a->out, "calibration file (JSON)")->required();
+  cmd->add_option("--apply", a->apply, "also write the calibrated recording here");
+  cmd->callback([a] { run_calibrate(*a); });
+}
+
+}  // namespace psp::apps
