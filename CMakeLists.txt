@@ -85,6 +85,7 @@ add_library(psp
   src/io/imu_recording.cpp
   src/pipeline/offline.cpp
   src/pipeline/calibration.cpp
+  src/eval/figures.cpp
 )
 add_library(psp::psp ALIAS psp)
 target_include_directories(psp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -14,13 +14,14 @@ constexpr double kDeg = M_PI / 180;
 
 // a session: 1 s holding the reference sensor aligned with M, 2 s of T-pose, 3 s of motion;
 // sensor noise of 0.5 deg on the orientations
-std::vector<RawImuFrame> session(const Calibration& truth, std::mt19937& rng, std::vector<nn::ImuFrame>* calibrated) {
+std::vector<RawImuFrame> session(const Calibration& truth, std::mt19937& rng, std::vector<nn::ImuFrame>* calibrated,
+                                 bool npose = false) {
   std::normal_distribution<double> n(0, 0.5 * kDeg);
   std::vector<RawImuFrame> raw;
   for (int t = 0; t < 360; ++t) {
     nn::ImuFrame f;
     for (int i = 0; i < nn::kImus; ++i) {
-      f.R_mb[size_t(i)] = t < 180 ? Mat3::Identity() : so3_exp(Vec3(0.3 * std::sin(0.05 * t + i), 0.2 * i, 0.1));
+      f.R_mb[size_t(i)] = t < 180 ? calibration_pose_bone(i, npose) : so3_exp(Vec3(0.3 * std::sin(0.05 * t + i), 0.2 * i, 0.1));
       f.acc_m[size_t(i)] = t < 180 ? Vec3::Zero() : Vec3(std::sin(0.1 * t), 0.5, -0.2 * i);
       f.gyro_m[size_t(i)] = t < 180 ? Vec3::Zero() : Vec3(0.1 * i, -0.3, 0.2);
     }
@@ -52,6 +53,20 @@ TEST(Calibration, RecoversMountingsAndAlignmentWithinTwoDegrees) {
       EXPECT_LT((f.acc_m[size_t(i)] - gt[300].acc_m[size_t(i)]).norm(), 0.6);  // 9.81 m/s^2 x ~2 deg
     }
   }
+}
+
+TEST(Calibration, NPoseToo) {
+  std::mt19937 rng(10);
+  Calibration truth;
+  truth.R_mi = so3_exp(Vec3(0.3, -2.0, 0.4));
+  for (size_t i = 0; i < truth.R_sb.size(); ++i) truth.R_sb[i] = so3_exp(Vec3(0.4 * double(i), 1.0, -0.5));
+  const auto raw = session(truth, rng, nullptr, true);
+  CalibrationParams p;
+  p.npose = true;
+  const Calibration c = calibrate(raw, 0, 60, 60, 180, p);
+  for (int i = 0; i < nn::kImus; ++i) EXPECT_LT(geodesic_angle(c.R_sb[size_t(i)], truth.R_sb[size_t(i)]) / kDeg, 2.0) << i;
+  const Calibration wrong = calibrate(raw, 0, 60, 60, 180);  // taken for a T-pose: forearms 90 deg off
+  EXPECT_GT(geodesic_angle(wrong.R_sb[0], truth.R_sb[0]) / kDeg, 80.0);
 }
 
 TEST(Calibration, RefusesMovementWithARetryMessage) {

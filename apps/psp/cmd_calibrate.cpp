@@ -19,6 +19,7 @@ namespace {
 struct CalibrateArgs {
   std::string raw, out, apply, align = "0:1", tpose = "1:3", reference = "pelvis";
   double max_motion = 4;
+  bool npose = false;
 };
 
 std::pair<int, int> seconds_range(const std::string& s, double fps, const char* opt) {
@@ -50,6 +51,7 @@ void run_calibrate(const CalibrateArgs& a) {
   if (rec.calibrated) throw Error(a.raw + ": calibrated: the recording says it is calibrated already (set calibrated = 0 for raw sensors)");
   pipeline::CalibrationParams p;
   p.max_motion_deg = a.max_motion;
+  p.npose = a.npose;
   p.reference = -1;
   for (int i = 0; i < nn::kImus; ++i)
     if (a.reference == io::kSensorNames[size_t(i)]) p.reference = i;
@@ -128,6 +130,7 @@ void add_calibrate(CLI::App& app) {
   cmd->add_option("--align", a->align, "seconds START:END: the reference sensor held along the body's axes")->capture_default_str();
   cmd->add_option("--tpose", a->tpose, "seconds START:END: standing still in the T-pose")->capture_default_str();
   cmd->add_option("--ref", a->reference, "the reference sensor")->capture_default_str();
+  cmd->add_flag("--npose", a->npose, "the --tpose segment is an N-pose (arms down along the body)");
   cmd->add_option("--max-motion", a->max_motion, "stillness limit in degrees")->capture_default_str();
   cmd->add_option("--out", a->out, "calibration file (JSON)")->required();
   cmd->add_option("--apply", a->apply, "also write the calibrated recording here");

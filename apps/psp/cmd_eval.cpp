@@ -15,7 +15,9 @@
 #include "core/error.h"
 #include "core/progress.h"
 #include "body/mpfb2.h"
+#include "eval/figures.h"
 #include "eval/track_eval.h"
+#include "nn/fast_net.h"
 #include "io/data_dir.h"
 #include "io/text_reader.h"
 #include "viz/plot.h"
@@ -145,8 +147,11 @@ void run_eval(const EvalArgs& a) {
   std::map<std::string, std::vector<std::pair<double, eval::PoseErrors>>> by_height;  // method -> (height, errors)
   std::ostringstream md, csv;
   csv << "group,method,sip_deg,angle_deg,joint_cm,jitter_kms3,translation_cm_per_m,sequences,frames,us_per_frame\n";
+  nn::SynthClip fig3;  // the smallest body's clip, for paper Fig. 3
   for (const std::string& dir : a.data) {
     const Group g = load_group(dir, a.max_clips);
+    for (const auto& c : g.clips)
+      if (fig3.path.empty() || c.tgt_height < fig3.tgt_height) fig3 = c;
     md << fmt::format("\n### {} ({} sequences, bodies {:.0f}-{:.0f} cm)\n\n", g.name, g.clips.size(), g.hmin * 100, g.hmax * 100)
        << "| method | SIP err (deg) | angular err (deg) | joint err (cm) | vertex err (cm) | jitter (km/s^3) | translation (cm/m) |\n"
        << "|---|---|---|---|---|---|---|\n";
@@ -167,7 +172,12 @@ void run_eval(const EvalArgs& a) {
   std::printf("%s\n", md.str().c_str());
   if (!a.json.empty()) io::write_text_file(a.json, all.dump(2) + "\n");
   if (!a.csv.empty()) io::write_text_file(a.csv, csv.str());
-  if (!a.plots.empty()) plot_against_height(by_height, a.plots);
+  if (!a.plots.empty()) {
+    plot_against_height(by_height, a.plots);
+    if (!fig3.path.empty()) {
+      eval::plot_fig3(nn::load_fast_net(models + "/ra.npz"), fig3, (fs::path(a.plots) / "fig3_pelvis_acc.png").string());
+    }
+  }
 }
 
 }  // namespace

@@ -31,6 +31,13 @@ void check_segment(const char* what, int b, int e, int n) {
 
 }  // namespace
 
+Mat3 calibration_pose_bone(int sensor, bool npose) {
+  Mat3 R = Mat3::Identity();
+  if (npose && sensor == 0) R << 0, 1, 0, -1, 0, 0, 0, 0, 1;   // left forearm
+  if (npose && sensor == 1) R << 0, -1, 0, 1, 0, 0, 0, 0, 1;   // right forearm
+  return R;
+}
+
 bool CalibrationParams::validate(std::string* error) const {
   if (reference < 0 || reference >= nn::kImus || !(max_motion_deg > 0) || !R_m_ref.allFinite() ||
       std::abs(R_m_ref.determinant() - 1) > 1e-6) {
@@ -53,13 +60,13 @@ Calibration calibrate(const std::vector<RawImuFrame>& f, int a0, int a1, int t0,
   if (align_motion > p.max_motion_deg)
     throw Error(fmt::format("calibration: the reference sensor moved {:.1f} deg during the alignment (limit {:.1f}): "
                             "hold it still against the body's axes and retry", align_motion, p.max_motion_deg));
-  // step 2: in the T-pose R_MB = I  =>  R_SB = (R_MI R_IS)^T
+  // step 2: the pose's known bones R_MB  =>  R_SB = (R_MI R_IS)^T R_MB (T-pose: R_MB = I)
   for (int i = 0; i < nn::kImus; ++i) {
     double m = 0;
-    c.R_sb[size_t(i)] = (c.R_mi * mean_rotation(f, i, t0, t1, &m)).transpose();
+    c.R_sb[size_t(i)] = (c.R_mi * mean_rotation(f, i, t0, t1, &m)).transpose() * calibration_pose_bone(i, p.npose);
     if (m > p.max_motion_deg)
-      throw Error(fmt::format("calibration: sensor {} moved {:.1f} deg during the T-pose (limit {:.1f}): "
-                              "stand still in the T-pose and retry", io::kSensorNames[size_t(i)], m, p.max_motion_deg));
+      throw Error(fmt::format("calibration: sensor {} moved {:.1f} deg during the calibration pose (limit {:.1f}): "
+                              "stand still in the {}-pose and retry", io::kSensorNames[size_t(i)], m, p.max_motion_deg, p.npose ? "N" : "T"));
     pose_motion = std::max(pose_motion, m);
   }
   c.motion_deg = std::max(align_motion, pose_motion);

@@ -24,6 +24,7 @@ struct CalibrationParams {
   int reference = nn::kRootImu;        // the sensor held with known axes during the alignment
   Mat3 R_m_ref = Mat3::Identity();     // its orientation in M then (identity: x left, y up, z forward)
   double max_motion_deg = 4;           // stillness: every sample within this of the segment's mean
+  bool npose = false;                  // the second segment is an N-pose (arms down), not a T-pose
   bool validate(std::string* error) const;
 };
 
@@ -38,6 +39,10 @@ struct Calibration {
 /// empty or not still.
 Calibration calibrate(const std::vector<RawImuFrame>& frames, int a0, int a1, int t0, int t1,
                       const CalibrationParams& params = {});
+
+/// The bone orientations R_MB of the calibration pose (digest 6.3: T-pose all identity; N-pose the
+/// forearms rotated 90 deg about z, left [[0,1,0],[-1,0,0],[0,0,1]], right its mirror).
+Mat3 calibration_pose_bone(int sensor, bool npose);
 
 /// One raw frame in M.
 nn::ImuFrame apply_calibration(const Calibration& c, const RawImuFrame& f);

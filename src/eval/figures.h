@@ -1,0 +1,15 @@
+// Figures of the evaluation (PNG).
+#pragma once
+
+#include <string>
+
+#include "nn/fast_net.h"
+#include "nn/pose_features.h"
+
+namespace psp::eval {
+
+/// Paper Fig. 3: the pelvis sensor's vertical free acceleration of the clip's (small) body, what
+/// R_a makes of it, and what the template measures doing the same motion.
+void plot_fig3(const nn::FastNet& ra, const nn::SynthClip& clip, const std::string& png_path);
+
+}  // namespace psp::eval
