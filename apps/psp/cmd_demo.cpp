@@ -1,5 +1,5 @@
 // psp demo: the README's main job. The shipped networks on the committed recording of a child
-// (samples/demo_child.npz: a Bandai test clip on a 5.5-year-old, 116 cm, with realistic sensor
+// (samples/demo_child.npz: a Bandai-2 test walk on a 5.4-year-old girl, 114 cm, with realistic sensor
 // noise, synthesized by the project), every method, metrics against the ground truth; the PSP
 // result as BVH and a preview image. Needs nothing outside the repository.
 #include <fmt/format.h>
