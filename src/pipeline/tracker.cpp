@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -236,7 +237,12 @@ void tracker_step(const TrackerModel& m, TrackerState& s, const nn::ImuFrame& f,
   } else {
     const Vec3 v = out.vel_w[0];
     if (v.allFinite()) s.root_w += v * kDt;
-    s.root_w.y() = std::max(s.root_w.y(), 0.0);
+    // the floor: no point below it, and a supporting foot on it
+    body::FkFrame fk;
+    body::forward_kinematics(m.body().shape, e.R_local.data(), s.root_w, fk);
+    double low = 1e9;
+    for (const Vec3& p : body::foot_points_w(m.body().shape, fk)) low = std::min(low, p.y());
+    if (low < 0 || (m.params().floor_contact && std::max(e.contact[0], e.contact[1]) > 0.5)) s.root_w.y() -= low;
   }
   out.R_local = e.R_local;
   out.root_w = s.root_w;

@@ -47,6 +47,9 @@ TrackerBody load_body_file(const std::string& path);
 struct TrackerParams {
   Method method = Method::psp;
   bool physics = true;
+  /// Without physics: a foot in contact (p > 0.5) is put on the floor (y = 0), so the integrated
+  /// root velocity cannot lift the body away; no foot point ever goes below it.
+  bool floor_contact = true;
   physics::OptimizerParams optimizer;
 };
 
