@@ -36,16 +36,6 @@ std::pair<int, int> seconds_range(const std::string& s, double fps, const char* 
 
 }  // namespace
 
-std::vector<pipeline::RawImuFrame> raw_frames(const io::ImuRecording& r) {
-  std::vector<pipeline::RawImuFrame> raw(r.frames.size());
-  for (size_t t = 0; t < raw.size(); ++t) {
-    raw[t].R_is = r.frames[t].R_mb;  // the reader keeps the stored quantities as they are
-    raw[t].acc_s = r.frames[t].acc_m;
-    raw[t].gyro_s = r.frames[t].gyro_m;
-  }
-  return raw;
-}
-
 void run_calibrate(const CalibrateArgs& a) {
   io::ImuRecording rec = io::read_imu_recording(a.raw);
   if (rec.calibrated) throw Error(a.raw + ": calibrated: the recording says it is calibrated already (set calibrated = 0 for raw sensors)");
@@ -54,17 +44,16 @@ void run_calibrate(const CalibrateArgs& a) {
   p.npose = a.npose;
   p.reference = -1;
   for (int i = 0; i < nn::kImus; ++i)
-    if (a.reference == io::kSensorNames[size_t(i)]) p.reference = i;
+    if (a.reference == body::kImuNames[size_t(i)]) p.reference = i;
   if (p.reference < 0) throw Error("--ref " + a.reference + ": not a sensor name (left_forearm, ..., pelvis)");
   const auto [a0, a1] = seconds_range(a.align, rec.fps, "--align");
   const auto [t0, t1] = seconds_range(a.tpose, rec.fps, "--tpose");
-  const std::vector<pipeline::RawImuFrame> raw = raw_frames(rec);
+  const std::vector<pipeline::RawImuFrame> raw = pipeline::raw_frames(rec);
   const pipeline::Calibration c = pipeline::calibrate(raw, a0, a1, t0, t1, p);
   pipeline::save_calibration(a.out, c);
   std::printf("wrote %s (largest movement in the segments %.2f deg)\n", a.out.c_str(), c.motion_deg);
   if (!a.apply.empty()) {
-    for (size_t t = 0; t < raw.size(); ++t) rec.frames[t] = pipeline::apply_calibration(c, raw[t]);
-    rec.calibrated = true;
+    pipeline::calibrate_recording(c, rec);
     io::write_imu_recording_npz(a.apply, rec);
     std::printf("wrote %s (calibrated)\n", a.apply.c_str());
   }

@@ -57,12 +57,7 @@ void run_track(const TrackArgs& a) {
   io::ImuRecording rec = io::read_imu_recording(a.recording);
   if (!a.calibration.empty()) {  // raw sensors: into M first (digest 6.3)
     if (rec.calibrated) throw Error(a.recording + ": calibrated: already calibrated; --calibration is for raw recordings");
-    const pipeline::Calibration c = pipeline::load_calibration(a.calibration);
-    for (auto& f : rec.frames) {
-      pipeline::RawImuFrame r{f.R_mb, f.acc_m, f.gyro_m};
-      f = pipeline::apply_calibration(c, r);
-    }
-    rec.calibrated = true;
+    pipeline::calibrate_recording(pipeline::load_calibration(a.calibration), rec);
   }
   if (!rec.calibrated) throw Error(a.recording + ": raw sensors: run psp calibrate and pass --calibration CAL.json");
   pipeline::BodySpec spec;

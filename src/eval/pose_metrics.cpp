@@ -5,12 +5,13 @@
 #include "body/kinematics.h"
 #include "body/skinning.h"
 #include "core/error.h"
+#include "nn/pose_features.h"
 
 namespace psp::eval {
 
 namespace {
 
-constexpr std::array<int, 9> kIgnored{0, 7, 8, 10, 11, 20, 21, 22, 23};  // digest 4.1
+using nn::kIgnoredJoints;  // digest 4.1: the same set the estimators leave at identity
 constexpr std::array<int, 4> kSip{1, 2, 16, 17};
 constexpr double kRadToDeg = 180.0 / M_PI;
 
@@ -18,7 +19,7 @@ std::vector<body::FkFrame> reduced_fk(const body::BodyShape& body, const std::ve
   std::vector<body::FkFrame> out(poses.size());
   for (size_t t = 0; t < poses.size(); ++t) {
     Pose R = poses[t];
-    for (int j : kIgnored) R[size_t(j)] = Mat3::Identity();
+    for (int j : kIgnoredJoints) R[size_t(j)] = Mat3::Identity();
     body::forward_kinematics(body, R.data(), Vec3::Zero(), out[t]);
   }
   return out;
@@ -66,7 +67,7 @@ double vertex_error_cm(const body::BodyModel& body, const std::vector<Pose>& pre
   double sum = 0;
   for (size_t t = 0; t < pred.size(); ++t) {
     Pose a = pred[t], b = gt[t];
-    for (int j : kIgnored) a[size_t(j)] = b[size_t(j)] = Mat3::Identity();
+    for (int j : kIgnoredJoints) a[size_t(j)] = b[size_t(j)] = Mat3::Identity();
     body::pose_mesh(body, a.data(), Vec3::Zero(), vp);
     body::pose_mesh(body, b.data(), Vec3::Zero(), vg);
     double s = 0;

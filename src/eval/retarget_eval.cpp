@@ -6,7 +6,6 @@ namespace psp::eval {
 
 namespace {
 
-const char* kImuNames[] = {"left_forearm", "right_forearm", "left_lower_leg", "right_lower_leg", "head", "pelvis"};
 
 // retargeter error per group of 3 outputs (IMU or joint), against the unchanged input, physical units
 }  // namespace
@@ -39,7 +38,7 @@ nlohmann::json retarget_score(const nn::FastNet& net, nn::SubNet which, const st
     se += err[size_t(g)];
     if (which == nn::SubNet::ra) {
       const double b = std::sqrt(base[size_t(g)] / double(3 * frames)), e = std::sqrt(err[size_t(g)] / double(3 * frames));
-      j["per_imu"][kImuNames[g]] = {{"unchanged_rmse", b}, {"rmse", e}, {"reduction", b > 0 ? 1 - e / b : 0.0}};
+      j["per_imu"][body::kImuNames[size_t(g)]] = {{"unchanged_rmse", b}, {"rmse", e}, {"reduction", b > 0 ? 1 - e / b : 0.0}};
     }
   }
   j["unchanged_rmse"] = std::sqrt(sb / double(3 * groups * frames));

@@ -12,10 +12,9 @@
 
 namespace psp::io {
 
-const std::array<const char*, nn::kImus> kSensorNames = {"left_forearm", "right_forearm", "left_lower_leg",
-                                                         "right_lower_leg", "head", "pelvis"};
-
 namespace {
+
+const auto& kSensorNames = body::kImuNames;  // the CSV sensor names
 
 constexpr double kRate = 60, kRateTolerance = 0.02;
 const char* const kFields[12] = {"time", "sensor", "qw", "qx", "qy", "qz", "ax", "ay", "az", "gx", "gy", "gz"};

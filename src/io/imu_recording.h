@@ -21,8 +21,6 @@
 
 namespace psp::io {
 
-extern const std::array<const char*, nn::kImus> kSensorNames;
-
 struct ImuRecording {
   double fps = 60;
   std::vector<nn::ImuFrame> frames;

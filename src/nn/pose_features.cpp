@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "io/npz.h"
+#include "synth/imu_sim.h"
 
 namespace psp::nn {
 
@@ -68,17 +69,6 @@ std::vector<std::array<Vec3, kNumJoints>> joints(const Arrays& a, const std::str
   for (int t = 0; t < *n; ++t)
     for (int j = 0; j < kNumJoints; ++j) out[size_t(t)][size_t(j)] = vec(&v[size_t(t) * 72 + size_t(j) * 3]);
   return out;
-}
-
-// second difference with the simulator's smoothing schedule (n = 4, n = 1 near the ends, 0 at the
-// ends; docs/synth.md), so that it cancels against the simulated accelerations
-Vec3 second_difference(const std::vector<Vec3>& p, int t, double fps) {
-  const int T = int(p.size());
-  int n = std::min({4, t, T - 1 - t});
-  if (n <= 0) return Vec3::Zero();
-  if (n < 4) n = 1;
-  const double h = n / fps;
-  return (p[size_t(t + n)] - 2 * p[size_t(t)] + p[size_t(t - n)]) / (h * h);
 }
 
 std::vector<float> noise_for(int in, std::initializer_list<std::tuple<int, int, float>> ranges) {
@@ -292,17 +282,19 @@ void pnp_leaf_kinematics(const SynthClip& c, std::vector<std::array<float, 15>>&
   const int T = c.frames;
   p_rb.resize(size_t(T));
   fict.resize(size_t(T));
-  std::array<std::vector<Vec3>, 5> p;
+  std::array<std::vector<Vec3>, 5> p, p_dd;
   for (int t = 0; t < T; ++t) {
     leaf_imu_positions(c.tmpl_imu_pos[size_t(t)], c.tmpl_imu[size_t(t)].R_mb[kRootImu], p_rb[size_t(t)].data());
     for (int i = 0; i < 5; ++i) p[size_t(i)].push_back(vec(&p_rb[size_t(t)][size_t(3 * i)]));
   }
+  // the simulator's own second difference (docs/synth.md), so that it cancels exactly
+  for (int i = 0; i < 5; ++i) p_dd[size_t(i)] = synth::free_acceleration(p[size_t(i)], c.fps, synth::ImuSimParams{}.acc_smoothing);
   for (int t = 0; t < T; ++t) {
     const ImuFrame& f = c.tmpl_imu[size_t(t)];
     const Mat3 Rt = f.R_mb[kRootImu].transpose();
     for (int i = 0; i < 5; ++i) {
       const Vec3 rel = Rt * (f.acc_m[size_t(i)] - f.acc_m[kRootImu]);
-      put(Vec3((rel - second_difference(p[size_t(i)], t, c.fps)) / kPnpFictScale), &fict[size_t(t)][size_t(3 * i)]);
+      put(Vec3((rel - p_dd[size_t(i)][size_t(t)]) / kPnpFictScale), &fict[size_t(t)][size_t(3 * i)]);
     }
   }
 }

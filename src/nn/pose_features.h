@@ -8,13 +8,14 @@
 #include <string>
 #include <vector>
 
+#include "body/imu_sites.h"
 #include "body/skeleton.h"
 #include "core/rotation.h"
 #include "nn/rnn.h"
 
 namespace psp::nn {
 
-constexpr int kImus = 6;  // left forearm, right forearm, left shank, right shank, head, pelvis (digest 0)
+constexpr int kImus = body::kNumImus;  // left forearm, right forearm, left shank, right shank, head, pelvis (digest 0)
 constexpr int kRootImu = 5;
 
 // joint sets (digest 0)

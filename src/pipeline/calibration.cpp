@@ -66,7 +66,7 @@ Calibration calibrate(const std::vector<RawImuFrame>& f, int a0, int a1, int t0,
     c.R_sb[size_t(i)] = (c.R_mi * mean_rotation(f, i, t0, t1, &m)).transpose() * calibration_pose_bone(i, p.npose);
     if (m > p.max_motion_deg)
       throw Error(fmt::format("calibration: sensor {} moved {:.1f} deg during the calibration pose (limit {:.1f}): "
-                              "stand still in the {}-pose and retry", io::kSensorNames[size_t(i)], m, p.max_motion_deg, p.npose ? "N" : "T"));
+                              "stand still in the {}-pose and retry", body::kImuNames[size_t(i)], m, p.max_motion_deg, p.npose ? "N" : "T"));
     pose_motion = std::max(pose_motion, m);
   }
   c.motion_deg = std::max(align_motion, pose_motion);
@@ -95,6 +95,18 @@ RawImuFrame raw_from_calibrated(const Calibration& c, const nn::ImuFrame& f) {
   return r;
 }
 
+std::vector<RawImuFrame> raw_frames(const io::ImuRecording& r) {
+  std::vector<RawImuFrame> raw(r.frames.size());
+  for (size_t t = 0; t < raw.size(); ++t) raw[t] = {r.frames[t].R_mb, r.frames[t].acc_m, r.frames[t].gyro_m};
+  return raw;
+}
+
+void calibrate_recording(const Calibration& c, io::ImuRecording& rec) {
+  if (rec.calibrated) throw Error("calibration: the recording is calibrated already (calibrated = 1)");
+  for (auto& f : rec.frames) f = apply_calibration(c, RawImuFrame{f.R_mb, f.acc_m, f.gyro_m});
+  rec.calibrated = true;
+}
+
 namespace {
 nlohmann::json mat_json(const Mat3& R) {
   return {{R(0, 0), R(0, 1), R(0, 2)}, {R(1, 0), R(1, 1), R(1, 2)}, {R(2, 0), R(2, 1), R(2, 2)}};
@@ -111,7 +123,7 @@ void save_calibration(const std::string& path, const Calibration& c) {
   nlohmann::json j;
   j["format"] = "psp-calibration-1";
   j["R_mi"] = mat_json(c.R_mi);
-  for (int i = 0; i < nn::kImus; ++i) j["R_sb"][io::kSensorNames[size_t(i)]] = mat_json(c.R_sb[size_t(i)]);
+  for (int i = 0; i < nn::kImus; ++i) j["R_sb"][body::kImuNames[size_t(i)]] = mat_json(c.R_sb[size_t(i)]);
   j["motion_deg"] = c.motion_deg;
   io::write_text_file(path, j.dump(2) + "\n");
 }
@@ -123,8 +135,8 @@ Calibration load_calibration(const std::string& path) {
     const nlohmann::json j = nlohmann::json::parse(io::TextFile::load(path).content());
     c.R_mi = json_mat(j.at("R_mi"));
     for (int i = 0; i < nn::kImus; ++i) {
-      field = std::string("R_sb.") + io::kSensorNames[size_t(i)];
-      c.R_sb[size_t(i)] = json_mat(j.at("R_sb").at(io::kSensorNames[size_t(i)]));
+      field = std::string("R_sb.") + body::kImuNames[size_t(i)];
+      c.R_sb[size_t(i)] = json_mat(j.at("R_sb").at(body::kImuNames[size_t(i)]));
     }
     c.motion_deg = j.value("motion_deg", 0.0);
   } catch (const nlohmann::json::exception& e) {

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "io/imu_recording.h"
 #include "nn/pose_features.h"
 
 namespace psp::pipeline {
@@ -49,6 +50,11 @@ nn::ImuFrame apply_calibration(const Calibration& c, const RawImuFrame& f);
 
 /// The inverse, for tests and simulations: what raw sensors with this calibration would read.
 RawImuFrame raw_from_calibrated(const Calibration& c, const nn::ImuFrame& f);
+
+/// A raw recording's frames (io::ImuRecording keeps the stored quantities as they are).
+std::vector<RawImuFrame> raw_frames(const io::ImuRecording& raw);
+/// Maps a raw recording into M in place (calibrated = true afterwards); throws if it is calibrated.
+void calibrate_recording(const Calibration& c, io::ImuRecording& rec);
 
 void save_calibration(const std::string& path, const Calibration& c);
 Calibration load_calibration(const std::string& path);
