@@ -70,6 +70,7 @@ TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerPa
   std::vector<long> nonfinite(n, 0), fallbacks(n, 0);
   std::unique_ptr<Progress> bar;
   if (progress) bar = std::make_unique<Progress>(pipeline::method_name(params.method), long(n));
+  const auto nets = pipeline::load_networks(model_dir, params.method);  // once, not per clip
   std::atomic<size_t> next{0};
   std::mutex mutex;
   std::exception_ptr failure;
@@ -79,7 +80,7 @@ TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerPa
       try {
         const nn::SynthClip& c = clips[i];
         const pipeline::TrackerBody body = pipeline::make_body(bodies[i]);
-        const pipeline::TrackerModel model(model_dir, body, params);
+        const pipeline::TrackerModel model(nets, body, params);
         pipeline::TrackerState st = pipeline::make_state(model);
         pipeline::tracker_reset(model, st, c.R_local[0].data(), Vec3(c.tgt_trans[0].x(), 0, c.tgt_trans[0].z()));
         std::vector<Pose> pred(static_cast<size_t>(c.frames));

@@ -141,15 +141,25 @@ TrackerBody load_body_file(const std::string& path) {
   return b;
 }
 
+std::shared_ptr<const TrackerNetworks> load_networks(const std::string& dir, Method method) {
+  auto n = std::make_shared<TrackerNetworks>();
+  n->method = method;
+  n->estimator = nn::load_estimator(dir, method == Method::pip ? nn::EstimatorKind::pip : nn::EstimatorKind::pnp);
+  if (method == Method::pnp_r || method == Method::psp) {
+    n->ra = nn::load_fast_net((std::filesystem::path(dir) / "ra.npz").string());
+    n->rv = nn::load_fast_net((std::filesystem::path(dir) / "rv.npz").string());
+  }
+  return n;
+}
+
 TrackerModel::TrackerModel(const std::string& dir, const TrackerBody& body, const TrackerParams& p)
-    : params_(p), body_(body) {
+    : TrackerModel(load_networks(dir, p.method), body, p) {}
+
+TrackerModel::TrackerModel(std::shared_ptr<const TrackerNetworks> nets, const TrackerBody& body, const TrackerParams& p)
+    : params_(p), body_(body), nets_(std::move(nets)) {
   std::string err;
   if (!p.optimizer.validate(&err)) throw Error("physics parameters: " + err);
-  est_ = nn::load_estimator(dir, p.method == Method::pip ? nn::EstimatorKind::pip : nn::EstimatorKind::pnp);
-  if (retargets()) {
-    ra_ = nn::load_fast_net((std::filesystem::path(dir) / "ra.npz").string());
-    rv_ = nn::load_fast_net((std::filesystem::path(dir) / "rv.npz").string());
-  }
+  if (!nets_ || nets_->method != p.method) throw Error("tracker: the networks were loaded for another method");
   if (p.physics) {
     if (p.method == Method::psp) phys_ = std::make_unique<physics::PhysicsModel>(body.shape, body.segments);
     else phys_ = std::make_unique<physics::PhysicsModel>(body::template_body(), body::template_segments_at(body::template_body().height));

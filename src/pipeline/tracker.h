@@ -53,24 +53,34 @@ struct TrackerParams {
   physics::OptimizerParams optimizer;
 };
 
+/// The networks a method needs (its estimator; R_a and R_v for pnp+r and psp), loaded once and
+/// shared by every TrackerModel of that method (bodies differ, weights do not).
+struct TrackerNetworks {
+  Method method = Method::psp;
+  nn::EstimatorModel estimator;
+  nn::FastNet ra, rv;  // empty unless the method retargets
+};
+std::shared_ptr<const TrackerNetworks> load_networks(const std::string& model_dir, Method method);
+
 class TrackerModel {
  public:
   /// Loads the networks from `model_dir` (ra, rv, pnp_* or pip_*) and builds the physics model.
   TrackerModel(const std::string& model_dir, const TrackerBody& body, const TrackerParams& params);
+  /// The same with networks already loaded (for params.method).
+  TrackerModel(std::shared_ptr<const TrackerNetworks> nets, const TrackerBody& body, const TrackerParams& params);
   ~TrackerModel();
   const TrackerParams& params() const { return params_; }
   const TrackerBody& body() const { return body_; }
-  const nn::EstimatorModel& estimator() const { return est_; }
-  const nn::FastNet& ra() const { return ra_; }
-  const nn::FastNet& rv() const { return rv_; }
+  const nn::EstimatorModel& estimator() const { return nets_->estimator; }
+  const nn::FastNet& ra() const { return nets_->ra; }
+  const nn::FastNet& rv() const { return nets_->rv; }
   bool retargets() const { return params_.method == Method::pnp_r || params_.method == Method::psp; }
   const physics::PhysicsModel* physics() const { return phys_.get(); }  // null without physics
 
  private:
   TrackerParams params_;
   TrackerBody body_;
-  nn::EstimatorModel est_;
-  nn::FastNet ra_, rv_;
+  std::shared_ptr<const TrackerNetworks> nets_;
   std::unique_ptr<physics::PhysicsModel> phys_;
 };
 
