@@ -3,6 +3,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <vector>
 
 #include "core/error.h"
 
@@ -14,34 +15,34 @@ namespace psp::io {
 
 namespace fs = std::filesystem;
 
-std::string resolve_data_dir(const std::string& explicit_dir) {
+namespace {
+// an option's folder, else the environment variable's, else the first default that exists
+std::string resolve_dir(const std::string& explicit_dir, const char* option, const char* env_name,
+                        const std::vector<fs::path>& defaults, const char* missing) {
   std::error_code ec;
   if (!explicit_dir.empty()) {
-    if (!fs::is_directory(explicit_dir, ec)) throw Error("--data " + explicit_dir + ": not a directory");
+    if (!fs::is_directory(explicit_dir, ec)) throw Error(std::string(option) + " " + explicit_dir + ": not a directory");
     return explicit_dir;
   }
-  if (const char* env = std::getenv("PSP_DATA_DIR"); env && *env) {
-    if (!fs::is_directory(env, ec)) throw Error(std::string("PSP_DATA_DIR=") + env + ": not a directory");
+  if (const char* env = std::getenv(env_name); env && *env) {
+    if (!fs::is_directory(env, ec)) throw Error(std::string(env_name) + "=" + env + ": not a directory");
     return env;
   }
-  for (const fs::path& p : {fs::path("../shared/data"), fs::path(PSP_SOURCE_DIR) / "../shared/data"})
+  for (const fs::path& p : defaults)
     if (fs::is_directory(p, ec)) return fs::weakly_canonical(p, ec).string();
-  throw Error("data folder not found: give --data DIR or set PSP_DATA_DIR (default ../shared/data)");
+  throw Error(missing);
+}
+}  // namespace
+
+std::string resolve_data_dir(const std::string& explicit_dir) {
+  return resolve_dir(explicit_dir, "--data", "PSP_DATA_DIR",
+                     {fs::path("../shared/data"), fs::path(PSP_SOURCE_DIR) / "../shared/data"},
+                     "data folder not found: give --data DIR or set PSP_DATA_DIR (default ../shared/data)");
 }
 
 std::string resolve_model_dir(const std::string& explicit_dir) {
-  std::error_code ec;
-  if (!explicit_dir.empty()) {
-    if (!fs::is_directory(explicit_dir, ec)) throw Error("--models " + explicit_dir + ": not a directory");
-    return explicit_dir;
-  }
-  if (const char* env = std::getenv("PSP_MODELS"); env && *env) {
-    if (!fs::is_directory(env, ec)) throw Error(std::string("PSP_MODELS=") + env + ": not a directory");
-    return env;
-  }
-  const fs::path p = fs::path(PSP_SOURCE_DIR) / "models";
-  if (fs::is_directory(p, ec)) return p.string();
-  throw Error("models folder not found: give --models DIR or set PSP_MODELS (default: the repository's models/)");
+  return resolve_dir(explicit_dir, "--models", "PSP_MODELS", {fs::path(PSP_SOURCE_DIR) / "models"},
+                     "models folder not found: give --models DIR or set PSP_MODELS (default: the repository's models/)");
 }
 
 std::string repo_file(const std::string& relative) { return (fs::path(PSP_SOURCE_DIR) / relative).string(); }
