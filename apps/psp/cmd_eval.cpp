@@ -55,15 +55,14 @@ Group load_group(const std::string& dir, int max_clips) {
     for (int i = 0; i < max_clips; ++i) pick.push_back(rel[size_t(i) * rel.size() / size_t(max_clips)]);
     rel = pick;
   }
-  Progress bar("load " + g.name, long(rel.size()));
+  std::vector<std::string> paths;
   for (const auto& r : rel) {
-    g.clips.push_back(nn::load_synth_clip((fs::path(dir) / r).string()));
+    paths.push_back((fs::path(dir) / r).string());
     g.bodies.push_back(bodies.at(r));
     g.hmin = std::min(g.hmin, g.bodies.back().height_m);
     g.hmax = std::max(g.hmax, g.bodies.back().height_m);
-    bar.tick();
   }
-  bar.done();
+  g.clips = nn::load_synth_clips(paths, g.name);
   if (g.clips.empty()) throw Error(dir + ": no sequences in its manifest");
   return g;
 }

@@ -41,14 +41,7 @@ void run_net_eval(const NetEvalArgs& a) {
   if (files.empty()) files = nn::npz_files(a.data);
   if (files.empty()) throw Error(a.data + ": no npz files (in it or its val/, test/, train/)");
   if (a.max_clips > 0 && int(files.size()) > a.max_clips) files.resize(size_t(a.max_clips));
-  std::vector<nn::SynthClip> clips;
-  {
-    Progress bar("load", long(files.size()));
-    for (const auto& f : files) {
-      clips.push_back(nn::load_synth_clip(f));
-      bar.tick();
-    }
-  }
+  const std::vector<nn::SynthClip> clips = nn::load_synth_clips(files, fs::path(a.data).filename().string());
   double hmin = 1e9, hmax = 0;
   for (const auto& c : clips) hmin = std::min(hmin, c.tgt_height), hmax = std::max(hmax, c.tgt_height);
   nlohmann::json out;

@@ -44,32 +44,6 @@ std::vector<std::string> files_of(const std::vector<std::string>& dirs, const ch
   return all;
 }
 
-std::vector<nn::SynthClip> load_clips(const std::vector<std::string>& files, const std::string& what) {
-  std::vector<nn::SynthClip> clips(files.size());
-  Progress bar("load " + what, long(files.size()));
-  std::atomic<size_t> next{0};
-  std::exception_ptr fail;
-  std::mutex m;
-  auto work = [&] {
-    for (size_t i; (i = next++) < files.size();) {
-      try {
-        clips[i] = nn::load_synth_clip(files[i]);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(m);
-        if (!fail) fail = std::current_exception();
-      }
-      std::lock_guard<std::mutex> lock(m);
-      bar.tick();
-    }
-  };
-  std::thread a(work), b(work);
-  a.join();
-  b.join();
-  bar.done();
-  if (fail) std::rethrow_exception(fail);
-  return clips;
-}
-
 std::vector<nn::Sequence> sequences(nn::SubNet net, const std::vector<nn::SynthClip>& clips) {
   std::vector<nn::Sequence> s;
   s.reserve(clips.size());
@@ -136,9 +110,9 @@ void run_train(TrainArgs& a) {
   fs::create_directories(a.out);
   std::vector<std::string> train_files = files_of(a.data, "train");
   if (a.max_clips > 0 && int(train_files.size()) > a.max_clips) train_files.resize(size_t(a.max_clips));
-  const std::vector<nn::SynthClip> train = load_clips(train_files, "train");
+  const std::vector<nn::SynthClip> train = nn::load_synth_clips(train_files, "train");
   std::vector<nn::SynthClip> val =
-      load_clips(files_of({a.val.empty() ? (fs::path(a.data[0]) / "val").string() : a.val}, "val"), "val");
+      nn::load_synth_clips(files_of({a.val.empty() ? (fs::path(a.data[0]) / "val").string() : a.val}, "val"), "val");
   // a fixed, spread subset for per-epoch validation
   std::vector<nn::SynthClip> quick;
   for (size_t k = 0; k < val.size() && int(quick.size()) < a.val_clips; k += std::max<size_t>(1, val.size() / size_t(a.val_clips)))

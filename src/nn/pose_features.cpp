@@ -3,9 +3,13 @@
 #include <algorithm>
 #include <cstring>
 #include <filesystem>
+#include <atomic>
 #include <map>
+#include <mutex>
+#include <thread>
 
 #include "core/error.h"
+#include "core/progress.h"
 #include "io/npz.h"
 #include "synth/imu_sim.h"
 
@@ -124,6 +128,32 @@ SynthClip load_synth_clip(const std::string& path) {
   std::copy(mb.begin(), mb.end(), c.tmpl_b.begin());
   c.tgt_height = floats(a, "tgt_height", path, 1, nullptr)[0];
   return c;
+}
+
+std::vector<SynthClip> load_synth_clips(const std::vector<std::string>& files, const std::string& what) {
+  std::vector<SynthClip> clips(files.size());
+  Progress bar("load " + what, long(files.size()));
+  std::atomic<size_t> next{0};
+  std::exception_ptr fail;
+  std::mutex m;
+  auto work = [&] {
+    for (size_t i; (i = next++) < files.size();) {
+      try {
+        clips[i] = load_synth_clip(files[i]);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(m);
+        if (!fail) fail = std::current_exception();
+      }
+      std::lock_guard<std::mutex> lock(m);
+      bar.tick();
+    }
+  };
+  std::thread a(work), b(work);
+  a.join();
+  b.join();
+  bar.done();
+  if (fail) std::rethrow_exception(fail);
+  return clips;
 }
 
 void pip_imu_input(const ImuFrame& f, float* x) {

@@ -57,6 +57,8 @@ struct SynthClip {
 };
 /// Reads one sequence; throws psp::Error naming the file and the array.
 SynthClip load_synth_clip(const std::string& npz_path);
+/// Reads many on two threads, in order, with a progress bar "load <what>".
+std::vector<SynthClip> load_synth_clips(const std::vector<std::string>& npz_paths, const std::string& what);
 
 // --- per-frame inputs -----------------------------------------------------------------------
 
