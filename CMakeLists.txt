@@ -86,6 +86,19 @@ add_library(psp
   src/pipeline/offline.cpp
   src/pipeline/calibration.cpp
   src/eval/figures.cpp
+  src/eval/motion_diff.cpp
+  src/live/native_protocol.cpp
+  src/live/udp.cpp
+  src/live/sensor_source.cpp
+  src/live/slimevr.cpp
+  src/live/frame_assembler.cpp
+  src/live/live_calibration.cpp
+  src/live/osc.cpp
+  src/live/vmc.cpp
+  src/live/websocket.cpp
+  src/live/live_loop.cpp
+  src/live/sender.cpp
+  src/live/sensor_assign.cpp
 )
 add_library(psp::psp ALIAS psp)
 target_include_directories(psp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
@@ -122,6 +135,8 @@ add_executable(psp_cli
   apps/psp/cmd_make_recording.cpp
   apps/psp/cmd_demo.cpp
   apps/psp/cmd_calibrate.cpp
+  apps/psp/cmd_live.cpp
+  apps/psp/cmd_diff.cpp
   apps/psp/motion_options.cpp
 )
 set_target_properties(psp_cli PROPERTIES OUTPUT_NAME psp RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

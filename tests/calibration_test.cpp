@@ -26,7 +26,7 @@ std::vector<RawImuFrame> session(const Calibration& truth, std::mt19937& rng, st
       f.gyro_m[size_t(i)] = t < 180 ? Vec3::Zero() : Vec3(0.1 * i, -0.3, 0.2);
     }
     RawImuFrame r = raw_from_calibrated(truth, f);
-    if (t < 60) r.R_is[nn::kRootImu] = truth.R_mi.transpose();  // the reference held with R_MS = I
+    if (t < 60) r.R_is[nn::kRootImu] = truth.R_mi[0].transpose();  // the reference held with R_MS = I
     for (auto& R : r.R_is) R = R * so3_exp(Vec3(n(rng), n(rng), n(rng)));
     raw.push_back(r);
     if (calibrated) calibrated->push_back(f);
@@ -39,12 +39,12 @@ TEST(Calibration, RecoversMountingsAndAlignmentWithinTwoDegrees) {
   std::uniform_real_distribution<double> u(-M_PI, M_PI);
   for (int trial = 0; trial < 5; ++trial) {
     Calibration truth;
-    truth.R_mi = so3_exp(Vec3(u(rng), u(rng), u(rng)).normalized() * u(rng));
+    truth.R_mi.fill(so3_exp(Vec3(u(rng), u(rng), u(rng)).normalized() * u(rng)));
     for (auto& R : truth.R_sb) R = so3_exp(Vec3(u(rng), u(rng), u(rng)).normalized() * u(rng));
     std::vector<nn::ImuFrame> gt;
     const auto raw = session(truth, rng, &gt);
     const Calibration c = calibrate(raw, 0, 60, 60, 180);
-    EXPECT_LT(geodesic_angle(c.R_mi, truth.R_mi) / kDeg, 2.0);
+    EXPECT_LT(geodesic_angle(c.R_mi[3], truth.R_mi[3]) / kDeg, 2.0);
     for (int i = 0; i < nn::kImus; ++i) EXPECT_LT(geodesic_angle(c.R_sb[size_t(i)], truth.R_sb[size_t(i)]) / kDeg, 2.0) << i;
     // the calibrated stream reproduces the truth: bones, free accelerations (gravity removed)
     const nn::ImuFrame f = apply_calibration(c, raw[300]);
@@ -58,7 +58,7 @@ TEST(Calibration, RecoversMountingsAndAlignmentWithinTwoDegrees) {
 TEST(Calibration, NPoseToo) {
   std::mt19937 rng(10);
   Calibration truth;
-  truth.R_mi = so3_exp(Vec3(0.3, -2.0, 0.4));
+  truth.R_mi.fill(so3_exp(Vec3(0.3, -2.0, 0.4)));
   for (size_t i = 0; i < truth.R_sb.size(); ++i) truth.R_sb[i] = so3_exp(Vec3(0.4 * double(i), 1.0, -0.5));
   const auto raw = session(truth, rng, nullptr, true);
   CalibrationParams p;
@@ -72,7 +72,7 @@ TEST(Calibration, NPoseToo) {
 TEST(Calibration, RefusesMovementWithARetryMessage) {
   std::mt19937 rng(9);
   Calibration truth;
-  truth.R_mi = so3_exp(Vec3(0.1, 1.0, 0));
+  truth.R_mi.fill(so3_exp(Vec3(0.1, 1.0, 0)));
   for (auto& R : truth.R_sb) R = so3_exp(Vec3(0.5, 0.2, 0));
   auto raw = session(truth, rng, nullptr);
   for (int t = 100; t < 180; ++t) raw[size_t(t)].R_is[2] = raw[size_t(t)].R_is[2] * so3_exp(Vec3(0, 0.3, 0));  // a shank moves
@@ -88,7 +88,7 @@ TEST(Calibration, RefusesMovementWithARetryMessage) {
   const Calibration c = calibrate(raw, 0, 60, 60, 100);
   save_calibration(path, c);
   const Calibration back = load_calibration(path);
-  EXPECT_LT((back.R_mi - c.R_mi).norm(), 1e-12);
+  EXPECT_LT((back.R_mi[2] - c.R_mi[2]).norm(), 1e-12);
   EXPECT_LT((back.R_sb[3] - c.R_sb[3]).norm(), 1e-12);
 }
 

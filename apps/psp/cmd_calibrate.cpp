@@ -74,7 +74,7 @@ void run_make_raw(const MakeRawArgs& a) {
   std::normal_distribution<double> n(0, 1);
   auto random_rotation = [&] { return Mat3(Quat(n(rng), n(rng), n(rng), n(rng)).normalized().toRotationMatrix()); };
   pipeline::Calibration truth;
-  truth.R_mi = random_rotation();
+  truth.R_mi.fill(random_rotation());
   for (auto& R : truth.R_sb) R = random_rotation();
   io::ImuRecording out = in;
   out.calibrated = false;
@@ -93,7 +93,7 @@ void run_make_raw(const MakeRawArgs& a) {
   for (int t = 0; t < lead + int(in.frames.size()); ++t) {
     const bool calib = t < lead;
     pipeline::RawImuFrame r = pipeline::raw_from_calibrated(truth, calib ? still : in.frames[size_t(t - lead)]);
-    if (t < int(in.fps)) r.R_is[nn::kRootImu] = truth.R_mi.transpose();  // reference held with R_MS = I
+    if (t < int(in.fps)) r.R_is[nn::kRootImu] = truth.R_mi[0].transpose();  // reference held with R_MS = I
     nn::ImuFrame f;
     f.R_mb = r.R_is, f.acc_m = r.acc_s, f.gyro_m = r.gyro_s;
     out.frames.push_back(f);

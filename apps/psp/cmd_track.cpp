@@ -33,25 +33,8 @@ struct TrackArgs {
   std::string recording, out, preview, models, method = "psp", body_file, calibration;
   double height_cm = 0, age = -1;
   std::string sex = "m";
-  bool no_physics = false, quiet = false;
+  bool no_physics = false, quiet = false, tpose_start = false;
 };
-
-void write_smpl_npz(const std::string& path, const body::Motion& m, const pipeline::TrackerBody& b,
-                    const pipeline::BodySpec& spec) {
-  const std::int64_t n = m.n_frames();
-  std::vector<float> poses, trans, bl(b.b.begin(), b.b.end());
-  for (int t = 0; t < n; ++t) {
-    for (int j = 0; j < body::kNumJoints; ++j) {
-      const Vec3 w = so3_log(m.R_local[size_t(t) * body::kNumJoints + size_t(j)]);
-      poses.insert(poses.end(), {float(w.x()), float(w.y()), float(w.z())});
-    }
-    trans.insert(trans.end(), {float(m.root_w[size_t(t)].x()), float(m.root_w[size_t(t)].y()), float(m.root_w[size_t(t)].z())});
-  }
-  io::write_npz(path, {io::npy_f32("poses", poses, {n, 72}), io::npy_f32("trans", trans, {n, 3}),
-                       io::npy_f32("mocap_framerate", {float(m.fps)}, {1}), io::npy_f32("height", {float(b.shape.height)}, {1}),
-                       io::npy_f32("bone_lengths", bl, {23}), io::npy_f32("age", {float(spec.age)}, {1}),
-                       io::npy_u8("gender", {std::uint8_t(spec.sex)}, {1})});
-}
 
 void run_track(const TrackArgs& a) {
   io::ImuRecording rec = io::read_imu_recording(a.recording);
@@ -73,10 +56,10 @@ void run_track(const TrackArgs& a) {
   p.method = pipeline::parse_method(a.method);
   p.physics = !a.no_physics;
   const pipeline::TrackerModel model(io::resolve_model_dir(a.models), body, p);
-  const pipeline::TrackResult r = pipeline::track_recording(model, rec);
+  const pipeline::TrackResult r = pipeline::track_recording(model, rec, true, !a.tpose_start);
   const std::string ext = io::to_lower(fs::path(a.out).extension().string());
   if (ext == ".bvh") io::write_bvh_file(a.out, r.motion);
-  else if (ext == ".npz") write_smpl_npz(a.out, r.motion, body, spec);
+  else if (ext == ".npz") pipeline::write_smpl_npz(a.out, r.motion, body, spec);
   else throw Error("--out " + a.out + ": .bvh or .npz expected");
   const std::string preview = a.preview.empty() ? fs::path(a.out).replace_extension(".png").string() : a.preview;
   viz::render_stick_png(r.motion, preview);
@@ -105,6 +88,7 @@ void add_track(CLI::App& app) {
   cmd->add_option("--body", a->body_file, "a body file written by psp body --json (instead of --height/--age)");
   cmd->add_option("--method", a->method, "pip, pnp, pnp+r or psp")->capture_default_str();
   cmd->add_flag("--no-physics", a->no_physics, "the estimator's pose and integrated root velocity, no physics optimizer");
+  cmd->add_flag("--tpose-start", a->tpose_start, "start from the T-pose at the origin even if the recording has ground truth (as psp live does)");
   cmd->add_option("--models", a->models, "network folder (default: the shipped models/)");
   cmd->add_option("--out", a->out, "output: .bvh (24-joint skeleton at the body's size) or .npz (SMPL convention)")->required();
   cmd->add_option("--preview", a->preview, "preview PNG (default: OUT with .png)");

@@ -22,6 +22,8 @@ void add_track(CLI::App& app);
 void add_make_recording(CLI::App& app);
 void add_demo(CLI::App& app);
 void add_calibrate(CLI::App& app);
+void add_live(CLI::App& app);
+void add_diff(CLI::App& app);
 
 /// Exit codes: 0 ok, 1 bad input or failure, 2 usage (CLI11 uses its own codes for parse errors).
 constexpr int kExitFailure = 1;

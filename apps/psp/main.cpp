@@ -25,6 +25,8 @@ int main(int argc, char** argv) {
   psp::apps::add_make_recording(app);
   psp::apps::add_demo(app);
   psp::apps::add_calibrate(app);
+  psp::apps::add_live(app);
+  psp::apps::add_diff(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

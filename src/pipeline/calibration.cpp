@@ -47,38 +47,72 @@ bool CalibrationParams::validate(std::string* error) const {
   return true;
 }
 
-Calibration calibrate(const std::vector<RawImuFrame>& f, int a0, int a1, int t0, int t1, const CalibrationParams& p) {
+void align_world(Calibration& c, const std::vector<RawImuFrame>& f, int a0, int a1, const CalibrationParams& p) {
   std::string err;
   if (!p.validate(&err)) throw Error("calibration: " + err);
-  const int n = int(f.size());
-  check_segment("alignment", a0, a1, n);
-  check_segment("T-pose", t0, t1, n);
-  Calibration c;
-  double align_motion = 0, pose_motion = 0;
-  // step 1 (digest 6.3): R_MS = R_MI R_IS = known for the reference  =>  R_MI = R_m_ref R_IS^T
-  c.R_mi = p.R_m_ref * mean_rotation(f, p.reference, a0, a1, &align_motion).transpose();
-  if (align_motion > p.max_motion_deg)
-    throw Error(fmt::format("calibration: the reference sensor moved {:.1f} deg during the alignment (limit {:.1f}): "
-                            "hold it still against the body's axes and retry", align_motion, p.max_motion_deg));
+  check_segment("alignment", a0, a1, int(f.size()));
+  // step 1 (digest 6.3): R_MS = R_MI R_IS = known for the reference  =>  R_MI = R_m_ref R_IS^T;
+  // 6-axis sensors: each its own, all held together
+  double motion = 0;
+  for (int i = 0; i < nn::kImus; ++i) {
+    const int ref = p.per_sensor ? i : p.reference;
+    if (!p.per_sensor && i > 0) {
+      c.R_mi[size_t(i)] = c.R_mi[0];
+      continue;
+    }
+    double m = 0;
+    c.R_mi[size_t(i)] = p.R_m_ref * mean_rotation(f, ref, a0, a1, &m).transpose();
+    if (m > p.max_motion_deg)
+      throw Error(fmt::format("calibration: sensor {} moved {:.1f} deg during the alignment (limit {:.1f}): "
+                              "hold {} still against the body's axes and retry", body::kImuNames[size_t(ref)], m,
+                              p.max_motion_deg, p.per_sensor ? "the sensors" : "it"));
+    motion = std::max(motion, m);
+  }
+  c.motion_deg = std::max(c.motion_deg, motion);
+}
+
+void calibrate_offsets(Calibration& c, const std::vector<RawImuFrame>& f, int t0, int t1, const CalibrationParams& p) {
+  check_segment("T-pose", t0, t1, int(f.size()));
   // step 2: the pose's known bones R_MB  =>  R_SB = (R_MI R_IS)^T R_MB (T-pose: R_MB = I)
   for (int i = 0; i < nn::kImus; ++i) {
     double m = 0;
-    c.R_sb[size_t(i)] = (c.R_mi * mean_rotation(f, i, t0, t1, &m)).transpose() * calibration_pose_bone(i, p.npose);
+    c.R_sb[size_t(i)] = (c.R_mi[size_t(i)] * mean_rotation(f, i, t0, t1, &m)).transpose() * calibration_pose_bone(i, p.npose);
     if (m > p.max_motion_deg)
       throw Error(fmt::format("calibration: sensor {} moved {:.1f} deg during the calibration pose (limit {:.1f}): "
                               "stand still in the {}-pose and retry", body::kImuNames[size_t(i)], m, p.max_motion_deg, p.npose ? "N" : "T"));
-    pose_motion = std::max(pose_motion, m);
+    c.motion_deg = std::max(c.motion_deg, m);
   }
-  c.motion_deg = std::max(align_motion, pose_motion);
+}
+
+Calibration calibrate(const std::vector<RawImuFrame>& f, int a0, int a1, int t0, int t1, const CalibrationParams& p) {
+  Calibration c;
+  align_world(c, f, a0, a1, p);
+  calibrate_offsets(c, f, t0, t1, p);
   return c;
+}
+
+double heading_reset(Calibration& c, const RawImuFrame& f, bool npose) {
+  double worst = 0;
+  for (int i = 0; i < nn::kImus; ++i) {
+    const Mat3 R_mb = c.R_mi[size_t(i)] * f.R_is[size_t(i)] * c.R_sb[size_t(i)];
+    const Mat3 C = calibration_pose_bone(i, npose) * R_mb.transpose();  // the correction, on the left
+    const double yaw = twist_angle(C, Vec3::UnitY());
+    c.R_mi[size_t(i)] = axis_rotation(1, yaw) * c.R_mi[size_t(i)];
+    worst = std::max(worst, std::abs(yaw) * kRadToDeg);
+  }
+  return worst;
 }
 
 nn::ImuFrame apply_calibration(const Calibration& c, const RawImuFrame& f) {
   nn::ImuFrame o;
   for (int i = 0; i < nn::kImus; ++i) {
-    const Mat3 R_ms = c.R_mi * f.R_is[size_t(i)];
+    const Mat3 R_ms = c.R_mi[size_t(i)] * f.R_is[size_t(i)];
     o.R_mb[size_t(i)] = R_ms * c.R_sb[size_t(i)];
-    o.acc_m[size_t(i)] = R_ms * f.acc_s[size_t(i)] - kGravityUp_m;
+    switch (f.acc_kind[size_t(i)]) {
+      case 1: o.acc_m[size_t(i)] = c.R_mi[size_t(i)] * f.acc_s[size_t(i)]; break;  // free, in I
+      case 2: o.acc_m[size_t(i)] = R_ms * f.acc_s[size_t(i)]; break;               // free, in S
+      default: o.acc_m[size_t(i)] = R_ms * f.acc_s[size_t(i)] - kGravityUp_m;
+    }
     o.gyro_m[size_t(i)] = R_ms * f.gyro_s[size_t(i)];
   }
   return o;
@@ -88,7 +122,7 @@ RawImuFrame raw_from_calibrated(const Calibration& c, const nn::ImuFrame& f) {
   RawImuFrame r;
   for (int i = 0; i < nn::kImus; ++i) {
     const Mat3 R_ms = f.R_mb[size_t(i)] * c.R_sb[size_t(i)].transpose();
-    r.R_is[size_t(i)] = c.R_mi.transpose() * R_ms;
+    r.R_is[size_t(i)] = c.R_mi[size_t(i)].transpose() * R_ms;
     r.acc_s[size_t(i)] = R_ms.transpose() * (f.acc_m[size_t(i)] + kGravityUp_m);
     r.gyro_s[size_t(i)] = R_ms.transpose() * f.gyro_m[size_t(i)];
   }
@@ -97,13 +131,13 @@ RawImuFrame raw_from_calibrated(const Calibration& c, const nn::ImuFrame& f) {
 
 std::vector<RawImuFrame> raw_frames(const io::ImuRecording& r) {
   std::vector<RawImuFrame> raw(r.frames.size());
-  for (size_t t = 0; t < raw.size(); ++t) raw[t] = {r.frames[t].R_mb, r.frames[t].acc_m, r.frames[t].gyro_m};
+  for (size_t t = 0; t < raw.size(); ++t) raw[t] = {r.frames[t].R_mb, r.frames[t].acc_m, r.frames[t].gyro_m, {}};
   return raw;
 }
 
 void calibrate_recording(const Calibration& c, io::ImuRecording& rec) {
   if (rec.calibrated) throw Error("calibration: the recording is calibrated already (calibrated = 1)");
-  for (auto& f : rec.frames) f = apply_calibration(c, RawImuFrame{f.R_mb, f.acc_m, f.gyro_m});
+  for (auto& f : rec.frames) f = apply_calibration(c, RawImuFrame{f.R_mb, f.acc_m, f.gyro_m, {}});
   rec.calibrated = true;
 }
 
@@ -122,8 +156,10 @@ Mat3 json_mat(const nlohmann::json& j) {
 void save_calibration(const std::string& path, const Calibration& c) {
   nlohmann::json j;
   j["format"] = "psp-calibration-1";
-  j["R_mi"] = mat_json(c.R_mi);
-  for (int i = 0; i < nn::kImus; ++i) j["R_sb"][body::kImuNames[size_t(i)]] = mat_json(c.R_sb[size_t(i)]);
+  for (int i = 0; i < nn::kImus; ++i) {
+    j["R_mi"][body::kImuNames[size_t(i)]] = mat_json(c.R_mi[size_t(i)]);
+    j["R_sb"][body::kImuNames[size_t(i)]] = mat_json(c.R_sb[size_t(i)]);
+  }
   j["motion_deg"] = c.motion_deg;
   io::write_text_file(path, j.dump(2) + "\n");
 }
@@ -133,8 +169,10 @@ Calibration load_calibration(const std::string& path) {
   std::string field = "R_mi";
   try {
     const nlohmann::json j = nlohmann::json::parse(io::TextFile::load(path).content());
-    c.R_mi = json_mat(j.at("R_mi"));
-    for (int i = 0; i < nn::kImus; ++i) {
+    const nlohmann::json& mi = j.at("R_mi");
+    for (int i = 0; i < nn::kImus; ++i) {  // one matrix for all (format 1) or one per sensor
+      field = std::string("R_mi.") + body::kImuNames[size_t(i)];
+      c.R_mi[size_t(i)] = json_mat(mi.is_array() ? mi : mi.at(body::kImuNames[size_t(i)]));
       field = std::string("R_sb.") + body::kImuNames[size_t(i)];
       c.R_sb[size_t(i)] = json_mat(j.at("R_sb").at(body::kImuNames[size_t(i)]));
     }

@@ -1,10 +1,14 @@
 // Calibrating raw sensors into the model frame M (digest 6.3): world alignment R_MI from a
-// reference sensor held with known axes, sensor-to-bone offsets R_SB from a T-pose, then per frame
+// reference sensor held with known axes (one R_MI for all: sensors with a magnetometer) or from all
+// sensors held together (one per sensor: 6-axis sensors such as SlimeVR's), sensor-to-bone offsets
+// R_SB from a T-pose, then per frame and sensor
 //   R_MB = R_MI R_IS R_SB,   a_M = R_MI R_IS a_S - g_up,   w_M = R_MI R_IS w_S
 // (a_S the accelerometer's specific force, which reads +g upward at rest; g_up = (0, 9.81, 0)).
+// A heading reset later re-aligns each sensor's R_MI about the vertical (6-axis yaw drift).
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -17,8 +21,11 @@ namespace psp::pipeline {
 /// sensors, as with a magnetometer), specific force and angular velocity in the sensor frame S.
 struct RawImuFrame {
   std::array<Mat3, nn::kImus> R_is;
-  std::array<Vec3, nn::kImus> acc_s;   // m/s^2, includes gravity
+  std::array<Vec3, nn::kImus> acc_s;   // m/s^2, includes gravity (unless acc_free says otherwise)
   std::array<Vec3, nn::kImus> gyro_s;  // rad/s
+  /// Sensors that deliver gravity-free acceleration: 0 = specific force in S (above), 1 = free in
+  /// I (Xsens, Noitom), 2 = free in S (SlimeVR); live::AccKind's values.
+  std::array<std::uint8_t, nn::kImus> acc_kind{};
 };
 
 struct CalibrationParams {
@@ -26,11 +33,13 @@ struct CalibrationParams {
   Mat3 R_m_ref = Mat3::Identity();     // its orientation in M then (identity: x left, y up, z forward)
   double max_motion_deg = 4;           // stillness: every sample within this of the segment's mean
   bool npose = false;                  // the second segment is an N-pose (arms down), not a T-pose
+  bool per_sensor = false;             // all sensors held together with R_m_ref during the alignment
   bool validate(std::string* error) const;
 };
 
 struct Calibration {
-  Mat3 R_mi = Mat3::Identity();
+  Calibration() { R_mi.fill(Mat3::Identity()), R_sb.fill(Mat3::Identity()); }  // identity: already in M
+  std::array<Mat3, nn::kImus> R_mi;    // per sensor (all equal after a reference-sensor alignment)
   std::array<Mat3, nn::kImus> R_sb;
   double motion_deg = 0;               // largest deviation from the mean seen in the segments
 };
@@ -41,9 +50,18 @@ struct Calibration {
 Calibration calibrate(const std::vector<RawImuFrame>& frames, int a0, int a1, int t0, int t1,
                       const CalibrationParams& params = {});
 
+/// The two steps apart (what calibrate() does in turn; the live calibration runs them as the
+/// user gets there): R_MI from the alignment segment, then R_SB from the pose segment.
+void align_world(Calibration& c, const std::vector<RawImuFrame>& frames, int a0, int a1, const CalibrationParams& params);
+void calibrate_offsets(Calibration& c, const std::vector<RawImuFrame>& frames, int t0, int t1, const CalibrationParams& params);
+
 /// The bone orientations R_MB of the calibration pose (digest 6.3: T-pose all identity; N-pose the
 /// forearms rotated 90 deg about z, left [[0,1,0],[-1,0,0],[0,0,1]], right its mirror).
 Mat3 calibration_pose_bone(int sensor, bool npose);
+
+/// Re-aligns each sensor's R_MI about M's vertical so that frame f reads the calibration pose
+/// (T-pose, or N-pose) exactly in heading; returns the largest correction, degrees.
+double heading_reset(Calibration& c, const RawImuFrame& f, bool npose);
 
 /// One raw frame in M.
 nn::ImuFrame apply_calibration(const Calibration& c, const RawImuFrame& f);

@@ -17,10 +17,10 @@ BodySpec body_for(const io::ImuRecording& rec, double height_m, double age, char
   return s;
 }
 
-TrackResult track_recording(const TrackerModel& model, const io::ImuRecording& rec, bool progress) {
+TrackResult track_recording(const TrackerModel& model, const io::ImuRecording& rec, bool progress, bool from_gt) {
   TrackerState st = make_state(model);
-  const Mat3* first = rec.gt_pose.empty() ? nullptr : rec.gt_pose[0].data();
-  const Vec3 xz = rec.gt_trans.empty() ? Vec3::Zero() : Vec3(rec.gt_trans[0].x(), 0, rec.gt_trans[0].z());
+  const Mat3* first = rec.gt_pose.empty() || !from_gt ? nullptr : rec.gt_pose[0].data();
+  const Vec3 xz = rec.gt_trans.empty() || !from_gt ? Vec3::Zero() : Vec3(rec.gt_trans[0].x(), 0, rec.gt_trans[0].z());
   tracker_reset(model, st, first, xz);
   TrackResult r;
   body::Motion& m = r.motion;
@@ -52,6 +52,27 @@ TrackResult track_recording(const TrackerModel& model, const io::ImuRecording& r
   }
   if (!rec.gt_trans.empty()) r.translation = eval::translation_errors(m.root_w, rec.gt_trans);
   return r;
+}
+
+void write_smpl_npz(const std::string& path, const body::Motion& m, const TrackerBody& b, const BodySpec& spec,
+                    std::vector<io::NpyArray> extra) {
+  const std::int64_t n = m.n_frames();
+  std::vector<float> poses, trans, bl(b.b.begin(), b.b.end());
+  poses.reserve(size_t(n) * 72), trans.reserve(size_t(n) * 3);
+  for (int t = 0; t < n; ++t) {
+    for (int j = 0; j < body::kNumJoints; ++j) {
+      const Vec3 w = so3_log(m.R_local[size_t(t) * body::kNumJoints + size_t(j)]);
+      poses.insert(poses.end(), {float(w.x()), float(w.y()), float(w.z())});
+    }
+    const Vec3& r = m.root_w[size_t(t)];
+    trans.insert(trans.end(), {float(r.x()), float(r.y()), float(r.z())});
+  }
+  std::vector<io::NpyArray> arrays = {io::npy_f32("poses", poses, {n, 72}), io::npy_f32("trans", trans, {n, 3}),
+                                      io::npy_f32("mocap_framerate", {float(m.fps)}, {1}),
+                                      io::npy_f32("height", {float(b.shape.height)}, {1}), io::npy_f32("bone_lengths", bl, {23}),
+                                      io::npy_f32("age", {float(spec.age)}, {1}), io::npy_u8("gender", {std::uint8_t(spec.sex)}, {1})};
+  for (auto& e : extra) arrays.push_back(std::move(e));
+  io::write_npz(path, arrays);
 }
 
 }  // namespace psp::pipeline

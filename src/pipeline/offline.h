@@ -9,6 +9,7 @@
 #include "eval/pose_metrics.h"
 #include "eval/translation_metrics.h"
 #include "io/imu_recording.h"
+#include "io/npz.h"
 #include "pipeline/tracker.h"
 
 namespace psp::pipeline {
@@ -21,8 +22,14 @@ struct TrackResult {
   std::optional<eval::TranslationErrors> translation;
 };
 
-/// Runs from the ground truth's first frame when the recording has one (digest 4.1), else the T-pose.
-TrackResult track_recording(const TrackerModel& model, const io::ImuRecording& rec, bool progress = true);
+/// Runs from the ground truth's first frame when the recording has one and from_gt (digest 4.1),
+/// else from the T-pose at the origin.
+TrackResult track_recording(const TrackerModel& model, const io::ImuRecording& rec, bool progress = true, bool from_gt = true);
+
+/// SMPL-convention npz (poses N x 72 axis-angle, trans N x 3, mocap_framerate, height,
+/// bone_lengths, age, gender) plus any extra arrays.
+void write_smpl_npz(const std::string& path, const body::Motion& m, const TrackerBody& b, const BodySpec& spec,
+                    std::vector<io::NpyArray> extra = {});
 
 /// The wearer: explicit values win, else the recording's (height_m <= 0 = not given).
 BodySpec body_for(const io::ImuRecording& rec, double height_m, double age, char sex);

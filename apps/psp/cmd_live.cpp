@@ -1,0 +1,194 @@
+// psp live --source udp:PORT|slimevr[:PORT]|replay:FILE[@SPEED] --height CM [...]: real-time
+// tracking from live sensors (docs/live.md), VMC / WebSocket out, the session recorded.
+// psp send FILE --to udp:HOST:PORT|slimevr:HOST:PORT [--loss P --jitter MS --drop S:T0:T1]: the
+// test and demo sender.
+#include <fmt/format.h>
+
+#include <csignal>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <thread>
+
+#include "apps/psp/commands.h"
+#include "core/error.h"
+#include "io/data_dir.h"
+#include "live/live_loop.h"
+#include "live/sender.h"
+#include "live/sensor_assign.h"
+#include "pipeline/calibration.h"
+#include "pipeline/tracker.h"
+
+namespace psp::apps {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct LiveArgs {
+  std::string source, map, calibration, vmc, record, models, method = "psp", body_file, sex = "m", ref = "pelvis";
+  double height_cm = 0, age = -1, status = 1, idle_stop = 0, lag_ms = 35, max_motion = 4;
+  int ws = -1, max_hold = 6;
+  long max_frames = 0;
+  bool assign = false, no_physics = false, per_sensor = false, npose = false, json = false;
+};
+
+live::LiveControl* g_control = nullptr;
+extern "C" void on_signal(int sig) {
+  if (!g_control) return;
+  if (sig == SIGUSR1) g_control->heading_reset = true;
+  else g_control->stop = true;
+}
+
+void print_summary(const live::LiveSummary& s, bool json) {
+  if (json) {
+    std::printf("{\"frames\": %ld, \"calibration_frames\": %ld, \"held\": %ld, \"lost\": %ld, \"late\": %ld, \"malformed\": %ld, "
+                "\"datagrams\": %ld, \"nonfinite_out\": %ld, \"physics_fallbacks\": %ld, \"vmc_sent\": %ld, "
+                "\"median_us\": %.1f, \"p99_us\": %.1f, \"rss_kb_start\": %ld, \"rss_kb_end\": %ld}\n",
+                s.frames, s.calibration_frames, s.held, s.lost, s.late, s.malformed, s.datagrams, s.nonfinite_out,
+                s.physics_fallbacks, s.vmc_sent, s.median_us, s.p99_us, s.rss_kb_start, s.rss_kb_end);
+    return;
+  }
+  std::printf("psp live: %ld frames tracked (%ld calibrating); latency arrival -> outputs median %.2f ms, p99 %.2f ms\n",
+              s.frames, s.calibration_frames, s.median_us / 1000, s.p99_us / 1000);
+  std::printf("  site-frames held %ld, lost %ld; late samples %ld; malformed datagrams %ld of %ld; non-finite outputs %ld; "
+              "physics fallbacks %ld; VMC bundles %ld; memory %ld -> %ld kB\n",
+              s.held, s.lost, s.late, s.malformed, s.datagrams, s.nonfinite_out, s.physics_fallbacks, s.vmc_sent,
+              s.rss_kb_start, s.rss_kb_end);
+  for (int i = 0; i < nn::kImus; ++i)
+    std::printf("  %-16s samples %ld, held %ld, lost %ld, late %ld\n", body::kImuNames[size_t(i)], s.site[size_t(i)].samples,
+                s.site[size_t(i)].held, s.site[size_t(i)].lost, s.site[size_t(i)].late);
+}
+
+void run_live_cmd(const LiveArgs& a) {
+  std::unique_ptr<live::SensorSource> src = live::open_source(a.source);
+  pipeline::BodySpec spec;
+  pipeline::TrackerBody body;
+  if (!a.body_file.empty()) body = pipeline::load_body_file(a.body_file);
+  else {
+    if (a.height_cm <= 0) throw Error("--height CM is required (or --body FILE)");
+    spec.height_m = a.height_cm / 100, spec.age = a.age, spec.sex = a.sex[0];
+    std::string err;
+    if (!spec.validate(&err)) throw Error("body: " + err);
+    body = pipeline::make_body(spec);
+  }
+  pipeline::TrackerParams tp;
+  tp.method = pipeline::parse_method(a.method);
+  tp.physics = !a.no_physics;
+  const pipeline::TrackerModel model(io::resolve_model_dir(a.models), body, tp);
+
+  live::LiveControl control;
+  g_control = &control;
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  std::signal(SIGUSR1, on_signal);
+
+  live::SensorMap map;
+  if (a.assign) {
+    map = live::assign_sensors(*src, {}, stderr, &control.stop);
+    if (!a.map.empty()) live::save_sensor_map(a.map, map), std::fprintf(stderr, "wrote %s\n", a.map.c_str());
+  } else if (!a.map.empty()) {
+    map = live::load_sensor_map(a.map);
+  }
+  std::optional<pipeline::Calibration> cal;
+  std::string cal_out;
+  if (!a.calibration.empty() && fs::exists(a.calibration)) cal = pipeline::load_calibration(a.calibration);
+  else cal_out = a.calibration;
+
+  live::LiveParams p;
+  p.assembler.lag_s = a.lag_ms / 1000;
+  p.assembler.max_hold_frames = a.max_hold;
+  p.calibration.calib.per_sensor = a.per_sensor;
+  p.calibration.calib.npose = a.npose;
+  p.calibration.calib.max_motion_deg = a.max_motion;
+  p.calibration.calib.reference = -1;
+  for (int i = 0; i < nn::kImus; ++i)
+    if (a.ref == body::kImuNames[size_t(i)]) p.calibration.calib.reference = i;
+  if (p.calibration.calib.reference < 0) throw Error("--ref " + a.ref + ": not a sensor site");
+  p.vmc = a.vmc;
+  p.ws_port = a.ws;
+  p.record_prefix = a.record;
+  p.status_period_s = a.status;
+  p.idle_stop_s = a.idle_stop;
+  p.max_frames = a.max_frames;
+  std::fprintf(stderr, "psp live: %s; %s on %s%s%s (Ctrl-C stops and writes the recording; kill -USR1 %d or 'r' + Enter: heading reset)\n",
+               src->describe().c_str(), pipeline::method_name(tp.method), body.describe.c_str(),
+               a.vmc.empty() ? "" : (", VMC to " + a.vmc).c_str(), a.ws >= 0 ? (", WebSocket on " + std::to_string(a.ws)).c_str() : "",
+               int(getpid()));
+  std::thread([&control] {  // keyboard: r = heading reset, q = stop (detached: blocks on stdin)
+    std::string line;
+    while (std::getline(std::cin, line)) {
+      if (line == "r") control.heading_reset = true;
+      if (line == "q") control.stop = true;
+    }
+  }).detach();
+  const live::LiveSummary s = live::run_live(model, *src, map, cal, p, control, cal_out);
+  g_control = nullptr;
+  print_summary(s, a.json);
+}
+
+struct SendArgs {
+  std::string recording, to;
+  std::vector<std::string> drops;
+  live::SendParams p;
+  bool per_frame = false;
+};
+
+void run_send(const SendArgs& a) {
+  const io::ImuRecording rec = io::read_imu_recording(a.recording);
+  live::SendParams p = a.p;
+  p.per_sample = !a.per_frame;
+  for (const auto& d : a.drops) p.drops.push_back(live::parse_drop(d));
+  std::fprintf(stderr, "psp send: %zu frames to %s at %.1fx, loss %.0f %%, jitter %.0f ms\n", rec.frames.size(), a.to.c_str(), p.speed,
+               p.loss * 100, p.jitter_ms);
+  const live::SendSummary s = live::send_recording(rec, a.to, p);
+  std::printf("psp send: %ld frames, %ld datagrams (%ld lost), %ld samples dropped, %.1f s\n", s.frames, s.datagrams, s.lost,
+              s.dropped_samples, s.seconds);
+}
+
+}  // namespace
+
+void add_live(CLI::App& app) {
+  auto a = std::make_shared<LiveArgs>();
+  CLI::App* cmd = app.add_subcommand("live", "real-time tracking from live sensors (docs/live.md)");
+  cmd->add_option("--source", a->source, "udp:PORT (native protocol), slimevr[:PORT] (default 6969) or replay:FILE[@SPEED]")->required();
+  cmd->add_option("--map", a->map, "sensor-to-site map (JSON); with --assign, where to save it");
+  cmd->add_flag("--assign", a->assign, "assign sensors to sites interactively (turn each when asked)");
+  cmd->add_option("--height", a->height_cm, "stature in cm")->check(CLI::Range(50.0, 250.0));
+  cmd->add_option("--age", a->age, "age in years (realistic MPFB2 body)");
+  cmd->add_option("--sex", a->sex, "m or f")->check(CLI::IsMember({"m", "f"}));
+  cmd->add_option("--body", a->body_file, "a body file from psp body --json");
+  cmd->add_option("--method", a->method, "pip, pnp, pnp+r or psp")->capture_default_str();
+  cmd->add_flag("--no-physics", a->no_physics, "no physics optimizer");
+  cmd->add_option("--models", a->models, "network folder (default: the shipped models/)");
+  cmd->add_option("--calibration", a->calibration, "calibration JSON: used if it exists, else calibrated live and written there");
+  cmd->add_flag("--per-sensor", a->per_sensor, "6-axis sensors (SlimeVR): align each sensor (all held together) instead of one reference");
+  cmd->add_flag("--npose", a->npose, "calibrate from an N-pose instead of a T-pose");
+  cmd->add_option("--ref", a->ref, "the alignment's reference sensor")->capture_default_str();
+  cmd->add_option("--max-motion", a->max_motion, "stillness limit of the calibration, degrees")->capture_default_str();
+  cmd->add_option("--vmc", a->vmc, "send VMC (OSC) to HOST:PORT (receivers listen on 127.0.0.1:39539)");
+  cmd->add_option("--ws", a->ws, "WebSocket port for the browser viewer");
+  cmd->add_option("--record", a->record, "record the session: PREFIX.bvh, PREFIX.npz, PREFIX_sensors.npz (+ _raw.npz, _calibration.json)");
+  cmd->add_option("--lag-ms", a->lag_ms, "wait this long for late samples before holding a sensor")->capture_default_str();
+  cmd->add_option("--max-hold", a->max_hold, "frames a missing sensor is extrapolated before it counts as lost")->capture_default_str();
+  cmd->add_option("--status", a->status, "status line period, s (0: none)")->capture_default_str();
+  cmd->add_option("--idle-stop", a->idle_stop, "stop after this many seconds without data (0: never)");
+  cmd->add_option("--max-frames", a->max_frames, "stop after this many tracked frames");
+  cmd->add_flag("--json", a->json, "print the summary as JSON");
+  cmd->callback([a] { run_live_cmd(*a); });
+
+  auto s = std::make_shared<SendArgs>();
+  CLI::App* snd = app.add_subcommand("send", "stream a recording to psp live (native protocol or emulated SlimeVR trackers)");
+  snd->add_option("recording", s->recording, "recording (.npz or .csv)")->required();
+  snd->add_option("--to", s->to, "udp:HOST:PORT or slimevr:HOST:PORT")->required();
+  snd->add_option("--loss", s->p.loss, "probability a datagram is lost")->check(CLI::Range(0.0, 0.99));
+  snd->add_option("--jitter", s->p.jitter_ms, "random delay per datagram up to MS (reorders)")->check(CLI::Range(0.0, 1000.0));
+  snd->add_option("--drop", s->drops, "SENSOR:T0:T1: the sensor sends nothing from T0 to T1 s (repeatable)");
+  snd->add_option("--speed", s->p.speed, "1 = real rate")->capture_default_str();
+  snd->add_flag("--per-frame", s->per_frame, "one datagram per frame of six samples (default: one per sample)");
+  snd->add_option("--seed", s->p.seed, "loss / jitter seed")->capture_default_str();
+  snd->add_option("--max-frames", s->p.max_frames, "send at most this many frames");
+  snd->callback([s] { run_send(*s); });
+}
+
+}  // namespace psp::apps

@@ -1,0 +1,79 @@
+// SlimeVR trackers (field_survey 2.1; the tracker -> server UDP protocol of SlimeVR-Server,
+// port 6969). Every packet: i32 type, i64 packet number (big-endian), payload. Used here:
+//   3  handshake: board, imu, mcu, 3 x imu info, firmware build (i32 each), firmware (u8 length +
+//      ASCII), MAC (6 B); the server answers "\x03Hey OVR =D 5"
+//   1  rotation (sensor 0): qx qy qz qw f32;  17 rotation data: sensor u8, data type u8 (1 =
+//      normal), qx qy qz qw f32, accuracy u8;  4 acceleration: ax ay az f32 [, sensor u8]
+//   23 rotation and acceleration: sensor u8, qx qy qz qw i16 (Q15), ax ay az i16 (1/2^7 m/s^2)
+//   100 bundle: repeated (u16 length, i32 type, payload) without packet numbers
+// 15 sensor info registers a sensor; everything else (heartbeat, ping, battery, ...) is ignored.
+// Orientation: the tracker's fusion frame I (6-axis: one per tracker, so calibrate with
+// --per-sensor); acceleration: gravity-free, sensor frame; no angular velocity (derived).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "live/sensor_source.h"
+
+namespace psp::live {
+
+constexpr int kSlimeVrPort = 6969;
+
+struct SlimeEvent {
+  enum Kind { handshake, sensor_info, rotation, acceleration, rotation_acceleration, ignored } kind = ignored;
+  int sensor = 0;
+  Quat q = Quat::Identity();
+  Vec3 acc = Vec3::Zero();
+  std::array<std::uint8_t, 6> mac{};
+  std::int64_t number = 0;  // the packet number (0 inside bundles)
+};
+
+/// Decodes one datagram into up to `cap` events; returns the count, or -1 if it is malformed
+/// (too short for its type, bad quaternion, broken bundle).
+int parse_slimevr(const std::uint8_t* data, std::size_t size, SlimeEvent* events, int cap);
+
+/// Packet builders (what a tracker sends; for tests and `psp send --to slimevr:...`).
+std::vector<std::uint8_t> slimevr_handshake(std::int64_t number, const std::array<std::uint8_t, 6>& mac,
+                                            const std::string& firmware = "psp-sim");
+std::vector<std::uint8_t> slimevr_rotation_acceleration(std::int64_t number, int sensor, const Quat& q, const Vec3& acc);
+std::vector<std::uint8_t> slimevr_rotation_data(std::int64_t number, int sensor, const Quat& q);
+std::vector<std::uint8_t> slimevr_acceleration(std::int64_t number, int sensor, const Vec3& acc);
+/// The server's handshake answer.
+std::vector<std::uint8_t> slimevr_handshake_reply();
+
+class SlimeVrSource : public SensorSource {
+ public:
+  explicit SlimeVrSource(int port = kSlimeVrPort);
+  bool poll(double timeout_s, std::vector<SensorSample>& out) override;
+  int device_count() const override { return int(devices_.size()); }
+  std::string device_name(int device) const override { return devices_[size_t(device)].name; }
+  std::string describe() const override;
+  int port() const { return socket_.port(); }
+  long late_packets() const { return late_; }
+
+ private:
+  struct Tracker {
+    Endpoint from;
+    std::string id;               // MAC, or ip:port when the MAC is zero
+    std::int64_t last_number = -1;
+  };
+  struct Device {
+    int tracker = 0, sensor = 0;
+    std::string name;
+    Vec3 acc = Vec3::Zero();      // the latest acceleration (packet 4 arrives apart from rotations)
+  };
+  int tracker_of(const Endpoint& e) const;
+  int device_of(int tracker, int sensor);
+  void handle(int tracker, const SlimeEvent& ev, double now, std::vector<SensorSample>& out);
+
+  UdpSocket socket_;
+  std::vector<std::uint8_t> buf_;
+  std::vector<Tracker> trackers_;
+  std::vector<Device> devices_;
+  long late_ = 0;
+};
+
+}  // namespace psp::live

@@ -1,0 +1,40 @@
+// A UDP socket (IPv4) that owns its descriptor: bind to receive, send to an address, receive with
+// a timeout. Errors at set-up (bad address, port in use) are psp::Error naming the endpoint.
+#pragma once
+
+#include <netinet/in.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+namespace psp::live {
+
+struct Endpoint {
+  sockaddr_in addr{};
+  std::string describe() const;  // "127.0.0.1:39539"
+};
+/// "HOST:PORT" or "PORT" (host 127.0.0.1); `what` names the option in errors.
+Endpoint parse_endpoint(const std::string& text, const char* what);
+
+class UdpSocket {
+ public:
+  UdpSocket();  // unbound (for sending)
+  explicit UdpSocket(int port, const std::string& host = "0.0.0.0");  // bound; port 0 = any free one
+  ~UdpSocket();
+  UdpSocket(const UdpSocket&) = delete;
+  UdpSocket& operator=(const UdpSocket&) = delete;
+  UdpSocket(UdpSocket&& o) noexcept;
+
+  int port() const;  // the bound port
+  /// Waits up to timeout_s; returns the datagram size, 0 on timeout. `from` gets the sender.
+  std::size_t receive(std::uint8_t* buf, std::size_t cap, double timeout_s, Endpoint* from = nullptr);
+  /// Returns false (never throws) if the datagram could not be sent (no receiver is not an error).
+  bool send(const std::uint8_t* data, std::size_t size, const Endpoint& to);
+  int fd() const { return fd_; }
+
+ private:
+  int fd_ = -1;
+};
+
+}  // namespace psp::live

@@ -1,0 +1,54 @@
+// A minimal WebSocket server (RFC 6455) for the browser viewer: text frames out, at most a few
+// local clients, non-blocking (service() from the live loop, never waits). A client that cannot
+// keep up loses frames (counted), never stalls the tracker. Handshake: SHA-1 + base64 of the key.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace psp::live {
+
+/// SHA-1 digest (for the handshake) and base64; exposed for the RFC 6455 test vector.
+std::array<std::uint8_t, 20> sha1(const std::string& data);
+std::string base64(const std::uint8_t* data, std::size_t n);
+std::string websocket_accept_key(const std::string& client_key);
+
+class WebSocketServer {
+ public:
+  /// Listens on host:port (port 0: any free one); `greeting` is sent to each client once it is
+  /// connected (e.g. the skeleton), then every broadcast.
+  explicit WebSocketServer(int port, const std::string& host = "127.0.0.1");
+  ~WebSocketServer();
+  WebSocketServer(const WebSocketServer&) = delete;
+  WebSocketServer& operator=(const WebSocketServer&) = delete;
+
+  void set_greeting(std::string text) { greeting_ = std::move(text); }
+  /// Accepts connections, completes handshakes, answers pings and closes; never blocks.
+  void service();
+  /// Sends a text frame to every open client.
+  void broadcast(const char* text, std::size_t n);
+  int port() const { return port_; }
+  int clients() const;
+  long dropped_frames() const { return dropped_; }
+
+ private:
+  struct Client {
+    int fd = -1;
+    bool open = false;
+    std::string in;  // the handshake request, then client frames being read
+  };
+  bool send_frame(Client& c, std::uint8_t opcode, const char* data, std::size_t n);
+  void read_client(Client& c);
+  void drop(Client& c);
+
+  int listen_fd_ = -1, port_ = 0;
+  std::vector<Client> clients_;
+  std::vector<std::uint8_t> out_;
+  std::string greeting_;
+  long dropped_ = 0;
+};
+
+}  // namespace psp::live
