@@ -25,6 +25,7 @@ add_executable(psp_tests
   pose_features_test.cpp
   imu_recording_test.cpp
   calibration_test.cpp
+  live_test.cpp
 )
 target_link_libraries(psp_tests PRIVATE psp GTest::gtest PkgConfig::CAIRO ${CMAKE_DL_LIBS})
 target_compile_definitions(psp_tests PRIVATE PSP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -91,3 +92,8 @@ add_test(NAME cli.train_ra_sample
                  --val ${CMAKE_CURRENT_BINARY_DIR}/synth_out/train --out ${CMAKE_CURRENT_BINARY_DIR}/train_out
                  --hidden 8 --layers 1 --epochs 2 --batch 2 --window 60)
 set_tests_properties(cli.train_ra_sample PROPERTIES FIXTURES_REQUIRED synth_sample LABELS "cli")
+# live capture over loopback UDP: lossy, reordered, one sensor missing for 1 s (docs/live.md)
+add_test(NAME cli.live_loopback
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/live_loopback.sh $<TARGET_FILE:psp_cli> ${PROJECT_SOURCE_DIR}/samples/demo_child.npz
+                 ${CMAKE_CURRENT_BINARY_DIR}/live_loopback)
+set_tests_properties(cli.live_loopback PROPERTIES LABELS "cli" PASS_REGULAR_EXPRESSION "frames compared")

@@ -126,10 +126,12 @@ void assembler_push(const AssemblerParams& p, AssemblerState& s, const SensorSam
 
 bool assembler_next(const AssemblerParams& p, AssemblerState& s, AssembledFrame& out) {
   if (!s.started) {
-    double t0 = -1e300;
+    double t0 = -1e300;  // the first moment every site has spoken
     for (const auto& site : s.site) {
-      if (site.count == 0) return false;  // every site must have spoken once
-      for (int i = 0; i < site.count; ++i) t0 = std::max(t0, site.ring[size_t(i)].t_s);
+      if (site.count == 0) return false;
+      double first = 1e300;
+      for (int i = 0; i < site.count; ++i) first = std::min(first, site.ring[size_t(i)].t_s);
+      t0 = std::max(t0, first);
     }
     s.t0 = t0, s.next_index = 0, s.started = true;
   }

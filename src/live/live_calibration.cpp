@@ -10,15 +10,20 @@ namespace {
 constexpr double kDeg = M_PI / 180;
 const Vec3 kUp(0, 1, 0);
 
-// every watched sensor within the limit of the window's first frame?
-bool still_since(const LiveCalibrationParams& p, const LiveCalibrationState& s, int sensor_or_all) {
-  const auto& a = s.frames[size_t(s.window_start)].R_is;
-  const auto& b = s.frames.back().R_is;
-  for (int i = 0; i < nn::kImus; ++i)
-    // half the limit: then no sample is further than the limit from the window mean
-    if ((sensor_or_all < 0 || i == sensor_or_all) && geodesic_angle(a[size_t(i)], b[size_t(i)]) > 0.5 * p.calib.max_motion_deg * kDeg)
-      return false;
-  return true;
+// extends the stillness window with the newest frame, or restarts it there if a watched sensor
+// (-1: all) is further than the limit from the window's mean
+void extend_window(const LiveCalibrationParams& p, LiveCalibrationState& s, int sensor_or_all) {
+  const int n = int(s.frames.size());
+  const auto& R = s.frames.back().R_is;
+  bool still = n - 1 > s.window_start;
+  for (int i = 0; i < nn::kImus && still; ++i)
+    if (sensor_or_all < 0 || i == sensor_or_all)
+      still = geodesic_angle(nearest_rotation(s.window_sum[size_t(i)]), R[size_t(i)]) <= p.calib.max_motion_deg * kDeg;
+  if (!still) {
+    s.window_start = n - 1;
+    for (auto& m : s.window_sum) m.setZero();
+  }
+  for (int i = 0; i < nn::kImus; ++i) s.window_sum[size_t(i)] += R[size_t(i)];
 }
 
 // acceptance of a finished calibration on the pose window; empty if fine
@@ -46,6 +51,7 @@ void enter(LiveCalibrationState& s, LiveCalibrationState::Phase ph) {
   s.phase = ph;
   s.frames.clear();
   s.window_start = 0;
+  for (auto& m : s.window_sum) m.setZero();
 }
 
 }  // namespace
@@ -63,6 +69,7 @@ LiveCalibrationState make_live_calibration(const LiveCalibrationParams& p) {
   std::string err;
   if (!p.validate(&err)) throw Error("live calibration: " + err);
   LiveCalibrationState s;
+  for (auto& m : s.window_sum) m.setZero();
   s.frames.reserve(size_t(p.fps * 600));
   s.last_message = live_calibration_prompt(p, s);
   return s;
@@ -92,11 +99,16 @@ bool live_calibration_feed(const LiveCalibrationParams& p, LiveCalibrationState&
   const int ref = p.calib.reference;
   switch (s.phase) {
     case LiveCalibrationState::align: {
-      const int watched = p.calib.per_sensor ? -1 : ref;
-      if (!still_since(p, s, watched)) s.window_start = n - 1;
+      extend_window(p, s, p.calib.per_sensor ? -1 : ref);
       if (n - s.window_start < int(p.align_s * p.fps)) return false;
       s.result = pipeline::Calibration{};
-      pipeline::align_world(s.result, s.frames, s.window_start, n, p.calib);
+      try {
+        pipeline::align_world(s.result, s.frames, s.window_start, n, p.calib);
+      } catch (const Error&) {  // a sample at the edge of the limit: keep looking
+        s.window_start = n;
+        for (auto& m : s.window_sum) m.setZero();
+        return false;
+      }
       s.R_is_align = f.R_is[size_t(ref)];
       enter(s, LiveCalibrationState::wait_move);
       s.last_message = live_calibration_prompt(p, s);
@@ -107,10 +119,16 @@ bool live_calibration_feed(const LiveCalibrationParams& p, LiveCalibrationState&
       enter(s, LiveCalibrationState::pose);
       return false;
     case LiveCalibrationState::pose: {
-      if (!still_since(p, s, -1)) s.window_start = n - 1;
+      extend_window(p, s, -1);
       if (n - s.window_start < int(p.pose_s * p.fps)) return false;
       pipeline::Calibration c = s.result;
-      pipeline::calibrate_offsets(c, s.frames, s.window_start, n, p.calib);
+      try {
+        pipeline::calibrate_offsets(c, s.frames, s.window_start, n, p.calib);
+      } catch (const Error&) {
+        s.window_start = n;
+        for (auto& m : s.window_sum) m.setZero();
+        return false;
+      }
       const std::string why = check(p, c, s.frames, s.window_start);
       if (!why.empty()) {
         ++s.retries;

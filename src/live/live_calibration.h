@@ -2,12 +2,13 @@
 // state machine fed with assembled raw frames: (1) the reference sensor (or, for 6-axis sensors,
 // all of them held together) still with its axes along the body's: x left, y up, z forward;
 // (2) once it has moved away, the subject still in the T-pose (or N-pose). Stillness = every
-// watched sensor within max_motion_deg of the window's first frame for the whole window. The
+// watched sensor's new frame within max_motion_deg of the window's mean so far. The
 // result must pass the acceptance checks (gravity within max_gravity_deg of M's up for raw
 // accelerometers; calibrated acceleration at rest below max_rest_acc), else the phase restarts
 // with a message saying why.
 #pragma once
 
+#include <array>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -31,6 +32,7 @@ struct LiveCalibrationState {
   enum Phase { align, wait_move, pose, done } phase = align;
   std::vector<pipeline::RawImuFrame> frames;  // this phase's frames (reserved at start)
   int window_start = 0;
+  std::array<Mat3, nn::kImus> window_sum;          // orientations summed over the window (its mean)
   pipeline::Calibration result;
   Mat3 R_is_align = Mat3::Identity();           // the reference's orientation in the alignment
   int retries = 0;

@@ -1,0 +1,687 @@
+// Live capture (docs/live.md): protocols, the frame assembler, VMC/OSC, WebSocket, SlimeVR, live
+// calibration and the loopback end-to-end test against offline tracking.
+#include <arpa/inet.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <map>
+#include <random>
+#include <thread>
+
+#include "core/error.h"
+#include "eval/motion_diff.h"
+#include "io/imu_recording.h"
+#include "io/text_reader.h"
+#include "live/frame_assembler.h"
+#include "live/live_calibration.h"
+#include "live/live_loop.h"
+#include "live/native_protocol.h"
+#include "live/osc.h"
+#include "live/sender.h"
+#include "live/sensor_assign.h"
+#include "live/slimevr.h"
+#include "live/vmc.h"
+#include "live/websocket.h"
+#include "pipeline/offline.h"
+#include "test_util.h"
+
+namespace psp::live {
+namespace {
+
+constexpr double kDeg = M_PI / 180;
+const std::string kSample = std::string(PSP_SOURCE_DIR) + "/samples/demo_child.npz";
+const std::string kModels = std::string(PSP_SOURCE_DIR) + "/models";
+
+SensorSample sample(int device, double t, const Quat& q) {
+  SensorSample s;
+  s.device = device, s.t_s = t, s.q = q, s.acc = Vec3(0.1 * device, 0, 0), s.gyro = Vec3(0, 1, 0);
+  return s;
+}
+
+// ---------------------------------------------------------------- native protocol
+TEST(NativeProtocol, RoundTripsSamples) {
+  SensorSample in[3] = {sample(0, 1.5, Quat(so3_exp(Vec3(0.1, 0.2, 0.3)))), sample(7, 1.5, Quat::Identity()),
+                        sample(255, 2.25, Quat(so3_exp(Vec3(-1, 0, 2))))};
+  in[1].acc_kind = AccKind::free_i, in[1].has_gyro = false, in[2].calibrated = true;
+  std::uint8_t buf[kNativeMaxBytes];
+  const std::size_t n = encode_native(in, 3, 42, buf);
+  EXPECT_EQ(n, kNativeHeaderBytes + 3 * kNativeSampleBytes);
+  SensorSample out[kNativeMaxSamples];
+  int count = 0;
+  std::uint32_t seq = 0;
+  ASSERT_EQ(decode_native(buf, n, out, &count, &seq), DecodeStatus::ok);
+  EXPECT_EQ(count, 3);
+  EXPECT_EQ(seq, 42u);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(out[i].device, in[i].device);
+    EXPECT_DOUBLE_EQ(out[i].t_s, in[i].t_s);
+    EXPECT_LT(quat_angle(out[i].q, in[i].q), 1e-6);
+    EXPECT_LT((out[i].acc - in[i].acc).norm(), 1e-6);
+    EXPECT_EQ(out[i].acc_kind, in[i].acc_kind);
+    EXPECT_EQ(out[i].has_gyro, in[i].has_gyro);
+    EXPECT_EQ(out[i].calibrated, in[i].calibrated);
+  }
+}
+
+TEST(NativeProtocol, RefusesMalformedDatagrams) {
+  SensorSample in = sample(1, 0, Quat::Identity());
+  std::uint8_t buf[kNativeMaxBytes];
+  const std::size_t n = encode_native(&in, 1, 0, buf);
+  SensorSample out[kNativeMaxSamples];
+  int count = 0;
+  std::uint32_t seq;
+  EXPECT_EQ(decode_native(buf, n - 1, out, &count, &seq), DecodeStatus::bad_size);
+  EXPECT_EQ(decode_native(buf, 5, out, &count, &seq), DecodeStatus::bad_size);
+  std::uint8_t bad[kNativeMaxBytes];
+  std::memcpy(bad, buf, n);
+  bad[0] = 'X';
+  EXPECT_EQ(decode_native(bad, n, out, &count, &seq), DecodeStatus::bad_magic);
+  std::memcpy(bad, buf, n);
+  bad[4] = 9;
+  EXPECT_EQ(decode_native(bad, n, out, &count, &seq), DecodeStatus::bad_version);
+  in.q = Quat(2, 0, 0, 0);  // not a unit quaternion
+  encode_native(&in, 1, 0, bad);
+  EXPECT_EQ(decode_native(bad, n, out, &count, &seq), DecodeStatus::bad_sample);
+  EXPECT_EQ(count, 0);
+  std::mt19937 rng(5);  // random bytes never crash and never decode
+  for (int k = 0; k < 2000; ++k) {
+    std::uint8_t junk[200];
+    const size_t len = rng() % sizeof junk;
+    for (size_t i = 0; i < len; ++i) junk[i] = std::uint8_t(rng());
+    EXPECT_NE(decode_native(junk, len, out, &count, &seq), DecodeStatus::ok);
+  }
+}
+
+// ---------------------------------------------------------------- frame assembler
+struct NamedDevices : SensorSource {  // device names only (for assembler_bind)
+  bool poll(double, std::vector<SensorSample>&) override { return false; }
+  int device_count() const override { return 8; }
+  std::string device_name(int d) const override { return std::to_string(d); }
+  std::string describe() const override { return "names"; }
+};
+
+TEST(FrameAssembler, EmitsCompleteFramesHoldsMissingAndMarksLost) {
+  AssemblerParams p;
+  p.max_hold_frames = 3;
+  AssemblerState s;
+  NamedDevices names;
+  SensorMap map;
+  map.device = {"5", "4", "3", "2", "1", "0"};  // a permutation: site i is device 5 - i
+  assembler_bind(s, map, names);
+  AssembledFrame f;
+  std::vector<AssembledFrame> got;
+  const double dt = 1 / 60.0;
+  for (int k = 0; k < 20; ++k) {
+    for (int d = 0; d < 6; ++d) {
+      if (d == 2 && k >= 5 && k < 15) continue;                       // device 2 (site 3) drops out for 10 frames
+      SensorSample x = sample(d, k * dt, Quat(so3_exp(Vec3(0, 0.5 * k * dt, 0))));  // turning at 0.5 rad/s
+      x.gyro = Vec3(0, 0.5, 0);
+      assembler_push(p, s, x);
+    }
+    while (assembler_next(p, s, f)) got.push_back(f);
+  }
+  ASSERT_GE(got.size(), 18u);
+  for (size_t k = 0; k < got.size(); ++k) {
+    EXPECT_EQ(got[k].index, long(k));
+    EXPECT_NEAR(got[k].t_s, k * dt, 1e-9);
+    for (int i = 0; i < 6; ++i) {
+      const int expect = (i != 3 || k < 5 || k >= 15) ? kFresh : (k < 8 ? kHeld : kLost);
+      EXPECT_EQ(got[k].flag[size_t(i)], expect) << "frame " << k << " site " << i;
+    }
+    // site i reads device 5 - i: its acceleration says which device it was
+    EXPECT_NEAR(got[k].raw.acc_s[0].x(), 0.5, 1e-12);
+  }
+  // held frames extrapolate the turn with the last angular velocity: still on the true orientation
+  EXPECT_LT(geodesic_angle(got[7].raw.R_is[3], so3_exp(Vec3(0, 0.5 * 7 * dt, 0))), 1e-6);
+  EXPECT_TRUE(got[10].raw.acc_s[3].isZero());  // lost: no acceleration
+  EXPECT_EQ(s.site[3].stats.held, 3);
+  EXPECT_EQ(s.site[3].stats.lost, 7);
+}
+
+TEST(FrameAssembler, ReorderedSamplesWithinTheLagAreUsedLateOnesCounted) {
+  AssemblerParams p;
+  AssemblerState s;
+  NamedDevices names;
+  assembler_bind(s, SensorMap{}, names);
+  const double dt = 1 / 60.0;
+  std::vector<SensorSample> all;
+  for (int k = 0; k < 30; ++k)
+    for (int d = 0; d < 6; ++d) all.push_back(sample(d, k * dt, Quat::Identity()));
+  std::mt19937 rng(3);
+  for (size_t i = 0; i + 1 < all.size(); i += 2)  // swap neighbours: reordering within a frame or across one
+    if (rng() % 2) std::swap(all[i], all[i + 1]);
+  AssembledFrame f;
+  long frames = 0, held = 0;
+  for (const auto& x : all) {
+    assembler_push(p, s, x);
+    while (assembler_next(p, s, f)) {
+      ++frames;
+      for (auto fl : f.flag) held += fl != kFresh;
+    }
+  }
+  EXPECT_GE(frames, 29);
+  EXPECT_EQ(held, 0);
+  assembler_push(p, s, sample(0, 2 * dt, Quat::Identity()));  // for a frame long emitted
+  EXPECT_EQ(s.late, 1);
+  assembler_push(p, s, sample(9, 31 * dt, Quat::Identity()));  // device 9 is not mapped
+  EXPECT_EQ(s.unmapped, 1);
+}
+
+TEST(FrameAssembler, DerivesAngularVelocityWhenTheSensorSendsNone) {
+  AssemblerParams p;
+  AssemblerState s;
+  NamedDevices names;
+  assembler_bind(s, SensorMap{}, names);
+  const Vec3 w(0.3, -1.2, 0.5);  // rad/s, sensor frame
+  AssembledFrame f;
+  for (int k = 0; k < 10; ++k)
+    for (int d = 0; d < 6; ++d) {
+      SensorSample x = sample(d, k / 60.0, Quat(so3_exp(w * (k / 60.0))));
+      x.has_gyro = false;
+      x.gyro = Vec3::Constant(99);
+      assembler_push(p, s, x);
+    }
+  int n = 0;
+  while (assembler_next(p, s, f))
+    if (++n > 2) EXPECT_LT((f.raw.gyro_s[2] - w).norm(), 1e-6);
+  EXPECT_GT(n, 5);
+}
+
+TEST(SensorMap, LoadsSavesAndNamesErrors) {
+  const std::string dir = ::testing::TempDir();
+  SensorMap m;
+  m.device = {"a", "b", "c", "d", "e", "f"};
+  save_sensor_map(dir + "/map.json", m);
+  EXPECT_EQ(load_sensor_map(dir + "/map.json").device, m.device);
+  io::write_text_file(dir + "/bad.json", R"({"left_forearm":"0","right_forearm":"0","left_lower_leg":"2","right_lower_leg":"3","head":"4","pelvis":"5"})");
+  EXPECT_THROW(
+      {
+        try {
+          load_sensor_map(dir + "/bad.json");
+        } catch (const Error& e) {
+          EXPECT_NE(std::string(e.what()).find("right_forearm: device 0 is already left_forearm"), std::string::npos) << e.what();
+          throw;
+        }
+      },
+      Error);
+  io::write_text_file(dir + "/bad2.json", R"({"left_arm":"0"})");
+  EXPECT_THROW(load_sensor_map(dir + "/bad2.json"), Error);
+}
+
+// ---------------------------------------------------------------- OSC / VMC
+TEST(Osc, WritesAndParsesBundles) {
+  std::uint8_t buf[512];
+  OscWriter w(buf, sizeof buf);
+  w.begin_bundle();
+  w.begin_message("/a/b", "isf");
+  w.add_int(-7), w.add_string("hello"), w.add_float(2.5f);
+  w.end_message();
+  w.begin_message("/c", "");
+  w.end_message();
+  ASSERT_FALSE(w.overflow());
+  EXPECT_EQ(w.size() % 4, 0u);
+  const auto msgs = parse_osc(w.data(), w.size());
+  ASSERT_EQ(msgs.size(), 2u);
+  EXPECT_EQ(msgs[0].address, "/a/b");
+  EXPECT_EQ(msgs[0].types, "isf");
+  EXPECT_EQ(std::get<std::int32_t>(msgs[0].args[0]), -7);
+  EXPECT_EQ(std::get<std::string>(msgs[0].args[1]), "hello");
+  EXPECT_EQ(std::get<float>(msgs[0].args[2]), 2.5f);
+  EXPECT_EQ(msgs[1].address, "/c");
+  OscWriter tiny(buf, 20);  // overflow is reported, not written past the buffer
+  tiny.begin_bundle();
+  tiny.begin_message("/long/address/here", "f");
+  EXPECT_TRUE(tiny.overflow());
+  EXPECT_THROW(parse_osc(buf, 3), Error);
+}
+
+TEST(Vmc, ReceiverDecodesBonesTypesAndHandedness) {
+  const body::BodyShape shape = body::template_body();
+  std::array<Mat3, body::kNumJoints> pose;
+  pose.fill(Mat3::Identity());
+  pose[16] = axis_rotation(2, 1.0);  // left shoulder: raise the left arm (about +z, forward)
+  pose[0] = axis_rotation(1, 0.5);   // the body turned to its left
+  std::uint8_t buf[4096];
+  OscWriter w(buf, sizeof buf);
+  encode_vmc(shape, VmcFrame{1.25, &pose, Vec3(0.3, 0.9, -0.2), true}, w);
+  ASSERT_FALSE(w.overflow());
+  const auto msgs = parse_osc(w.data(), w.size());
+  ASSERT_EQ(msgs.size(), 3u + kVmcBones);
+  EXPECT_EQ(msgs[0].address, "/VMC/Ext/OK");
+  EXPECT_EQ(std::get<std::int32_t>(msgs[0].args[0]), 1);
+  EXPECT_EQ(msgs[1].address, "/VMC/Ext/T");
+  EXPECT_FLOAT_EQ(std::get<float>(msgs[1].args[0]), 1.25f);
+  EXPECT_EQ(msgs[2].address, "/VMC/Ext/Root/Pos");
+  std::map<std::string, std::vector<float>> bones;
+  for (size_t i = 3; i < msgs.size(); ++i) {
+    EXPECT_EQ(msgs[i].address, "/VMC/Ext/Bone/Pos");
+    EXPECT_EQ(msgs[i].types, "sfffffff");
+    std::vector<float> v;
+    for (size_t k = 1; k < 8; ++k) v.push_back(std::get<float>(msgs[i].args[k]));
+    bones[std::get<std::string>(msgs[i].args[0])] = v;
+  }
+  for (const char* name : {"Hips", "Spine", "Chest", "UpperChest", "Neck", "Head", "LeftUpperArm", "RightHand", "LeftToes"})
+    EXPECT_TRUE(bones.count(name)) << name;
+  EXPECT_EQ(bones.size(), size_t(kVmcBones));
+  // Unity is left-handed with x to the right: the pelvis at model x = +0.3 (left) is at Unity x = -0.3
+  EXPECT_NEAR(bones["Hips"][0], -0.3, 1e-6);
+  EXPECT_NEAR(bones["Hips"][2], -0.2, 1e-6);
+  // the left arm (Unity -x) raised: its rotation takes -x upward (Unity quaternion math, x y z w)
+  const auto& q = bones["LeftUpperArm"];
+  const Quat qu(q[6], q[3], q[4], q[5]);
+  const Vec3 arm = qu * Vec3(-1, 0, 0);
+  EXPECT_GT(arm.y(), 0.8);
+  // the left upper arm's rest offset points to Unity -x (the avatar's left)
+  EXPECT_LT(bones["LeftUpperArm"][0], -0.05);
+  // turning left (about +y in the right-handed model) is a turn to the left in Unity too: forward
+  // +z goes to the avatar's left, Unity -x
+  const auto& h = bones["Hips"];
+  EXPECT_LT((Quat(h[6], h[3], h[4], h[5]) * Vec3(0, 0, 1)).x(), -0.4);
+}
+
+// ---------------------------------------------------------------- WebSocket
+TEST(WebSocket, Rfc6455HandshakeVectorAndSha1) {
+  EXPECT_EQ(websocket_accept_key("dGhlIHNhbXBsZSBub25jZQ=="), "s3pPLMBiTxaQ9kYGzzhZRbK+xOo=");  // RFC 6455 1.3
+  const auto h = sha1("abc");
+  EXPECT_EQ(base64(h.data(), h.size()), "qZk+NkcGgWq6PiVxeFDCbJzQ2J0=");
+}
+
+TEST(WebSocket, ClientGetsGreetingThenFrames) {
+  WebSocketServer ws(0);
+  ws.set_greeting("{\"type\":\"skeleton\"}");
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(std::uint16_t(ws.port()));
+  inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
+  ASSERT_EQ(connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  const std::string req = "GET / HTTP/1.1\r\nHost: x\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+                          "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n";
+  ASSERT_EQ(send(fd, req.data(), req.size(), 0), ssize_t(req.size()));
+  std::string got;
+  for (int k = 0; k < 200 && ws.clients() == 0; ++k) ws.service(), std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_EQ(ws.clients(), 1);
+  ws.broadcast("{\"type\":\"frame\"}", 16);
+  char buf[1024];
+  for (int k = 0; k < 100 && got.find("frame") == std::string::npos; ++k) {
+    const ssize_t r = recv(fd, buf, sizeof buf, MSG_DONTWAIT);
+    if (r > 0) got.append(buf, size_t(r));
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  EXPECT_NE(got.find("101 Switching Protocols"), std::string::npos);
+  EXPECT_NE(got.find("s3pPLMBiTxaQ9kYGzzhZRbK+xOo="), std::string::npos);
+  const size_t g = got.find("\r\n\r\n") + 4;
+  ASSERT_LT(g + 2, got.size());
+  EXPECT_EQ(std::uint8_t(got[g]), 0x81);  // FIN + text
+  EXPECT_EQ(got.substr(g + 2, 19), "{\"type\":\"skeleton\"}");
+  EXPECT_NE(got.find("{\"type\":\"frame\"}"), std::string::npos);
+  close(fd);
+  for (int k = 0; k < 50 && ws.clients() > 0; ++k) ws.service(), std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  EXPECT_EQ(ws.clients(), 0);
+}
+
+// ---------------------------------------------------------------- SlimeVR
+TEST(SlimeVr, ParsesDocumentedPackets) {
+  SlimeEvent ev[8];
+  const std::array<std::uint8_t, 6> mac = {1, 2, 3, 4, 5, 6};
+  auto hs = slimevr_handshake(0, mac, "fw-1");
+  ASSERT_EQ(parse_slimevr(hs.data(), hs.size(), ev, 8), 1);
+  EXPECT_EQ(ev[0].kind, SlimeEvent::handshake);
+  EXPECT_EQ(ev[0].mac, mac);
+  const Quat q(so3_exp(Vec3(0.4, -0.2, 1.0)));
+  auto ra = slimevr_rotation_acceleration(7, 2, q, Vec3(1.5, -9.0, 0.25));
+  ASSERT_EQ(ra.size(), 12u + 1 + 8 + 6);  // header, sensor, 4 x i16, 3 x i16
+  ASSERT_EQ(parse_slimevr(ra.data(), ra.size(), ev, 8), 1);
+  EXPECT_EQ(ev[0].kind, SlimeEvent::rotation_acceleration);
+  EXPECT_EQ(ev[0].sensor, 2);
+  EXPECT_EQ(ev[0].number, 7);
+  EXPECT_LT(quat_angle(ev[0].q.normalized(), q), 2e-4);         // Q15
+  EXPECT_LT((ev[0].acc - Vec3(1.5, -9.0, 0.25)).norm(), 0.01);  // 1/128 m/s^2
+  auto rd = slimevr_rotation_data(8, 1, q);
+  ASSERT_EQ(parse_slimevr(rd.data(), rd.size(), ev, 8), 1);
+  EXPECT_EQ(ev[0].kind, SlimeEvent::rotation);
+  EXPECT_LT(quat_angle(ev[0].q, q), 1e-6);
+  auto ac = slimevr_acceleration(9, 1, Vec3(0, 1, 2));
+  ASSERT_EQ(parse_slimevr(ac.data(), ac.size(), ev, 8), 1);
+  EXPECT_EQ(ev[0].kind, SlimeEvent::acceleration);
+  EXPECT_EQ(ev[0].sensor, 1);
+  // a bundle (type 100) of two packets without numbers
+  std::vector<std::uint8_t> b = {0, 0, 0, 100, 0, 0, 0, 0, 0, 0, 0, 10};
+  for (const auto* p : {&ra, &rd}) {
+    const size_t len = p->size() - 8;  // drop the packet number
+    b.push_back(std::uint8_t(len >> 8)), b.push_back(std::uint8_t(len));
+    b.insert(b.end(), p->begin(), p->begin() + 4);
+    b.insert(b.end(), p->begin() + 12, p->end());
+  }
+  ASSERT_EQ(parse_slimevr(b.data(), b.size(), ev, 8), 2);
+  EXPECT_EQ(ev[0].kind, SlimeEvent::rotation_acceleration);
+  EXPECT_EQ(ev[1].kind, SlimeEvent::rotation);
+  // heartbeat / battery: well-formed, ignored
+  std::vector<std::uint8_t> batt = {0, 0, 0, 12, 0, 0, 0, 0, 0, 0, 0, 1, 0x40, 0x80, 0, 0};
+  ASSERT_EQ(parse_slimevr(batt.data(), batt.size(), ev, 8), 1);
+  EXPECT_EQ(ev[0].kind, SlimeEvent::ignored);
+}
+
+TEST(SlimeVr, MalformedPacketsAreRefusedNeverCrash) {
+  SlimeEvent ev[8];
+  const auto ra = slimevr_rotation_acceleration(7, 0, Quat::Identity(), Vec3::Zero());
+  for (size_t n = 0; n < ra.size(); ++n) EXPECT_EQ(parse_slimevr(ra.data(), n, ev, 8), -1) << n;  // every truncation
+  auto zero_q = ra;
+  std::fill(zero_q.begin() + 13, zero_q.begin() + 21, 0);  // quaternion (0,0,0,0)
+  EXPECT_EQ(parse_slimevr(zero_q.data(), zero_q.size(), ev, 8), -1);
+  std::mt19937 rng(11);
+  for (int k = 0; k < 5000; ++k) {  // random bytes, random packet types with random payloads
+    std::vector<std::uint8_t> junk(rng() % 80);
+    for (auto& c : junk) c = std::uint8_t(rng());
+    if (junk.size() >= 4 && k % 2) junk[0] = junk[1] = junk[2] = 0, junk[3] = std::uint8_t(rng() % 30);
+    const int n = parse_slimevr(junk.data(), junk.size(), ev, 8);
+    EXPECT_LE(n, 8);
+  }
+}
+
+TEST(SlimeVr, SourceAnswersHandshakesAndDeliversSamples) {
+  SlimeVrSource src(0);
+  UdpSocket tracker(0, "127.0.0.1");
+  const Endpoint server = parse_endpoint("127.0.0.1:" + std::to_string(src.port()), "test");
+  std::vector<SensorSample> got;
+  // before a handshake: ignored
+  auto early = slimevr_rotation_acceleration(1, 0, Quat::Identity(), Vec3::Zero());
+  tracker.send(early.data(), early.size(), server);
+  src.poll(0.2, got);
+  EXPECT_TRUE(got.empty());
+  const auto hs = slimevr_handshake(0, {0xaa, 0xbb, 0xcc, 0, 0, 1});
+  tracker.send(hs.data(), hs.size(), server);
+  src.poll(0.2, got);
+  std::uint8_t reply[64];
+  const size_t n = tracker.receive(reply, sizeof reply, 1.0);
+  ASSERT_EQ(n, 14u);
+  EXPECT_EQ(reply[0], 3);
+  EXPECT_EQ(std::string(reinterpret_cast<char*>(reply + 1), 12), "Hey OVR =D 5");
+  ASSERT_EQ(src.device_count(), 1);
+  EXPECT_EQ(src.device_name(0), "aa:bb:cc:00:00:01/0");
+  const Quat q(so3_exp(Vec3(0, 0.7, 0)));
+  for (std::int64_t k = 2; k < 6; ++k) {
+    auto p = slimevr_rotation_acceleration(k, 0, q, Vec3(0, 0, 1));
+    tracker.send(p.data(), p.size(), server);
+  }
+  auto old = slimevr_rotation_acceleration(3, 0, q, Vec3(0, 0, 1));  // an older number: dropped
+  tracker.send(old.data(), old.size(), server);
+  const std::uint8_t garbage[5] = {1, 2, 3, 4, 5};
+  tracker.send(garbage, sizeof garbage, server);
+  for (int k = 0; k < 20 && got.size() < 4; ++k) src.poll(0.05, got);
+  src.poll(0.1, got);
+  ASSERT_EQ(got.size(), 4u);
+  EXPECT_EQ(got[0].acc_kind, AccKind::free_s);
+  EXPECT_FALSE(got[0].has_gyro);
+  EXPECT_LT(quat_angle(got[0].q, q), 2e-4);
+  EXPECT_EQ(src.stats().malformed, 1);
+  EXPECT_EQ(src.late_packets(), 1);
+}
+
+// ---------------------------------------------------------------- calibration
+// a raw stream with known world alignment and mountings: alignment, move, T-pose, then motion
+std::vector<pipeline::RawImuFrame> raw_session(const pipeline::Calibration& truth, std::mt19937& rng, double noise_deg) {
+  std::normal_distribution<double> n(0, noise_deg * kDeg);
+  nn::ImuFrame still;
+  still.R_mb.fill(Mat3::Identity()), still.acc_m.fill(Vec3::Zero()), still.gyro_m.fill(Vec3::Zero());
+  std::vector<pipeline::RawImuFrame> out;
+  for (int t = 0; t < 240; ++t) {
+    nn::ImuFrame f = still;
+    if (t >= 60 && t < 90)  // walking into the pose: every sensor swings
+      for (auto& R : f.R_mb) R = so3_exp(Vec3(0.8, 0.3, -0.5) * std::sin((t - 60) / 30.0 * M_PI));
+    pipeline::RawImuFrame r = pipeline::raw_from_calibrated(truth, f);
+    if (t < 60) r.R_is[nn::kRootImu] = truth.R_mi[nn::kRootImu].transpose();  // the reference held along M
+    for (auto& R : r.R_is) R = R * so3_exp(Vec3(n(rng), n(rng), n(rng)));
+    out.push_back(r);
+  }
+  return out;
+}
+
+TEST(LiveCalibration, RecoversKnownMountingsWithinTwoDegrees) {
+  std::mt19937 rng(21);
+  for (int trial = 0; trial < 5; ++trial) {
+    pipeline::Calibration truth;
+    truth.R_mi.fill(test::random_rotation(rng));
+    for (auto& R : truth.R_sb) R = test::random_rotation(rng);
+    const auto frames = raw_session(truth, rng, 0.5);
+    LiveCalibrationParams p;
+    LiveCalibrationState s = make_live_calibration(p);
+    std::vector<std::string> messages = {s.last_message};
+    for (const auto& f : frames)
+      if (live_calibration_feed(p, s, f)) messages.push_back(s.last_message);
+    ASSERT_EQ(s.phase, LiveCalibrationState::done) << messages.back();
+    EXPECT_NE(messages[0].find("hold the pelvis sensor still"), std::string::npos);
+    EXPECT_NE(messages[1].find("T-pose"), std::string::npos);
+    for (int i = 0; i < nn::kImus; ++i) {
+      EXPECT_LT(geodesic_angle(s.result.R_sb[size_t(i)], truth.R_sb[size_t(i)]) / kDeg, 2.0) << "trial " << trial << " sensor " << i;
+      EXPECT_LT(geodesic_angle(s.result.R_mi[size_t(i)], truth.R_mi[size_t(i)]) / kDeg, 2.0);
+    }
+  }
+}
+
+TEST(LiveCalibration, RetriesWithAReasonWhenGravityIsNotUp) {
+  std::mt19937 rng(4);
+  pipeline::Calibration truth;
+  truth.R_mi.fill(test::random_rotation(rng));
+  for (auto& R : truth.R_sb) R = test::random_rotation(rng);
+  auto frames = raw_session(truth, rng, 0.1);
+  for (int t = 0; t < 60; ++t)  // the reference held upside down during the alignment
+    frames[size_t(t)].R_is[nn::kRootImu] = truth.R_mi[0].transpose() * axis_rotation(2, M_PI);
+  LiveCalibrationParams p;
+  LiveCalibrationState s = make_live_calibration(p);
+  std::string msg;  // every message, in order
+  for (const auto& f : frames)
+    if (live_calibration_feed(p, s, f)) msg += s.last_message + "\n";
+  EXPECT_NE(s.phase, LiveCalibrationState::done);
+  EXPECT_EQ(s.retries, 1);
+  EXPECT_NE(msg.find("gravity points"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("Redo the alignment"), std::string::npos) << msg;
+}
+
+TEST(LiveCalibration, HeadingResetRemovesPerSensorYawDrift) {
+  std::mt19937 rng(8);
+  pipeline::Calibration truth;
+  for (auto& R : truth.R_mi) R = test::random_rotation(rng);  // 6-axis: one frame per sensor
+  for (auto& R : truth.R_sb) R = test::random_rotation(rng);
+  pipeline::Calibration drifted = truth;
+  for (int i = 0; i < nn::kImus; ++i) drifted.R_mi[size_t(i)] = axis_rotation(1, 0.2 * (i - 2.5)) * truth.R_mi[size_t(i)];
+  nn::ImuFrame tpose;
+  tpose.R_mb.fill(Mat3::Identity()), tpose.acc_m.fill(Vec3::Zero()), tpose.gyro_m.fill(Vec3::Zero());
+  const pipeline::RawImuFrame raw = pipeline::raw_from_calibrated(truth, tpose);
+  const double worst = pipeline::heading_reset(drifted, raw, false);
+  EXPECT_NEAR(worst, 0.2 * 2.5 / kDeg, 1e-6);
+  const Mat3 bend = so3_exp(Vec3(0.3, 1.1, -0.4));  // any later pose reads right again
+  nn::ImuFrame moved = tpose;
+  moved.R_mb.fill(bend);
+  const nn::ImuFrame back = pipeline::apply_calibration(drifted, pipeline::raw_from_calibrated(truth, moved));
+  for (int i = 0; i < nn::kImus; ++i) EXPECT_LT(geodesic_angle(back.R_mb[size_t(i)], bend), 1e-9);
+}
+
+// ---------------------------------------------------------------- interactive assignment
+struct ScriptedSensors : SensorSource {  // six devices; device perm[k] turns during second k
+  std::array<int, 6> perm{3, 0, 5, 1, 4, 2};
+  double start = -1;
+  bool poll(double, std::vector<SensorSample>& out) override {
+    const double now = steady_seconds();
+    if (start < 0) start = now;
+    const double t = (now - start) * 4;  // 4x faster than a person
+    const int k = int(t);
+    if (k >= 6) return false;
+    for (int d = 0; d < 6; ++d) {
+      const double a = perm[size_t(k)] == d ? 1.5 * (t - k) : 0;
+      out.push_back(sample(d, now, Quat(axis_rotation(1, a))));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    return true;
+  }
+  int device_count() const override { return 6; }
+  std::string device_name(int d) const override { return "dev" + std::to_string(d); }
+  std::string describe() const override { return "scripted"; }
+};
+
+TEST(SensorAssign, EachSiteGetsTheSensorThatTurns) {
+  ScriptedSensors src;
+  AssignParams p;
+  p.settle_s = 0.05;
+  const SensorMap m = assign_sensors(src, p, nullptr);
+  for (int k = 0; k < 6; ++k) EXPECT_EQ(m.device[size_t(k)], "dev" + std::to_string(src.perm[size_t(k)]));
+}
+
+// ---------------------------------------------------------------- end to end
+pipeline::TrackerModel demo_model(const io::ImuRecording& rec) {
+  pipeline::TrackerParams tp;
+  return pipeline::TrackerModel(kModels, pipeline::make_body(pipeline::body_for(rec, 0, -1, 'm')), tp);
+}
+
+eval::SmplMotion as_motion(const body::Motion& m, const std::vector<double>& times) {
+  eval::SmplMotion s;
+  for (int t = 0; t < m.n_frames(); ++t) {
+    std::array<Mat3, body::kNumJoints> R;
+    std::copy(m.frame(t), m.frame(t) + body::kNumJoints, R.begin());
+    s.R_local.push_back(R);
+    s.trans.push_back(m.root_w[size_t(t)]);
+    s.time_s.push_back(times.empty() ? t / 60.0 : times[size_t(t)]);
+  }
+  return s;
+}
+
+TEST(LiveEndToEnd, LossyReorderedLoopbackMatchesOfflineOutsideTheGap) {
+  const io::ImuRecording rec = io::read_imu_recording(kSample);
+  const pipeline::TrackerModel model = demo_model(rec);
+  const pipeline::TrackResult offline = pipeline::track_recording(model, rec, false, false);
+
+  NativeUdpSource src(0);
+  const std::string dir = ::testing::TempDir();
+  LiveParams p;
+  p.status_period_s = 0;
+  p.idle_stop_s = 1.0;
+  p.record_prefix = dir + "/e2e";
+  p.vmc = "127.0.0.1:" + std::to_string(UdpSocket(0, "127.0.0.1").port());  // nobody listens: sending must not fail
+  LiveControl ctl;
+  SendParams sp;
+  sp.loss = 0.05, sp.jitter_ms = 25, sp.speed = 4, sp.drops = {{2, 3.0, 4.0}}, sp.seed = 7;
+  SendSummary sent;
+  std::thread sender([&] { sent = send_recording(rec, "udp:127.0.0.1:" + std::to_string(src.port()), sp); });
+  const LiveSummary s = run_live(model, src, SensorMap{}, std::nullopt, p, ctl);
+  sender.join();
+
+  EXPECT_GT(sent.lost, 100);                 // 5 % of ~3,400 datagrams
+  EXPECT_EQ(sent.dropped_samples, 60);       // 1 s of one sensor
+  EXPECT_GE(s.frames, long(rec.frames.size()) - 3);
+  EXPECT_EQ(s.nonfinite_out, 0);
+  EXPECT_GE(s.site[2].lost, 50);             // the gap is flagged lost ...
+  EXPECT_GT(s.held, 100);                    // ... single losses held
+  EXPECT_EQ(s.malformed, 0);
+  EXPECT_GT(s.vmc_sent, s.frames - 2);
+  const eval::SmplMotion live = eval::read_smpl_npz(dir + "/e2e.npz");
+  for (const auto& R : live.R_local)
+    for (const auto& r : R) ASSERT_TRUE(r.allFinite());
+  const eval::SmplMotion ref = as_motion(offline.motion, {});
+  // the stated tolerance (docs/live.md): outside the gap and the second after it, the mean joint
+  // rotation difference is below 0.25 deg and 95 % of frames are within 1 deg
+  const eval::MotionDiff d = eval::diff_motions(live, ref, {{3.0, 5.0}});
+  EXPECT_GT(d.frames, 400);
+  EXPECT_LT(d.mean_deg, 0.25);
+  EXPECT_LT(d.p95_deg, 1.0);
+  const eval::MotionDiff gap = eval::diff_motions(live, ref, {{0, 3.0}, {4.0, 1e9}});  // inside: it differs, but sanely
+  EXPECT_GT(gap.mean_deg, d.mean_deg);
+  EXPECT_LT(gap.mean_deg, 20);
+}
+
+TEST(LiveEndToEnd, ReplayEqualsOfflineTracking) {
+  io::ImuRecording rec = io::read_imu_recording(kSample);
+  rec.frames.resize(200);
+  rec.gt_pose.resize(200), rec.gt_trans.resize(200);
+  const pipeline::TrackerModel model = demo_model(rec);
+  const pipeline::TrackResult offline = pipeline::track_recording(model, rec, false, false);
+  ReplayParams rp;
+  rp.speed = 0;
+  ReplaySource src(rec, rp);
+  LiveParams p;
+  p.status_period_s = 0;
+  p.record_prefix = ::testing::TempDir() + "/replay";
+  LiveControl ctl;
+  const LiveSummary s = run_live(model, src, SensorMap{}, std::nullopt, p, ctl);
+  EXPECT_EQ(s.frames, 200);
+  const eval::MotionDiff d = eval::diff_motions(eval::read_smpl_npz(p.record_prefix + ".npz"), as_motion(offline.motion, {}));
+  EXPECT_EQ(d.frames, 200);
+  EXPECT_LT(d.max_deg, 1e-3);  // float32 npz rounding only
+  EXPECT_LT(d.root_max_cm, 1e-3);
+}
+
+TEST(LiveEndToEnd, RawStreamIsCalibratedLiveThenTracked) {
+  io::ImuRecording rec = io::read_imu_recording(kSample);
+  rec.frames.resize(240);
+  std::mt19937 rng(2);
+  pipeline::Calibration truth;
+  truth.R_mi.fill(test::random_rotation(rng));
+  for (auto& R : truth.R_sb) R = test::random_rotation(rng);
+  io::ImuRecording raw = rec;  // alignment, move, T-pose, then the motion, as raw sensors read it
+  raw.calibrated = false;
+  raw.frames.clear(), raw.gt_pose.clear(), raw.gt_trans.clear();
+  for (const auto& r : raw_session(truth, rng, 0.2)) raw.frames.push_back(nn::ImuFrame{r.R_is, r.acc_s, r.gyro_s});
+  for (const auto& f : rec.frames) {
+    const auto r = pipeline::raw_from_calibrated(truth, f);
+    raw.frames.push_back(nn::ImuFrame{r.R_is, r.acc_s, r.gyro_s});
+  }
+  const pipeline::TrackerModel model = demo_model(rec);
+  ReplayParams rp;
+  rp.speed = 0;
+  ReplaySource src(raw, rp);
+  LiveParams p;
+  p.status_period_s = 0;
+  p.record_prefix = ::testing::TempDir() + "/rawlive";
+  const std::string cal_out = ::testing::TempDir() + "/rawlive_cal.json";
+  LiveControl ctl;
+  const LiveSummary s = run_live(model, src, SensorMap{}, std::nullopt, p, ctl, cal_out);
+  ASSERT_TRUE(s.calibration.has_value());
+  EXPECT_GT(s.calibration_frames, 90);
+  EXPECT_GT(s.frames, 240);
+  for (int i = 0; i < nn::kImus; ++i) EXPECT_LT(geodesic_angle(s.calibration->R_sb[size_t(i)], truth.R_sb[size_t(i)]) / kDeg, 2.0);
+  const pipeline::Calibration saved = pipeline::load_calibration(cal_out);
+  EXPECT_LT((saved.R_sb[3] - s.calibration->R_sb[3]).norm(), 1e-9);
+  // the raw stream was recorded and re-tracks offline through the saved calibration
+  io::ImuRecording again = io::read_imu_recording(p.record_prefix + "_raw.npz");
+  EXPECT_FALSE(again.calibrated);
+  EXPECT_EQ(long(again.frames.size()), s.frames + s.calibration_frames);
+  pipeline::calibrate_recording(pipeline::load_calibration(p.record_prefix + "_calibration.json"), again);
+  for (int i = 0; i < nn::kImus; ++i)  // the last frame reads the source's bone orientation
+    EXPECT_LT(geodesic_angle(again.frames.back().R_mb[size_t(i)], rec.frames.back().R_mb[size_t(i)]) / kDeg, 2.0);
+}
+
+TEST(LiveEndToEnd, EmulatedSlimeVrTrackersAreTracked) {
+  io::ImuRecording rec = io::read_imu_recording(kSample);
+  rec.frames.resize(300);
+  rec.gt_pose.resize(300), rec.gt_trans.resize(300);
+  const pipeline::TrackerModel model = demo_model(rec);
+  SlimeVrSource src(0);
+  SensorMap map;
+  for (int i = 0; i < nn::kImus; ++i) map.device[size_t(i)] = "02:50:53:50:00:0" + std::to_string(i) + "/0";
+  LiveParams p;
+  p.status_period_s = 0;
+  p.idle_stop_s = 1.0;
+  p.record_prefix = ::testing::TempDir() + "/slime";
+  LiveControl ctl;
+  SendParams sp;
+  sp.speed = 1;
+  sp.lead_in_s = 0.3;
+  std::thread sender([&] { send_recording(rec, "slimevr:127.0.0.1:" + std::to_string(src.port()), sp); });
+  // the emulated trackers are mounted along the bones in the frame M: identity calibration
+  const LiveSummary s = run_live(model, src, map, pipeline::Calibration{}, p, ctl);
+  sender.join();
+  EXPECT_EQ(src.device_count(), 6);
+  EXPECT_GT(s.frames, 250);
+  EXPECT_EQ(s.nonfinite_out, 0);
+  EXPECT_EQ(s.malformed, 0);
+  // arrival-time stamps, Q15 orientations and derived angular velocity: close to offline, not equal
+  const pipeline::TrackResult offline = pipeline::track_recording(model, rec, false, false);
+  const eval::SmplMotion live = eval::read_smpl_npz(p.record_prefix + ".npz");
+  eval::SmplMotion shifted = live;  // arrival times: place frame k at k / 60
+  for (size_t k = 0; k < shifted.time_s.size(); ++k) shifted.time_s[k] = double(k) / 60;
+  const eval::MotionDiff d = eval::diff_motions(shifted, as_motion(offline.motion, {}));
+  EXPECT_LT(d.mean_deg, 5.0) << "p95 " << d.p95_deg;
+}
+
+}  // namespace
+}  // namespace psp::live
