@@ -17,6 +17,11 @@
 #include "physics/qp.h"
 #include "nn/estimator.h"
 #include "pipeline/tracker.h"
+#include "pipeline/offline.h"
+#include "io/imu_recording.h"
+#include "live/live_loop.h"
+#include "live/sender.h"
+#include <thread>
 #include "nn/fast_net.h"
 #include "nn/rnn.h"
 #include <fmt/format.h>
@@ -325,3 +330,38 @@ void BM_TrackerStep(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_TrackerStep)->Args({0, 1})->Args({1, 1})->Args({2, 1})->Args({3, 1})->Args({3, 0})->Unit(benchmark::kMicrosecond);
+
+// issue 8's latency goal: from the arrival of the datagram that completes a frame to the VMC
+// bundle sent, median and p99 over 10 s of the demo recording streamed over loopback UDP at real
+// rate (psp send's code on a second thread, the tracker on this one; psp on the child's body).
+void BM_LiveDatagramToVmc(benchmark::State& state) {
+  io::ImuRecording rec;
+  std::unique_ptr<pipeline::TrackerModel> m;
+  try {
+    rec = io::read_imu_recording(io::repo_file("samples/demo_child.npz"));
+    m = std::make_unique<pipeline::TrackerModel>(io::resolve_model_dir(), pipeline::make_body(pipeline::body_for(rec, 0, -1, 'm')),
+                                                 pipeline::TrackerParams{});
+  } catch (const Error& e) {
+    return state.SkipWithError(e.what());
+  }
+  live::LiveSummary s;
+  for (auto _ : state) {
+    live::NativeUdpSource src(0);
+    live::UdpSocket sink(0, "127.0.0.1");  // the VMC receiver (never read: the kernel drops the overflow)
+    live::LiveParams p;
+    p.status_period_s = 0;
+    p.idle_stop_s = 0.5;
+    p.vmc = "127.0.0.1:" + std::to_string(sink.port());
+    live::LiveControl ctl;
+    live::SendParams sp;
+    sp.per_sample = state.range(0) != 0;
+    std::thread sender([&] { live::send_recording(rec, "udp:127.0.0.1:" + std::to_string(src.port()), sp); });
+    s = live::run_live(*m, src, live::SensorMap{}, std::nullopt, p, ctl);
+    sender.join();
+  }
+  state.counters["median_us"] = s.median_us;
+  state.counters["p99_us"] = s.p99_us;
+  state.counters["frames"] = double(s.frames);
+  state.SetLabel(state.range(0) ? "one datagram per sample" : "one datagram per frame");
+}
+BENCHMARK(BM_LiveDatagramToVmc)->Arg(0)->Arg(1)->Iterations(1)->Unit(benchmark::kMillisecond);

@@ -188,6 +188,7 @@ void add_live(CLI::App& app) {
   snd->add_flag("--per-frame", s->per_frame, "one datagram per frame of six samples (default: one per sample)");
   snd->add_option("--seed", s->p.seed, "loss / jitter seed")->capture_default_str();
   snd->add_option("--max-frames", s->p.max_frames, "send at most this many frames");
+  snd->add_option("--repeat", s->p.repeat, "send the recording this many times back to back (soak tests)")->check(CLI::Range(1, 1000000));
   snd->callback([s] { run_send(*s); });
 }
 

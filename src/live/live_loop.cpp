@@ -115,7 +115,7 @@ void status_line(const LiveSummary& s, double fps, const LatencyRing& lat, const
   for (const auto& st : s.site) std::fprintf(stderr, " %ld", st.held);
   std::fprintf(stderr, " | lost");
   for (const auto& st : s.site) std::fprintf(stderr, " %ld", st.lost);
-  std::fprintf(stderr, " | bad %ld  ", s.malformed);
+  std::fprintf(stderr, " | bad %ld | %ld MB  ", s.malformed, resident_kb() / 1024);
 }
 
 }  // namespace

@@ -34,7 +34,7 @@ DropSpec parse_drop(const std::string& text) {
 }
 
 bool SendParams::validate(std::string* error) const {
-  if (!(loss >= 0 && loss < 1) || !(jitter_ms >= 0) || !(speed > 0) || max_frames < 0 || !(lead_in_s >= 0)) {
+  if (!(loss >= 0 && loss < 1) || !(jitter_ms >= 0) || !(speed > 0) || max_frames < 0 || repeat < 1 || !(lead_in_s >= 0)) {
     if (error) *error = "loss in [0, 1), jitter >= 0, speed > 0";
     return false;
   }
@@ -84,7 +84,8 @@ SendSummary send_recording(const io::ImuRecording& rec, const std::string& to, c
   std::uniform_real_distribution<double> u(0, 1);
   std::priority_queue<Pending, std::vector<Pending>, std::greater<>> queue;
   SendSummary s;
-  const long n = p.max_frames > 0 ? std::min<long>(p.max_frames, long(rec.frames.size())) : long(rec.frames.size());
+  const long len = long(rec.frames.size());
+  const long n = p.max_frames > 0 ? std::min<long>(p.max_frames, len * p.repeat) : len * p.repeat;
   const auto start = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
   long order = 0;
@@ -108,7 +109,7 @@ SendSummary send_recording(const io::ImuRecording& rec, const std::string& to, c
   for (long t = 0; t < n && !(stop && *stop); ++t) {
     const double t_rec = double(t) / rec.fps;
     SensorSample x[nn::kImus];
-    recording_samples(rec, t, t_rec, x);
+    recording_samples(rec, t % len, t_rec, x);
     std::vector<SensorSample> keep;
     for (int i = 0; i < nn::kImus; ++i) {
       bool dropped = false;

@@ -26,6 +26,7 @@ struct SendParams {
   bool per_sample = true;   // one datagram per sensor sample (else one per frame of six)
   unsigned seed = 1;
   long max_frames = 0;      // 0: the whole recording
+  int repeat = 1;           // send it this many times back to back, time running on (soak tests)
   double lead_in_s = 0.2;   // wait before the first datagram (lets the receiver start)
   bool validate(std::string* error) const;
 };
