@@ -610,6 +610,38 @@ TEST(LiveEndToEnd, ReplayEqualsOfflineTracking) {
   EXPECT_LT(d.root_max_cm, 1e-3);
 }
 
+// a source that delivers its whole recording in one poll (a stalled receiver's backlog)
+struct BacklogSource : SensorSource {
+  io::ImuRecording rec;
+  bool done = false;
+  bool poll(double, std::vector<SensorSample>& out) override {
+    if (done) return false;
+    SensorSample x[nn::kImus];
+    for (long t = 0; t < long(rec.frames.size()); ++t) {
+      recording_samples(rec, t, t / 60.0, x);
+      out.insert(out.end(), x, x + nn::kImus);
+    }
+    done = true;
+    return true;
+  }
+  int device_count() const override { return 6; }
+  std::string device_name(int d) const override { return std::to_string(d); }
+  std::string describe() const override { return "backlog"; }
+};
+
+TEST(LiveEndToEnd, ABacklogOfManyFramesLosesNothing) {
+  BacklogSource src;
+  src.rec = io::read_imu_recording(kSample);
+  src.rec.frames.resize(150);
+  const pipeline::TrackerModel model = demo_model(src.rec);
+  LiveParams p;
+  p.status_period_s = 0;
+  LiveControl ctl;
+  const LiveSummary s = run_live(model, src, SensorMap{}, std::nullopt, p, ctl);
+  EXPECT_EQ(s.frames, 150);
+  EXPECT_EQ(s.held + s.lost, 0);  // the first version overran its rings here (16 samples per site)
+}
+
 TEST(LiveEndToEnd, RawStreamIsCalibratedLiveThenTracked) {
   io::ImuRecording rec = io::read_imu_recording(kSample);
   rec.frames.resize(240);

@@ -185,41 +185,47 @@ LiveSummary run_live(const pipeline::TrackerModel& model, SensorSource& src, con
     ctl.frames = s.frames;
   };
 
+  auto process = [&](const AssembledFrame& frame) {
+    if (frame.calibrated) {
+      nn::ImuFrame in;
+      in.R_mb = frame.raw.R_is, in.acc_m = frame.raw.acc_s, in.gyro_m = frame.raw.gyro_s;
+      track(in);
+      return;
+    }
+    if (recording) rec.raw.push_back(frame.raw);
+    if (!cal) {  // calibrate live first
+      ++s.calibration_frames;
+      if (!prompted) std::fprintf(stderr, "%s\n", lcs.last_message.c_str()), prompted = true;
+      if (live_calibration_feed(p.calibration, lcs, frame.raw)) {
+        std::fprintf(stderr, "%s\n", lcs.last_message.c_str());
+        if (lcs.phase == LiveCalibrationState::done) {
+          cal = lcs.result;
+          if (!calibration_out.empty()) pipeline::save_calibration(calibration_out, *cal), std::fprintf(stderr, "wrote %s\n", calibration_out.c_str());
+          pipeline::tracker_reset(model, ts);  // the user stands in the calibration pose
+        }
+      }
+      return;
+    }
+    if (ctl.heading_reset.exchange(false)) {
+      const double deg = pipeline::heading_reset(*cal, frame.raw, p.calibration.calib.npose);
+      ++s.heading_resets;
+      std::fprintf(stderr, "\nheading reset: largest correction %.1f deg\n", deg);
+    }
+    nn::ImuFrame in = pipeline::apply_calibration(*cal, frame.raw);
+    track(in);
+  };
+
   while (!ctl.stop) {
     samples.clear();
     const bool alive = src.poll(0.005, samples);
     if (src.device_count() != bound_devices) assembler_bind(as, map, src), bound_devices = src.device_count();
     const double now = steady_seconds();
     if (!samples.empty()) last_data = now;
-    for (const SensorSample& x : samples) assembler_push(p.assembler, as, x);
-    while (assembler_next(p.assembler, as, frame)) {
-      if (frame.calibrated) {
-        nn::ImuFrame in;
-        in.R_mb = frame.raw.R_is, in.acc_m = frame.raw.acc_s, in.gyro_m = frame.raw.gyro_s;
-        track(in);
-        continue;
-      }
-      if (recording) rec.raw.push_back(frame.raw);
-      if (!cal) {  // calibrate live first
-        ++s.calibration_frames;
-        if (!prompted) std::fprintf(stderr, "%s\n", lcs.last_message.c_str()), prompted = true;
-        if (live_calibration_feed(p.calibration, lcs, frame.raw)) {
-          std::fprintf(stderr, "%s\n", lcs.last_message.c_str());
-          if (lcs.phase == LiveCalibrationState::done) {
-            cal = lcs.result;
-            if (!calibration_out.empty()) pipeline::save_calibration(calibration_out, *cal), std::fprintf(stderr, "wrote %s\n", calibration_out.c_str());
-            pipeline::tracker_reset(model, ts);  // the user stands in the calibration pose
-          }
-        }
-        continue;
-      }
-      if (ctl.heading_reset.exchange(false)) {
-        const double deg = pipeline::heading_reset(*cal, frame.raw, p.calibration.calib.npose);
-        ++s.heading_resets;
-        std::fprintf(stderr, "\nheading reset: largest correction %.1f deg\n", deg);
-      }
-      nn::ImuFrame in = pipeline::apply_calibration(*cal, frame.raw);
-      track(in);
+    // frames are taken out after every sample: a backlog (the tracker or the sender stalled) must
+    // not overrun the assembler's rings
+    for (const SensorSample& x : samples) {
+      assembler_push(p.assembler, as, x);
+      while (assembler_next(p.assembler, as, frame)) process(frame);
     }
     if (ws) ws->service();
     if (!rss_taken && s.frames >= 600) s.rss_kb_start = resident_kb(), rss_taken = true;  // warmed up
