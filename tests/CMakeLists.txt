@@ -97,3 +97,12 @@ add_test(NAME cli.live_loopback
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/live_loopback.sh $<TARGET_FILE:psp_cli> ${PROJECT_SOURCE_DIR}/samples/demo_child.npz
                  ${CMAKE_CURRENT_BINARY_DIR}/live_loopback)
 set_tests_properties(cli.live_loopback PROPERTIES LABELS "cli" PASS_REGULAR_EXPRESSION "frames compared")
+# live: bad options are refused with the option and field named
+add_test(NAME cli.live_rejects_bad_source COMMAND psp_cli live --source tcp:9750 --height 110)
+add_test(NAME cli.live_rejects_bad_vmc
+         COMMAND psp_cli live --source replay:${PROJECT_SOURCE_DIR}/samples/demo_child.npz --height 110 --vmc 127.0.0.1:99999)
+add_test(NAME cli.send_rejects_bad_drop
+         COMMAND psp_cli send ${PROJECT_SOURCE_DIR}/samples/demo_child.npz --to udp:127.0.0.1:9 --drop elbow:1:2)
+set_tests_properties(cli.live_rejects_bad_source PROPERTIES LABELS "cli" PASS_REGULAR_EXPRESSION "expected udp:PORT, slimevr")
+set_tests_properties(cli.live_rejects_bad_vmc PROPERTIES LABELS "cli" PASS_REGULAR_EXPRESSION "--vmc 127.0.0.1:99999: port: expected 1-65535")
+set_tests_properties(cli.send_rejects_bad_drop PROPERTIES LABELS "cli" PASS_REGULAR_EXPRESSION "SENSOR: expected a site name")

@@ -4,7 +4,10 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <atomic>
+#include <cstdlib>
 #include <cstring>
+#include <new>
 #include <map>
 #include <random>
 #include <thread>
@@ -25,6 +28,17 @@
 #include "live/websocket.h"
 #include "pipeline/offline.h"
 #include "test_util.h"
+
+// counts heap allocations while armed (the live per-frame path must make none)
+static std::atomic<bool> g_count_allocs{false};
+static std::atomic<long> g_allocs{0};
+void* operator new(std::size_t n) {
+  if (g_count_allocs) ++g_allocs;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace psp::live {
 namespace {
@@ -640,6 +654,41 @@ TEST(LiveEndToEnd, ABacklogOfManyFramesLosesNothing) {
   const LiveSummary s = run_live(model, src, SensorMap{}, std::nullopt, p, ctl);
   EXPECT_EQ(s.frames, 150);
   EXPECT_EQ(s.held + s.lost, 0);  // the first version overran its rings here (16 samples per site)
+}
+
+// replay that arms the allocation counter once the loop is warm
+struct CountingReplay : ReplaySource {
+  using ReplaySource::ReplaySource;
+  long armed_frames = 0;
+  bool poll(double timeout_s, std::vector<SensorSample>& out) override {
+    g_count_allocs = frames_sent() >= 100;
+    armed_frames += g_count_allocs;
+    const bool alive = ReplaySource::poll(timeout_s, out);
+    if (!alive) g_count_allocs = false;  // the summary after the loop may allocate
+    return alive;
+  }
+};
+
+TEST(LiveEndToEnd, PerFramePathAllocatesNothingWithoutPhysics) {
+  io::ImuRecording rec = io::read_imu_recording(kSample);
+  rec.frames.resize(300);
+  pipeline::TrackerParams tp;
+  tp.physics = false;  // the physics optimizer still allocates (docs/architecture.md, known gap)
+  const pipeline::TrackerModel model(kModels, pipeline::make_body(pipeline::body_for(rec, 0, -1, 'm')), tp);
+  ReplayParams rp;
+  rp.speed = 0;
+  CountingReplay src(rec, rp);
+  LiveParams p;
+  p.status_period_s = 0;
+  p.vmc = "127.0.0.1:9";  // discard port: sendto works without a receiver
+  p.ws_port = 0;          // listening, no client
+  LiveControl ctl;
+  g_allocs = 0;
+  const LiveSummary s = run_live(model, src, SensorMap{}, std::nullopt, p, ctl);
+  g_count_allocs = false;
+  EXPECT_EQ(s.frames, 300);
+  EXPECT_GT(src.armed_frames, 150);
+  EXPECT_EQ(g_allocs, 0) << "allocations over " << src.armed_frames << " frames";
 }
 
 TEST(LiveEndToEnd, RawStreamIsCalibratedLiveThenTracked) {

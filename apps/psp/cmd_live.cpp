@@ -166,7 +166,9 @@ void add_live(CLI::App& app) {
   cmd->add_flag("--npose", a->npose, "calibrate from an N-pose instead of a T-pose");
   cmd->add_option("--ref", a->ref, "the alignment's reference sensor")->capture_default_str();
   cmd->add_option("--max-motion", a->max_motion, "stillness limit of the calibration, degrees")->capture_default_str();
-  cmd->add_option("--vmc", a->vmc, "send VMC (OSC) to HOST:PORT (receivers listen on 127.0.0.1:39539)");
+  cmd->add_option("--vmc", a->vmc, "send VMC (OSC) to HOST:PORT; --vmc alone: 127.0.0.1:39539, where receivers listen")
+      ->expected(0, 1)
+      ->default_str("127.0.0.1:39539");
   cmd->add_option("--ws", a->ws, "WebSocket port for the browser viewer");
   cmd->add_option("--record", a->record, "record the session: PREFIX.bvh, PREFIX.npz, PREFIX_sensors.npz (+ _raw.npz, _calibration.json)");
   cmd->add_option("--lag-ms", a->lag_ms, "wait this long for late samples before holding a sensor")->capture_default_str();
