@@ -83,6 +83,8 @@ add_library(psp
   src/eval/translation_metrics.cpp
   src/eval/track_eval.cpp
   src/io/imu_recording.cpp
+  src/io/gltf.cpp
+  src/io/smpl_npz.cpp
   src/pipeline/offline.cpp
   src/pipeline/calibration.cpp
   src/eval/figures.cpp
@@ -99,6 +101,8 @@ add_library(psp
   src/live/live_loop.cpp
   src/live/sender.cpp
   src/live/sensor_assign.cpp
+  src/view/http_server.cpp
+  src/view/view_results.cpp
 )
 add_library(psp::psp ALIAS psp)
 target_include_directories(psp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
@@ -137,12 +141,20 @@ add_executable(psp_cli
   apps/psp/cmd_calibrate.cpp
   apps/psp/cmd_live.cpp
   apps/psp/cmd_diff.cpp
+  apps/psp/cmd_view.cpp
   apps/psp/motion_options.cpp
 )
 set_target_properties(psp_cli PROPERTIES OUTPUT_NAME psp RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 target_link_libraries(psp_cli PRIVATE psp psp_nn CLI11::CLI11 Threads::Threads ${PSP_OPENBLAS_RPATH})
 target_include_directories(psp_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(psp_cli PRIVATE -Wall -Wextra)
+target_compile_definitions(psp_cli PRIVATE PSP_VIEWER_DIR="${CMAKE_BINARY_DIR}/viewer")
+
+# the browser viewer's static files (three.js and uPlot from npm, pinned by viewer/package-lock.json)
+add_custom_target(viewer ALL
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/scripts/build_viewer.sh ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_BINARY_DIR}
+  COMMENT "viewer: static files into ${CMAKE_BINARY_DIR}/viewer"
+  VERBATIM)
 
 if(PSP_BUILD_TESTS)
   enable_testing()

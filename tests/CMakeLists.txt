@@ -106,3 +106,9 @@ add_test(NAME cli.send_rejects_bad_drop
 set_tests_properties(cli.live_rejects_bad_source PROPERTIES LABELS "cli" PASS_REGULAR_EXPRESSION "expected udp:PORT, slimevr")
 set_tests_properties(cli.live_rejects_bad_vmc PROPERTIES LABELS "cli" PASS_REGULAR_EXPRESSION "--vmc 127.0.0.1:99999: port: expected 1-65535")
 set_tests_properties(cli.send_rejects_bad_drop PROPERTIES LABELS "cli" PASS_REGULAR_EXPRESSION "SENSOR: expected a site name")
+# the browser viewer in headless Chromium (issue 9); skipped (77) without chromium / node / npm
+add_test(NAME viewer.browser
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/viewer_browser.sh $<TARGET_FILE:psp_cli> ${CMAKE_BINARY_DIR}/viewer-npm
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/viewer_browser)
+set_tests_properties(viewer.browser PROPERTIES LABELS "viewer" SKIP_RETURN_CODE 77 TIMEOUT 400
+                     PASS_REGULAR_EXPRESSION "viewer test: ok")

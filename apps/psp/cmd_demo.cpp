@@ -44,12 +44,27 @@ void run_demo(const DemoArgs& a) {
     std::printf("| %s | %.2f | %.2f | %.2f | %.3f | %.1f | %.0f |\n", name, r.pose ? r.pose->sip_deg : 0.0,
                 r.pose ? r.pose->angle_deg : 0.0, r.pose ? r.pose->joint_cm : 0.0, r.pose ? r.pose->jitter_kms3 : 0.0,
                 r.translation ? r.translation->per_metre * 100 : 0.0, r.median_us);
+    std::string file = std::string("demo_") + (p.method == pipeline::Method::pnp_r ? "pnp_r" : name) + ".npz";
+    pipeline::write_smpl_npz((fs::path(a.out) / file).string(), r.motion, body, spec, pipeline::result_extras(r));
     if (p.method == pipeline::Method::psp) {
       io::write_bvh_file((fs::path(a.out) / "demo_psp.bvh").string(), r.motion);
       viz::render_stick_png(r.motion, (fs::path(a.out) / "demo_psp.png").string());
     }
   }
-  std::printf("\nwrote %s/demo_psp.bvh and %s/demo_psp.png (PSP on the child's own body)\n", a.out.c_str(), a.out.c_str());
+  if (!rec.gt_pose.empty()) {  // the ground truth too, for psp view --gt
+    body::Motion gt;
+    gt.fps = rec.fps;
+    gt.shape = body.shape;
+    gt.resize(int(rec.gt_pose.size()));
+    for (int t = 0; t < gt.n_frames(); ++t) {
+      std::copy(rec.gt_pose[size_t(t)].begin(), rec.gt_pose[size_t(t)].end(), gt.frame(t));
+      gt.root_w[size_t(t)] = rec.gt_trans.empty() ? Vec3::Zero() : rec.gt_trans[size_t(t)];
+    }
+    pipeline::write_smpl_npz((fs::path(a.out) / "demo_gt.npz").string(), gt, body, spec);
+  }
+  std::printf("\nwrote %s/demo_psp.bvh and %s/demo_psp.png (PSP on the child's own body), demo_{pip,pnp,pnp_r,psp,gt}.npz\n"
+              "see them: ./build/bin/psp view %s/demo_gt.npz %s/demo_pnp.npz %s/demo_psp.npz --gt %s/demo_gt.npz\n",
+              a.out.c_str(), a.out.c_str(), a.out.c_str(), a.out.c_str(), a.out.c_str(), a.out.c_str());
 }
 
 }  // namespace

@@ -59,7 +59,7 @@ void run_track(const TrackArgs& a) {
   const pipeline::TrackResult r = pipeline::track_recording(model, rec, true, !a.tpose_start);
   const std::string ext = io::to_lower(fs::path(a.out).extension().string());
   if (ext == ".bvh") io::write_bvh_file(a.out, r.motion);
-  else if (ext == ".npz") pipeline::write_smpl_npz(a.out, r.motion, body, spec);
+  else if (ext == ".npz") pipeline::write_smpl_npz(a.out, r.motion, body, spec, pipeline::result_extras(r));
   else throw Error("--out " + a.out + ": .bvh or .npz expected");
   const std::string preview = a.preview.empty() ? fs::path(a.out).replace_extension(".png").string() : a.preview;
   viz::render_stick_png(r.motion, preview);

@@ -24,6 +24,7 @@ void add_demo(CLI::App& app);
 void add_calibrate(CLI::App& app);
 void add_live(CLI::App& app);
 void add_diff(CLI::App& app);
+void add_view(CLI::App& app);
 
 /// Exit codes: 0 ok, 1 bad input or failure, 2 usage (CLI11 uses its own codes for parse errors).
 constexpr int kExitFailure = 1;

@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   psp::apps::add_calibrate(app);
   psp::apps::add_live(app);
   psp::apps::add_diff(app);
+  psp::apps::add_view(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

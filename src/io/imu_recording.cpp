@@ -41,18 +41,7 @@ std::vector<double> doubles(const NpyArray& a, const std::string& path, std::vec
     for (auto d : shape_tail) want += " x " + std::to_string(d);
     throw Error(path + ": " + a.name + ": shape must be " + want);
   }
-  std::vector<double> v;
-  if (a.dtype == "<f4") {
-    std::vector<float> f(a.bytes.size() / 4);
-    std::memcpy(f.data(), a.bytes.data(), f.size() * 4);
-    v.assign(f.begin(), f.end());
-  } else if (a.dtype == "<f8") {
-    v.resize(a.bytes.size() / 8);
-    std::memcpy(v.data(), a.bytes.data(), v.size() * 8);
-  } else {
-    throw Error(path + ": " + a.name + ": dtype " + a.dtype + " (float32 or float64 expected)");
-  }
-  return v;
+  return npy_doubles(a, path);
 }
 
 ImuRecording read_npz_recording(const std::string& path) {

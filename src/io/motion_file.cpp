@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "io/asf_amc.h"
+#include "io/smpl_npz.h"
 #include "io/text_reader.h"
 #include "core/error.h"
 
@@ -13,6 +14,19 @@ namespace {
 
 std::string extension(const std::string& path) {
   return to_lower(std::filesystem::path(path).extension().string());
+}
+
+// skip frames, resample
+body::Motion finish(const std::string& path, const MotionLoadParams& params, body::Motion m) {
+  if (params.skip_frames > 0) {
+    if (params.skip_frames >= m.n_frames())
+      throw Error(path + ": skipping " + std::to_string(params.skip_frames) + " frames leaves none");
+    m.R_local.erase(m.R_local.begin(), m.R_local.begin() + long(params.skip_frames) * body::kNumJoints);
+    m.root_w.erase(m.root_w.begin(), m.root_w.begin() + params.skip_frames);
+  }
+  body::ResampleParams rp;
+  rp.fps = params.fps;
+  return body::resample(m, rp);
 }
 
 // a PSP-skeleton BVH back to a motion without retargeting: rotations copied, shape from file
@@ -86,9 +100,23 @@ SourceMotion read_source_motion(const std::string& path, const MotionLoadParams&
 
 body::Motion load_motion(const std::string& path, const MotionLoadParams& params,
                          RetargetReport* report) {
+  body::Motion m;
+  if (extension(path) == ".npz") {  // SMPL / AMASS: already SMPL's convention
+    SmplNpzParams sp;
+    sp.body = params.body;
+    SmplNpzInfo info;
+    m = read_smpl_npz_motion(path, sp, &info);
+    if (params.source_fps > 0) m.fps = params.source_fps;
+    if (report) {
+      *report = RetargetReport{};
+      report->family = info.source_joints == 24 ? "smpl npz (direct)" : info.source_joints == 52 ? "amass smpl+h (direct)" : "amass smpl-x (direct)";
+      report->n_frames = m.n_frames();
+      report->source_fps = m.fps;
+    }
+    return finish(path, params, std::move(m));
+  }
   const SourceMotion src = read_source_motion(path, params);
   if (src.n_frames == 0) throw Error(path + ": the motion has no frames");
-  body::Motion m;
   if (params.keep_psp_skeleton && !params.body && params.joint_map.empty() &&
       is_psp_skeleton(src.skeleton)) {
     m = direct_motion(src);
@@ -103,15 +131,7 @@ body::Motion load_motion(const std::string& path, const MotionLoadParams& params
                                                   : read_joint_map(params.joint_map, src.skeleton);
     m = retarget(src, map, params.body ? *params.body : body::template_body(), params.retarget, report);
   }
-  if (params.skip_frames > 0) {
-    if (params.skip_frames >= m.n_frames())
-      throw Error(path + ": skipping " + std::to_string(params.skip_frames) + " frames leaves none");
-    m.R_local.erase(m.R_local.begin(), m.R_local.begin() + long(params.skip_frames) * body::kNumJoints);
-    m.root_w.erase(m.root_w.begin(), m.root_w.begin() + params.skip_frames);
-  }
-  body::ResampleParams rp;
-  rp.fps = params.fps;
-  return body::resample(m, rp);
+  return finish(path, params, std::move(m));
 }
 
 }  // namespace psp::io

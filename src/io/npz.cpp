@@ -120,4 +120,19 @@ std::vector<NpyArray> read_npz(const std::string& path) {
   return out;
 }
 
+std::vector<double> npy_doubles(const NpyArray& a, const std::string& path) {
+  std::vector<double> v;
+  if (a.dtype == "<f4") {
+    std::vector<float> f(a.bytes.size() / 4);
+    std::memcpy(f.data(), a.bytes.data(), f.size() * 4);
+    v.assign(f.begin(), f.end());
+  } else if (a.dtype == "<f8") {
+    v.resize(a.bytes.size() / 8);
+    std::memcpy(v.data(), a.bytes.data(), v.size() * 8);
+  } else {
+    throw Error(path + ": " + a.name + ": dtype " + a.dtype + " (float32 or float64 expected)");
+  }
+  return v;
+}
+
 }  // namespace psp::io

@@ -37,6 +37,8 @@ TrackResult track_recording(const TrackerModel& model, const io::ImuRecording& r
     us[t] = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
     std::copy(out.R_local.begin(), out.R_local.end(), m.frame(int(t)));
     m.root_w[t] = out.root_w;
+    r.contact.push_back(out.contact);
+    r.grf_w.push_back(out.grf_w);
     if (bar) bar->tick();
   }
   if (bar) bar->done();
@@ -70,9 +72,19 @@ void write_smpl_npz(const std::string& path, const body::Motion& m, const Tracke
   std::vector<io::NpyArray> arrays = {io::npy_f32("poses", poses, {n, 72}), io::npy_f32("trans", trans, {n, 3}),
                                       io::npy_f32("mocap_framerate", {float(m.fps)}, {1}),
                                       io::npy_f32("height", {float(b.shape.height)}, {1}), io::npy_f32("bone_lengths", bl, {23}),
-                                      io::npy_f32("age", {float(spec.age)}, {1}), io::npy_u8("gender", {std::uint8_t(spec.sex)}, {1})};
+                                      io::npy_f32("age", {float(spec.age)}, {1}), io::npy_u8("gender", {std::uint8_t(spec.sex)}, {1}),
+                                      io::npy_u8("up_axis", {std::uint8_t('y')}, {1})};
   for (auto& e : extra) arrays.push_back(std::move(e));
   io::write_npz(path, arrays);
+}
+
+std::vector<io::NpyArray> result_extras(const TrackResult& r) {
+  std::vector<float> c, g;
+  for (const auto& x : r.contact) c.insert(c.end(), {float(x[0]), float(x[1])});
+  for (const auto& x : r.grf_w)
+    for (const Vec3& f : x) g.insert(g.end(), {float(f.x()), float(f.y()), float(f.z())});
+  const std::int64_t n = std::int64_t(r.contact.size());
+  return {io::npy_f32("contact", c, {n, 2}), io::npy_f32("grf", g, {n, 2, 3})};
 }
 
 }  // namespace psp::pipeline

@@ -239,6 +239,7 @@ void tracker_step(const TrackerModel& m, TrackerState& s, const nn::ImuFrame& f,
     if (finite(po) && (po.root_w - s.root_w).norm() < kMaxStep) {
       out.R_local = po.R_local;
       out.root_w = po.root_w;
+      out.grf_w = po.grf;
       s.root_w = po.root_w;
       return;
     }
@@ -256,6 +257,7 @@ void tracker_step(const TrackerModel& m, TrackerState& s, const nn::ImuFrame& f,
   }
   out.R_local = e.R_local;
   out.root_w = s.root_w;
+  out.grf_w = {Vec3::Zero(), Vec3::Zero()};
 }
 
 }  // namespace psp::pipeline

@@ -89,6 +89,7 @@ struct TrackerOutput {
   Vec3 root_w = Vec3::Zero();                  // pelvis, world, m
   std::array<double, 2> contact{};             // left / right foot contact probability
   std::array<Vec3, body::kNumJoints> vel_w;    // joint velocities fed to physics (user's body), m/s
+  std::array<Vec3, 2> grf_w{};                 // ground reaction force per foot (physics), N, world; 0 without
 };
 
 struct TrackerState {

@@ -1,0 +1,94 @@
+#include "io/smpl_npz.h"
+
+#include <map>
+
+#include "body/kinematics.h"
+#include "core/error.h"
+#include "io/npz.h"
+
+namespace psp::io {
+
+namespace {
+const Mat3 kZupToYup = (Mat3() << 1, 0, 0, 0, 0, 1, 0, -1, 0).finished();  // field_survey 4.2
+
+bool ends_with(const std::string& s, const std::string& tail) {
+  return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
+}
+
+std::string text_value(const NpyArray& a) {  // numpy '<U..' (UTF-32) or '|S..' scalar / uint8 array
+  std::string out;
+  if (a.dtype.rfind("<U", 0) == 0) {
+    for (size_t i = 0; i + 3 < a.bytes.size(); i += 4)
+      if (a.bytes[i]) out.push_back(char(a.bytes[i]));
+  } else {
+    for (unsigned char c : a.bytes)
+      if (c) out.push_back(char(c));
+  }
+  return out;
+}
+}  // namespace
+
+bool is_amass_motion_name(const std::string& f) { return ends_with(f, "_poses.npz") || ends_with(f, "_stageii.npz"); }
+
+body::Motion read_smpl_npz_motion(const std::string& path, const SmplNpzParams& p, SmplNpzInfo* info) {
+  std::map<std::string, NpyArray> a;
+  for (auto& x : read_npz(path)) a[x.name] = std::move(x);
+  if (!a.count("poses")) throw Error(path + ": poses: missing (an SMPL / AMASS motion has poses N x 72, 156 or 165)");
+  if (!a.count("trans")) throw Error(path + ": trans: missing (N x 3)");
+  const NpyArray& P = a["poses"];
+  if (P.shape.size() != 2 || (P.shape[1] != 72 && P.shape[1] != 156 && P.shape[1] != 165))
+    throw Error(path + ": poses: shape must be N x 72 (SMPL), N x 156 (SMPL+H) or N x 165 (SMPL-X)");
+  const std::vector<double> poses = npy_doubles(P, path), trans = npy_doubles(a["trans"], path);
+  const long n = P.shape[0], width = P.shape[1];
+  if (a["trans"].shape.size() != 2 || a["trans"].shape[0] != n || a["trans"].shape[1] != 3)
+    throw Error(path + ": trans: shape must be " + std::to_string(n) + " x 3 (as poses)");
+  if (n < 1) throw Error(path + ": poses: no frames");
+  double fps = 0;
+  for (const char* k : {"mocap_framerate", "mocap_frame_rate", "fps"})  // SMPL+H, SMPL-X, others
+    if (a.count(k) && fps == 0) {
+      const auto v = npy_doubles(a[k], path);
+      if (v.size() != 1 || !(v[0] > 0)) throw Error(path + ": " + k + ": one positive rate expected");
+      fps = v[0];
+    }
+  if (fps == 0) throw Error(path + ": mocap_framerate: missing (also looked for mocap_frame_rate and fps)");
+  bool z_up = true;
+  if (a.count("up_axis")) {
+    const std::string up = text_value(a["up_axis"]);
+    if (up != "y" && up != "z") throw Error(path + ": up_axis: expected 'y' or 'z', got '" + up + "'");
+    z_up = up == "z";
+  }
+  body::Motion m;
+  m.fps = fps;
+  m.shape = p.body ? *p.body : body::template_body();
+  m.resize(int(n));
+  for (long t = 0; t < n; ++t) {
+    const double* w = &poses[size_t(t * width)];
+    Mat3* R = m.frame(int(t));
+    for (int j = 0; j < body::kNumJoints; ++j) {
+      const bool have = j < 22 || width == 72;  // SMPL+H / X joints 22.. are jaw, eyes, fingers
+      R[j] = have ? so3_exp(Vec3(w[3 * j], w[3 * j + 1], w[3 * j + 2])) : Mat3::Identity();
+      if (!R[j].allFinite()) throw Error(path + ": poses: frame " + std::to_string(t) + " is not finite");
+    }
+    Vec3 r(trans[size_t(t) * 3], trans[size_t(t) * 3 + 1], trans[size_t(t) * 3 + 2]);
+    if (z_up) R[0] = kZupToYup * R[0], r = kZupToYup * r;
+    m.root_w[size_t(t)] = r;
+  }
+  if (z_up && p.fit_floor) {  // pelvis height: the floor from the feet (J0 is unknown)
+    double lo = 1e30;
+    body::FkFrame fk;
+    for (int t = 0; t < int(n); ++t) {
+      body::forward_kinematics(m.shape, m.frame(t), m.root_w[size_t(t)], fk);
+      for (const Vec3& q : body::foot_points_w(m.shape, fk)) lo = std::min(lo, q.y());
+    }
+    for (Vec3& r : m.root_w) r.y() -= lo;
+  }
+  if (info) {
+    info->source_joints = width / 3;
+    info->source_fps = fps;
+    info->z_up = z_up;
+    info->gender = a.count("gender") ? text_value(a["gender"]) : "";
+  }
+  return m;
+}
+
+}  // namespace psp::io

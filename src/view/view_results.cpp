@@ -1,0 +1,144 @@
+#include "view/view_results.h"
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <sstream>
+
+#include "body/kinematics.h"
+#include "body/mpfb2.h"
+#include "core/error.h"
+#include "eval/track_eval.h"
+#include "io/data_dir.h"
+#include "io/gltf.h"
+#include "io/motion_file.h"
+#include "io/npz.h"
+#include "io/text_reader.h"
+#include "pipeline/tracker.h"
+
+namespace psp::view {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Loaded {
+  body::Motion motion;
+  pipeline::BodySpec spec;
+  std::vector<std::array<double, 2>> contact;
+  std::vector<std::array<Vec3, 2>> grf;
+};
+
+std::string file_bytes(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw Error(path + ": cannot open");
+  std::ostringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+// the wearer and extras that PSP's npz carry (psp track / live / demo)
+void npz_extras(const std::string& path, Loaded& l, const ViewOptions& o) {
+  std::map<std::string, io::NpyArray> a;
+  for (auto& x : io::read_npz(path)) a[x.name] = std::move(x);
+  if (a.count("height")) l.spec.height_m = io::npy_doubles(a["height"], path).at(0);
+  if (a.count("age")) l.spec.age = io::npy_doubles(a["age"], path).at(0);
+  if (a.count("gender") && a["gender"].dtype == "|u1" && !a["gender"].bytes.empty()) l.spec.sex = char(a["gender"].bytes[0]);
+  if (o.height_m > 0) l.spec.height_m = o.height_m, l.spec.age = o.age, l.spec.sex = o.sex;
+  if (a.count("contact")) {
+    const auto c = io::npy_doubles(a["contact"], path);
+    for (size_t t = 0; t + 1 < c.size(); t += 2) l.contact.push_back({c[t], c[t + 1]});
+  }
+  if (a.count("grf")) {
+    const auto g = io::npy_doubles(a["grf"], path);
+    for (size_t t = 0; t + 5 < g.size(); t += 6) l.grf.push_back({Vec3(g[t], g[t + 1], g[t + 2]), Vec3(g[t + 3], g[t + 4], g[t + 5])});
+  }
+}
+
+Loaded load(const std::string& path, const pipeline::TrackerBody& body) {
+  Loaded l;
+  io::MotionLoadParams p;
+  p.body = &body.shape;
+  l.motion = io::load_motion(path, p);
+  return l;
+}
+
+// root-aligned mean joint position error per frame, cm (digest 4.1's joint error, per frame)
+std::vector<double> joint_error(const body::Motion& a, const body::Motion& g) {
+  std::vector<double> e;
+  body::FkFrame fa, fg;
+  for (int t = 0; t < std::min(a.n_frames(), g.n_frames()); ++t) {
+    body::forward_kinematics(a.shape, a.frame(t), Vec3::Zero(), fa);
+    body::forward_kinematics(g.shape, g.frame(t), Vec3::Zero(), fg);
+    double s = 0;
+    for (int j = 0; j < body::kNumJoints; ++j) s += (fa.p_wj[size_t(j)] - fg.p_wj[size_t(j)]).norm();
+    e.push_back(100 * s / body::kNumJoints);
+  }
+  return e;
+}
+
+}  // namespace
+
+std::vector<ViewResult> prepare_view(const std::vector<std::string>& files, const ViewOptions& o) {
+  std::shared_ptr<const body::Mpfb2Assets> assets;
+  if (o.mesh) {
+    try {
+      const std::string dir = io::resolve_data_dir(o.data_dir);
+      if (fs::exists(dir + "/body/mpfb2")) assets = body::Mpfb2Assets::load(dir + "/body/mpfb2");
+    } catch (const Error&) {  // no data folder: the bone boxes
+    }
+  }
+  std::vector<ViewResult> out;
+  std::vector<body::Motion> motions;
+  int gt_index = -1;
+  for (const std::string& f : files) {
+    ViewResult r;
+    r.name = fs::path(f).stem().string();
+    const std::string ext = io::to_lower(fs::path(f).extension().string());
+    if (!fs::exists(f)) throw Error(f + ": no such file");
+    if (ext == ".glb") {
+      r.glb = file_bytes(f);
+      r.meta = {{"name", r.name}, {"kind", "glb"}};
+      out.push_back(std::move(r));
+      motions.emplace_back();
+      continue;
+    }
+    Loaded l;
+    l.spec.height_m = o.height_m > 0 ? o.height_m : body::template_body().height;
+    l.spec.age = o.age, l.spec.sex = o.sex;
+    if (ext == ".npz") npz_extras(f, l, o);
+    pipeline::TrackerBody tb = pipeline::make_body(l.spec);
+    io::SkinnedMesh mesh;
+    bool has_mesh = false;
+    if (assets) {
+      body::BodyModel bm = eval::mesh_body(*assets, l.spec);
+      tb.shape = bm.shape;
+      mesh = io::skinned_mesh(bm.mesh);
+      has_mesh = true;
+    }
+    Loaded m = load(f, tb);
+    l.motion = std::move(m.motion);
+    if (!has_mesh) mesh = io::bone_boxes(l.motion.shape);
+    const bool is_gt = !o.gt.empty() && fs::equivalent(fs::path(f), fs::path(o.gt));
+    if (is_gt) gt_index = int(out.size());
+    io::GltfParams gp;
+    gp.name = r.name;
+    if (is_gt) gp.color = {0.55f, 0.6f, 0.65f, 1.0f};
+    r.glb = io::glb_bytes(l.motion, mesh, gp);
+    nlohmann::json contact = nlohmann::json::array(), grf = nlohmann::json::array();
+    for (const auto& c : l.contact) contact.push_back({c[0], c[1]});
+    for (const auto& g : l.grf) grf.push_back({{g[0].x(), g[0].y(), g[0].z()}, {g[1].x(), g[1].y(), g[1].z()}});
+    r.meta = {{"name", r.name}, {"kind", ext.substr(1)}, {"frames", l.motion.n_frames()}, {"fps", l.motion.fps},
+              {"height", l.motion.shape.height}, {"mesh", has_mesh ? "mpfb2" : "bones"}, {"contact", contact},
+              {"grf", grf}, {"is_gt", is_gt}, {"body", tb.describe}};
+    motions.push_back(l.motion);
+    out.push_back(std::move(r));
+  }
+  if (!o.gt.empty() && gt_index < 0) throw Error("--gt " + o.gt + ": must be one of the files shown");
+  for (size_t i = 0; gt_index >= 0 && i < out.size(); ++i)
+    if (int(i) != gt_index && motions[i].n_frames() > 0) out[i].meta["error_cm"] = joint_error(motions[i], motions[size_t(gt_index)]);
+  return out;
+}
+
+}  // namespace psp::view

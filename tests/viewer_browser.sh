@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Issue 9's browser test: psp view serves the demo's ground truth, PNP and PSP results; headless
+# Chromium (Debian's chromium, driven by playwright-core from the build's npm folder) checks the
+# page (viewer/test/viewer_test.mjs); the screenshot stays in OUT/viewer.png. Exit 77 (skipped)
+# when chromium, node or the viewer build are missing.
+set -euo pipefail
+PSP=$1 NPM_DIR=$2 SRC=$3 OUT=$4
+for need in node "${CHROMIUM:-/usr/bin/chromium}"; do
+  command -v "$need" > /dev/null || { echo "SKIP: $need not found (scripts/setup.sh installs it)"; exit 77; }
+done
+[ -d "$NPM_DIR/node_modules/playwright-core" ] || { echo "SKIP: $NPM_DIR has no playwright-core (build the viewer target)"; exit 77; }
+mkdir -p "$OUT"
+"$PSP" demo --out "$OUT/demo" > "$OUT/demo.log" 2>&1
+D=$OUT/demo
+"$PSP" view "$D/demo_gt.npz" "$D/demo_pnp.npz" "$D/demo_psp.npz" --gt "$D/demo_gt.npz" --port 0 --exit-after 300 \
+  > "$OUT/view.out" 2> "$OUT/view.err" &
+VIEW=$!
+trap 'kill $VIEW 2> /dev/null || true' EXIT
+for _ in $(seq 1 600); do
+  URL=$(grep -o 'http://127.0.0.1:[0-9]*/' "$OUT/view.out" || true)
+  [ -n "$URL" ] && break
+  kill -0 $VIEW 2> /dev/null || { cat "$OUT/view.err"; exit 1; }
+  sleep 0.1
+done
+[ -n "$URL" ] || { echo "psp view did not start"; cat "$OUT/view.err"; exit 1; }
+node "$SRC/viewer/test/viewer_test.mjs" "$NPM_DIR" "$URL" "$OUT"
