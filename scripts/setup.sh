@@ -21,7 +21,11 @@ packages=(
   python3-numpy
   # test-only oracle for the QP solver (GPL-2+, never linked: loaded by the test at run time)
   r-cran-quadprog
+  # the browser viewer's test: headless Chromium (driven by playwright-core from npm)
+  chromium
 )
+# the viewer's build fetches three.js and uPlot with npm (an existing Node.js with npm is kept)
+command -v npm > /dev/null || packages+=(nodejs npm)
 
 missing=()
 for p in "${packages[@]}"; do

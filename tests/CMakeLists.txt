@@ -26,6 +26,7 @@ add_executable(psp_tests
   imu_recording_test.cpp
   calibration_test.cpp
   live_test.cpp
+  interchange_test.cpp
 )
 target_link_libraries(psp_tests PRIVATE psp GTest::gtest PkgConfig::CAIRO ${CMAKE_DL_LIBS})
 target_compile_definitions(psp_tests PRIVATE PSP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -111,4 +112,9 @@ add_test(NAME viewer.browser
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/viewer_browser.sh $<TARGET_FILE:psp_cli> ${CMAKE_BINARY_DIR}/viewer-npm
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/viewer_browser)
 set_tests_properties(viewer.browser PROPERTIES LABELS "viewer" SKIP_RETURN_CODE 77 TIMEOUT 400
-                     PASS_REGULAR_EXPRESSION "viewer test: ok")
+                     PASS_REGULAR_EXPRESSION "viewer test: ok.*live frames received: [0-9]+.*viewer test: ok"
+                     FAIL_REGULAR_EXPRESSION "FAIL:")
+# glTF export of the procedural sample (bone boxes without the data folder, the MPFB2 mesh with it)
+add_test(NAME cli.export_glb
+         COMMAND psp_cli export ${SAMPLE} --gltf ${CMAKE_CURRENT_BINARY_DIR}/hop_wave.glb --height 120 --no-mesh)
+set_tests_properties(cli.export_glb PROPERTIES LABELS "cli" PASS_REGULAR_EXPRESSION "wrote .*hop_wave.glb: [0-9]+ frames")

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Issue 9's browser test: psp view serves the demo's ground truth, PNP and PSP results; headless
 # Chromium (Debian's chromium, driven by playwright-core from the build's npm folder) checks the
-# page (viewer/test/viewer_test.mjs); the screenshot stays in OUT/viewer.png. Exit 77 (skipped)
+# page (viewer/test/viewer_test.mjs); the screenshot stays in OUT/viewer.png. Then the live mode:
+# psp live --ws replays the demo recording, psp view --live shows it (OUT/viewer_live.png). Exit 77 (skipped)
 # when chromium, node or the viewer build are missing.
 set -euo pipefail
 PSP=$1 NPM_DIR=$2 SRC=$3 OUT=$4
@@ -24,3 +25,20 @@ for _ in $(seq 1 600); do
 done
 [ -n "$URL" ] || { echo "psp view did not start"; cat "$OUT/view.err"; exit 1; }
 node "$SRC/viewer/test/viewer_test.mjs" "$NPM_DIR" "$URL" "$OUT"
+kill $VIEW 2> /dev/null || true
+
+# live mode: psp live replays the demo recording at real rate with --ws; the page follows it
+WS=$((20000 + RANDOM % 30000))
+"$PSP" live --source "replay:$SRC/samples/demo_child.npz@1" --height 114 --ws $WS --status 0 --idle-stop 1 \
+  > "$OUT/live.out" 2>&1 < /dev/null &
+LIVE=$!
+"$PSP" view --live $WS --port 0 --exit-after 120 > "$OUT/view_live.out" 2> "$OUT/view_live.err" &
+VIEW=$!
+trap 'kill $VIEW $LIVE 2> /dev/null || true' EXIT
+URL=""
+for _ in $(seq 1 600); do
+  URL=$(grep -o 'http://127.0.0.1:[0-9]*/' "$OUT/view_live.out" || true)
+  [ -n "$URL" ] && break
+  sleep 0.1
+done
+node "$SRC/viewer/test/viewer_test.mjs" "$NPM_DIR" "$URL" "$OUT" live

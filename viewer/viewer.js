@@ -213,6 +213,7 @@ function connectLive(url) {
           joints[msg.parents[j]].add(box);
         }
       });
+      state.liveRoot = joints[0];
     } else if (msg.type === 'frame' && joints.length) {
       for (let j = 0; j < joints.length; ++j) joints[j].quaternion.set(msg.q[4 * j + 1], msg.q[4 * j + 2], msg.q[4 * j + 3], msg.q[4 * j]);
       joints[0].position.set(msg.root[0], msg.root[1], msg.root[2]);
@@ -236,6 +237,7 @@ window.addEventListener('keydown', (e) => { if (e.code === 'Space') { setPlaying
 // the camera follows the results' mean pelvis (walks leave the view otherwise)
 function followCamera() {
   const ps = state.results.filter((r) => r.pelvis).map((r) => r.pelvis.getWorldPosition(new THREE.Vector3()));
+  if (state.liveRoot) ps.push(state.liveRoot.getWorldPosition(new THREE.Vector3()));
   if (!ps.length) return;
   const c = ps.reduce((a, p) => a.add(p), new THREE.Vector3()).multiplyScalar(1 / ps.length);
   c.y = 0;

@@ -14,6 +14,7 @@
 
 #include "apps/psp/commands.h"
 #include "core/error.h"
+#include "io/smpl_npz.h"
 #include "io/text_reader.h"
 #include "core/progress.h"
 #include "io/data_dir.h"
@@ -48,7 +49,7 @@ std::vector<std::string> collect(const std::vector<std::string>& inputs) {
     if (fs::is_directory(in)) {
       for (const auto& e : fs::recursive_directory_iterator(in)) {
         const std::string ext = e.path().extension().string();
-        if (ext == ".bvh" || ext == ".amc") files.push_back(e.path().string());
+        if (ext == ".bvh" || ext == ".amc" || io::is_amass_motion_name(e.path().string())) files.push_back(e.path().string());
       }
     } else if (fs::exists(in)) {
       files.push_back(in);

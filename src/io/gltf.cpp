@@ -1,5 +1,6 @@
 #include "io/gltf.h"
 
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -285,6 +286,34 @@ GlbContents read_glb(const std::string& path) {
   for (const char* attr : {"NORMAL", "JOINTS_0", "WEIGHTS_0"})
     if (acc.at(prim.at("attributes").at(attr).get<size_t>()).at("count").get<int>() != g.vertices)
       throw bad(std::string(attr) + ": count differs from POSITION");
+  {  // skin data
+    const json& ja = acc.at(prim.at("attributes").at("JOINTS_0").get<size_t>());
+    const json& jv = views.at(ja.at("bufferView").get<size_t>());
+    if (ja.at("componentType") != kUShort || ja.at("type") != "VEC4") throw bad("JOINTS_0: expected unsigned short VEC4");
+    const size_t off = jv.at("byteOffset").get<size_t>() + ja.value("byteOffset", size_t(0));
+    if (off + size_t(g.vertices) * 8 > jv.at("byteOffset").get<size_t>() + jv.at("byteLength").get<size_t>()) throw bad("JOINTS_0: runs past its view");
+    for (int v = 0; v < g.vertices; ++v) {
+      std::uint16_t q[4];
+      std::memcpy(q, bin + off + size_t(v) * 8, 8);
+      for (int k = 0; k < 4; ++k)
+        if (q[k] >= g.joints) throw bad("JOINTS_0: joint index " + std::to_string(q[k]) + " out of range");
+      g.skin_joints.push_back({q[0], q[1], q[2], q[3]});
+    }
+    const std::vector<float> w = floats(prim.at("attributes").at("WEIGHTS_0"));
+    for (int v = 0; v < g.vertices; ++v) {
+      const float* x = &w[size_t(v) * 4];
+      if (std::abs(x[0] + x[1] + x[2] + x[3] - 1) > 1e-3) throw bad("WEIGHTS_0: vertex " + std::to_string(v) + " weights do not sum to 1");
+      g.skin_weights.push_back({x[0], x[1], x[2], x[3]});
+    }
+    const std::vector<float> ibm = floats(skin.at("inverseBindMatrices"));
+    if (ibm.size() != size_t(g.joints) * 16) throw bad("inverseBindMatrices: expected one per joint");
+    for (int j = 0; j < g.joints; ++j) {
+      Eigen::Matrix4d M;
+      for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r) M(r, c) = ibm[size_t(j) * 16 + size_t(c) * 4 + size_t(r)];  // column-major
+      g.inverse_bind.push_back(M);
+    }
+  }
   const json& anim = doc.at("animations").at(0);
   g.rotation.clear();
   for (const auto& ch : anim.at("channels")) {

@@ -45,6 +45,9 @@ struct GlbContents {
   std::vector<std::array<Quat, body::kNumJoints>> rotation;  // [frame][joint]
   std::vector<Vec3> root_translation;               // [frame]
   std::vector<Vec3> positions;                      // mesh rest positions
+  std::vector<std::array<int, 4>> skin_joints;      // JOINTS_0
+  std::vector<std::array<float, 4>> skin_weights;   // WEIGHTS_0
+  std::vector<Eigen::Matrix4d> inverse_bind;        // per joint
 };
 GlbContents read_glb(const std::string& path);
 

@@ -7,7 +7,7 @@ import { createRequire } from 'module';
 import fs from 'fs';
 import path from 'path';
 
-const [, , npmDir, url, outDir] = process.argv;
+const [, , npmDir, url, outDir, mode] = process.argv;  // mode 'live': the page follows psp live --ws
 const require = createRequire(path.resolve(npmDir) + '/node_modules/');
 const { chromium } = require('playwright-core');
 
@@ -25,6 +25,17 @@ try {
   await page.waitForFunction(() => window.pspViewer && window.pspViewer.ready, null, { timeout: 90000 });
   const err = await page.evaluate(() => window.pspViewer.error);
   if (err) fail('the page reports: ' + err);
+  if (mode === 'live') {  // frames arrive from psp live and move the figure
+    await page.waitForFunction(() => window.pspViewer.liveFrames > 30, null, { timeout: 60000 }).catch(() => {});
+    const n = await page.evaluate(() => window.pspViewer.liveFrames);
+    console.log('live frames received:', n);
+    if (n <= 30) fail(`only ${n} live frames arrived`);
+    fs.mkdirSync(outDir, { recursive: true });
+    await page.screenshot({ path: outDir + '/viewer_live.png' });
+    await browser.close();
+    if (!process.exitCode) console.log('viewer test: ok');
+    process.exit();
+  }
   const results = await page.evaluate(() => window.pspViewer.results);
   console.log('results:', JSON.stringify(results));
   if (results.length < 2) fail(`expected at least two results, got ${results.length}`);
