@@ -12,6 +12,10 @@ done
 [ -d "$NPM_DIR/node_modules/playwright-core" ] || { echo "SKIP: $NPM_DIR has no playwright-core (build the viewer target)"; exit 77; }
 mkdir -p "$OUT"
 "$PSP" demo --out "$OUT/demo" > "$OUT/demo.log" 2>&1
+# the exported bodies pass the Khronos glTF validator (mesh from the data folder if present, and bone boxes)
+"$PSP" export "$OUT/demo/demo_psp.npz" --gltf "$OUT/psp.glb" --height 114 --age 5.4 --sex f
+"$PSP" export "$SRC/samples/hop_wave.bvh" --gltf "$OUT/boxes.glb" --height 120 --no-mesh
+node "$SRC/viewer/test/validate_glb.mjs" "$NPM_DIR" "$OUT/psp.glb" "$OUT/boxes.glb"
 D=$OUT/demo
 "$PSP" view "$D/demo_gt.npz" "$D/demo_pnp.npz" "$D/demo_psp.npz" --gt "$D/demo_gt.npz" --port 0 --exit-after 300 \
   > "$OUT/view.out" 2> "$OUT/view.err" &

@@ -119,9 +119,10 @@ std::string glb_bytes(const body::Motion& m, const SkinnedMesh& mesh, const Gltf
   std::vector<std::uint16_t> joints;
   std::vector<float> weights;
   for (size_t v = 0; v < mesh.rest.size(); ++v)
-    for (int k = 0; k < 4; ++k) {
-      joints.push_back(std::uint16_t(mesh.skin.joint[v][size_t(k)]));
-      weights.push_back(float(mesh.skin.weight[v][size_t(k)]));
+    for (int k = 0; k < 4; ++k) {  // an unused influence names joint 0 (the validator's rule)
+      const float w = float(mesh.skin.weight[v][size_t(k)]);
+      joints.push_back(w > 0 ? std::uint16_t(mesh.skin.joint[v][size_t(k)]) : std::uint16_t(0));
+      weights.push_back(w);
     }
   std::vector<std::uint32_t> idx;
   for (const auto& t : mesh.triangles)
