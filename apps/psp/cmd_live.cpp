@@ -17,6 +17,7 @@
 #include "live/sender.h"
 #include "live/sensor_assign.h"
 #include "pipeline/calibration.h"
+#include "pipeline/offline.h"
 #include "pipeline/tracker.h"
 
 namespace psp::apps {
@@ -66,8 +67,9 @@ void run_live_cmd(const LiveArgs& a) {
   pipeline::TrackerBody body;
   if (!a.body_file.empty()) body = pipeline::load_body_file(a.body_file);
   else {
-    if (a.height_cm <= 0) throw Error("--height CM is required (or --body FILE)");
-    spec.height_m = a.height_cm / 100, spec.age = a.age, spec.sex = a.sex[0];
+    if (a.height_cm > 0) spec.height_m = a.height_cm / 100, spec.age = a.age, spec.sex = a.sex[0];
+    else if (src->recording() && src->recording()->height_m > 0) spec = pipeline::body_for(*src->recording(), 0, a.age, a.sex[0]);
+    else throw Error("--height CM is required (or --body FILE; a replayed recording may name its wearer)");
     std::string err;
     if (!spec.validate(&err)) throw Error("body: " + err);
     body = pipeline::make_body(spec);

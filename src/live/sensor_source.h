@@ -31,6 +31,8 @@ class SensorSource {
   /// protocol and replay, "MAC/N" for SlimeVR.
   virtual std::string device_name(int device) const = 0;
   virtual std::string describe() const = 0;
+  /// The recording behind a replay (its wearer), else null.
+  virtual const io::ImuRecording* recording() const { return nullptr; }
   const SourceStats& stats() const { return stats_; }
 
  protected:
@@ -67,6 +69,7 @@ class ReplaySource : public SensorSource {
   int device_count() const override { return nn::kImus; }
   std::string device_name(int device) const override { return std::to_string(device); }
   std::string describe() const override;
+  const io::ImuRecording* recording() const override { return &rec_; }
   long frames_sent() const { return sent_; }
 
  private:
