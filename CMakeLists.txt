@@ -14,6 +14,9 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "build type" FORCE)
 endif()
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Eigen's GEMM blocking buffers stay on the stack up to this size (the physics QP's products are
+# ~300 KB): the per-frame path allocates nothing (docs/architecture.md)
+add_compile_definitions(EIGEN_STACK_ALLOCATION_LIMIT=1048576)
 
 set(PSP_STANDALONE OFF)
 if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)

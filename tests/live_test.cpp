@@ -7,7 +7,6 @@
 #include <atomic>
 #include <cstdlib>
 #include <cstring>
-#include <new>
 #include <map>
 #include <random>
 #include <thread>
@@ -29,16 +28,41 @@
 #include "pipeline/offline.h"
 #include "test_util.h"
 
-// counts heap allocations while armed (the live per-frame path must make none)
+// counts heap allocations while armed (the live per-frame path must make none): malloc itself is
+// interposed, so Eigen's buffers and MuJoCo's count as well as operator new's (glibc's __libc_*)
 static std::atomic<bool> g_count_allocs{false};
 static std::atomic<long> g_allocs{0};
-void* operator new(std::size_t n) {
+extern "C" {
+void* __libc_malloc(size_t);
+void* __libc_calloc(size_t, size_t);
+void* __libc_realloc(void*, size_t);
+void* __libc_memalign(size_t, size_t);
+void* malloc(size_t n) {
   if (g_count_allocs) ++g_allocs;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
+  return __libc_malloc(n);
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void* calloc(size_t a, size_t b) {
+  if (g_count_allocs) ++g_allocs;
+  return __libc_calloc(a, b);
+}
+void* realloc(void* p, size_t n) {
+  if (g_count_allocs) ++g_allocs;
+  return __libc_realloc(p, n);
+}
+void* memalign(size_t a, size_t n) {
+  if (g_count_allocs) ++g_allocs;
+  return __libc_memalign(a, n);
+}
+int posix_memalign(void** out, size_t a, size_t n) {
+  if (g_count_allocs) ++g_allocs;
+  *out = __libc_memalign(a, n);
+  return *out ? 0 : 12;  // ENOMEM
+}
+void* aligned_alloc(size_t a, size_t n) {
+  if (g_count_allocs) ++g_allocs;
+  return __libc_memalign(a, n);
+}
+}
 
 namespace psp::live {
 namespace {
@@ -688,6 +712,24 @@ TEST(LiveEndToEnd, PerFramePathAllocatesNothingWithoutPhysics) {
   g_count_allocs = false;
   EXPECT_EQ(s.frames, 300);
   EXPECT_GT(src.armed_frames, 150);
+  EXPECT_EQ(g_allocs, 0) << "allocations over " << src.armed_frames << " frames";
+}
+
+TEST(LiveEndToEnd, PerFramePathWithPhysicsAllocatesNothing) {
+  io::ImuRecording rec = io::read_imu_recording(kSample);
+  rec.frames.resize(300);
+  const pipeline::TrackerModel model = demo_model(rec);  // psp, physics on the child's body
+  ReplayParams rp;
+  rp.speed = 0;
+  CountingReplay src(rec, rp);
+  LiveParams p;
+  p.status_period_s = 0;
+  p.vmc = "127.0.0.1:9";
+  LiveControl ctl;
+  g_allocs = 0;
+  const LiveSummary s = run_live(model, src, SensorMap{}, std::nullopt, p, ctl);
+  g_count_allocs = false;
+  EXPECT_EQ(s.frames, 300);
   EXPECT_EQ(g_allocs, 0) << "allocations over " << src.armed_frames << " frames";
 }
 

@@ -9,7 +9,6 @@
 namespace psp::physics {
 
 using namespace body;
-using MatR = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 bool OptimizerParams::validate(std::string* error) const {
   if (!(kp_angular >= 0 && kd_angular >= 0 && kp_linear >= 0 && kd_linear >= 0 && coeff_jvel >= 0 &&
@@ -20,9 +19,25 @@ bool OptimizerParams::validate(std::string* error) const {
   return true;
 }
 
+namespace {
+// the largest problem of a frame: rows of the least squares, variables, inequalities
+int max_rows(int nv) { return 3 * kNumJoints + 3 * 22 + 3 * OptimizerState::kMaxContacts + nv; }
+constexpr int kMaxInequalities = 4 * OptimizerState::kMaxContacts + 12 + 6 * 14;
+}  // namespace
+
 OptimizerState::OptimizerState(const PhysicsModel& model) : phys(model) {
+  const int nv = model.nv(), nx = nv + 3 * kMaxContacts;
   qpos = Eigen::VectorXd::Zero(model.nq());
-  qvel = Eigen::VectorXd::Zero(model.nv());
+  qvel = Eigen::VectorXd::Zero(nv);
+  A.setZero(max_rows(nv), nx);
+  b.setZero(max_rows(nv));
+  M.setZero(nv, nv), h.setZero(nv);
+  G.setZero(nx, nx), a.setZero(nx), x.setZero(nx);
+  C.setZero(nx, kMaxInequalities), c.setZero(kMaxInequalities);
+  Jc.setZero(3 * kMaxContacts, nv);
+  J3.setZero(3, nv);
+  qp = std::make_unique<QpWorkspace>(nx, 0, kMaxInequalities);
+  warm.reserve(size_t(kMaxInequalities));
 }
 
 namespace {
@@ -36,11 +51,9 @@ Mat3 joint_rotation(const PhysicsModel& m, const Eigen::VectorXd& qpos, int j) {
 
 double sole_offset(const BodyShape& s, int side) { return -s.feet[size_t(side)].toe_j.y(); }
 
-// translational Jacobian (3 x nv) of a world point moving with a body
-MatR point_jacobian(const mjModel* m, const mjData* d, const Vec3& p, int body) {
-  MatR J(3, m->nv);
-  mj_jac(m, d, J.data(), nullptr, p.data(), body);
-  return J;
+// translational Jacobian (3 x nv, row-major) of a world point moving with a body, into J
+void point_jacobian(const mjModel* m, const mjData* d, const Vec3& p, int body, double* J) {
+  mj_jac(m, d, J, nullptr, p.data(), body);
 }
 
 // J-dot qdot of a body origin: accelerations with qacc = 0 (deps_eval 2: cacc carries -g)
@@ -65,6 +78,10 @@ void optimizer_reset(const PhysicsModel& model, OptimizerState& s, const Mat3* R
   s.warm_contacts = -1;
 }
 
+namespace {
+const std::vector<int> kNoWarmStart;
+}
+
 void optimizer_step(const PhysicsModel& model, const OptimizerParams& p, OptimizerState& s, const FrameInput& in,
                     FrameOutput& out) {
   const mjModel* m = model.mj();
@@ -74,9 +91,9 @@ void optimizer_step(const PhysicsModel& model, const OptimizerParams& p, Optimiz
   ++s.frames;
   for (int i = 0; i < m->nq; ++i) d->qpos[i] = s.qpos[i];
   for (int i = 0; i < nv; ++i) d->qvel[i] = s.qvel[i];
-  Eigen::MatrixXd M;
-  Eigen::VectorXd h;
-  mass_matrix_and_bias(model, s.phys, M, h);
+  Eigen::MatrixXd& M = s.M;
+  Eigen::VectorXd& h = s.h;
+  mass_matrix_and_bias(model, s.phys, M, h);  // sized already: no allocation
   for (int i = 0; i < nv; ++i) d->qacc[i] = 0;
   mj_rnePostConstraint(m, d);  // body accelerations at qacc = 0, for J-dot qdot
 
@@ -85,14 +102,13 @@ void optimizer_step(const PhysicsModel& model, const OptimizerParams& p, Optimiz
   // sized with the body
   const double scale = model.shape().height / embedded_tables().template_body.shape.height;
   const double half = p.support_half * scale;
-  std::vector<Vec3> cpt;
-  std::vector<int> cbody, cfoot;
+  int nc = 0;
   auto add_square = [&](const Vec3& centre, int body, int foot) {
     for (double dx : {-half, half})
       for (double dz : {-half, half}) {
-        cpt.emplace_back(centre.x() + dx, centre.y(), centre.z() + dz);
-        cbody.push_back(body);
-        cfoot.push_back(foot);
+        s.cpt[size_t(nc)] = Vec3(centre.x() + dx, centre.y(), centre.z() + dz);
+        s.cbody[size_t(nc)] = body;
+        s.cfoot[size_t(nc++)] = foot;
       }
   };
   for (int side = 0; side < 2; ++side) {
@@ -105,25 +121,22 @@ void optimizer_step(const PhysicsModel& model, const OptimizerParams& p, Optimiz
   static const int kCandidates[] = {kLHip, kRHip, kSpine1, kLKnee, kRKnee, kSpine2, kSpine3,
                                     kLShoulder, kRShoulder, kHead, kLElbow, kRElbow, kLHand, kRHand};
   const double joint_floor = sole_offset(model.shape(), 0);
-  std::vector<int> touching;
+  int n_touching = 0;
   for (int j : kCandidates) {
     const Vec3 pj = joint_position(model, s.phys, j);
     if (pj.y() > joint_floor) continue;
-    touching.push_back(j);
+    s.touching[size_t(n_touching++)] = j;
     add_square(pj, model.body_id(j), -1);
   }
-  const int nc = int(cpt.size()), nx = nv + 3 * nc;
-  MatR Jc(3 * nc, nv);
-  for (int k = 0; k < nc; ++k) Jc.middleRows(3 * k, 3) = point_jacobian(m, d, cpt[size_t(k)], cbody[size_t(k)]);
+  const int nx = nv + 3 * nc;
+  auto& Jc = s.Jc;  // rows 3k..3k+2 (row-major: contiguous) for contact point k
+  for (int k = 0; k < nc; ++k) point_jacobian(m, d, s.cpt[size_t(k)], s.cbody[size_t(k)], Jc.data() + size_t(3 * k * nv));
+  auto& J3 = s.J3;
 
   // least-squares rows A x ~ b over x = [qdd (nv); lambda (3 nc)], written in place
-  const int max_rows = 3 * kNumJoints + 3 * 22 + 3 * nc + nv;  // rotation, position, forces, torques
-  Eigen::MatrixXd& A = s.A;
-  Eigen::VectorXd& b = s.b;
-  if (A.rows() != max_rows || A.cols() != nx) {
-    A.resize(max_rows, nx);
-    b.resize(max_rows);
-  }
+  const int rows = 3 * kNumJoints + 3 * 22 + 3 * nc + nv;  // rotation, position, forces, torques
+  auto A = s.A.topLeftCorner(rows, nx);
+  auto b = s.b.head(rows);
   A.setZero();
   b.setZero();
   int row = 0;
@@ -141,18 +154,18 @@ void optimizer_step(const PhysicsModel& model, const OptimizerParams& p, Optimiz
   if (in.v_ref && p.coeff_jvel > 0)
     for (int j = 0; j < 22; ++j) {
       if (j == kLFoot || j == kRFoot) continue;
-      const int b = model.body_id(j);
-      const MatR J = point_jacobian(m, d, joint_position(model, s.phys, j), b);
-      const Vec3 v = J * s.qvel, jd = jdot_qdot(m, d, b);
+      const int bj = model.body_id(j);
+      point_jacobian(m, d, joint_position(model, s.phys, j), bj, J3.data());
+      const Vec3 v = J3 * s.qvel, jd = jdot_qdot(m, d, bj);
       const Vec3 a_des = p.kp_linear * ((*in.v_ref)[size_t(j)] * p.dt) - p.kd_linear * v - jd;
       const double sw = std::sqrt(p.coeff_jvel);
-      for (int k = 0; k < 3; ++k) A.row(next_row(a_des[k], p.coeff_jvel)).head(nv) = sw * J.row(k);
+      for (int k = 0; k < 3; ++k) A.row(next_row(a_des[k], p.coeff_jvel)).head(nv) = sw * J3.row(k);
     }
   // 3. contact forces are cheap only at points touching the floor; per unit of body mass, like
   // the torques below
   const double inv_mass = 1.0 / model.total_mass();
   for (int k = 0; k < nc; ++k) {
-    const double w = p.coeff_lambda * std::max(cpt[size_t(k)].y(), p.signorini_floor);
+    const double w = p.coeff_lambda * std::max(s.cpt[size_t(k)].y(), p.signorini_floor);
     for (int c = 0; c < 3; ++c) A(next_row(0.0, w), nv + 3 * k + c) = std::sqrt(w) * inv_mass;
   }
   // 4. torques tau = M qdd + h - Jc^T lambda toward 0 (the root's 6 are the residual forces),
@@ -164,20 +177,25 @@ void optimizer_step(const PhysicsModel& model, const OptimizerParams& p, Optimiz
     const double w = i < 6 ? p.coeff_virtual : p.coeff_tau, k = (i < 3 ? inv_mass : inv_inertia) * std::sqrt(w);
     const int r = next_row(-(i < 3 ? inv_mass : inv_inertia) * h[i], w);
     A.row(r).head(nv) = k * M.row(i);
-    if (nc) A.row(r).tail(3 * nc) = -k * Jc.col(i).transpose();
+    if (nc) A.row(r).segment(nv, 3 * nc) = -k * Jc.col(i).head(3 * nc).transpose();
   }
   // G = A^T A on the lower triangle only (rank update), then mirrored
   const auto Au = A.topRows(row);
-  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(nx, nx);
+  auto G = s.G.topLeftCorner(nx, nx);
+  G.setZero();
   G.selfadjointView<Eigen::Lower>().rankUpdate(Au.transpose());
   G.triangularView<Eigen::StrictlyUpper>() = G.transpose();
   G.diagonal().array() += 1e-9;
-  const Eigen::VectorXd a = -Au.transpose() * b.head(row);
+  auto a = s.a.head(nx);
+  a.noalias() = Au.transpose() * b.head(row);
+  a = -a;
 
   // inequalities C^T x >= c: friction pyramid, then the foot velocity bounds (digest 2.6)
-  const int n_in = 4 * nc + 12 + 6 * int(touching.size());
-  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(nx, n_in);
-  Eigen::VectorXd c = Eigen::VectorXd::Zero(n_in);
+  const int n_in = 4 * nc + 12 + 6 * n_touching;
+  auto C = s.C.topLeftCorner(nx, n_in);
+  auto c = s.c.head(n_in);
+  C.setZero();
+  c.setZero();
   int col = 0;
   for (int k = 0; k < nc; ++k)
     for (int axis : {0, 2})
@@ -189,54 +207,58 @@ void optimizer_step(const PhysicsModel& model, const OptimizerParams& p, Optimiz
   for (int side = 0; side < 2; ++side) {
     const int bf = model.body_id(kFeet[side]);
     const Vec3 pf = joint_position(model, s.phys, kFeet[side]);
-    const MatR J = point_jacobian(m, d, pf, bf);
-    const Vec3 v = J * s.qvel;
+    point_jacobian(m, d, pf, bf, J3.data());
+    const Vec3 v = J3 * s.qvel;
     const double cp = std::min(in.contact[side], p.th_saturation - 1e-5);
     const double th = -std::log(std::max(cp, 1e-12) / p.th_saturation);
     const double th_y = (0.0 - (pf.y() - sole_offset(model.shape(), side))) / p.dt;
     const double lo[3] = {-th, th_y, -th}, hi[3] = {th, std::max(th, th_y) + 1e-6, th};
     for (int k = 0; k < 3; ++k) {  // lo <= v + dt J qdd <= hi
-      C.col(col).head(nv) = p.dt * J.row(k).transpose();
+      C.col(col).head(nv) = p.dt * J3.row(k).transpose();
       c[col++] = lo[k] - v[k];
-      C.col(col).head(nv) = -p.dt * J.row(k).transpose();
+      C.col(col).head(nv) = -p.dt * J3.row(k).transpose();
       c[col++] = v[k] - hi[k];
     }
   }
   // a joint at the floor may not sink further, nor slide fast (digest 2.6)
-  for (int j : touching) {
-    const MatR J = point_jacobian(m, d, joint_position(model, s.phys, j), model.body_id(j));
-    const Vec3 v = J * s.qvel;
+  for (int t = 0; t < n_touching; ++t) {
+    const int j = s.touching[size_t(t)];
+    point_jacobian(m, d, joint_position(model, s.phys, j), model.body_id(j), J3.data());
+    const Vec3 v = J3 * s.qvel;
     const double lo[3] = {-0.1, 0.0, -0.1}, hi[3] = {0.1, 100.0, 0.1};
     for (int k = 0; k < 3; ++k) {
-      C.col(col).head(nv) = p.dt * J.row(k).transpose();
+      C.col(col).head(nv) = p.dt * J3.row(k).transpose();
       c[col++] = lo[k] - v[k];
-      C.col(col).head(nv) = -p.dt * J.row(k).transpose();
+      C.col(col).head(nv) = -p.dt * J3.row(k).transpose();
       c[col++] = v[k] - hi[k];
     }
   }
-  const std::vector<int> warm = nc == s.warm_contacts ? s.warm : std::vector<int>{};
-  QpResult r = solve_qp(G, a, Eigen::MatrixXd(nx, 0), Eigen::VectorXd(0), C, c, {}, warm);
-  out.qp_ok = r.status == QpStatus::kOptimal && r.x.allFinite() && r.x.norm() < 1e5;
-  if (s.keep_qp) {
+  QpWorkspace& ws = *s.qp;
+  const std::vector<int>& warm = nc == s.warm_contacts ? s.warm : kNoWarmStart;
+  const auto none = s.C.topLeftCorner(nx, 0);
+  const auto none_b = s.c.head(0);
+  QpStatus st = solve_qp(ws, G, a, none, none_b, C, c, {}, warm);
+  auto x = s.x.head(nx);
+  out.qp_ok = st == QpStatus::kOptimal && ws.x.head(nx).allFinite() && ws.x.head(nx).norm() < 1e5;
+  if (s.keep_qp) {  // tests only: copies
     s.last_G = G;
     s.last_a = a;
     s.last_C = C;
     s.last_c = c;
-    s.last_x = r.x;
+    s.last_x = ws.x.head(nx);
   }
-  out.qp_iterations = r.iterations;
-  Eigen::VectorXd x;
+  out.qp_iterations = ws.iterations;
   if (out.qp_ok) {
-    x = r.x;
-    s.warm = r.active;
+    x = ws.x.head(nx);
+    s.warm.assign(ws.active.begin(), ws.active.end());
     s.warm_contacts = nc;
   } else {  // PIP's fallback: drop the inequalities
     ++s.qp_failures;
-    r = solve_qp(G, a, Eigen::MatrixXd(nx, 0), Eigen::VectorXd(0), Eigen::MatrixXd(nx, 0), Eigen::VectorXd(0));
-    if (r.status == QpStatus::kOptimal && r.x.allFinite()) x = r.x;
+    st = solve_qp(ws, G, a, none, none_b, none, none_b);
+    if (st == QpStatus::kOptimal && ws.x.head(nx).allFinite()) x = ws.x.head(nx);
     else {
       ++s.fallback_failures;
-      x = Eigen::VectorXd::Zero(nx);
+      x.setZero();
     }
     s.warm.clear();
   }
@@ -246,7 +268,7 @@ void optimizer_step(const PhysicsModel& model, const OptimizerParams& p, Optimiz
   mj_integratePos(m, s.qpos.data(), d->qvel, p.dt);
   out.grf = {Vec3::Zero(), Vec3::Zero()};
   for (int k = 0; k < nc; ++k)
-    if (cfoot[size_t(k)] >= 0) out.grf[size_t(cfoot[size_t(k)])] += x.segment<3>(nv + 3 * k);
+    if (s.cfoot[size_t(k)] >= 0) out.grf[size_t(s.cfoot[size_t(k)])] += x.segment<3>(nv + 3 * k);
   for (int j = 0; j < kNumJoints; ++j) out.R_local[size_t(j)] = joint_rotation(model, s.qpos, j);
   out.root_w = Vec3(s.qpos[0], s.qpos[1], s.qpos[2]);
 }

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <array>
+#include <memory>
 #include <vector>
 
 #include "physics/physics_model.h"
@@ -59,10 +60,21 @@ struct OptimizerState {
   Eigen::VectorXd qpos, qvel;  // (nq), (nv)
   bool started = false;
   long frames = 0, qp_failures = 0, fallback_failures = 0;
-  std::vector<int> warm;  // previous active inequality set
+  std::vector<int> warm;  // previous active inequality set (capacity reserved)
   int warm_contacts = -1;
-  Eigen::MatrixXd A;      // least-squares rows workspace (rows x [qdd; lambda])
+  // per-frame workspaces, sized once for the most contacts a frame can have (the step allocates
+  // nothing; the problem of a frame is their top-left blocks)
+  static constexpr int kMaxContacts = 4 * (2 + 14);  // support squares: 2 feet + 14 joints (digest 2.4)
+  Eigen::MatrixXd A;      // least-squares rows (rows x [qdd; lambda])
   Eigen::VectorXd b;
+  Eigen::MatrixXd M, G, C;  // mass matrix (nv x nv), QP Hessian (nx x nx), inequality normals (nx x n_in)
+  Eigen::VectorXd h, a, c, x;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Jc;  // contact Jacobians (3 nc x nv)
+  Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor> J3;                // one point's (3 x nv)
+  std::array<Vec3, kMaxContacts> cpt;
+  std::array<int, kMaxContacts> cbody{}, cfoot{};
+  std::array<int, 14> touching{};
+  std::unique_ptr<QpWorkspace> qp;
   bool keep_qp = false;   // tests: keep the last QP (G, a, C, c) for an oracle
   Eigen::MatrixXd last_G, last_C;
   Eigen::VectorXd last_a, last_c, last_x;

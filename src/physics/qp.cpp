@@ -28,176 +28,192 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// The factorisation of the active set: J = Q^T L^-T with J^T N_A = [R; 0] (R upper triangular).
-struct ActiveSet {
-  MatX J, R;
-  std::vector<int> index;  // constraint id: equality k -> -1 - k, inequality i -> i
-  std::vector<double> u;   // multipliers of the active constraints
-  std::vector<VecX> N;     // their normals (equalities as approached: possibly flipped)
-  std::vector<double> b;   // and right-hand sides
-  int q = 0;
+// The factorisation of the active set lives in the workspace: J = Q^T L^-T with J^T N_A = [R; 0]
+// (R upper triangular), n the problem size.
 
-  // appends a constraint whose d = J^T n is given; rotates d's tail onto d[q]; false if dependent
-  bool add(VecX d, int id, double mult, double eps, const VecX& nrm, double rhs) {
-    const int n = int(J.rows());
-    for (int j = n - 1; j > q; --j) {
-      const double h = std::hypot(d[j - 1], d[j]);
-      if (h == 0) continue;
-      const double c = d[j - 1] / h, s = d[j] / h;
-      d[j - 1] = h;  // the reflection [c s; s -c] on columns j-1, j of J
-      d[j] = 0;
-      for (int k = 0; k < n; ++k) {
-        const double a = J(k, j - 1), b = J(k, j);
-        J(k, j - 1) = c * a + s * b;
-        J(k, j) = s * a - c * b;
-      }
+// appends a constraint whose d = J^T n is in ws.d; rotates d's tail onto d[q]; false if dependent
+bool active_add(QpWorkspace& ws, int n, int id, double mult, double eps, const VecX& nrm, double rhs) {
+  auto d = ws.d.head(n);
+  const int q = ws.q;
+  for (int j = n - 1; j > q; --j) {
+    const double h = std::hypot(d[j - 1], d[j]);
+    if (h == 0) continue;
+    const double c = d[j - 1] / h, s = d[j] / h;
+    d[j - 1] = h;  // the reflection [c s; s -c] on columns j-1, j of J
+    d[j] = 0;
+    for (int k = 0; k < n; ++k) {
+      const double a = ws.J(k, j - 1), b = ws.J(k, j);
+      ws.J(k, j - 1) = c * a + s * b;
+      ws.J(k, j) = s * a - c * b;
     }
-    if (std::abs(d[q]) <= eps) return false;
-    R.col(q).head(q + 1) = d.head(q + 1);
-    index.push_back(id);
-    u.push_back(mult);
-    N.push_back(nrm);
-    b.push_back(rhs);
-    ++q;
-    return true;
   }
+  if (std::abs(d[q]) <= eps) return false;
+  ws.R.col(q).head(q + 1) = d.head(q + 1);
+  ws.index.push_back(id);
+  ws.u.push_back(mult);
+  ws.N.col(q).head(n) = nrm.head(n);
+  ws.b.push_back(rhs);
+  ++ws.q;
+  return true;
+}
 
-  // removes active constraint at position l and restores the triangle by rotations
-  void drop(int l) {
-    const int n = int(J.rows());
-    for (int c = l; c + 1 < q; ++c) R.col(c) = R.col(c + 1);
-    R.col(q - 1).setZero();
-    index.erase(index.begin() + l);
-    u.erase(u.begin() + l);
-    N.erase(N.begin() + l);
-    b.erase(b.begin() + l);
-    --q;
-    for (int j = l; j < q; ++j) {  // R(j + 1, j) is the sub-diagonal left by the removal
-      const double h = std::hypot(R(j, j), R(j + 1, j));
-      if (h == 0) continue;
-      const double c = R(j, j) / h, s = R(j + 1, j) / h;
-      for (int k = j; k < q; ++k) {
-        const double a = R(j, k), b = R(j + 1, k);
-        R(j, k) = c * a + s * b;
-        R(j + 1, k) = s * a - c * b;
-      }
-      for (int k = 0; k < n; ++k) {
-        const double a = J(k, j), b = J(k, j + 1);
-        J(k, j) = c * a + s * b;
-        J(k, j + 1) = s * a - c * b;
-      }
-    }
-    R.row(q).setZero();
+// removes active constraint at position l and restores the triangle by rotations
+void active_drop(QpWorkspace& ws, int n, int l) {
+  for (int c = l; c + 1 < ws.q; ++c) {
+    ws.R.col(c).head(n) = ws.R.col(c + 1).head(n);
+    ws.N.col(c).head(n) = ws.N.col(c + 1).head(n);
   }
-};
+  ws.R.col(ws.q - 1).head(n).setZero();
+  ws.index.erase(ws.index.begin() + l);
+  ws.u.erase(ws.u.begin() + l);
+  ws.b.erase(ws.b.begin() + l);
+  const int q = --ws.q;
+  for (int j = l; j < q; ++j) {  // R(j + 1, j) is the sub-diagonal left by the removal
+    const double h = std::hypot(ws.R(j, j), ws.R(j + 1, j));
+    if (h == 0) continue;
+    const double c = ws.R(j, j) / h, s = ws.R(j + 1, j) / h;
+    for (int k = j; k < q; ++k) {
+      const double a = ws.R(j, k), b = ws.R(j + 1, k);
+      ws.R(j, k) = c * a + s * b;
+      ws.R(j + 1, k) = s * a - c * b;
+    }
+    for (int k = 0; k < n; ++k) {
+      const double a = ws.J(k, j), b = ws.J(k, j + 1);
+      ws.J(k, j) = c * a + s * b;
+      ws.J(k, j + 1) = s * a - c * b;
+    }
+  }
+  ws.R.row(q).head(n).setZero();
+}
 
 }  // namespace
 
-QpResult solve_qp(const MatX& G, const VecX& a, const MatX& Ce, const VecX& be, const MatX& Ci, const VecX& bi,
-                  const QpParams& params, const std::vector<int>& warm_start) {
-  QpResult res;
+QpWorkspace::QpWorkspace(int n, int me, int mi) : n_max(n), me_max(me), mi_max(mi) {
+  for (MatX* m : {&L, &J, &R, &N}) m->setZero(n, n);
+  for (VecX* v : {&x, &x_unc, &d, &z, &r, &w, &nrm}) v->setZero(n);
+  index.reserve(size_t(n)), u.reserve(size_t(n)), b.reserve(size_t(n)), active.reserve(size_t(n));
+  eq_sign.reserve(size_t(me)), is_active.reserve(size_t(mi));
+}
+
+QpStatus solve_qp(QpWorkspace& ws, const RefM& G, const RefV& a, const RefM& Ce, const RefV& be, const RefM& Ci,
+                  const RefV& bi, const QpParams& params, const std::vector<int>& warm_start) {
   const int n = int(G.rows()), me = int(Ce.cols()), mi = int(Ci.cols());
+  ws.iterations = 0, ws.q = 0, ws.objective = 0;
+  ws.index.clear(), ws.u.clear(), ws.b.clear(), ws.active.clear();
   std::string err;
-  if (!params.validate(&err) || G.cols() != n || a.size() != n || (me && Ce.rows() != n) || be.size() != me ||
-      (mi && Ci.rows() != n) || bi.size() != mi || !G.allFinite() || !a.allFinite())
-    return res;
-  Eigen::LLT<MatX> llt(G);
-  if (llt.info() != Eigen::Success) {
-    res.status = QpStatus::kNotPositiveDefinite;
-    return res;
-  }
-  ActiveSet act;
-  act.J = llt.matrixU().solve(MatX::Identity(n, n));  // L^-T
-  act.R = MatX::Zero(n, n);
-  VecX x = -llt.solve(a);
+  if (!params.validate(&err) || n > ws.n_max || me > ws.me_max || mi > ws.mi_max || G.cols() != n || a.size() != n ||
+      (me && Ce.rows() != n) || be.size() != me || (mi && Ci.rows() != n) || bi.size() != mi || !G.allFinite() || !a.allFinite())
+    return QpStatus::kBadInput;
+  auto L = ws.L.topLeftCorner(n, n);
+  L = G;
+  Eigen::Ref<MatX> Lr(L);
+  Eigen::LLT<Eigen::Ref<MatX>> llt(Lr);  // in place: no buffer of its own
+  if (llt.info() != Eigen::Success) return QpStatus::kNotPositiveDefinite;
+  const auto Lt = L.triangularView<Eigen::Lower>();
+  auto J = ws.J.topLeftCorner(n, n);
+  J.setIdentity();
+  Lt.transpose().solveInPlace(J);  // J = L^-T
+  ws.R.topLeftCorner(n, n).setZero();
+  auto x = ws.x.head(n);
+  x = -a;
+  Lt.solveInPlace(x);
+  Lt.transpose().solveInPlace(x);  // x = -G^-1 a
+  ws.x_unc.head(n) = x;
   const double eps = 1e-14 * (1 + G.norm());
 
-  // adds constraint (normal nrm, rhs b); equality or inequality; false if infeasible
-  auto add_constraint = [&](VecX nrm, double b, int id, bool equality) -> bool {
+  // adds the constraint in ws.nrm (rhs b); equality or inequality; false if infeasible
+  auto add_constraint = [&](double b, int id, bool equality) -> bool {
+    auto nrm = ws.nrm.head(n);
     if (equality && nrm.dot(x) - b > 0) {  // approach an equality from its violated side
       nrm = -nrm;
       b = -b;
     }
     double u_new = 0;
     for (int guard = 0; guard < 4 * n + 4 * (me + mi) + 10; ++guard) {
-      const VecX d = act.J.transpose() * nrm;
-      const VecX z = act.J.rightCols(n - act.q) * d.tail(n - act.q);
-      const VecX r = act.R.topLeftCorner(act.q, act.q).triangularView<Eigen::Upper>().solve(d.head(act.q));
+      const int q = ws.q;
+      auto d = ws.d.head(n);
+      d.noalias() = ws.J.topLeftCorner(n, n).transpose() * nrm;
+      auto z = ws.z.head(n);
+      z.noalias() = ws.J.topLeftCorner(n, n).rightCols(n - q) * d.tail(n - q);
+      auto r = ws.r.head(q);
+      r = d.head(q);
+      ws.R.topLeftCorner(q, q).triangularView<Eigen::Upper>().solveInPlace(r);
       // dual step: the first active inequality whose multiplier would reach zero
       double t1 = kInf;
       int l = -1;
-      for (int j = 0; j < act.q; ++j)
-        if (act.index[size_t(j)] >= 0 && r[j] > eps && act.u[size_t(j)] / r[j] < t1) {
-          t1 = act.u[size_t(j)] / r[j];
+      for (int j = 0; j < q; ++j)
+        if (ws.index[size_t(j)] >= 0 && r[j] > eps && ws.u[size_t(j)] / r[j] < t1) {
+          t1 = ws.u[size_t(j)] / r[j];
           l = j;
         }
       const double zn = z.dot(nrm), s = nrm.dot(x) - b;
       const double t2 = zn > eps * (1 + nrm.norm()) ? -s / zn : kInf;
       const double t = std::min(t1, t2);
       if (t == kInf) return false;  // no primal and no dual step: infeasible
-      for (int j = 0; j < act.q; ++j) act.u[size_t(j)] -= t * r[j];
+      for (int j = 0; j < q; ++j) ws.u[size_t(j)] -= t * r[j];
       u_new += t;
       if (t2 == kInf) {  // dual step only
-        act.drop(l);
+        active_drop(ws, n, l);
         continue;
       }
       x += t * z;
-      if (t == t2) {  // full step: the constraint becomes active
-        return act.add(d, id, u_new, eps, nrm, b);
-      }
-      act.drop(l);  // partial step: constraint l leaves the active set
+      if (t == t2) return active_add(ws, n, id, u_new, eps, ws.nrm, b);  // full step: now active
+      active_drop(ws, n, l);  // partial step: constraint l leaves the active set
     }
     return false;
   };
 
-  std::vector<double> eq_sign(size_t(me), 1.0);
+  ws.eq_sign.assign(size_t(me), 1.0);
   for (int k = 0; k < me; ++k) {
-    const bool flip = Ce.col(k).dot(x) - be[k] > 0;
-    eq_sign[size_t(k)] = flip ? -1.0 : 1.0;
-    if (!add_constraint(Ce.col(k), be[k], -1 - k, true)) {
-      res.status = QpStatus::kInfeasible;
-      return res;
-    }
-    ++res.iterations;
+    ws.eq_sign[size_t(k)] = Ce.col(k).dot(x) - be[k] > 0 ? -1.0 : 1.0;
+    ws.nrm.head(n) = Ce.col(k);
+    if (!add_constraint(be[k], -1 - k, true)) return QpStatus::kInfeasible;
+    ++ws.iterations;
   }
-  std::vector<bool> is_active(size_t(mi), false);
+  ws.is_active.assign(size_t(mi), 0);
   if (!warm_start.empty()) {
     // factor the guessed constraints in, then put x and u on their manifold:
     // u = (R^T R)^-1 (b - N^T x_unc), x = x_unc + J_1 R u (G^-1 = J J^T, J^T N = [R; 0])
-    const VecX x_unc = -llt.solve(a);
     for (int i : warm_start) {
-      if (i < 0 || i >= mi || is_active[size_t(i)]) continue;
-      if (act.add(act.J.transpose() * Ci.col(i), i, 0, eps, Ci.col(i), bi[i])) is_active[size_t(i)] = true;
-      ++res.iterations;  // an add costs like one iteration
+      if (i < 0 || i >= mi || ws.is_active[size_t(i)]) continue;
+      ws.nrm.head(n) = Ci.col(i);
+      ws.d.head(n).noalias() = ws.J.topLeftCorner(n, n).transpose() * ws.nrm.head(n);
+      if (active_add(ws, n, i, 0, eps, ws.nrm, bi[i])) ws.is_active[size_t(i)] = 1;
+      ++ws.iterations;  // an add costs like one iteration
     }
     for (;;) {
-      VecX rhs(act.q);
-      for (int j = 0; j < act.q; ++j) rhs[j] = act.b[size_t(j)] - act.N[size_t(j)].dot(x_unc);
-      const auto Rq = act.R.topLeftCorner(act.q, act.q).triangularView<Eigen::Upper>();
-      const VecX w = Rq.transpose().solve(rhs);
-      const VecX u = Rq.solve(w);
-      x = x_unc + act.J.leftCols(act.q) * w;  // J_1 R u = J_1 w
+      const int q = ws.q;
+      auto w = ws.w.head(q);
+      for (int j = 0; j < q; ++j) w[j] = ws.b[size_t(j)] - ws.N.col(j).head(n).dot(ws.x_unc.head(n));
+      const auto Rq = ws.R.topLeftCorner(q, q).triangularView<Eigen::Upper>();
+      Rq.transpose().solveInPlace(w);  // w = R^-T rhs
+      auto u = ws.r.head(q);
+      u = w;
+      Rq.solveInPlace(u);
+      x = ws.x_unc.head(n);
+      x.noalias() += ws.J.topLeftCorner(n, n).leftCols(q) * w;  // J_1 R u = J_1 w
       int worst = -1;
-      for (int j = 0; j < act.q; ++j) {
-        act.u[size_t(j)] = u[j];
-        if (act.index[size_t(j)] >= 0 && u[j] < 0 && (worst < 0 || u[j] < u[worst])) worst = j;
+      for (int j = 0; j < q; ++j) {
+        ws.u[size_t(j)] = u[j];
+        if (ws.index[size_t(j)] >= 0 && u[j] < 0 && (worst < 0 || u[j] < u[worst])) worst = j;
       }
       if (worst < 0) break;
-      is_active[size_t(act.index[size_t(worst)])] = false;
-      act.drop(worst);
-      ++res.iterations;
+      ws.is_active[size_t(ws.index[size_t(worst)])] = 0;
+      active_drop(ws, n, worst);
+      ++ws.iterations;
     }
   }
+  QpStatus status;
   for (;;) {
-    if (res.iterations >= params.max_iterations) {
-      res.status = QpStatus::kMaxIterations;
+    if (ws.iterations >= params.max_iterations) {
+      status = QpStatus::kMaxIterations;
       break;
     }
     // the most violated inequality
     int p = -1;
     double worst = 0;
     for (int i = 0; i < mi; ++i) {
-      if (is_active[size_t(i)]) continue;
+      if (ws.is_active[size_t(i)]) continue;
       const double s = Ci.col(i).dot(x) - bi[i];
       if (s < -params.feasibility_tol * (1 + std::abs(bi[i])) && s < worst) {
         worst = s;
@@ -205,31 +221,45 @@ QpResult solve_qp(const MatX& G, const VecX& a, const MatX& Ce, const VecX& be, 
       }
     }
     if (p < 0) {
-      res.status = QpStatus::kOptimal;
+      status = QpStatus::kOptimal;
       break;
     }
-    ++res.iterations;
-    if (!add_constraint(Ci.col(p), bi[p], p, false)) {
-      res.status = QpStatus::kInfeasible;
+    ++ws.iterations;
+    ws.nrm.head(n) = Ci.col(p);
+    if (!add_constraint(bi[p], p, false)) {
+      status = QpStatus::kInfeasible;
       break;
     }
-    std::fill(is_active.begin(), is_active.end(), false);
-    for (int id : act.index)
-      if (id >= 0) is_active[size_t(id)] = true;
+    std::fill(ws.is_active.begin(), ws.is_active.end(), 0);
+    for (int id : ws.index)
+      if (id >= 0) ws.is_active[size_t(id)] = 1;
   }
-  res.x = x;
-  res.objective = 0.5 * x.dot(G * x) + a.dot(x);
+  ws.z.head(n).noalias() = G * x;  // into the workspace: no temporary
+  ws.objective = 0.5 * x.dot(ws.z.head(n)) + a.dot(x);
+  for (int j = 0; j < ws.q; ++j)
+    if (ws.index[size_t(j)] >= 0) ws.active.push_back(ws.index[size_t(j)]);
+  return status;
+}
+
+QpResult solve_qp(const MatX& G, const VecX& a, const MatX& Ce, const VecX& be, const MatX& Ci, const VecX& bi,
+                  const QpParams& params, const std::vector<int>& warm_start) {
+  QpResult res;
+  const int n = int(G.rows()), me = int(Ce.cols()), mi = int(Ci.cols());
+  if (G.cols() != n || a.size() != n || (me && Ce.rows() != n) || (mi && Ci.rows() != n)) return res;
+  QpWorkspace ws(n, me, mi);
+  res.status = solve_qp(ws, G, a, Ce, be, Ci, bi, params, warm_start);
+  res.iterations = ws.iterations;
+  if (res.status == QpStatus::kBadInput || res.status == QpStatus::kNotPositiveDefinite) return res;
+  res.x = ws.x.head(n);
+  res.objective = ws.objective;
   res.lambda_eq = VecX::Zero(me);
   res.lambda_in = VecX::Zero(mi);
-  for (int j = 0; j < act.q; ++j) {
-    const int id = act.index[size_t(j)];
-    if (id >= 0) {
-      res.lambda_in[id] = act.u[size_t(j)];
-      res.active.push_back(id);
-    } else {
-      res.lambda_eq[-1 - id] = act.u[size_t(j)] * eq_sign[size_t(-1 - id)];
-    }
+  for (int j = 0; j < ws.q; ++j) {
+    const int id = ws.index[size_t(j)];
+    if (id >= 0) res.lambda_in[id] = ws.u[size_t(j)];
+    else res.lambda_eq[-1 - id] = ws.u[size_t(j)] * ws.eq_sign[size_t(-1 - id)];
   }
+  res.active = ws.active;
   return res;
 }
 
