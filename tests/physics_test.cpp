@@ -132,6 +132,36 @@ TEST(Optimizer, StandingStaysPutAndCarriesItsWeight) {
   }
 }
 
+// the reference velocities of the networks carry biases: upward, they used to lift the body off
+// the floor (the soles leave the contact margin, the root's residual force carries it); a foot
+// predicted in contact is now pulled onto the floor (OptimizerParams::coeff_floor)
+TEST(Optimizer, UpwardBiasedVelocitiesDoNotLiftAStandingBody) {
+  const body::BodyShape shape = body::scale_to_height(body::embedded_tables().template_body.shape, 1.14);
+  Rig rig(shape, body::template_segments_at(1.14));
+  std::array<Vec3, body::kNumJoints> v_bias;
+  v_bias.fill(Vec3(0, 0.05, 0));  // 5 cm/s upward on every joint
+  auto rise = [&](double coeff_floor) {
+    OptimizerParams p;
+    p.coeff_floor = coeff_floor;
+    OptimizerState s(rig.model);
+    optimizer_reset(rig.model, s, rig.rest.data(), Vec3::Zero());
+    FrameInput in;
+    in.R_local_ref = rig.rest.data();
+    in.v_ref = &v_bias;
+    in.contact[0] = in.contact[1] = 0.7;  // in contact, not certain (the foot bounds let it move)
+    FrameOutput out;
+    optimizer_step(rig.model, p, s, in, out);
+    const double y0 = out.root_w.y();
+    for (int f = 1; f < 600; ++f) optimizer_step(rig.model, p, s, in, out);
+    return out.root_w.y() - y0;
+  };
+  const double pip_like = rise(0), ours = rise(OptimizerParams{}.coeff_floor);
+  std::printf("[ physics ] 10 s of +5 cm/s reference bias: pelvis rises %.1f cm without the floor rows, %.2f cm with\n",
+              100 * pip_like, 100 * ours);
+  EXPECT_GT(pip_like, 0.05);
+  EXPECT_LT(std::abs(ours), 0.01);
+}
+
 }  // namespace
 }  // namespace psp::physics
 

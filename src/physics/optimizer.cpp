@@ -12,7 +12,7 @@ using namespace body;
 
 bool OptimizerParams::validate(std::string* error) const {
   if (!(kp_angular >= 0 && kd_angular >= 0 && kp_linear >= 0 && kd_linear >= 0 && coeff_jvel >= 0 &&
-        coeff_lambda > 0 && signorini_floor > 0 && coeff_virtual > 0 && coeff_tau > 0 && mu > 0 && support_half > 0 && dt > 0 && dt < 0.1)) {
+        coeff_lambda > 0 && coeff_floor >= 0 && kp_floor >= 0 && kd_floor >= 0 && signorini_floor > 0 && coeff_virtual > 0 && coeff_tau > 0 && mu > 0 && support_half > 0 && dt > 0 && dt < 0.1)) {
     if (error) *error = "optimizer gains and weights must be non-negative, weights, mu and dt positive";
     return false;
   }
@@ -21,7 +21,7 @@ bool OptimizerParams::validate(std::string* error) const {
 
 namespace {
 // the largest problem of a frame: rows of the least squares, variables, inequalities
-int max_rows(int nv) { return 3 * kNumJoints + 3 * 22 + 3 * OptimizerState::kMaxContacts + nv; }
+int max_rows(int nv) { return 3 * kNumJoints + 3 * 22 + 2 + 3 * OptimizerState::kMaxContacts + nv; }
 constexpr int kMaxInequalities = 4 * OptimizerState::kMaxContacts + 12 + 6 * 14;
 }  // namespace
 
@@ -134,7 +134,7 @@ void optimizer_step(const PhysicsModel& model, const OptimizerParams& p, Optimiz
   auto& J3 = s.J3;
 
   // least-squares rows A x ~ b over x = [qdd (nv); lambda (3 nc)], written in place
-  const int rows = 3 * kNumJoints + 3 * 22 + 3 * nc + nv;  // rotation, position, forces, torques
+  const int rows = 3 * kNumJoints + 3 * 22 + 2 + 3 * nc + nv;  // rotation, position, floor, forces, torques
   auto A = s.A.topLeftCorner(rows, nx);
   auto b = s.b.head(rows);
   A.setZero();
@@ -160,6 +160,20 @@ void optimizer_step(const PhysicsModel& model, const OptimizerParams& p, Optimiz
       const Vec3 a_des = p.kp_linear * ((*in.v_ref)[size_t(j)] * p.dt) - p.kd_linear * v - jd;
       const double sw = std::sqrt(p.coeff_jvel);
       for (int k = 0; k < 3; ++k) A.row(next_row(a_des[k], p.coeff_jvel)).head(nv) = sw * J3.row(k);
+    }
+  // 2b. (ours) a foot the estimator says is in contact is pulled onto the floor, a vertical PD on
+  // its sole: the reference velocities' bias otherwise lifts the body a few cm per second, the
+  // soles leave the contact margin and the root's residual force carries the body instead
+  if (p.coeff_floor > 0)
+    for (int side = 0; side < 2; ++side) {
+      if (in.contact[side] <= p.contact_threshold) continue;
+      const int bf = model.body_id(kFeet[side]);
+      const Vec3 pf = joint_position(model, s.phys, kFeet[side]);
+      const double sole = pf.y() - sole_offset(model.shape(), side);
+      point_jacobian(m, d, pf, bf, J3.data());
+      const double vy = (J3 * s.qvel)[1], jd = jdot_qdot(m, d, bf).y();
+      const double a_des = p.kp_floor * (0.0 - sole) - p.kd_floor * vy - jd;
+      A.row(next_row(a_des, p.coeff_floor)).head(nv) = std::sqrt(p.coeff_floor) * J3.row(1);
     }
   // 3. contact forces are cheap only at points touching the floor; per unit of body mass, like
   // the torques below

@@ -32,6 +32,8 @@ struct OptimizerParams {
   double support_half = 0.1;                  // half side of the support square at the adult template, m
   double foot_margin = 0.03;                  // contact when the sole is this close to the floor, m
   double contact_threshold = 0.5;             // foot contact probability threshold
+  double coeff_floor = 10;                     // ours: a foot predicted in contact is pulled onto the
+  double kp_floor = 900, kd_floor = 60;       // floor (vertical PD on its sole; 0 = PIP's behaviour)
   double th_saturation = 0.85;                // th = -ln(min(c, 0.84999) / 0.85)
   double dt = 1.0 / 60;
   bool validate(std::string* error) const;
