@@ -83,7 +83,10 @@ function addResult(meta, gltf, index) {
   const pelvis = gltf.scene.getObjectByName('Pelvis');
   const start = pelvis ? pelvis.position.clone() : new THREE.Vector3();  // frame 0's root
   gltf.scene.position.set(-start.x, 0, -start.z);  // every result starts at the origin
-  const r = { meta, gltf, root, mixer, clip, feet, markers, arrows, color, pelvis };
+  // arrows in body weights: the median total vertical force of the frames with support ~ m g
+  const totals = (meta.grf || []).map((f) => f[0][1] + f[1][1]).filter((y) => y > 1).sort((x, y) => x - y);
+  const weight = totals.length ? totals[Math.floor(totals.length / 2)] : 400;
+  const r = { meta, gltf, root, mixer, clip, feet, markers, arrows, color, pelvis, metresPerNewton: 0.5 / weight };
   state.results.push(r);
   return r;
 }
@@ -126,7 +129,7 @@ function updateExtras(r, frame) {
     if (mag > 1) {
       r.arrows[k].position.copy(tmp);
       r.arrows[k].setDirection(new THREE.Vector3(f[0], f[1], f[2]).normalize());
-      r.arrows[k].setLength(Math.min(1.5, mag / 400), 0.06, 0.04);  // 400 N per metre
+      r.arrows[k].setLength(Math.min(1.5, mag * r.metresPerNewton), 0.06, 0.04);  // body weight = 0.5 m
     }
   }
 }
