@@ -114,7 +114,7 @@ bool numpy_available() { return std::system("/usr/bin/python3 -c 'import numpy' 
 
 // writes an AMASS-layout npz with numpy: joint 5 (right knee) bent, root turned, trans moving
 void make_amass(const std::string& path, int width, const char* rate_key, double fps, int frames) {
-  const std::string py = ::testing::TempDir() + "/make_amass.py";
+  const std::string py = path + ".py";  // per file: parallel test processes share the temp folder
   std::ofstream(py) << "import numpy as np, sys\n"
                        "path, width, key, fps, n = sys.argv[1], int(sys.argv[2]), sys.argv[3], float(sys.argv[4]), int(sys.argv[5])\n"
                        "t = np.arange(n) / fps\n"

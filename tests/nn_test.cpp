@@ -296,9 +296,10 @@ TEST(Estimator, StreamsBothKindsWithoutAllocatingOrNaN) {
   EXPECT_THROW(load_estimator("/nonexistent", EstimatorKind::pnp), Error);
 }
 
-// a full model set of small untrained networks (sizes matter here, not values)
+// a full model set of small untrained networks (sizes matter here, not values), in a folder of
+// the calling test's own: ctest runs tests as parallel processes sharing the temp folder
 std::string untrained_models() {
-  const std::string dir = ::testing::TempDir() + "/tracker_models";
+  const std::string dir = ::testing::TempDir() + "/tracker_models_" + ::testing::UnitTest::GetInstance()->current_test_info()->name();
   std::filesystem::create_directories(dir);
   for (const char* e : {"pip", "pnp", "ra", "rv"})
     for (SubNet n : subnets_of(e)) {
