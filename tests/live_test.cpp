@@ -455,6 +455,20 @@ TEST(SlimeVr, SourceAnswersHandshakesAndDeliversSamples) {
   EXPECT_LT(quat_angle(got[0].q, q), 2e-4);
   EXPECT_EQ(src.stats().malformed, 1);
   EXPECT_EQ(src.late_packets(), 1);
+  // sensor info is acknowledged, and a connected tracker hears a heartbeat at least every 0.5 s
+  std::vector<std::uint8_t> info = {0, 0, 0, 15, 0, 0, 0, 0, 0, 0, 0, 9, 1, 1, 5};  // sensor 1, status 1, type 5
+  tracker.send(info.data(), info.size(), server);
+  bool acked = false, heartbeat = false;
+  for (int k = 0; k < 150 && !(acked && heartbeat); ++k) {
+    src.poll(0.01, got);
+    std::uint8_t in[64];
+    const size_t m = tracker.receive(in, sizeof in, 0.005);
+    if (m == 6 && in[3] == 15 && in[4] == 1 && in[5] == 1) acked = true;
+    if (m == 12 && in[3] == 1) heartbeat = true;
+  }
+  EXPECT_TRUE(acked);
+  EXPECT_TRUE(heartbeat);
+  EXPECT_EQ(src.device_count(), 2);  // sensor 1 registered
 }
 
 // ---------------------------------------------------------------- calibration

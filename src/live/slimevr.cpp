@@ -105,6 +105,7 @@ bool parse_body(std::int32_t type, Reader& r, SlimeEvent& e) {
     case kSensorInfo:
       e.kind = SlimeEvent::sensor_info;
       e.sensor = int(r.uint(1));
+      e.status = r.left >= 1 ? int(r.uint(1)) : 0;
       return r.ok;
     default:
       e.kind = SlimeEvent::ignored;
@@ -174,6 +175,16 @@ std::vector<std::uint8_t> slimevr_acceleration(std::int64_t number, int sensor, 
   return w.b;
 }
 
+std::vector<std::uint8_t> slimevr_heartbeat(std::int64_t number) { return header(1, number).b; }
+
+std::vector<std::uint8_t> slimevr_sensor_info_ack(int sensor, int status) {
+  Writer w;
+  w.uint(kSensorInfo, 4);
+  w.uint(std::uint8_t(sensor), 1);
+  w.uint(std::uint8_t(status), 1);
+  return w.b;
+}
+
 std::vector<std::uint8_t> slimevr_handshake_reply() {
   std::vector<std::uint8_t> b(14, 0);
   b[0] = 3;
@@ -204,7 +215,12 @@ int SlimeVrSource::device_of(int tracker, int sensor) {
 
 void SlimeVrSource::handle(int tracker, const SlimeEvent& ev, double now, std::vector<SensorSample>& out) {
   switch (ev.kind) {
-    case SlimeEvent::sensor_info: device_of(tracker, ev.sensor); return;
+    case SlimeEvent::sensor_info: {
+      device_of(tracker, ev.sensor);
+      std::uint8_t ack[6] = {0, 0, 0, kSensorInfo, std::uint8_t(ev.sensor), std::uint8_t(ev.status)};
+      socket_.send(ack, sizeof ack, trackers_[size_t(tracker)].from);
+      return;
+    }
     case SlimeEvent::acceleration: devices_[size_t(device_of(tracker, ev.sensor))].acc = ev.acc; return;
     case SlimeEvent::rotation:
     case SlimeEvent::rotation_acceleration: {
@@ -225,9 +241,21 @@ void SlimeVrSource::handle(int tracker, const SlimeEvent& ev, double now, std::v
   }
 }
 
+void SlimeVrSource::send_heartbeats(double now) {
+  for (Tracker& t : trackers_) {
+    if (now - t.last_heartbeat_s < 0.5) continue;
+    std::uint8_t hb[12] = {0, 0, 0, 1};
+    const std::int64_t k = ++heartbeat_number_;
+    for (int i = 0; i < 8; ++i) hb[4 + i] = std::uint8_t(std::uint64_t(k) >> (8 * (7 - i)));
+    socket_.send(hb, sizeof hb, t.from);
+    t.last_heartbeat_s = now;
+  }
+}
+
 bool SlimeVrSource::poll(double timeout_s, std::vector<SensorSample>& out) {
   SlimeEvent ev[64];
   double wait = timeout_s;
+  send_heartbeats(steady_seconds());
   for (;;) {
     Endpoint from;
     const std::size_t n = socket_.receive(buf_.data(), buf_.size(), wait, &from);

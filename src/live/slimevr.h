@@ -6,7 +6,10 @@
 //      normal), qx qy qz qw f32, accuracy u8;  4 acceleration: ax ay az f32 [, sensor u8]
 //   23 rotation and acceleration: sensor u8, qx qy qz qw i16 (Q15), ax ay az i16 (1/2^7 m/s^2)
 //   100 bundle: repeated (u16 length, i32 type, payload) without packet numbers
-// 15 sensor info registers a sensor; everything else (heartbeat, ping, battery, ...) is ignored.
+// 15 sensor info registers a sensor and is acknowledged (i32 15, sensor u8, status u8); every
+// connected tracker gets a heartbeat (i32 1, i64 number) twice a second, without which the
+// firmware drops the connection after a few seconds; everything else (ping, battery, ...) is
+// ignored.
 // Orientation: the tracker's fusion frame I (6-axis: one per tracker, so calibrate with
 // --per-sensor); acceleration: gravity-free, sensor frame; no angular velocity (derived).
 #pragma once
@@ -24,7 +27,7 @@ constexpr int kSlimeVrPort = 6969;
 
 struct SlimeEvent {
   enum Kind { handshake, sensor_info, rotation, acceleration, rotation_acceleration, ignored } kind = ignored;
-  int sensor = 0;
+  int sensor = 0, status = 0;  // status: sensor info's sensor state
   Quat q = Quat::Identity();
   Vec3 acc = Vec3::Zero();
   std::array<std::uint8_t, 6> mac{};
@@ -41,8 +44,10 @@ std::vector<std::uint8_t> slimevr_handshake(std::int64_t number, const std::arra
 std::vector<std::uint8_t> slimevr_rotation_acceleration(std::int64_t number, int sensor, const Quat& q, const Vec3& acc);
 std::vector<std::uint8_t> slimevr_rotation_data(std::int64_t number, int sensor, const Quat& q);
 std::vector<std::uint8_t> slimevr_acceleration(std::int64_t number, int sensor, const Vec3& acc);
-/// The server's handshake answer.
+/// The server's handshake answer, heartbeat and sensor-info acknowledgement.
 std::vector<std::uint8_t> slimevr_handshake_reply();
+std::vector<std::uint8_t> slimevr_heartbeat(std::int64_t number);
+std::vector<std::uint8_t> slimevr_sensor_info_ack(int sensor, int status);
 
 class SlimeVrSource : public SensorSource {
  public:
@@ -59,6 +64,7 @@ class SlimeVrSource : public SensorSource {
     Endpoint from;
     std::string id;               // MAC, or ip:port when the MAC is zero
     std::int64_t last_number = -1;
+    double last_heartbeat_s = 0;
   };
   struct Device {
     int tracker = 0, sensor = 0;
@@ -67,12 +73,14 @@ class SlimeVrSource : public SensorSource {
   };
   int tracker_of(const Endpoint& e) const;
   int device_of(int tracker, int sensor);
+  void send_heartbeats(double now);
   void handle(int tracker, const SlimeEvent& ev, double now, std::vector<SensorSample>& out);
 
   UdpSocket socket_;
   std::vector<std::uint8_t> buf_;
   std::vector<Tracker> trackers_;
   std::vector<Device> devices_;
+  std::int64_t heartbeat_number_ = 0;
   long late_ = 0;
 };
 
