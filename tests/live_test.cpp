@@ -551,20 +551,21 @@ TEST(LiveCalibration, HeadingResetRemovesPerSensorYawDrift) {
 }
 
 // ---------------------------------------------------------------- interactive assignment
-struct ScriptedSensors : SensorSource {  // six devices; device perm[k] turns during second k
+struct ScriptedSensors : SensorSource {  // six devices; device perm[k] turns during the k-th 60 polls
   std::array<int, 6> perm{3, 0, 5, 1, 4, 2};
-  double start = -1;
+  int polls = 0;  // the script runs on poll counts, not wall time: a loaded machine changes nothing
   bool poll(double, std::vector<SensorSample>& out) override {
-    const double now = steady_seconds();
-    if (start < 0) start = now;
-    const double t = (now - start) * 4;  // 4x faster than a person
-    const int k = int(t);
+    const int k = polls / 60;
     if (k >= 6) return false;
+    const double a = 1.5 * (polls % 60) / 59.0;  // 86 deg over the phase
     for (int d = 0; d < 6; ++d) {
-      const double a = perm[size_t(k)] == d ? 1.5 * (t - k) : 0;
-      out.push_back(sample(d, now, Quat(axis_rotation(1, a))));
+      double angle = 0;
+      for (int j = 0; j < 6; ++j)
+        if (perm[size_t(j)] == d) angle = j < k ? 1.5 : j == k ? a : 0;  // turned sensors stay turned
+      out.push_back(sample(d, polls / 60.0, Quat(axis_rotation(1, angle))));
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    ++polls;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
     return true;
   }
   int device_count() const override { return 6; }
@@ -575,7 +576,7 @@ struct ScriptedSensors : SensorSource {  // six devices; device perm[k] turns du
 TEST(SensorAssign, EachSiteGetsTheSensorThatTurns) {
   ScriptedSensors src;
   AssignParams p;
-  p.settle_s = 0.05;
+  p.settle_s = 0.005;
   const SensorMap m = assign_sensors(src, p, nullptr);
   for (int k = 0; k < 6; ++k) EXPECT_EQ(m.device[size_t(k)], "dev" + std::to_string(src.perm[size_t(k)]));
 }

@@ -36,7 +36,6 @@ Eigen::VectorXf vector(const Arrays& a, const std::string& name, const std::stri
   return v;
 }
 
-float sigmoid(float x) { return 1.0f / (1.0f + std::exp(-x)); }
 
 // the init net (digest 1.1) on y0, into s.h / s.c
 void init_state(const FastNet& n, FastState& s, const float* y0) {
@@ -176,12 +175,16 @@ void fast_step(const FastNet& n, FastState& s, const float* x_in, float* y_out) 
     s.gates.noalias() = n.w_ih[size_t(l)] * s.a.head(w);
     s.gates.noalias() += n.w_hh[size_t(l)] * h;
     s.gates += n.b_gates[size_t(l)];
-    for (int k = 0; k < H; ++k) {  // PyTorch gate order: input, forget, cell, output
-      const float i = sigmoid(s.gates[k]), f = sigmoid(s.gates[H + k]);
-      const float g = std::tanh(s.gates[2 * H + k]), o = sigmoid(s.gates[3 * H + k]);
-      cc[k] = f * cc[k] + i * g;
-      h[k] = o * std::tanh(cc[k]);
-    }
+    // PyTorch gate order: input, forget, cell, output; Eigen's vectorised logistic and tanh (the
+    // scalar std::exp / std::tanh loop was a seventh of an estimator frame)
+    auto ifg = s.gates.head(2 * H).array();
+    ifg = ifg.logistic();
+    auto g = s.gates.segment(2 * H, H).array();
+    g = g.tanh();
+    auto o = s.gates.segment(3 * H, H).array();
+    o = o.logistic();
+    cc.array() = s.gates.segment(H, H).array() * cc.array() + s.gates.head(H).array() * g;
+    h.array() = o * cc.array().tanh();
     s.a.head(H) = h;
     w = H;
   }
