@@ -33,7 +33,7 @@ struct OptimizerParams {
   double foot_margin = 0.03;                  // contact when the sole is this close to the floor, m
   double contact_threshold = 0.5;             // foot contact probability threshold
   double coeff_floor = 10;                     // ours: a foot predicted in contact is pulled onto the
-  double kp_floor = 900, kd_floor = 60;       // floor (vertical PD on its sole; 0 = PIP's behaviour)
+  double kp_floor = 400, kd_floor = 40;       // floor (vertical PD on its sole; 0 = PIP's behaviour)
   double th_saturation = 0.85;                // th = -ln(min(c, 0.84999) / 0.85)
   double dt = 1.0 / 60;
   bool validate(std::string* error) const;
