@@ -37,8 +37,6 @@ bool LiveParams::validate(std::string* error) const {
 
 namespace {
 
-const Vec3 kGravityUp_m(0, 9.81, 0);
-
 // The session recording: output motion, the tracker's input, the raw stream (when raw).
 struct Recorder {
   body::Motion motion;
@@ -53,20 +51,6 @@ struct Recorder {
     input.frames.reserve(size_t(frames)), raw.reserve(size_t(frames));
   }
 };
-
-// raw frame as an accelerometer would have read it (specific force in S), for PREFIX_raw.npz
-nn::ImuFrame raw_as_specific_force(const pipeline::Calibration& c, const pipeline::RawImuFrame& r) {
-  nn::ImuFrame f;
-  for (int i = 0; i < nn::kImus; ++i) {
-    const Mat3& R = r.R_is[size_t(i)];
-    const Vec3 g_s = R.transpose() * c.R_mi[size_t(i)].transpose() * kGravityUp_m;
-    const Vec3& a = r.acc_s[size_t(i)];
-    f.R_mb[size_t(i)] = R;
-    f.acc_m[size_t(i)] = r.acc_kind[size_t(i)] == 0 ? a : r.acc_kind[size_t(i)] == 2 ? Vec3(a + g_s) : Vec3(R.transpose() * a + g_s);
-    f.gyro_m[size_t(i)] = r.gyro_s[size_t(i)];
-  }
-  return f;
-}
 
 struct LatencyRing {
   std::vector<float> us = std::vector<float>(1 << 16);
@@ -273,7 +257,10 @@ LiveSummary run_live(const pipeline::TrackerModel& model, SensorSource& src, con
       raw.calibrated = false;
       raw.height_m = model.body().shape.height;
       raw.frames.reserve(rec.raw.size());
-      for (const auto& f : rec.raw) raw.frames.push_back(raw_as_specific_force(*cal, f));
+      for (const auto& f : rec.raw) {  // mixed acceleration kinds -> what an accelerometer reads (specific force in S)
+        const pipeline::RawImuFrame r = pipeline::raw_from_calibrated(*cal, pipeline::apply_calibration(*cal, f));
+        raw.frames.push_back(nn::ImuFrame{r.R_is, r.acc_s, r.gyro_s});
+      }
       io::write_imu_recording_npz(p.record_prefix + "_raw.npz", raw);
       pipeline::save_calibration(p.record_prefix + "_calibration.json", *cal);
       std::fprintf(stderr, ", %s_raw.npz, %s_calibration.json", p.record_prefix.c_str(), p.record_prefix.c_str());
