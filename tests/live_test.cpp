@@ -14,6 +14,7 @@
 #include "core/error.h"
 #include "eval/motion_diff.h"
 #include "io/imu_recording.h"
+#include "io/smpl_npz.h"
 #include "io/text_reader.h"
 #include "live/frame_assembler.h"
 #include "live/live_calibration.h"
@@ -587,15 +588,16 @@ pipeline::TrackerModel demo_model(const io::ImuRecording& rec) {
   return pipeline::TrackerModel(kModels, pipeline::make_body(pipeline::body_for(rec, 0, -1, 'm')), tp);
 }
 
-eval::SmplMotion as_motion(const body::Motion& m, const std::vector<double>& times) {
-  eval::SmplMotion s;
-  for (int t = 0; t < m.n_frames(); ++t) {
-    std::array<Mat3, body::kNumJoints> R;
-    std::copy(m.frame(t), m.frame(t) + body::kNumJoints, R.begin());
-    s.R_local.push_back(R);
-    s.trans.push_back(m.root_w[size_t(t)]);
-    s.time_s.push_back(times.empty() ? t / 60.0 : times[size_t(t)]);
-  }
+// a recorded session: its motion and frame times
+struct Session {
+  body::Motion motion;
+  std::vector<double> time_s;
+};
+Session read_session(const std::string& path) {
+  Session s;
+  io::SmplNpzInfo info;
+  s.motion = io::read_smpl_npz_motion(path, {}, &info);
+  s.time_s = info.time_s;
   return s;
 }
 
@@ -627,17 +629,17 @@ TEST(LiveEndToEnd, LossyReorderedLoopbackMatchesOfflineOutsideTheGap) {
   EXPECT_GT(s.held, 100);                    // ... single losses held
   EXPECT_EQ(s.malformed, 0);
   EXPECT_GT(s.vmc_sent, s.frames - 2);
-  const eval::SmplMotion live = eval::read_smpl_npz(dir + "/e2e.npz");
-  for (const auto& R : live.R_local)
-    for (const auto& r : R) ASSERT_TRUE(r.allFinite());
-  const eval::SmplMotion ref = as_motion(offline.motion, {});
+  const Session live = read_session(dir + "/e2e.npz");
+  EXPECT_EQ(long(live.time_s.size()), s.frames);
+  for (const Mat3& R : live.motion.R_local) ASSERT_TRUE(R.allFinite());
+  const body::Motion& ref = offline.motion;
   // the stated tolerance (docs/live.md): outside the gap and the second after it, the mean joint
   // rotation difference is below 0.25 deg and 95 % of frames are within 1 deg
-  const eval::MotionDiff d = eval::diff_motions(live, ref, {{3.0, 5.0}});
+  const eval::MotionDiff d = eval::diff_motions(live.motion, live.time_s, ref, {{3.0, 5.0}});
   EXPECT_GT(d.frames, 400);
   EXPECT_LT(d.mean_deg, 0.25);
   EXPECT_LT(d.p95_deg, 1.0);
-  const eval::MotionDiff gap = eval::diff_motions(live, ref, {{0, 3.0}, {4.0, 1e9}});  // inside: it differs, but sanely
+  const eval::MotionDiff gap = eval::diff_motions(live.motion, live.time_s, ref, {{0, 3.0}, {4.0, 1e9}});  // inside: it differs, but sanely
   EXPECT_GT(gap.mean_deg, d.mean_deg);
   EXPECT_LT(gap.mean_deg, 20);
 }
@@ -657,7 +659,8 @@ TEST(LiveEndToEnd, ReplayEqualsOfflineTracking) {
   LiveControl ctl;
   const LiveSummary s = run_live(model, src, SensorMap{}, std::nullopt, p, ctl);
   EXPECT_EQ(s.frames, 200);
-  const eval::MotionDiff d = eval::diff_motions(eval::read_smpl_npz(p.record_prefix + ".npz"), as_motion(offline.motion, {}));
+  const Session live = read_session(p.record_prefix + ".npz");
+  const eval::MotionDiff d = eval::diff_motions(live.motion, live.time_s, offline.motion);
   EXPECT_EQ(d.frames, 200);
   EXPECT_LT(d.max_deg, 1e-3);  // float32 npz rounding only
   EXPECT_LT(d.root_max_cm, 1e-3);
@@ -814,10 +817,9 @@ TEST(LiveEndToEnd, EmulatedSlimeVrTrackersAreTracked) {
   EXPECT_EQ(s.malformed, 0);
   // arrival-time stamps, Q15 orientations and derived angular velocity: close to offline, not equal
   const pipeline::TrackResult offline = pipeline::track_recording(model, rec, false, false);
-  const eval::SmplMotion live = eval::read_smpl_npz(p.record_prefix + ".npz");
-  eval::SmplMotion shifted = live;  // arrival times: place frame k at k / 60
-  for (size_t k = 0; k < shifted.time_s.size(); ++k) shifted.time_s[k] = double(k) / 60;
-  const eval::MotionDiff d = eval::diff_motions(shifted, as_motion(offline.motion, {}));
+  const Session live = read_session(p.record_prefix + ".npz");
+  // arrival-time stamps: place frame k at k / 60 (no times)
+  const eval::MotionDiff d = eval::diff_motions(live.motion, {}, offline.motion);
   EXPECT_LT(d.mean_deg, 5.0) << "p95 " << d.p95_deg;
 }
 

@@ -6,6 +6,7 @@
 #include "apps/psp/commands.h"
 #include "core/error.h"
 #include "eval/motion_diff.h"
+#include "io/smpl_npz.h"
 
 namespace psp::apps {
 
@@ -27,7 +28,9 @@ void run_diff(const DiffArgs& a) {
       throw Error("--exclude " + e + ": expected T0:T1 in seconds");
     }
   }
-  const eval::MotionDiff d = eval::diff_motions(eval::read_smpl_npz(a.a), eval::read_smpl_npz(a.b), ex);
+  io::SmplNpzInfo info;
+  const body::Motion first = io::read_smpl_npz_motion(a.a, {}, &info), second = io::read_smpl_npz_motion(a.b);
+  const eval::MotionDiff d = eval::diff_motions(first, info.time_s, second, ex);
   std::printf("%ld frames compared: joint rotation difference mean %.3f deg, p95 %.3f, max %.3f; root mean %.2f cm, max %.2f cm\n",
               d.frames, d.mean_deg, d.p95_deg, d.max_deg, d.root_mean_cm, d.root_max_cm);
   if (d.frames == 0) throw Error("no frames in common (check the times)");

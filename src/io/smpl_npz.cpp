@@ -87,6 +87,9 @@ body::Motion read_smpl_npz_motion(const std::string& path, const SmplNpzParams& 
     info->source_fps = fps;
     info->z_up = z_up;
     info->gender = a.count("gender") ? text_value(a["gender"]) : "";
+    info->time_s = a.count("time") ? npy_doubles(a["time"], path) : std::vector<double>();
+    if (!info->time_s.empty() && long(info->time_s.size()) != n)
+      throw Error(path + ": time: expected " + std::to_string(n) + " values (one per frame)");
   }
   return m;
 }

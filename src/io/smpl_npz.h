@@ -14,6 +14,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "body/motion.h"
 
@@ -29,6 +30,7 @@ struct SmplNpzInfo {
   double source_fps = 0;
   bool z_up = true;
   std::string gender;       // as stored (may be empty)
+  std::vector<double> time_s;  // the `time` key of a psp live session (N), else empty
 };
 
 /// Reads the motion at its own rate (resample with body::resample); psp::Error naming the file and
