@@ -7,10 +7,7 @@
 
 #include "apps/psp/commands.h"
 #include "apps/psp/motion_options.h"
-#include "body/mpfb2.h"
 #include "core/error.h"
-#include "eval/track_eval.h"
-#include "io/data_dir.h"
 #include "io/gltf.h"
 #include "pipeline/tracker.h"
 #include "view/http_server.h"
@@ -91,30 +88,16 @@ void run_export(ExportArgs& a) {
   spec.age = a.age, spec.sex = a.sex[0];
   std::string err;
   if (!spec.validate(&err)) throw Error("body: " + err);
-  pipeline::TrackerBody tb = pipeline::make_body(spec);
-  io::SkinnedMesh mesh;
-  std::string what = "bone boxes (no MPFB2 data)";
-  if (!a.no_mesh) {
-    try {
-      const std::string dir = io::resolve_data_dir(a.data);
-      if (fs::exists(dir + "/body/mpfb2")) {
-        const auto assets = body::Mpfb2Assets::load(dir + "/body/mpfb2");
-        body::BodyModel bm = eval::mesh_body(*assets, spec);
-        tb.shape = bm.shape;
-        mesh = io::skinned_mesh(bm.mesh);
-        what = "MPFB2 mesh, " + std::to_string(mesh.rest.size()) + " vertices";
-      }
-    } catch (const Error&) {
-    }
-  }
+  const auto assets = a.no_mesh ? nullptr : view::optional_mpfb2(a.data);
+  const view::ShownBody sb = view::shown_body(spec, assets.get());
   a.motion.height_cm = 0;  // the body is set: not the template scaled
-  a.motion.body = tb.shape;
+  a.motion.body = sb.shape;
   const body::Motion m = load_with_options(a.in, a.motion, nullptr);
-  if (mesh.rest.empty()) mesh = io::bone_boxes(m.shape);
   io::GltfParams gp;
   gp.name = fs::path(a.in).stem().string();
-  io::write_glb(a.gltf, m, mesh, gp);
-  std::printf("wrote %s: %d frames at %.0f Hz on %s (%s)\n", a.gltf.c_str(), m.n_frames(), m.fps, tb.describe.c_str(), what.c_str());
+  io::write_glb(a.gltf, m, sb.mesh, gp);
+  const std::string what = sb.mpfb2 ? "MPFB2 mesh, " + std::to_string(sb.mesh.rest.size()) + " vertices" : "bone boxes (no MPFB2 data)";
+  std::printf("wrote %s: %d frames at %.0f Hz on %s (%s)\n", a.gltf.c_str(), m.n_frames(), m.fps, sb.describe.c_str(), what.c_str());
 }
 
 }  // namespace

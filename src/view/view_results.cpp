@@ -9,6 +9,7 @@
 #include "body/kinematics.h"
 #include "body/mpfb2.h"
 #include "core/error.h"
+#include "eval/pose_metrics.h"
 #include "eval/track_eval.h"
 #include "io/data_dir.h"
 #include "io/gltf.h"
@@ -56,39 +57,47 @@ void npz_extras(const std::string& path, Loaded& l, const ViewOptions& o) {
   }
 }
 
-Loaded load(const std::string& path, const pipeline::TrackerBody& body) {
-  Loaded l;
-  io::MotionLoadParams p;
-  p.body = &body.shape;
-  l.motion = io::load_motion(path, p);
-  return l;
-}
-
-// root-aligned mean joint position error per frame, cm (digest 4.1's joint error, per frame)
+// the digest 4.1 joint error of each frame, as psp eval's tables compute it (cm)
 std::vector<double> joint_error(const body::Motion& a, const body::Motion& g) {
   std::vector<double> e;
-  body::FkFrame fa, fg;
+  std::vector<eval::Pose> pa(1), pg(1);
   for (int t = 0; t < std::min(a.n_frames(), g.n_frames()); ++t) {
-    body::forward_kinematics(a.shape, a.frame(t), Vec3::Zero(), fa);
-    body::forward_kinematics(g.shape, g.frame(t), Vec3::Zero(), fg);
-    double s = 0;
-    for (int j = 0; j < body::kNumJoints; ++j) s += (fa.p_wj[size_t(j)] - fg.p_wj[size_t(j)]).norm();
-    e.push_back(100 * s / body::kNumJoints);
+    std::copy(a.frame(t), a.frame(t) + body::kNumJoints, pa[0].begin());
+    std::copy(g.frame(t), g.frame(t) + body::kNumJoints, pg[0].begin());
+    e.push_back(eval::pose_errors(g.shape, pa, pg, g.fps).joint_cm);
   }
   return e;
 }
 
 }  // namespace
 
-std::vector<ViewResult> prepare_view(const std::vector<std::string>& files, const ViewOptions& o) {
-  std::shared_ptr<const body::Mpfb2Assets> assets;
-  if (o.mesh) {
-    try {
-      const std::string dir = io::resolve_data_dir(o.data_dir);
-      if (fs::exists(dir + "/body/mpfb2")) assets = body::Mpfb2Assets::load(dir + "/body/mpfb2");
-    } catch (const Error&) {  // no data folder: the bone boxes
-    }
+std::shared_ptr<const body::Mpfb2Assets> optional_mpfb2(const std::string& data_dir) {
+  try {
+    const std::string dir = io::resolve_data_dir(data_dir);
+    if (fs::exists(dir + "/body/mpfb2")) return body::Mpfb2Assets::load(dir + "/body/mpfb2");
+  } catch (const Error&) {  // no data folder: bone boxes
   }
+  return nullptr;
+}
+
+ShownBody shown_body(const pipeline::BodySpec& spec, const body::Mpfb2Assets* assets) {
+  ShownBody b;
+  const pipeline::TrackerBody tb = pipeline::make_body(spec);
+  b.describe = tb.describe;
+  if (assets) {
+    body::BodyModel bm = eval::mesh_body(*assets, spec);
+    b.shape = bm.shape;
+    b.mesh = io::skinned_mesh(bm.mesh);
+    b.mpfb2 = true;
+  } else {
+    b.shape = tb.shape;
+    b.mesh = io::bone_boxes(b.shape);
+  }
+  return b;
+}
+
+std::vector<ViewResult> prepare_view(const std::vector<std::string>& files, const ViewOptions& o) {
+  const auto assets = o.mesh ? optional_mpfb2(o.data_dir) : nullptr;
   std::vector<ViewResult> out;
   std::vector<body::Motion> motions;
   int gt_index = -1;
@@ -108,30 +117,22 @@ std::vector<ViewResult> prepare_view(const std::vector<std::string>& files, cons
     l.spec.height_m = o.height_m > 0 ? o.height_m : body::template_body().height;
     l.spec.age = o.age, l.spec.sex = o.sex;
     if (ext == ".npz") npz_extras(f, l, o);
-    pipeline::TrackerBody tb = pipeline::make_body(l.spec);
-    io::SkinnedMesh mesh;
-    bool has_mesh = false;
-    if (assets) {
-      body::BodyModel bm = eval::mesh_body(*assets, l.spec);
-      tb.shape = bm.shape;
-      mesh = io::skinned_mesh(bm.mesh);
-      has_mesh = true;
-    }
-    Loaded m = load(f, tb);
-    l.motion = std::move(m.motion);
-    if (!has_mesh) mesh = io::bone_boxes(l.motion.shape);
+    const ShownBody sb = shown_body(l.spec, assets.get());
+    io::MotionLoadParams mp;
+    mp.body = &sb.shape;
+    l.motion = io::load_motion(f, mp);
     const bool is_gt = !o.gt.empty() && fs::equivalent(fs::path(f), fs::path(o.gt));
     if (is_gt) gt_index = int(out.size());
     io::GltfParams gp;
     gp.name = r.name;
     if (is_gt) gp.color = {0.55f, 0.6f, 0.65f, 1.0f};
-    r.glb = io::glb_bytes(l.motion, mesh, gp);
+    r.glb = io::glb_bytes(l.motion, sb.mesh, gp);
     nlohmann::json contact = nlohmann::json::array(), grf = nlohmann::json::array();
     for (const auto& c : l.contact) contact.push_back({c[0], c[1]});
     for (const auto& g : l.grf) grf.push_back({{g[0].x(), g[0].y(), g[0].z()}, {g[1].x(), g[1].y(), g[1].z()}});
     r.meta = {{"name", r.name}, {"kind", ext.substr(1)}, {"frames", l.motion.n_frames()}, {"fps", l.motion.fps},
-              {"height", l.motion.shape.height}, {"mesh", has_mesh ? "mpfb2" : "bones"}, {"contact", contact},
-              {"grf", grf}, {"is_gt", is_gt}, {"body", tb.describe}};
+              {"height", l.motion.shape.height}, {"mesh", sb.mpfb2 ? "mpfb2" : "bones"}, {"contact", contact},
+              {"grf", grf}, {"is_gt", is_gt}, {"body", sb.describe}};
     motions.push_back(l.motion);
     out.push_back(std::move(r));
   }

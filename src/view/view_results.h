@@ -4,9 +4,14 @@
 // ground reaction forces and, against a ground truth, the joint position error.
 #pragma once
 
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
+
+#include "body/mpfb2.h"
+#include "io/gltf.h"
+#include "pipeline/tracker.h"
 
 namespace psp::view {
 
@@ -23,6 +28,19 @@ struct ViewResult {
   std::string name, glb;      // glb bytes
   nlohmann::json meta;        // {name, frames, fps, height, mesh, contact, grf, error_cm, is_gt}
 };
+
+/// MPFB2's assets from the data folder ("" = the default), or null when there is none.
+std::shared_ptr<const body::Mpfb2Assets> optional_mpfb2(const std::string& data_dir);
+
+/// The body a motion is shown on: its skeleton and skinned mesh — the MPFB2 body of the spec when
+/// assets are given, else the tracker's body with boxes along its bones.
+struct ShownBody {
+  body::BodyShape shape;
+  io::SkinnedMesh mesh;
+  bool mpfb2 = false;
+  std::string describe;
+};
+ShownBody shown_body(const pipeline::BodySpec& spec, const body::Mpfb2Assets* assets);
 
 /// Throws psp::Error naming the file that cannot be read.
 std::vector<ViewResult> prepare_view(const std::vector<std::string>& files, const ViewOptions& o);
