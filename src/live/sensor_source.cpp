@@ -87,23 +87,14 @@ bool ReplaySource::poll(double timeout_s, std::vector<SensorSample>& out) {
   return true;
 }
 
-namespace {
-int parse_port(const std::string& s, const std::string& spec) {
-  char* end = nullptr;
-  const long p = std::strtol(s.c_str(), &end, 10);
-  if (s.empty() || *end != 0 || p < 0 || p > 65535) throw Error("--source " + spec + ": port: expected 0-65535, got '" + s + "'");
-  return int(p);
-}
-}  // namespace
-
 std::unique_ptr<SensorSource> open_source(const std::string& spec) {
   const size_t c = spec.find(':');
   const std::string kind = spec.substr(0, c), rest = c == std::string::npos ? "" : spec.substr(c + 1);
   if (kind == "udp") {
     if (rest.empty()) throw Error("--source " + spec + ": expected udp:PORT");
-    return std::make_unique<NativeUdpSource>(parse_port(rest, spec));
+    return std::make_unique<NativeUdpSource>(parse_port(rest, "--source " + spec, true));
   }
-  if (kind == "slimevr") return std::make_unique<SlimeVrSource>(rest.empty() ? kSlimeVrPort : parse_port(rest, spec));
+  if (kind == "slimevr") return std::make_unique<SlimeVrSource>(rest.empty() ? kSlimeVrPort : parse_port(rest, "--source " + spec, true));
   if (kind == "replay") {
     if (rest.empty()) throw Error("--source " + spec + ": expected replay:FILE[@SPEED]");
     ReplayParams p;

@@ -25,15 +25,40 @@ Endpoint parse_endpoint(const std::string& text, const char* what) {
   const std::string port_s = c == std::string::npos ? text : text.substr(c + 1);
   Endpoint e;
   e.addr.sin_family = AF_INET;
-  char* end = nullptr;
-  const long port = std::strtol(port_s.c_str(), &end, 10);
-  if (port_s.empty() || *end != 0 || port < 1 || port > 65535)
-    throw Error(std::string(what) + " " + text + ": port: expected 1-65535, got '" + port_s + "'");
-  e.addr.sin_port = htons(std::uint16_t(port));
+  e.addr.sin_port = htons(std::uint16_t(parse_port(port_s, std::string(what) + " " + text, false)));
   const std::string h = host == "localhost" ? "127.0.0.1" : host;
   if (inet_pton(AF_INET, h.c_str(), &e.addr.sin_addr) != 1)
     throw Error(std::string(what) + " " + text + ": host: expected an IPv4 address, got '" + host + "'");
   return e;
+}
+
+int parse_port(const std::string& s, const std::string& what, bool allow_any) {
+  char* end = nullptr;
+  const long p = std::strtol(s.c_str(), &end, 10);
+  const long lo = allow_any ? 0 : 1;
+  if (s.empty() || *end != 0 || p < lo || p > 65535)
+    throw Error(what + ": port: expected " + std::to_string(lo) + "-65535, got '" + s + "'");
+  return int(p);
+}
+
+int tcp_listen(int port, const std::string& host, bool nonblocking, const std::string& what, int* bound) {
+  const int fd = socket(AF_INET, SOCK_STREAM | (nonblocking ? SOCK_NONBLOCK : 0), 0);
+  if (fd < 0) throw Error(what + ": socket: " + std::strerror(errno));
+  const int one = 1;
+  setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(std::uint16_t(port));
+  if (inet_pton(AF_INET, host.c_str(), &a.sin_addr) != 1 || bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
+      listen(fd, 16) != 0) {
+    const std::string why = std::strerror(errno);
+    close(fd);
+    throw Error(what + ": cannot listen: " + why);
+  }
+  socklen_t n = sizeof a;
+  getsockname(fd, reinterpret_cast<sockaddr*>(&a), &n);
+  *bound = ntohs(a.sin_port);
+  return fd;
 }
 
 UdpSocket::UdpSocket() : fd_(socket(AF_INET, SOCK_DGRAM, 0)) {

@@ -16,6 +16,12 @@ struct Endpoint {
 };
 /// "HOST:PORT" or "PORT" (host 127.0.0.1); `what` names the option in errors.
 Endpoint parse_endpoint(const std::string& text, const char* what);
+/// A port number, 1-65535 (0 too when allow_any: "any free port"); errors start with `what`.
+int parse_port(const std::string& text, const std::string& what, bool allow_any);
+
+/// A listening TCP socket on host:port (0: any free port), SO_REUSEADDR; its descriptor, the
+/// bound port in *bound. Throws psp::Error starting with `what` (e.g. "--ws 8765").
+int tcp_listen(int port, const std::string& host, bool nonblocking, const std::string& what, int* bound);
 
 class UdpSocket {
  public:

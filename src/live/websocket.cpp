@@ -10,6 +10,7 @@
 #include <cstring>
 
 #include "core/error.h"
+#include "live/udp.h"
 
 namespace psp::live {
 
@@ -62,22 +63,7 @@ std::string websocket_accept_key(const std::string& key) {
 }
 
 WebSocketServer::WebSocketServer(int port, const std::string& host) {
-  listen_fd_ = socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK, 0);
-  if (listen_fd_ < 0) throw Error(std::string("WebSocket: socket: ") + std::strerror(errno));
-  const int one = 1;
-  setsockopt(listen_fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_port = htons(std::uint16_t(port));
-  inet_pton(AF_INET, host.c_str(), &a.sin_addr);
-  if (bind(listen_fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 || listen(listen_fd_, 8) != 0) {
-    const std::string why = std::strerror(errno);
-    close(listen_fd_);
-    throw Error("--ws " + std::to_string(port) + ": cannot listen: " + why);
-  }
-  socklen_t n = sizeof a;
-  getsockname(listen_fd_, reinterpret_cast<sockaddr*>(&a), &n);
-  port_ = ntohs(a.sin_port);
+  listen_fd_ = tcp_listen(port, host, true, "--ws " + std::to_string(port), &port_);
   clients_.reserve(8);
   out_.reserve(1 << 16);
 }

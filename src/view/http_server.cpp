@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "live/udp.h"
 
 namespace psp::view {
 
@@ -28,22 +29,7 @@ std::string mime_type(const std::string& p) {
 }
 
 HttpServer::HttpServer(int port, const std::string& host) {
-  fd_ = socket(AF_INET, SOCK_STREAM, 0);
-  if (fd_ < 0) throw Error(std::string("view: socket: ") + std::strerror(errno));
-  const int one = 1;
-  setsockopt(fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_port = htons(std::uint16_t(port));
-  inet_pton(AF_INET, host.c_str(), &a.sin_addr);
-  if (bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 || listen(fd_, 16) != 0) {
-    const std::string why = std::strerror(errno);
-    close(fd_);
-    throw Error("--port " + std::to_string(port) + ": cannot listen: " + why);
-  }
-  socklen_t n = sizeof a;
-  getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &n);
-  port_ = ntohs(a.sin_port);
+  fd_ = live::tcp_listen(port, host, false, "--port " + std::to_string(port), &port_);
 }
 
 HttpServer::~HttpServer() {
