@@ -70,7 +70,7 @@ BodyShape axis_body() {
 }
 
 // a motion that obeys the anatomy the retargeter assumes: hinge knees (x) and elbows (y),
-// ankles about their rest hinge, no twist in spine, neck, collars and wrists
+// ankles about their rest hinge, no twist in spine, neck, collars, wrists and hands
 Motion anatomical_motion(const BodyShape& b, int n, std::mt19937& rng) {
   Motion m = test::random_motion(rng, n, 60, b, 0.8);
   const Vec3 ankle_axis = b.offsets[kLAnkle].normalized().cross(b.offsets[kLFoot].normalized()).normalized();
@@ -83,10 +83,10 @@ Motion anatomical_motion(const BodyShape& b, int n, std::mt19937& rng) {
     R[kRElbow] = axis_rotation(1, 0.8 + 0.4 * std::sin(1.9 * s + 2));
     R[kLAnkle] = Eigen::AngleAxisd(0.3 * std::sin(3 * s), ankle_axis).toRotationMatrix();
     R[kRAnkle] = Eigen::AngleAxisd(0.3 * std::sin(2.6 * s), ankle_axis).toRotationMatrix();
-    for (int j : {kSpine1, kSpine2, kNeck, kLCollar, kRCollar, kLWrist, kRWrist}) {
+    for (int j : {kSpine1, kSpine2, kNeck, kLCollar, kRCollar, kLWrist, kRWrist, kLHand, kRHand}) {
       const Vec3 d = b.offsets[size_t(j == kSpine1 ? kSpine2 : j == kSpine2 ? kSpine3 : j == kNeck ? kHead
                                       : j == kLCollar ? kLShoulder : j == kRCollar ? kRShoulder
-                                      : j == kLWrist ? kLHand : kRHand)].normalized();
+                                      : j == kLWrist || j == kLHand ? kLHand : kRHand)].normalized();
       R[j] = rotation_between(d, R[j] * d);  // the swing part only: no twist about the bone
     }
   }
@@ -115,6 +115,89 @@ TEST(Retarget, RecoversAKnownMotionFromADisguisedRig) {
   EXPECT_LT(worst, 1e-6) << "worst local rotation error (rad)";
 }
 
+// The motion on a rig of a built-in family: its names, random joint frames, and without the
+// joints the family lacks (Bandai: Spine2 and the hands). The truth must hold those still
+// (identity) and a joint left without a child in the rig keeps its parent's frame offset.
+SourceMotion disguise_as_family(const Motion& m, const std::string& family, std::mt19937& rng) {
+  const auto names = family_joint_names(family);
+  std::array<int, kNumJoints> idx;  // source index per PSP joint, -1 when absent
+  std::array<bool, kNumJoints> has_child{};
+  for (int j = 1; j < kNumJoints; ++j)
+    if (!names[size_t(j)].empty())
+      for (int a = kParents[size_t(j)]; a >= 0; a = kParents[size_t(a)]) has_child[size_t(a)] = true;
+  std::array<Mat3, kNumJoints> O;
+  SourceMotion s;
+  s.file = family;
+  s.fps = m.fps;
+  s.n_frames = m.n_frames();
+  std::array<int, kNumJoints> kept_parent{};
+  for (int j = 0; j < kNumJoints; ++j) {
+    idx[size_t(j)] = -1;
+    if (names[size_t(j)].empty()) continue;
+    int p = j ? kParents[size_t(j)] : -1;
+    while (p >= 0 && idx[size_t(p)] < 0) p = kParents[size_t(p)];
+    kept_parent[size_t(j)] = p;
+    O[size_t(j)] = has_child[size_t(j)] || p < 0 ? test::random_rotation(rng) : O[size_t(p)];
+    idx[size_t(j)] = s.skeleton.size();
+    s.skeleton.names.push_back(names[size_t(j)]);
+    s.skeleton.parents.push_back(p >= 0 ? idx[size_t(p)] : -1);
+    s.skeleton.end_sites.push_back(Vec3::Zero());
+  }
+  const auto fk = forward_kinematics(m);
+  const auto rest = m.shape.rest_positions();
+  for (int j = 0; j < kNumJoints; ++j) {
+    const int p = kept_parent[size_t(j)];
+    if (idx[size_t(j)] < 0) continue;
+    s.skeleton.offsets.push_back(p >= 0 ? Vec3(O[size_t(p)].transpose() * (rest[size_t(j)] - rest[size_t(p)])) : Vec3::Zero());
+  }
+  for (int f = 0; f < m.n_frames(); ++f) {
+    const auto& R = fk[size_t(f)].R_wj;
+    for (int j = 0; j < kNumJoints; ++j) {
+      if (idx[size_t(j)] < 0) continue;
+      const int p = kept_parent[size_t(j)];
+      const Mat3 Gp = p >= 0 ? Mat3(R[size_t(p)] * O[size_t(p)]) : Mat3::Identity();
+      s.R_local.push_back(Gp.transpose() * R[size_t(j)] * O[size_t(j)]);
+      s.t_local.push_back(p >= 0 ? s.skeleton.offsets[size_t(idx[size_t(j)])] : m.root_w[size_t(f)]);
+    }
+  }
+  return s;
+}
+
+class RetargetFamily : public ::testing::TestWithParam<const char*> {};
+
+// Every built-in family: local rotations recovered exactly, also where the family lacks joints
+// (before the fix, Bandai rigs gave Spine2 the opposite of Spine1's twist fix and the hands that
+// of the wrists: a +-90 deg yaw pair on the spine and ~175 deg on a hand)
+TEST_P(RetargetFamily, RecoversLocalRotationsWithTheFamilysJoints) {
+  const std::string family = GetParam();
+  std::mt19937 rng(61);
+  const BodyShape b = axis_body();
+  Motion truth = anatomical_motion(b, 240, rng);
+  const auto names = family_joint_names(family);
+  for (int t = 0; t < truth.n_frames(); ++t)
+    for (int j = 1; j < kNumJoints; ++j)
+      if (names[size_t(j)].empty()) truth.frame(t)[j] = Mat3::Identity();
+  const SourceMotion src = disguise_as_family(truth, family, rng);
+  const JointMap map = builtin_joint_map(src.skeleton, family);
+  RetargetParams p;
+  p.fit_floor = false;
+  const Motion out = retarget(src, map, b, p);
+  std::array<double, kNumJoints> worst{};
+  for (int t = 0; t < out.n_frames(); ++t)
+    for (int j = 0; j < kNumJoints; ++j)
+      worst[size_t(j)] = std::max(worst[size_t(j)], geodesic_angle(out.frame(t)[j], truth.frame(t)[j]));
+  for (int j = 0; j < kNumJoints; ++j) EXPECT_LT(worst[size_t(j)], 1e-6) << family << " " << kJointNames[size_t(j)];
+}
+
+INSTANTIATE_TEST_SUITE_P(Families, RetargetFamily,
+                         ::testing::Values("bandai", "cmu-bvh", "mixamo/noitom", "cmu-asf", "iclone",
+                                           "daz", "unreal"),
+                         [](const auto& info) {
+                           std::string n = info.param;
+                           for (char& c : n) if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           return n;
+                         });
+
 TEST(Retarget, TwistFixIsWhatMakesTheRecoveryExact) {
   std::mt19937 rng(52);
   const BodyShape b = axis_body();
@@ -138,6 +221,7 @@ TEST(Retarget, OtherProportionsKeepDirectionsAndScaleTranslation) {
   const SourceMotion src = disguise(truth, rng);
   RetargetParams p;
   p.fit_floor = false;
+  p.upright_pelvis = false;  // random poses pass through standing ones; this test is about scale
   RetargetReport rep;
   const Motion out = retarget(src, detect_joint_map(src.skeleton), small, p, &rep);
   EXPECT_NEAR(rep.scale, 1.0 / 1.9, 1e-9);
@@ -153,6 +237,41 @@ TEST(Retarget, OtherProportionsKeepDirectionsAndScaleTranslation) {
     }
     ASSERT_LT((out.root_w[size_t(t)] - truth.root_w[size_t(t)] / 1.9).norm(), 1e-9);
   }
+}
+
+// A rig whose pelvis sits pitched in its hips: the source stands with vertical legs, its pelvis
+// joint frame turned 20 deg forward and the hips flexed back to match (what a best fit gave on
+// Bandai, iClone, HDM05: a crouching label for every standing frame). Standing comes out upright
+// and the moving frames keep their motion relative to it.
+TEST(Retarget, StandingComesOutUpright) {
+  std::mt19937 rng(55);
+  const BodyShape b = axis_body();
+  Motion truth;
+  truth.shape = b;
+  truth.resize(120);
+  const Mat3 tilt = axis_rotation(0, 0.35);  // 20 deg forward
+  for (int t = 0; t < 120; ++t) {
+    truth.root_w[size_t(t)] = b.offsets[0];
+    Mat3* R = truth.frame(t);
+    R[0] = tilt;
+    R[kLHip] = R[kRHip] = tilt.transpose();  // thighs vertical
+    R[kSpine1] = tilt.transpose();           // trunk upright
+    if (t >= 60) R[kLHip] = tilt.transpose() * axis_rotation(0, -0.8 * std::sin((t - 60) / 20.0));  // a kick
+  }
+  // the rig: hips and spine placed as on the tilted pelvis, so the source's own rest is tilted
+  SourceMotion src = disguise(truth, rng);
+  RetargetParams p;
+  p.fit_floor = false;
+  RetargetReport rep;
+  const Motion out = retarget(src, detect_joint_map(src.skeleton), b, p, &rep);
+  EXPECT_NEAR(rep.pelvis_turn_deg, -20.05, 0.1);
+  EXPECT_LT(geodesic_angle(out.frame(10)[0], Mat3::Identity()), 1e-6);
+  EXPECT_LT(geodesic_angle(out.frame(10)[kLHip], Mat3::Identity()), 1e-6);
+  EXPECT_LT(geodesic_angle(out.frame(10)[kSpine1], Mat3::Identity()), 1e-6);
+  EXPECT_LT(geodesic_angle(out.frame(100)[kLHip], axis_rotation(0, -0.8 * std::sin(40 / 20.0))), 1e-6);
+  p.upright_pelvis = false;
+  const Motion raw = retarget(src, detect_joint_map(src.skeleton), b, p);
+  EXPECT_NEAR(geodesic_angle(raw.frame(10)[0], Mat3::Identity()), 0.35, 1e-6);  // without it: tilted
 }
 
 TEST(Retarget, FloorFitPutsTheFeetOnTheFloor) {

@@ -172,6 +172,20 @@ JointMap builtin_joint_map(const SourceSkeleton& skel, const std::string& family
   throw Error("unknown skeleton family '" + family + "'");
 }
 
+std::array<std::string, body::kNumJoints> family_joint_names(const std::string& family) {
+  for (const auto& f : kFamilies) {
+    if (family != f.name) continue;
+    std::array<std::string, body::kNumJoints> out;
+    for (int j = 0; j < body::kNumJoints; ++j) {
+      std::string spec = f.names[size_t(j)];
+      if (!spec.empty() && spec[0] == '?') spec = spec.substr(1);
+      out[size_t(j)] = spec.substr(0, spec.find('|'));
+    }
+    return out;
+  }
+  throw Error("unknown skeleton family '" + family + "'");
+}
+
 JointMap read_joint_map(const std::string& path, const SourceSkeleton& skel) {
   std::ifstream in(path);
   if (!in) throw Error(path + ": cannot open joint map");

@@ -34,6 +34,10 @@ JointMap builtin_joint_map(const SourceSkeleton& skel, const std::string& family
 /// and listing the required joints left unmapped.
 JointMap read_joint_map(const std::string& json_path, const SourceSkeleton& skel);
 
+/// A built-in family's first source name per PSP joint ("" where the family has no such joint),
+/// e.g. for building a rig of that family in tests. Throws psp::Error for an unknown family.
+std::array<std::string, body::kNumJoints> family_joint_names(const std::string& family);
+
 /// PSP joints a map must drive: pelvis, legs to the ankles, Spine3, neck, head, arms to wrists.
 bool joint_required(int j);
 

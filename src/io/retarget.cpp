@@ -38,9 +38,17 @@ struct Plan {
   std::array<int, kNumJoints> anchor{};  // leaves: mapped ancestor they rotate with (-1)
   std::array<Vec3, kNumJoints> d{};      // unit rest aim direction in j's frame (= world at rest)
   std::array<Mat3, kNumJoints> C{};      // R_w = G_src * C before the swing fix
+  std::array<Vec3, kNumJoints> leaf_axis{};  // leaves: the bone their twist is about (unit, rest)
   std::array<std::vector<int>, kNumJoints> frame_joints;  // branch joints: Kabsch targets
   std::array<Vec3, kNumJoints> P{};      // PSP rest positions
 };
+
+// a leaf's bone: towards its first PSP child at rest (a Bandai wrist: the hand), else its own
+Vec3 leaf_axis(const Plan& pl, int j) {
+  for (int k = 1; k < kNumJoints; ++k)
+    if (kParents[size_t(k)] == j) return (pl.P[size_t(k)] - pl.P[size_t(j)]).normalized();
+  return j > 0 ? Vec3((pl.P[size_t(j)] - pl.P[size_t(kParents[size_t(j)])]).normalized()) : Vec3::Zero();
+}
 
 int first_mapped_down(const Plan& pl, int j) {
   std::vector<int> c = children_of(j);
@@ -62,18 +70,27 @@ std::vector<int> frame_joints_of(const Plan& pl, int j, const std::vector<Vec3>&
   const Vec3& pj = p_rest[size_t(pl.src[size_t(j)])];
   for (const auto& set : sets) {
     std::vector<int> out;
-    std::vector<Vec3> v;
+    std::vector<Vec3> v, u;  // source and PSP rest directions
     for (int k : set) {
       if (pl.src[size_t(k)] < 0) continue;
-      const Vec3 d = p_rest[size_t(pl.src[size_t(k)])] - pj;
-      if (d.norm() < 1e-6) continue;
+      const Vec3 d = p_rest[size_t(pl.src[size_t(k)])] - pj, e = pl.P[size_t(k)] - pl.P[size_t(j)];
+      if (d.norm() < 1e-6 || e.norm() < 1e-6) continue;
       out.push_back(k);
       v.push_back(d.normalized());
+      u.push_back(e.normalized());
     }
-    double spread = 0;  // largest angle between two frame vectors
-    for (size_t a = 0; a < v.size(); ++a)
-      for (size_t b = a + 1; b < v.size(); ++b) spread = std::max(spread, vector_angle(v[a], v[b]));
-    if (out.size() >= 2 && spread > 8 * M_PI / 180) return out;
+    // the vectors must span a plane on both skeletons: the template's hips lie almost on its
+    // pelvis' lateral axis, so hips alone (an ASF root, whose first spine joint starts at the
+    // root) leave the pitch to noise: HDM05 and CMU-prediction pelvises came out pitched back
+    // 75-90 deg. The sine of the angle measures that, not the angle.
+    auto spread = [](const std::vector<Vec3>& w) {
+      double m = 0;
+      for (size_t a = 0; a < w.size(); ++a)
+        for (size_t b = a + 1; b < w.size(); ++b) m = std::max(m, w[a].cross(w[b]).norm());
+      return m;
+    };
+    const double min_spread = std::sin((j == kPelvis ? 20 : 8) * M_PI / 180);
+    if (out.size() >= 2 && std::min(spread(v), spread(u)) > min_spread) return out;
   }
   return {};
 }
@@ -134,6 +151,7 @@ Plan make_plan(const SourceMotion& src, const JointMap& map, const BodyShape& ta
       while (anc >= 0 && pl.src[size_t(anc)] < 0) anc = kParents[size_t(anc)];
       pl.anchor[size_t(j)] = anc;
       if (anc >= 0) W[size_t(j)] = W[size_t(anc)];
+      pl.leaf_axis[size_t(j)] = leaf_axis(pl, j);
     }
     pl.C[size_t(j)] = (W[size_t(j)] * G_rest[size_t(s)]).transpose();
   }
@@ -190,33 +208,45 @@ double angle_about(const Vec3& r, const Vec3& v, const Vec3& d) {
   return std::atan2(d.dot(rp.cross(vp)), rp.dot(vp));
 }
 
-double hinge_twist(const Plan& pl, const HingeRule& h, const std::vector<Mat3>& R_all, int n) {
+double hinge_twist(const Plan& pl, const HingeRule& h, const std::vector<Mat3>& R_all, int n, int min_frames,
+                   bool* fixed) {
   const int j = h.joint;
+  *fixed = false;
   if (pl.aim[size_t(h.bone_a)] < 0 || pl.aim[size_t(h.bone_b)] < 0 || pl.aim[size_t(j)] < 0)
     return 0.0;
   const Vec3 axis = h.axis.norm() > 0 ? h.axis : Vec3(pl.d[size_t(h.bone_a)].cross(pl.d[size_t(h.bone_b)]));
   if (axis.norm() < 1e-6) return 0.0;
   double sx = 0, sy = 0, wsum = 0;
+  int used = 0;
   for (int t = 0; t < n; ++t) {
     const Mat3* R = R_all.data() + size_t(t) * kNumJoints;
     const Vec3 nw = (R[h.bone_a] * pl.d[size_t(h.bone_a)]).cross(R[h.bone_b] * pl.d[size_t(h.bone_b)]);
-    const double w = nw.norm();  // sin of the bend: straight limbs say nothing
-    if (w < 0.2) continue;
+    // sin of the bend: straight limbs say nothing, and below ~30 deg the carrying angle of an
+    // elbow or a knee's valgus can point the normal anywhere (HDM05 hanging arms came out
+    // twisted by 174 deg with an 11.5 deg limit)
+    const double w = nw.norm();
+    if (w < 0.5) continue;
+    ++used;
     const double phi = angle_about(axis, R[j].transpose() * nw, pl.d[size_t(j)]);
     sx += w * std::cos(phi);
     sy += w * std::sin(phi);
     wsum += w;
   }
-  return wsum >= 3.0 ? std::atan2(sy, sx) : 0.0;
+  *fixed = wsum >= 3.0 && used >= min_frames;
+  return *fixed ? std::atan2(sy, sx) : 0.0;
 }
 
+// the bone a joint's twist is about: its aim direction, or a leaf's bone
+const Vec3& twist_axis(const Plan& pl, int j) { return pl.aim[size_t(j)] >= 0 ? pl.d[size_t(j)] : pl.leaf_axis[size_t(j)]; }
+
 double mean_zero_twist(const Plan& pl, int j, const std::vector<Mat3>& R_all, int n) {
-  if (pl.aim[size_t(j)] < 0) return 0.0;
+  const Vec3& d = twist_axis(pl, j);
+  if (d.norm() < 0.5) return 0.0;
   const int p = kParents[size_t(j)];
   double sx = 0, sy = 0;
   for (int t = 0; t < n; ++t) {
     const Mat3* R = R_all.data() + size_t(t) * kNumJoints;
-    const double tw = twist_angle(R[p].transpose() * R[j], pl.d[size_t(j)]);
+    const double tw = twist_angle(R[p].transpose() * R[j], d);
     sx += std::cos(tw);
     sy += std::sin(tw);
   }
@@ -224,7 +254,7 @@ double mean_zero_twist(const Plan& pl, int j, const std::vector<Mat3>& R_all, in
 }
 
 void apply_twist(const Plan& pl, int j, double tau, std::vector<Mat3>& R_all, int n) {
-  const Mat3 T = Eigen::AngleAxisd(tau, pl.d[size_t(j)]).toRotationMatrix();
+  const Mat3 T = Eigen::AngleAxisd(tau, twist_axis(pl, j)).toRotationMatrix();
   for (int t = 0; t < n; ++t) {
     Mat3* R = R_all.data() + size_t(t) * kNumJoints;
     R[j] = R[j] * T;
@@ -233,22 +263,111 @@ void apply_twist(const Plan& pl, int j, double tau, std::vector<Mat3>& R_all, in
   }
 }
 
-std::array<double, kNumJoints> fix_twists(const Plan& pl, std::vector<Mat3>& R_all, int n) {
+// min_frames: bent frames a hinge rule needs (0.2 s of the clip)
+std::array<double, kNumJoints> fix_twists(const Plan& pl, std::vector<Mat3>& R_all, int n, int min_frames) {
   std::array<double, kNumJoints> tau{};
   for (int j = 1; j < kNumJoints; ++j) {
     if (pl.src[size_t(j)] < 0 || is_branch(j)) continue;
     const HingeRule* rule = nullptr;
     for (const auto& h : kHinges)
       if (h.joint == j) rule = &h;
-    // no twist degree of freedom of their own to speak of: spine segments, neck, collars, and
-    // the wrists (pronation happens in the forearm)
+    // no twist degree of freedom of their own to speak of: spine segments, neck, collars, the
+    // wrists (pronation happens in the forearm) and hands, also where they end the rig (Bandai's
+    // wrists kept 53-82 deg of the rig's hand roll, a CMU-prediction hand a 174 deg flip)
     const bool spine_like = j == kSpine1 || j == kSpine2 || j == kNeck || j == kLCollar ||
-                            j == kRCollar || j == kLWrist || j == kRWrist;
-    if (rule) tau[size_t(j)] = hinge_twist(pl, *rule, R_all, n);
-    else if (spine_like) tau[size_t(j)] = mean_zero_twist(pl, j, R_all, n);
+                            j == kRCollar || j == kLWrist || j == kRWrist || j == kLHand || j == kRHand;
+    // a hinge that the clip never bends enough says nothing about the twist: then, as for the
+    // spine, zero mean twist relative to the parent (the rig's own axes are arbitrary: Bandai's
+    // straight-legged clips kept 157-171 deg hip / ankle twists and 174 deg shoulder twists)
+    bool fixed = false;
+    if (rule) tau[size_t(j)] = hinge_twist(pl, *rule, R_all, n, min_frames, &fixed);
+    // a neck that ends the rig (DeepMimic, Reallusion: head = neck) carries the head's turns
+    const bool head_leaf = j == kNeck && pl.aim[size_t(j)] < 0;
+    if ((spine_like && !head_leaf) || (rule && !fixed)) tau[size_t(j)] = mean_zero_twist(pl, j, R_all, n);
     if (tau[size_t(j)] != 0.0) apply_twist(pl, j, tau[size_t(j)], R_all, n);
   }
   return tau;
+}
+
+// ---- standing is upright ------------------------------------------------------------------
+
+// Standing, from source joint positions whatever the rig's axes: both knees straight within
+// 15 deg and both thighs within 10 deg of the vertical seen from the side (the plane normal to the
+// hip line), so a wide stance or an ASF rest with abducted legs counts.
+bool standing_legs(const Vec3* p_src) {
+  const Vec3 lateral = p_src[kLHip] - p_src[kRHip];
+  if (lateral.norm() < 1e-9) return false;
+  const Vec3 x = lateral.normalized();
+  for (auto [h, k, a] : {std::array<int, 3>{kLHip, kLKnee, kLAnkle}, std::array<int, 3>{kRHip, kRKnee, kRAnkle}}) {
+    const Vec3 thigh = p_src[k] - p_src[h], shank = p_src[a] - p_src[k];
+    if (vector_angle(thigh, shank) > 15 * M_PI / 180) return false;
+    const Vec3 side = thigh - thigh.dot(x) * x;  // the thigh seen from the side
+    if (side.norm() < 1e-9 || vector_angle(side, -Vec3::UnitY()) > 10 * M_PI / 180) return false;
+    if (vector_angle(thigh, -Vec3::UnitY()) > 35 * M_PI / 180) return false;
+  }
+  return true;
+}
+
+// signed forward pitch of a pelvis orientation: its up axis about its own lateral axis
+double pelvis_pitch(const Mat3& R0) {
+  const Vec3 x = R0.col(0), up = R0.col(1);
+  const Vec3 v = Vec3::UnitY() - Vec3::UnitY().dot(x) * x;  // world up, in the sagittal plane
+  return v.norm() < 1e-6 ? 0.0 : std::atan2(x.dot(v.cross(up)), v.dot(up));
+}
+
+// Rigs place the hip and first spine joints differently around the pelvis joint (Bandai's hips
+// beside it, SMPL's below), so the best-fit pelvis of a person standing was pitched 15-25 deg
+// forward with the hips flexed to match, in every family (issue 14: the networks learned that as
+// standing and a still wearer came out crouched). The pelvis is turned about its lateral axis by
+// the constant that makes it upright, on average, in the clip's standing frames (standing_legs,
+// at least 0.25 s); without those, in the source's rest pose if that stands; else
+// it is left alone. Returns the turn (rad).
+double upright_pelvis(std::vector<Mat3>& R_all, const std::vector<Vec3>& p_src_all, int n,
+                      double rest_pitch, int min_frames) {
+  double sx = 0, sy = 0;
+  int count = 0;
+  for (int t = 0; t < n; ++t) {
+    if (!standing_legs(p_src_all.data() + size_t(t) * kNumJoints)) continue;
+    const double a = pelvis_pitch(R_all[size_t(t) * kNumJoints]);
+    sx += std::cos(a);
+    sy += std::sin(a);
+    ++count;
+  }
+  double pitch = count >= min_frames ? std::atan2(sy, sx) : rest_pitch;
+  if (!(std::abs(pitch) < 35 * M_PI / 180)) pitch = 0;  // implausible: leave the fit alone
+  const Mat3 T = Eigen::AngleAxisd(-pitch, Vec3::UnitX()).toRotationMatrix();
+  for (int t = 0; t < n; ++t) R_all[size_t(t) * kNumJoints] = R_all[size_t(t) * kNumJoints] * T;
+  return -pitch;
+}
+
+// the pelvis pitch of the source's rest pose (or rest frame) when it stands, else 0
+double rest_pelvis_pitch(const Plan& pl, const SourceMotion& src, const RetargetParams& params) {
+  std::vector<Mat3> G;
+  std::vector<Vec3> p;
+  if (params.rest_frame >= 0) {
+    source_fk(src, params.rest_frame, G, p);
+  } else {
+    source_rest_fk(src.skeleton, p);
+    G.assign(size_t(src.skeleton.size()), Mat3::Identity());
+  }
+  Vec3 q[kNumJoints];
+  for (int j = 0; j < kNumJoints; ++j) q[j] = pl.src[size_t(j)] >= 0 ? p[size_t(pl.src[size_t(j)])] : Vec3::Zero();
+  if (!standing_legs(q)) return 0.0;
+  Mat3 R[kNumJoints];
+  solve_frame(pl, G, p, R);
+  return pelvis_pitch(R[0]);
+}
+
+// Unmapped joints (Bandai's Spine2 and hands, ...) keep their parent's world rotation, so their
+// local rotation is the identity. solve_frame set them before the twist fix turned their parents;
+// copying again afterwards keeps that fix from reappearing as an opposite twist in the unmapped
+// joint (a +-90 deg yaw pair on Spine2 / Spine3 and 175 deg on R_Hand in every Bandai clip).
+void follow_parents(const Plan& pl, std::vector<Mat3>& R_all, int n) {
+  for (int t = 0; t < n; ++t) {
+    Mat3* R = R_all.data() + size_t(t) * kNumJoints;
+    for (int j = 1; j < kNumJoints; ++j)  // parents come before children in the SMPL order
+      if (pl.src[size_t(j)] < 0) R[j] = R[kParents[size_t(j)]];
+  }
 }
 
 // the lowest level held for `hold` consecutive frames: min over t of max(v[t .. t+hold-1])
@@ -281,8 +400,12 @@ Motion retarget(const SourceMotion& src, const JointMap& map, const BodyShape& t
     for (int j = 0; j < kNumJoints; ++j)
       if (pl.src[size_t(j)] >= 0) p_src_all[size_t(t) * kNumJoints + j] = p[size_t(pl.src[size_t(j)])];
   }
+  double pelvis_turn = 0;
+  if (params.upright_pelvis) pelvis_turn = upright_pelvis(R_all, p_src_all, n, rest_pelvis_pitch(pl, src, params),
+                                                          std::max(3, int(std::lround(0.25 * src.fps))));
   std::array<double, kNumJoints> tau{};
-  if (params.fix_twist) tau = fix_twists(pl, R_all, n);
+  if (params.fix_twist) tau = fix_twists(pl, R_all, n, std::max(3, int(std::lround(0.2 * src.fps))));
+  follow_parents(pl, R_all, n);
 
   // local rotations and the root translation (step 5)
   Motion out;
@@ -327,6 +450,7 @@ Motion retarget(const SourceMotion& src, const JointMap& map, const BodyShape& t
     rep.source_fps = src.fps;
     rep.scale = scale;
     rep.floor_offset = -floor_y;
+    rep.pelvis_turn_deg = pelvis_turn * kRad2Deg;
     for (int j = 0; j < kNumJoints; ++j) rep.twist_fix_deg[size_t(j)] = tau[size_t(j)] * kRad2Deg;
     double lo = 1e9;
     int below = 0;

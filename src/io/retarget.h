@@ -34,6 +34,7 @@ struct RetargetParams {
   bool fit_floor = true;       // put the lowest foot points on y = 0
   double floor_hold_s = 0.02;  // the floor is the lowest height a foot point holds this long
   bool fix_twist = true;       // anatomical twist rules (step 3)
+  bool upright_pelvis = true;  // standing frames come out with an upright pelvis (step 2b)
   bool validate(std::string* error) const;
 };
 
@@ -44,6 +45,7 @@ struct RetargetReport {
   double source_fps = 0;
   double scale = 1;               // translation scale (target / source leg length)
   double floor_offset = 0;        // metres added to y to put the floor at 0
+  double pelvis_turn_deg = 0;     // constant pitch that makes standing frames upright (step 2b)
   double mean_bone_error_deg = 0;     // over bones and frames
   double max_bone_error_deg = 0;
   std::array<double, body::kNumJoints> bone_mean_deg{};  // per bone (parent -> j), -1 if unmeasured
