@@ -1,3 +1,4 @@
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -40,7 +41,14 @@ TEST(Npz, RoundTripsNamesShapesAndBytes) {
 TEST(Split, FixedRulesAndStableHashes) {
   using synth::Split;
   EXPECT_EQ(synth::split_of("x/HDM_tr_squat1Reps_001_120.amc"), Split::kTest);
-  EXPECT_EQ(synth::split_of("x/subjects/005/005_03.bvh"), Split::kTest);
+  EXPECT_EQ(synth::split_of("x/subjects/005/005_04.bvh"), Split::kTest);
+  EXPECT_EQ(synth::split_of("x/subjects/005/005_03.bvh"), Split::kTrain);
+  int dance[3] = {0, 0, 0};  // CMU subject 5: whole routines in test, 12 of 20 trials in train
+  for (int t = 1; t <= 20; ++t) dance[int(synth::split_of(fmt::format("x/005/005_{:02d}.bvh", t)))]++;
+  EXPECT_EQ(dance[int(Split::kTrain)], 12);
+  EXPECT_EQ(dance[int(Split::kTest)], 8);
+  for (int t : {9, 10, 14, 15, 18, 19, 20})
+    EXPECT_EQ(synth::split_of(fmt::format("x/005/005_{:02d}.bvh", t)), Split::kTest) << t;
   EXPECT_NE(synth::split_of("x/HDM_bd_squat1Reps_001_120.amc"), Split::kTest == synth::split_of("x/HDM_bd_squat1Reps_001_120.amc") ? Split::kVal : Split::kTest);
   int counts[3] = {0, 0, 0};
   for (int i = 0; i < 2000; ++i) counts[int(synth::split_of("dataset-2_walk_normal_" + std::to_string(i) + ".bvh"))]++;

@@ -98,6 +98,12 @@ SourceMotion read_source_motion(const std::string& path, const MotionLoadParams&
   throw Error(path + ": unknown motion format '" + ext + "' (expected .bvh or .amc)");
 }
 
+std::string sibling_joint_map(const std::string& motion_path) {
+  const std::filesystem::path p = std::filesystem::path(motion_path).parent_path() / "map.json";
+  std::error_code ec;
+  return std::filesystem::is_regular_file(p, ec) ? p.string() : std::string();
+}
+
 body::Motion load_motion(const std::string& path, const MotionLoadParams& params,
                          RetargetReport* report) {
   body::Motion m;
@@ -127,8 +133,9 @@ body::Motion load_motion(const std::string& path, const MotionLoadParams& params
       report->source_fps = src.fps;
     }
   } else {
-    const JointMap map = params.joint_map.empty() ? detect_joint_map(src.skeleton, path)
-                                                  : read_joint_map(params.joint_map, src.skeleton);
+    const std::string map_file = params.joint_map.empty() ? sibling_joint_map(path) : params.joint_map;
+    const JointMap map = map_file.empty() ? detect_joint_map(src.skeleton, path)
+                                          : read_joint_map(map_file, src.skeleton);
     m = retarget(src, map, params.body ? *params.body : body::template_body(), params.retarget, report);
   }
   return finish(path, params, std::move(m));

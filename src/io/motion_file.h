@@ -14,7 +14,8 @@ struct MotionLoadParams {
   LengthUnit unit = LengthUnit::kAuto;  // BVH length unit
   double source_fps = 0.0;              // > 0 overrides the file's rate (AMC: default 120)
   std::string asf;                      // AMC: skeleton file ("" = look next to it)
-  std::string joint_map;                // JSON joint map ("" = detect the family)
+  std::string joint_map;                // JSON joint map ("" = a map.json beside the file, else
+                                        // detect the family)
   double fps = 60.0;                    // output rate
   int skip_frames = 0;                  // dropped from the start before resampling (T-pose frame)
   const body::BodyShape* body = nullptr;  // target body (nullptr = the template)
@@ -28,6 +29,10 @@ inline void use_tpose_first_frame(MotionLoadParams& p) {
   p.retarget.rest_frame = 0;
   p.skip_frames = std::max(p.skip_frames, 1);
 }
+
+/// The joint map that goes with a motion file when none is given: `map.json` in its folder (the
+/// converted shared sets ship one), or "" when there is none.
+std::string sibling_joint_map(const std::string& motion_path);
 
 /// Reads the source motion of a .bvh or .amc file (no retargeting).
 SourceMotion read_source_motion(const std::string& path, const MotionLoadParams& params = {});

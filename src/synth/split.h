@@ -1,6 +1,7 @@
 // The fixed train / val / test split, by source clip (docs/synth.md).
-//   HDM05: actor "tr" is test; CMU: subject 5 (dance) is test; everything else (Bandai and the
-//   rest of HDM05 and CMU) is hashed by clip name, 90 / 5 / 5, within Bandai's content label
+//   HDM05: actor "tr" is test; CMU subject 5 (dance): 8 trials of 4 routines are test, the other
+//   12 train; everything else (Bandai, the rest of HDM05 and CMU, CMU-prediction, DeepMimic,
+//   Reallusion) is hashed by clip name, 90 / 5 / 5, within Bandai's content label
 //   (the word after "dataset-N_"). FNV-1a of the file name: stable across machines and runs.
 #pragma once
 
