@@ -68,6 +68,7 @@ add_library(psp
   src/synth/split.cpp
   src/synth/body_sampling.cpp
   src/synth/dataset.cpp
+  src/synth/augment.cpp
   src/physics/qp.cpp
   src/physics/physics_model.cpp
   src/physics/optimizer.cpp

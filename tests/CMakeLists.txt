@@ -20,6 +20,7 @@ add_executable(psp_tests
   eskf_test.cpp
   synth_test.cpp
   dataset_test.cpp
+  augment_test.cpp
   qp_test.cpp
   physics_test.cpp
   pose_features_test.cpp
@@ -118,3 +119,14 @@ set_tests_properties(viewer.browser PROPERTIES LABELS "viewer" SKIP_RETURN_CODE 
 add_test(NAME cli.export_glb
          COMMAND psp_cli export ${SAMPLE} --gltf ${CMAKE_CURRENT_BINARY_DIR}/hop_wave.glb --height 120 --no-mesh)
 set_tests_properties(cli.export_glb PROPERTIES LABELS "cli" PASS_REGULAR_EXPRESSION "wrote .*hop_wave.glb: [0-9]+ frames")
+
+# a newcomer without ../shared: psp body --json on the embedded shape space writes only finite
+# numbers (com_m / inertia_kgm2 were uninitialised there: 3e-323 and NaN written as null)
+add_test(NAME cli.body_json_without_data
+         COMMAND ${CMAKE_COMMAND} -E env PSP_DATA_DIR=none
+                 $<TARGET_FILE:psp_cli> body --age 6 --sex f --height 115 --json ${CMAKE_CURRENT_BINARY_DIR}/body6_nodata.json)
+add_test(NAME cli.body_json_without_data_is_finite
+         COMMAND /usr/bin/python3 -c "import json,math,sys; d=json.load(open(sys.argv[1])); bad=[]; w=lambda p,v: [w(p+'/'+str(k),x) for k,x in (v.items() if isinstance(v,dict) else enumerate(v))] if isinstance(v,(dict,list)) else (bad.append(p) if v is None or (isinstance(v,float) and not math.isfinite(v)) else None); w('',d); assert d['source'].startswith('embedded'), d['source']; sys.exit('not finite: '+' '.join(bad[:5]) if bad else 0)"
+                 ${CMAKE_CURRENT_BINARY_DIR}/body6_nodata.json)
+set_tests_properties(cli.body_json_without_data PROPERTIES FIXTURES_SETUP body6_nodata LABELS "cli;quick")
+set_tests_properties(cli.body_json_without_data_is_finite PROPERTIES FIXTURES_REQUIRED body6_nodata LABELS "cli;quick")

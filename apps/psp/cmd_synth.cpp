@@ -19,6 +19,7 @@
 #include "core/progress.h"
 #include "io/data_dir.h"
 #include "io/motion_file.h"
+#include "synth/augment.h"
 #include "synth/dataset.h"
 #include "synth/split.h"
 
@@ -38,6 +39,9 @@ struct SynthArgs {
   double source_fps = 0;
   std::vector<double> height_range, age_range;
   bool tpose_first = false;
+  bool mirror = false;                  // add a mirrored copy of every sequence
+  std::vector<double> speed_range;      // playback speed drawn per sequence
+  bool random_heading = false;
 };
 
 std::vector<std::string> collect(const std::vector<std::string>& inputs) {
@@ -97,6 +101,14 @@ void run_synth(const SynthArgs& a) {
   }
   std::string err;
   if (!bp.validate(&err)) throw Error(err);
+  synth::AugmentDraw draw;
+  if (!a.speed_range.empty()) {
+    if (a.speed_range.size() != 2) throw Error("--speed-range takes MIN MAX (e.g. 0.8 1.25)");
+    draw.speed_min = a.speed_range[0];
+    draw.speed_max = a.speed_range[1];
+  }
+  draw.random_heading = a.random_heading;
+  if (!draw.validate(&err)) throw Error("--speed-range: " + err);
   std::optional<body::GrowthTables> cdc;
   if (bp.mode == synth::BodySamplingParams::Mode::kRealistic)
     cdc = body::GrowthTables::load(io::resolve_data_dir(a.data) + "/anthropometry/cdc-growth-2000");
@@ -115,7 +127,8 @@ void run_synth(const SynthArgs& a) {
   std::vector<ItemResult> results(mine.size());
   std::atomic<size_t> next{0};
   std::mutex mu;
-  Progress bar("synth", long(mine.size() * size_t(a.bodies)));
+  const int per_clip = a.bodies * (a.mirror ? 2 : 1);
+  Progress bar("synth", long(mine.size() * size_t(per_clip)));
   const auto t0 = std::chrono::steady_clock::now();
   auto worker = [&] {
     for (size_t i; (i = next++) < mine.size();) {
@@ -132,28 +145,33 @@ void run_synth(const SynthArgs& a) {
         const std::uint64_t file_seed = a.seed * 7919 + std::hash<std::string>{}(fs::path(file).filename().string());
         for (int k = 0; k < a.bodies; ++k) {
           const synth::SampledBody b = synth::sample_body(bp, file_seed, k, cdc ? &*cdc : nullptr);
-          synth::SequenceParams sp_params;
-          sp_params.realistic_noise = a.noise == "realistic";
-          sp_params.seed = file_seed + std::uint64_t(k) * 104729;
-          synth::SequenceInfo info;
-          const auto arrays = synth::make_sequence(gt, b, sp_params, &info);
-          const fs::path npz = dir / fmt::format("{}__b{}.npz", fs::path(file).stem().string(), k);
-          io::write_npz(npz.string(), arrays);
-          r.bytes += long(fs::file_size(npz));
-          r.seconds_of_motion += gt.duration();
-          r.entries.push_back({{"npz", fs::relative(npz, a.out).string()}, {"source", file},
-                               {"split", synth::split_name(sp)}, {"body", b.describe()},
-                               {"height_m", b.shape.height}, {"age", b.age}, {"sex", std::string(1, b.sex)},
-                               {"scale", b.scale}, {"frames", info.frames}, {"seed", sp_params.seed},
-                               {"contact_fraction", info.contact_fraction}, {"lifted_frames", info.lifted_frames},
-                               {"filter_resets", info.filter_resets}});
-          std::lock_guard<std::mutex> lock(mu);
-          bar.tick(1, fs::path(file).filename().string());
+          for (int mirrored = 0; mirrored <= int(a.mirror); ++mirrored) {
+            synth::SequenceParams sp_params;
+            sp_params.realistic_noise = a.noise == "realistic";
+            sp_params.seed = file_seed + std::uint64_t(k) * 104729 + std::uint64_t(mirrored) * 15485863;
+            const synth::AugmentParams aug = synth::draw_augment(draw, sp_params.seed, mirrored != 0);
+            const body::Motion motion = aug.identity() ? gt : synth::augment(gt, aug);
+            synth::SequenceInfo info;
+            const auto arrays = synth::make_sequence(motion, b, sp_params, &info);
+            const fs::path npz = dir / fmt::format("{}__b{}{}.npz", fs::path(file).stem().string(), k, mirrored ? "m" : "");
+            io::write_npz(npz.string(), arrays);
+            r.bytes += long(fs::file_size(npz));
+            r.seconds_of_motion += motion.duration();
+            r.entries.push_back({{"npz", fs::relative(npz, a.out).string()}, {"source", file},
+                                 {"split", synth::split_name(sp)}, {"body", b.describe()},
+                                 {"height_m", b.shape.height}, {"age", b.age}, {"sex", std::string(1, b.sex)},
+                                 {"scale", b.scale}, {"frames", info.frames}, {"seed", sp_params.seed},
+                                 {"augment", aug.describe()},
+                                 {"contact_fraction", info.contact_fraction}, {"lifted_frames", info.lifted_frames},
+                                 {"filter_resets", info.filter_resets}});
+            std::lock_guard<std::mutex> lock(mu);
+            bar.tick(1, fs::path(file).filename().string());
+          }
         }
       } catch (const std::exception& e) {
         r.error = file + ": " + e.what();
         std::lock_guard<std::mutex> lock(mu);
-        bar.tick(a.bodies);
+        bar.tick(per_clip);
       }
     }
   };
@@ -166,7 +184,9 @@ void run_synth(const SynthArgs& a) {
   nlohmann::json manifest;
   manifest["version"] = kDatasetVersion;
   manifest["args"] = {{"mode", a.mode}, {"noise", a.noise}, {"bodies", a.bodies}, {"seed", a.seed},
-                      {"split", a.split}, {"shard", a.shard}, {"motions", a.motions}};
+                      {"split", a.split}, {"shard", a.shard}, {"motions", a.motions},
+                      {"mirror", a.mirror}, {"speed_range", {draw.speed_min, draw.speed_max}},
+                      {"random_heading", a.random_heading}};
   manifest["sequences"] = nlohmann::json::array();
   double motion_s = 0;
   long bytes = 0;
@@ -209,6 +229,9 @@ void add_synth(CLI::App& app) {
   cmd->add_option("--source-fps", a->source_fps, "override the files' frame rate");
   cmd->add_flag("--tpose-first", a->tpose_first, "frame 0 of every file is a T-pose (automatic for CMU iClone)");
   cmd->add_option("--data", a->data, "data folder (realistic mode: CDC tables)");
+  cmd->add_flag("--mirror", a->mirror, "also synthesise every sequence mirrored left-right (x2 data)");
+  cmd->add_option("--speed-range", a->speed_range, "MIN MAX playback speed drawn per sequence (e.g. 0.8 1.25)")->expected(2);
+  cmd->add_flag("--random-heading", a->random_heading, "turn every sequence to a random heading");
   cmd->callback([a] { run_synth(*a); });
 }
 
