@@ -17,6 +17,7 @@
 #include "body/mass_properties.h"
 #include "body/skinning.h"
 #include "core/error.h"
+#include "physics/physics_model.h"
 #include "io/text_reader.h"
 #include "io/data_dir.h"
 #include "io/motion_file.h"
@@ -103,9 +104,9 @@ Result make_result(const BodyArgs& a) {
     const body::ShapeSample s = body::shape_space_body(body::embedded_tables(), a.params.age_years, a.params.sex,
                                                        a.params.height_cm / 100);
     r.shape = s.shape;
-    r.segment_mass = s.segment_mass;
-    r.mass = s.mass;
-    r.source = "embedded shape space (no data folder: masses only, no mesh)";
+    // centres of mass and inertias as the physics derives them for a body without a mesh
+    fill_masses(r, physics::segments_from_masses(s.shape, s.segment_mass));
+    r.source = "embedded shape space (no data folder: no mesh; inertias scaled from the template's)";
     return r;
   }
   const auto assets = body::Mpfb2Assets::load(*dir + "/body/mpfb2");

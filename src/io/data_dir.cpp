@@ -25,6 +25,8 @@ std::string resolve_dir(const std::string& explicit_dir, const char* option, con
     return explicit_dir;
   }
   if (const char* env = std::getenv(env_name); env && *env) {
+    // "none": behave as on a machine without the folder (CI runs the tests this way too)
+    if (std::string(env) == "none") throw Error(std::string(missing) + " (" + env_name + "=none)");
     if (!fs::is_directory(env, ec)) throw Error(std::string(env_name) + "=" + env + ": not a directory");
     return env;
   }

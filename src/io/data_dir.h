@@ -6,7 +6,8 @@
 namespace psp::io {
 
 /// The data folder: `explicit_dir` if given, else $PSP_DATA_DIR, else ../shared/data (relative
-/// to the working directory, then to the source tree). Throws psp::Error if none exists.
+/// to the working directory, then to the source tree). Throws psp::Error if none exists, or when
+/// the variable is "none" (as if the folder were absent: the tests run this way in CI too).
 std::string resolve_data_dir(const std::string& explicit_dir = "");
 
 /// The cache folder for unpacked data: $PSP_CACHE_DIR, else $XDG_CACHE_HOME/psp, else
