@@ -3,14 +3,17 @@
 # validation data from ../shared/data, then trains R_a, R_v, the PNP-style and the PIP-style
 # estimator on 2 CPU cores. Resumable: run it again after an interruption (finished data folders
 # and networks are kept, the current network continues from its last epoch checkpoint).
-#   scripts/train_models.sh [WORK_DIR (default ~/.cache/psp/train)] [MODEL_DIR (default models)]
-# Environment: PSP_DATA_DIR (default ../shared/data), EPOCHS (estimators, default 30).
+#   scripts/train_models.sh [WORK_DIR (default ~/.cache/psp/train-v2)] [MODEL_DIR (default models)]
+# v2 (issue 14): the relabelled retargeting, the three converted sets (CMU-prediction, DeepMimic,
+# Reallusion) and 12 CMU dance trials in training, mirrored copies and playback speed 0.8-1.25x
+# for the estimators. A v1 work folder (different labels and split) must not be reused.
+# Environment: PSP_DATA_DIR (default ../shared/data), EPOCHS (estimators, default 15).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 REPO=$(pwd)
-W=${1:-${PSP_CACHE_DIR:-$HOME/.cache/psp}/train}
+W=${1:-${PSP_CACHE_DIR:-$HOME/.cache/psp}/train-v2}
 M=$(realpath -m "${2:-models}")
-E=${EPOCHS:-30}
+E=${EPOCHS:-15}
 P=$(realpath build/bin/psp)
 mkdir -p "$W" "$M"
 cd "$W"
@@ -22,14 +25,16 @@ synth() {  # OUT ARGS...: skipped when OUT/manifest.json exists
 echo "motion data: $DATA (archives unpacked once into psp's cache)"
 A=$DATA/mocap
 B1=$A/bandai-namco-1.tar.xz; B2=$A/bandai-namco-2.tar.xz; H=$A/hdm05-cuts.tar.xz; CMU=$A/cmu-iclone-subjects-01-07.tar.xz
-synth ra_paper --motions "$B1" "$H" "$CMU" --split train --bodies 3 --mode paper --noise realistic --seed 11
-synth ra_real --motions "$B1" "$H" "$CMU" --split train --bodies 2 --mode realistic --noise realistic --seed 12
+NEW=("$A/cmu-prediction.tar.xz" "$A/deepmimic-skills.tar.xz" "$A/ase-reallusion-sword-shield.tar.xz")
+AUG=(--mirror --speed-range 0.8 1.25)
+synth ra_paper --motions "$B1" "$H" "$CMU" "${NEW[@]}" --split train --bodies 3 --mode paper --noise realistic --seed 11
+synth ra_real --motions "$B1" "$H" "$CMU" "${NEW[@]}" --split train --bodies 2 --mode realistic --noise realistic --seed 12
 synth ra_b2 --motions "$B2" --split train --bodies 1 --mode paper --noise realistic --seed 13
-synth est --motions "$B1" "$H" "$CMU" "$B2" --split train --bodies 1 --mode paper --height-range 176.8 176.8 --noise realistic --seed 21
-synth val_child_paper --motions "$B1" "$H" "$B2" --split val --bodies 2 --mode paper --height-range 88 124 --noise realistic --seed 31
-synth val_child_real --motions "$B1" "$H" "$B2" --split val --bodies 2 --mode realistic --age-range 3 8 --noise realistic --seed 32
-synth val_adult --motions "$B1" "$H" "$B2" --split val --bodies 1 --mode paper --height-range 176.8 176.8 --noise realistic --seed 33
-"$P" train --net ra --data ra_paper ra_real ra_b2 --val val_child_paper --out "$M" --epochs 20 --lr 2e-3 --resume
+synth est --motions "$B1" "$H" "$CMU" "${NEW[@]}" "$B2" --split train --bodies 1 --mode paper --height-range 176.8 176.8 --noise realistic --seed 21 "${AUG[@]}"
+synth val_child_paper --motions "$B1" "$H" "$CMU" "${NEW[@]}" "$B2" --split val --bodies 2 --mode paper --height-range 88 124 --noise realistic --seed 31
+synth val_child_real --motions "$B1" "$H" "$CMU" "${NEW[@]}" "$B2" --split val --bodies 2 --mode realistic --age-range 3 8 --noise realistic --seed 32
+synth val_adult --motions "$B1" "$H" "$CMU" "${NEW[@]}" "$B2" --split val --bodies 1 --mode paper --height-range 176.8 176.8 --noise realistic --seed 33
+"$P" train --net ra --data ra_paper ra_real ra_b2 --val val_child_paper --out "$M" --hidden 256 --epochs 24 --lr 2e-3 --lr-final 1e-4 --threads 1 --resume
 "$P" train --net rv --data ra_paper ra_real ra_b2 --val val_child_paper --out "$M" --epochs 20 --lr 2e-3 --resume
 "$P" train --net pnp --data est --val val_adult --out "$M" --epochs "$E" --lr 2e-3 --resume
 "$P" train --net pip --data est --val val_adult --out "$M" --epochs "$E" --lr 2e-3 --resume
