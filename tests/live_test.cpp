@@ -207,6 +207,44 @@ TEST(FrameAssembler, ReorderedSamplesWithinTheLagAreUsedLateOnesCounted) {
   EXPECT_EQ(s.unmapped, 1);
 }
 
+// Issue 16: one datagram with an epoch-nanosecond time (1.5e17 s) overflowed the skip-ahead and
+// hung psp live for good. Absurd times are refused, a stray jump is dropped, a persistent one
+// restarts the stream; every assembler_next call returns and the stream goes on.
+TEST(FrameAssembler, AbsurdSampleTimesCannotStallTheStream) {
+  AssemblerParams p;
+  AssemblerState s;
+  NamedDevices names;
+  assembler_bind(s, SensorMap{}, names);
+  const double dt = 1 / 60.0;
+  AssembledFrame f;
+  long frames = 0;
+  auto run = [&](int k0, int k1, double offset) {
+    for (int k = k0; k < k1; ++k) {
+      for (int d = 0; d < 6; ++d) assembler_push(p, s, sample(d, offset + k * dt, Quat::Identity()));
+      for (int calls = 0; assembler_next(p, s, f); ++calls) {
+        ASSERT_LT(calls, 64) << "assembler_next does not stop";
+        ++frames;
+      }
+    }
+  };
+  run(0, 30, 0);
+  const long before = frames;
+  for (double bad : {1.5e17, -1.5e17, 1e13, std::nan(""), HUGE_VAL}) {
+    assembler_push(p, s, sample(3, bad, Quat::Identity()));
+    for (int calls = 0; assembler_next(p, s, f); ++calls) ASSERT_LT(calls, 64);
+  }
+  assembler_push(p, s, sample(3, 5e9, Quat::Identity()));  // seconds, but far ahead: a stray
+  EXPECT_EQ(s.bad_time, 6);
+  run(30, 60, 0);  // the stream is unharmed
+  EXPECT_GE(frames - before, 29);
+  EXPECT_GE(f.t_s, 58 * dt);
+  // a sender whose clock really jumped (a restart with epoch seconds) is followed after kRing samples
+  const long at_jump = frames;
+  run(0, 40, 1.7e9);
+  EXPECT_GE(frames - at_jump, 20);
+  EXPECT_GT(f.t_s, 1.7e9);
+}
+
 TEST(FrameAssembler, DerivesAngularVelocityWhenTheSensorSendsNone) {
   AssemblerParams p;
   AssemblerState s;

@@ -1,5 +1,6 @@
 #include "live/frame_assembler.h"
 
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 
@@ -42,8 +43,8 @@ void save_sensor_map(const std::string& path, const SensorMap& m) {
 }
 
 bool AssemblerParams::validate(std::string* error) const {
-  if (!(fps > 0) || !(lag_s >= 0) || max_hold_frames < 0) {
-    if (error) *error = "fps > 0, lag_s >= 0, max_hold_frames >= 0";
+  if (!(fps > 0 && fps <= 1000) || !(lag_s >= 0 && lag_s <= 10) || max_hold_frames < 0 || !(max_jump_s > 1)) {
+    if (error) *error = "fps in (0, 1000], lag_s in [0, 10], max_hold_frames >= 0, max_jump_s > 1";
     return false;
   }
   return true;
@@ -106,6 +107,18 @@ void assembler_push(const AssemblerParams& p, AssemblerState& s, const SensorSam
     ++s.unmapped;
     return;
   }
+  if (!(std::abs(x.t_s) < 1e12)) {  // NaN, inf or not seconds: never enters the rings
+    ++s.bad_time;
+    return;
+  }
+  if (s.newest_t > -1e300 && x.t_s > s.newest_t + p.max_jump_s) {
+    if (++s.jumped_in_a_row < AssemblerState::kRing) {  // one stray sample
+      ++s.bad_time;
+      return;
+    }
+    restart(s);  // the sender's clock jumped for good: a new stream
+  }
+  s.jumped_in_a_row = 0;
   if (s.started) {
     const double t_next = frame_time(p, s, s.next_index);
     if (x.t_s < t_next - 1.0) restart(s);  // the sender's clock went back: a new stream
@@ -137,7 +150,9 @@ bool assembler_next(const AssemblerParams& p, AssemblerState& s, AssembledFrame&
   }
   double t = frame_time(p, s, s.next_index);
   if (s.newest_t > t + 1.0) {  // a long pause in the whole stream: skip ahead instead of replaying it
-    s.next_index += long(std::floor((s.newest_t - p.lag_s - t) * p.fps));
+    // bounded: newest_t is at most max_jump_s past the stream (assembler_push)
+    const double skip = std::floor((s.newest_t - p.lag_s - t) * p.fps);
+    s.next_index += long(std::clamp(skip, 0.0, 1e12));
     t = frame_time(p, s, s.next_index);
   }
   const SensorSample* pick[nn::kImus];

@@ -29,6 +29,11 @@ struct AssemblerParams {
   double fps = 60;
   double lag_s = 0.035;     // wait this long past a frame for late or reordered samples (~2 frames)
   int max_hold_frames = 6;  // extrapolate at most 100 ms, then the site is lost
+  // Sample times are seconds on the sender's clock (any epoch). Times that are not finite or
+  // beyond +-1e12 s (epoch milli-, micro- or nanoseconds) are refused; a time more than
+  // max_jump_s ahead of the stream is dropped unless kRing such samples in a row say the
+  // sender's clock really jumped (then the stream restarts). One datagram cannot stall the loop.
+  double max_jump_s = 600;
   bool validate(std::string* error) const;
 };
 
@@ -67,6 +72,8 @@ struct AssemblerState {
   long next_index = 0;
   double t0 = 0, newest_t = -1e300, newest_arrival = 0;
   long late = 0, unmapped = 0;
+  long bad_time = 0;                         // samples refused for their time (max_jump_s)
+  int jumped_in_a_row = 0;                   // consecutive samples far ahead of the stream
 };
 
 class SensorSource;
@@ -74,7 +81,8 @@ class SensorSource;
 /// (SlimeVR trackers connecting). Throws if the map names a device twice.
 void assembler_bind(AssemblerState& s, const SensorMap& map, const SensorSource& source);
 void assembler_push(const AssemblerParams& p, AssemblerState& s, const SensorSample& x);
-/// True if a frame is ready (written to out).
+/// True if a frame is ready (written to out). Each call advances at most one frame: a caller
+/// loops while it returns true, and the number of frames per push is bounded by the rings.
 bool assembler_next(const AssemblerParams& p, AssemblerState& s, AssembledFrame& out);
 
 }  // namespace psp::live

@@ -209,7 +209,8 @@ LiveSummary run_live(const pipeline::TrackerModel& model, SensorSource& src, con
     // not overrun the assembler's rings
     for (const SensorSample& x : samples) {
       assembler_push(p.assembler, as, x);
-      while (assembler_next(p.assembler, as, frame)) process(frame);
+      // bounded even if the assembler misbehaved: no sample may stall the loop (and Ctrl-C)
+      for (int k = 0; k < 4 * AssemblerState::kRing && assembler_next(p.assembler, as, frame); ++k) process(frame);
     }
     if (ws) ws->service();
     if (!rss_taken && s.frames >= 600) s.rss_kb_start = resident_kb(), rss_taken = true;  // warmed up
