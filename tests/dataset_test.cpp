@@ -38,6 +38,49 @@ TEST(Npz, RoundTripsNamesShapesAndBytes) {
   EXPECT_EQ(std::system(cmd.c_str()), 0);
 }
 
+std::string npz_error(const std::string& path) {
+  try {
+    io::read_npz(path);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// Issue 16's mutation campaign: every malformed npz gets file: entry: problem, never a crash, an
+// out-of-bounds read, a raw stoll message or gigabytes of memory.
+TEST(Npz, MalformedFilesAreRefusedByName) {
+  const std::string dir = ::testing::TempDir();
+  EXPECT_NE(npz_error(dir + "/absent.npz").find("no such file"), std::string::npos);
+  io::NpyArray lie = io::npy_f32("poses", std::vector<float>(6, 1.f), {2, 3});
+  lie.shape = {1000, 72};  // the declared shape no longer matches the data (read past the end before)
+  io::write_npz(dir + "/lie.npz", {lie});
+  EXPECT_NE(npz_error(dir + "/lie.npz").find("poses.npy: shape (1000, 72) of <f4 needs 288000 bytes, the entry has 24"),
+            std::string::npos) << npz_error(dir + "/lie.npz");
+  io::write_npz(dir + "/empty.npz", {io::npy_f32("e", {}, {0, 3})});  // empty arrays read fine
+  EXPECT_EQ(io::read_npz(dir + "/empty.npz")[0].shape, (std::vector<std::int64_t>{0, 3}));
+  {
+    std::ofstream(dir + "/text.npz") << "not a zip";
+  }
+  EXPECT_NE(npz_error(dir + "/text.npz").find("not an npz"), std::string::npos);
+  if (std::system("/usr/bin/python3 -c 'import numpy' 2>/dev/null") != 0) GTEST_SKIP() << "python3-numpy absent: numpy cases skipped";
+  const std::string py = "/usr/bin/python3 -c \"import numpy as np, zipfile, io\n"
+                         "np.savez('" + dir + "/fortran.npz', a=np.asfortranarray(np.ones((3, 4), np.float32)))\n"
+                         "np.savez('" + dir + "/shape.npz', a=np.ones(3, np.float32))\n"
+                         "b = open('" + dir + "/shape.npz', 'rb').read().replace(b\\\"'shape': (3,)\\\", b\\\"'shape': (x,)\\\")\n"
+                         "open('" + dir + "/shape.npz', 'wb').write(b)\n"
+                         "z = zipfile.ZipFile('" + dir + "/bomb.npz', 'w', zipfile.ZIP_DEFLATED, allowZip64=True)\n"
+                         "f = z.open('a.npy', 'w', force_zip64=True)\n"
+                         "[f.write(bytes(1 << 24)) for _ in range(80)]\n"
+                         "f.close(); z.close()\"";
+  ASSERT_EQ(std::system(py.c_str()), 0) << py;
+  EXPECT_NE(npz_error(dir + "/fortran.npz").find("a.npy: fortran_order: True is not supported"), std::string::npos);
+  EXPECT_NE(npz_error(dir + "/shape.npz").find("a.npy: shape: not a size"), std::string::npos) << npz_error(dir + "/shape.npz");
+  // 1.3 GB of zeros in a ~1.3 MB file: refused from the declared size, nothing inflated
+  EXPECT_NE(npz_error(dir + "/bomb.npz").find("a.npy: inflates to 1342177280 bytes, more than PSP reads"), std::string::npos)
+      << npz_error(dir + "/bomb.npz");
+}
+
 TEST(Split, FixedRulesAndStableHashes) {
   using synth::Split;
   EXPECT_EQ(synth::split_of("x/HDM_tr_squat1Reps_001_120.amc"), Split::kTest);

@@ -2,8 +2,10 @@
 
 #include <zip.h>
 
+#include <cctype>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <numeric>
 
 #include "core/error.h"
@@ -77,44 +79,111 @@ void write_npz(const std::string& path, const std::vector<NpyArray>& arrays, boo
   if (std::rename(tmp.c_str(), path.c_str()) != 0) throw Error(path + ": cannot replace file");
 }
 
+namespace {
+
+// Limits on what a file may make us allocate: the largest array PSP writes is a few hundred MB
+// (an hour of a recording is ~50 MB); a 2 MB "decompression bomb" inflated to 4.35 GB before.
+constexpr std::uint64_t kMaxEntryBytes = 1ull << 30, kMaxTotalBytes = 2ull << 30;
+
+// bytes per element of a numpy descr ('<f4' -> 4, '<U6' -> 24), 0 if unknown
+std::int64_t itemsize(const std::string& descr) {
+  if (descr.size() < 3) return 0;
+  std::int64_t n = 0;
+  for (size_t i = 2; i < descr.size(); ++i) {
+    if (!std::isdigit(static_cast<unsigned char>(descr[i])) || n > 1000000) return 0;
+    n = n * 10 + (descr[i] - '0');
+  }
+  return descr[1] == 'U' ? 4 * n : n;
+}
+
+// one .npy entry: header fields checked, shape against the data size (psp::Error on problems)
+NpyArray parse_npy(const std::string& path, const std::string& entry, const std::string& buf) {
+  const std::string where = path + ": " + entry + ": ";
+  if (buf.size() < 10 || buf.compare(0, 6, "\x93NUMPY") != 0) throw Error(where + "not an .npy");
+  const int major = static_cast<unsigned char>(buf[6]);
+  size_t hlen = 0, start = 0;
+  if (major == 1) {
+    hlen = size_t(static_cast<unsigned char>(buf[8])) | (size_t(static_cast<unsigned char>(buf[9])) << 8), start = 10;
+  } else if ((major == 2 || major == 3) && buf.size() >= 12) {
+    for (int k = 0; k < 4; ++k) hlen |= size_t(static_cast<unsigned char>(buf[size_t(8 + k)])) << (8 * k);
+    start = 12;
+  } else {
+    throw Error(where + "unsupported .npy version " + std::to_string(major));
+  }
+  if (hlen > buf.size() - start) throw Error(where + "header longer than the entry");
+  const std::string header = buf.substr(start, hlen);
+  NpyArray a;
+  a.name = entry.size() > 4 && entry.compare(entry.size() - 4, 4, ".npy") == 0 ? entry.substr(0, entry.size() - 4) : entry;
+  const size_t d = header.find("'descr': '");
+  const size_t d_end = d == std::string::npos ? d : header.find('\'', d + 10);
+  if (d_end == std::string::npos) throw Error(where + "descr: missing");
+  a.dtype = header.substr(d + 10, d_end - d - 10);
+  if (header.find("'fortran_order': True") != std::string::npos)
+    throw Error(where + "fortran_order: True is not supported (save with np.ascontiguousarray)");
+  const size_t s0 = header.find("'shape': (");
+  const size_t s1 = s0 == std::string::npos ? s0 : header.find(')', s0 + 10);
+  if (s1 == std::string::npos) throw Error(where + "shape: missing");
+  const std::string sh = header.substr(s0 + 10, s1 - s0 - 10);
+  std::int64_t elements = 1;
+  for (size_t q = 0; q < sh.size();) {
+    size_t c = sh.find(',', q);
+    if (c == std::string::npos) c = sh.size();
+    std::int64_t v = 0;
+    bool digits = false;
+    for (size_t i = q; i < c; ++i) {
+      const char ch = sh[i];
+      if (ch == ' ' || ch == 'L') continue;
+      if (!std::isdigit(static_cast<unsigned char>(ch)) || v > (std::int64_t(1) << 40)) throw Error(where + "shape: not a size: (" + sh + ")");
+      v = v * 10 + (ch - '0');
+      digits = true;
+    }
+    if (digits) {
+      a.shape.push_back(v);
+      elements = v == 0 ? 0 : (elements > (std::int64_t(1) << 40) / v ? (std::int64_t(1) << 40) : elements * v);
+    }
+    q = c + 1;
+  }
+  const size_t data = buf.size() - start - hlen;
+  const std::int64_t item = itemsize(a.dtype);
+  if (item > 0 && std::uint64_t(elements) * std::uint64_t(item) != data)
+    throw Error(where + "shape (" + sh + ") of " + a.dtype + " needs " + std::to_string(elements * item) + " bytes, the entry has " +
+                std::to_string(data));
+  a.bytes.assign(buf.begin() + long(start + hlen), buf.end());
+  return a;
+}
+
+}  // namespace
+
 std::vector<NpyArray> read_npz(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw Error(path + ": no such file");
   int err = 0;
   zip_t* z = zip_open(path.c_str(), ZIP_RDONLY, &err);
-  if (!z) throw Error(path + ": cannot open zip");
+  if (!z) throw Error(path + ": not an npz (zip) file");
   std::vector<NpyArray> out;
-  const zip_int64_t n = zip_get_num_entries(z, 0);
-  for (zip_int64_t i = 0; i < n; ++i) {
-    zip_stat_t st;
-    zip_stat_index(z, zip_uint64_t(i), 0, &st);
-    std::string buf(size_t(st.size), '\0');
-    zip_file_t* f = zip_fopen_index(z, zip_uint64_t(i), 0);
-    if (!f || zip_fread(f, buf.data(), st.size) != zip_int64_t(st.size)) {
+  std::uint64_t total = 0;
+  try {
+    const zip_int64_t n = zip_get_num_entries(z, 0);
+    for (zip_int64_t i = 0; i < n; ++i) {
+      zip_stat_t st;
+      zip_stat_init(&st);
+      if (zip_stat_index(z, zip_uint64_t(i), 0, &st) != 0 || !(st.valid & ZIP_STAT_SIZE) || !(st.valid & ZIP_STAT_NAME))
+        throw Error(path + ": entry " + std::to_string(i) + ": unreadable");
+      const std::string name = st.name;  // copied: st.name dies with the archive
+      if (st.size > kMaxEntryBytes || total + st.size > kMaxTotalBytes)
+        throw Error(path + ": " + name + ": inflates to " + std::to_string(st.size) + " bytes, more than PSP reads (" +
+                    std::to_string(kMaxEntryBytes >> 20) + " MB per array, " + std::to_string(kMaxTotalBytes >> 20) + " MB in all)");
+      total += st.size;
+      std::string buf(size_t(st.size), '\0');
+      zip_file_t* f = zip_fopen_index(z, zip_uint64_t(i), 0);
+      const bool ok = f && (st.size == 0 || zip_fread(f, buf.data(), st.size) == zip_int64_t(st.size));
       if (f) zip_fclose(f);
-      zip_close(z);
-      throw Error(path + ": cannot read " + st.name);
+      if (!ok) throw Error(path + ": cannot read " + name);
+      out.push_back(parse_npy(path, name, buf));
     }
-    zip_fclose(f);
-    if (buf.size() < 10 || buf.compare(0, 6, "\x93NUMPY") != 0) {
-      zip_close(z);
-      throw Error(path + ": " + st.name + " is not an .npy");
-    }
-    const size_t hlen = size_t(static_cast<unsigned char>(buf[8])) | (size_t(static_cast<unsigned char>(buf[9])) << 8);
-    const std::string header = buf.substr(10, hlen);
-    NpyArray a;
-    a.name = std::string(st.name).substr(0, std::strlen(st.name) - 4);
-    const size_t d = header.find("'descr': '") + 10;
-    a.dtype = header.substr(d, header.find('\'', d) - d);
-    const size_t s0 = header.find("'shape': (") + 10, s1 = header.find(')', s0);
-    std::string sh = header.substr(s0, s1 - s0);
-    for (size_t p = 0; p < sh.size();) {
-      size_t c = sh.find(',', p);
-      if (c == std::string::npos) c = sh.size();
-      const std::string num = sh.substr(p, c - p);
-      if (num.find_first_not_of(' ') != std::string::npos) a.shape.push_back(std::stoll(num));
-      p = c + 1;
-    }
-    a.bytes.assign(buf.begin() + long(10 + hlen), buf.end());
-    out.push_back(std::move(a));
+  } catch (...) {
+    zip_close(z);
+    throw;
   }
   zip_close(z);
   return out;
@@ -124,11 +193,11 @@ std::vector<double> npy_doubles(const NpyArray& a, const std::string& path) {
   std::vector<double> v;
   if (a.dtype == "<f4") {
     std::vector<float> f(a.bytes.size() / 4);
-    std::memcpy(f.data(), a.bytes.data(), f.size() * 4);
+    if (!f.empty()) std::memcpy(f.data(), a.bytes.data(), f.size() * 4);  // memcpy from null is UB
     v.assign(f.begin(), f.end());
   } else if (a.dtype == "<f8") {
     v.resize(a.bytes.size() / 8);
-    std::memcpy(v.data(), a.bytes.data(), v.size() * 8);
+    if (!v.empty()) std::memcpy(v.data(), a.bytes.data(), v.size() * 8);
   } else {
     throw Error(path + ": " + a.name + ": dtype " + a.dtype + " (float32 or float64 expected)");
   }
