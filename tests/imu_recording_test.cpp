@@ -72,6 +72,23 @@ TEST(ImuRecording, NpzAndCsvRoundTrip) {
   EXPECT_EQ(b.sex, 'f');
 }
 
+// Issue 16: a NaN ground truth seeded the tracker with NaN (8,280 of 8,640 outputs NaN, exit 0)
+TEST(ImuRecording, NonFiniteGroundTruthAndAbsurdWearerAreRefused) {
+  const std::string path = ::testing::TempDir() + "/bad_gt.npz";
+  ImuRecording r = sample(10);
+  r.gt_pose[3][5] = Mat3::Constant(std::nan(""));
+  write_imu_recording_npz(path, r);
+  EXPECT_NE(error_of(path).find("gt_pose[3]: nan is not a finite value"), std::string::npos) << error_of(path);
+  r = sample(10);
+  r.gt_trans[7].y() = HUGE_VAL;
+  write_imu_recording_npz(path, r);
+  EXPECT_NE(error_of(path).find("gt_trans[7]: inf"), std::string::npos) << error_of(path);
+  r = sample(10);
+  r.height_m = 1e300;
+  write_imu_recording_npz(path, r);
+  EXPECT_NE(error_of(path).find("height_m: one stature in metres"), std::string::npos) << error_of(path);
+}
+
 TEST(ImuRecording, CsvErrorsNameLineAndField) {
   const std::string h = "time,sensor,qw,qx,qy,qz,ax,ay,az,gx,gy,gz\n";
   std::string frame;

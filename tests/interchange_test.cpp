@@ -178,6 +178,17 @@ TEST(AmassNpz, MissingRateAndBadShapesNameTheKey) {
   const std::string bad = ::testing::TempDir() + "/bad_poses.npz";
   make_amass(bad, 100, "mocap_framerate", 60, 5);
   EXPECT_THROW(read_smpl_npz_motion(bad), Error);
+  // issue 16: an infinite rate crashed resample, 0.001 asked for 8 GB
+  for (double fps : {HUGE_VAL, 0.001}) {
+    const std::string r = ::testing::TempDir() + "/rate_poses.npz";
+    make_amass(r, 156, "mocap_framerate", fps, 5);
+    try {
+      load_motion(r);
+      ADD_FAILURE() << "accepted rate " << fps;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("mocap_framerate: one rate within 1-2000 per second"), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(SmplNpz, PspResultsRoundTripAsSmplParameters) {

@@ -6,9 +6,9 @@
 namespace psp::apps {
 
 void add_motion_options(CLI::App& cmd, MotionOptions& o) {
-  cmd.add_option("--fps", o.load.fps, "output frame rate")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd.add_option("--fps", o.load.fps, "output frame rate")->capture_default_str()->check(CLI::Range(1.0, 2000.0));
   cmd.add_option("--source-fps", o.load.source_fps, "override the file's frame rate (AMC default 120)")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1.0, 2000.0));
   cmd.add_option("--unit", o.unit, "BVH length unit: auto, m, cm, mm, in")->capture_default_str();
   cmd.add_option("--asf", o.load.asf, "ASF skeleton for an AMC file (default: found next to it)");
   cmd.add_option("--map", o.load.joint_map, "JSON joint map {\"Pelvis\": \"source name\", ...}");

@@ -1,5 +1,7 @@
 #include "body/motion.h"
 
+#include <fmt/format.h>
+
 #include <cmath>
 
 #include "core/error.h"
@@ -16,7 +18,9 @@ Vec3 catmull_rom(const Vec3& p0, const Vec3& p1, const Vec3& p2, const Vec3& p3,
 }  // namespace
 
 Motion resample(const Motion& in, const ResampleParams& params) {
-  if (!(params.fps > 0) || !(in.fps > 0)) throw Error("resample: frame rates must be positive");
+  // 1-2000 frames per second: an infinite rate divided by zero, 0.001 asked for 8 GB
+  if (!(params.fps >= 1 && params.fps <= 2000) || !(in.fps >= 1 && in.fps <= 2000))
+    throw Error(fmt::format("resample: frame rates must be within 1-2000 per second (got {} -> {})", in.fps, params.fps));
   const int n_in = in.n_frames();
   Motion out;
   out.fps = params.fps;

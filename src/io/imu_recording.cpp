@@ -35,6 +35,14 @@ bool sample_finite(const nn::ImuFrame& f, int i) {
   return f.R_mb[size_t(i)].allFinite() && f.acc_m[size_t(i)].allFinite() && f.gyro_m[size_t(i)].allFinite();
 }
 
+// ground truth and the wearer are not sensor samples: a non-finite or absurd value there is a
+// corrupt file (a NaN gt_pose seeded the tracker with NaN), refused naming field and frame
+void require_finite(const std::vector<double>& v, size_t per_frame, double limit, const std::string& path, const char* field) {
+  for (size_t i = 0; i < v.size(); ++i)
+    if (!(std::abs(v[i]) <= limit))
+      throw Error(fmt::format("{}: {}[{}]: {} is not a finite value within +-{:g}", path, field, i / per_frame, v[i], limit));
+}
+
 std::vector<double> doubles(const NpyArray& a, const std::string& path, std::vector<std::int64_t> shape_tail) {
   if (a.shape.size() != shape_tail.size() + 1 || !std::equal(shape_tail.begin(), shape_tail.end(), a.shape.begin() + 1)) {
     std::string want = "N";
@@ -71,6 +79,7 @@ ImuRecording read_npz_recording(const std::string& path) {
   if (a.count("gt_pose")) {
     const auto p = doubles(a["gt_pose"], path, {24, 3});
     if (p.size() / 72 != n) throw Error(path + ": gt_pose: frame count differs from ori");
+    require_finite(p, 72, 1e3, path, "gt_pose");
     r.gt_pose.resize(n);
     for (size_t t = 0; t < n; ++t)
       for (int j = 0; j < body::kNumJoints; ++j)
@@ -80,8 +89,16 @@ ImuRecording read_npz_recording(const std::string& path) {
     if (a["calibrated"].dtype != "|u1" || a["calibrated"].bytes.size() != 1) throw Error(path + ": calibrated: one uint8 (0 or 1) expected");
     r.calibrated = a["calibrated"].bytes[0] != 0;
   }
-  if (a.count("height_m")) r.height_m = doubles(a["height_m"], path, {}).at(0);
-  if (a.count("age")) r.age = doubles(a["age"], path, {}).at(0);
+  if (a.count("height_m")) {
+    const auto h = doubles(a["height_m"], path, {});
+    if (h.size() != 1 || !(h[0] >= 0.4 && h[0] <= 2.5)) throw Error(path + ": height_m: one stature in metres (0.4-2.5) expected");
+    r.height_m = h[0];
+  }
+  if (a.count("age")) {
+    const auto g = doubles(a["age"], path, {});
+    if (g.size() != 1 || !(g[0] <= 120)) throw Error(path + ": age: one value in years (< 0: unknown) expected");
+    r.age = g[0];
+  }
   if (a.count("sex")) {
     if (a["sex"].dtype != "|u1" || a["sex"].bytes.size() != 1) throw Error(path + ": sex: one uint8 ('m' or 'f') expected");
     r.sex = char(a["sex"].bytes[0]);
@@ -90,6 +107,7 @@ ImuRecording read_npz_recording(const std::string& path) {
   if (a.count("gt_trans")) {
     const auto p = doubles(a["gt_trans"], path, {3});
     if (p.size() / 3 != n) throw Error(path + ": gt_trans: frame count differs from ori");
+    require_finite(p, 3, 1e5, path, "gt_trans");
     for (size_t t = 0; t < n; ++t) r.gt_trans.push_back(Vec3(p[t * 3], p[t * 3 + 1], p[t * 3 + 2]));
   }
   return r;

@@ -47,7 +47,7 @@ body::Motion read_smpl_npz_motion(const std::string& path, const SmplNpzParams& 
   for (const char* k : {"mocap_framerate", "mocap_frame_rate", "fps"})  // SMPL+H, SMPL-X, others
     if (a.count(k) && fps == 0) {
       const auto v = npy_doubles(a[k], path);
-      if (v.size() != 1 || !(v[0] > 0)) throw Error(path + ": " + k + ": one positive rate expected");
+      if (v.size() != 1 || !(v[0] >= 1 && v[0] <= 2000)) throw Error(path + ": " + k + ": one rate within 1-2000 per second expected");
       fps = v[0];
     }
   if (fps == 0) throw Error(path + ": mocap_framerate: missing (also looked for mocap_frame_rate and fps)");
