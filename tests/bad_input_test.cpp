@@ -2,12 +2,15 @@
 // hang or throw anything else.
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <nlohmann/json.hpp>
 #include <random>
 
 #include "core/error.h"
 #include "io/asf_amc.h"
 #include "io/bvh.h"
 #include "io/retarget.h"
+#include "pipeline/tracker.h"
 #include "test_util.h"
 
 namespace psp::io {
@@ -127,3 +130,43 @@ TEST(BadInput, MutatedAsfAmcNeverCrashes) {
 
 }  // namespace
 }  // namespace psp::io
+
+// ---- body files (psp track --body): issue 16's values no body can have
+
+namespace psp::pipeline {
+namespace {
+
+std::string body_error(const nlohmann::json& j, const std::string& name) {
+  const std::string path = ::testing::TempDir() + "/" + name + ".json";
+  std::ofstream(path) << j.dump();
+  try {
+    load_body_file(path);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(BodyFile, ValuesNoBodyCanHaveAreRefusedByField) {
+  const std::string good = ::testing::TempDir() + "/body_good.json";
+  const std::string cmd = std::string("PSP_DATA_DIR=none ") + PSP_BINARY + " body --age 6 --sex f --height 115 --json " + good + " > /dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  nlohmann::json j;
+  std::ifstream(good) >> j;
+  EXPECT_EQ(body_error(j, "ok"), "");  // the embedded-shape-space body file itself loads
+  auto bad = [&](const char* what, auto&& change) {
+    nlohmann::json k = j;
+    change(k);
+    return body_error(k, what);
+  };
+  EXPECT_NE(bad("head", [](auto& k) { k["head_top_m"] = 1e300; }).find("head_top_m: 1e+300 is outside 0..0.5 m"), std::string::npos);
+  EXPECT_NE(bad("com", [](auto& k) { k["segments"]["L_Knee"]["com_m"][1] = 1e300; }).find("segments.L_Knee.com_m"), std::string::npos);
+  EXPECT_NE(bad("feet", [](auto& k) { k["feet"]["left"]["toe_in_foot_m"][2] = -3; }).find("feet.left.toe_in_foot_m: -3 is outside"),
+            std::string::npos);
+  EXPECT_NE(bad("inertia", [](auto& k) { k["segments"]["Head"]["inertia_kgm2"][0] = -1; }).find("segments.Head.inertia_kgm2"),
+            std::string::npos);
+  EXPECT_NE(bad("height", [](auto& k) { k["height_m"] = 12; }).find("height_m: 12 is outside 0.4..2.5 m"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace psp::pipeline

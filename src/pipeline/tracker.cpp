@@ -88,9 +88,18 @@ TrackerBody make_body(const BodySpec& spec) {
 }
 
 namespace {
-Vec3 vec3(const nlohmann::json& j, const std::string& where) {
+// A body file's numbers must be ones a human body can have (issue 16: head_top_m 1e300 hung the
+// renderer, com / feet at 1e300 were accepted and tracked)
+double bounded(double v, double lo, double hi, const std::string& where, const char* unit) {
+  if (!(v >= lo && v <= hi)) throw Error(fmt::format("{}: {} is outside {:g}..{:g} {}", where, v, lo, hi, unit));
+  return v;
+}
+
+Vec3 vec3(const nlohmann::json& j, const std::string& where, double limit_m) {
   if (!j.is_array() || j.size() != 3) throw Error(where + ": 3 numbers expected");
-  return Vec3(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
+  Vec3 v;
+  for (int i = 0; i < 3; ++i) v[i] = bounded(j[size_t(i)].get<double>(), -limit_m, limit_m, where, "m");
+  return v;
 }
 }  // namespace
 
@@ -107,28 +116,30 @@ TrackerBody load_body_file(const std::string& path) {
     for (int k = 0; k < body::kNumJoints; ++k) {
       const char* n = body::kJointNames[size_t(k)];
       field = std::string("offsets_m.") + n;
-      b.shape.offsets[size_t(k)] = vec3(j.at("offsets_m").at(n), path + ": " + field);
+      b.shape.offsets[size_t(k)] = vec3(j.at("offsets_m").at(n), path + ": " + field, k == 0 ? 2.0 : 1.0);
       field = std::string("segments.") + n;
       const auto& s = j.at("segments").at(n);
       body::SegmentInertia& g = b.segments[size_t(k)];
       g.mass = s.at("mass_kg").get<double>();
-      g.com_j = vec3(s.at("com_m"), path + ": " + field + ".com_m");
+      g.com_j = vec3(s.at("com_m"), path + ": " + field + ".com_m", 1.0);
       const auto& I = s.at("inertia_kgm2");
       if (!I.is_array() || I.size() != 6) throw Error(path + ": " + field + ".inertia_kgm2: 6 numbers expected (xx yy zz xy xz yz)");
-      g.inertia << I[0].get<double>(), I[3].get<double>(), I[4].get<double>(), I[3].get<double>(), I[1].get<double>(),
-          I[5].get<double>(), I[4].get<double>(), I[5].get<double>(), I[2].get<double>();
+      double in[6];
+      for (int i = 0; i < 6; ++i) in[i] = bounded(I[size_t(i)].get<double>(), i < 3 ? 0.0 : -50.0, 50.0, path + ": " + field + ".inertia_kgm2", "kg m^2");
+      g.inertia << in[0], in[3], in[4], in[3], in[1], in[5], in[4], in[5], in[2];
       if (!(g.mass > 0)) throw Error(path + ": " + field + ".mass_kg: must be positive");
+      bounded(g.mass, 0, 150, path + ": " + field + ".mass_kg", "kg");
     }
     for (int s = 0; s < 2; ++s) {
       field = std::string("feet.") + (s ? "right" : "left");
       const auto& f = j.at("feet").at(s ? "right" : "left");
-      b.shape.feet[size_t(s)].heel_j = vec3(f.at("heel_in_ankle_m"), path + ": " + field + ".heel_in_ankle_m");
-      b.shape.feet[size_t(s)].toe_j = vec3(f.at("toe_in_foot_m"), path + ": " + field + ".toe_in_foot_m");
+      b.shape.feet[size_t(s)].heel_j = vec3(f.at("heel_in_ankle_m"), path + ": " + field + ".heel_in_ankle_m", 0.5);
+      b.shape.feet[size_t(s)].toe_j = vec3(f.at("toe_in_foot_m"), path + ": " + field + ".toe_in_foot_m", 0.5);
     }
     field = "head_top_m";
-    b.shape.head_top = j.at("head_top_m").get<double>();
+    b.shape.head_top = bounded(j.at("head_top_m").get<double>(), 0, 0.5, path + ": head_top_m", "m");
     field = "height_m";
-    b.shape.height = j.at("height_m").get<double>();
+    b.shape.height = bounded(j.at("height_m").get<double>(), 0.4, 2.5, path + ": height_m", "m");
     b.shape.name = j.value("name", std::string("body file"));
   } catch (const nlohmann::json::exception& e) {
     throw Error(path + ": " + field + ": " + e.what());
