@@ -21,6 +21,7 @@ add_executable(psp_tests
   synth_test.cpp
   dataset_test.cpp
   augment_test.cpp
+  view_test.cpp
   qp_test.cpp
   physics_test.cpp
   pose_features_test.cpp

@@ -6,10 +6,16 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <cerrno>
+#include <chrono>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <sstream>
+#include <thread>
+#include <vector>
 
 #include "core/error.h"
 #include "live/udp.h"
@@ -39,7 +45,8 @@ HttpServer::~HttpServer() {
 namespace {
 
 void reply(int c, const HttpResponse& r) {
-  const char* reason = r.status == 200 ? "OK" : r.status == 404 ? "Not Found" : r.status == 400 ? "Bad Request" : "Error";
+  const char* reason = r.status == 200 ? "OK" : r.status == 404 ? "Not Found" : r.status == 400 ? "Bad Request"
+                       : r.status == 405 ? "Method Not Allowed" : r.status == 503 ? "Service Unavailable" : "Error";
   std::ostringstream h;
   h << "HTTP/1.1 " << r.status << ' ' << reason << "\r\nContent-Type: " << r.content_type
     << "\r\nContent-Length: " << r.body.size() << "\r\nCache-Control: no-store\r\nConnection: close\r\n\r\n";
@@ -56,44 +63,95 @@ void reply(int c, const HttpResponse& r) {
 
 HttpResponse static_file(const std::string& dir, std::string path) {
   if (path == "/") path = "/index.html";
-  if (path.find("..") != std::string::npos) return {400, "text/plain", "bad path"};
-  std::ifstream f(dir + path, std::ios::binary);
+  const std::string file = dir + path;
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec)) return {404, "text/plain", "not found: " + path};  // folders too
+  std::ifstream f(file, std::ios::binary);
   if (!f) return {404, "text/plain", "not found: " + path};
   std::ostringstream s;
   s << f.rdbuf();
   return {200, mime_type(path), s.str()};
 }
 
+double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+// one connection: the whole request within 2 s (a byte now and then does not extend it), answered
+void handle(int c, const std::string& dir, const std::function<HttpResponse(const std::string&)>& handler, std::mutex& mu) {
+  std::string req;
+  char buf[4096];
+  const double deadline = now_s() + 2.0;
+  while (req.find("\r\n\r\n") == std::string::npos && req.size() < 16384) {
+    const int left_ms = int((deadline - now_s()) * 1000);
+    pollfd q{c, POLLIN, 0};
+    if (left_ms <= 0 || poll(&q, 1, left_ms) <= 0) break;
+    const ssize_t k = recv(c, buf, sizeof buf, 0);
+    if (k <= 0) break;
+    req.append(buf, size_t(k));
+  }
+  std::string path;
+  const int status = parse_request_path(req, &path);
+  if (status != 0) {
+    reply(c, {status, "text/plain", status == 405 ? "GET only" : "bad request"});
+  } else {
+    HttpResponse r;
+    {
+      std::lock_guard<std::mutex> lock(mu);  // the handler builds and caches results: one at a time
+      r = handler(path);
+    }
+    reply(c, r.status ? r : static_file(dir, path));
+  }
+  close(c);
+}
+
 }  // namespace
+
+int parse_request_path(const std::string& req, std::string* path) {
+  const size_t line_end = req.find("\r\n");
+  if (line_end == std::string::npos) return 400;  // incomplete (timed out) or not HTTP
+  const std::string line = req.substr(0, line_end);
+  const size_t sp1 = line.find(' '), sp2 = sp1 == std::string::npos ? sp1 : line.find(' ', sp1 + 1);
+  if (sp2 == std::string::npos || line.compare(sp2 + 1, 5, "HTTP/") != 0) return 400;
+  if (line.compare(0, sp1, "GET") != 0) return 405;
+  std::string p = line.substr(sp1 + 1, sp2 - sp1 - 1);
+  const size_t q = p.find('?');
+  if (q != std::string::npos) p.resize(q);
+  // a path inside the folder: absolute, plain characters, no "..", no empty segment ("GET -npm/x"
+  // read a sibling folder before, a NUL cut the path short)
+  if (p.empty() || p[0] != '/' || p.find("..") != std::string::npos || p.find("//") != std::string::npos) return 400;
+  for (unsigned char ch : p)
+    if (!(std::isalnum(ch) || ch == '/' || ch == '.' || ch == '_' || ch == '-')) return 400;
+  *path = p;
+  return 0;
+}
 
 void HttpServer::serve(const std::string& dir, const std::function<HttpResponse(const std::string&)>& handler,
                        const std::atomic<bool>& stop) {
+  // a thread per connection (at most kMaxClients), so a slow client delays nobody else
+  constexpr int kMaxClients = 16;
+  std::mutex mu;
+  std::atomic<int> active{0};
+  std::vector<std::thread> threads;
   while (!stop) {
     pollfd p{fd_, POLLIN, 0};
     if (poll(&p, 1, 200) <= 0) continue;
     const int c = accept(fd_, nullptr, nullptr);
     if (c < 0) continue;
-    std::string req;
-    char buf[4096];
-    while (req.find("\r\n\r\n") == std::string::npos && req.size() < 16384) {
-      pollfd q{c, POLLIN, 0};
-      if (poll(&q, 1, 2000) <= 0) break;
-      const ssize_t k = recv(c, buf, sizeof buf, 0);
-      if (k <= 0) break;
-      req.append(buf, size_t(k));
+    if (active >= kMaxClients) {
+      reply(c, {503, "text/plain", "busy"});
+      close(c);
+      continue;
     }
-    const size_t sp1 = req.find(' '), sp2 = sp1 == std::string::npos ? sp1 : req.find(' ', sp1 + 1);
-    if (sp2 == std::string::npos || req.compare(0, sp1, "GET") != 0) {
-      reply(c, {400, "text/plain", "GET only"});
-    } else {
-      std::string path = req.substr(sp1 + 1, sp2 - sp1 - 1);
-      const size_t q = path.find('?');
-      if (q != std::string::npos) path.resize(q);
-      HttpResponse r = handler(path);
-      reply(c, r.status ? r : static_file(dir, path));
+    ++active;
+    threads.emplace_back([&, c] {
+      handle(c, dir, handler, mu);
+      --active;
+    });
+    if (threads.size() > 4 * kMaxClients) {  // join the finished ones now and then
+      for (auto& t : threads) t.join();
+      threads.clear();
     }
-    close(c);
   }
+  for (auto& t : threads) t.join();
 }
 
 }  // namespace psp::view

@@ -1,5 +1,6 @@
-// A small HTTP/1.1 server for `psp view` on localhost: GET only, one request per connection, one
-// thread. Static files come from a folder (no path may leave it); everything else goes to a handler.
+// A small HTTP/1.1 server for `psp view` on localhost: GET only, one request per connection, a
+// thread per connection (at most 16; the handler runs one at a time), 2 s for the whole request.
+// Static files come from a folder (no path may leave it); everything else goes to a handler.
 #pragma once
 
 #include <atomic>
@@ -13,6 +14,10 @@ struct HttpResponse {
   std::string content_type = "application/octet-stream";
   std::string body;
 };
+
+/// The path of a request ("GET /a/b.glb?x HTTP/1.1\r\n..."): 0 and *path set, or the HTTP status to
+/// answer (400 malformed or a path that could leave the folder, 405 not GET).
+int parse_request_path(const std::string& request, std::string* path);
 
 /// The MIME type of a file name by its extension.
 std::string mime_type(const std::string& path);
