@@ -61,6 +61,7 @@ add_library(psp
   src/io/obj.cpp
   src/io/imu_csv.cpp
   src/io/npz.cpp
+  src/io/output_path.cpp
   src/synth/eskf.cpp
   src/synth/orientation_check.cpp
   src/synth/contact_translation.cpp

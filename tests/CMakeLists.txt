@@ -131,3 +131,18 @@ add_test(NAME cli.body_json_without_data_is_finite
                  ${CMAKE_CURRENT_BINARY_DIR}/body6_nodata.json)
 set_tests_properties(cli.body_json_without_data PROPERTIES FIXTURES_SETUP body6_nodata LABELS "cli;quick")
 set_tests_properties(cli.body_json_without_data_is_finite PROPERTIES FIXTURES_REQUIRED body6_nodata LABELS "cli;quick")
+
+# outputs never replace inputs, and a bad output is refused before the work (issue 16)
+set(OWN ${CMAKE_CURRENT_BINARY_DIR}/own_input.npz)
+add_test(NAME cli.own_input_copy COMMAND ${CMAKE_COMMAND} -E copy ${PROJECT_SOURCE_DIR}/samples/demo_child.npz ${OWN})
+add_test(NAME cli.track_refuses_to_overwrite_its_input COMMAND psp_cli track ${OWN} --out ${OWN})
+add_test(NAME cli.track_input_survived COMMAND psp_cli track ${OWN} --method pip --no-physics --out ${CMAKE_CURRENT_BINARY_DIR}/own_out.npz)
+add_test(NAME cli.convert_refuses_to_overwrite_its_input COMMAND psp_cli convert ${SAMPLE} ${SAMPLE})
+add_test(NAME cli.track_refuses_bad_out_before_tracking COMMAND psp_cli track ${OWN} --out ${CMAKE_CURRENT_BINARY_DIR}/x.txt)
+set_tests_properties(cli.own_input_copy PROPERTIES FIXTURES_SETUP own LABELS "cli;quick")
+set_tests_properties(cli.track_refuses_to_overwrite_its_input cli.convert_refuses_to_overwrite_its_input PROPERTIES
+                     FIXTURES_REQUIRED own LABELS "cli;quick" PASS_REGULAR_EXPRESSION "refusing to overwrite it")
+set_tests_properties(cli.track_input_survived PROPERTIES FIXTURES_REQUIRED own LABELS "cli" DEPENDS cli.track_refuses_to_overwrite_its_input
+                     PASS_REGULAR_EXPRESSION "SIP error [0-9.]+ deg")
+set_tests_properties(cli.track_refuses_bad_out_before_tracking PROPERTIES FIXTURES_REQUIRED own LABELS "cli;quick"
+                     PASS_REGULAR_EXPRESSION "--out .*x.txt: .bvh or .npz expected")

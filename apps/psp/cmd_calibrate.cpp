@@ -9,6 +9,7 @@
 
 #include "apps/psp/commands.h"
 #include "core/error.h"
+#include "io/output_path.h"
 #include "io/imu_recording.h"
 #include "pipeline/calibration.h"
 
@@ -37,6 +38,8 @@ std::pair<int, int> seconds_range(const std::string& s, double fps, const char* 
 }  // namespace
 
 void run_calibrate(const CalibrateArgs& a) {
+  io::check_output(a.out, {a.raw}, "--out", {".json"});
+  if (!a.apply.empty()) io::check_output(a.apply, {a.raw, a.out}, "--apply", {".npz", ".csv"});
   io::ImuRecording rec = io::read_imu_recording(a.raw);
   if (rec.calibrated) throw Error(a.raw + ": calibrated: the recording says it is calibrated already (set calibrated = 0 for raw sensors)");
   pipeline::CalibrationParams p;
@@ -68,6 +71,7 @@ struct MakeRawArgs {
 // (pelvis) along the body's axes, 2 s of T-pose, then the recording; random world alignment and
 // sensor mountings from the seed (for demos and tests of psp calibrate)
 void run_make_raw(const MakeRawArgs& a) {
+  io::check_output(a.out, {a.in}, "OUT", {".npz"});
   const io::ImuRecording in = io::read_imu_recording(a.in);
   if (!in.calibrated) throw Error(a.in + ": already raw");
   std::mt19937 rng(a.seed);

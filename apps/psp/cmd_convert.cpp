@@ -6,6 +6,7 @@
 
 #include "apps/psp/motion_options.h"
 #include "core/error.h"
+#include "io/output_path.h"
 #include "io/text_reader.h"
 #include "io/bvh.h"
 
@@ -19,6 +20,8 @@ struct ConvertArgs {
 };
 
 void run_convert(ConvertArgs& a) {
+  io::check_output(a.out, {a.in, a.motion.load.asf, a.motion.load.joint_map}, "OUT", {".bvh"});
+  if (!a.report.empty()) io::check_output(a.report, {a.in, a.out, a.motion.load.asf, a.motion.load.joint_map}, "--report", {".json"});
   io::RetargetReport rep;
   const body::Motion m = load_with_options(a.in, a.motion, &rep);
   io::BvhWriteParams wp;

@@ -8,6 +8,7 @@
 #include "apps/psp/commands.h"
 #include "core/error.h"
 #include "eval/track_eval.h"
+#include "io/output_path.h"
 #include "io/imu_recording.h"
 #include "io/text_reader.h"
 #include "nn/pose_features.h"
@@ -24,6 +25,7 @@ struct MakeRecordingArgs {
 };
 
 void run_make_recording(const MakeRecordingArgs& a) {
+  io::check_output(a.out, {a.synth}, "OUT", {".npz", ".csv"});
   const nn::SynthClip c = nn::load_synth_clip(a.synth);
   io::ImuRecording r;
   r.fps = c.fps;

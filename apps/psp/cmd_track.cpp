@@ -13,6 +13,7 @@
 #include "core/progress.h"
 #include "eval/pose_metrics.h"
 #include "eval/translation_metrics.h"
+#include "io/output_path.h"
 #include "io/bvh.h"
 #include "io/data_dir.h"
 #include "io/imu_recording.h"
@@ -37,6 +38,11 @@ struct TrackArgs {
 };
 
 void run_track(const TrackArgs& a) {
+  // before any work: a bad --out must not cost a tracking run, and no output replaces an input
+  const std::vector<std::string> inputs = {a.recording, a.calibration, a.body_file};
+  io::check_output(a.out, inputs, "--out", {".bvh", ".npz"});
+  const std::string preview_path = a.preview.empty() ? fs::path(a.out).replace_extension(".png").string() : a.preview;
+  io::check_output(preview_path, inputs, "--preview", {".png"});
   io::ImuRecording rec = io::read_imu_recording(a.recording);
   if (!a.calibration.empty()) {  // raw sensors: into M first (digest 6.3)
     if (rec.calibrated) throw Error(a.recording + ": calibrated: already calibrated; --calibration is for raw recordings");
@@ -61,7 +67,7 @@ void run_track(const TrackArgs& a) {
   if (ext == ".bvh") io::write_bvh_file(a.out, r.motion);
   else if (ext == ".npz") pipeline::write_smpl_npz(a.out, r.motion, body, spec, pipeline::result_extras(r));
   else throw Error("--out " + a.out + ": .bvh or .npz expected");
-  const std::string preview = a.preview.empty() ? fs::path(a.out).replace_extension(".png").string() : a.preview;
+  const std::string& preview = preview_path;
   viz::render_stick_png(r.motion, preview);
   std::fprintf(stderr, "psp track: %s on %s, %d frames; per frame median %.0f us, p99 %.0f us (1 thread); %ld NaN samples held, %ld physics fallbacks\n",
                pipeline::method_name(p.method), body.describe.c_str(), r.motion.n_frames(), r.median_us, r.p99_us, r.nonfinite,

@@ -8,6 +8,7 @@
 #include "apps/psp/commands.h"
 #include "apps/psp/motion_options.h"
 #include "core/error.h"
+#include "io/output_path.h"
 #include "io/gltf.h"
 #include "pipeline/tracker.h"
 #include "view/http_server.h"
@@ -83,6 +84,7 @@ struct ExportArgs {
 };
 
 void run_export(ExportArgs& a) {
+  io::check_output(a.gltf, {a.in}, "--gltf", {".glb"});
   pipeline::BodySpec spec;
   spec.height_m = a.motion.height_cm > 0 ? a.motion.height_cm / 100 : body::template_body().height;
   spec.age = a.age, spec.sex = a.sex[0];
