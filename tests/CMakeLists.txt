@@ -146,3 +146,9 @@ set_tests_properties(cli.track_input_survived PROPERTIES FIXTURES_REQUIRED own L
                      PASS_REGULAR_EXPRESSION "SIP error [0-9.]+ deg")
 set_tests_properties(cli.track_refuses_bad_out_before_tracking PROPERTIES FIXTURES_REQUIRED own LABELS "cli;quick"
                      PASS_REGULAR_EXPRESSION "--out .*x.txt: .bvh or .npz expected")
+
+# exit codes (README): 0 done, 1 the work failed, 2 usage; an unknown command is named
+add_test(NAME cli.unknown_command COMMAND psp_cli bogus)
+set_tests_properties(cli.unknown_command PROPERTIES LABELS "cli;quick" PASS_REGULAR_EXPRESSION "unknown command 'bogus'")
+add_test(NAME cli.exit_codes COMMAND sh -c "$<TARGET_FILE:psp_cli> bogus 2>/dev/null; a=$?; $<TARGET_FILE:psp_cli> track 2>/dev/null; b=$?; $<TARGET_FILE:psp_cli> track /nonexistent.npz --height 110 --out /tmp/psp_x.npz 2>/dev/null; c=$?; $<TARGET_FILE:psp_cli> --help >/dev/null; d=$?; test $a$b$c$d = 2210")
+set_tests_properties(cli.exit_codes PROPERTIES LABELS "cli;quick")

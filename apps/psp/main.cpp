@@ -28,10 +28,20 @@ int main(int argc, char** argv) {
   psp::apps::add_live(app);
   psp::apps::add_diff(app);
   psp::apps::add_view(app);
+  // a first word that is no command: say so (CLI11 only says "a subcommand is required")
+  bool known = false;
+  for (const CLI::App* c : app.get_subcommands([](const CLI::App*) { return true; })) known |= argc > 1 && c->get_name() == argv[1];
+  if (argc > 1 && argv[1][0] != '-' && !known) {
+    std::fprintf(stderr, "psp: unknown command '%s' (psp --help lists them)\n", argv[1]);
+    return psp::apps::kExitUsage;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // help and version print and succeed; every usage error exits 2, as Unix tools do (CLI11's own
+    // codes 105, 106, 109 ... are not a contract anyone can rely on)
+    const int code = app.exit(e);
+    return code == 0 ? 0 : psp::apps::kExitUsage;
   } catch (const psp::Error& e) {
     std::fprintf(stderr, "psp: error: %s\n", e.what());
     return psp::apps::kExitFailure;
