@@ -210,6 +210,16 @@ TEST(SmplNpz, PspResultsRoundTripAsSmplParameters) {
     for (int j = 0; j < body::kNumJoints; ++j) EXPECT_LT(geodesic_angle(back.frame(t)[j], m.frame(t)[j]), 1e-5);
     EXPECT_LT((back.root_w[size_t(t)] - m.root_w[size_t(t)]).norm(), 1e-6);
   }
+  EXPECT_EQ(info.gender, "male");
+  // read the way AMASS loaders read (issue 16: gender was uint8 [102], the rate shape (1,), no betas)
+  if (!numpy_available()) GTEST_SKIP() << "needs Debian's python3-numpy to load the file as AMASS loaders do";
+  spec.sex = 'f', spec.age = 7;
+  pipeline::write_smpl_npz(path, m, b, spec);
+  const std::string cmd = "/usr/bin/python3 -c \"import numpy as np; d = np.load('" + path + "'); "
+                          "assert str(d['gender']) == 'female', d['gender']; fps = float(d['mocap_framerate']); "
+                          "assert d['mocap_framerate'].shape == () and fps == 60; assert d['betas'].shape == (16,); "
+                          "assert d['poses'].shape == (40, 72) and d['trans'].shape == (40, 3)\"";
+  EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
 }
 
 }  // namespace

@@ -14,4 +14,6 @@ sleep 0.5
 wait $LIVE
 cat "$OUT/live.json"
 grep -q '"nonfinite_out": 0' "$OUT/live.json"
+# the recording names its real wearer (it was always a male of unknown age)
+/usr/bin/python3 -c "import numpy as np, sys; d = np.load(sys.argv[1]); assert str(d['gender']) == 'female' and abs(float(d['age'][0]) - 5.4) < 1e-4, (d['gender'], d['age'])" "$OUT/live.npz"
 "$PSP" diff "$OUT/live.npz" "$OUT/offline.npz" --exclude 3:5 --max-mean-deg 0.25 --max-p95-deg 1.0

@@ -65,8 +65,11 @@ void run_live_cmd(const LiveArgs& a) {
   std::unique_ptr<live::SensorSource> src = live::open_source(a.source);
   pipeline::BodySpec spec;
   pipeline::TrackerBody body;
-  if (!a.body_file.empty()) body = pipeline::load_body_file(a.body_file);
-  else {
+  if (!a.body_file.empty()) {
+    body = pipeline::load_body_file(a.body_file);
+    spec.height_m = body.shape.height;  // age unknown to the tracker; sex as given
+    spec.sex = a.sex[0];
+  } else {
     if (a.height_cm > 0) spec.height_m = a.height_cm / 100, spec.age = a.age, spec.sex = a.sex[0];
     else if (src->recording() && src->recording()->height_m > 0) spec = pipeline::body_for(*src->recording(), 0, a.age, a.sex[0]);
     else throw Error("--height CM is required (or --body FILE; a replayed recording may name its wearer)");
@@ -110,6 +113,7 @@ void run_live_cmd(const LiveArgs& a) {
   p.vmc = a.vmc;
   p.ws_port = a.ws;
   p.record_prefix = a.record;
+  p.wearer = spec;
   p.status_period_s = a.status;
   p.idle_stop_s = a.idle_stop;
   p.max_frames = a.max_frames;

@@ -2,6 +2,7 @@
 
 #include <zip.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cstdio>
 #include <cstring>
@@ -33,6 +34,13 @@ NpyArray make(const std::string& name, const char* dtype, const std::vector<T>& 
 NpyArray npy_f32(const std::string& n, const std::vector<float>& d, std::vector<std::int64_t> s) { return make(n, "<f4", d, std::move(s)); }
 NpyArray npy_i32(const std::string& n, const std::vector<std::int32_t>& d, std::vector<std::int64_t> s) { return make(n, "<i4", d, std::move(s)); }
 NpyArray npy_u8(const std::string& n, const std::vector<std::uint8_t>& d, std::vector<std::int64_t> s) { return make(n, "|u1", d, std::move(s)); }
+
+NpyArray npy_str(const std::string& n, const std::string& text) {
+  NpyArray a{n, "<U" + std::to_string(std::max<size_t>(1, text.size())), {}, {}};
+  a.bytes.assign(4 * std::max<size_t>(1, text.size()), 0);
+  for (size_t i = 0; i < text.size(); ++i) a.bytes[4 * i] = static_cast<unsigned char>(text[i]);
+  return a;
+}
 
 std::string npy_bytes(const NpyArray& a) {
   std::string shape = "(";

@@ -18,6 +18,8 @@ struct NpyArray {
 NpyArray npy_f32(const std::string& name, const std::vector<float>& data, std::vector<std::int64_t> shape);
 NpyArray npy_i32(const std::string& name, const std::vector<std::int32_t>& data, std::vector<std::int64_t> shape);
 NpyArray npy_u8(const std::string& name, const std::vector<std::uint8_t>& data, std::vector<std::int64_t> shape);
+/// A 0-d numpy string ('<U<n>', UTF-32LE, ASCII text): np.load(f)['gender'] == 'female', as AMASS writes it.
+NpyArray npy_str(const std::string& name, const std::string& ascii);
 
 /// The .npy bytes (format version 1.0, header padded to 64 bytes).
 std::string npy_bytes(const NpyArray& a);

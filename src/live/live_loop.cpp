@@ -243,13 +243,14 @@ LiveSummary run_live(const pipeline::TrackerModel& model, SensorSource& src, con
     rec.motion.fps = p.assembler.fps;
     rec.motion.shape = model.body().shape;
     io::write_bvh_file(p.record_prefix + ".bvh", rec.motion);
-    pipeline::BodySpec spec;
+    pipeline::BodySpec spec = p.wearer;  // the real wearer (was always written as a male of unknown age)
     spec.height_m = model.body().shape.height;
     const std::int64_t n = s.frames;
     pipeline::write_smpl_npz(p.record_prefix + ".npz", rec.motion, model.body(), spec,
                              {io::npy_f32("time", rec.times, {n}), io::npy_u8("site_flags", rec.flags, {n, nn::kImus})});
     rec.input.fps = p.assembler.fps;
     rec.input.height_m = model.body().shape.height;
+    rec.input.age = spec.age, rec.input.sex = spec.sex;
     io::write_imu_recording_npz(p.record_prefix + "_sensors.npz", rec.input);
     std::fprintf(stderr, "wrote %s.bvh, %s.npz, %s_sensors.npz", p.record_prefix.c_str(), p.record_prefix.c_str(), p.record_prefix.c_str());
     if (cal && !rec.raw.empty()) {  // raw sensors as read (calibration phase included), for psp calibrate / track
@@ -257,6 +258,7 @@ LiveSummary run_live(const pipeline::TrackerModel& model, SensorSource& src, con
       raw.fps = p.assembler.fps;
       raw.calibrated = false;
       raw.height_m = model.body().shape.height;
+      raw.age = spec.age, raw.sex = spec.sex;
       raw.frames.reserve(rec.raw.size());
       for (const auto& f : rec.raw) {  // mixed acceleration kinds -> what an accelerometer reads (specific force in S)
         const pipeline::RawImuFrame r = pipeline::raw_from_calibrated(*cal, pipeline::apply_calibration(*cal, f));

@@ -22,6 +22,7 @@ struct LiveParams {
   std::string vmc;                     // "HOST:PORT" to send VMC to; empty: off
   int ws_port = -1;                    // WebSocket port for the viewer; -1 off, 0 any free port
   std::string record_prefix;           // PREFIX.bvh, PREFIX.npz, PREFIX_sensors.npz [, PREFIX_raw.npz]
+  pipeline::BodySpec wearer;           // who is tracked, written into the recordings (age < 0: unknown)
   double status_period_s = 1;          // status line period; <= 0: none
   double idle_stop_s = 0;              // stop after this long without any sample; 0: never
   long max_frames = 0;                 // stop after this many tracked frames; 0: no limit

@@ -70,9 +70,13 @@ void write_smpl_npz(const std::string& path, const body::Motion& m, const Tracke
     trans.insert(trans.end(), {float(r.x()), float(r.y()), float(r.z())});
   }
   std::vector<io::NpyArray> arrays = {io::npy_f32("poses", poses, {n, 72}), io::npy_f32("trans", trans, {n, 3}),
-                                      io::npy_f32("mocap_framerate", {float(m.fps)}, {1}),
+                                      // AMASS's layout: a 0-d rate, gender as a string, betas (a placeholder:
+                                      // PSP fits no SMPL shape, the body is in height / bone_lengths)
+                                      io::npy_f32("mocap_framerate", {float(m.fps)}, {}),
+                                      io::npy_f32("betas", std::vector<float>(16, 0.f), {16}),
                                       io::npy_f32("height", {float(b.shape.height)}, {1}), io::npy_f32("bone_lengths", bl, {23}),
-                                      io::npy_f32("age", {float(spec.age)}, {1}), io::npy_u8("gender", {std::uint8_t(spec.sex)}, {1}),
+                                      io::npy_f32("age", {float(spec.age)}, {1}),
+                                      io::npy_str("gender", spec.sex == 'f' ? "female" : spec.sex == 'm' ? "male" : "neutral"),
                                       io::npy_u8("up_axis", {std::uint8_t('y')}, {1})};
   for (auto& e : extra) arrays.push_back(std::move(e));
   io::write_npz(path, arrays);

@@ -45,7 +45,8 @@ void npz_extras(const std::string& path, Loaded& l, const ViewOptions& o) {
   for (auto& x : io::read_npz(path)) a[x.name] = std::move(x);
   if (a.count("height")) l.spec.height_m = io::npy_doubles(a["height"], path).at(0);
   if (a.count("age")) l.spec.age = io::npy_doubles(a["age"], path).at(0);
-  if (a.count("gender") && a["gender"].dtype == "|u1" && !a["gender"].bytes.empty()) l.spec.sex = char(a["gender"].bytes[0]);
+  if (a.count("gender") && !a["gender"].bytes.empty())  // "female" / "male" (AMASS), or one byte 'f' / 'm' (before)
+    l.spec.sex = a["gender"].bytes[0] == 'f' ? 'f' : 'm';
   if (o.height_m > 0) l.spec.height_m = o.height_m, l.spec.age = o.age, l.spec.sex = o.sex;
   if (a.count("contact")) {
     const auto c = io::npy_doubles(a["contact"], path);
