@@ -87,6 +87,7 @@ add_library(psp
   src/pipeline/tracker.cpp
   src/eval/translation_metrics.cpp
   src/eval/track_eval.cpp
+  src/eval/contact_timing.cpp
   src/io/imu_recording.cpp
   src/io/gltf.cpp
   src/io/smpl_npz.cpp

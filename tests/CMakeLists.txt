@@ -22,6 +22,7 @@ add_executable(psp_tests
   dataset_test.cpp
   augment_test.cpp
   view_test.cpp
+  contact_timing_test.cpp
   qp_test.cpp
   physics_test.cpp
   pose_features_test.cpp

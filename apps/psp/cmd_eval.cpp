@@ -80,6 +80,10 @@ nlohmann::json score_json(const eval::TrackScore& s) {
           {"sequences", s.sequences},
           {"frames", s.pose.frames},
           {"us_per_frame", s.us_per_frame},
+          {"contact_onsets", s.contact.onsets},
+          {"contact_onsets_matched", s.contact.matched},
+          {"contact_onset_lag_median_ms", s.contact.median_ms()},
+          {"contact_onset_lag_mean_ms", s.contact.mean_ms()},
           {"nonfinite_inputs", s.nonfinite},
           {"physics_fallbacks", s.physics_fallbacks}};
 }
@@ -152,13 +156,13 @@ void run_eval(const EvalArgs& a) {
     for (const auto& c : g.clips)
       if (fig3.path.empty() || c.tgt_height < fig3.tgt_height) fig3 = c;
     md << fmt::format("\n### {} ({} sequences, bodies {:.0f}-{:.0f} cm)\n\n", g.name, g.clips.size(), g.hmin * 100, g.hmax * 100)
-       << "| method | SIP err (deg) | angular err (deg) | joint err (cm) | vertex err (cm) | jitter (km/s^3) | translation (cm/m) |\n"
-       << "|---|---|---|---|---|---|---|\n";
+       << "| method | SIP err (deg) | angular err (deg) | joint err (cm) | vertex err (cm) | jitter (km/s^3) | translation (cm/m) | contact lag (ms) |\n"
+       << "|---|---|---|---|---|---|---|---|\n";
     for (const auto& [name, p] : methods) {
       const eval::TrackScore s = eval::score_tracker(models, p, g.clips, g.bodies, true, 2, assets.get());
-      md << fmt::format("| {} | {:.2f} | {:.2f} | {:.2f} | {} | {:.3f} | {:.1f} |\n", name, s.pose.sip_deg, s.pose.angle_deg,
-                        s.pose.joint_cm, s.pose.vertex_cm >= 0 ? fmt::format("{:.2f}", s.pose.vertex_cm) : "-",
-                        s.pose.jitter_kms3, s.translation.per_metre * 100);
+      md << fmt::format("| {} | {:.2f} | {:.2f} | {:.2f} | {} | {:.3f} | {:.1f} | {:.0f} ({}/{}) |\n", name, s.pose.sip_deg,
+                        s.pose.angle_deg, s.pose.joint_cm, s.pose.vertex_cm >= 0 ? fmt::format("{:.2f}", s.pose.vertex_cm) : "-",
+                        s.pose.jitter_kms3, s.translation.per_metre * 100, s.contact.median_ms(), s.contact.matched, s.contact.onsets);
       csv << fmt::format("{},{},{:.4f},{:.4f},{:.4f},{:.5f},{:.3f},{},{},{:.1f}\n", g.name, name, s.pose.sip_deg,
                          s.pose.angle_deg, s.pose.joint_cm, s.pose.jitter_kms3, s.translation.per_metre * 100, s.sequences,
                          s.pose.frames, s.us_per_frame);

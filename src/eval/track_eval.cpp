@@ -66,6 +66,7 @@ TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerPa
   const size_t n = clips.size();
   std::vector<PoseErrors> pose(n);
   std::vector<TranslationErrors> trans(n);
+  std::vector<ContactTiming> timing(n);
   std::vector<double> seconds(n, 0.0);
   std::vector<long> nonfinite(n, 0), fallbacks(n, 0);
   std::unique_ptr<Progress> bar;
@@ -85,17 +86,20 @@ TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerPa
         pipeline::tracker_reset(model, st, c.R_local[0].data(), Vec3(c.tgt_trans[0].x(), 0, c.tgt_trans[0].z()));
         std::vector<Pose> pred(static_cast<size_t>(c.frames));
         std::vector<Vec3> root(static_cast<size_t>(c.frames));
+        std::vector<std::array<double, 2>> contact(static_cast<size_t>(c.frames));
         const auto t0 = std::chrono::steady_clock::now();
         for (int t = 0; t < c.frames; ++t) {
           pipeline::tracker_step(model, st, c.tgt_imu[size_t(t)], out);
           pred[size_t(t)] = out.R_local;
           root[size_t(t)] = out.root_w;
+          contact[size_t(t)] = out.contact;
         }
         seconds[i] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const std::vector<Pose> gt(c.R_local.begin(), c.R_local.end());
         pose[i] = pose_errors(body.shape, pred, gt, c.fps);
         if (assets) pose[i].vertex_cm = vertex_error_cm(mesh_body(*assets, bodies[i]), pred, gt);
         trans[i] = translation_errors(root, c.tgt_trans);
+        timing[i] = contact_timing(c.foot_contact, contact, c.fps);
         nonfinite[i] = st.est.nonfinite;
         fallbacks[i] = st.physics_fallbacks;
       } catch (...) {
@@ -114,6 +118,7 @@ TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerPa
   TrackScore sc;
   sc.pose = mean_errors(pose);
   sc.translation = mean_translation(trans);
+  sc.contact = pool_contact_timing(timing);
   sc.sequences = long(n);
   sc.per_sequence = pose;
   double sec = 0;

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "body/mpfb2.h"
+#include "eval/contact_timing.h"
 #include "eval/pose_metrics.h"
 #include "eval/translation_metrics.h"
 #include "nn/pose_features.h"
@@ -21,6 +22,7 @@ std::map<std::string, pipeline::BodySpec> manifest_bodies(const std::string& syn
 struct TrackScore {
   PoseErrors pose;
   TranslationErrors translation;
+  ContactTiming contact;                 // foot-contact onsets, predicted against labelled
   long sequences = 0, nonfinite = 0, physics_fallbacks = 0;
   double us_per_frame = 0;
   std::vector<PoseErrors> per_sequence;  // in clip order
