@@ -191,6 +191,25 @@ TEST(AmassNpz, MissingRateAndBadShapesNameTheKey) {
   }
 }
 
+// Issue 16: psp export of a child's result built the 177 cm template's skeleton (thigh 0.428 m on
+// a 114 cm child); a result's own wearer is used when no --height is given.
+TEST(SmplNpz, ExportUsesTheWearerTheResultNames) {
+  std::mt19937 rng(10);
+  pipeline::BodySpec spec;
+  spec.height_m = 1.14, spec.age = 5.4, spec.sex = 'f';
+  const pipeline::TrackerBody b = pipeline::make_body(spec);
+  const body::Motion m = test::random_motion(rng, 20, 60, b.shape);
+  const std::string npz = ::testing::TempDir() + "/child_result.npz", glb = ::testing::TempDir() + "/child_result.glb";
+  pipeline::write_smpl_npz(npz, m, b, spec);
+  const std::string cmd = std::string(PSP_BINARY) + " export " + npz + " --gltf " + glb + " --no-mesh > /dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const GlbContents g = read_glb(glb);
+  ASSERT_EQ(g.joints, body::kNumJoints);
+  for (int j : {body::kLKnee, body::kLAnkle, body::kRElbow, body::kSpine3})
+    EXPECT_NEAR(g.rest_translation[size_t(j)].norm(), b.shape.offsets[size_t(j)].norm(), 1e-5) << body::kJointNames[size_t(j)];
+  EXPECT_LT(g.rest_translation[body::kLKnee].norm(), 0.32);  // a child's thigh, not the template's 0.43
+}
+
 TEST(SmplNpz, PspResultsRoundTripAsSmplParameters) {
   std::mt19937 rng(9);
   pipeline::BodySpec spec;

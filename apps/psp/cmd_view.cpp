@@ -9,6 +9,7 @@
 #include "apps/psp/motion_options.h"
 #include "core/error.h"
 #include "io/output_path.h"
+#include "io/text_reader.h"
 #include "io/gltf.h"
 #include "pipeline/tracker.h"
 #include "view/http_server.h"
@@ -88,6 +89,11 @@ void run_export(ExportArgs& a) {
   pipeline::BodySpec spec;
   spec.height_m = a.motion.height_cm > 0 ? a.motion.height_cm / 100 : body::template_body().height;
   spec.age = a.age, spec.sex = a.sex[0];
+  // without --height a PSP result is shown on its own wearer (the template made a 114 cm child's
+  // thigh 0.428 m: the mesh tore and the feet sank 20 cm)
+  const bool npz = io::to_lower(fs::path(a.in).extension().string()) == ".npz";
+  if (a.motion.height_cm <= 0 && npz)
+    if (const auto w = view::npz_wearer(a.in)) spec = *w;
   std::string err;
   if (!spec.validate(&err)) throw Error("body: " + err);
   const auto assets = a.no_mesh ? nullptr : view::optional_mpfb2(a.data);

@@ -26,6 +26,7 @@ body::Motion load_with_options(const std::string& path, MotionOptions& o, io::Re
     o.body = body::scale_to_height(body::template_body(), o.height_cm / 100.0);
     o.load.body = &*o.body;
   }
+  if (o.body) o.load.body = &*o.body;  // a body chosen by the command (export, view): its bones
   o.load.skip_frames = o.skip;
   if (o.tpose_first) io::use_tpose_first_frame(o.load);
   return io::load_motion(path, o.load, rep);

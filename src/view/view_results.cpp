@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <memory>
 #include <sstream>
 
@@ -39,14 +40,33 @@ std::string file_bytes(const std::string& path) {
   return s.str();
 }
 
+std::optional<pipeline::BodySpec> wearer_of(std::map<std::string, io::NpyArray>& a, const std::string& path) {
+  if (!a.count("height")) return std::nullopt;
+  pipeline::BodySpec s;
+  s.height_m = io::npy_doubles(a["height"], path).at(0);
+  if (a.count("age")) s.age = io::npy_doubles(a["age"], path).at(0);
+  if (a.count("gender") && !a["gender"].bytes.empty())  // "female" / "male" (AMASS), or one byte 'f' / 'm' (before)
+    s.sex = a["gender"].bytes[0] == 'f' ? 'f' : 'm';
+  std::string err;
+  if (!s.validate(&err)) throw Error(path + ": height / age / gender: " + err);
+  return s;
+}
+
+}  // namespace
+
+std::optional<pipeline::BodySpec> npz_wearer(const std::string& path) {
+  std::map<std::string, io::NpyArray> a;
+  for (auto& x : io::read_npz(path)) a[x.name] = std::move(x);
+  return wearer_of(a, path);
+}
+
+namespace {
+
 // the wearer and extras that PSP's npz carry (psp track / live / demo)
 void npz_extras(const std::string& path, Loaded& l, const ViewOptions& o) {
   std::map<std::string, io::NpyArray> a;
   for (auto& x : io::read_npz(path)) a[x.name] = std::move(x);
-  if (a.count("height")) l.spec.height_m = io::npy_doubles(a["height"], path).at(0);
-  if (a.count("age")) l.spec.age = io::npy_doubles(a["age"], path).at(0);
-  if (a.count("gender") && !a["gender"].bytes.empty())  // "female" / "male" (AMASS), or one byte 'f' / 'm' (before)
-    l.spec.sex = a["gender"].bytes[0] == 'f' ? 'f' : 'm';
+  if (const auto w = wearer_of(a, path)) l.spec = *w;
   if (o.height_m > 0) l.spec.height_m = o.height_m, l.spec.age = o.age, l.spec.sex = o.sex;
   if (a.count("contact")) {
     const auto c = io::npy_doubles(a["contact"], path);

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -31,6 +32,9 @@ struct ViewResult {
 
 /// MPFB2's assets from the data folder ("" = the default), or null when there is none.
 std::shared_ptr<const body::Mpfb2Assets> optional_mpfb2(const std::string& data_dir);
+
+/// The wearer a PSP result npz names (height, age, gender: psp track / live / demo), if any.
+std::optional<pipeline::BodySpec> npz_wearer(const std::string& npz_path);
 
 /// The body a motion is shown on: its skeleton and skinned mesh — the MPFB2 body of the spec when
 /// assets are given, else the tracker's body with boxes along its bones.
