@@ -153,3 +153,12 @@ add_test(NAME cli.unknown_command COMMAND psp_cli bogus)
 set_tests_properties(cli.unknown_command PROPERTIES LABELS "cli;quick" PASS_REGULAR_EXPRESSION "unknown command 'bogus'")
 add_test(NAME cli.exit_codes COMMAND sh -c "$<TARGET_FILE:psp_cli> bogus 2>/dev/null; a=$?; $<TARGET_FILE:psp_cli> track 2>/dev/null; b=$?; $<TARGET_FILE:psp_cli> track /nonexistent.npz --height 110 --out /tmp/psp_x.npz 2>/dev/null; c=$?; $<TARGET_FILE:psp_cli> --help >/dev/null; d=$?; test $a$b$c$d = 2210")
 set_tests_properties(cli.exit_codes PROPERTIES LABELS "cli;quick")
+
+# BVH in metres for Blender (issue 16: track / live wrote cm only)
+add_test(NAME cli.track_bvh_in_metres COMMAND psp_cli track ${PROJECT_SOURCE_DIR}/samples/demo_child.npz --method pip --no-physics
+         --out ${CMAKE_CURRENT_BINARY_DIR}/track_m.bvh --out-unit m)
+add_test(NAME cli.track_bvh_in_metres_reads_back COMMAND psp_cli convert ${CMAKE_CURRENT_BINARY_DIR}/track_m.bvh
+         ${CMAKE_CURRENT_BINARY_DIR}/track_m_back.bvh --unit m)
+set_tests_properties(cli.track_bvh_in_metres PROPERTIES FIXTURES_SETUP track_m LABELS "cli")
+set_tests_properties(cli.track_bvh_in_metres_reads_back PROPERTIES FIXTURES_REQUIRED track_m LABELS "cli"
+                     PASS_REGULAR_EXPRESSION "body +[^,]+, 1\\.1[0-9]+ m")

@@ -27,7 +27,7 @@ namespace fs = std::filesystem;
 namespace {
 
 struct LiveArgs {
-  std::string source, map, calibration, vmc, record, models, method = "psp", body_file, sex = "m", ref = "pelvis";
+  std::string source, map, calibration, vmc, record, models, method = "psp", body_file, sex = "m", ref = "pelvis", out_unit = "cm";
   double height_cm = 0, age = -1, status = 1, idle_stop = 0, lag_ms = 35, max_motion = 4;
   int ws = -1, max_hold = 6;
   long max_frames = 0;
@@ -113,6 +113,8 @@ void run_live_cmd(const LiveArgs& a) {
   p.vmc = a.vmc;
   p.ws_port = a.ws;
   p.record_prefix = a.record;
+  p.bvh_unit = io::parse_length_unit(a.out_unit);
+  if (p.bvh_unit == io::LengthUnit::kAuto) throw Error("--out-unit must be m, cm, mm or in");
   p.wearer = spec;
   p.status_period_s = a.status;
   p.idle_stop_s = a.idle_stop;
@@ -177,6 +179,7 @@ void add_live(CLI::App& app) {
       ->default_str("127.0.0.1:39539");
   cmd->add_option("--ws", a->ws, "WebSocket port for the browser viewer");
   cmd->add_option("--record", a->record, "record the session: PREFIX.bvh, PREFIX.npz, PREFIX_sensors.npz (+ _raw.npz, _calibration.json)");
+  cmd->add_option("--out-unit", a->out_unit, "length unit of PREFIX.bvh: m (Blender), cm, mm, in")->capture_default_str();
   cmd->add_option("--lag-ms", a->lag_ms, "wait this long for late samples before holding a sensor")->capture_default_str();
   cmd->add_option("--max-hold", a->max_hold, "frames a missing sensor is extrapolated before it counts as lost")->capture_default_str();
   cmd->add_option("--status", a->status, "status line period, s (0: none)")->capture_default_str();

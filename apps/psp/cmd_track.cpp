@@ -31,7 +31,7 @@ namespace fs = std::filesystem;
 namespace {
 
 struct TrackArgs {
-  std::string recording, out, preview, models, method = "psp", body_file, calibration;
+  std::string recording, out, preview, models, method = "psp", body_file, calibration, out_unit = "cm";
   double height_cm = 0, age = -1;
   std::string sex = "m";
   bool no_physics = false, quiet = false, tpose_start = false;
@@ -43,6 +43,9 @@ void run_track(const TrackArgs& a) {
   io::check_output(a.out, inputs, "--out", {".bvh", ".npz"});
   const std::string preview_path = a.preview.empty() ? fs::path(a.out).replace_extension(".png").string() : a.preview;
   io::check_output(preview_path, inputs, "--preview", {".png"});
+  io::BvhWriteParams bvh_unit;
+  bvh_unit.unit = io::parse_length_unit(a.out_unit);
+  if (bvh_unit.unit == io::LengthUnit::kAuto) throw Error("--out-unit must be m, cm, mm or in");
   io::ImuRecording rec = io::read_imu_recording(a.recording);
   if (!a.calibration.empty()) {  // raw sensors: into M first (digest 6.3)
     if (rec.calibrated) throw Error(a.recording + ": calibrated: already calibrated; --calibration is for raw recordings");
@@ -64,7 +67,7 @@ void run_track(const TrackArgs& a) {
   const pipeline::TrackerModel model(io::resolve_model_dir(a.models), body, p);
   const pipeline::TrackResult r = pipeline::track_recording(model, rec, true, !a.tpose_start);
   const std::string ext = io::to_lower(fs::path(a.out).extension().string());
-  if (ext == ".bvh") io::write_bvh_file(a.out, r.motion);
+  if (ext == ".bvh") io::write_bvh_file(a.out, r.motion, bvh_unit);
   else if (ext == ".npz") pipeline::write_smpl_npz(a.out, r.motion, body, spec, pipeline::result_extras(r));
   else throw Error("--out " + a.out + ": .bvh or .npz expected");
   const std::string& preview = preview_path;
@@ -98,6 +101,7 @@ void add_track(CLI::App& app) {
   cmd->add_option("--models", a->models, "network folder (default: the shipped models/)");
   cmd->add_option("--out", a->out, "output: .bvh (24-joint skeleton at the body's size) or .npz (SMPL convention)")->required();
   cmd->add_option("--preview", a->preview, "preview PNG (default: OUT with .png)");
+  cmd->add_option("--out-unit", a->out_unit, "length unit of a BVH output: m (Blender), cm, mm, in")->capture_default_str();
   cmd->callback([a] { run_track(*a); });
 }
 

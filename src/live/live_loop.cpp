@@ -242,7 +242,9 @@ LiveSummary run_live(const pipeline::TrackerModel& model, SensorSource& src, con
   if (recording && s.frames > 0) {  // the session, whatever stopped it
     rec.motion.fps = p.assembler.fps;
     rec.motion.shape = model.body().shape;
-    io::write_bvh_file(p.record_prefix + ".bvh", rec.motion);
+    io::BvhWriteParams bw;
+    bw.unit = p.bvh_unit;
+    io::write_bvh_file(p.record_prefix + ".bvh", rec.motion, bw);
     pipeline::BodySpec spec = p.wearer;  // the real wearer (was always written as a male of unknown age)
     spec.height_m = model.body().shape.height;
     const std::int64_t n = s.frames;

@@ -9,6 +9,7 @@
 #include <optional>
 #include <string>
 
+#include "io/bvh.h"
 #include "live/frame_assembler.h"
 #include "live/live_calibration.h"
 #include "live/sensor_source.h"
@@ -22,7 +23,8 @@ struct LiveParams {
   std::string vmc;                     // "HOST:PORT" to send VMC to; empty: off
   int ws_port = -1;                    // WebSocket port for the viewer; -1 off, 0 any free port
   std::string record_prefix;           // PREFIX.bvh, PREFIX.npz, PREFIX_sensors.npz [, PREFIX_raw.npz]
-  pipeline::BodySpec wearer;           // who is tracked, written into the recordings (age < 0: unknown)
+  pipeline::BodySpec wearer;
+  io::LengthUnit bvh_unit = io::LengthUnit::kCentimetre;  // of PREFIX.bvh           // who is tracked, written into the recordings (age < 0: unknown)
   double status_period_s = 1;          // status line period; <= 0: none
   double idle_stop_s = 0;              // stop after this long without any sample; 0: never
   long max_frames = 0;                 // stop after this many tracked frames; 0: no limit
