@@ -33,6 +33,7 @@
 // interposed, so Eigen's buffers and MuJoCo's count as well as operator new's (glibc's __libc_*)
 static std::atomic<bool> g_count_allocs{false};
 static std::atomic<long> g_allocs{0};
+#ifndef PSP_SANITIZE  // AddressSanitizer owns malloc: interposing it as well crashes (the two tests skip)
 extern "C" {
 void* __libc_malloc(size_t);
 void* __libc_calloc(size_t, size_t);
@@ -64,6 +65,7 @@ void* aligned_alloc(size_t a, size_t n) {
   return __libc_memalign(a, n);
 }
 }
+#endif
 
 namespace psp::live {
 namespace {
@@ -321,9 +323,15 @@ TEST(Vmc, ReceiverDecodesBonesTypesAndHandedness) {
   pose[0] = axis_rotation(1, 0.5);   // the body turned to its left
   std::uint8_t buf[4096];
   OscWriter w(buf, sizeof buf);
-  encode_vmc(shape, VmcFrame{1.25, &pose, Vec3(0.3, 0.9, -0.2), true}, w);
-  ASSERT_FALSE(w.overflow());
-  const auto msgs = parse_osc(w.data(), w.size());
+  std::vector<OscMessage> msgs;
+  for (int part = 0; part < kVmcBundles; ++part) {  // each bundle fits one Ethernet / Wi-Fi frame
+    w.clear();
+    encode_vmc(shape, VmcFrame{1.25, &pose, Vec3(0.3, 0.9, -0.2), true}, part, w);
+    ASSERT_FALSE(w.overflow());
+    EXPECT_LT(w.size(), 1400u) << "part " << part;  // it was one 1,844-byte bundle, fragmented on a 1500-byte MTU
+    const auto m = parse_osc(w.data(), w.size());
+    msgs.insert(msgs.end(), m.begin(), m.end());
+  }
   ASSERT_EQ(msgs.size(), 3u + kVmcBones);
   EXPECT_EQ(msgs[0].address, "/VMC/Ext/OK");
   EXPECT_EQ(std::get<std::int32_t>(msgs[0].args[0]), 1);
@@ -438,6 +446,61 @@ TEST(SlimeVr, ParsesDocumentedPackets) {
   std::vector<std::uint8_t> batt = {0, 0, 0, 12, 0, 0, 0, 0, 0, 0, 0, 1, 0x40, 0x80, 0, 0};
   ASSERT_EQ(parse_slimevr(batt.data(), batt.size(), ev, 8), 1);
   EXPECT_EQ(ev[0].kind, SlimeEvent::ignored);
+}
+
+// Issue 16: spoofed handshakes grew the tracker table without limit (keyed by ip:port) and real
+// trackers came back under stale identities with 0 frames. Trackers are keyed by MAC, the table
+// is bounded, and a tracker reconnecting from a new port keeps its device.
+TEST(SlimeVr, SpoofedHandshakesCannotDisplaceARealTracker) {
+  SlimeVrSource src(0);
+  const Endpoint server = parse_endpoint("127.0.0.1:" + std::to_string(src.port()), "test");
+  std::vector<SensorSample> got;
+  auto real = std::make_unique<UdpSocket>(0, "127.0.0.1");
+  const std::array<std::uint8_t, 6> mac = {0x12, 0x34, 0x56, 0, 0, 7};
+  auto hs = slimevr_handshake(0, mac);
+  real->send(hs.data(), hs.size(), server);
+  src.poll(0.1, got);
+  std::int64_t number = 1;
+  auto send_rotations = [&](int k) {
+    for (int i = 0; i < k; ++i) {
+      auto p = slimevr_rotation_acceleration(number++, 0, Quat::Identity(), Vec3::Zero());
+      real->send(p.data(), p.size(), server);
+    }
+  };
+  send_rotations(3);
+  for (int k = 0; k < 10 && got.size() < 3; ++k) src.poll(0.05, got);
+  ASSERT_EQ(got.size(), 3u);
+  const int device = got[0].device;
+  EXPECT_EQ(src.device_name(device), "12:34:56:00:00:07/0");
+  std::mt19937 rng(4);
+  for (int round = 0; round < 3; ++round) {  // 300 spoofers, 100 at a time, each from its own port
+    std::vector<std::unique_ptr<UdpSocket>> spoof;
+    for (int i = 0; i < 100; ++i) {
+      spoof.push_back(std::make_unique<UdpSocket>(0, "127.0.0.1"));
+      const auto h = slimevr_handshake(0, {0xde, 0xad, std::uint8_t(rng()), std::uint8_t(rng()), std::uint8_t(rng()), std::uint8_t(rng())});
+      spoof.back()->send(h.data(), h.size(), server);
+    }
+    for (int k = 0; k < 20; ++k) src.poll(0.01, got);
+    send_rotations(1);  // the real tracker goes on
+  }
+  EXPECT_LE(src.live_trackers(), 64);
+  EXPECT_GT(src.refused_handshakes(), 200);
+  EXPECT_LE(src.device_count(), 256);
+  got.clear();
+  send_rotations(3);
+  for (int k = 0; k < 10 && got.size() < 3; ++k) src.poll(0.05, got);
+  ASSERT_GE(got.size(), 3u);
+  EXPECT_EQ(got.back().device, device);
+  // the tracker reboots and comes back from another port: same device, same name
+  real = std::make_unique<UdpSocket>(0, "127.0.0.1");
+  real->send(hs.data(), hs.size(), server);
+  src.poll(0.1, got);
+  got.clear();
+  number = 1;
+  send_rotations(3);
+  for (int k = 0; k < 10 && got.size() < 3; ++k) src.poll(0.05, got);
+  ASSERT_EQ(got.size(), 3u);
+  EXPECT_EQ(got[0].device, device);
 }
 
 TEST(SlimeVr, MalformedPacketsAreRefusedNeverCrash) {
@@ -750,6 +813,9 @@ struct CountingReplay : ReplaySource {
 };
 
 TEST(LiveEndToEnd, PerFramePathAllocatesNothingWithoutPhysics) {
+#ifdef PSP_SANITIZE
+  GTEST_SKIP() << "the allocation count interposes malloc, which AddressSanitizer owns: checked in the normal build";
+#endif
   io::ImuRecording rec = io::read_imu_recording(kSample);
   rec.frames.resize(300);
   pipeline::TrackerParams tp;
@@ -772,6 +838,9 @@ TEST(LiveEndToEnd, PerFramePathAllocatesNothingWithoutPhysics) {
 }
 
 TEST(LiveEndToEnd, PerFramePathWithPhysicsAllocatesNothing) {
+#ifdef PSP_SANITIZE
+  GTEST_SKIP() << "the allocation count interposes malloc, which AddressSanitizer owns: checked in the normal build";
+#endif
   io::ImuRecording rec = io::read_imu_recording(kSample);
   rec.frames.resize(300);
   const pipeline::TrackerModel model = demo_model(rec);  // psp, physics on the child's body

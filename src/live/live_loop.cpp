@@ -150,8 +150,13 @@ LiveSummary run_live(const pipeline::TrackerModel& model, SensorSource& src, con
     if (vmc_socket) {
       bool tracking = true;
       for (auto fl : frame.flag) tracking &= fl != kLost;
-      encode_vmc(model.body().shape, VmcFrame{frame.t_s, &out.R_local, out.root_w, tracking}, osc);
-      if (!osc.overflow() && vmc_socket->send(osc.data(), osc.size(), vmc_to)) ++s.vmc_sent;
+      bool sent = true;
+      for (int part = 0; part < kVmcBundles; ++part) {
+        osc.clear();
+        encode_vmc(model.body().shape, VmcFrame{frame.t_s, &out.R_local, out.root_w, tracking}, part, osc);
+        sent &= !osc.overflow() && vmc_socket->send(osc.data(), osc.size(), vmc_to);
+      }
+      s.vmc_sent += sent;
     }
     if (ws && ws->clients() > 0) {
       const std::size_t n = frame_json(reinterpret_cast<char*>(json_buf.data()), json_buf.size(), frame, out);

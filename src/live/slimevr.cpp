@@ -201,30 +201,74 @@ std::string SlimeVrSource::describe() const { return "SlimeVR trackers on UDP po
 
 int SlimeVrSource::tracker_of(const Endpoint& e) const {
   for (size_t i = 0; i < trackers_.size(); ++i)
-    if (trackers_[i].from.addr.sin_addr.s_addr == e.addr.sin_addr.s_addr && trackers_[i].from.addr.sin_port == e.addr.sin_port)
+    if (trackers_[i].active && trackers_[i].from.addr.sin_addr.s_addr == e.addr.sin_addr.s_addr &&
+        trackers_[i].from.addr.sin_port == e.addr.sin_port)
       return int(i);
   return -1;
+}
+
+int SlimeVrSource::live_trackers() const {
+  return int(std::count_if(trackers_.begin(), trackers_.end(), [](const Tracker& t) { return t.active; }));
+}
+
+// the tracker slot for a handshake: the same id again (a reconnect, maybe from a new port), a free
+// or expired slot, a new one while below the limit; -1 when every slot holds a live tracker
+int SlimeVrSource::admit(const Endpoint& from, const std::string& id, double now) {
+  for (size_t i = 0; i < trackers_.size(); ++i)
+    if (trackers_[i].id == id) {
+      trackers_[i].from = from, trackers_[i].active = true;
+      return int(i);
+    }
+  for (Tracker& t : trackers_)
+    if (t.active && now - t.last_packet_s > kExpireS) t.active = false;
+  Tracker fresh{from, id};
+  fresh.last_packet_s = now;
+  for (size_t i = 0; i < trackers_.size(); ++i)
+    if (!trackers_[i].active) {
+      for (Device& d : devices_)  // the old tracker's devices keep their names, detached from the slot
+        if (d.tracker == int(i)) d.tracker = -1;
+      trackers_[i] = fresh;
+      return int(i);
+    }
+  if (int(trackers_.size()) >= kMaxTrackers) return -1;
+  trackers_.push_back(fresh);
+  return int(trackers_.size()) - 1;
 }
 
 int SlimeVrSource::device_of(int tracker, int sensor) {
   for (size_t i = 0; i < devices_.size(); ++i)
     if (devices_[i].tracker == tracker && devices_[i].sensor == sensor) return int(i);
-  devices_.push_back({tracker, sensor, trackers_[size_t(tracker)].id + "/" + std::to_string(sensor)});
+  const std::string name = trackers_[size_t(tracker)].id + "/" + std::to_string(sensor);
+  for (size_t i = 0; i < devices_.size(); ++i)  // a tracker that came back: its old device, its old index
+    if (devices_[i].tracker < 0 && devices_[i].name == name) {
+      devices_[i].tracker = tracker;
+      return int(i);
+    }
+  if (int(devices_.size()) >= kMaxDevices) return -1;
+  devices_.push_back({tracker, sensor, name});
   return int(devices_.size()) - 1;
 }
 
 void SlimeVrSource::handle(int tracker, const SlimeEvent& ev, double now, std::vector<SensorSample>& out) {
   switch (ev.kind) {
     case SlimeEvent::sensor_info: {
-      device_of(tracker, ev.sensor);
+      if (device_of(tracker, ev.sensor) < 0) return;
       std::uint8_t ack[6] = {0, 0, 0, kSensorInfo, std::uint8_t(ev.sensor), std::uint8_t(ev.status)};
       socket_.send(ack, sizeof ack, trackers_[size_t(tracker)].from);
       return;
     }
-    case SlimeEvent::acceleration: devices_[size_t(device_of(tracker, ev.sensor))].acc = ev.acc; return;
+    case SlimeEvent::acceleration: {
+      const int d = device_of(tracker, ev.sensor);
+      if (d >= 0) devices_[size_t(d)].acc = ev.acc;
+      return;
+    }
     case SlimeEvent::rotation:
     case SlimeEvent::rotation_acceleration: {
       const int d = device_of(tracker, ev.sensor);
+      if (d < 0) {
+        ++stats_.ignored;
+        return;
+      }
       if (ev.kind == SlimeEvent::rotation_acceleration) devices_[size_t(d)].acc = ev.acc;
       SensorSample s;
       s.device = d;
@@ -243,7 +287,7 @@ void SlimeVrSource::handle(int tracker, const SlimeEvent& ev, double now, std::v
 
 void SlimeVrSource::send_heartbeats(double now) {
   for (Tracker& t : trackers_) {
-    if (now - t.last_heartbeat_s < 0.5) continue;
+    if (!t.active || now - t.last_heartbeat_s < 0.5) continue;
     std::uint8_t hb[12] = {0, 0, 0, 1};
     const std::int64_t k = ++heartbeat_number_;
     for (int i = 0; i < 8; ++i) hb[4 + i] = std::uint8_t(std::uint64_t(k) >> (8 * (7 - i)));
@@ -273,11 +317,15 @@ bool SlimeVrSource::poll(double timeout_s, std::vector<SensorSample>& out) {
       if (t < 0) {
         const auto& m = ev[0].mac;
         const bool zero = std::all_of(m.begin(), m.end(), [](std::uint8_t b) { return b == 0; });
-        trackers_.push_back({from, zero ? from.describe()
-                                        : fmt::format("{:02x}:{:02x}:{:02x}:{:02x}:{:02x}:{:02x}", m[0], m[1], m[2], m[3], m[4], m[5])});
-        t = int(trackers_.size()) - 1;
+        t = admit(from, zero ? from.describe() : fmt::format("{:02x}:{:02x}:{:02x}:{:02x}:{:02x}:{:02x}", m[0], m[1], m[2], m[3], m[4], m[5]),
+                  now);
+        if (t < 0) {  // full of live trackers: not answered (the firmware retries)
+          ++refused_;
+          continue;
+        }
         device_of(t, 0);
       }
+      trackers_[size_t(t)].last_packet_s = now;
       trackers_[size_t(t)].last_number = -1;  // a reconnecting tracker restarts its numbering
       const auto reply = slimevr_handshake_reply();
       socket_.send(reply.data(), reply.size(), from);
@@ -288,6 +336,7 @@ bool SlimeVrSource::poll(double timeout_s, std::vector<SensorSample>& out) {
       continue;
     }
     Tracker& tr = trackers_[size_t(t)];
+    tr.last_packet_s = now;
     if (ev[0].number != 0 && ev[0].number <= tr.last_number) {  // older than one already seen
       ++late_;
       ++stats_.ignored;

@@ -65,7 +65,16 @@ class SlimeVrSource : public SensorSource {
     std::string id;               // MAC, or ip:port when the MAC is zero
     std::int64_t last_number = -1;
     double last_heartbeat_s = 0;
+    double last_packet_s = 0;
+    bool active = true;           // false: expired, its slot free (its devices keep their names)
   };
+  // Bounds against a flood of spoofed handshakes (issue 16: 20k of them grew the table without
+  // limit and real trackers came back under stale identities with 0 frames): a tracker is keyed by
+  // its MAC (a reconnect from a new port keeps its devices), at most kMaxTrackers are live, one
+  // silent for kExpireS makes room, and at most kMaxDevices devices are ever named.
+  static constexpr int kMaxTrackers = 64, kMaxDevices = 256;
+  static constexpr double kExpireS = 5.0;
+  int admit(const Endpoint& from, const std::string& id, double now);
   struct Device {
     int tracker = 0, sensor = 0;
     std::string name;
@@ -82,6 +91,11 @@ class SlimeVrSource : public SensorSource {
   std::vector<Device> devices_;
   std::int64_t heartbeat_number_ = 0;
   long late_ = 0;
+  long refused_ = 0;  // handshakes refused: the table full of live trackers
+
+ public:
+  long refused_handshakes() const { return refused_; }
+  int live_trackers() const;
 };
 
 }  // namespace psp::live

@@ -18,19 +18,22 @@ void transform(OscWriter& w, const Vec3& p, const Quat& q) {
 }
 }  // namespace
 
-void encode_vmc(const body::BodyShape& shape, const VmcFrame& f, OscWriter& w) {
+void encode_vmc(const body::BodyShape& shape, const VmcFrame& f, int part, OscWriter& w) {
   w.begin_bundle();
-  w.begin_message("/VMC/Ext/OK", "iiii");  // loaded, calibration state 3 = calibrated, mode 0, tracking status
-  w.add_int(1), w.add_int(3), w.add_int(0), w.add_int(f.tracking ? 1 : 0);
-  w.end_message();
-  w.begin_message("/VMC/Ext/T", "f");
-  w.add_float(float(f.time_s));
-  w.end_message();
-  w.begin_message("/VMC/Ext/Root/Pos", "sfffffff");
-  w.add_string("root");
-  transform(w, Vec3::Zero(), Quat::Identity());
-  w.end_message();
-  for (int j = 0; j < kVmcBones; ++j) {
+  const int first = part == 0 ? 0 : kVmcBonesInFirst, last = part == 0 ? kVmcBonesInFirst : kVmcBones;
+  if (part == 0) {
+    w.begin_message("/VMC/Ext/OK", "iiii");  // loaded, calibration state 3 = calibrated, mode 0, tracking status
+    w.add_int(1), w.add_int(3), w.add_int(0), w.add_int(f.tracking ? 1 : 0);
+    w.end_message();
+    w.begin_message("/VMC/Ext/T", "f");
+    w.add_float(float(f.time_s));
+    w.end_message();
+    w.begin_message("/VMC/Ext/Root/Pos", "sfffffff");
+    w.add_string("root");
+    transform(w, Vec3::Zero(), Quat::Identity());
+    w.end_message();
+  }
+  for (int j = first; j < last; ++j) {
     w.begin_message("/VMC/Ext/Bone/Pos", "sfffffff");
     w.add_string(kVmcBoneNames[size_t(j)]);
     const Vec3 p = j == 0 ? f.root_w : shape.offsets[size_t(j)];

@@ -1,4 +1,4 @@
-// The VMC protocol (field_survey 2.4; OSC over UDP, Performer -> Marionette on 39539): one bundle
+// The VMC protocol (field_survey 2.4; OSC over UDP, Performer -> Marionette on 39539): two bundles
 // per frame with /VMC/Ext/OK, /VMC/Ext/T, /VMC/Ext/Root/Pos and /VMC/Ext/Bone/Pos for the 22
 // Unity HumanBodyBones the 24-joint skeleton has (SMPL's hand ends are not Unity bones). Unity is
 // left-handed (x right, y up, z forward); SMPL right-handed with x left, so positions map
@@ -30,7 +30,13 @@ struct VmcFrame {
   bool tracking = true;                                         // false: a sensor is lost
 };
 
-/// Writes the frame's bundle (about 1.6 KB; buffers of >= 4 KB never overflow).
-void encode_vmc(const body::BodyShape& shape, const VmcFrame& f, OscWriter& w);
+/// A frame is sent as kVmcBundles bundles, each under ~1 KB, as VMC senders do: one 1,844-byte
+/// bundle was IP-fragmented on a 1500-byte MTU (Wi-Fi to a phone or a second PC), and a lost
+/// fragment loses the whole frame. Part 0: /VMC/Ext/OK, /T, /Root/Pos and the first
+/// kVmcBonesInFirst bones; part 1: the other bones.
+constexpr int kVmcBundles = 2;
+constexpr int kVmcBonesInFirst = 11;
+/// Writes one part of the frame (buffers of >= 2 KB never overflow).
+void encode_vmc(const body::BodyShape& shape, const VmcFrame& f, int part, OscWriter& w);
 
 }  // namespace psp::live
