@@ -372,6 +372,38 @@ TEST(WebSocket, Rfc6455HandshakeVectorAndSha1) {
   EXPECT_EQ(base64(h.data(), h.size()), "qZk+NkcGgWq6PiVxeFDCbJzQ2J0=");
 }
 
+// Issue 16: ten half-open connections (no handshake) locked the viewer out of an 8-slot server
+TEST(WebSocket, HalfOpenConnectionsCannotLockAViewerOut) {
+  WebSocketServer ws(0);
+  ws.set_greeting("{\"type\":\"skeleton\"}");
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(std::uint16_t(ws.port()));
+  inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
+  std::vector<int> idle;
+  for (int i = 0; i < 40; ++i) {  // more than the slots, none ever sends a byte
+    idle.push_back(socket(AF_INET, SOCK_STREAM, 0));
+    ASSERT_EQ(connect(idle.back(), reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+    ws.service();
+  }
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  ASSERT_EQ(connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  const std::string req = "GET / HTTP/1.1\r\nHost: x\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+                          "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n";
+  ASSERT_EQ(send(fd, req.data(), req.size(), 0), ssize_t(req.size()));
+  for (int k = 0; k < 200 && ws.clients() == 0; ++k) ws.service(), std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  EXPECT_EQ(ws.clients(), 1);
+  // and the idle ones are closed once their handshake time is over
+  std::this_thread::sleep_for(std::chrono::milliseconds(2100));
+  ws.service();
+  char b;
+  int closed = 0;
+  for (int s : idle) closed += recv(s, &b, 1, MSG_DONTWAIT) == 0, close(s);
+  EXPECT_EQ(closed, 40);
+  EXPECT_EQ(ws.clients(), 1);
+  close(fd);
+}
+
 TEST(WebSocket, ClientGetsGreetingThenFrames) {
   WebSocketServer ws(0);
   ws.set_greeting("{\"type\":\"skeleton\"}");

@@ -10,6 +10,7 @@
 #include <cstring>
 
 #include "core/error.h"
+#include "live/sensor_sample.h"
 #include "live/udp.h"
 
 namespace psp::live {
@@ -125,18 +126,28 @@ void WebSocketServer::service() {
   for (;;) {  // new connections
     const int fd = accept4(listen_fd_, nullptr, nullptr, SOCK_NONBLOCK);
     if (fd < 0) break;
+    const double now = steady_seconds();
     Client* slot = nullptr;
     for (auto& c : clients_)
       if (c.fd < 0) slot = &c;
-    if (!slot && clients_.size() < 8) slot = &clients_.emplace_back();
+    if (!slot && int(clients_.size()) < kSlots) slot = &clients_.emplace_back();
+    if (!slot)  // full: the oldest connection still shaking hands makes room
+      for (auto& c : clients_)
+        if (!c.open && (!slot || c.since_s < slot->since_s)) slot = &c;
     if (!slot) {
       close(fd);
       continue;
     }
-    *slot = Client{fd, false, {}};
+    if (slot->fd >= 0) drop(*slot);
+    *slot = Client{fd, false, {}, now};
   }
+  const double now = steady_seconds();
   for (auto& c : clients_) {
     if (c.fd < 0) continue;
+    if (!c.open && now - c.since_s > kHandshakeS) {
+      drop(c);
+      continue;
+    }
     read_client(c);
     if (c.fd < 0) continue;
     if (!c.open) {

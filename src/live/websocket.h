@@ -39,7 +39,13 @@ class WebSocketServer {
     int fd = -1;
     bool open = false;
     std::string in;  // the handshake request, then client frames being read
+    double since_s = 0;  // accepted at (steady clock)
   };
+  // Half-open connections must not lock viewers out (issue 16: ten of them did, with 8 slots and no
+  // timeout): a handshake has kHandshakeS to complete, and a new connection takes the slot of the
+  // oldest one still shaking hands when all kSlots are taken.
+  static constexpr int kSlots = 16;
+  static constexpr double kHandshakeS = 2.0;
   bool send_frame(Client& c, std::uint8_t opcode, const char* data, std::size_t n);
   void read_client(Client& c);
   void drop(Client& c);
