@@ -535,6 +535,37 @@ TEST(SlimeVr, SpoofedHandshakesCannotDisplaceARealTracker) {
   EXPECT_EQ(got[0].device, device);
 }
 
+// Issue 16: the sources listen on every interface (sensors are on Wi-Fi); --allow keeps the
+// rest of the network out, and the banner says where they listen and whom they accept
+TEST(Udp, AllowListDropsOtherSenders) {
+  const AllowList l = AllowList::parse("192.168.1.0/24,10.0.0.7", "--allow");
+  EXPECT_EQ(l.describe(), "192.168.1.0/24, 10.0.0.7/32");
+  EXPECT_TRUE(l.allows(parse_endpoint("192.168.1.77:1", "t")));
+  EXPECT_FALSE(l.allows(parse_endpoint("192.168.2.77:1", "t")));
+  EXPECT_FALSE(l.allows(parse_endpoint("10.0.0.8:1", "t")));
+  EXPECT_THROW(AllowList::parse("192.168.1.0/33", "--allow"), Error);
+  EXPECT_THROW(AllowList::parse("nothost/8", "--allow"), Error);
+  EXPECT_THROW(AllowList::parse(",", "--allow"), Error);
+  NativeUdpSource src(0);
+  EXPECT_NE(src.describe().find("0.0.0.0:" + std::to_string(src.port()) + " (every interface), senders: everyone"), std::string::npos);
+  src.set_allow(l);  // loopback is not in the list
+  UdpSocket out(0, "127.0.0.1");
+  SensorSample x;
+  x.q = Quat::Identity();
+  std::uint8_t buf[256];
+  const size_t n = encode_native(&x, 1, 0, buf);
+  const Endpoint to = parse_endpoint("127.0.0.1:" + std::to_string(src.port()), "t");
+  for (int i = 0; i < 5; ++i) out.send(buf, n, to);
+  std::vector<SensorSample> got;
+  for (int k = 0; k < 5; ++k) src.poll(0.05, got);
+  EXPECT_TRUE(got.empty());
+  EXPECT_EQ(src.refused(), 5);
+  src.set_allow(AllowList::parse("127.0.0.0/8", "--allow"));
+  out.send(buf, n, to);
+  for (int k = 0; k < 10 && got.empty(); ++k) src.poll(0.05, got);
+  EXPECT_EQ(got.size(), 1u);
+}
+
 TEST(SlimeVr, MalformedPacketsAreRefusedNeverCrash) {
   SlimeEvent ev[8];
   const auto ra = slimevr_rotation_acceleration(7, 0, Quat::Identity(), Vec3::Zero());

@@ -27,6 +27,7 @@ namespace fs = std::filesystem;
 namespace {
 
 struct LiveArgs {
+  std::string allow;
   std::string source, map, calibration, vmc, record, models, method = "psp", body_file, sex = "m", ref = "pelvis", out_unit = "cm";
   double height_cm = 0, age = -1, status = 1, idle_stop = 0, lag_ms = 35, max_motion = 4;
   int ws = -1, max_hold = 6;
@@ -63,6 +64,7 @@ void print_summary(const live::LiveSummary& s, bool json) {
 
 void run_live_cmd(const LiveArgs& a) {
   std::unique_ptr<live::SensorSource> src = live::open_source(a.source);
+  if (!a.allow.empty()) src->set_allow(live::AllowList::parse(a.allow, "--allow"));
   pipeline::BodySpec spec;
   pipeline::TrackerBody body;
   if (!a.body_file.empty()) {
@@ -160,6 +162,7 @@ void add_live(CLI::App& app) {
   auto a = std::make_shared<LiveArgs>();
   CLI::App* cmd = app.add_subcommand("live", "real-time tracking from live sensors (docs/live.md)");
   cmd->add_option("--source", a->source, "udp:PORT (native protocol), slimevr[:PORT] (default 6969) or replay:FILE[@SPEED]")->required();
+  cmd->add_option("--allow", a->allow, "accept sensor datagrams only from these senders: CIDR[,CIDR...] (e.g. 192.168.1.0/24)");
   cmd->add_option("--map", a->map, "sensor-to-site map (JSON); with --assign, where to save it");
   cmd->add_flag("--assign", a->assign, "assign sensors to sites interactively (turn each when asked)");
   cmd->add_option("--height", a->height_cm, "stature in cm")->check(CLI::Range(50.0, 250.0));

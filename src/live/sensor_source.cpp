@@ -11,7 +11,9 @@ namespace psp::live {
 
 NativeUdpSource::NativeUdpSource(int port) : socket_(port), buf_(65536) {}
 
-std::string NativeUdpSource::describe() const { return "native UDP on port " + std::to_string(port()); }
+std::string NativeUdpSource::describe() const {
+  return "native UDP on 0.0.0.0:" + std::to_string(port()) + " (every interface), senders: " + socket_.allow().describe();
+}
 
 bool NativeUdpSource::poll(double timeout_s, std::vector<SensorSample>& out) {
   SensorSample s[kNativeMaxSamples];

@@ -33,6 +33,8 @@ class SensorSource {
   virtual std::string describe() const = 0;
   /// The recording behind a replay (its wearer), else null.
   virtual const io::ImuRecording* recording() const { return nullptr; }
+  /// Network sources: accept datagrams only from these senders (others are counted in stats).
+  virtual void set_allow(const AllowList&) {}
   const SourceStats& stats() const { return stats_; }
 
  protected:
@@ -48,6 +50,8 @@ class NativeUdpSource : public SensorSource {
   std::string device_name(int device) const override { return std::to_string(device); }
   std::string describe() const override;
   int port() const { return socket_.port(); }
+  void set_allow(const AllowList& a) override { socket_.set_allow(a); }
+  long refused() const { return socket_.refused(); }
 
  private:
   UdpSocket socket_;

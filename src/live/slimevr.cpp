@@ -197,7 +197,9 @@ SlimeVrSource::SlimeVrSource(int port) : socket_(port), buf_(65536) {
   devices_.reserve(256);
 }
 
-std::string SlimeVrSource::describe() const { return "SlimeVR trackers on UDP port " + std::to_string(port()); }
+std::string SlimeVrSource::describe() const {
+  return "SlimeVR trackers on UDP 0.0.0.0:" + std::to_string(port()) + " (every interface), senders: " + socket_.allow().describe();
+}
 
 int SlimeVrSource::tracker_of(const Endpoint& e) const {
   for (size_t i = 0; i < trackers_.size(); ++i)

@@ -58,6 +58,7 @@ class SlimeVrSource : public SensorSource {
   std::string describe() const override;
   int port() const { return socket_.port(); }
   long late_packets() const { return late_; }
+  void set_allow(const AllowList& a) override { socket_.set_allow(a); }
 
  private:
   struct Tracker {

@@ -94,14 +94,67 @@ int UdpSocket::port() const {
 }
 
 std::size_t UdpSocket::receive(std::uint8_t* buf, std::size_t cap, double timeout_s, Endpoint* from) {
-  pollfd p{fd_, POLLIN, 0};
-  if (poll(&p, 1, int(std::ceil(std::max(0.0, timeout_s) * 1000))) <= 0) return 0;
-  sockaddr_in a{};
-  socklen_t n = sizeof a;
-  const ssize_t r = recvfrom(fd_, buf, cap, MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&a), &n);
-  if (r <= 0) return 0;
-  if (from) from->addr = a;
-  return std::size_t(r);
+  for (double wait = timeout_s;; wait = 0) {
+    pollfd p{fd_, POLLIN, 0};
+    if (poll(&p, 1, int(std::ceil(std::max(0.0, wait) * 1000))) <= 0) return 0;
+    Endpoint e;
+    socklen_t n = sizeof e.addr;
+    const ssize_t r = recvfrom(fd_, buf, cap, MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&e.addr), &n);
+    if (r <= 0) return 0;
+    if (!allow_.allows(e)) {  // not one of ours: dropped before any parsing
+      ++refused_;
+      continue;
+    }
+    if (from) *from = e;
+    return std::size_t(r);
+  }
+}
+
+bool AllowList::allows(const Endpoint& e) const {
+  if (nets.empty()) return true;
+  const std::uint32_t a = ntohl(e.addr.sin_addr.s_addr);
+  for (const auto& [net, mask] : nets)
+    if ((a & mask) == net) return true;
+  return false;
+}
+
+std::string AllowList::describe() const {
+  if (nets.empty()) return "everyone";
+  std::string s;
+  for (const auto& [net, mask] : nets) {
+    in_addr a{htonl(net)};
+    int bits = 0;
+    for (std::uint32_t m = mask; m; m <<= 1) ++bits;
+    s += (s.empty() ? "" : ", ") + std::string(inet_ntoa(a)) + "/" + std::to_string(bits);
+  }
+  return s;
+}
+
+AllowList AllowList::parse(const std::string& spec, const std::string& what) {
+  AllowList l;
+  size_t start = 0;
+  while (start <= spec.size()) {
+    size_t comma = spec.find(',', start);
+    if (comma == std::string::npos) comma = spec.size();
+    const std::string item = spec.substr(start, comma - start);
+    start = comma + 1;
+    if (item.empty()) continue;
+    const size_t slash = item.find('/');
+    const std::string host = item.substr(0, slash);
+    int bits = 32;
+    if (slash != std::string::npos) {
+      const std::string b = item.substr(slash + 1);
+      if (b.empty() || b.size() > 2 || b.find_first_not_of("0123456789") != std::string::npos || std::stoi(b) > 32)
+        throw Error(what + ": '" + item + "': the prefix length must be 0-32");
+      bits = std::stoi(b);
+    }
+    in_addr a{};
+    if (inet_pton(AF_INET, host.c_str(), &a) != 1) throw Error(what + ": '" + item + "': not an IPv4 address");
+    const std::uint32_t mask = bits == 0 ? 0 : ~std::uint32_t(0) << (32 - bits);
+    l.nets.push_back({ntohl(a.s_addr) & mask, mask});
+  }
+  if (l.nets.empty()) throw Error(what + ": expected CIDR[,CIDR...], e.g. 192.168.1.0/24");
+  return l;
 }
 
 bool UdpSocket::send(const std::uint8_t* data, std::size_t size, const Endpoint& to) {
