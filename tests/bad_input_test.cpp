@@ -9,6 +9,8 @@
 #include "core/error.h"
 #include "io/asf_amc.h"
 #include "io/bvh.h"
+#include "io/motion_file.h"
+#include "io/text_reader.h"
 #include "io/retarget.h"
 #include "pipeline/tracker.h"
 #include "test_util.h"
@@ -98,6 +100,27 @@ TEST(BadInput, DeepNestingIsRefused) {
   std::string s = "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 0\n";
   for (int i = 0; i < 400; ++i) s += "JOINT j" + std::to_string(i) + "\n{\nOFFSET 0 1 0\n";
   EXPECT_NE(try_bvh(s).find("deeper"), std::string::npos);
+}
+
+// issue 16: values no body has passed into the outputs, and huge skeletons took half a minute
+TEST(BadInput, AbsurdMagnitudesAndHugeSkeletonsAreRefused) {
+  const std::string path = ::testing::TempDir() + "/huge_offset.bvh";
+  std::string s = psp_bvh();
+  const size_t o = s.find("OFFSET", s.find("JOINT"));
+  s.replace(o, s.find('\n', o) - o, "OFFSET 1e300 0 0");
+  write_text_file(path, s);
+  try {
+    MotionLoadParams lp;
+    lp.unit = LengthUnit::kMetre;  // with the unit guessed the reader already refuses it
+    load_motion(path, lp);
+    ADD_FAILURE() << "accepted an offset of 1e300";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("offset not finite or beyond 10 km"), std::string::npos) << e.what();
+  }
+  std::string wide = "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 0\n";
+  for (int i = 0; i < 5000; ++i) wide += "JOINT j" + std::to_string(i) + "\n{\nOFFSET 0 1 0\nCHANNELS 0\n}\n";
+  wide += "}\nMOTION\nFrames: 0\nFrame Time: 0.1\n";
+  EXPECT_NE(try_bvh(wide).find("more than 1000 joints"), std::string::npos) << try_bvh(wide).substr(0, 200);
 }
 
 std::string try_amc(const std::string& asf_text, const std::string& amc_text) {

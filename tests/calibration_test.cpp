@@ -2,6 +2,8 @@
 #include "pipeline/calibration.h"
 
 #include <gtest/gtest.h>
+#include "io/text_reader.h"
+#include <nlohmann/json.hpp>
 
 #include <random>
 
@@ -90,6 +92,26 @@ TEST(Calibration, RefusesMovementWithARetryMessage) {
   const Calibration back = load_calibration(path);
   EXPECT_LT((back.R_mi[2] - c.R_mi[2]).norm(), 1e-12);
   EXPECT_LT((back.R_sb[3] - c.R_sb[3]).norm(), 1e-12);
+  // issue 16: zero, skewed and 4 x 4 matrices were accepted (the root travelled 1e4-1e19 m)
+  nlohmann::json j = nlohmann::json::parse(io::TextFile::load(path).content());
+  auto refused = [&](const char* what, auto&& change) {
+    nlohmann::json k = j;
+    change(k);
+    const std::string bad = ::testing::TempDir() + "/cal_" + what + ".json";
+    io::write_text_file(bad, k.dump());
+    try {
+      load_calibration(bad);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(refused("zero", [](auto& k) { k["R_sb"]["head"] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}}; }).find("R_sb.head: not a rotation matrix"),
+            std::string::npos);
+  EXPECT_NE(refused("skew", [](auto& k) { k["R_sb"]["pelvis"] = {{1, 0.2, 0}, {0, 1, 0}, {0, 0, 1}}; }).find("not a rotation"), std::string::npos);
+  EXPECT_NE(refused("mirror", [](auto& k) { k["R_sb"]["pelvis"] = {{-1, 0, 0}, {0, 1, 0}, {0, 0, 1}}; }).find("not a rotation"), std::string::npos);
+  EXPECT_NE(refused("4x4", [](auto& k) { k["R_sb"]["pelvis"] = {{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}}; }).find("3 x 3"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -100,6 +100,9 @@ AsfSkeleton read_asf(const TextFile& f) {
       }
     } else if (section == ":bonedata") {
       if (key == "begin") {
+        // no body has this many bones; a 20k-bone file took 30 s (issue 16)
+        if (bones.size() >= kMaxSourceJoints)
+          throw ParseError(f.name(), line, "bonedata", "more than " + std::to_string(kMaxSourceJoints) + " bones");
         bones.emplace_back();
         cur = &bones.back();
         cur->line = line;

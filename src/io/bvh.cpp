@@ -78,6 +78,8 @@ void parse_joint(TokenStream& ts, Hierarchy& h, int parent, int depth) {
   const std::string name(ts.next("joint name"));
   if (name == "{") ts.fail("JOINT", "missing joint name");
   const int self = h.skel.size();
+  // no body has this many joints; a 200k-joint file took 31 s (issue 16)
+  if (self >= kMaxSourceJoints) ts.fail("JOINT", "more than " + std::to_string(kMaxSourceJoints) + " joints");
   h.skel.names.push_back(name);
   h.skel.parents.push_back(parent);
   h.skel.end_sites.push_back(Vec3::Zero());

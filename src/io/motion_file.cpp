@@ -78,7 +78,22 @@ bool is_psp_skeleton(const SourceSkeleton& s) {
   return true;
 }
 
-SourceMotion read_source_motion(const std::string& path, const MotionLoadParams& params) {
+namespace {
+// every number of a source motion finite and of a size a body can have
+void check_magnitudes(const SourceMotion& m, const std::string& path) {
+  for (int j = 0; j < m.skeleton.size(); ++j)
+    if (!(m.skeleton.offsets[size_t(j)].cwiseAbs().maxCoeff() <= kMaxSourceMetres) ||
+        !(m.skeleton.end_sites[size_t(j)].cwiseAbs().maxCoeff() <= kMaxSourceMetres))
+      throw Error(path + ": " + m.skeleton.names[size_t(j)] + ": offset not finite or beyond 10 km");
+  for (size_t i = 0; i < m.t_local.size(); ++i) {
+    const size_t j = i % size_t(m.skeleton.size());
+    if (!(m.t_local[i].cwiseAbs().maxCoeff() <= kMaxSourceMetres) || !m.R_local[i].allFinite())
+      throw Error(path + ": frame " + std::to_string(i / size_t(m.skeleton.size())) + ": " + m.skeleton.names[j] +
+                  ": position or rotation not finite or beyond 10 km");
+  }
+}
+
+SourceMotion read_source_unchecked(const std::string& path, const MotionLoadParams& params) {
   const std::string ext = extension(path);
   if (ext == ".bvh") {
     BvhReadParams bp;
@@ -96,6 +111,13 @@ SourceMotion read_source_motion(const std::string& path, const MotionLoadParams&
     return read_amc(path, asf, ap);
   }
   throw Error(path + ": unknown motion format '" + ext + "' (expected .bvh or .amc)");
+}
+}  // namespace
+
+SourceMotion read_source_motion(const std::string& path, const MotionLoadParams& params) {
+  SourceMotion m = read_source_unchecked(path, params);
+  check_magnitudes(m, path);
+  return m;
 }
 
 std::string sibling_joint_map(const std::string& motion_path) {

@@ -10,6 +10,12 @@ namespace psp::io {
 
 /// Topology and rest offsets of a source skeleton. In its rest pose (all local rotations
 /// identity) every joint frame is aligned with the source world frame.
+/// The most joints a source skeleton may have (the iClone rigs have 99, with fingers and twist bones).
+constexpr int kMaxSourceJoints = 1000;
+/// The largest joint translation accepted, metres (BVH offsets of 1e300, ASF lengths of 3.4e38
+/// passed into the outputs before).
+constexpr double kMaxSourceMetres = 1e4;
+
 struct SourceSkeleton {
   std::vector<std::string> names;
   std::vector<int> parents;     // -1 for the root; parents precede children

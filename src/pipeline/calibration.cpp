@@ -145,10 +145,17 @@ namespace {
 nlohmann::json mat_json(const Mat3& R) {
   return {{R(0, 0), R(0, 1), R(0, 2)}, {R(1, 0), R(1, 1), R(1, 2)}, {R(2, 0), R(2, 1), R(2, 2)}};
 }
-Mat3 json_mat(const nlohmann::json& j) {
+// a 3 x 3 rotation (issue 16: zero, skewed and 4 x 4 matrices were accepted and the root travelled
+// 1e4-1e19 m); the saved files have 9 significant digits, so 1e-4 is far beyond rounding
+Mat3 json_mat(const nlohmann::json& j, const std::string& where) {
+  if (!j.is_array() || j.size() != 3) throw Error(where + ": a 3 x 3 rotation matrix (3 rows) expected");
   Mat3 R;
-  for (int r = 0; r < 3; ++r)
-    for (int k = 0; k < 3; ++k) R(r, k) = j.at(size_t(r)).at(size_t(k)).get<double>();
+  for (int r = 0; r < 3; ++r) {
+    if (!j[size_t(r)].is_array() || j[size_t(r)].size() != 3) throw Error(where + ": row " + std::to_string(r) + ": 3 numbers expected");
+    for (int k = 0; k < 3; ++k) R(r, k) = j[size_t(r)][size_t(k)].get<double>();
+  }
+  if (!R.allFinite() || (R.transpose() * R - Mat3::Identity()).norm() > 1e-4 || !(R.determinant() > 0))
+    throw Error(where + ": not a rotation matrix (R^T R must be I and det R = +1)");
   return R;
 }
 }  // namespace
@@ -172,9 +179,9 @@ Calibration load_calibration(const std::string& path) {
     const nlohmann::json& mi = j.at("R_mi");
     for (int i = 0; i < nn::kImus; ++i) {  // one matrix for all (format 1) or one per sensor
       field = std::string("R_mi.") + body::kImuNames[size_t(i)];
-      c.R_mi[size_t(i)] = json_mat(mi.is_array() ? mi : mi.at(body::kImuNames[size_t(i)]));
+      c.R_mi[size_t(i)] = json_mat(mi.is_array() ? mi : mi.at(body::kImuNames[size_t(i)]), path + ": " + field);
       field = std::string("R_sb.") + body::kImuNames[size_t(i)];
-      c.R_sb[size_t(i)] = json_mat(j.at("R_sb").at(body::kImuNames[size_t(i)]));
+      c.R_sb[size_t(i)] = json_mat(j.at("R_sb").at(body::kImuNames[size_t(i)]), path + ": " + field);
     }
     c.motion_deg = j.value("motion_deg", 0.0);
   } catch (const nlohmann::json::exception& e) {
