@@ -100,6 +100,24 @@ TEST(NameMaps, UserJsonMap) {
   }
   std::ofstream(path) << "{ not json";
   EXPECT_THROW(read_joint_map(path, s), Error);
+  // every joint on one source joint (issue 16: zero-length bones, a "perfect" 0.000 deg fidelity)
+  {
+    std::ofstream out(path);
+    out << "{";
+    for (int j = 0; j < body::kNumJoints; ++j) out << (j ? ", " : "") << '"' << body::kJointNames[size_t(j)] << "\": \"p\"";
+    out << "}";
+  }
+  try {
+    read_joint_map(path, s);
+    FAIL() << "accepted a map onto one joint";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("a limb joint needs a source joint of its own"), std::string::npos) << e.what();
+  }
+  // the trunk may share (one chest joint for Spine1 and Spine3, head = neck: DeepMimic, Reallusion)
+  std::ofstream(path) << R"({"Pelvis": "p", "L_Hip": "lt", "R_Hip": "rt", "L_Knee": "lk", "R_Knee": "rk",
+    "L_Ankle": "la", "R_Ankle": "ra", "Spine1": "chest", "Spine3": "chest", "Neck": "nk", "Head": "nk",
+    "L_Shoulder": "ls", "R_Shoulder": "rs", "L_Elbow": "le", "R_Elbow": "re", "L_Wrist": "lw", "R_Wrist": "rw"})";
+  EXPECT_EQ(read_joint_map(path, s).source[body::kSpine1], read_joint_map(path, s).source[body::kSpine3]);
 }
 
 }  // namespace

@@ -25,7 +25,8 @@ TEST(HttpRequest, PathsThatCouldLeaveTheFolderAreRefused) {
   for (const char* bad : {"GET -npm/package.json HTTP/1.1\r\n\r\n", "GET /../x HTTP/1.1\r\n\r\n", "GET //etc/passwd HTTP/1.1\r\n\r\n",
                           "GET /a%2e%2e/b HTTP/1.1\r\n\r\n", "GET /a\\b HTTP/1.1\r\n\r\n", "GET /x HTTP/1.1", "GET /x\r\n\r\n", ""})
     EXPECT_EQ(parse_request_path(bad, &p), 400) << bad;
-  EXPECT_EQ(parse_request_path(std::string("GET /a\0.html HTTP/1.1\r\n\r\n", 27), &p), 400);  // a NUL
+  static const char kNul[] = "GET /a\0.html HTTP/1.1\r\n\r\n";
+  EXPECT_EQ(parse_request_path(std::string(kNul, sizeof kNul - 1), &p), 400);  // a NUL
   EXPECT_EQ(parse_request_path("POST / HTTP/1.1\r\n\r\n", &p), 405);
 }
 

@@ -54,15 +54,20 @@ void print_summary(const live::LiveSummary& s, bool json) {
   std::printf("psp live: %ld frames tracked (%ld calibrating); latency arrival -> outputs median %.2f ms, p99 %.2f ms\n",
               s.frames, s.calibration_frames, s.median_us / 1000, s.p99_us / 1000);
   std::printf("  site-frames held %ld, lost %ld; late samples %ld; malformed datagrams %ld of %ld; non-finite outputs %ld; "
-              "physics fallbacks %ld; VMC bundles %ld; memory %ld -> %ld kB\n",
+              "physics fallbacks %ld; VMC frames %ld; memory %s\n",
               s.held, s.lost, s.late, s.malformed, s.datagrams, s.nonfinite_out, s.physics_fallbacks, s.vmc_sent,
-              s.rss_kb_start, s.rss_kb_end);
+              s.rss_kb_start > 0 ? fmt::format("{} -> {} kB", s.rss_kb_start, s.rss_kb_end).c_str()
+                                 : fmt::format("{} kB (measured from frame 600)", s.rss_kb_end).c_str());
   for (int i = 0; i < nn::kImus; ++i)
     std::printf("  %-16s samples %ld, held %ld, lost %ld, late %ld\n", body::kImuNames[size_t(i)], s.site[size_t(i)].samples,
                 s.site[size_t(i)].held, s.site[size_t(i)].lost, s.site[size_t(i)].late);
 }
 
 void run_live_cmd(const LiveArgs& a) {
+  // every option checked before anything starts (a bad --vmc host failed after the banner)
+  if (!a.vmc.empty()) live::parse_endpoint(a.vmc, "--vmc");
+  if (io::parse_length_unit(a.out_unit) == io::LengthUnit::kAuto) throw Error("--out-unit must be m, cm, mm or in");
+  if (!a.allow.empty()) live::AllowList::parse(a.allow, "--allow");
   std::unique_ptr<live::SensorSource> src = live::open_source(a.source);
   if (!a.allow.empty()) src->set_allow(live::AllowList::parse(a.allow, "--allow"));
   pipeline::BodySpec spec;

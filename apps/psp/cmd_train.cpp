@@ -186,9 +186,10 @@ void run_train(TrainArgs& a) {
   }
   // <net>-train.json: the run (for ra / rv the sub-network record is ra.json / rv.json itself)
   io::write_text_file((fs::path(a.out) / (a.net + "-train.json")).string(), summary.dump(2) + "\n");
-  nlohmann::json brief = summary;
-  for (auto& [k, v] : brief["subnets"].items()) v.erase("history");
-  std::printf("%s\n", brief.dump(2).c_str());
+  // a short summary; the whole record (history, validation) is in the file, not on the terminal
+  const std::string record = (fs::path(a.out) / (a.net + "-train.json")).string();
+  std::fprintf(stderr, "psp train: %s done; the record (per-epoch history, validation) in %s\n", a.net.c_str(), record.c_str());
+  if (summary.contains("validation")) std::printf("%s validation: %s\n", a.net.c_str(), summary["validation"].dump().c_str());
 }
 
 }  // namespace

@@ -211,6 +211,15 @@ JointMap read_joint_map(const std::string& path, const SourceSkeleton& skel) {
   }
   const std::string miss = missing_required(m);
   if (!miss.empty()) throw Error(path + ": these required PSP joints are unmapped: " + miss);
+  // a limb joint needs a source joint of its own: a map sending everything to one joint made every
+  // bone zero-length and reported a perfect 0.000 deg fidelity (issue 16). The trunk may share
+  // (DeepMimic and Reallusion have one chest joint for Spine1 / Spine3 and head = neck).
+  using namespace body;
+  for (int j : {kLHip, kRHip, kLKnee, kRKnee, kLAnkle, kRAnkle, kLShoulder, kRShoulder, kLElbow, kRElbow, kLWrist, kRWrist})
+    for (int k = 0; k < kNumJoints; ++k)
+      if (k != j && m.source[size_t(k)] >= 0 && m.source[size_t(k)] == m.source[size_t(j)])
+        throw Error(path + ": key '" + kJointNames[size_t(j)] + "': source joint '" + skel.names[size_t(m.source[size_t(j)])] +
+                    "' also drives " + kJointNames[size_t(k)] + "; a limb joint needs a source joint of its own");
   return m;
 }
 
