@@ -84,6 +84,7 @@ add_library(psp
   src/viz/stick_render.cpp
   src/viz/mesh_render.cpp
   src/viz/plot.cpp
+  src/viz/png.cpp
   src/nn/rnn_params.cpp
   src/nn/fast_net.cpp
   src/nn/pose_features.cpp

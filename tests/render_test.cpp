@@ -2,6 +2,8 @@
 
 #include <cairo.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
+#include <filesystem>
 
 #include "core/error.h"
 #include "test_util.h"
@@ -35,6 +37,24 @@ TEST(StickRender, DrawsSomethingOnEveryPanel) {
     EXPECT_GT(coloured, 50) << "panel " << panel;
   }
   cairo_surface_destroy(s);
+}
+
+// a PNG is written whole or not at all (issue 16: a killed track left a truncated preview)
+TEST(StickRender, AFailedWriteLeavesTheOldFileWhole) {
+  std::mt19937 rng(62);
+  const body::Motion m = test::random_motion(rng, 10, 60, body::template_body());
+  const std::string dir = ::testing::TempDir() + "/png_atomic";
+  std::filesystem::create_directories(dir);
+  const std::string path = dir + "/p.png";
+  render_stick_png(m, path);
+  const auto size = std::filesystem::file_size(path);
+  for (const auto& e : std::filesystem::directory_iterator(dir)) EXPECT_EQ(e.path().filename(), "p.png");  // no temporary left
+  std::filesystem::permissions(dir, std::filesystem::perms::owner_read | std::filesystem::perms::owner_exec);
+  if (::access((dir + "/x").c_str(), W_OK) != 0 && ::getuid() != 0) {  // root may write anyway
+    EXPECT_THROW(render_stick_png(m, path), Error);
+    EXPECT_EQ(std::filesystem::file_size(path), size);
+  }
+  std::filesystem::permissions(dir, std::filesystem::perms::owner_all);
 }
 
 TEST(StickRender, EmptyMotionIsAnError) {

@@ -8,6 +8,7 @@
 #include <numeric>
 
 #include "core/error.h"
+#include "viz/png.h"
 
 namespace psp::viz {
 
@@ -122,8 +123,7 @@ void render_meshes_png(const std::vector<MeshView>& meshes, const std::string& p
     cairo_move_to(cr.get(), label_x + 0.1 * s, y_floor + 30);
     cairo_show_text(cr.get(), m.label.c_str());
   }
-  if (cairo_surface_write_to_png(surf.get(), path.c_str()) != CAIRO_STATUS_SUCCESS)
-    throw Error(path + ": cannot write PNG");
+  write_png(surf.get(), path);
 }
 
 }  // namespace psp::viz

@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "core/error.h"
+#include "viz/png.h"
 
 namespace psp::viz {
 
@@ -90,7 +91,7 @@ void plot_png(const std::vector<Series>& series, const std::string& path, const 
     cairo_move_to(c, L + W - 194, ly);
     cairo_show_text(c, s.label.c_str());
   }
-  if (cairo_surface_write_to_png(surf.get(), path.c_str()) != CAIRO_STATUS_SUCCESS) throw Error(path + ": cannot write PNG");
+  write_png(surf.get(), path);
 }
 
 }  // namespace psp::viz

@@ -9,6 +9,7 @@
 
 #include "body/kinematics.h"
 #include "core/error.h"
+#include "viz/png.h"
 
 namespace psp::viz {
 
@@ -101,8 +102,7 @@ void render_stick_png(const Motion& m, const std::string& path, const StickRende
       draw_panel(cr.get(), fk, m.shape, i * p.panel_px, title_px + p.panel_px, p.panel_px, {2, 1.0},
                  c, metres, "side");
   }
-  if (cairo_surface_write_to_png(surf.get(), path.c_str()) != CAIRO_STATUS_SUCCESS)
-    throw Error(path + ": cannot write PNG");
+  write_png(surf.get(), path);
 }
 
 }  // namespace psp::viz

@@ -1,0 +1,22 @@
+#include "viz/png.h"
+
+#include <cstdio>
+#include <unistd.h>
+
+#include "core/error.h"
+
+namespace psp::viz {
+
+void write_png(cairo_surface_t* surface, const std::string& path) {
+  const std::string tmp = path + ".part" + std::to_string(getpid());
+  if (cairo_surface_write_to_png(surface, tmp.c_str()) != CAIRO_STATUS_SUCCESS) {
+    std::remove(tmp.c_str());
+    throw Error(path + ": cannot write PNG");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw Error(path + ": cannot replace file");
+  }
+}
+
+}  // namespace psp::viz
