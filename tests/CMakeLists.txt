@@ -162,3 +162,9 @@ add_test(NAME cli.track_bvh_in_metres_reads_back COMMAND psp_cli convert ${CMAKE
 set_tests_properties(cli.track_bvh_in_metres PROPERTIES FIXTURES_SETUP track_m LABELS "cli")
 set_tests_properties(cli.track_bvh_in_metres_reads_back PROPERTIES FIXTURES_REQUIRED track_m LABELS "cli"
                      PASS_REGULAR_EXPRESSION "body +[^,]+, 1\\.1[0-9]+ m")
+
+# psp synth never writes into a folder holding another run (issue 16: a killed re-run mixed shards)
+add_test(NAME cli.synth_refuses_another_runs_folder
+         COMMAND psp_cli synth --motions ${SAMPLE} --bodies 1 --seed 99 --out ${CMAKE_CURRENT_BINARY_DIR}/synth_out)
+set_tests_properties(cli.synth_refuses_another_runs_folder PROPERTIES FIXTURES_REQUIRED synth_sample LABELS "cli"
+                     PASS_REGULAR_EXPRESSION "holds a synthesis with other arguments")

@@ -4,10 +4,13 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "body/body_tables.h"
 #include "core/error.h"
 #include "io/npz.h"
+#include "io/text_reader.h"
+#include "nn/pose_features.h"
 #include "synth/body_sampling.h"
 #include "synth/dataset.h"
 #include "synth/split.h"
@@ -144,6 +147,37 @@ TEST(Dataset, SequenceHasEveryLabelWithConsistentShapes) {
   EXPECT_EQ(shapes.at("tmpl_imu_acc"), (std::vector<std::int64_t>{90, 6, 3}));
   EXPECT_EQ(shapes.at("contact"), (std::vector<std::int64_t>{90, 4}));
   EXPECT_EQ(shapes.at("tgt_bone_lengths"), (std::vector<std::int64_t>{23}));
+}
+
+}  // namespace
+}  // namespace psp
+
+namespace psp {
+namespace {
+
+// Issue 16: a killed psp synth re-run left old and new shards under the old manifest, and
+// training read the mixture. Training reads the manifest's list; an unfinished run is refused.
+TEST(SynthFolder, TrainingReadsTheManifestNotTheFolder) {
+  namespace fs = std::filesystem;
+  const fs::path root = fs::path(::testing::TempDir()) / "synth_folder";
+  fs::remove_all(root);
+  fs::create_directories(root / "train");
+  for (const char* n : {"a__b0.npz", "b__b0.npz", "stray__b0.npz"}) io::write_npz((root / "train" / n).string(), {io::npy_f32("x", {1}, {1})});
+  nlohmann::json m = {{"version", "psp-synth-1"}, {"args", {{"seed", 1}}}, {"complete", true},
+                      {"sequences", {{{"npz", "train/a__b0.npz"}, {"split", "train"}}, {{"npz", "train/b__b0.npz"}, {"split", "train"}}}}};
+  io::write_text_file((root / "manifest.json").string(), m.dump());
+  auto names = [](const std::vector<std::string>& v) {
+    std::string s;
+    for (const auto& p : v) s += fs::path(p).filename().string() + " ";
+    return s;
+  };
+  EXPECT_EQ(names(nn::synth_files(root.string(), "train")), "a__b0.npz b__b0.npz ");  // not the stray
+  EXPECT_EQ(names(nn::synth_files((root / "train").string(), "val")), "a__b0.npz b__b0.npz ");  // OUT/train given
+  m["complete"] = false;
+  io::write_text_file((root / "manifest.json").string(), m.dump());
+  EXPECT_THROW(nn::synth_files(root.string(), "train"), Error);
+  fs::remove(root / "manifest.json");  // no manifest: the folder listing, as before
+  EXPECT_EQ(names(nn::synth_files(root.string(), "train")), "a__b0.npz b__b0.npz stray__b0.npz ");
 }
 
 }  // namespace

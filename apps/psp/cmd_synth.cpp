@@ -76,6 +76,32 @@ std::pair<int, int> parse_shard(const std::string& s) {
   throw Error("--shard: expected i/n with 0 <= i < n, got '" + s + "'");
 }
 
+// A folder holds one synthesis: a manifest with other arguments, or npz files without a manifest,
+// mean another run (perhaps a killed one), whose files training would read mixed with ours (issue
+// 16). The manifest is written first, marked incomplete, so an interrupted run is recognised.
+void claim_folder(const std::string& out, const std::string& manifest_path, const nlohmann::json& args) {
+  std::error_code ec;
+  if (fs::exists(manifest_path, ec)) {
+    nlohmann::json old;
+    try {
+      old = nlohmann::json::parse(io::TextFile::load(manifest_path).content());
+    } catch (const nlohmann::json::exception& e) {
+      throw Error(manifest_path + ": not valid JSON (" + e.what() + "); synthesize into a new folder");
+    }
+    if (old.value("args", nlohmann::json()) != args)
+      throw Error(out + ": holds a synthesis with other arguments (" + manifest_path + "); use a new folder or delete it");
+  } else {
+    for (const auto& e : fs::recursive_directory_iterator(out, ec))
+      if (e.path().extension() == ".npz")
+        throw Error(out + ": holds npz files without a manifest (" + e.path().string() + ": an interrupted run?); use a new folder or delete it");
+  }
+  nlohmann::json m;
+  m["version"] = kDatasetVersion;
+  m["args"] = args;
+  m["complete"] = false;
+  io::write_text_file(manifest_path, m.dump(1) + "\n");
+}
+
 struct ItemResult {
   nlohmann::json entries = nlohmann::json::array();
   double seconds_of_motion = 0;
@@ -123,6 +149,12 @@ void run_synth(const SynthArgs& a) {
     if (int(i % size_t(shard_n)) == shard_i) mine.push_back(files[i]);
   if (mine.empty()) throw Error("no motion files to synthesise (check --motions, --split and --shard)");
   fs::create_directories(a.out);
+  const nlohmann::json args = {{"mode", a.mode}, {"noise", a.noise}, {"bodies", a.bodies}, {"seed", a.seed},
+                               {"split", a.split}, {"shard", a.shard}, {"motions", a.motions},
+                               {"mirror", a.mirror}, {"speed_range", {draw.speed_min, draw.speed_max}},
+                               {"random_heading", a.random_heading}};
+  const std::string mpath = (fs::path(a.out) / (a.shard.empty() ? "manifest.json" : fmt::format("manifest-{}-of-{}.json", shard_i, shard_n))).string();
+  claim_folder(a.out, mpath, args);
 
   std::vector<ItemResult> results(mine.size());
   std::atomic<size_t> next{0};
@@ -183,10 +215,8 @@ void run_synth(const SynthArgs& a) {
 
   nlohmann::json manifest;
   manifest["version"] = kDatasetVersion;
-  manifest["args"] = {{"mode", a.mode}, {"noise", a.noise}, {"bodies", a.bodies}, {"seed", a.seed},
-                      {"split", a.split}, {"shard", a.shard}, {"motions", a.motions},
-                      {"mirror", a.mirror}, {"speed_range", {draw.speed_min, draw.speed_max}},
-                      {"random_heading", a.random_heading}};
+  manifest["args"] = args;
+  manifest["complete"] = true;
   manifest["sequences"] = nlohmann::json::array();
   double motion_s = 0;
   long bytes = 0;
@@ -201,7 +231,6 @@ void run_synth(const SynthArgs& a) {
       std::fprintf(stderr, "psp synth: %s\n", r.error.c_str());
     }
   }
-  const std::string mpath = (fs::path(a.out) / (a.shard.empty() ? "manifest.json" : fmt::format("manifest-{}-of-{}.json", shard_i, shard_n))).string();
   io::write_text_file(mpath, manifest.dump(1) + "\n");
   std::printf("synthesised %zu sequences from %zu clips (%d failed): %.1f min of motion in %.1f s on %d threads "
               "= %.0fx real time per core; %.1f MB, %.0f MB per hour of motion\nmanifest: %s\n",

@@ -36,8 +36,7 @@ struct TrainArgs {
 std::vector<std::string> files_of(const std::vector<std::string>& dirs, const char* split) {
   std::vector<std::string> all;
   for (const std::string& d : dirs) {
-    const fs::path sub = fs::path(d) / split;
-    auto f = nn::npz_files(fs::is_directory(sub) ? sub.string() : d);
+    auto f = nn::synth_files(d, split);  // the manifest's list: never stray files of another run
     if (f.empty()) throw Error(d + ": no npz files (in it or in " + split + "/; run psp synth first)");
     all.insert(all.end(), f.begin(), f.end());
   }

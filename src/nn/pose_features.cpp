@@ -7,10 +7,12 @@
 #include <map>
 #include <mutex>
 #include <thread>
+#include <nlohmann/json.hpp>
 
 #include "core/error.h"
 #include "core/progress.h"
 #include "io/npz.h"
+#include "io/text_reader.h"
 #include "synth/imu_sim.h"
 
 namespace psp::nn {
@@ -439,6 +441,40 @@ Sequence make_sequence(SubNet net, const SynthClip& c) {
     }
   }
   return s;
+}
+
+std::vector<std::string> synth_files(const std::string& folder, const char* split) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::path root = folder;
+  std::string want = split;
+  if (!fs::exists(root / "manifest.json", ec) && fs::exists(root.parent_path() / "manifest.json", ec) &&
+      (root.filename() == "train" || root.filename() == "val" || root.filename() == "test")) {
+    want = root.filename().string();
+    root = root.parent_path();
+  }
+  const fs::path manifest = root / "manifest.json";
+  if (!fs::exists(manifest, ec)) {
+    const fs::path sub = root / split;
+    return npz_files(fs::is_directory(sub, ec) ? sub.string() : folder);
+  }
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(io::TextFile::load(manifest.string()).content());
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(manifest.string() + ": not valid JSON: " + e.what());
+  }
+  if (!j.value("complete", true))
+    throw Error(manifest.string() + ": complete: false (the synthesis was interrupted); run psp synth again into a new folder");
+  std::vector<std::string> f;
+  for (const auto& e : j.value("sequences", nlohmann::json::array())) {
+    if (e.value("split", std::string()) != want) continue;
+    const fs::path p = root / e.value("npz", std::string());
+    if (!fs::exists(p, ec)) throw Error(manifest.string() + ": lists " + p.string() + ", which is missing");
+    f.push_back(p.string());
+  }
+  std::sort(f.begin(), f.end());
+  return f;
 }
 
 std::vector<std::string> npz_files(const std::string& dir) {

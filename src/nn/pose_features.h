@@ -115,5 +115,10 @@ Sequence make_sequence(SubNet net, const SynthClip& clip);
 
 /// All npz files of a folder (sorted; none if it does not exist).
 std::vector<std::string> npz_files(const std::string& dir);
+/// The sequences of a `psp synth` folder's split: as its manifest.json lists them (FOLDER or, for
+/// FOLDER = OUT/<split>, its parent), so stray files of another run are never read; throws naming
+/// the folder if the manifest says the run did not finish or lists a missing file. Folders without
+/// a manifest (shards, hand-made sets): the npz files in FOLDER/<split>, else in FOLDER.
+std::vector<std::string> synth_files(const std::string& folder, const char* split);
 
 }  // namespace psp::nn
