@@ -23,6 +23,8 @@ packages=(
   r-cran-quadprog
   # the browser viewer's test: headless Chromium (driven by playwright-core from npm)
   chromium
+  # fuzzing and the sanitizer pass (scripts/fuzz.sh, scripts/sanitize.sh): clang with libFuzzer
+  clang libclang-rt-14-dev
 )
 # the viewer's build fetches three.js and uPlot with npm (an existing Node.js with npm is kept)
 command -v npm > /dev/null || packages+=(nodejs npm)

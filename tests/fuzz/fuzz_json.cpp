@@ -1,0 +1,26 @@
+// JSON inputs: a joint map (against a fixed PSP-named skeleton) and a calibration file
+#include "body/skeleton.h"
+#include "core/error.h"
+#include "fuzz_common.h"
+#include "io/name_maps.h"
+#include "pipeline/calibration.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const std::string path = psp::fuzz::temp_file(data, size, ".json");
+  psp::io::SourceSkeleton skel;
+  for (int j = 0; j < psp::body::kNumJoints; ++j) {
+    skel.names.push_back(psp::body::kJointNames[size_t(j)]);
+    skel.parents.push_back(psp::body::kParents[size_t(j)]);
+    skel.offsets.push_back(psp::Vec3(0, 0.1, 0));
+    skel.end_sites.push_back(psp::Vec3::Zero());
+  }
+  try {
+    psp::io::read_joint_map(path, skel);
+  } catch (const psp::Error&) {
+  }
+  try {
+    psp::pipeline::load_calibration(path);
+  } catch (const psp::Error&) {
+  }
+  return 0;
+}
