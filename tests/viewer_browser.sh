@@ -29,6 +29,20 @@ for _ in $(seq 1 600); do
 done
 [ -n "$URL" ] || { echo "psp view did not start"; cat "$OUT/view.err"; exit 1; }
 node "$SRC/viewer/test/viewer_test.mjs" "$NPM_DIR" "$URL" "$OUT"
+node "$SRC/viewer/test/viewer_test.mjs" "$NPM_DIR" "$URL" "$OUT" nowebgl
+kill $VIEW 2> /dev/null || true
+
+# the files in the other order: every method keeps its colour
+"$PSP" view "$D/demo_psp.npz" "$D/demo_pnp.npz" "$D/demo_gt.npz" --gt "$D/demo_gt.npz" --port 0 --exit-after 120 \
+  > "$OUT/view_order.out" 2> "$OUT/view_order.err" &
+VIEW=$!
+URL=""
+for _ in $(seq 1 600); do
+  URL=$(grep -o 'http://127.0.0.1:[0-9]*/' "$OUT/view_order.out" || true)
+  [ -n "$URL" ] && break
+  sleep 0.1
+done
+node "$SRC/viewer/test/viewer_test.mjs" "$NPM_DIR" "$URL" "$OUT" order
 kill $VIEW 2> /dev/null || true
 
 # live mode: psp live replays the demo recording at real rate with --ws; the page follows it

@@ -9,6 +9,13 @@ import uPlot from './vendor/uplot/uPlot.esm.js';
 
 const palette = [0xd9825b, 0x5b9bd9, 0x7cc46a, 0xc46ab8, 0xd9c35b, 0x6ac4c0];
 const gtColor = 0x9aa3ad;
+// one colour per method whatever the order of the files (README: PSP green, PNP blue)
+const methodColors = [[/pnp[_+]r/i, 0xc46ab8], [/psp/i, 0x7cc46a], [/pnp/i, 0x5b9bd9], [/pip/i, 0xd9825b]];
+function colorOf(meta, index) {
+  if (meta.is_gt) return gtColor;
+  for (const [re, c] of methodColors) if (re.test(meta.name)) return c;
+  return palette[(index + 4) % palette.length];  // other results: colours no method uses
+}
 const $ = (id) => document.getElementById(id);
 const follow = { prev: null };  // the results' mean pelvis position the camera last followed
 
@@ -16,7 +23,7 @@ const state = { results: [], time: 0, duration: 0, fps: 60, playing: false, spee
                 live: null, liveFrames: 0, error: null };
 window.pspViewer = {
   get ready() { return state.ready; }, get time() { return state.time; }, get playing() { return state.playing; },
-  get results() { return state.results.map((r) => ({ name: r.meta.name, x: r.root.position.x, frames: r.meta.frames })); },
+  get results() { return state.results.map((r) => ({ name: r.meta.name, x: r.root.position.x, frames: r.meta.frames, color: r.color })); },
   get liveFrames() { return state.liveFrames; }, get error() { return state.error; },
   frame: () => Math.round(state.time * state.fps), play: () => setPlaying(true), pause: () => setPlaying(false),
   setTime: (t) => setTime(t),
@@ -25,7 +32,16 @@ window.pspViewer = {
 
 // scene
 const stage = $('stage');
-const renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+let renderer;
+try {
+  renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+} catch (e) {  // no WebGL: say so instead of a blank page
+  state.error = 'WebGL is not available';
+  stage.innerHTML = '<p class="fatal">This browser cannot draw 3D (WebGL is off or unsupported). ' +
+    'Enable hardware acceleration or WebGL, or try another browser; <code>psp export</code> writes glb files other tools show.</p>';
+  $('status').textContent = 'no WebGL';
+  throw e;
+}
 renderer.setPixelRatio(window.devicePixelRatio);
 stage.appendChild(renderer.domElement);
 const scene = new THREE.Scene();
@@ -57,7 +73,7 @@ function addResult(meta, gltf, index) {
   const root = new THREE.Group();
   root.add(gltf.scene);
   scene.add(root);
-  const color = meta.is_gt ? gtColor : palette[index % palette.length];
+  const color = colorOf(meta, index);
   gltf.scene.traverse((o) => {
     if (o.isMesh) {
       o.material = new THREE.MeshStandardMaterial({ color, roughness: 0.75, metalness: 0, transparent: true, opacity: 1 });
@@ -178,10 +194,12 @@ async function loadResults() {
   const list = await (await fetch('/api/results')).json();
   const loader = new GLTFLoader();
   for (const [i, meta] of list.entries()) {
+    $('status').textContent = `loading ${i + 1} of ${list.length}: ${meta.name}…`;
     const buf = await (await fetch(meta.url)).arrayBuffer();
     const gltf = await new Promise((ok, fail) => loader.parse(buf, '', ok, fail));
     addResult(meta, gltf, i);
   }
+  $('status').textContent = '';  // loaded
   state.duration = Math.max(0, ...state.results.map((r) => (r.clip ? r.clip.duration : 0)));
   state.fps = list.length && list[0].fps ? list[0].fps : 60;
   $('timeline').max = Math.round(state.duration * state.fps);

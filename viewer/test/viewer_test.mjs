@@ -12,9 +12,12 @@ const require = createRequire(path.resolve(npmDir) + '/node_modules/');
 const { chromium } = require('playwright-core');
 
 const fail = (msg) => { console.error('FAIL: ' + msg); process.exitCode = 1; };
+// mode 'nowebgl': a browser without WebGL gets a message, not a blank page (issue 16)
+const noWebgl = mode === 'nowebgl';
 const browser = await chromium.launch({
   executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
-  args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist'],
+  args: noWebgl ? ['--no-sandbox', '--disable-webgl', '--disable-3d-apis']
+                : ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist'],
 });
 try {
   const page = await browser.newPage({ viewport: { width: 1200, height: 760 } });
@@ -22,6 +25,15 @@ try {
   page.on('console', (m) => logs.push(`${m.type()}: ${m.text()}`));
   page.on('pageerror', (e) => logs.push('pageerror: ' + e.message));
   await page.goto(url);
+  if (noWebgl) {
+    await page.waitForSelector('.fatal', { timeout: 30000 }).catch(() => {});
+    const text = await page.evaluate(() => (document.querySelector('.fatal') || {}).textContent || '');
+    console.log('without WebGL the page says:', text);
+    if (!text.includes('WebGL')) fail('no message without WebGL (the page is blank)');
+    await browser.close();
+    if (!process.exitCode) console.log('viewer test: ok');
+    process.exit();
+  }
   await page.waitForFunction(() => window.pspViewer && window.pspViewer.ready, null, { timeout: 90000 });
   const err = await page.evaluate(() => window.pspViewer.error);
   if (err) fail('the page reports: ' + err);
@@ -38,6 +50,16 @@ try {
   }
   const results = await page.evaluate(() => window.pspViewer.results);
   console.log('results:', JSON.stringify(results));
+  // each method its own colour whatever the order of the files (mode 'order' serves them reversed)
+  const want = { psp: 0x7cc46a, pnp: 0x5b9bd9, gt: 0x9aa3ad };
+  for (const r of results)
+    for (const [k, c] of Object.entries(want))
+      if (r.name.endsWith('_' + k) && r.color !== c) fail(`${r.name} drawn in #${r.color.toString(16)}, not its method's #${c.toString(16)}`);
+  if (mode === 'order') {
+    await browser.close();
+    if (!process.exitCode) console.log('viewer test: ok');
+    process.exit();
+  }
   if (results.length < 2) fail(`expected at least two results, got ${results.length}`);
 
   // pixels of the WebGL canvas: per colour class, how many and where (mean x, 0..1), and a hash
