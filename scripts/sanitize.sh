@@ -12,7 +12,8 @@ cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_REL
 cmake --build build-asan -j"$(nproc)" --target psp_tests
 # tests that run the psp binary (not built here) are left to the normal run
 SKIP='BodyFile.*:SmplNpz.ExportUsesTheWearerTheResultNames'
-export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1:fast_unwind_on_malloc=0
+export LSAN_OPTIONS=suppressions=$(pwd)/tests/lsan.supp  # third-party process-lifetime caches only
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 build-asan/tests/psp_tests --gtest_filter="-$SKIP" --gtest_brief=1
 echo "sanitize: no reports"
