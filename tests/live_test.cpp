@@ -325,7 +325,6 @@ TEST(Vmc, ReceiverDecodesBonesTypesAndHandedness) {
   OscWriter w(buf, sizeof buf);
   std::vector<OscMessage> msgs;
   for (int part = 0; part < kVmcBundles; ++part) {  // each bundle fits one Ethernet / Wi-Fi frame
-    w.clear();
     encode_vmc(shape, VmcFrame{1.25, &pose, Vec3(0.3, 0.9, -0.2), true}, part, w);
     ASSERT_FALSE(w.overflow());
     EXPECT_LT(w.size(), 1400u) << "part " << part;  // it was one 1,844-byte bundle, fragmented on a 1500-byte MTU

@@ -11,6 +11,17 @@ for need in node "${CHROMIUM:-/usr/bin/chromium}"; do
 done
 [ -d "$NPM_DIR/node_modules/playwright-core" ] || { echo "SKIP: $NPM_DIR has no playwright-core (build the viewer target)"; exit 77; }
 mkdir -p "$OUT"
+view_url() {  # PREFIX: the URL psp view (pid $VIEW) prints in PREFIX.out, once it listens
+  local url=""
+  for _ in $(seq 1 600); do
+    url=$(grep -o 'http://127.0.0.1:[0-9]*/' "$1.out" || true)
+    [ -n "$url" ] && break
+    kill -0 $VIEW 2> /dev/null || break
+    sleep 0.1
+  done
+  [ -n "$url" ] || { echo "psp view did not start" >&2; cat "$1.err" >&2; exit 1; }
+  echo "$url"
+}
 "$PSP" demo --out "$OUT/demo" > "$OUT/demo.log" 2>&1
 # the exported bodies pass the Khronos glTF validator (mesh from the data folder if present, and bone boxes)
 "$PSP" export "$OUT/demo/demo_psp.npz" --gltf "$OUT/psp.glb" --height 114 --age 5.4 --sex f
@@ -21,13 +32,7 @@ D=$OUT/demo
   > "$OUT/view.out" 2> "$OUT/view.err" &
 VIEW=$!
 trap 'kill $VIEW 2> /dev/null || true' EXIT
-for _ in $(seq 1 600); do
-  URL=$(grep -o 'http://127.0.0.1:[0-9]*/' "$OUT/view.out" || true)
-  [ -n "$URL" ] && break
-  kill -0 $VIEW 2> /dev/null || { cat "$OUT/view.err"; exit 1; }
-  sleep 0.1
-done
-[ -n "$URL" ] || { echo "psp view did not start"; cat "$OUT/view.err"; exit 1; }
+URL=$(view_url "$OUT/view")
 node "$SRC/viewer/test/viewer_test.mjs" "$NPM_DIR" "$URL" "$OUT"
 node "$SRC/viewer/test/viewer_test.mjs" "$NPM_DIR" "$URL" "$OUT" nowebgl
 kill $VIEW 2> /dev/null || true
@@ -36,12 +41,7 @@ kill $VIEW 2> /dev/null || true
 "$PSP" view "$D/demo_psp.npz" "$D/demo_pnp.npz" "$D/demo_gt.npz" --gt "$D/demo_gt.npz" --port 0 --exit-after 120 \
   > "$OUT/view_order.out" 2> "$OUT/view_order.err" &
 VIEW=$!
-URL=""
-for _ in $(seq 1 600); do
-  URL=$(grep -o 'http://127.0.0.1:[0-9]*/' "$OUT/view_order.out" || true)
-  [ -n "$URL" ] && break
-  sleep 0.1
-done
+URL=$(view_url "$OUT/view_order")
 node "$SRC/viewer/test/viewer_test.mjs" "$NPM_DIR" "$URL" "$OUT" order
 kill $VIEW 2> /dev/null || true
 
@@ -53,10 +53,5 @@ LIVE=$!
 "$PSP" view --live $WS --port 0 --exit-after 120 > "$OUT/view_live.out" 2> "$OUT/view_live.err" &
 VIEW=$!
 trap 'kill $VIEW $LIVE 2> /dev/null || true' EXIT
-URL=""
-for _ in $(seq 1 600); do
-  URL=$(grep -o 'http://127.0.0.1:[0-9]*/' "$OUT/view_live.out" || true)
-  [ -n "$URL" ] && break
-  sleep 0.1
-done
+URL=$(view_url "$OUT/view_live")
 node "$SRC/viewer/test/viewer_test.mjs" "$NPM_DIR" "$URL" "$OUT" live

@@ -66,10 +66,11 @@ void print_summary(const live::LiveSummary& s, bool json) {
 void run_live_cmd(const LiveArgs& a) {
   // every option checked before anything starts (a bad --vmc host failed after the banner)
   if (!a.vmc.empty()) live::parse_endpoint(a.vmc, "--vmc");
-  if (io::parse_length_unit(a.out_unit) == io::LengthUnit::kAuto) throw Error("--out-unit must be m, cm, mm or in");
-  if (!a.allow.empty()) live::AllowList::parse(a.allow, "--allow");
+  const io::LengthUnit bvh_unit = io::parse_length_unit(a.out_unit);
+  if (bvh_unit == io::LengthUnit::kAuto) throw Error("--out-unit must be m, cm, mm or in");
+  const live::AllowList allow = a.allow.empty() ? live::AllowList{} : live::AllowList::parse(a.allow, "--allow");
   std::unique_ptr<live::SensorSource> src = live::open_source(a.source);
-  if (!a.allow.empty()) src->set_allow(live::AllowList::parse(a.allow, "--allow"));
+  src->set_allow(allow);
   pipeline::BodySpec spec;
   pipeline::TrackerBody body;
   if (!a.body_file.empty()) {
@@ -120,8 +121,7 @@ void run_live_cmd(const LiveArgs& a) {
   p.vmc = a.vmc;
   p.ws_port = a.ws;
   p.record_prefix = a.record;
-  p.bvh_unit = io::parse_length_unit(a.out_unit);
-  if (p.bvh_unit == io::LengthUnit::kAuto) throw Error("--out-unit must be m, cm, mm or in");
+  p.bvh_unit = bvh_unit;
   p.wearer = spec;
   p.status_period_s = a.status;
   p.idle_stop_s = a.idle_stop;

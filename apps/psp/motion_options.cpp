@@ -22,10 +22,7 @@ void add_motion_options(CLI::App& cmd, MotionOptions& o) {
 
 body::Motion load_with_options(const std::string& path, MotionOptions& o, io::RetargetReport* rep) {
   o.load.unit = io::parse_length_unit(o.unit);
-  if (o.height_cm > 0) {
-    o.body = body::scale_to_height(body::template_body(), o.height_cm / 100.0);
-    o.load.body = &*o.body;
-  }
+  if (o.height_cm > 0) o.body = body::scale_to_height(body::template_body(), o.height_cm / 100.0);
   if (o.body) o.load.body = &*o.body;  // a body chosen by the command (export, view): its bones
   o.load.skip_frames = o.skip;
   if (o.tpose_first) io::use_tpose_first_frame(o.load);

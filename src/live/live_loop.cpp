@@ -152,7 +152,6 @@ LiveSummary run_live(const pipeline::TrackerModel& model, SensorSource& src, con
       for (auto fl : frame.flag) tracking &= fl != kLost;
       bool sent = true;
       for (int part = 0; part < kVmcBundles; ++part) {
-        osc.clear();
         encode_vmc(model.body().shape, VmcFrame{frame.t_s, &out.R_local, out.root_w, tracking}, part, osc);
         sent &= !osc.overflow() && vmc_socket->send(osc.data(), osc.size(), vmc_to);
       }

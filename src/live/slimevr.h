@@ -59,6 +59,8 @@ class SlimeVrSource : public SensorSource {
   int port() const { return socket_.port(); }
   long late_packets() const { return late_; }
   void set_allow(const AllowList& a) override { socket_.set_allow(a); }
+  long refused_handshakes() const { return refused_; }
+  int live_trackers() const;
 
  private:
   struct Tracker {
@@ -93,10 +95,6 @@ class SlimeVrSource : public SensorSource {
   std::int64_t heartbeat_number_ = 0;
   long late_ = 0;
   long refused_ = 0;  // handshakes refused: the table full of live trackers
-
- public:
-  long refused_handshakes() const { return refused_; }
-  int live_trackers() const;
 };
 
 }  // namespace psp::live

@@ -36,7 +36,7 @@ struct VmcFrame {
 /// kVmcBonesInFirst bones; part 1: the other bones.
 constexpr int kVmcBundles = 2;
 constexpr int kVmcBonesInFirst = 11;
-/// Writes one part of the frame (buffers of >= 2 KB never overflow).
+/// Writes one part of the frame, starting the writer's buffer afresh (>= 2 KB never overflows).
 void encode_vmc(const body::BodyShape& shape, const VmcFrame& f, int part, OscWriter& w);
 
 }  // namespace psp::live
