@@ -7,14 +7,14 @@
 # v2 (issue 14): the relabelled retargeting, the three converted sets (CMU-prediction, DeepMimic,
 # Reallusion) and 12 CMU dance trials in training, mirrored copies and playback speed 0.8-1.25x
 # for the estimators. A v1 work folder (different labels and split) must not be reused.
-# Environment: PSP_DATA_DIR (default ../shared/data), EPOCHS (estimators, default 15).
+# Environment: PSP_DATA_DIR (default ../shared/data), EPOCHS (estimators, default 15), PSP_BIN.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 REPO=$(pwd)
 W=${1:-${PSP_CACHE_DIR:-$HOME/.cache/psp}/train-v2}
 M=$(realpath -m "${2:-models}")
 E=${EPOCHS:-15}
-P=$(realpath build/bin/psp)
+P=$(realpath "${PSP_BIN:-build/bin/psp}")  # PSP_BIN: a copy, so a rebuild cannot race a running job
 mkdir -p "$W" "$M"
 cd "$W"
 DATA=${PSP_DATA_DIR:-$(realpath -m "$REPO/../shared/data")}
