@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # libFuzzer (Debian's clang 14) on every reader of untrusted input: BVH, ASF/AMC, npz (archive,
 # IMU recording, SMPL / AMASS motion), the recording CSV, JSON joint maps and calibration files,
-# the native UDP and SlimeVR packet parsers and the viewer's HTTP request line.
+# the native UDP and SlimeVR packet parsers, the viewer's HTTP request line and the WebSocket
+# handshake and client frames.
 # Harnesses in tests/fuzz/, seed corpus from the samples and tests, built into build-fuzz/ with
 # -fsanitize=fuzzer,address,undefined. Any crash, sanitizer report, leak or timeout fails.
 #   scripts/fuzz.sh [SECONDS per target (default 30)] [TARGET...]
@@ -11,13 +12,13 @@ cd "$(dirname "$0")/.."
 REPO=$(pwd)
 SECONDS_PER=${1:-30}
 shift || true
-TARGETS=${*:-"bvh asf_amc npz recording_csv json packets"}
+TARGETS=${*:-"bvh asf_amc npz recording_csv json packets websocket"}
 B=build-fuzz
 mkdir -p $B/obj $B/corpus $B/findings
 CXX=${CXX_FUZZ:-clang++}
 FLAGS="-std=c++17 -O1 -g -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -I$REPO/src -I/usr/include/eigen3 -DPSP_SOURCE_DIR=\"$REPO\""
 SRC="core/rotation core/progress body/skeleton body/motion body/kinematics body/body_tables body/generated/body_tables_data body/imu_sites body/growth io/text_reader io/bvh io/asf_amc
-     io/source_skeleton io/npz io/smpl_npz io/imu_recording io/name_maps live/native_protocol live/slimevr live/udp
+     io/source_skeleton io/npz io/smpl_npz io/imu_recording io/name_maps live/native_protocol live/slimevr live/udp live/websocket
      view/http_server pipeline/calibration"
 objs=()
 for s in $SRC; do  # the readers and what they need, compiled once
@@ -34,6 +35,7 @@ seed() {  # TARGET: a few valid inputs to start from
     recording_csv) [ -f "$d/seed" ] || printf 'time,sensor,qw,qx,qy,qz,ax,ay,az,gx,gy,gz\n0,left_forearm,1,0,0,0,0,0,0,0,0,0\n' > "$d/seed" ;;
     json) [ -f "$d/seed" ] || printf '{"Pelvis": "Pelvis", "L_Hip": "L_Hip", "R_Hip": "R_Hip"}' > "$d/seed" ;;
     packets) [ -f "$d/seed" ] || printf '\002GET /index.html HTTP/1.1\r\n\r\n' > "$d/seed" ;;
+    websocket) [ -f "$d/seed" ] || printf 'GET / HTTP/1.1\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n\r\n\x89\x80abcd' > "$d/seed" ;;
   esac
 }
 status=0

@@ -371,6 +371,36 @@ TEST(WebSocket, Rfc6455HandshakeVectorAndSha1) {
   EXPECT_EQ(base64(h.data(), h.size()), "qZk+NkcGgWq6PiVxeFDCbJzQ2J0=");
 }
 
+TEST(WebSocket, HandshakeParserFindsTheKeyInAnyCaseAndNeedsTheBlankLine) {
+  EXPECT_EQ(parse_ws_handshake("GET / HTTP/1.1\r\nsec-websocket-key: abc").status, WsHandshake::incomplete);
+  const WsHandshake h = parse_ws_handshake("GET / HTTP/1.1\r\nSEC-WEBSOCKET-KEY:  aB+c= \t\r\nX: y\r\n\r\nrest");
+  ASSERT_EQ(h.status, WsHandshake::ok);
+  EXPECT_EQ(h.key, "aB+c=");  // the value keeps its case: it goes into the SHA-1
+  EXPECT_EQ(h.used, std::string("GET / HTTP/1.1\r\nSEC-WEBSOCKET-KEY:  aB+c= \t\r\nX: y\r\n\r\n").size());
+  EXPECT_EQ(parse_ws_handshake("GET / HTTP/1.1\r\nHost: x\r\n\r\n").status, WsHandshake::no_key);
+  // a key header that is the last line before the blank one
+  EXPECT_EQ(parse_ws_handshake("GET /\r\nSec-WebSocket-Key: k\r\n\r\n").key, "k");
+}
+
+TEST(WebSocket, FrameParserUnmasksAndBoundsThePayload) {
+  // RFC 6455 section 5.7: a masked "Hello" text frame
+  const std::string hello("\x81\x85\x37\xfa\x21\x3d\x7f\x9f\x4d\x51\x58", 11);
+  for (size_t n = 0; n < hello.size(); ++n) EXPECT_EQ(parse_ws_frame(hello.substr(0, n)).status, WsFrame::incomplete);
+  const WsFrame f = parse_ws_frame(hello + "next");
+  ASSERT_EQ(f.status, WsFrame::ok);
+  EXPECT_EQ(f.opcode, 1);
+  EXPECT_EQ(f.payload, "Hello");
+  EXPECT_EQ(f.used, 11u);
+  // a 64-bit length beyond the bound is refused before any payload arrives
+  const std::string huge("\x89\xff\x00\x00\x00\x01\x00\x00\x00\x00", 10);
+  EXPECT_EQ(parse_ws_frame(huge).status, WsFrame::too_large);
+  const std::string ping126 = std::string("\x89\x7e\x01\x00", 4) + std::string(256, 'p');  // 16-bit length
+  const WsFrame p = parse_ws_frame(ping126);
+  ASSERT_EQ(p.status, WsFrame::ok);
+  EXPECT_EQ(p.opcode, 9);
+  EXPECT_EQ(p.payload.size(), 256u);
+}
+
 // Issue 16: ten half-open connections (no handshake) locked the viewer out of an 8-slot server
 TEST(WebSocket, HalfOpenConnectionsCannotLockAViewerOut) {
   WebSocketServer ws(0);

@@ -6,6 +6,8 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cstring>
 
@@ -61,6 +63,57 @@ std::string base64(const std::uint8_t* d, std::size_t n) {
 std::string websocket_accept_key(const std::string& key) {
   const auto h = sha1(key + "258EAFA5-E914-47DA-95CA-C5AB0DC85B11");  // RFC 6455 section 1.3
   return base64(h.data(), h.size());
+}
+
+WsHandshake parse_ws_handshake(const std::string& in) {
+  WsHandshake hs;
+  const size_t end = in.find("\r\n\r\n");
+  if (end == std::string::npos) return hs;
+  hs.used = end + 4;
+  std::string lower = in.substr(0, end);
+  for (char& ch : lower) ch = char(std::tolower(static_cast<unsigned char>(ch)));
+  const size_t k = lower.find("sec-websocket-key:");
+  if (k == std::string::npos) {
+    hs.status = WsHandshake::no_key;
+    return hs;
+  }
+  const size_t v = k + 18, e = lower.find("\r\n", v);
+  hs.key = in.substr(v, std::min(e, end) - v);
+  while (!hs.key.empty() && (hs.key.front() == ' ' || hs.key.front() == '\t')) hs.key.erase(hs.key.begin());
+  while (!hs.key.empty() && (hs.key.back() == ' ' || hs.key.back() == '\t')) hs.key.pop_back();
+  hs.status = WsHandshake::ok;
+  return hs;
+}
+
+WsFrame parse_ws_frame(const std::string& in) {
+  WsFrame f;
+  if (in.size() < 2) return f;
+  const auto* b = reinterpret_cast<const std::uint8_t*>(in.data());
+  f.opcode = b[0] & 15;
+  std::uint64_t len = b[1] & 127;
+  size_t h = 2;
+  if (len == 126) {
+    if (in.size() < 4) return f;
+    len = std::uint64_t(b[2]) << 8 | b[3], h = 4;
+  } else if (len == 127) {
+    if (in.size() < 10) return f;
+    len = 0;
+    for (int i = 0; i < 8; ++i) len = len << 8 | b[2 + i];
+    h = 10;
+  }
+  if (len > kWsMaxPayload) {
+    f.status = WsFrame::too_large;
+    return f;
+  }
+  const bool masked = b[1] & 128;
+  const size_t data = h + (masked ? 4 : 0), total = data + size_t(len);
+  if (in.size() < total) return f;
+  f.payload = in.substr(data, size_t(len));
+  if (masked)
+    for (size_t i = 0; i < f.payload.size(); ++i) f.payload[i] = char(f.payload[i] ^ b[h + i % 4]);
+  f.used = total;
+  f.status = WsFrame::ok;
+  return f;
 }
 
 WebSocketServer::WebSocketServer(int port, const std::string& host) {
@@ -151,61 +204,36 @@ void WebSocketServer::service() {
     read_client(c);
     if (c.fd < 0) continue;
     if (!c.open) {
-      const size_t end = c.in.find("\r\n\r\n");
-      if (end == std::string::npos) continue;
-      const std::string req = c.in.substr(0, end);
-      std::string lower = req;
-      for (char& ch : lower) ch = char(std::tolower(static_cast<unsigned char>(ch)));
-      const size_t k = lower.find("sec-websocket-key:");
-      if (k == std::string::npos) {
+      const WsHandshake hs = parse_ws_handshake(c.in);
+      if (hs.status == WsHandshake::incomplete) continue;
+      if (hs.status == WsHandshake::no_key) {
         const char* msg = "HTTP/1.1 426 Upgrade Required\r\nContent-Length: 0\r\n\r\n";
         ::send(c.fd, msg, std::strlen(msg), MSG_NOSIGNAL);
         drop(c);
         continue;
       }
-      size_t v = k + 18, e = req.find("\r\n", v);
-      std::string key = req.substr(v, e == std::string::npos ? std::string::npos : e - v);
-      while (!key.empty() && key.front() == ' ') key.erase(key.begin());
-      while (!key.empty() && (key.back() == ' ' || key.back() == '\r')) key.pop_back();
       const std::string resp = "HTTP/1.1 101 Switching Protocols\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
-                               "Sec-WebSocket-Accept: " + websocket_accept_key(key) + "\r\n\r\n";
+                               "Sec-WebSocket-Accept: " + websocket_accept_key(hs.key) + "\r\n\r\n";
       ::send(c.fd, resp.data(), resp.size(), MSG_NOSIGNAL);
-      c.in.erase(0, end + 4);
+      c.in.erase(0, hs.used);
       c.open = true;
       if (!greeting_.empty()) send_frame(c, 1, greeting_.data(), greeting_.size());
       continue;
     }
     // client frames (masked): answer ping, honour close, ignore the rest
-    while (c.fd >= 0 && c.in.size() >= 2) {
-      const auto* b = reinterpret_cast<const std::uint8_t*>(c.in.data());
-      const int op = b[0] & 15;
-      std::uint64_t len = b[1] & 127;
-      size_t h = 2;
-      if (len == 126) {
-        if (c.in.size() < 4) break;
-        len = std::uint64_t(b[2]) << 8 | b[3], h = 4;
-      } else if (len == 127) {
-        if (c.in.size() < 10) break;
-        len = 0;
-        for (int i = 0; i < 8; ++i) len = len << 8 | b[2 + i];
-        h = 10;
-      }
-      const bool masked = b[1] & 128;
-      const size_t total = h + (masked ? 4 : 0) + size_t(len);
-      if (len > 65536) {
+    while (c.fd >= 0) {
+      const WsFrame f = parse_ws_frame(c.in);
+      if (f.status == WsFrame::incomplete) break;
+      if (f.status == WsFrame::too_large) {
         drop(c);
         break;
       }
-      if (c.in.size() < total) break;
-      std::string payload = c.in.substr(h + (masked ? 4 : 0), size_t(len));
-      if (masked)
-        for (size_t i = 0; i < payload.size(); ++i) payload[i] = char(payload[i] ^ b[h + i % 4]);
-      c.in.erase(0, total);
-      if (op == 8) {
-        send_frame(c, 8, payload.data(), std::min<size_t>(payload.size(), 2));
+      c.in.erase(0, f.used);
+      if (f.opcode == 8) {
+        send_frame(c, 8, f.payload.data(), std::min<size_t>(f.payload.size(), 2));
         drop(c);
-      } else if (op == 9) {
-        send_frame(c, 10, payload.data(), payload.size());
+      } else if (f.opcode == 9) {
+        send_frame(c, 10, f.payload.data(), f.payload.size());
       }
     }
   }

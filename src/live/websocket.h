@@ -16,6 +16,24 @@ std::array<std::uint8_t, 20> sha1(const std::string& data);
 std::string base64(const std::uint8_t* data, std::size_t n);
 std::string websocket_accept_key(const std::string& client_key);
 
+/// The client's opening handshake at the start of `in` (pure, for the server and the fuzzer).
+struct WsHandshake {
+  enum Status { incomplete, no_key, ok } status = incomplete;
+  std::string key;       // Sec-WebSocket-Key, spaces trimmed
+  std::size_t used = 0;  // bytes of `in` the request took (ok, no_key)
+};
+WsHandshake parse_ws_handshake(const std::string& in);
+
+/// One client frame at the start of `in`: RFC 6455 section 5.2 header, payload unmasked.
+struct WsFrame {
+  enum Status { incomplete, too_large, ok } status = incomplete;
+  int opcode = 0;
+  std::string payload;
+  std::size_t used = 0;  // bytes of `in` the frame took (ok)
+};
+constexpr std::size_t kWsMaxPayload = 65536;  // a viewer only sends pings and closes
+WsFrame parse_ws_frame(const std::string& in);
+
 class WebSocketServer {
  public:
   /// Listens on host:port (port 0: any free one); `greeting` is sent to each client once it is
