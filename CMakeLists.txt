@@ -42,95 +42,190 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)  # its CMake config is broken (deps_eval 4)
 
-# the core library: everything but the command-line front end
-add_library(psp
-  src/core/rotation.cpp
-  src/core/progress.cpp
-  src/body/skeleton.cpp
-  src/body/kinematics.cpp
-  src/body/motion.cpp
-  src/body/mpfb2.cpp
-  src/body/body_model.cpp
-  src/body/skinning.cpp
-  src/body/growth.cpp
-  src/body/mass_properties.cpp
-  src/body/imu_sites.cpp
-  src/body/body_tables.cpp
-  src/body/generated/body_tables_data.cpp
-  src/io/text_reader.cpp
-  src/io/bvh.cpp
-  src/io/asf_amc.cpp
-  src/io/source_skeleton.cpp
-  src/io/name_maps.cpp
-  src/io/retarget.cpp
-  src/io/motion_file.cpp
-  src/io/data_dir.cpp
-  src/io/obj.cpp
-  src/io/imu_csv.cpp
-  src/io/npz.cpp
-  src/io/output_path.cpp
-  src/synth/eskf.cpp
-  src/synth/orientation_check.cpp
-  src/synth/contact_translation.cpp
-  src/synth/imu_sim.cpp
-  src/synth/split.cpp
-  src/synth/body_sampling.cpp
-  src/synth/dataset.cpp
-  src/synth/augment.cpp
-  src/physics/qp.cpp
-  src/physics/physics_model.cpp
-  src/physics/optimizer.cpp
-  src/physics/tracking.cpp
-  src/viz/stick_render.cpp
-  src/viz/mesh_render.cpp
-  src/viz/plot.cpp
-  src/viz/png.cpp
-  src/nn/rnn_params.cpp
-  src/nn/fast_net.cpp
-  src/nn/pose_features.cpp
-  src/nn/estimator.cpp
-  src/eval/pose_metrics.cpp
-  src/eval/estimator_eval.cpp
-  src/eval/retarget_eval.cpp
-  src/pipeline/tracker.cpp
-  src/eval/translation_metrics.cpp
-  src/eval/track_eval.cpp
-  src/eval/contact_timing.cpp
-  src/io/imu_recording.cpp
-  src/io/gltf.cpp
-  src/io/smpl_npz.cpp
-  src/pipeline/offline.cpp
-  src/pipeline/calibration.cpp
-  src/eval/figures.cpp
-  src/eval/motion_diff.cpp
-  src/live/native_protocol.cpp
-  src/live/udp.cpp
-  src/live/sensor_source.cpp
-  src/live/slimevr.cpp
-  src/live/frame_assembler.cpp
-  src/live/live_calibration.cpp
-  src/live/osc.cpp
-  src/live/vmc.cpp
-  src/live/websocket.cpp
-  src/live/live_loop.cpp
-  src/live/sender.cpp
-  src/live/sensor_assign.cpp
-  src/view/http_server.cpp
-  src/view/view_results.cpp
-)
+# The library, one static target per layer (docs/architecture.md, "Layers"). A layer compiles
+# against an include root that holds only its own folders and those of the layers below it
+# (build/layers/<target>/, symlinks into src/), so an include that runs the wrong way does not
+# compile. Tests, benchmarks and the CLI see all of src/ through the `psp` interface target.
+set(PSP_LAYER_TABLE "")
+function(psp_layer name)
+  cmake_parse_arguments(L "" "" "OWN;SEES;SOURCES;DEPS" ${ARGN})
+  add_library(${name} STATIC ${L_SOURCES})
+  # for scripts/check_layers.cmake: "<target>:<own folders>:<visible folders>"
+  if(L_OWN)
+    string(REPLACE ";" " " own "${L_OWN}")
+    string(REPLACE ";" " " sees "${L_SEES};${L_OWN}")
+    set(PSP_LAYER_TABLE "${PSP_LAYER_TABLE}${name}: ${own}: ${sees}\n" PARENT_SCOPE)
+  endif()
+  set(root ${CMAKE_BINARY_DIR}/layers/${name})
+  file(REMOVE_RECURSE ${root})
+  file(MAKE_DIRECTORY ${root})
+  foreach(folder ${L_SEES} ${L_OWN})
+    file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/src/${folder} ${root}/${folder} SYMBOLIC)
+  endforeach()
+  target_include_directories(${name} PRIVATE ${root})
+  target_compile_definitions(${name} PRIVATE PSP_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  target_compile_options(${name} PRIVATE -Wall -Wextra)
+  target_link_libraries(${name} ${L_DEPS})
+endfunction()
+
+psp_layer(psp_core
+  OWN core
+  SOURCES
+    src/core/rotation.cpp
+    src/core/progress.cpp
+    src/core/text_reader.cpp
+  DEPS PUBLIC Eigen3::Eigen fmt::fmt)
+psp_layer(psp_net
+  OWN net
+  SEES core
+  SOURCES
+    src/net/udp.cpp
+  DEPS PUBLIC psp_core)
+psp_layer(psp_body
+  OWN body
+  SEES core
+  SOURCES
+    src/body/skeleton.cpp
+    src/body/kinematics.cpp
+    src/body/motion.cpp
+    src/body/mpfb2.cpp
+    src/body/body_model.cpp
+    src/body/skinning.cpp
+    src/body/growth.cpp
+    src/body/mass_properties.cpp
+    src/body/imu_sites.cpp
+    src/body/body_tables.cpp
+    src/body/generated/body_tables_data.cpp
+    src/body/user_body.cpp
+  DEPS PUBLIC psp_core nlohmann_json::nlohmann_json PRIVATE ZLIB::ZLIB)
+psp_layer(psp_io
+  OWN io
+  SEES core body
+  SOURCES
+    src/io/bvh.cpp
+    src/io/asf_amc.cpp
+    src/io/source_skeleton.cpp
+    src/io/data_dir.cpp
+    src/io/obj.cpp
+    src/io/imu_csv.cpp
+    src/io/npz.cpp
+    src/io/output_path.cpp
+    src/io/imu_recording.cpp
+    src/io/gltf.cpp
+    src/io/smpl_npz.cpp
+  DEPS PUBLIC psp_body PRIVATE PkgConfig::LIBZIP ZLIB::ZLIB)
+psp_layer(psp_viz
+  OWN viz
+  SEES core body
+  SOURCES
+    src/viz/stick_render.cpp
+    src/viz/mesh_render.cpp
+    src/viz/plot.cpp
+    src/viz/png.cpp
+  DEPS PUBLIC psp_body PRIVATE PkgConfig::CAIRO)
+psp_layer(psp_retarget
+  OWN retarget
+  SEES core body io
+  SOURCES
+    src/retarget/name_maps.cpp
+    src/retarget/retarget.cpp
+    src/retarget/motion_file.cpp
+  DEPS PUBLIC psp_io)
+psp_layer(psp_synth
+  OWN synth
+  SEES core body io
+  SOURCES
+    src/synth/eskf.cpp
+    src/synth/orientation_check.cpp
+    src/synth/contact_translation.cpp
+    src/synth/imu_sim.cpp
+    src/synth/split.cpp
+    src/synth/body_sampling.cpp
+    src/synth/dataset.cpp
+    src/synth/augment.cpp
+    src/synth/synth_clip.cpp
+  DEPS PUBLIC psp_io)
+psp_layer(psp_physics
+  OWN physics
+  SEES core body
+  SOURCES
+    src/physics/qp.cpp
+    src/physics/physics_model.cpp
+    src/physics/optimizer.cpp
+  DEPS PUBLIC psp_body PRIVATE mujoco)
+psp_layer(psp_runtime
+  OWN nn pipeline
+  SEES core body io physics
+  SOURCES
+    src/nn/rnn_params.cpp
+    src/nn/fast_net.cpp
+    src/nn/pose_features.cpp
+    src/nn/estimator.cpp
+    src/pipeline/tracker.cpp
+    src/pipeline/offline.cpp
+    src/pipeline/calibration.cpp
+  DEPS PUBLIC psp_io psp_physics)
+psp_layer(psp_live
+  OWN live
+  SEES core net body io physics nn pipeline
+  SOURCES
+    src/live/native_protocol.cpp
+    src/live/sensor_source.cpp
+    src/live/slimevr.cpp
+    src/live/frame_assembler.cpp
+    src/live/live_calibration.cpp
+    src/live/osc.cpp
+    src/live/vmc.cpp
+    src/live/websocket.cpp
+    src/live/live_loop.cpp
+    src/live/sender.cpp
+    src/live/sensor_assign.cpp
+  DEPS PUBLIC psp_net psp_runtime)
+psp_layer(psp_train_data
+  OWN train
+  SEES core body io synth physics nn pipeline
+  SOURCES
+    src/train/sequences.cpp
+  DEPS PUBLIC psp_synth psp_runtime)
+psp_layer(psp_tools
+  OWN eval view
+  SEES core net body io viz retarget synth physics nn pipeline train
+  SOURCES
+    src/eval/physics_track.cpp
+    src/eval/pose_metrics.cpp
+    src/eval/estimator_eval.cpp
+    src/eval/retarget_eval.cpp
+    src/eval/translation_metrics.cpp
+    src/eval/track_eval.cpp
+    src/eval/contact_timing.cpp
+    src/eval/figures.cpp
+    src/eval/motion_diff.cpp
+    src/view/http_server.cpp
+    src/view/view_results.cpp
+  DEPS PUBLIC psp_net psp_viz psp_retarget psp_train_data)
+# plain -lmujoco above: its CMake config is broken (deps_eval 2); libzip by pkg-config (deps_eval 4)
+
+# everything, for the CLI, the tests and the benchmarks
+add_library(psp INTERFACE)
 add_library(psp::psp ALIAS psp)
-target_include_directories(psp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_compile_definitions(psp PRIVATE PSP_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-target_link_libraries(psp PUBLIC Eigen3::Eigen fmt::fmt nlohmann_json::nlohmann_json
-                      PRIVATE PkgConfig::CAIRO PkgConfig::LIBZIP ZLIB::ZLIB mujoco)  # plain -lmujoco: its CMake config is broken (deps_eval 2)
-target_compile_options(psp PRIVATE -Wall -Wextra)
+target_include_directories(psp INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(psp INTERFACE psp_tools psp_live)
+
+# every include in src/ against the layer table, on every build (a header no layer source
+# includes is checked too); the layers wait for it, so a wrong-way include fails the build first
+file(WRITE ${CMAKE_BINARY_DIR}/layers/table.txt "${PSP_LAYER_TABLE}")
+set(PSP_LAYER_CHECK ${CMAKE_COMMAND} -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/src -DTABLE=${CMAKE_BINARY_DIR}/layers/table.txt
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_layers.cmake)
+add_custom_target(layer_check ALL COMMAND ${PSP_LAYER_CHECK} COMMENT "layers: every include in src/ against the layer table")
+foreach(layer psp_core psp_net psp_body psp_io psp_viz psp_retarget psp_synth psp_physics psp_runtime psp_live
+        psp_train_data psp_tools)
+  add_dependencies(${layer} layer_check)
+endforeach()
 
 # the networks: the only target with LibTorch headers (deps_eval 1: ~15 s per TU)
 find_package(Torch REQUIRED)
-add_library(psp_nn src/nn/rnn.cpp)
-
-target_link_libraries(psp_nn PUBLIC psp PRIVATE ${TORCH_LIBRARIES})
-target_compile_options(psp_nn PRIVATE -Wall)
+psp_layer(psp_nn SEES core body io nn SOURCES src/nn/rnn.cpp DEPS PUBLIC psp_runtime PRIVATE ${TORCH_LIBRARIES})
+set_target_properties(psp_nn PROPERTIES COMPILE_OPTIONS -Wall)  # -Wextra floods on torch's headers
 # OpenBLAS-OpenMP, not reference BLAS (20x slower training); DT_RPATH reaches libtorch's own lookup
 set(PSP_OPENBLAS_RPATH "-Wl,--disable-new-dtags,-rpath,/usr/lib/x86_64-linux-gnu/openblas-openmp")
 

@@ -11,7 +11,7 @@
 #include "core/error.h"
 #include "io/data_dir.h"
 #include "io/bvh.h"
-#include "io/name_maps.h"
+#include "retarget/name_maps.h"
 #include "physics/optimizer.h"
 #include "physics/physics_model.h"
 #include "physics/qp.h"
@@ -26,7 +26,7 @@
 #include "nn/rnn.h"
 #include <fmt/format.h>
 #include "synth/dataset.h"
-#include "io/retarget.h"
+#include "retarget/retarget.h"
 
 namespace {
 
@@ -48,7 +48,7 @@ body::Motion make_motion(int n) {
 void BM_BvhParse(benchmark::State& state) {
   const std::string text = io::write_bvh(make_motion(int(state.range(0))));
   for (auto _ : state) {
-    const io::SourceMotion m = io::read_bvh(io::TextFile::from_string("bench.bvh", text));
+    const io::SourceMotion m = io::read_bvh(TextFile::from_string("bench.bvh", text));
     benchmark::DoNotOptimize(m.R_local.data());
   }
   state.SetBytesProcessed(int64_t(state.iterations()) * int64_t(text.size()));
@@ -80,10 +80,10 @@ BENCHMARK(BM_ForwardKinematicsFrame);
 void BM_RetargetPerFrame(benchmark::State& state) {
   // our own BVH read back as a generic source skeleton, retargeted through the full path
   const std::string text = io::write_bvh(make_motion(600));
-  const io::SourceMotion src = io::read_bvh(io::TextFile::from_string("bench.bvh", text));
-  const io::JointMap map = io::detect_joint_map(src.skeleton);
+  const io::SourceMotion src = io::read_bvh(TextFile::from_string("bench.bvh", text));
+  const retarget::JointMap map = retarget::detect_joint_map(src.skeleton);
   for (auto _ : state) {
-    const body::Motion out = io::retarget(src, map, body::template_body());
+    const body::Motion out = retarget::retarget_motion(src, map, body::template_body());
     benchmark::DoNotOptimize(out.root_w.data());
   }
   state.counters["frames/s"] = benchmark::Counter(double(state.iterations()) * 600, benchmark::Counter::kIsRate);
@@ -285,8 +285,8 @@ void BM_EstimatorStep(benchmark::State& state) {
   }
   state.SetLabel(state.range(0) ? "pnp" : "pip");
   nn::EstimatorState s = nn::make_state(m);
-  nn::ImuFrame f;
-  for (int i = 0; i < nn::kImus; ++i) {
+  ImuFrame f;
+  for (int i = 0; i < kImus; ++i) {
     f.R_mb[size_t(i)] = so3_exp(Vec3(0.1, 0.2 * i, 0.3));
     f.acc_m[size_t(i)] = Vec3(0.5, -0.2, 0.1 * i);
     f.gyro_m[size_t(i)] = Vec3(0.1, 0.0, -0.1);
@@ -305,21 +305,21 @@ void BM_TrackerStep(benchmark::State& state) {
   pipeline::TrackerParams p;
   p.method = pipeline::Method(state.range(0));
   p.physics = state.range(1) != 0;
-  pipeline::BodySpec spec;
+  body::BodySpec spec;
   spec.height_m = 1.1;
   std::unique_ptr<pipeline::TrackerModel> m;
   try {
-    m = std::make_unique<pipeline::TrackerModel>(io::resolve_model_dir(), pipeline::make_body(spec), p);
+    m = std::make_unique<pipeline::TrackerModel>(io::resolve_model_dir(), body::make_body(spec), p);
   } catch (const Error& e) {
     return state.SkipWithError(e.what());
   }
   state.SetLabel(std::string(pipeline::method_name(p.method)) + (p.physics ? "" : " no physics"));
   pipeline::TrackerState s = pipeline::make_state(*m);
   pipeline::TrackerOutput out;
-  nn::ImuFrame f;
+  ImuFrame f;
   int t = 0;
   for (auto _ : state) {
-    for (int i = 0; i < nn::kImus; ++i) {  // a gentle sway, so that the physics has work to do
+    for (int i = 0; i < kImus; ++i) {  // a gentle sway, so that the physics has work to do
       f.R_mb[size_t(i)] = so3_exp(Vec3(0.05 * std::sin(0.05 * t), 0, 0));
       f.acc_m[size_t(i)] = Vec3(0.2 * std::sin(0.05 * t), 0, 0);
       f.gyro_m[size_t(i)] = Vec3(0.05 * std::cos(0.05 * t), 0, 0);
@@ -339,7 +339,7 @@ void BM_LiveDatagramToVmc(benchmark::State& state) {
   std::unique_ptr<pipeline::TrackerModel> m;
   try {
     rec = io::read_imu_recording(io::repo_file("samples/demo_child.npz"));
-    m = std::make_unique<pipeline::TrackerModel>(io::resolve_model_dir(), pipeline::make_body(pipeline::body_for(rec, 0, -1, 'm')),
+    m = std::make_unique<pipeline::TrackerModel>(io::resolve_model_dir(), body::choose_body({}, io::recorded_wearer(rec)).body,
                                                  pipeline::TrackerParams{});
   } catch (const Error& e) {
     return state.SkipWithError(e.what());
@@ -347,7 +347,7 @@ void BM_LiveDatagramToVmc(benchmark::State& state) {
   live::LiveSummary s;
   for (auto _ : state) {
     live::NativeUdpSource src(0);
-    live::UdpSocket sink(0, "127.0.0.1");  // the VMC receiver (never read: the kernel drops the overflow)
+    net::UdpSocket sink(0, "127.0.0.1");  // the VMC receiver (never read: the kernel drops the overflow)
     live::LiveParams p;
     p.status_period_s = 0;
     p.idle_stop_s = 0.5;

@@ -17,8 +17,8 @@ B=build-fuzz
 mkdir -p $B/obj $B/corpus $B/findings
 CXX=${CXX_FUZZ:-clang++}
 FLAGS="-std=c++17 -O1 -g -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -I$REPO/src -I/usr/include/eigen3 -DPSP_SOURCE_DIR=\"$REPO\""
-SRC="core/rotation core/progress body/skeleton body/motion body/kinematics body/body_tables body/generated/body_tables_data body/imu_sites body/growth io/text_reader io/bvh io/asf_amc
-     io/source_skeleton io/npz io/smpl_npz io/imu_recording io/name_maps live/native_protocol live/slimevr live/udp live/websocket
+SRC="core/rotation core/progress body/skeleton body/motion body/kinematics body/body_tables body/generated/body_tables_data body/imu_sites body/growth core/text_reader io/bvh io/asf_amc
+     io/source_skeleton io/npz io/smpl_npz io/imu_recording retarget/name_maps live/native_protocol live/slimevr net/udp live/websocket
      view/http_server pipeline/calibration"
 objs=()
 for s in $SRC; do  # the readers and what they need, compiled once

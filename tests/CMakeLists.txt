@@ -37,6 +37,10 @@ target_compile_definitions(psp_tests PRIVATE PSP_SOURCE_DIR="${PROJECT_SOURCE_DI
 target_include_directories(psp_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 gtest_discover_tests(psp_tests DISCOVERY_TIMEOUT 60)
 
+# the layer order of src/ (docs/architecture.md, Layers): every include checked
+add_test(NAME layers.includes COMMAND ${PSP_LAYER_CHECK})
+set_tests_properties(layers.includes PROPERTIES LABELS "quick" PASS_REGULAR_EXPRESSION "every include follows the layer order")
+
 # end-to-end: the CLI on the committed sample
 set(SAMPLE ${PROJECT_SOURCE_DIR}/samples/hop_wave.bvh)
 add_test(NAME cli.convert_sample
@@ -85,7 +89,7 @@ set_tests_properties(cli.track_rejects_bad_recording PROPERTIES LABELS "cli" PAS
 
 # networks: a separate binary, so that the main suite does not pay torch's start-up
 add_executable(psp_nn_tests test_main.cpp nn_test.cpp)
-target_link_libraries(psp_nn_tests PRIVATE psp_nn GTest::gtest ${PSP_OPENBLAS_RPATH})
+target_link_libraries(psp_nn_tests PRIVATE psp psp_nn GTest::gtest ${PSP_OPENBLAS_RPATH})
 target_include_directories(psp_nn_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 gtest_discover_tests(psp_nn_tests DISCOVERY_TIMEOUT 120)
 

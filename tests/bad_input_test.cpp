@@ -9,13 +9,14 @@
 #include "core/error.h"
 #include "io/asf_amc.h"
 #include "io/bvh.h"
-#include "io/motion_file.h"
-#include "io/text_reader.h"
-#include "io/retarget.h"
+#include "retarget/motion_file.h"
+#include "core/text_reader.h"
+#include "retarget/retarget.h"
 #include "pipeline/tracker.h"
 #include "test_util.h"
 
 namespace psp::io {
+using namespace psp::retarget;  // these tests read files and retarget them
 namespace {
 
 std::string psp_bvh() {
@@ -32,7 +33,7 @@ std::string try_bvh(const std::string& text) {
     const SourceMotion m = read_bvh(TextFile::from_string("mut.bvh", text), p);
     if (m.n_frames > 0) {
       const JointMap map = detect_joint_map(m.skeleton, "mut.bvh");
-      const body::Motion out = retarget(m, map, body::template_body());
+      const body::Motion out = retarget_motion(m, map, body::template_body());
       for (const auto& r : out.root_w)
         if (!r.allFinite()) return "non-finite output";
     }
@@ -163,7 +164,7 @@ std::string body_error(const nlohmann::json& j, const std::string& name) {
   const std::string path = ::testing::TempDir() + "/" + name + ".json";
   std::ofstream(path) << j.dump();
   try {
-    load_body_file(path);
+    body::load_body_file(path);
   } catch (const Error& e) {
     return e.what();
   }

@@ -153,7 +153,7 @@ TEST(BodyModel, ImuSitesSitOnTheirBonesForEveryAge) {
   for (double age : {3.0, 10.0, 30.0}) {
     const BodyModel m = make(age, 'f', 0);
     const auto sites = imu_sites(m, v);
-    for (int k = 0; k < kNumImus; ++k) {
+    for (int k = 0; k < kImus; ++k) {
       const int vi = sites[size_t(k)].vertex;
       EXPECT_EQ(m.mesh.skin.joint[size_t(vi)][0], kImuJoints[size_t(k)]) << kImuNames[size_t(k)] << " at " << age;
       EXPECT_LT(sites[size_t(k)].offset_j.norm(), 0.2 * m.shape.height + 0.05);

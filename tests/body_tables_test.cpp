@@ -22,7 +22,7 @@ TEST(BodyTables, TemplateIsCompleteAndConsistent) {
   EXPECT_NEAR(sum, s.mass, 1e-6 * s.mass);
   EXPECT_GT(s.mass, 50);
   EXPECT_LT(s.mass, 90);
-  for (int k = 0; k < kNumImus; ++k) EXPECT_GE(t.imu_vertices[size_t(k)], 0);
+  for (int k = 0; k < kImus; ++k) EXPECT_GE(t.imu_vertices[size_t(k)], 0);
 }
 
 TEST(BodyTables, ShapeSpaceGivesChildrenTheirOwnProportions) {

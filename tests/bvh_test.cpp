@@ -4,10 +4,11 @@
 
 #include "body/kinematics.h"
 #include "core/error.h"
-#include "io/motion_file.h"
+#include "retarget/motion_file.h"
 #include "test_util.h"
 
 namespace psp::io {
+using namespace psp::retarget;  // these tests read files and retarget them
 namespace {
 
 // mixed channel orders, an End Site, centimetres, CRLF on one line, a tab

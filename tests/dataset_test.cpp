@@ -9,8 +9,9 @@
 #include "body/body_tables.h"
 #include "core/error.h"
 #include "io/npz.h"
-#include "io/text_reader.h"
+#include "core/text_reader.h"
 #include "nn/pose_features.h"
+#include "synth/synth_clip.h"
 #include "synth/body_sampling.h"
 #include "synth/dataset.h"
 #include "synth/split.h"
@@ -165,19 +166,19 @@ TEST(SynthFolder, TrainingReadsTheManifestNotTheFolder) {
   for (const char* n : {"a__b0.npz", "b__b0.npz", "stray__b0.npz"}) io::write_npz((root / "train" / n).string(), {io::npy_f32("x", {1}, {1})});
   nlohmann::json m = {{"version", "psp-synth-1"}, {"args", {{"seed", 1}}}, {"complete", true},
                       {"sequences", {{{"npz", "train/a__b0.npz"}, {"split", "train"}}, {{"npz", "train/b__b0.npz"}, {"split", "train"}}}}};
-  io::write_text_file((root / "manifest.json").string(), m.dump());
+  write_text_file((root / "manifest.json").string(), m.dump());
   auto names = [](const std::vector<std::string>& v) {
     std::string s;
     for (const auto& p : v) s += fs::path(p).filename().string() + " ";
     return s;
   };
-  EXPECT_EQ(names(nn::synth_files(root.string(), "train")), "a__b0.npz b__b0.npz ");  // not the stray
-  EXPECT_EQ(names(nn::synth_files((root / "train").string(), "val")), "a__b0.npz b__b0.npz ");  // OUT/train given
+  EXPECT_EQ(names(synth::synth_files(root.string(), "train")), "a__b0.npz b__b0.npz ");  // not the stray
+  EXPECT_EQ(names(synth::synth_files((root / "train").string(), "val")), "a__b0.npz b__b0.npz ");  // OUT/train given
   m["complete"] = false;
-  io::write_text_file((root / "manifest.json").string(), m.dump());
-  EXPECT_THROW(nn::synth_files(root.string(), "train"), Error);
+  write_text_file((root / "manifest.json").string(), m.dump());
+  EXPECT_THROW(synth::synth_files(root.string(), "train"), Error);
   fs::remove(root / "manifest.json");  // no manifest: the folder listing, as before
-  EXPECT_EQ(names(nn::synth_files(root.string(), "train")), "a__b0.npz b__b0.npz stray__b0.npz ");
+  EXPECT_EQ(names(synth::synth_files(root.string(), "train")), "a__b0.npz b__b0.npz stray__b0.npz ");
 }
 
 }  // namespace

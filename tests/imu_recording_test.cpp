@@ -17,8 +17,8 @@ ImuRecording sample(int frames) {
   r.age = 6;
   r.sex = 'f';
   for (int t = 0; t < frames; ++t) {
-    nn::ImuFrame f;
-    for (int i = 0; i < nn::kImus; ++i) {
+    ImuFrame f;
+    for (int i = 0; i < kImus; ++i) {
       f.R_mb[size_t(i)] = so3_exp(Vec3(0.01 * t, 0.2 * i, -0.1));
       f.acc_m[size_t(i)] = Vec3(0.1 * t, i, -1);
       f.gyro_m[size_t(i)] = Vec3(0.5, -0.25 * i, 0.125);
@@ -57,7 +57,7 @@ TEST(ImuRecording, NpzAndCsvRoundTrip) {
     ASSERT_EQ(b.frames.size(), 20u) << p;
     EXPECT_NEAR(b.fps, 60, 1e-9);
     for (int t = 0; t < 20; ++t)
-      for (int i = 0; i < nn::kImus; ++i) {
+      for (int i = 0; i < kImus; ++i) {
         EXPECT_LT((b.frames[size_t(t)].R_mb[size_t(i)] - r.frames[size_t(t)].R_mb[size_t(i)]).norm(), 1e-5);
         EXPECT_LT((b.frames[size_t(t)].acc_m[size_t(i)] - r.frames[size_t(t)].acc_m[size_t(i)]).norm(), 1e-4);
         EXPECT_LT((b.frames[size_t(t)].gyro_m[size_t(i)] - r.frames[size_t(t)].gyro_m[size_t(i)]).norm(), 1e-4);

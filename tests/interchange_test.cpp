@@ -10,12 +10,13 @@
 #include "body/skinning.h"
 #include "core/error.h"
 #include "io/gltf.h"
-#include "io/motion_file.h"
+#include "retarget/motion_file.h"
 #include "io/smpl_npz.h"
 #include "pipeline/offline.h"
 #include "test_util.h"
 
 namespace psp::io {
+using namespace psp::retarget;  // these tests read files and retarget them
 namespace {
 
 namespace fs = std::filesystem;
@@ -195,12 +196,12 @@ TEST(AmassNpz, MissingRateAndBadShapesNameTheKey) {
 // a 114 cm child); a result's own wearer is used when no --height is given.
 TEST(SmplNpz, ExportUsesTheWearerTheResultNames) {
   std::mt19937 rng(10);
-  pipeline::BodySpec spec;
+  body::BodySpec spec;
   spec.height_m = 1.14, spec.age = 5.4, spec.sex = 'f';
-  const pipeline::TrackerBody b = pipeline::make_body(spec);
+  const body::UserBody b = body::make_body(spec);
   const body::Motion m = test::random_motion(rng, 20, 60, b.shape);
   const std::string npz = ::testing::TempDir() + "/child_result.npz", glb = ::testing::TempDir() + "/child_result.glb";
-  pipeline::write_smpl_npz(npz, m, b, spec);
+  io::write_smpl_npz(npz, m, b, spec);
   const std::string cmd = std::string(PSP_BINARY) + " export " + npz + " --gltf " + glb + " --no-mesh > /dev/null";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   const GlbContents g = read_glb(glb);
@@ -212,12 +213,12 @@ TEST(SmplNpz, ExportUsesTheWearerTheResultNames) {
 
 TEST(SmplNpz, PspResultsRoundTripAsSmplParameters) {
   std::mt19937 rng(9);
-  pipeline::BodySpec spec;
+  body::BodySpec spec;
   spec.height_m = 1.3;
-  const pipeline::TrackerBody b = pipeline::make_body(spec);
+  const body::UserBody b = body::make_body(spec);
   const body::Motion m = test::random_motion(rng, 40, 60, b.shape);
   const std::string path = ::testing::TempDir() + "/result.npz";
-  pipeline::write_smpl_npz(path, m, b, spec);
+  io::write_smpl_npz(path, m, b, spec);
   SmplNpzParams p;
   p.body = &b.shape;
   SmplNpzInfo info;
@@ -233,7 +234,7 @@ TEST(SmplNpz, PspResultsRoundTripAsSmplParameters) {
   // read the way AMASS loaders read (issue 16: gender was uint8 [102], the rate shape (1,), no betas)
   if (!numpy_available()) GTEST_SKIP() << "needs Debian's python3-numpy to load the file as AMASS loaders do";
   spec.sex = 'f', spec.age = 7;
-  pipeline::write_smpl_npz(path, m, b, spec);
+  io::write_smpl_npz(path, m, b, spec);
   const std::string cmd = "/usr/bin/python3 -c \"import numpy as np; d = np.load('" + path + "'); "
                           "assert str(d['gender']) == 'female', d['gender']; fps = float(d['mocap_framerate']); "
                           "assert d['mocap_framerate'].shape == () and fps == 60; assert d['betas'].shape == (16,); "

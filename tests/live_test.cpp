@@ -15,7 +15,7 @@
 #include "eval/motion_diff.h"
 #include "io/imu_recording.h"
 #include "io/smpl_npz.h"
-#include "io/text_reader.h"
+#include "core/text_reader.h"
 #include "live/frame_assembler.h"
 #include "live/live_calibration.h"
 #include "live/live_loop.h"
@@ -273,7 +273,7 @@ TEST(SensorMap, LoadsSavesAndNamesErrors) {
   m.device = {"a", "b", "c", "d", "e", "f"};
   save_sensor_map(dir + "/map.json", m);
   EXPECT_EQ(load_sensor_map(dir + "/map.json").device, m.device);
-  io::write_text_file(dir + "/bad.json", R"({"left_forearm":"0","right_forearm":"0","left_lower_leg":"2","right_lower_leg":"3","head":"4","pelvis":"5"})");
+  write_text_file(dir + "/bad.json", R"({"left_forearm":"0","right_forearm":"0","left_lower_leg":"2","right_lower_leg":"3","head":"4","pelvis":"5"})");
   EXPECT_THROW(
       {
         try {
@@ -284,7 +284,7 @@ TEST(SensorMap, LoadsSavesAndNamesErrors) {
         }
       },
       Error);
-  io::write_text_file(dir + "/bad2.json", R"({"left_arm":"0"})");
+  write_text_file(dir + "/bad2.json", R"({"left_arm":"0"})");
   EXPECT_THROW(load_sensor_map(dir + "/bad2.json"), Error);
 }
 
@@ -514,9 +514,9 @@ TEST(SlimeVr, ParsesDocumentedPackets) {
 // is bounded, and a tracker reconnecting from a new port keeps its device.
 TEST(SlimeVr, SpoofedHandshakesCannotDisplaceARealTracker) {
   SlimeVrSource src(0);
-  const Endpoint server = parse_endpoint("127.0.0.1:" + std::to_string(src.port()), "test");
+  const net::Endpoint server = net::parse_endpoint("127.0.0.1:" + std::to_string(src.port()), "test");
   std::vector<SensorSample> got;
-  auto real = std::make_unique<UdpSocket>(0, "127.0.0.1");
+  auto real = std::make_unique<net::UdpSocket>(0, "127.0.0.1");
   const std::array<std::uint8_t, 6> mac = {0x12, 0x34, 0x56, 0, 0, 7};
   auto hs = slimevr_handshake(0, mac);
   real->send(hs.data(), hs.size(), server);
@@ -535,9 +535,9 @@ TEST(SlimeVr, SpoofedHandshakesCannotDisplaceARealTracker) {
   EXPECT_EQ(src.device_name(device), "12:34:56:00:00:07/0");
   std::mt19937 rng(4);
   for (int round = 0; round < 3; ++round) {  // 300 spoofers, 100 at a time, each from its own port
-    std::vector<std::unique_ptr<UdpSocket>> spoof;
+    std::vector<std::unique_ptr<net::UdpSocket>> spoof;
     for (int i = 0; i < 100; ++i) {
-      spoof.push_back(std::make_unique<UdpSocket>(0, "127.0.0.1"));
+      spoof.push_back(std::make_unique<net::UdpSocket>(0, "127.0.0.1"));
       const auto h = slimevr_handshake(0, {0xde, 0xad, std::uint8_t(rng()), std::uint8_t(rng()), std::uint8_t(rng()), std::uint8_t(rng())});
       spoof.back()->send(h.data(), h.size(), server);
     }
@@ -553,7 +553,7 @@ TEST(SlimeVr, SpoofedHandshakesCannotDisplaceARealTracker) {
   ASSERT_GE(got.size(), 3u);
   EXPECT_EQ(got.back().device, device);
   // the tracker reboots and comes back from another port: same device, same name
-  real = std::make_unique<UdpSocket>(0, "127.0.0.1");
+  real = std::make_unique<net::UdpSocket>(0, "127.0.0.1");
   real->send(hs.data(), hs.size(), server);
   src.poll(0.1, got);
   got.clear();
@@ -567,29 +567,29 @@ TEST(SlimeVr, SpoofedHandshakesCannotDisplaceARealTracker) {
 // Issue 16: the sources listen on every interface (sensors are on Wi-Fi); --allow keeps the
 // rest of the network out, and the banner says where they listen and whom they accept
 TEST(Udp, AllowListDropsOtherSenders) {
-  const AllowList l = AllowList::parse("192.168.1.0/24,10.0.0.7", "--allow");
+  const net::AllowList l = net::AllowList::parse("192.168.1.0/24,10.0.0.7", "--allow");
   EXPECT_EQ(l.describe(), "192.168.1.0/24, 10.0.0.7/32");
-  EXPECT_TRUE(l.allows(parse_endpoint("192.168.1.77:1", "t")));
-  EXPECT_FALSE(l.allows(parse_endpoint("192.168.2.77:1", "t")));
-  EXPECT_FALSE(l.allows(parse_endpoint("10.0.0.8:1", "t")));
-  EXPECT_THROW(AllowList::parse("192.168.1.0/33", "--allow"), Error);
-  EXPECT_THROW(AllowList::parse("nothost/8", "--allow"), Error);
-  EXPECT_THROW(AllowList::parse(",", "--allow"), Error);
+  EXPECT_TRUE(l.allows(net::parse_endpoint("192.168.1.77:1", "t")));
+  EXPECT_FALSE(l.allows(net::parse_endpoint("192.168.2.77:1", "t")));
+  EXPECT_FALSE(l.allows(net::parse_endpoint("10.0.0.8:1", "t")));
+  EXPECT_THROW(net::AllowList::parse("192.168.1.0/33", "--allow"), Error);
+  EXPECT_THROW(net::AllowList::parse("nothost/8", "--allow"), Error);
+  EXPECT_THROW(net::AllowList::parse(",", "--allow"), Error);
   NativeUdpSource src(0);
   EXPECT_NE(src.describe().find("0.0.0.0:" + std::to_string(src.port()) + " (every interface), senders: everyone"), std::string::npos);
   src.set_allow(l);  // loopback is not in the list
-  UdpSocket out(0, "127.0.0.1");
+  net::UdpSocket out(0, "127.0.0.1");
   SensorSample x;
   x.q = Quat::Identity();
   std::uint8_t buf[256];
   const size_t n = encode_native(&x, 1, 0, buf);
-  const Endpoint to = parse_endpoint("127.0.0.1:" + std::to_string(src.port()), "t");
+  const net::Endpoint to = net::parse_endpoint("127.0.0.1:" + std::to_string(src.port()), "t");
   for (int i = 0; i < 5; ++i) out.send(buf, n, to);
   std::vector<SensorSample> got;
   for (int k = 0; k < 5; ++k) src.poll(0.05, got);
   EXPECT_TRUE(got.empty());
   EXPECT_EQ(src.refused(), 5);
-  src.set_allow(AllowList::parse("127.0.0.0/8", "--allow"));
+  src.set_allow(net::AllowList::parse("127.0.0.0/8", "--allow"));
   out.send(buf, n, to);
   for (int k = 0; k < 10 && got.empty(); ++k) src.poll(0.05, got);
   EXPECT_EQ(got.size(), 1u);
@@ -614,8 +614,8 @@ TEST(SlimeVr, MalformedPacketsAreRefusedNeverCrash) {
 
 TEST(SlimeVr, SourceAnswersHandshakesAndDeliversSamples) {
   SlimeVrSource src(0);
-  UdpSocket tracker(0, "127.0.0.1");
-  const Endpoint server = parse_endpoint("127.0.0.1:" + std::to_string(src.port()), "test");
+  net::UdpSocket tracker(0, "127.0.0.1");
+  const net::Endpoint server = net::parse_endpoint("127.0.0.1:" + std::to_string(src.port()), "test");
   std::vector<SensorSample> got;
   // before a handshake: ignored
   auto early = slimevr_rotation_acceleration(1, 0, Quat::Identity(), Vec3::Zero());
@@ -667,17 +667,17 @@ TEST(SlimeVr, SourceAnswersHandshakesAndDeliversSamples) {
 
 // ---------------------------------------------------------------- calibration
 // a raw stream with known world alignment and mountings: alignment, move, T-pose, then motion
-std::vector<pipeline::RawImuFrame> raw_session(const pipeline::Calibration& truth, std::mt19937& rng, double noise_deg) {
+std::vector<RawImuFrame> raw_session(const pipeline::Calibration& truth, std::mt19937& rng, double noise_deg) {
   std::normal_distribution<double> n(0, noise_deg * kDeg);
-  nn::ImuFrame still;
+  ImuFrame still;
   still.R_mb.fill(Mat3::Identity()), still.acc_m.fill(Vec3::Zero()), still.gyro_m.fill(Vec3::Zero());
-  std::vector<pipeline::RawImuFrame> out;
+  std::vector<RawImuFrame> out;
   for (int t = 0; t < 240; ++t) {
-    nn::ImuFrame f = still;
+    ImuFrame f = still;
     if (t >= 60 && t < 90)  // walking into the pose: every sensor swings
       for (auto& R : f.R_mb) R = so3_exp(Vec3(0.8, 0.3, -0.5) * std::sin((t - 60) / 30.0 * M_PI));
-    pipeline::RawImuFrame r = pipeline::raw_from_calibrated(truth, f);
-    if (t < 60) r.R_is[nn::kRootImu] = truth.R_mi[nn::kRootImu].transpose();  // the reference held along M
+    RawImuFrame r = pipeline::raw_from_calibrated(truth, f);
+    if (t < 60) r.R_is[kRootImu] = truth.R_mi[kRootImu].transpose();  // the reference held along M
     for (auto& R : r.R_is) R = R * so3_exp(Vec3(n(rng), n(rng), n(rng)));
     out.push_back(r);
   }
@@ -699,7 +699,7 @@ TEST(LiveCalibration, RecoversKnownMountingsWithinTwoDegrees) {
     ASSERT_EQ(s.phase, LiveCalibrationState::done) << messages.back();
     EXPECT_NE(messages[0].find("hold the pelvis sensor still"), std::string::npos);
     EXPECT_NE(messages[1].find("T-pose"), std::string::npos);
-    for (int i = 0; i < nn::kImus; ++i) {
+    for (int i = 0; i < kImus; ++i) {
       EXPECT_LT(geodesic_angle(s.result.R_sb[size_t(i)], truth.R_sb[size_t(i)]) / kDeg, 2.0) << "trial " << trial << " sensor " << i;
       EXPECT_LT(geodesic_angle(s.result.R_mi[size_t(i)], truth.R_mi[size_t(i)]) / kDeg, 2.0);
     }
@@ -713,7 +713,7 @@ TEST(LiveCalibration, RetriesWithAReasonWhenGravityIsNotUp) {
   for (auto& R : truth.R_sb) R = test::random_rotation(rng);
   auto frames = raw_session(truth, rng, 0.1);
   for (int t = 0; t < 60; ++t)  // the reference held upside down during the alignment
-    frames[size_t(t)].R_is[nn::kRootImu] = truth.R_mi[0].transpose() * axis_rotation(2, M_PI);
+    frames[size_t(t)].R_is[kRootImu] = truth.R_mi[0].transpose() * axis_rotation(2, M_PI);
   LiveCalibrationParams p;
   LiveCalibrationState s = make_live_calibration(p);
   std::string msg;  // every message, in order
@@ -731,17 +731,17 @@ TEST(LiveCalibration, HeadingResetRemovesPerSensorYawDrift) {
   for (auto& R : truth.R_mi) R = test::random_rotation(rng);  // 6-axis: one frame per sensor
   for (auto& R : truth.R_sb) R = test::random_rotation(rng);
   pipeline::Calibration drifted = truth;
-  for (int i = 0; i < nn::kImus; ++i) drifted.R_mi[size_t(i)] = axis_rotation(1, 0.2 * (i - 2.5)) * truth.R_mi[size_t(i)];
-  nn::ImuFrame tpose;
+  for (int i = 0; i < kImus; ++i) drifted.R_mi[size_t(i)] = axis_rotation(1, 0.2 * (i - 2.5)) * truth.R_mi[size_t(i)];
+  ImuFrame tpose;
   tpose.R_mb.fill(Mat3::Identity()), tpose.acc_m.fill(Vec3::Zero()), tpose.gyro_m.fill(Vec3::Zero());
-  const pipeline::RawImuFrame raw = pipeline::raw_from_calibrated(truth, tpose);
+  const RawImuFrame raw = pipeline::raw_from_calibrated(truth, tpose);
   const double worst = pipeline::heading_reset(drifted, raw, false);
   EXPECT_NEAR(worst, 0.2 * 2.5 / kDeg, 1e-6);
   const Mat3 bend = so3_exp(Vec3(0.3, 1.1, -0.4));  // any later pose reads right again
-  nn::ImuFrame moved = tpose;
+  ImuFrame moved = tpose;
   moved.R_mb.fill(bend);
-  const nn::ImuFrame back = pipeline::apply_calibration(drifted, pipeline::raw_from_calibrated(truth, moved));
-  for (int i = 0; i < nn::kImus; ++i) EXPECT_LT(geodesic_angle(back.R_mb[size_t(i)], bend), 1e-9);
+  const ImuFrame back = pipeline::apply_calibration(drifted, pipeline::raw_from_calibrated(truth, moved));
+  for (int i = 0; i < kImus; ++i) EXPECT_LT(geodesic_angle(back.R_mb[size_t(i)], bend), 1e-9);
 }
 
 // ---------------------------------------------------------------- interactive assignment
@@ -778,7 +778,7 @@ TEST(SensorAssign, EachSiteGetsTheSensorThatTurns) {
 // ---------------------------------------------------------------- end to end
 pipeline::TrackerModel demo_model(const io::ImuRecording& rec) {
   pipeline::TrackerParams tp;
-  return pipeline::TrackerModel(kModels, pipeline::make_body(pipeline::body_for(rec, 0, -1, 'm')), tp);
+  return pipeline::TrackerModel(kModels, body::choose_body({}, io::recorded_wearer(rec)).body, tp);
 }
 
 // a recorded session: its motion and frame times
@@ -805,7 +805,7 @@ TEST(LiveEndToEnd, LossyReorderedLoopbackMatchesOfflineOutsideTheGap) {
   p.status_period_s = 0;
   p.idle_stop_s = 1.0;
   p.record_prefix = dir + "/e2e";
-  p.vmc = "127.0.0.1:" + std::to_string(UdpSocket(0, "127.0.0.1").port());  // nobody listens: sending must not fail
+  p.vmc = "127.0.0.1:" + std::to_string(net::UdpSocket(0, "127.0.0.1").port());  // nobody listens: sending must not fail
   LiveControl ctl;
   SendParams sp;
   sp.loss = 0.05, sp.jitter_ms = 25, sp.speed = 4, sp.drops = {{2, 3.0, 4.0}}, sp.seed = 7;
@@ -865,10 +865,10 @@ struct BacklogSource : SensorSource {
   bool done = false;
   bool poll(double, std::vector<SensorSample>& out) override {
     if (done) return false;
-    SensorSample x[nn::kImus];
+    SensorSample x[kImus];
     for (long t = 0; t < long(rec.frames.size()); ++t) {
       recording_samples(rec, t, t / 60.0, x);
-      out.insert(out.end(), x, x + nn::kImus);
+      out.insert(out.end(), x, x + kImus);
     }
     done = true;
     return true;
@@ -912,7 +912,7 @@ TEST(LiveEndToEnd, PerFramePathAllocatesNothingWithoutPhysics) {
   rec.frames.resize(300);
   pipeline::TrackerParams tp;
   tp.physics = false;  // the physics optimizer still allocates (docs/architecture.md, known gap)
-  const pipeline::TrackerModel model(kModels, pipeline::make_body(pipeline::body_for(rec, 0, -1, 'm')), tp);
+  const pipeline::TrackerModel model(kModels, body::choose_body({}, io::recorded_wearer(rec)).body, tp);
   ReplayParams rp;
   rp.speed = 0;
   CountingReplay src(rec, rp);
@@ -960,10 +960,10 @@ TEST(LiveEndToEnd, RawStreamIsCalibratedLiveThenTracked) {
   io::ImuRecording raw = rec;  // alignment, move, T-pose, then the motion, as raw sensors read it
   raw.calibrated = false;
   raw.frames.clear(), raw.gt_pose.clear(), raw.gt_trans.clear();
-  for (const auto& r : raw_session(truth, rng, 0.2)) raw.frames.push_back(nn::ImuFrame{r.R_is, r.acc_s, r.gyro_s});
+  for (const auto& r : raw_session(truth, rng, 0.2)) raw.frames.push_back(ImuFrame{r.R_is, r.acc_s, r.gyro_s});
   for (const auto& f : rec.frames) {
     const auto r = pipeline::raw_from_calibrated(truth, f);
-    raw.frames.push_back(nn::ImuFrame{r.R_is, r.acc_s, r.gyro_s});
+    raw.frames.push_back(ImuFrame{r.R_is, r.acc_s, r.gyro_s});
   }
   const pipeline::TrackerModel model = demo_model(rec);
   ReplayParams rp;
@@ -978,7 +978,7 @@ TEST(LiveEndToEnd, RawStreamIsCalibratedLiveThenTracked) {
   ASSERT_TRUE(s.calibration.has_value());
   EXPECT_GT(s.calibration_frames, 90);
   EXPECT_GT(s.frames, 240);
-  for (int i = 0; i < nn::kImus; ++i) EXPECT_LT(geodesic_angle(s.calibration->R_sb[size_t(i)], truth.R_sb[size_t(i)]) / kDeg, 2.0);
+  for (int i = 0; i < kImus; ++i) EXPECT_LT(geodesic_angle(s.calibration->R_sb[size_t(i)], truth.R_sb[size_t(i)]) / kDeg, 2.0);
   const pipeline::Calibration saved = pipeline::load_calibration(cal_out);
   EXPECT_LT((saved.R_sb[3] - s.calibration->R_sb[3]).norm(), 1e-9);
   // the raw stream was recorded and re-tracks offline through the saved calibration
@@ -986,7 +986,7 @@ TEST(LiveEndToEnd, RawStreamIsCalibratedLiveThenTracked) {
   EXPECT_FALSE(again.calibrated);
   EXPECT_EQ(long(again.frames.size()), s.frames + s.calibration_frames);
   pipeline::calibrate_recording(pipeline::load_calibration(p.record_prefix + "_calibration.json"), again);
-  for (int i = 0; i < nn::kImus; ++i)  // the last frame reads the source's bone orientation
+  for (int i = 0; i < kImus; ++i)  // the last frame reads the source's bone orientation
     EXPECT_LT(geodesic_angle(again.frames.back().R_mb[size_t(i)], rec.frames.back().R_mb[size_t(i)]) / kDeg, 2.0);
 }
 
@@ -997,7 +997,7 @@ TEST(LiveEndToEnd, EmulatedSlimeVrTrackersAreTracked) {
   const pipeline::TrackerModel model = demo_model(rec);
   SlimeVrSource src(0);
   SensorMap map;
-  for (int i = 0; i < nn::kImus; ++i) map.device[size_t(i)] = "02:50:53:50:00:0" + std::to_string(i) + "/0";
+  for (int i = 0; i < kImus; ++i) map.device[size_t(i)] = "02:50:53:50:00:0" + std::to_string(i) + "/0";
   LiveParams p;
   p.status_period_s = 0;
   p.idle_stop_s = 1.0;

@@ -1,4 +1,4 @@
-#include "io/name_maps.h"
+#include "retarget/name_maps.h"
 
 #include <gtest/gtest.h>
 
@@ -7,6 +7,7 @@
 #include "core/error.h"
 
 namespace psp::io {
+using namespace psp::retarget;  // these tests read files and retarget them
 namespace {
 
 SourceSkeleton chain(const std::vector<std::string>& names) {

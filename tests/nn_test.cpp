@@ -1,5 +1,6 @@
 // The recurrent block: it learns, streams exactly like whole sequences, and survives save / load.
 #include "nn/rnn.h"
+#include "synth/synth_clip.h"
 
 #include <gtest/gtest.h>
 
@@ -315,9 +316,9 @@ std::string untrained_models() {
 // through a NaN sample, and a child body gets its own physics model only under psp
 TEST(Tracker, EveryMethodStreamsFinitePoses) {
   const std::string dir = untrained_models();
-  pipeline::BodySpec child;
+  body::BodySpec child;
   child.height_m = 1.1;
-  const pipeline::TrackerBody body = pipeline::make_body(child);
+  const body::UserBody body = body::make_body(child);
   EXPECT_NEAR(body.shape.height, 1.1, 1e-6);
   for (const char* method : {"pip", "pnp", "pnp+r", "psp"})
     for (bool physics : {true, false}) {
@@ -343,24 +344,24 @@ TEST(Tracker, EveryMethodStreamsFinitePoses) {
       EXPECT_EQ(s.est.nonfinite, 1) << method;
     }
   EXPECT_THROW(pipeline::parse_method("psp2"), Error);
-  pipeline::BodySpec bad;
+  body::BodySpec bad;
   bad.height_m = 4;
-  EXPECT_THROW(pipeline::make_body(bad), Error);
+  EXPECT_THROW(body::make_body(bad), Error);
 }
 
 // scoring over clips: the same numbers on 1 and 2 threads, finite, one entry per clip
 TEST(Tracker, ScoringDoesNotDependOnThreads) {
   const std::string dir = untrained_models();
   std::mt19937 rng(21);
-  std::vector<SynthClip> clips;
-  std::vector<pipeline::BodySpec> bodies;
+  std::vector<synth::SynthClip> clips;
+  std::vector<body::BodySpec> bodies;
   for (int k = 0; k < 3; ++k) {
     const body::Motion gt = test::random_motion(rng, 50, 60, body::template_body(), 0.3);
     const synth::SampledBody b = synth::sample_body({}, 7, k);
     const std::string path = ::testing::TempDir() + "/clip" + std::to_string(k) + ".npz";
     io::write_npz(path, synth::make_sequence(gt, b, {}, nullptr));
-    clips.push_back(load_synth_clip(path));
-    pipeline::BodySpec spec;
+    clips.push_back(synth::load_synth_clip(path));
+    body::BodySpec spec;
     spec.height_m = b.shape.height;
     bodies.push_back(spec);
   }

@@ -1,6 +1,8 @@
 // The MuJoCo body model: structure, kinematics against PSP's FK, and unforced dynamics.
 #include "physics/physics_model.h"
 
+#include "body/user_body.h"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -57,7 +59,7 @@ TEST(PhysicsModel, UnforcedBodyFallsAtG) {
 
 TEST(PhysicsModel, ChildModelFromMassesAlone) {
   const ShapeSample kid = shape_space_body(embedded_tables(), 6, 'f');
-  const auto seg = segments_from_masses(kid.shape, kid.segment_mass);
+  const auto seg = body::segments_from_masses(kid.shape, kid.segment_mass);
   const PhysicsModel m(kid.shape, seg);
   EXPECT_NEAR(m.total_mass(), kid.mass, 0.05);
   EXPECT_LT(m.total_mass(), 0.5 * embedded_tables().template_body.mass);
@@ -167,8 +169,8 @@ TEST(Optimizer, UpwardBiasedVelocitiesDoNotLiftAStandingBody) {
 
 #include "core/error.h"
 #include "io/data_dir.h"
-#include "io/motion_file.h"
-#include "physics/tracking.h"
+#include "retarget/motion_file.h"
+#include "eval/physics_track.h"
 #include "synth/contact_translation.h"
 
 namespace psp::physics {
@@ -186,9 +188,9 @@ TEST(Optimizer, ShapeAwareModelTracksAChildBetterThanTheTemplate) {
   const body::BodyTables& t = body::embedded_tables();
   const body::BodyShape child = body::scale_to_height(t.template_body.shape, 1.1);
   synth::ContactTranslation ct;
-  const body::Motion gt = synth::replay_on_body(io::load_motion(walk), child, {}, &ct);
-  const TrackStats a = track_ground_truth(PhysicsModel(child, body::template_segments_at(1.1)), gt, ct);
-  const TrackStats b = track_ground_truth(PhysicsModel(t.template_body.shape, t.template_segments), gt, ct);
+  const body::Motion gt = synth::replay_on_body(retarget::load_motion(walk), child, {}, &ct);
+  const eval::TrackStats a = eval::track_ground_truth(PhysicsModel(child, body::template_segments_at(1.1)), gt, ct);
+  const eval::TrackStats b = eval::track_ground_truth(PhysicsModel(t.template_body.shape, t.template_segments), gt, ct);
   const double own = a.end_error, tmpl = b.end_error, slip_own = a.slip, slip_tmpl = b.slip;
   EXPECT_LT(a.penetration, 0.01);  // no foot point more than 1 cm below the floor
   EXPECT_EQ(a.qp_failures, 0);
@@ -228,6 +230,31 @@ TEST(Optimizer, JointsAtTheFloorCarryALyingBody) {
   for (int f = 0; f < 300; ++f) optimizer_step(m, {}, s, in, out);
   EXPECT_GT(out.root_w.y(), y0 - 0.02);  // did not fall through the floor
   EXPECT_EQ(s.qp_failures, 0);
+}
+
+}  // namespace
+}  // namespace psp::physics
+
+namespace psp::physics {
+namespace {
+
+// issue 17: a params error names the field that is wrong and its value, not a list of rules
+TEST(Params, ValidationNamesTheOffendingField) {
+  OptimizerParams p;
+  std::string err;
+  ASSERT_TRUE(p.validate(&err));
+  p.mu = std::nan("");
+  ASSERT_FALSE(p.validate(&err));
+  EXPECT_EQ(err, "mu = nan: must be > 0");
+  p = OptimizerParams{};
+  p.dt = 0.5;
+  p.kd_floor = -1;  // the first broken rule is reported
+  ASSERT_FALSE(p.validate(&err));
+  EXPECT_EQ(err, "kd_floor = -1: must be >= 0");
+  QpParams q;
+  q.max_iterations = 0;
+  ASSERT_FALSE(q.validate(&err));
+  EXPECT_EQ(err, "max_iterations = 0: must be > 0");
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include <random>
 
 #include "body/body_tables.h"
+#include "train/sequences.h"
 #include "body/kinematics.h"
 #include "eval/pose_metrics.h"
 #include "eval/translation_metrics.h"
@@ -37,7 +38,7 @@ TEST(PoseFeatures, AssemblyInvertsTheReducedRotations) {
 }
 
 TEST(PoseFeatures, PipInputIsRootRelative) {
-  nn::ImuFrame f;
+  ImuFrame f;
   std::mt19937 rng(4);
   for (int i = 0; i < 6; ++i) {
     f.R_mb[size_t(i)] = so3_exp(Vec3::Random());
@@ -74,8 +75,8 @@ TEST(PoseFeatures, FictitiousTargetOfASpinIsCentripetal) {
   b.imu_offsets = body::embedded_tables().template_imu_offsets;
   const std::string path = ::testing::TempDir() + "/spin.npz";
   io::write_npz(path, synth::make_sequence(m, b, {}, nullptr));
-  const nn::SynthClip clip = nn::load_synth_clip(path);
-  const nn::Sequence s = nn::make_sequence(nn::SubNet::pnp_fict, clip);
+  const synth::SynthClip clip = synth::load_synth_clip(path);
+  const nn::Sequence s = train::make_sequence(nn::SubNet::pnp_fict, clip);
   ASSERT_EQ(s.frames, 120);
   double worst = 0;
   for (int t = 10; t < 110; ++t) {

@@ -1,14 +1,15 @@
 // Retargeting recovers a known motion from a disguised copy of it: other names, other joint
 // frames (a non-T-pose rest, as in Bandai), other proportions.
-#include "io/retarget.h"
+#include "retarget/retarget.h"
 
 #include <gtest/gtest.h>
 
 #include "body/kinematics.h"
-#include "io/name_maps.h"
+#include "retarget/name_maps.h"
 #include "test_util.h"
 
 namespace psp::io {
+using namespace psp::retarget;  // these tests read files and retarget them
 namespace {
 
 using namespace body;
@@ -103,7 +104,7 @@ TEST(Retarget, RecoversAKnownMotionFromADisguisedRig) {
   RetargetParams p;
   p.fit_floor = false;
   RetargetReport rep;
-  const Motion out = retarget(src, map, b, p, &rep);
+  const Motion out = retarget_motion(src, map, b, p, &rep);
   ASSERT_EQ(out.n_frames(), truth.n_frames());
   EXPECT_LT(rep.mean_bone_error_deg, 1e-6);
   EXPECT_NEAR(rep.scale, 1.0, 1e-12);
@@ -181,7 +182,7 @@ TEST_P(RetargetFamily, RecoversLocalRotationsWithTheFamilysJoints) {
   const JointMap map = builtin_joint_map(src.skeleton, family);
   RetargetParams p;
   p.fit_floor = false;
-  const Motion out = retarget(src, map, b, p);
+  const Motion out = retarget_motion(src, map, b, p);
   std::array<double, kNumJoints> worst{};
   for (int t = 0; t < out.n_frames(); ++t)
     for (int j = 0; j < kNumJoints; ++j)
@@ -206,7 +207,7 @@ TEST(Retarget, TwistFixIsWhatMakesTheRecoveryExact) {
   RetargetParams p;
   p.fit_floor = false;
   p.fix_twist = false;
-  const Motion out = retarget(src, detect_joint_map(src.skeleton), b, p);
+  const Motion out = retarget_motion(src, detect_joint_map(src.skeleton), b, p);
   double worst = 0;
   for (int t = 0; t < out.n_frames(); ++t)
     worst = std::max(worst, geodesic_angle(out.frame(t)[kLKnee], truth.frame(t)[kLKnee]));
@@ -223,7 +224,7 @@ TEST(Retarget, OtherProportionsKeepDirectionsAndScaleTranslation) {
   p.fit_floor = false;
   p.upright_pelvis = false;  // random poses pass through standing ones; this test is about scale
   RetargetReport rep;
-  const Motion out = retarget(src, detect_joint_map(src.skeleton), small, p, &rep);
+  const Motion out = retarget_motion(src, detect_joint_map(src.skeleton), small, p, &rep);
   EXPECT_NEAR(rep.scale, 1.0 / 1.9, 1e-9);
   EXPECT_LT(rep.max_bone_error_deg, 1e-6);
   const auto fk_src = forward_kinematics(truth);
@@ -263,14 +264,14 @@ TEST(Retarget, StandingComesOutUpright) {
   RetargetParams p;
   p.fit_floor = false;
   RetargetReport rep;
-  const Motion out = retarget(src, detect_joint_map(src.skeleton), b, p, &rep);
+  const Motion out = retarget_motion(src, detect_joint_map(src.skeleton), b, p, &rep);
   EXPECT_NEAR(rep.pelvis_turn_deg, -20.05, 0.1);
   EXPECT_LT(geodesic_angle(out.frame(10)[0], Mat3::Identity()), 1e-6);
   EXPECT_LT(geodesic_angle(out.frame(10)[kLHip], Mat3::Identity()), 1e-6);
   EXPECT_LT(geodesic_angle(out.frame(10)[kSpine1], Mat3::Identity()), 1e-6);
   EXPECT_LT(geodesic_angle(out.frame(100)[kLHip], axis_rotation(0, -0.8 * std::sin(40 / 20.0))), 1e-6);
   p.upright_pelvis = false;
-  const Motion raw = retarget(src, detect_joint_map(src.skeleton), b, p);
+  const Motion raw = retarget_motion(src, detect_joint_map(src.skeleton), b, p);
   EXPECT_NEAR(geodesic_angle(raw.frame(10)[0], Mat3::Identity()), 0.35, 1e-6);  // without it: tilted
 }
 
@@ -280,7 +281,7 @@ TEST(Retarget, FloorFitPutsTheFeetOnTheFloor) {
   for (auto& r : truth.root_w) r.y() += 0.37;  // a source whose floor is not at 0
   const SourceMotion src = disguise(truth, rng);
   RetargetReport rep;
-  const Motion out = retarget(src, detect_joint_map(src.skeleton), template_body(), {}, &rep);
+  const Motion out = retarget_motion(src, detect_joint_map(src.skeleton), template_body(), {}, &rep);
   EXPECT_NEAR(rep.lowest_foot_m, 0.0, 1e-9);
   EXPECT_LT(rep.floor_offset, -0.3);  // moved down by the 0.37 m the source floated
   double lo = 1e9;

@@ -9,10 +9,11 @@
 
 #include "core/error.h"
 #include "io/data_dir.h"
-#include "io/motion_file.h"
+#include "retarget/motion_file.h"
 #include "body/kinematics.h"
 
 namespace psp::io {
+using namespace psp::retarget;  // these tests read files and retarget them
 namespace {
 
 namespace fs = std::filesystem;

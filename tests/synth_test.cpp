@@ -4,7 +4,7 @@
 #include "body/body_tables.h"
 #include "core/error.h"
 #include "io/data_dir.h"
-#include "io/motion_file.h"
+#include "retarget/motion_file.h"
 #include "synth/contact_translation.h"
 #include "synth/imu_sim.h"
 #include "test_util.h"
@@ -138,7 +138,7 @@ TEST(ContactTranslation, WalkingOnASmallBodyKeepsStanceFeetStill) {
   } catch (const Error& e) {
     GTEST_SKIP() << e.what();
   }
-  const Motion gt = io::load_motion(walk);
+  const Motion gt = retarget::load_motion(walk);
   const BodyShape small = scale_to_height(template_body(), 0.6 * template_body().height);
   ContactTranslation info;
   const Motion out = replay_on_body(gt, small, {}, &info);

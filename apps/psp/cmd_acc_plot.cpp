@@ -8,7 +8,7 @@
 #include "apps/psp/commands.h"
 #include "body/body_tables.h"
 #include "core/error.h"
-#include "io/motion_file.h"
+#include "retarget/motion_file.h"
 #include "synth/contact_translation.h"
 #include "synth/imu_sim.h"
 #include "viz/plot.h"
@@ -25,20 +25,20 @@ struct AccPlotArgs {
 
 void run_acc_plot(const AccPlotArgs& a) {
   int imu = -1;
-  for (int k = 0; k < body::kNumImus; ++k)
-    if (a.imu == body::kImuNames[size_t(k)]) imu = k;
+  for (int k = 0; k < kImus; ++k)
+    if (a.imu == kImuNames[size_t(k)]) imu = k;
   if (imu < 0) throw Error("--imu: expected left_forearm, right_forearm, left_lower_leg, right_lower_leg, head or pelvis");
   const int ax = a.axis == "x" ? 0 : a.axis == "y" ? 1 : a.axis == "z" ? 2 : a.axis == "norm" ? 3 : throw Error("--axis: x, y, z or norm");
-  io::MotionLoadParams lp;
-  if (a.tpose_first) io::use_tpose_first_frame(lp);
-  const body::Motion gt = io::load_motion(a.motion, lp);
+  retarget::MotionLoadParams lp;
+  if (a.tpose_first) retarget::use_tpose_first_frame(lp);
+  const body::Motion gt = retarget::load_motion(a.motion, lp);
   const auto& tables = body::embedded_tables();
   const double colours[][3] = {{0.1, 0.3, 0.8}, {0.85, 0.3, 0.1}, {0.1, 0.6, 0.2}, {0.5, 0.2, 0.6}};
   std::vector<viz::Series> series;
   for (size_t i = 0; i < a.heights.size(); ++i) {
     const double h = a.heights[i] / 100, k = h / tables.template_body.shape.height;
     const body::BodyShape shape = body::scale_to_height(tables.template_body.shape, h);
-    std::array<Vec3, body::kNumImus> offs = tables.template_body.imu_offsets;
+    std::array<Vec3, kImus> offs = tables.template_body.imu_offsets;
     for (auto& o : offs) o *= k;
     const synth::ImuFrames f = synth::simulate_clean(synth::replay_on_body(gt, shape), offs);
     viz::Series s;

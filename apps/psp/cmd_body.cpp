@@ -17,10 +17,10 @@
 #include "body/mass_properties.h"
 #include "body/skinning.h"
 #include "core/error.h"
-#include "physics/physics_model.h"
-#include "io/text_reader.h"
+#include "body/user_body.h"
+#include "core/text_reader.h"
 #include "io/data_dir.h"
-#include "io/motion_file.h"
+#include "retarget/motion_file.h"
 #include "io/obj.h"
 #include "viz/mesh_render.h"
 
@@ -44,8 +44,7 @@ char parse_sex(const std::string& s) {
 struct Result {
   body::BodyShape shape;
   std::array<double, body::kNumJoints> segment_mass{};
-  std::array<Vec3, body::kNumJoints> segment_com{};
-  std::array<Mat3, body::kNumJoints> segment_inertia{};
+  std::array<body::SegmentInertia, body::kNumJoints> segments{};
   double mass = 0;
   std::string source;                       // "mpfb2", "shape space", "template x k"
   std::optional<body::BodyModel> model;     // when a mesh exists
@@ -54,10 +53,9 @@ struct Result {
 
 void fill_masses(Result& r, const std::array<body::SegmentInertia, body::kNumJoints>& segs) {
   r.mass = 0;
+  r.segments = segs;
   for (int j = 0; j < body::kNumJoints; ++j) {
     r.segment_mass[size_t(j)] = segs[size_t(j)].mass;
-    r.segment_com[size_t(j)] = segs[size_t(j)].com_j;
-    r.segment_inertia[size_t(j)] = segs[size_t(j)].inertia;
     r.mass += segs[size_t(j)].mass;
   }
 }
@@ -85,14 +83,7 @@ Result make_result(const BodyArgs& a) {
     fill_masses(r, body::template_segments_at(h));
     r.source = fmt::format("template x {:.4f} (paper Eq. 1)", h / body::template_body().height);
     if (dir) {  // the template's mesh, scaled like its bones
-      const auto assets = body::Mpfb2Assets::load(*dir + "/body/mpfb2");
-      body::BodyParams tp;
-      tp.age_years = 30;
-      tp.sex = 'm';
-      tp.height_cm = 100 * body::template_body().height;
-      body::BodyModel m = body::build_body(*assets, tp);
-      const double k = h / m.shape.height;
-      for (Vec3& v : m.mesh.rest) v *= k;
+      body::BodyModel m = body::mesh_body(*body::Mpfb2Assets::load(*dir + "/body/mpfb2"), {h, -1, 'm'});
       m.shape = r.shape;
       r.model = std::move(m);
     }
@@ -105,7 +96,7 @@ Result make_result(const BodyArgs& a) {
                                                        a.params.height_cm / 100);
     r.shape = s.shape;
     // centres of mass and inertias as the physics derives them for a body without a mesh
-    fill_masses(r, physics::segments_from_masses(s.shape, s.segment_mass));
+    fill_masses(r, body::segments_from_masses(s.shape, s.segment_mass));
     r.source = "embedded shape space (no data folder: no mesh; inertias scaled from the template's)";
     return r;
   }
@@ -138,40 +129,11 @@ void print(const Result& r) {
 }
 
 nlohmann::json to_json(const Result& r, const BodyArgs& a) {
-  nlohmann::json j;
-  j["name"] = r.shape.name;
-  j["source"] = r.source;
-  j["params"] = {{"age_years", a.params.age_years}, {"sex", std::string(1, a.params.sex)},
-                 {"height_cm", a.params.height_cm}, {"weight_kg", a.params.weight_kg}, {"mode", a.mode}};
-  j["height_m"] = r.shape.height;
-  j["mass_kg"] = r.mass;
-  j["head_top_m"] = r.shape.head_top;
-  const body::BoneLengths b = body::bone_lengths(r.shape);
-  for (int k = 0; k < body::kNumJoints; ++k) {
-    const char* n = body::kJointNames[size_t(k)];
-    const Vec3& o = r.shape.offsets[size_t(k)];
-    j["offsets_m"][n] = {o.x(), o.y(), o.z()};
-    if (k > 0) j["bone_lengths_m"][n] = b[k - 1];
-    const Vec3& c = r.segment_com[size_t(k)];
-    const Mat3& I = r.segment_inertia[size_t(k)];
-    j["segments"][n] = {{"mass_kg", r.segment_mass[size_t(k)]}, {"com_m", {c.x(), c.y(), c.z()}},
-                        {"inertia_kgm2", {I(0, 0), I(1, 1), I(2, 2), I(0, 1), I(0, 2), I(1, 2)}}};
-  }
-  for (int s = 0; s < 2; ++s) {
-    const auto& f = r.shape.feet[size_t(s)];
-    j["feet"][s ? "right" : "left"] = {{"heel_in_ankle_m", {f.heel_j.x(), f.heel_j.y(), f.heel_j.z()}},
-                                       {"toe_in_foot_m", {f.toe_j.x(), f.toe_j.y(), f.toe_j.z()}}};
-  }
-  if (r.model) {
-    const auto sites = body::imu_sites(*r.model, body::embedded_tables().imu_vertices);
-    for (int k = 0; k < body::kNumImus; ++k) {
-      const Vec3& o = sites[size_t(k)].offset_j;
-      j["imu_sites"][body::kImuNames[size_t(k)]] = {{"vertex", sites[size_t(k)].vertex},
-                                                    {"joint", body::kJointNames[size_t(sites[size_t(k)].joint)]},
-                                                    {"offset_m", {o.x(), o.y(), o.z()}}};
-    }
-  }
-  return j;
+  const nlohmann::json params = {{"age_years", a.params.age_years}, {"sex", std::string(1, a.params.sex)},
+                                 {"height_cm", a.params.height_cm}, {"weight_kg", a.params.weight_kg}, {"mode", a.mode}};
+  if (!r.model) return body::body_file_json(r.shape, r.segments, r.source, params);
+  const auto sites = body::imu_sites(*r.model, body::embedded_tables().imu_vertices);
+  return body::body_file_json(r.shape, r.segments, r.source, params, &sites);
 }
 
 void run_body(BodyArgs& a) {
@@ -184,9 +146,9 @@ void run_body(BodyArgs& a) {
   if (r.model) {
     verts = r.model->mesh.rest;
     if (!a.motion.empty()) {  // pose the mesh with one frame of a motion retargeted onto this body
-      io::MotionLoadParams lp;
+      retarget::MotionLoadParams lp;
       lp.body = &r.model->shape;
-      const body::Motion mo = io::load_motion(a.motion, lp);
+      const body::Motion mo = retarget::load_motion(a.motion, lp);
       if (a.frame < 0 || a.frame >= mo.n_frames())
         throw Error(fmt::format("--frame {} outside the motion's {} frames", a.frame, mo.n_frames()));
       Vec3 root = mo.root_w[size_t(a.frame)];
@@ -197,7 +159,7 @@ void run_body(BodyArgs& a) {
   if (!a.obj.empty()) io::write_obj(a.obj, verts, r.model->mesh.faces, r.shape.name);
   if (!a.png.empty()) viz::render_meshes_png({{verts, &r.model->mesh.faces, r.shape.name}}, a.png);
   if (!a.json.empty()) {
-    io::write_text_file(a.json, to_json(r, a).dump(2) + "\n");
+    write_text_file(a.json, to_json(r, a).dump(2) + "\n");
   }
 }
 

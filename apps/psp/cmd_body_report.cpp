@@ -12,7 +12,7 @@
 #include "body/growth.h"
 #include "body/mass_properties.h"
 #include "core/error.h"
-#include "io/text_reader.h"
+#include "core/text_reader.h"
 #include "io/data_dir.h"
 #include "viz/mesh_render.h"
 
@@ -102,7 +102,7 @@ void run_report(const ReportArgs& a) {
       J.push_back(row);
     }
   if (!a.json.empty()) {
-    io::write_text_file(a.json, J.dump(1) + "\n");
+    write_text_file(a.json, J.dump(1) + "\n");
   }
   if (!a.png.empty()) {
     std::vector<body::BodyModel> models;

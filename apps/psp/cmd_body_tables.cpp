@@ -12,7 +12,7 @@
 #include "body/body_tables.h"
 #include "body/growth.h"
 #include "core/error.h"
-#include "io/text_reader.h"
+#include "core/text_reader.h"
 #include "core/progress.h"
 #include "io/data_dir.h"
 
@@ -37,7 +37,7 @@ double cdc_height(const body::GrowthTables& cdc, char sex, double age, double pc
 }
 
 body::ShapeSample sample(const body::Mpfb2Assets& a, double age, char sex, double height_m,
-                         const std::array<int, body::kNumImus>& imu_vertices,
+                         const std::array<int, kImus>& imu_vertices,
                          body::MassProperties* mp_out = nullptr, body::BodyModel* model_out = nullptr) {
   body::BodyParams p;
   p.age_years = age;
@@ -51,7 +51,7 @@ body::ShapeSample sample(const body::Mpfb2Assets& a, double age, char sex, doubl
   s.mass = mp.mass;
   if (imu_vertices[0] >= 0) {
     const auto sites = body::imu_sites(m, imu_vertices);
-    for (int k = 0; k < body::kNumImus; ++k) s.imu_offsets[size_t(k)] = sites[size_t(k)].offset_j;
+    for (int k = 0; k < kImus; ++k) s.imu_offsets[size_t(k)] = sites[size_t(k)].offset_j;
   }
   if (mp_out) *mp_out = mp;
   if (model_out) *model_out = std::move(m);
@@ -92,7 +92,7 @@ void run_check(const TablesArgs& a) {
       }
     }
     worst_mass = std::max(worst_mass, std::abs(fit.mass / full.mass - 1));
-    for (int k = 0; k < body::kNumImus; ++k)
+    for (int k = 0; k < kImus; ++k)
       worst_imu = std::max(worst_imu, (fit.imu_offsets[size_t(k)] - full.imu_offsets[size_t(k)]).norm());
     bar.tick();
   }
@@ -112,10 +112,10 @@ void run_tables(const TablesArgs& a) {
   // the template: male, 30 y, CDC P50 stature at 20 y
   body::MassProperties tmp;
   body::BodyModel tmodel;
-  const std::array<int, body::kNumImus> none = {-1, -1, -1, -1, -1, -1};
+  const std::array<int, kImus> none = {-1, -1, -1, -1, -1, -1};
   body::ShapeSample tmpl = sample(*assets, 30, 'm', cdc_height(cdc, 'm', 30, 50), none, &tmp, &tmodel);
   const auto imu_v = body::choose_imu_vertices(tmodel);
-  for (int k = 0; k < body::kNumImus; ++k) tmpl.imu_offsets[size_t(k)] = body::imu_sites(tmodel, imu_v)[size_t(k)].offset_j;
+  for (int k = 0; k < kImus; ++k) tmpl.imu_offsets[size_t(k)] = body::imu_sites(tmodel, imu_v)[size_t(k)].offset_j;
   const auto sites = body::imu_sites(tmodel, imu_v);
   bar.tick();
 
@@ -165,11 +165,11 @@ void run_tables(const TablesArgs& a) {
   out += array_text(fmt::format("const double kAtP50[{}]", all50.size()), all50);
   out += array_text(fmt::format("const double kPerMetre[{}]", allpm.size()), allpm);
   out += "\n}  // namespace psp::body::generated\n";
-  io::write_text_file(a.out, out);
+  write_text_file(a.out, out);
   std::printf("wrote %s (%zu bytes): template %.3f m %.1f kg, %zu age knots x 2 sexes\n", a.out.c_str(), out.size(),
               tmpl.shape.height, tmpl.mass, ages.size());
   std::printf("IMU vertices:");
-  for (int k = 0; k < body::kNumImus; ++k) std::printf(" %s %d", body::kImuNames[size_t(k)], imu_v[size_t(k)]);
+  for (int k = 0; k < kImus; ++k) std::printf(" %s %d", kImuNames[size_t(k)], imu_v[size_t(k)]);
   std::printf("\n");
 }
 

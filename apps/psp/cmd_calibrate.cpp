@@ -46,12 +46,12 @@ void run_calibrate(const CalibrateArgs& a) {
   p.max_motion_deg = a.max_motion;
   p.npose = a.npose;
   p.reference = -1;
-  for (int i = 0; i < nn::kImus; ++i)
-    if (a.reference == body::kImuNames[size_t(i)]) p.reference = i;
+  for (int i = 0; i < kImus; ++i)
+    if (a.reference == kImuNames[size_t(i)]) p.reference = i;
   if (p.reference < 0) throw Error("--ref " + a.reference + ": not a sensor name (left_forearm, ..., pelvis)");
   const auto [a0, a1] = seconds_range(a.align, rec.fps, "--align");
   const auto [t0, t1] = seconds_range(a.tpose, rec.fps, "--tpose");
-  const std::vector<pipeline::RawImuFrame> raw = pipeline::raw_frames(rec);
+  const std::vector<RawImuFrame> raw = pipeline::raw_frames(rec);
   const pipeline::Calibration c = pipeline::calibrate(raw, a0, a1, t0, t1, p);
   pipeline::save_calibration(a.out, c);
   std::printf("wrote %s (largest movement in the segments %.2f deg)\n", a.out.c_str(), c.motion_deg);
@@ -85,8 +85,8 @@ void run_make_raw(const MakeRawArgs& a) {
   out.frames.clear();
   out.gt_pose.clear();
   out.gt_trans.clear();
-  nn::ImuFrame still;
-  for (int i = 0; i < nn::kImus; ++i) {
+  ImuFrame still;
+  for (int i = 0; i < kImus; ++i) {
     still.R_mb[size_t(i)].setIdentity();
     still.acc_m[size_t(i)].setZero();
     still.gyro_m[size_t(i)].setZero();
@@ -96,9 +96,9 @@ void run_make_raw(const MakeRawArgs& a) {
   const int lead = int(3 * in.fps);
   for (int t = 0; t < lead + int(in.frames.size()); ++t) {
     const bool calib = t < lead;
-    pipeline::RawImuFrame r = pipeline::raw_from_calibrated(truth, calib ? still : in.frames[size_t(t - lead)]);
-    if (t < int(in.fps)) r.R_is[nn::kRootImu] = truth.R_mi[0].transpose();  // reference held with R_MS = I
-    nn::ImuFrame f;
+    RawImuFrame r = pipeline::raw_from_calibrated(truth, calib ? still : in.frames[size_t(t - lead)]);
+    if (t < int(in.fps)) r.R_is[kRootImu] = truth.R_mi[0].transpose();  // reference held with R_MS = I
+    ImuFrame f;
     f.R_mb = r.R_is, f.acc_m = r.acc_s, f.gyro_m = r.gyro_s;
     out.frames.push_back(f);
     if (!in.gt_pose.empty()) out.gt_pose.push_back(calib ? tpose : in.gt_pose[size_t(t - lead)]);

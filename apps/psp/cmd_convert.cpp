@@ -7,7 +7,7 @@
 #include "apps/psp/motion_options.h"
 #include "core/error.h"
 #include "io/output_path.h"
-#include "io/text_reader.h"
+#include "core/text_reader.h"
 #include "io/bvh.h"
 
 namespace psp::apps {
@@ -22,7 +22,7 @@ struct ConvertArgs {
 void run_convert(ConvertArgs& a) {
   io::check_output(a.out, {a.in, a.motion.load.asf, a.motion.load.joint_map}, "OUT", {".bvh"});
   if (!a.report.empty()) io::check_output(a.report, {a.in, a.out, a.motion.load.asf, a.motion.load.joint_map}, "--report", {".json"});
-  io::RetargetReport rep;
+  retarget::RetargetReport rep;
   const body::Motion m = load_with_options(a.in, a.motion, &rep);
   io::BvhWriteParams wp;
   wp.unit = io::parse_length_unit(a.out_unit);
@@ -39,7 +39,7 @@ void run_convert(ConvertArgs& a) {
   std::printf("  lowest foot point %.4f m at source frame %d (frames below -1 cm: %.1f%%), floor moved %.3f m\n",
               rep.lowest_foot_m, rep.lowest_foot_frame, 100 * rep.frames_below_1cm, rep.floor_offset);
   if (!a.report.empty()) {
-    io::write_text_file(a.report, j.dump(2) + "\n");
+    write_text_file(a.report, j.dump(2) + "\n");
   }
 }
 }  // namespace

@@ -9,6 +9,8 @@
 
 #include "apps/psp/commands.h"
 #include "core/error.h"
+#include "eval/track_eval.h"
+#include "io/smpl_npz.h"
 #include "io/bvh.h"
 #include "io/data_dir.h"
 #include "io/imu_recording.h"
@@ -28,8 +30,7 @@ struct DemoArgs {
 void run_demo(const DemoArgs& a) {
   const std::string path = a.recording.empty() ? io::repo_file("samples/demo_child.npz") : a.recording;
   const io::ImuRecording rec = io::read_imu_recording(path);
-  const pipeline::BodySpec spec = pipeline::body_for(rec, 0, -1, 0);
-  const pipeline::TrackerBody body = pipeline::make_body(spec);
+  const auto [spec, body] = body::choose_body({}, io::recorded_wearer(rec));
   const std::string models = io::resolve_model_dir(a.models);
   fs::create_directories(a.out);
   std::printf("%s: %zu frames (%.1f s) of a %s\n\n", path.c_str(), rec.frames.size(), double(rec.frames.size()) / rec.fps,
@@ -41,11 +42,12 @@ void run_demo(const DemoArgs& a) {
     p.method = pipeline::parse_method(name);
     const pipeline::TrackerModel model(models, body, p);
     const pipeline::TrackResult r = pipeline::track_recording(model, rec, false);
-    std::printf("| %s | %.2f | %.2f | %.2f | %.3f | %.1f | %.0f |\n", name, r.pose ? r.pose->sip_deg : 0.0,
-                r.pose ? r.pose->angle_deg : 0.0, r.pose ? r.pose->joint_cm : 0.0, r.pose ? r.pose->jitter_kms3 : 0.0,
-                r.translation ? r.translation->per_metre * 100 : 0.0, r.median_us);
+    const eval::RecordingScore sc = eval::score_recording(r.motion, rec);
+    std::printf("| %s | %.2f | %.2f | %.2f | %.3f | %.1f | %.0f |\n", name, sc.pose ? sc.pose->sip_deg : 0.0,
+                sc.pose ? sc.pose->angle_deg : 0.0, sc.pose ? sc.pose->joint_cm : 0.0, sc.pose ? sc.pose->jitter_kms3 : 0.0,
+                sc.translation ? sc.translation->per_metre * 100 : 0.0, r.median_us);
     std::string file = std::string("demo_") + (p.method == pipeline::Method::pnp_r ? "pnp_r" : name) + ".npz";
-    pipeline::write_smpl_npz((fs::path(a.out) / file).string(), r.motion, body, spec, pipeline::result_extras(r));
+    io::write_smpl_npz((fs::path(a.out) / file).string(), r.motion, body, spec, pipeline::result_extras(r));
     if (p.method == pipeline::Method::psp) {
       io::write_bvh_file((fs::path(a.out) / "demo_psp.bvh").string(), r.motion);
       viz::render_stick_png(r.motion, (fs::path(a.out) / "demo_psp.png").string());
@@ -60,7 +62,7 @@ void run_demo(const DemoArgs& a) {
       std::copy(rec.gt_pose[size_t(t)].begin(), rec.gt_pose[size_t(t)].end(), gt.frame(t));
       gt.root_w[size_t(t)] = rec.gt_trans.empty() ? Vec3::Zero() : rec.gt_trans[size_t(t)];
     }
-    pipeline::write_smpl_npz((fs::path(a.out) / "demo_gt.npz").string(), gt, body, spec);
+    io::write_smpl_npz((fs::path(a.out) / "demo_gt.npz").string(), gt, body, spec);
   }
   std::printf("\nwrote %s/demo_psp.bvh and %s/demo_psp.png (PSP on the child's own body), demo_{pip,pnp,pnp_r,psp,gt}.npz\n"
               "see them: ./build/bin/psp view %s/demo_gt.npz %s/demo_pnp.npz %s/demo_psp.npz --gt %s/demo_gt.npz\n",

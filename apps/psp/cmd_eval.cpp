@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "apps/psp/commands.h"
+#include "synth/synth_clip.h"
 #include "core/error.h"
 #include "core/progress.h"
 #include "body/mpfb2.h"
@@ -19,7 +20,7 @@
 #include "eval/track_eval.h"
 #include "nn/fast_net.h"
 #include "io/data_dir.h"
-#include "io/text_reader.h"
+#include "core/text_reader.h"
 #include "viz/plot.h"
 
 namespace psp::apps {
@@ -38,8 +39,8 @@ struct EvalArgs {
 
 struct Group {
   std::string name;
-  std::vector<nn::SynthClip> clips;
-  std::vector<pipeline::BodySpec> bodies;
+  std::vector<synth::SynthClip> clips;
+  std::vector<body::BodySpec> bodies;
   double hmin = 1e9, hmax = 0;
 };
 
@@ -62,7 +63,7 @@ Group load_group(const std::string& dir, int max_clips) {
     g.hmin = std::min(g.hmin, g.bodies.back().height_m);
     g.hmax = std::max(g.hmax, g.bodies.back().height_m);
   }
-  g.clips = nn::load_synth_clips(paths, g.name);
+  g.clips = synth::load_synth_clips(paths, g.name);
   if (g.clips.empty()) throw Error(dir + ": no sequences in its manifest");
   return g;
 }
@@ -150,7 +151,7 @@ void run_eval(const EvalArgs& a) {
   std::map<std::string, std::vector<std::pair<double, eval::PoseErrors>>> by_height;  // method -> (height, errors)
   std::ostringstream md, csv;
   csv << "group,method,sip_deg,angle_deg,joint_cm,jitter_kms3,translation_cm_per_m,sequences,frames,us_per_frame\n";
-  nn::SynthClip fig3;  // the smallest body's clip, for paper Fig. 3
+  synth::SynthClip fig3;  // the smallest body's clip, for paper Fig. 3
   for (const std::string& dir : a.data) {
     const Group g = load_group(dir, a.max_clips);
     for (const auto& c : g.clips)
@@ -173,8 +174,8 @@ void run_eval(const EvalArgs& a) {
     }
   }
   std::printf("%s\n", md.str().c_str());
-  if (!a.json.empty()) io::write_text_file(a.json, all.dump(2) + "\n");
-  if (!a.csv.empty()) io::write_text_file(a.csv, csv.str());
+  if (!a.json.empty()) write_text_file(a.json, all.dump(2) + "\n");
+  if (!a.csv.empty()) write_text_file(a.csv, csv.str());
   if (!a.plots.empty()) {
     plot_against_height(by_height, a.plots);
     if (!fig3.path.empty()) {

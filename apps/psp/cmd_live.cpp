@@ -58,33 +58,21 @@ void print_summary(const live::LiveSummary& s, bool json) {
               s.held, s.lost, s.late, s.malformed, s.datagrams, s.nonfinite_out, s.physics_fallbacks, s.vmc_sent,
               s.rss_kb_start > 0 ? fmt::format("{} -> {} kB", s.rss_kb_start, s.rss_kb_end).c_str()
                                  : fmt::format("{} kB (measured from frame 600)", s.rss_kb_end).c_str());
-  for (int i = 0; i < nn::kImus; ++i)
-    std::printf("  %-16s samples %ld, held %ld, lost %ld, late %ld\n", body::kImuNames[size_t(i)], s.site[size_t(i)].samples,
+  for (int i = 0; i < kImus; ++i)
+    std::printf("  %-16s samples %ld, held %ld, lost %ld, late %ld\n", kImuNames[size_t(i)], s.site[size_t(i)].samples,
                 s.site[size_t(i)].held, s.site[size_t(i)].lost, s.site[size_t(i)].late);
 }
 
 void run_live_cmd(const LiveArgs& a) {
   // every option checked before anything starts (a bad --vmc host failed after the banner)
-  if (!a.vmc.empty()) live::parse_endpoint(a.vmc, "--vmc");
+  if (!a.vmc.empty()) net::parse_endpoint(a.vmc, "--vmc");
   const io::LengthUnit bvh_unit = io::parse_length_unit(a.out_unit);
   if (bvh_unit == io::LengthUnit::kAuto) throw Error("--out-unit must be m, cm, mm or in");
-  const live::AllowList allow = a.allow.empty() ? live::AllowList{} : live::AllowList::parse(a.allow, "--allow");
+  const net::AllowList allow = a.allow.empty() ? net::AllowList{} : net::AllowList::parse(a.allow, "--allow");
   std::unique_ptr<live::SensorSource> src = live::open_source(a.source);
   src->set_allow(allow);
-  pipeline::BodySpec spec;
-  pipeline::TrackerBody body;
-  if (!a.body_file.empty()) {
-    body = pipeline::load_body_file(a.body_file);
-    spec.height_m = body.shape.height;  // age unknown to the tracker; sex as given
-    spec.sex = a.sex[0];
-  } else {
-    if (a.height_cm > 0) spec.height_m = a.height_cm / 100, spec.age = a.age, spec.sex = a.sex[0];
-    else if (src->recording() && src->recording()->height_m > 0) spec = pipeline::body_for(*src->recording(), 0, a.age, a.sex[0]);
-    else throw Error("--height CM is required (or --body FILE; a replayed recording may name its wearer)");
-    std::string err;
-    if (!spec.validate(&err)) throw Error("body: " + err);
-    body = pipeline::make_body(spec);
-  }
+  const auto [spec, body] = body::choose_body({a.body_file, a.height_cm / 100, a.age, a.sex[0]},
+                                              src->recording() ? io::recorded_wearer(*src->recording()) : std::nullopt);
   pipeline::TrackerParams tp;
   tp.method = pipeline::parse_method(a.method);
   tp.physics = !a.no_physics;
@@ -115,8 +103,8 @@ void run_live_cmd(const LiveArgs& a) {
   p.calibration.calib.npose = a.npose;
   p.calibration.calib.max_motion_deg = a.max_motion;
   p.calibration.calib.reference = -1;
-  for (int i = 0; i < nn::kImus; ++i)
-    if (a.ref == body::kImuNames[size_t(i)]) p.calibration.calib.reference = i;
+  for (int i = 0; i < kImus; ++i)
+    if (a.ref == kImuNames[size_t(i)]) p.calibration.calib.reference = i;
   if (p.calibration.calib.reference < 0) throw Error("--ref " + a.ref + ": not a sensor site");
   p.vmc = a.vmc;
   p.ws_port = a.ws;

@@ -10,8 +10,9 @@
 #include "eval/track_eval.h"
 #include "io/output_path.h"
 #include "io/imu_recording.h"
-#include "io/text_reader.h"
+#include "core/text_reader.h"
 #include "nn/pose_features.h"
+#include "synth/synth_clip.h"
 
 namespace psp::apps {
 
@@ -26,7 +27,7 @@ struct MakeRecordingArgs {
 
 void run_make_recording(const MakeRecordingArgs& a) {
   io::check_output(a.out, {a.synth}, "OUT", {".npz", ".csv"});
-  const nn::SynthClip c = nn::load_synth_clip(a.synth);
+  const synth::SynthClip c = synth::load_synth_clip(a.synth);
   io::ImuRecording r;
   r.fps = c.fps;
   r.height_m = c.tgt_height;
@@ -47,7 +48,7 @@ void run_make_recording(const MakeRecordingArgs& a) {
     r.gt_pose.push_back(c.R_local[size_t(t)]);
     r.gt_trans.push_back(c.tgt_trans[size_t(t)]);
   }
-  if (io::to_lower(fs::path(a.out).extension().string()) == ".csv") io::write_imu_recording_csv(a.out, r);
+  if (to_lower(fs::path(a.out).extension().string()) == ".csv") io::write_imu_recording_csv(a.out, r);
   else io::write_imu_recording_npz(a.out, r);
   std::printf("wrote %s: %zu frames, wearer %.0f cm%s\n", a.out.c_str(), r.frames.size(), r.height_m * 100,
               r.age >= 0 ? fmt::format(", {:.1f} y, {}", r.age, r.sex).c_str() : "");

@@ -16,9 +16,10 @@
 #include "eval/figures.h"
 #include "eval/retarget_eval.h"
 #include "io/data_dir.h"
-#include "io/text_reader.h"
+#include "core/text_reader.h"
 #include "nn/fast_net.h"
 #include "nn/pose_features.h"
+#include "synth/synth_clip.h"
 #include "viz/plot.h"
 
 namespace psp::apps {
@@ -37,11 +38,11 @@ void run_net_eval(const NetEvalArgs& a) {
   const std::string dir = io::resolve_model_dir(a.models);
   std::vector<std::string> files;
   for (const char* sub : {"val", "test", "train"})
-    if (files.empty()) files = nn::npz_files((fs::path(a.data) / sub).string());
-  if (files.empty()) files = nn::npz_files(a.data);
+    if (files.empty()) files = synth::npz_files((fs::path(a.data) / sub).string());
+  if (files.empty()) files = synth::npz_files(a.data);
   if (files.empty()) throw Error(a.data + ": no npz files (in it or its val/, test/, train/)");
   if (a.max_clips > 0 && int(files.size()) > a.max_clips) files.resize(size_t(a.max_clips));
-  const std::vector<nn::SynthClip> clips = nn::load_synth_clips(files, fs::path(a.data).filename().string());
+  const std::vector<synth::SynthClip> clips = synth::load_synth_clips(files, fs::path(a.data).filename().string());
   double hmin = 1e9, hmax = 0;
   for (const auto& c : clips) hmin = std::min(hmin, c.tgt_height), hmax = std::max(hmax, c.tgt_height);
   nlohmann::json out;
@@ -63,7 +64,7 @@ void run_net_eval(const NetEvalArgs& a) {
     }
   }
   if (!a.plot.empty()) eval::plot_fig3(nn::load_fast_net(dir + "/ra.npz"), clips.front(), a.plot);
-  if (!a.json.empty()) io::write_text_file(a.json, out.dump(2) + "\n");
+  if (!a.json.empty()) write_text_file(a.json, out.dump(2) + "\n");
   std::printf("%s\n", out.dump(2).c_str());
 }
 

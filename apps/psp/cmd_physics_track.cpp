@@ -10,8 +10,8 @@
 #include "apps/psp/commands.h"
 #include "body/kinematics.h"
 #include "core/error.h"
-#include "io/motion_file.h"
-#include "physics/tracking.h"
+#include "retarget/motion_file.h"
+#include "eval/physics_track.h"
 #include "synth/contact_translation.h"
 
 namespace psp::apps {
@@ -25,9 +25,9 @@ struct TrackArgs {
 };
 
 void run_track(const TrackArgs& a) {
-  io::MotionLoadParams lp;
-  if (a.tpose_first) io::use_tpose_first_frame(lp);
-  const body::Motion src = io::load_motion(a.motion, lp);
+  retarget::MotionLoadParams lp;
+  if (a.tpose_first) retarget::use_tpose_first_frame(lp);
+  const body::Motion src = retarget::load_motion(a.motion, lp);
   const body::BodyTables& t = body::embedded_tables();
   const physics::PhysicsModel tmpl(t.template_body.shape, t.template_segments);
   std::printf("| body | model | duration (s) | travelled (m) | translation error at end (cm) | max (cm) | "
@@ -40,7 +40,7 @@ void run_track(const TrackArgs& a) {
     const physics::PhysicsModel own(shape, body::template_segments_at(h));
     for (const physics::PhysicsModel* m : {&own, &tmpl}) {
       if (m == &tmpl && std::abs(h - t.template_body.shape.height) < 0.01) continue;
-      const physics::TrackStats st = physics::track_ground_truth(*m, gt, ct);
+      const eval::TrackStats st = eval::track_ground_truth(*m, gt, ct);
       std::printf("| %.0f cm | %s | %.1f | %.2f | %.2f | %.2f | %.2f | %.2f | %ld | %.0f |\n", h_cm,
                   m == &own ? "shape-aware" : "template", gt.duration(), st.travelled, 100 * st.end_error,
                   100 * st.max_error, 100 * st.penetration, 100 * st.slip, st.qp_failures, st.us_per_frame);

@@ -25,7 +25,7 @@ void add_render(CLI::App& app) {
   cmd->add_flag("!--no-side", a->render.side_view, "front view only");
   add_motion_options(*cmd, a->motion);
   cmd->callback([a] {
-    io::RetargetReport rep;
+    retarget::RetargetReport rep;
     const body::Motion m = load_with_options(a->in, a->motion, &rep);
     if (a->render.title.empty())
       a->render.title = std::filesystem::path(a->in).filename().string() + "  (" + rep.family + ", " +

@@ -12,7 +12,7 @@
 
 #include "apps/psp/motion_options.h"
 #include "core/error.h"
-#include "io/text_reader.h"
+#include "core/text_reader.h"
 #include "core/progress.h"
 #include "io/data_dir.h"
 
@@ -70,7 +70,7 @@ std::vector<Job> collect_jobs(const std::string& data, const ScanArgs& a) {
     const std::string dir = io::unpack_archive(ar.string());
     std::vector<std::string> files;
     for (const auto& e : fs::recursive_directory_iterator(dir)) {
-      const std::string ext = io::to_lower(e.path().extension().string());
+      const std::string ext = to_lower(e.path().extension().string());
       if (ext == ".bvh" || ext == ".amc") files.push_back(e.path().string());
     }
     std::sort(files.begin(), files.end());
@@ -95,7 +95,7 @@ ClipResult run_job(const Job& job) {
   try {
     MotionOptions o;
     o.tpose_first = job.tpose_first;
-    io::RetargetReport rep;
+    retarget::RetargetReport rep;
     const body::Motion m = load_with_options(job.path, o, &rep);
     r.frames = m.n_frames();
     r.minutes = m.duration() / 60.0;
@@ -193,7 +193,7 @@ void run_scan(const ScanArgs& a) {
                             {"bone_error_mean_deg", r.mean_err}, {"bone_error_max_deg", r.max_err}, {"bone_error_raw_mean_deg", r.raw_err},
                             {"lowest_foot_m", r.lowest}, {"frames_below_1cm", r.below}, {"floor_fit_m", r.floor_offset},
                             {"error", r.error}});
-    io::write_text_file(a.json, j.dump(1) + "\n");
+    write_text_file(a.json, j.dump(1) + "\n");
   }
 }
 

@@ -15,10 +15,10 @@
 #include "apps/psp/commands.h"
 #include "core/error.h"
 #include "io/smpl_npz.h"
-#include "io/text_reader.h"
+#include "core/text_reader.h"
 #include "core/progress.h"
 #include "io/data_dir.h"
-#include "io/motion_file.h"
+#include "retarget/motion_file.h"
 #include "synth/augment.h"
 #include "synth/dataset.h"
 #include "synth/split.h"
@@ -84,7 +84,7 @@ void claim_folder(const std::string& out, const std::string& manifest_path, cons
   if (fs::exists(manifest_path, ec)) {
     nlohmann::json old;
     try {
-      old = nlohmann::json::parse(io::TextFile::load(manifest_path).content());
+      old = nlohmann::json::parse(TextFile::load(manifest_path).content());
     } catch (const nlohmann::json::exception& e) {
       throw Error(manifest_path + ": not valid JSON (" + e.what() + "); synthesize into a new folder");
     }
@@ -99,7 +99,7 @@ void claim_folder(const std::string& out, const std::string& manifest_path, cons
   m["version"] = kDatasetVersion;
   m["args"] = args;
   m["complete"] = false;
-  io::write_text_file(manifest_path, m.dump(1) + "\n");
+  write_text_file(manifest_path, m.dump(1) + "\n");
 }
 
 struct ItemResult {
@@ -167,10 +167,10 @@ void run_synth(const SynthArgs& a) {
       ItemResult& r = results[i];
       const std::string& file = mine[i];
       try {
-        io::MotionLoadParams lp;
+        retarget::MotionLoadParams lp;
         lp.source_fps = a.source_fps;
-        if (a.tpose_first || file.find("cmu-iclone") != std::string::npos) io::use_tpose_first_frame(lp);
-        const body::Motion gt = io::load_motion(file, lp);
+        if (a.tpose_first || file.find("cmu-iclone") != std::string::npos) retarget::use_tpose_first_frame(lp);
+        const body::Motion gt = retarget::load_motion(file, lp);
         const synth::Split sp = synth::split_of(file);
         const fs::path dir = fs::path(a.out) / synth::split_name(sp);
         fs::create_directories(dir);
@@ -231,7 +231,7 @@ void run_synth(const SynthArgs& a) {
       std::fprintf(stderr, "psp synth: %s\n", r.error.c_str());
     }
   }
-  io::write_text_file(mpath, manifest.dump(1) + "\n");
+  write_text_file(mpath, manifest.dump(1) + "\n");
   std::printf("synthesised %zu sequences from %zu clips (%d failed): %.1f min of motion in %.1f s on %d threads "
               "= %.0fx real time per core; %.1f MB, %.0f MB per hour of motion\nmanifest: %s\n",
               manifest["sequences"].size(), mine.size(), failed, motion_s / 60, wall, a.threads,

@@ -13,12 +13,14 @@
 #include "core/progress.h"
 #include "eval/pose_metrics.h"
 #include "eval/translation_metrics.h"
+#include "eval/track_eval.h"
+#include "io/smpl_npz.h"
 #include "io/output_path.h"
 #include "io/bvh.h"
 #include "io/data_dir.h"
 #include "io/imu_recording.h"
 #include "io/npz.h"
-#include "io/text_reader.h"
+#include "core/text_reader.h"
 #include "pipeline/calibration.h"
 #include "pipeline/offline.h"
 #include "pipeline/tracker.h"
@@ -52,23 +54,16 @@ void run_track(const TrackArgs& a) {
     pipeline::calibrate_recording(pipeline::load_calibration(a.calibration), rec);
   }
   if (!rec.calibrated) throw Error(a.recording + ": raw sensors: run psp calibrate and pass --calibration CAL.json");
-  pipeline::BodySpec spec;
-  pipeline::TrackerBody body;
-  if (!a.body_file.empty()) {
-    body = pipeline::load_body_file(a.body_file);
-    spec.height_m = body.shape.height;
-  } else {
-    spec = pipeline::body_for(rec, a.height_cm / 100, a.age, a.sex.empty() ? 'm' : a.sex[0]);
-    body = pipeline::make_body(spec);
-  }
+  const auto [spec, body] = body::choose_body({a.body_file, a.height_cm / 100, a.age, a.sex.empty() ? 'm' : a.sex[0]},
+                                              io::recorded_wearer(rec));
   pipeline::TrackerParams p;
   p.method = pipeline::parse_method(a.method);
   p.physics = !a.no_physics;
   const pipeline::TrackerModel model(io::resolve_model_dir(a.models), body, p);
   const pipeline::TrackResult r = pipeline::track_recording(model, rec, true, !a.tpose_start);
-  const std::string ext = io::to_lower(fs::path(a.out).extension().string());
+  const std::string ext = to_lower(fs::path(a.out).extension().string());
   if (ext == ".bvh") io::write_bvh_file(a.out, r.motion, bvh_unit);
-  else if (ext == ".npz") pipeline::write_smpl_npz(a.out, r.motion, body, spec, pipeline::result_extras(r));
+  else if (ext == ".npz") io::write_smpl_npz(a.out, r.motion, body, spec, pipeline::result_extras(r));
   else throw Error("--out " + a.out + ": .bvh or .npz expected");
   const std::string& preview = preview_path;
   viz::render_stick_png(r.motion, preview);
@@ -76,10 +71,11 @@ void run_track(const TrackArgs& a) {
                pipeline::method_name(p.method), body.describe.c_str(), r.motion.n_frames(), r.median_us, r.p99_us, r.nonfinite,
                r.physics_fallbacks);
   std::printf("wrote %s and %s\n", a.out.c_str(), preview.c_str());
-  if (r.pose) {
+  const eval::RecordingScore sc = eval::score_recording(r.motion, rec);
+  if (sc.pose) {
     std::printf("against the ground truth: SIP error %.2f deg, angular error %.2f deg, joint error %.2f cm, jitter %.3f km/s^3",
-                r.pose->sip_deg, r.pose->angle_deg, r.pose->joint_cm, r.pose->jitter_kms3);
-    if (r.translation) std::printf(", translation %.1f cm per m travelled (%.1f m)", r.translation->per_metre * 100, r.translation->travelled_m);
+                sc.pose->sip_deg, sc.pose->angle_deg, sc.pose->joint_cm, sc.pose->jitter_kms3);
+    if (sc.translation) std::printf(", translation %.1f cm per m travelled (%.1f m)", sc.translation->per_metre * 100, sc.translation->travelled_m);
     std::printf("\n");
   }
 }

@@ -10,13 +10,15 @@
 #include <thread>
 
 #include "apps/psp/commands.h"
+#include "train/sequences.h"
 #include "core/error.h"
 #include "core/progress.h"
 #include "eval/estimator_eval.h"
-#include "io/text_reader.h"
+#include "core/text_reader.h"
 #include "eval/retarget_eval.h"
 #include "nn/fast_net.h"
 #include "nn/pose_features.h"
+#include "synth/synth_clip.h"
 #include "nn/rnn.h"
 
 namespace psp::apps {
@@ -36,18 +38,18 @@ struct TrainArgs {
 std::vector<std::string> files_of(const std::vector<std::string>& dirs, const char* split) {
   std::vector<std::string> all;
   for (const std::string& d : dirs) {
-    auto f = nn::synth_files(d, split);  // the manifest's list: never stray files of another run
+    auto f = synth::synth_files(d, split);  // the manifest's list: never stray files of another run
     if (f.empty()) throw Error(d + ": no npz files (in it or in " + split + "/; run psp synth first)");
     all.insert(all.end(), f.begin(), f.end());
   }
   return all;
 }
 
-std::vector<nn::Sequence> sequences(nn::SubNet net, const std::vector<nn::SynthClip>& clips) {
+std::vector<nn::Sequence> sequences(nn::SubNet net, const std::vector<synth::SynthClip>& clips) {
   std::vector<nn::Sequence> s;
   s.reserve(clips.size());
   for (const auto& c : clips)
-    if (c.frames >= 2) s.push_back(nn::make_sequence(net, c));
+    if (c.frames >= 2) s.push_back(train::make_sequence(net, c));
   return s;
 }
 
@@ -109,11 +111,11 @@ void run_train(TrainArgs& a) {
   fs::create_directories(a.out);
   std::vector<std::string> train_files = files_of(a.data, "train");
   if (a.max_clips > 0 && int(train_files.size()) > a.max_clips) train_files.resize(size_t(a.max_clips));
-  const std::vector<nn::SynthClip> train = nn::load_synth_clips(train_files, "train");
-  std::vector<nn::SynthClip> val =
-      nn::load_synth_clips(files_of({a.val.empty() ? (fs::path(a.data[0]) / "val").string() : a.val}, "val"), "val");
+  const std::vector<synth::SynthClip> train = synth::load_synth_clips(train_files, "train");
+  std::vector<synth::SynthClip> val =
+      synth::load_synth_clips(files_of({a.val.empty() ? (fs::path(a.data[0]) / "val").string() : a.val}, "val"), "val");
   // a fixed, spread subset for per-epoch validation
-  std::vector<nn::SynthClip> quick;
+  std::vector<synth::SynthClip> quick;
   for (size_t k = 0; k < val.size() && int(quick.size()) < a.val_clips; k += std::max<size_t>(1, val.size() / size_t(a.val_clips)))
     quick.push_back(val[k]);
   nn::set_threads(a.train.threads);
@@ -129,7 +131,7 @@ void run_train(TrainArgs& a) {
     const std::string base = (fs::path(a.out) / spec.name).string();
     if (a.train.resume && fs::exists(base + ".json") && fs::exists(base + ".npz")) {
       std::fprintf(stderr, "psp train: %s already trained (%s.json), skipped\n", spec.name, base.c_str());
-      summary["subnets"][spec.name] = nlohmann::json::parse(io::TextFile::load(base + ".json").content());
+      summary["subnets"][spec.name] = nlohmann::json::parse(TextFile::load(base + ".json").content());
       continue;
     }
     nn::RnnConfig cfg = spec.config;
@@ -176,7 +178,7 @@ void run_train(TrainArgs& a) {
     j["validation"] = own_validation(net, spec, vall);
     if (n == nn::SubNet::ra || n == nn::SubNet::rv)  // streamed through the run-time inference
       j["validation"]["streamed"] = eval::retarget_score(nn::load_fast_net(base + ".npz"), n, val);
-    io::write_text_file(base + ".json", j.dump(2) + "\n");
+    write_text_file(base + ".json", j.dump(2) + "\n");
     summary["subnets"][spec.name] = j;
   }
   if (is_estimator(a.net)) {
@@ -184,7 +186,7 @@ void run_train(TrainArgs& a) {
     summary["validation"] = score_json(eval::score_estimator(model, val));
   }
   // <net>-train.json: the run (for ra / rv the sub-network record is ra.json / rv.json itself)
-  io::write_text_file((fs::path(a.out) / (a.net + "-train.json")).string(), summary.dump(2) + "\n");
+  write_text_file((fs::path(a.out) / (a.net + "-train.json")).string(), summary.dump(2) + "\n");
   // a short summary; the whole record (history, validation) is in the file, not on the terminal
   const std::string record = (fs::path(a.out) / (a.net + "-train.json")).string();
   std::fprintf(stderr, "psp train: %s done; the record (per-epoch history, validation) in %s\n", a.net.c_str(), record.c_str());

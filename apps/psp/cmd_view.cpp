@@ -8,8 +8,9 @@
 #include "apps/psp/commands.h"
 #include "apps/psp/motion_options.h"
 #include "core/error.h"
+#include "io/smpl_npz.h"
 #include "io/output_path.h"
-#include "io/text_reader.h"
+#include "core/text_reader.h"
 #include "io/gltf.h"
 #include "pipeline/tracker.h"
 #include "view/http_server.h"
@@ -86,16 +87,11 @@ struct ExportArgs {
 
 void run_export(ExportArgs& a) {
   io::check_output(a.gltf, {a.in}, "--gltf", {".glb"});
-  pipeline::BodySpec spec;
-  spec.height_m = a.motion.height_cm > 0 ? a.motion.height_cm / 100 : body::template_body().height;
-  spec.age = a.age, spec.sex = a.sex[0];
   // without --height a PSP result is shown on its own wearer (the template made a 114 cm child's
   // thigh 0.428 m: the mesh tore and the feet sank 20 cm)
-  const bool npz = io::to_lower(fs::path(a.in).extension().string()) == ".npz";
-  if (a.motion.height_cm <= 0 && npz)
-    if (const auto w = view::npz_wearer(a.in)) spec = *w;
-  std::string err;
-  if (!spec.validate(&err)) throw Error("body: " + err);
+  const bool npz = to_lower(fs::path(a.in).extension().string()) == ".npz";
+  const body::BodySpec spec = body::choose_body({"", a.motion.height_cm / 100, a.age, a.sex[0]},
+                                                npz ? io::smpl_npz_wearer(a.in) : std::nullopt, true).spec;
   const auto assets = a.no_mesh ? nullptr : view::optional_mpfb2(a.data);
   const view::ShownBody sb = view::shown_body(spec, assets.get());
   a.motion.height_cm = 0;  // the body is set: not the template scaled

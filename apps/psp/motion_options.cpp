@@ -20,16 +20,16 @@ void add_motion_options(CLI::App& cmd, MotionOptions& o) {
   cmd.add_flag("!--no-floor-fit", o.load.retarget.fit_floor, "keep the source height instead of fitting the floor");
 }
 
-body::Motion load_with_options(const std::string& path, MotionOptions& o, io::RetargetReport* rep) {
+body::Motion load_with_options(const std::string& path, MotionOptions& o, retarget::RetargetReport* rep) {
   o.load.unit = io::parse_length_unit(o.unit);
   if (o.height_cm > 0) o.body = body::scale_to_height(body::template_body(), o.height_cm / 100.0);
   if (o.body) o.load.body = &*o.body;  // a body chosen by the command (export, view): its bones
   o.load.skip_frames = o.skip;
-  if (o.tpose_first) io::use_tpose_first_frame(o.load);
-  return io::load_motion(path, o.load, rep);
+  if (o.tpose_first) retarget::use_tpose_first_frame(o.load);
+  return retarget::load_motion(path, o.load, rep);
 }
 
-nlohmann::json report_json(const io::RetargetReport& r, const body::Motion& m) {
+nlohmann::json report_json(const retarget::RetargetReport& r, const body::Motion& m) {
   nlohmann::json j;
   j["family"] = r.family;
   j["source_frames"] = r.n_frames;

@@ -6,12 +6,12 @@
 #include <string>
 
 #include "apps/psp/commands.h"
-#include "io/motion_file.h"
+#include "retarget/motion_file.h"
 
 namespace psp::apps {
 
 struct MotionOptions {
-  io::MotionLoadParams load;
+  retarget::MotionLoadParams load;
   std::string unit = "auto";
   double height_cm = 0;  // > 0: the template scaled to this stature (paper Eq. 1)
   int skip = 0;          // frames dropped from the start (after retargeting, before resampling)
@@ -22,8 +22,8 @@ struct MotionOptions {
 /// Adds --fps, --source-fps, --unit, --asf, --map, --height, --rest-frame, --skip, --tpose-first.
 void add_motion_options(CLI::App& cmd, MotionOptions& o);
 /// Loads a motion with the options (resolving the body and the T-pose shortcut).
-body::Motion load_with_options(const std::string& path, MotionOptions& o, io::RetargetReport* rep);
+body::Motion load_with_options(const std::string& path, MotionOptions& o, retarget::RetargetReport* rep);
 /// The report as JSON (frames, duration, fidelity per bone, floor).
-nlohmann::json report_json(const io::RetargetReport& r, const body::Motion& m);
+nlohmann::json report_json(const retarget::RetargetReport& r, const body::Motion& m);
 
 }  // namespace psp::apps

@@ -60,7 +60,7 @@ const BodyTables& embedded_tables() {
       seg.com_j = Vec3(s[1], s[2], s[3]);
       seg.inertia << s[4], s[7], s[8], s[7], s[5], s[9], s[8], s[9], s[6];
     }
-    for (int k = 0; k < kNumImus; ++k) {
+    for (int k = 0; k < kImus; ++k) {
       b.imu_vertices[size_t(k)] = g::kImuVertices[k];
       b.template_imu_offsets[size_t(k)] = Vec3(g::kImuOffsets[3 * k], g::kImuOffsets[3 * k + 1], g::kImuOffsets[3 * k + 2]);
     }

@@ -22,7 +22,7 @@ struct ShapeSample {
   BodyShape shape;
   std::array<double, kNumJoints> segment_mass{};  // kg
   double mass = 0;                                // kg
-  std::array<Vec3, kNumImus> imu_offsets{};       // IMU site - its joint, joint frame (rest), m
+  std::array<Vec3, kImus> imu_offsets{};       // IMU site - its joint, joint frame (rest), m
 };
 
 /// Doubles per packed sample: offsets (72), feet (12), head top, height, masses (24), mass, IMU (18).
@@ -33,8 +33,8 @@ ShapeSample unpack(const double* v, const std::string& name);
 struct BodyTables {
   ShapeSample template_body;
   std::array<SegmentInertia, kNumJoints> template_segments{};
-  std::array<int, kNumImus> imu_vertices{};
-  std::array<Vec3, kNumImus> template_imu_offsets{};  // site - joint, joint frame, m
+  std::array<int, kImus> imu_vertices{};
+  std::array<Vec3, kImus> template_imu_offsets{};  // site - joint, joint frame, m
   std::vector<double> ages;                          // age knots, years
   std::vector<double> p50_height[2];                 // [sex 0 = m, 1 = f][age] metres
   std::vector<std::array<double, kPackedSize>> at_p50[2];      // [sex][age] packed sample

@@ -6,14 +6,14 @@
 #include <cmath>
 
 #include "core/error.h"
-#include "io/text_reader.h"
+#include "core/text_reader.h"
 
 namespace psp::body {
 
 namespace {
 
 void load_table(const std::string& path, std::vector<LmsRow> out[2]) {
-  const io::TextFile f = io::TextFile::load(path);
+  const TextFile f = TextFile::load(path);
   std::vector<std::string_view> cells;
   for (int i = 1; i < f.n_lines(); ++i) {  // line 1 is the header
     const std::string_view line = f.line(i);
@@ -28,7 +28,7 @@ void load_table(const std::string& path, std::vector<LmsRow> out[2]) {
     }
     double v[5];
     bool ok = cells.size() >= 5;
-    for (int k = 0; ok && k < 5; ++k) ok = io::parse_double(cells[size_t(k)], v[k]);
+    for (int k = 0; ok && k < 5; ++k) ok = parse_double(cells[size_t(k)], v[k]);
     if (!ok || (v[0] != 1 && v[0] != 2)) throw ParseError(path, i + 1, "Sex,Agemos,L,M,S", "expected numbers");
     out[int(v[0]) - 1].push_back({v[1], v[2], v[3], v[4]});
   }

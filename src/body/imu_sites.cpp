@@ -4,9 +4,7 @@
 
 namespace psp::body {
 
-const std::array<const char*, kNumImus> kImuNames = {"left_forearm", "right_forearm", "left_lower_leg",
-                                                     "right_lower_leg", "head", "pelvis"};
-const std::array<int, kNumImus> kImuJoints = {kLElbow, kRElbow, kLKnee, kRKnee, kHead, kPelvis};
+const std::array<int, kImus> kImuJoints = {kLElbow, kRElbow, kLKnee, kRKnee, kHead, kPelvis};
 
 namespace {
 
@@ -36,8 +34,8 @@ int pick(const BodyModel& b, int joint, int child, double t0, double t1, const V
 
 }  // namespace
 
-std::array<int, kNumImus> choose_imu_vertices(const BodyModel& b) {
-  std::array<int, kNumImus> v;
+std::array<int, kImus> choose_imu_vertices(const BodyModel& b) {
+  std::array<int, kImus> v;
   // forearms: palms face down in the T-pose, so the back of the forearm is up (+y)
   v[0] = pick(b, kLElbow, kLWrist, 0.8, 0.9, Vec3::UnitY(), 0.1);
   v[1] = pick(b, kRElbow, kRWrist, 0.8, 0.9, Vec3::UnitY(), 0.1);
@@ -70,10 +68,10 @@ std::array<int, kNumImus> choose_imu_vertices(const BodyModel& b) {
   return v;
 }
 
-std::array<ImuSite, kNumImus> imu_sites(const BodyModel& b, const std::array<int, kNumImus>& vertices) {
+std::array<ImuSite, kImus> imu_sites(const BodyModel& b, const std::array<int, kImus>& vertices) {
   const auto J = b.shape.rest_positions();
-  std::array<ImuSite, kNumImus> s;
-  for (int k = 0; k < kNumImus; ++k) {
+  std::array<ImuSite, kImus> s;
+  for (int k = 0; k < kImus; ++k) {
     if (vertices[size_t(k)] < 0 || vertices[size_t(k)] >= int(b.mesh.rest.size()))
       throw Error("IMU site " + std::string(kImuNames[size_t(k)]) + ": vertex index out of range");
     s[size_t(k)].vertex = vertices[size_t(k)];

@@ -5,14 +5,13 @@
 #include <array>
 
 #include "body/body_model.h"
+#include "core/imu_frame.h"
 
 namespace psp::body {
 
-constexpr int kNumImus = 6;
-/// IMU order (digest 0): left forearm, right forearm, left lower leg, right lower leg, head, pelvis.
-extern const std::array<const char*, kNumImus> kImuNames;
+// the sensor order and names: core/imu_frame.h
 /// The joint whose global rotation is each sensor's orientation: elbows, knees, head, pelvis.
-extern const std::array<int, kNumImus> kImuJoints;
+extern const std::array<int, kImus> kImuJoints;
 
 /// One sensor on one body.
 struct ImuSite {
@@ -24,9 +23,9 @@ struct ImuSite {
 /// Picks the site vertices on a body by rule (done once on the template; the indices then serve
 /// every shape): forearms on the back of the forearm 80-90 % of the way to the wrist, shanks on
 /// the front of the shin 15-25 % below the knee, the forehead on the midline, the sacrum.
-std::array<int, kNumImus> choose_imu_vertices(const BodyModel& body);
+std::array<int, kImus> choose_imu_vertices(const BodyModel& body);
 
 /// The sites of a body for given vertex indices.
-std::array<ImuSite, kNumImus> imu_sites(const BodyModel& body, const std::array<int, kNumImus>& vertices);
+std::array<ImuSite, kImus> imu_sites(const BodyModel& body, const std::array<int, kImus>& vertices);
 
 }  // namespace psp::body

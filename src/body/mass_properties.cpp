@@ -5,19 +5,16 @@
 #include <unordered_map>
 
 #include "core/error.h"
+#include "core/field_check.h"
 
 namespace psp::body {
 
 bool MassParams::validate(std::string* error) const {
-  if (!(voxel_m >= 0.002 && voxel_m <= 0.05)) {
-    if (error) *error = "voxel_m must be in [0.002, 0.05] m";
-    return false;
-  }
-  if (!(density > 500 && density < 2000) || neighbours < 1 || neighbours > 16) {
-    if (error) *error = "density must be in (500, 2000) kg/m^3 and neighbours in 1..16";
-    return false;
-  }
-  return true;
+  return FieldCheck(error)
+      .need(voxel_m >= 0.002 && voxel_m <= 0.05, "voxel_m", voxel_m, "in [0.002, 0.05] m")
+      .need(density > 500 && density < 2000, "density", density, "in (500, 2000) kg/m^3")
+      .need(neighbours >= 1 && neighbours <= 16, "neighbours", neighbours, "in 1..16")
+      .ok();
 }
 
 namespace {

@@ -10,7 +10,7 @@
 #include <sstream>
 
 #include "core/error.h"
-#include "io/text_reader.h"
+#include "core/text_reader.h"
 
 namespace psp::body {
 
@@ -42,16 +42,16 @@ std::string read_gzip(const std::string& path) {
 }
 
 void load_obj(const std::string& path, Mpfb2Assets& a) {
-  const io::TextFile file = io::TextFile::load(path);
+  const TextFile file = TextFile::load(path);
   std::vector<std::string_view> t;
   std::string group;
   for (int i = 0; i < file.n_lines(); ++i) {
-    io::split_ws(file.line(i), t);
+    split_ws(file.line(i), t);
     if (t.empty()) continue;
     if (t[0] == "v") {
       Vec3 v;
       for (int k = 0; k < 3; ++k)
-        if (t.size() < 4 || !io::parse_double(t[size_t(k) + 1], v[k]))
+        if (t.size() < 4 || !parse_double(t[size_t(k) + 1], v[k]))
           throw ParseError(path, i + 1, "v", "expected three numbers");
       a.base_dm.push_back(v);
     } else if (t[0] == "g") {
@@ -62,7 +62,7 @@ void load_obj(const std::string& path, Mpfb2Assets& a) {
       for (size_t k = 1; k < t.size(); ++k) {
         long idx = 0;
         const std::string_view s = t[k].substr(0, t[k].find('/'));
-        if (!io::parse_long(s, idx) || idx < 1) throw ParseError(path, i + 1, "f", "bad vertex index");
+        if (!parse_long(s, idx) || idx < 1) throw ParseError(path, i + 1, "f", "bad vertex index");
         q[k - 1] = int(idx - 1);
       }
       if (t.size() == 4) q[3] = q[2];
@@ -153,15 +153,15 @@ const Target& Mpfb2Assets::target(const std::string& rel) const {
   const std::string path = dir + "/targets/macrodetails/" + rel;
   auto t = std::make_unique<Target>();
   if (fs::exists(path)) {
-    const io::TextFile f = io::TextFile::from_string(path, read_gzip(path));
+    const TextFile f = TextFile::from_string(path, read_gzip(path));
     std::vector<std::string_view> tok;
     for (int i = 0; i < f.n_lines(); ++i) {
-      io::split_ws(f.line(i), tok);
+      split_ws(f.line(i), tok);
       if (tok.empty() || tok[0][0] == '#') continue;
       long idx = 0;
       Vec3 d;
-      bool ok = tok.size() == 4 && io::parse_long(tok[0], idx) && idx >= 0 && idx < long(base_dm.size());
-      for (int k = 0; ok && k < 3; ++k) ok = io::parse_double(tok[size_t(k) + 1], d[k]);
+      bool ok = tok.size() == 4 && parse_long(tok[0], idx) && idx >= 0 && idx < long(base_dm.size());
+      for (int k = 0; ok && k < 3; ++k) ok = parse_double(tok[size_t(k) + 1], d[k]);
       if (!ok) throw ParseError(path, i + 1, "target", "expected 'index dx dy dz'");
       t->index.push_back(int(idx));
       t->delta_dm.push_back(d);

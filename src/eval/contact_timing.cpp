@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numeric>
 
+#include "core/percentile.h"
+
 namespace psp::eval {
 
 namespace {
@@ -27,10 +29,8 @@ std::vector<int> onsets(int n, int min_off, On on) {
 }  // namespace
 
 double ContactTiming::median_ms() const {
-  if (lag_ms.empty()) return 0;
   std::vector<double> v = lag_ms;
-  std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
-  return v[v.size() / 2];
+  return median_p99(v.begin(), v.end()).first;
 }
 
 double ContactTiming::mean_ms() const {

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "eval/pose_metrics.h"
+#include "synth/synth_clip.h"
 #include "nn/estimator.h"
 
 namespace psp::eval {
@@ -19,7 +20,7 @@ struct EstimatorScore {
 
 /// Scores `model` on the clips (their target-body signals; the template's pose as ground truth).
 /// max_frames > 0 cuts each clip (for quick per-epoch validation).
-EstimatorScore score_estimator(const nn::EstimatorModel& model, const std::vector<nn::SynthClip>& clips,
+EstimatorScore score_estimator(const nn::EstimatorModel& model, const std::vector<synth::SynthClip>& clips,
                                int max_frames = 0);
 
 }  // namespace psp::eval

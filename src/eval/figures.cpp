@@ -1,4 +1,5 @@
 #include "eval/figures.h"
+#include "train/sequences.h"
 
 #include <cmath>
 #include <filesystem>
@@ -9,15 +10,15 @@ namespace psp::eval {
 
 namespace fs = std::filesystem;
 
-void plot_fig3(const nn::FastNet& ra, const nn::SynthClip& c, const std::string& path) {
-  const nn::Sequence s = nn::make_sequence(nn::SubNet::ra, c);
+void plot_fig3(const nn::FastNet& ra, const synth::SynthClip& c, const std::string& path) {
+  const nn::Sequence s = train::make_sequence(nn::SubNet::ra, c);
   nn::FastState st = nn::make_state(ra);
   nn::fast_reset(ra, st);
   std::vector<float> y(18);
   viz::Series in{"target body (" + std::to_string(int(std::lround(c.tgt_height * 100))) + " cm), measured", {}, {}, 0.85, 0.37, 0.0};
   viz::Series out{"R_a: retargeted to the template", {}, {}, 0.0, 0.45, 0.70};
   viz::Series gt{"template (177 cm), simulated", {}, {}, 0.0, 0.0, 0.0};
-  const int k = 3 * nn::kRootImu + 1;  // pelvis, y
+  const int k = 3 * kRootImu + 1;  // pelvis, y
   for (int t = 0; t < s.frames; ++t) {
     nn::fast_step(ra, st, &s.x[size_t(t) * 41], y.data());
     const double time = t / c.fps;

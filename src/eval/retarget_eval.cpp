@@ -1,4 +1,5 @@
 #include "eval/retarget_eval.h"
+#include "train/sequences.h"
 
 #include <cmath>
 
@@ -10,7 +11,7 @@ namespace {
 // retargeter error per group of 3 outputs (IMU or joint), against the unchanged input, physical units
 }  // namespace
 
-nlohmann::json retarget_score(const nn::FastNet& net, nn::SubNet which, const std::vector<nn::SynthClip>& clips) {
+nlohmann::json retarget_score(const nn::FastNet& net, nn::SubNet which, const std::vector<synth::SynthClip>& clips) {
   const int groups = which == nn::SubNet::ra ? 6 : 24;
   const double unit = which == nn::SubNet::ra ? 30.0 : nn::kRvVelScale;
   std::vector<double> base(size_t(groups), 0), err(size_t(groups), 0);
@@ -18,7 +19,7 @@ nlohmann::json retarget_score(const nn::FastNet& net, nn::SubNet which, const st
   nn::FastState st = nn::make_state(net);
   std::vector<float> y(size_t(net.config.out));
   for (const auto& c : clips) {
-    const nn::Sequence s = nn::make_sequence(which, c);
+    const nn::Sequence s = train::make_sequence(which, c);
     nn::fast_reset(net, st);
     for (int t = 0; t < s.frames; ++t) {
       const float* x = &s.x[size_t(t) * size_t(net.config.in)];
@@ -38,7 +39,7 @@ nlohmann::json retarget_score(const nn::FastNet& net, nn::SubNet which, const st
     se += err[size_t(g)];
     if (which == nn::SubNet::ra) {
       const double b = std::sqrt(base[size_t(g)] / double(3 * frames)), e = std::sqrt(err[size_t(g)] / double(3 * frames));
-      j["per_imu"][body::kImuNames[size_t(g)]] = {{"unchanged_rmse", b}, {"rmse", e}, {"reduction", b > 0 ? 1 - e / b : 0.0}};
+      j["per_imu"][kImuNames[size_t(g)]] = {{"unchanged_rmse", b}, {"rmse", e}, {"reduction", b > 0 ? 1 - e / b : 0.0}};
     }
   }
   j["unchanged_rmse"] = std::sqrt(sb / double(3 * groups * frames));

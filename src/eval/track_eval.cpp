@@ -10,23 +10,23 @@
 
 #include "core/error.h"
 #include "core/progress.h"
-#include "io/text_reader.h"
+#include "core/text_reader.h"
 
 namespace psp::eval {
 
-std::map<std::string, pipeline::BodySpec> manifest_bodies(const std::string& dir) {
+std::map<std::string, body::BodySpec> manifest_bodies(const std::string& dir) {
   const std::string path = (std::filesystem::path(dir) / "manifest.json").string();
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(io::TextFile::load(path).content());
+    j = nlohmann::json::parse(TextFile::load(path).content());
   } catch (const nlohmann::json::exception& e) {
     throw Error(path + ": not valid JSON: " + e.what());
   }
   const bool realistic = j.value("/args/mode"_json_pointer, std::string("paper")) == "realistic";
-  std::map<std::string, pipeline::BodySpec> out;
+  std::map<std::string, body::BodySpec> out;
   if (!j.contains("sequences")) throw Error(path + ": sequences: missing (not a psp synth manifest?)");
   for (const auto& s : j["sequences"]) {
-    pipeline::BodySpec b;
+    body::BodySpec b;
     try {
       b.height_m = s.at("height_m").get<double>();
       if (realistic) {
@@ -41,26 +41,19 @@ std::map<std::string, pipeline::BodySpec> manifest_bodies(const std::string& dir
   return out;
 }
 
-body::BodyModel mesh_body(const body::Mpfb2Assets& assets, const pipeline::BodySpec& spec) {
-  body::BodyParams p;
-  if (spec.age < 0) {  // paper mode: the template (docs/body.md) scaled by k
-    p.age_years = 30;
-    p.sex = 'm';
-    p.height_cm = body::template_body().height * 100;
-    body::BodyModel m = body::build_body(assets, p);
-    const double k = spec.height_m / m.shape.height;
-    for (Vec3& v : m.mesh.rest) v *= k;
-    m.shape = body::scale_to_height(m.shape, spec.height_m);
-    return m;
+RecordingScore score_recording(const body::Motion& m, const io::ImuRecording& rec) {
+  RecordingScore r;
+  if (!rec.gt_pose.empty()) {
+    std::vector<Pose> pred(rec.frames.size());
+    for (size_t t = 0; t < pred.size(); ++t) std::copy(m.frame(int(t)), m.frame(int(t)) + body::kNumJoints, pred[t].begin());
+    r.pose = pose_errors(m.shape, pred, rec.gt_pose, rec.fps);
   }
-  p.age_years = spec.age;
-  p.sex = spec.sex;
-  p.height_cm = spec.height_m * 100;
-  return body::build_body(assets, p);
+  if (!rec.gt_trans.empty()) r.translation = translation_errors(m.root_w, rec.gt_trans);
+  return r;
 }
 
 TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerParams& params,
-                         const std::vector<nn::SynthClip>& clips, const std::vector<pipeline::BodySpec>& bodies,
+                         const std::vector<synth::SynthClip>& clips, const std::vector<body::BodySpec>& bodies,
                          bool progress, int threads, const body::Mpfb2Assets* assets) {
   if (clips.size() != bodies.size()) throw Error("score_tracker: one body per clip");
   const size_t n = clips.size();
@@ -79,8 +72,8 @@ TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerPa
     pipeline::TrackerOutput out;
     for (size_t i; (i = next++) < n;) {
       try {
-        const nn::SynthClip& c = clips[i];
-        const pipeline::TrackerBody body = pipeline::make_body(bodies[i]);
+        const synth::SynthClip& c = clips[i];
+        const body::UserBody body = body::make_body(bodies[i]);
         const pipeline::TrackerModel model(nets, body, params);
         pipeline::TrackerState st = pipeline::make_state(model);
         pipeline::tracker_reset(model, st, c.R_local[0].data(), Vec3(c.tgt_trans[0].x(), 0, c.tgt_trans[0].z()));
@@ -97,7 +90,7 @@ TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerPa
         seconds[i] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const std::vector<Pose> gt(c.R_local.begin(), c.R_local.end());
         pose[i] = pose_errors(body.shape, pred, gt, c.fps);
-        if (assets) pose[i].vertex_cm = vertex_error_cm(mesh_body(*assets, bodies[i]), pred, gt);
+        if (assets) pose[i].vertex_cm = vertex_error_cm(body::mesh_body(*assets, bodies[i]), pred, gt);
         trans[i] = translation_errors(root, c.tgt_trans);
         timing[i] = contact_timing(c.foot_contact, contact, c.fps);
         nonfinite[i] = st.est.nonfinite;

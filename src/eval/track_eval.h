@@ -3,6 +3,7 @@
 #pragma once
 
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -10,14 +11,24 @@
 #include "eval/contact_timing.h"
 #include "eval/pose_metrics.h"
 #include "eval/translation_metrics.h"
+#include "io/imu_recording.h"
 #include "nn/pose_features.h"
+#include "synth/synth_clip.h"
 #include "pipeline/tracker.h"
 
 namespace psp::eval {
 
 /// The body of every sequence of a `psp synth` folder, from its manifest (paper or realistic mode),
 /// keyed by the npz path relative to the folder ("val/clip__b0.npz"). Throws naming the file.
-std::map<std::string, pipeline::BodySpec> manifest_bodies(const std::string& synth_dir);
+std::map<std::string, body::BodySpec> manifest_bodies(const std::string& synth_dir);
+
+/// A tracked recording scored against the ground truth it carries: digest 4.1 on the result's own
+/// body (its shape), 4.2; each empty when the recording has no such ground truth.
+struct RecordingScore {
+  std::optional<PoseErrors> pose;
+  std::optional<TranslationErrors> translation;
+};
+RecordingScore score_recording(const body::Motion& result, const io::ImuRecording& rec);
 
 struct TrackScore {
   PoseErrors pose;
@@ -33,10 +44,7 @@ struct TrackScore {
 /// `threads` threads (results do not depend on it; us_per_frame is per thread). With MPFB2 assets
 /// the vertex error is computed on each sequence's skinned body.
 TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerParams& params,
-                         const std::vector<nn::SynthClip>& clips, const std::vector<pipeline::BodySpec>& bodies,
+                         const std::vector<synth::SynthClip>& clips, const std::vector<body::BodySpec>& bodies,
                          bool progress = true, int threads = 2, const body::Mpfb2Assets* mesh_assets = nullptr);
-
-/// The skinned MPFB2 body of a spec (paper mode: the template mesh scaled), for the vertex error.
-body::BodyModel mesh_body(const body::Mpfb2Assets& assets, const pipeline::BodySpec& spec);
 
 }  // namespace psp::eval

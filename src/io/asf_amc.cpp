@@ -54,6 +54,9 @@ bool valid_dof(const std::string& d) {
 
 }  // namespace
 
+// One pass over the file's sections (:units, :root, :bonedata, :hierarchy) in the order the format
+// gives them; 148 lines because each section's keywords update the same skeleton under
+// construction and the same line position for error messages (issue 17: kept whole on purpose).
 AsfSkeleton read_asf(const TextFile& f) {
   AsfSkeleton asf;
   asf.file = f.name();

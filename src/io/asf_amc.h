@@ -13,7 +13,7 @@
 #include <string>
 
 #include "io/source_skeleton.h"
-#include "io/text_reader.h"
+#include "core/text_reader.h"
 
 namespace psp::io {
 

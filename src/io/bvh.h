@@ -6,7 +6,7 @@
 
 #include "body/motion.h"
 #include "io/source_skeleton.h"
-#include "io/text_reader.h"
+#include "core/text_reader.h"
 
 namespace psp::io {
 

@@ -6,7 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
-#include "io/text_reader.h"
+#include "core/text_reader.h"
 
 namespace psp::io {
 

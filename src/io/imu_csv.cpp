@@ -3,7 +3,7 @@
 #include <fmt/format.h>
 
 #include "core/error.h"
-#include "io/text_reader.h"
+#include "core/text_reader.h"
 
 namespace psp::io {
 

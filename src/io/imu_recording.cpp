@@ -8,13 +8,13 @@
 
 #include "core/error.h"
 #include "io/npz.h"
-#include "io/text_reader.h"
+#include "core/text_reader.h"
 
 namespace psp::io {
 
 namespace {
 
-const auto& kSensorNames = body::kImuNames;  // the CSV sensor names
+const auto& kSensorNames = kImuNames;  // the CSV sensor names
 
 constexpr double kRate = 60, kRateTolerance = 0.02;
 const char* const kFields[12] = {"time", "sensor", "qw", "qx", "qy", "qz", "ax", "ay", "az", "gx", "gy", "gz"};
@@ -31,7 +31,7 @@ Mat3 from_quat(double w, double x, double y, double z, const std::string& where)
   return Quat(w / n, x / n, y / n, z / n).toRotationMatrix();
 }
 
-bool sample_finite(const nn::ImuFrame& f, int i) {
+bool sample_finite(const ImuFrame& f, int i) {
   return f.R_mb[size_t(i)].allFinite() && f.acc_m[size_t(i)].allFinite() && f.gyro_m[size_t(i)].allFinite();
 }
 
@@ -68,9 +68,9 @@ ImuRecording read_npz_recording(const std::string& path) {
   if (n < 1) throw Error(path + ": no frames");
   r.frames.resize(n);
   for (size_t t = 0; t < n; ++t)
-    for (int i = 0; i < nn::kImus; ++i) {
+    for (int i = 0; i < kImus; ++i) {
       const double* q = &ori[t * 24 + size_t(i) * 4];
-      nn::ImuFrame& f = r.frames[t];
+      ImuFrame& f = r.frames[t];
       f.R_mb[size_t(i)] = from_quat(q[0], q[1], q[2], q[3], fmt::format("{}: ori[{}][{}]", path, t, i));
       f.acc_m[size_t(i)] = Vec3(acc[t * 18 + size_t(i) * 3], acc[t * 18 + size_t(i) * 3 + 1], acc[t * 18 + size_t(i) * 3 + 2]);
       f.gyro_m[size_t(i)] = Vec3(gyr[t * 18 + size_t(i) * 3], gyr[t * 18 + size_t(i) * 3 + 1], gyr[t * 18 + size_t(i) * 3 + 2]);
@@ -122,11 +122,11 @@ ImuRecording read_csv_recording(const std::string& path) {
     throw Error(path + ":1: header: expected \"" + header + "\"");
   ImuRecording r;
   std::vector<double> times;
-  std::array<bool, nn::kImus> seen{};
+  std::array<bool, kImus> seen{};
   int in_frame = 0;
   double frame_time = 0;
   auto finish_frame = [&](int line) {
-    for (int i = 0; i < nn::kImus; ++i)
+    for (int i = 0; i < kImus; ++i)
       if (!seen[size_t(i)]) throw Error(fmt::format("{}:{}: sensor: {} missing at time {}", path, line, kSensorNames[size_t(i)], frame_time));
   };
   for (int ln = 1; ln < file.n_lines(); ++ln) {
@@ -154,7 +154,7 @@ ImuRecording read_csv_recording(const std::string& path) {
     }
     if (!std::isfinite(v[0])) throw Error(where + ": time: not a number");
     int sensor = -1;
-    for (int i = 0; i < nn::kImus; ++i)
+    for (int i = 0; i < kImus; ++i)
       if (tok[1] == kSensorNames[size_t(i)]) sensor = i;
     if (sensor < 0) throw Error(where + ": sensor: unknown name " + printable(tok[1]) + " (left_forearm, ..., pelvis)");
     if (in_frame == 0 || v[0] != frame_time) {
@@ -168,7 +168,7 @@ ImuRecording read_csv_recording(const std::string& path) {
     }
     if (seen[size_t(sensor)]) throw Error(where + ": sensor: " + std::string(tok[1]) + " twice at time " + fmt::format("{}", v[0]));
     seen[size_t(sensor)] = true;
-    nn::ImuFrame& f = r.frames.back();
+    ImuFrame& f = r.frames.back();
     f.R_mb[size_t(sensor)] = from_quat(v[2], v[3], v[4], v[5], where + ": quaternion");
     f.acc_m[size_t(sensor)] = Vec3(v[6], v[7], v[8]);
     f.gyro_m[size_t(sensor)] = Vec3(v[9], v[10], v[11]);
@@ -197,7 +197,7 @@ void write_imu_recording_npz(const std::string& path, const ImuRecording& r) {
   const std::int64_t n = std::int64_t(r.frames.size());
   std::vector<float> ori, acc, gyr;
   for (const auto& f : r.frames)
-    for (int i = 0; i < nn::kImus; ++i) {
+    for (int i = 0; i < kImus; ++i) {
       const Quat q(f.R_mb[size_t(i)]);
       ori.insert(ori.end(), {float(q.w()), float(q.x()), float(q.y()), float(q.z())});
       for (int k = 0; k < 3; ++k) acc.push_back(float(f.acc_m[size_t(i)][k]));
@@ -229,14 +229,19 @@ void write_imu_recording_npz(const std::string& path, const ImuRecording& r) {
 void write_imu_recording_csv(const std::string& path, const ImuRecording& r) {
   std::string s = "time,sensor,qw,qx,qy,qz,ax,ay,az,gx,gy,gz\n";
   for (size_t t = 0; t < r.frames.size(); ++t)
-    for (int i = 0; i < nn::kImus; ++i) {
-      const nn::ImuFrame& f = r.frames[t];
+    for (int i = 0; i < kImus; ++i) {
+      const ImuFrame& f = r.frames[t];
       const Quat q(f.R_mb[size_t(i)]);
       const Vec3 &a = f.acc_m[size_t(i)], &g = f.gyro_m[size_t(i)];
       s += fmt::format("{:.6f},{},{:.7f},{:.7f},{:.7f},{:.7f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f}\n", double(t) / r.fps,
                        kSensorNames[size_t(i)], q.w(), q.x(), q.y(), q.z(), a.x(), a.y(), a.z(), g.x(), g.y(), g.z());
     }
   write_text_file(path, s);
+}
+
+std::optional<body::BodySpec> recorded_wearer(const ImuRecording& r) {
+  if (!(r.height_m > 0)) return std::nullopt;
+  return body::BodySpec{r.height_m, r.age, r.sex ? r.sex : 'm'};
 }
 
 }  // namespace psp::io

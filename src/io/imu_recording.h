@@ -16,14 +16,17 @@
 #include <string>
 #include <vector>
 
+#include <optional>
+
 #include "body/skeleton.h"
-#include "nn/pose_features.h"
+#include "body/user_body.h"
+#include "core/imu_frame.h"
 
 namespace psp::io {
 
 struct ImuRecording {
   double fps = 60;
-  std::vector<nn::ImuFrame> frames;
+  std::vector<ImuFrame> frames;
   std::vector<std::array<Mat3, body::kNumJoints>> gt_pose;  // optional (empty)
   std::vector<Vec3> gt_trans;                               // optional (empty)
   long nan_samples = 0;                                     // sensor samples with a non-finite value
@@ -37,5 +40,7 @@ struct ImuRecording {
 ImuRecording read_imu_recording(const std::string& path);
 void write_imu_recording_npz(const std::string& path, const ImuRecording& r);
 void write_imu_recording_csv(const std::string& path, const ImuRecording& r);
+/// The wearer the recording names (height, age, sex; sex m when not recorded), if any.
+std::optional<body::BodySpec> recorded_wearer(const ImuRecording& r);
 
 }  // namespace psp::io

@@ -3,7 +3,7 @@
 #include <filesystem>
 
 #include "core/error.h"
-#include "io/text_reader.h"
+#include "core/text_reader.h"
 
 namespace psp::io {
 

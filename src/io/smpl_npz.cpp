@@ -94,4 +94,48 @@ body::Motion read_smpl_npz_motion(const std::string& path, const SmplNpzParams& 
   return m;
 }
 
+std::optional<body::BodySpec> smpl_npz_wearer(const std::map<std::string, NpyArray>& a, const std::string& path) {
+  if (!a.count("height")) return std::nullopt;
+  body::BodySpec s;
+  s.height_m = npy_doubles(a.at("height"), path).at(0);
+  if (a.count("age")) s.age = npy_doubles(a.at("age"), path).at(0);
+  if (a.count("gender") && !a.at("gender").bytes.empty())  // "female" / "male" (AMASS), or one byte 'f' / 'm' (before)
+    s.sex = a.at("gender").bytes[0] == 'f' ? 'f' : 'm';
+  std::string err;
+  if (!s.validate(&err)) throw Error(path + ": height / age / gender: " + err);
+  return s;
+}
+
+std::optional<body::BodySpec> smpl_npz_wearer(const std::string& path) {
+  std::map<std::string, NpyArray> a;
+  for (auto& x : read_npz(path)) a[x.name] = std::move(x);
+  return smpl_npz_wearer(a, path);
+}
+
+void write_smpl_npz(const std::string& path, const body::Motion& m, const body::UserBody& b, const body::BodySpec& spec,
+                    std::vector<NpyArray> extra) {
+  const std::int64_t n = m.n_frames();
+  std::vector<float> poses, trans, bl(b.b.begin(), b.b.end());
+  poses.reserve(size_t(n) * 72), trans.reserve(size_t(n) * 3);
+  for (int t = 0; t < n; ++t) {
+    for (int j = 0; j < body::kNumJoints; ++j) {
+      const Vec3 w = so3_log(m.R_local[size_t(t) * body::kNumJoints + size_t(j)]);
+      poses.insert(poses.end(), {float(w.x()), float(w.y()), float(w.z())});
+    }
+    const Vec3& r = m.root_w[size_t(t)];
+    trans.insert(trans.end(), {float(r.x()), float(r.y()), float(r.z())});
+  }
+  std::vector<NpyArray> arrays = {npy_f32("poses", poses, {n, 72}), npy_f32("trans", trans, {n, 3}),
+                                      // AMASS's layout: a 0-d rate, gender as a string, betas (a placeholder:
+                                      // PSP fits no SMPL shape, the body is in height / bone_lengths)
+                                      npy_f32("mocap_framerate", {float(m.fps)}, {}),
+                                      npy_f32("betas", std::vector<float>(16, 0.f), {16}),
+                                      npy_f32("height", {float(b.shape.height)}, {1}), npy_f32("bone_lengths", bl, {23}),
+                                      npy_f32("age", {float(spec.age)}, {1}),
+                                      npy_str("gender", spec.sex == 'f' ? "female" : spec.sex == 'm' ? "male" : "neutral"),
+                                      npy_u8("up_axis", {std::uint8_t('y')}, {1})};
+  for (auto& e : extra) arrays.push_back(std::move(e));
+  write_npz(path, arrays);
+}
+
 }  // namespace psp::io

@@ -13,10 +13,14 @@
 // without the SMPL model.
 #pragma once
 
+#include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "body/motion.h"
+#include "body/user_body.h"
+#include "io/npz.h"
 
 namespace psp::io {
 
@@ -39,5 +43,13 @@ body::Motion read_smpl_npz_motion(const std::string& path, const SmplNpzParams& 
 
 /// True for npz names AMASS uses for motions (*_poses.npz, *_stageii.npz), for folder scans.
 bool is_amass_motion_name(const std::string& filename);
+
+/// SMPL-convention npz as PSP writes results (poses N x 72 axis-angle, trans N x 3 = the pelvis
+/// position, mocap_framerate, height, bone_lengths, age, gender, up_axis 'y') plus extra arrays.
+void write_smpl_npz(const std::string& path, const body::Motion& m, const body::UserBody& b, const body::BodySpec& spec,
+                    std::vector<NpyArray> extra = {});
+/// The wearer a PSP result npz names (height, age, gender: psp track / live / demo), if any.
+std::optional<body::BodySpec> smpl_npz_wearer(const std::string& npz_path);
+std::optional<body::BodySpec> smpl_npz_wearer(const std::map<std::string, NpyArray>& arrays, const std::string& path);
 
 }  // namespace psp::io

@@ -5,7 +5,8 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
-#include "io/text_reader.h"
+#include "core/field_check.h"
+#include "core/text_reader.h"
 #include "live/sensor_source.h"
 
 namespace psp::live {
@@ -14,46 +15,47 @@ SensorMap load_sensor_map(const std::string& path) {
   SensorMap m;
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(io::TextFile::load(path).content());
+    j = nlohmann::json::parse(TextFile::load(path).content());
   } catch (const nlohmann::json::exception& e) {
     throw Error(path + ": not JSON: " + e.what());
   }
   if (!j.is_object()) throw Error(path + ": expected an object {\"left_forearm\": \"DEVICE\", ...}");
   for (auto it = j.begin(); it != j.end(); ++it) {
     int site = -1;
-    for (int i = 0; i < nn::kImus; ++i)
-      if (it.key() == body::kImuNames[size_t(i)]) site = i;
+    for (int i = 0; i < kImus; ++i)
+      if (it.key() == kImuNames[size_t(i)]) site = i;
     if (site < 0) throw Error(path + ": " + it.key() + ": not a sensor site (left_forearm, right_forearm, left_lower_leg, right_lower_leg, head, pelvis)");
     if (!it->is_string() && !it->is_number_integer()) throw Error(path + ": " + it.key() + ": expected a device name string");
     m.device[size_t(site)] = it->is_string() ? it->get<std::string>() : std::to_string(it->get<int>());
   }
-  for (int i = 0; i < nn::kImus; ++i) {
-    if (!j.contains(body::kImuNames[size_t(i)])) throw Error(path + ": " + body::kImuNames[size_t(i)] + ": missing");
+  for (int i = 0; i < kImus; ++i) {
+    if (!j.contains(kImuNames[size_t(i)])) throw Error(path + ": " + kImuNames[size_t(i)] + ": missing");
     for (int k = 0; k < i; ++k)
       if (m.device[size_t(k)] == m.device[size_t(i)])
-        throw Error(path + ": " + body::kImuNames[size_t(i)] + ": device " + m.device[size_t(i)] + " is already " + body::kImuNames[size_t(k)]);
+        throw Error(path + ": " + kImuNames[size_t(i)] + ": device " + m.device[size_t(i)] + " is already " + kImuNames[size_t(k)]);
   }
   return m;
 }
 
 void save_sensor_map(const std::string& path, const SensorMap& m) {
   nlohmann::ordered_json j;
-  for (int i = 0; i < nn::kImus; ++i) j[body::kImuNames[size_t(i)]] = m.device[size_t(i)];
-  io::write_text_file(path, j.dump(2) + "\n");
+  for (int i = 0; i < kImus; ++i) j[kImuNames[size_t(i)]] = m.device[size_t(i)];
+  write_text_file(path, j.dump(2) + "\n");
 }
 
 bool AssemblerParams::validate(std::string* error) const {
-  if (!(fps > 0 && fps <= 1000) || !(lag_s >= 0 && lag_s <= 10) || max_hold_frames < 0 || !(max_jump_s > 1)) {
-    if (error) *error = "fps in (0, 1000], lag_s in [0, 10], max_hold_frames >= 0, max_jump_s > 1";
-    return false;
-  }
-  return true;
+  return FieldCheck(error)
+      .need(fps > 0 && fps <= 1000, "fps", fps, "in (0, 1000]")
+      .need(lag_s >= 0 && lag_s <= 10, "lag_s", lag_s, "in [0, 10] s")
+      .need(max_hold_frames >= 0, "max_hold_frames", max_hold_frames, ">= 0")
+      .need(max_jump_s > 1, "max_jump_s", max_jump_s, "> 1 s")
+      .ok();
 }
 
 void assembler_bind(AssemblerState& s, const SensorMap& map, const SensorSource& src) {
   s.site_of_device.assign(size_t(src.device_count()), -1);
   for (int d = 0; d < src.device_count(); ++d)
-    for (int i = 0; i < nn::kImus; ++i)
+    for (int i = 0; i < kImus; ++i)
       if (src.device_name(d) == map.device[size_t(i)]) s.site_of_device[size_t(d)] = i;
 }
 
@@ -86,7 +88,7 @@ void take(AssemblerState::Site& site, const SensorSample& x) {
   site.q_last = x.q;
   site.acc_last = x.acc;
   site.t_last = x.t_s;
-  site.acc_kind = std::uint8_t(x.acc_kind);
+  site.acc_kind = x.acc_kind;
   site.calibrated = x.calibrated;
   site.have = true;
   site.missing = 0;
@@ -155,16 +157,16 @@ bool assembler_next(const AssemblerParams& p, AssemblerState& s, AssembledFrame&
     s.next_index += long(std::clamp(skip, 0.0, 1e12));
     t = frame_time(p, s, s.next_index);
   }
-  const SensorSample* pick[nn::kImus];
+  const SensorSample* pick[kImus];
   bool complete = true;
-  for (int i = 0; i < nn::kImus; ++i) complete &= (pick[i] = nearest(p, s.site[size_t(i)], t)) != nullptr;
+  for (int i = 0; i < kImus; ++i) complete &= (pick[i] = nearest(p, s.site[size_t(i)], t)) != nullptr;
   if (!complete && s.newest_t < t + p.lag_s) return false;
   out.index = s.next_index++;
   out.t_s = t;
   out.trigger_arrival_s = s.newest_arrival;
   bool calibrated = true;
-  for (int i = 0; i < nn::kImus; ++i) calibrated &= pick[i] ? pick[i]->calibrated : s.site[size_t(i)].calibrated;
-  for (int i = 0; i < nn::kImus; ++i) {
+  for (int i = 0; i < kImus; ++i) calibrated &= pick[i] ? pick[i]->calibrated : s.site[size_t(i)].calibrated;
+  for (int i = 0; i < kImus; ++i) {
     AssemblerState::Site& site = s.site[size_t(i)];
     Quat q;
     if (pick[i]) {
@@ -185,7 +187,7 @@ bool assembler_next(const AssemblerParams& p, AssemblerState& s, AssembledFrame&
     out.raw.R_is[size_t(i)] = q.normalized().toRotationMatrix();
     out.raw.acc_s[size_t(i)] = lost ? Vec3::Zero() : site.acc_last;
     out.raw.gyro_s[size_t(i)] = lost ? Vec3::Zero() : site.gyro_last;
-    out.raw.acc_kind[size_t(i)] = lost ? std::uint8_t(AccKind::free_s) : site.acc_kind;
+    out.raw.acc_kind[size_t(i)] = lost ? AccKind::free_s : site.acc_kind;
   }
   out.calibrated = calibrated;
   return true;

@@ -12,14 +12,13 @@
 #include <vector>
 
 #include "live/sensor_sample.h"
-#include "nn/pose_features.h"
 #include "pipeline/calibration.h"
 
 namespace psp::live {
 
-/// Which device feeds each of the six sites (body::kImuNames order), by device name.
+/// Which device feeds each of the six sites (kImuNames order), by device name.
 struct SensorMap {
-  std::array<std::string, nn::kImus> device{"0", "1", "2", "3", "4", "5"};
+  std::array<std::string, kImus> device{"0", "1", "2", "3", "4", "5"};
 };
 /// JSON {"left_forearm": "0", ...}: every site once, no device twice; errors name file and field.
 SensorMap load_sensor_map(const std::string& path);
@@ -44,8 +43,8 @@ struct AssembledFrame {
   double t_s = 0;                            // frame time, senders' clock
   double trigger_arrival_s = 0;              // arrival of the sample that completed / released it
   bool calibrated = false;                   // samples were in M already
-  pipeline::RawImuFrame raw;                 // R_IS / acc / gyro per site (R_MB etc. if calibrated)
-  std::array<std::uint8_t, nn::kImus> flag{};
+  RawImuFrame raw;                 // R_IS / acc / gyro per site (R_MB etc. if calibrated)
+  std::array<std::uint8_t, kImus> flag{};
 };
 
 struct SiteStats {
@@ -62,11 +61,11 @@ struct AssemblerState {
     Quat q_last = Quat::Identity();
     Vec3 acc_last = Vec3::Zero(), gyro_last = Vec3::Zero();
     double t_last = 0;
-    std::uint8_t acc_kind = 0;
+    AccKind acc_kind = AccKind::specific_force_s;
     bool calibrated = false;
     SiteStats stats;
   };
-  std::array<Site, nn::kImus> site;
+  std::array<Site, kImus> site;
   std::vector<int> site_of_device;           // -1: not mapped (sized at start-up)
   bool started = false;
   long next_index = 0;

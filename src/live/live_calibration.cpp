@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "core/field_check.h"
 
 namespace psp::live {
 
@@ -16,19 +17,19 @@ void extend_window(const LiveCalibrationParams& p, LiveCalibrationState& s, int 
   const int n = int(s.frames.size());
   const auto& R = s.frames.back().R_is;
   bool still = n - 1 > s.window_start;
-  for (int i = 0; i < nn::kImus && still; ++i)
+  for (int i = 0; i < kImus && still; ++i)
     if (sensor_or_all < 0 || i == sensor_or_all)
       still = geodesic_angle(nearest_rotation(s.window_sum[size_t(i)]), R[size_t(i)]) <= p.calib.max_motion_deg * kDeg;
   if (!still) {
     s.window_start = n - 1;
     for (auto& m : s.window_sum) m.setZero();
   }
-  for (int i = 0; i < nn::kImus; ++i) s.window_sum[size_t(i)] += R[size_t(i)];
+  for (int i = 0; i < kImus; ++i) s.window_sum[size_t(i)] += R[size_t(i)];
 }
 
 // acceptance of a finished calibration on the pose window; empty if fine
-std::string check(const LiveCalibrationParams& p, const pipeline::Calibration& c, const std::vector<pipeline::RawImuFrame>& f, int b) {
-  for (int i = 0; i < nn::kImus; ++i) {
+std::string check(const LiveCalibrationParams& p, const pipeline::Calibration& c, const std::vector<RawImuFrame>& f, int b) {
+  for (int i = 0; i < kImus; ++i) {
     Vec3 mean_acc = Vec3::Zero(), mean_force = Vec3::Zero();
     int n = 0;
     for (size_t t = size_t(b); t < f.size(); ++t, ++n) {
@@ -36,8 +37,8 @@ std::string check(const LiveCalibrationParams& p, const pipeline::Calibration& c
       mean_force += c.R_mi[size_t(i)] * f[t].R_is[size_t(i)] * f[t].acc_s[size_t(i)];
     }
     mean_acc /= n, mean_force /= n;
-    const char* name = body::kImuNames[size_t(i)];
-    if (f.back().acc_kind[size_t(i)] == 0 && vector_angle(mean_force, kUp) > p.max_gravity_deg * kDeg)
+    const char* name = kImuNames[size_t(i)];
+    if (f.back().acc_kind[size_t(i)] == AccKind::specific_force_s && vector_angle(mean_force, kUp) > p.max_gravity_deg * kDeg)
       return fmt::format("the {} sensor's gravity points {:.0f} deg away from up (limit {:.0f}): was the reference sensor "
                          "held with y up? Redo the alignment", name, vector_angle(mean_force, kUp) / kDeg, p.max_gravity_deg);
     if (!mean_acc.allFinite() || mean_acc.norm() > p.max_rest_acc)
@@ -58,11 +59,14 @@ void enter(LiveCalibrationState& s, LiveCalibrationState::Phase ph) {
 
 bool LiveCalibrationParams::validate(std::string* error) const {
   if (!calib.validate(error)) return false;
-  if (!(fps > 0 && align_s > 0 && pose_s > 0 && moved_deg > calib.max_motion_deg && max_gravity_deg > 0 && max_rest_acc > 0)) {
-    if (error) *error = "fps, windows, limits > 0 and moved_deg > max_motion_deg";
-    return false;
-  }
-  return true;
+  return FieldCheck(error)
+      .need(fps > 0, "fps", fps, "> 0")
+      .need(align_s > 0, "align_s", align_s, "> 0 s")
+      .need(pose_s > 0, "pose_s", pose_s, "> 0 s")
+      .need(moved_deg > calib.max_motion_deg, "moved_deg", moved_deg, "> calib.max_motion_deg")
+      .need(max_gravity_deg > 0, "max_gravity_deg", max_gravity_deg, "> 0")
+      .need(max_rest_acc > 0, "max_rest_acc", max_rest_acc, "> 0 m/s^2")
+      .ok();
 }
 
 LiveCalibrationState make_live_calibration(const LiveCalibrationParams& p) {
@@ -76,7 +80,7 @@ LiveCalibrationState make_live_calibration(const LiveCalibrationParams& p) {
 }
 
 std::string live_calibration_prompt(const LiveCalibrationParams& p, const LiveCalibrationState& s) {
-  const char* ref = body::kImuNames[size_t(p.calib.reference)];
+  const char* ref = kImuNames[size_t(p.calib.reference)];
   switch (s.phase) {
     case LiveCalibrationState::align:
       return p.calib.per_sensor
@@ -91,7 +95,7 @@ std::string live_calibration_prompt(const LiveCalibrationParams& p, const LiveCa
   }
 }
 
-bool live_calibration_feed(const LiveCalibrationParams& p, LiveCalibrationState& s, const pipeline::RawImuFrame& f) {
+bool live_calibration_feed(const LiveCalibrationParams& p, LiveCalibrationState& s, const RawImuFrame& f) {
   if (s.phase == LiveCalibrationState::done) return false;
   if (s.frames.size() + 1 >= s.frames.capacity()) enter(s, s.phase);  // never grow: a 10-minute phase starts over
   s.frames.push_back(f);

@@ -30,9 +30,9 @@ struct LiveCalibrationParams {
 
 struct LiveCalibrationState {
   enum Phase { align, wait_move, pose, done } phase = align;
-  std::vector<pipeline::RawImuFrame> frames;  // this phase's frames (reserved at start)
+  std::vector<RawImuFrame> frames;  // this phase's frames (reserved at start)
   int window_start = 0;
-  std::array<Mat3, nn::kImus> window_sum;          // orientations summed over the window (its mean)
+  std::array<Mat3, kImus> window_sum;          // orientations summed over the window (its mean)
   pipeline::Calibration result;
   Mat3 R_is_align = Mat3::Identity();           // the reference's orientation in the alignment
   int retries = 0;
@@ -43,6 +43,6 @@ LiveCalibrationState make_live_calibration(const LiveCalibrationParams& p);
 /// The prompt of the current phase (what the user must do now).
 std::string live_calibration_prompt(const LiveCalibrationParams& p, const LiveCalibrationState& s);
 /// Feeds one frame; true when the phase changed (a new prompt or a retry: see last_message).
-bool live_calibration_feed(const LiveCalibrationParams& p, LiveCalibrationState& s, const pipeline::RawImuFrame& f);
+bool live_calibration_feed(const LiveCalibrationParams& p, LiveCalibrationState& s, const RawImuFrame& f);
 
 }  // namespace psp::live

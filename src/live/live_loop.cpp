@@ -6,11 +6,14 @@
 #include <algorithm>
 #include <memory>
 
+#include "core/percentile.h"
 #include "core/error.h"
+#include "core/field_check.h"
+#include "io/smpl_npz.h"
 #include "io/bvh.h"
 #include "io/imu_recording.h"
 #include "live/osc.h"
-#include "live/udp.h"
+#include "net/udp.h"
 #include "live/vmc.h"
 #include "live/websocket.h"
 #include "pipeline/offline.h"
@@ -28,11 +31,11 @@ long resident_kb() {
 
 bool LiveParams::validate(std::string* error) const {
   if (!assembler.validate(error) || !calibration.validate(error)) return false;
-  if (ws_port < -1 || ws_port > 65535 || max_frames < 0 || idle_stop_s < 0) {
-    if (error) *error = "ws_port -1..65535, max_frames >= 0, idle_stop_s >= 0";
-    return false;
-  }
-  return true;
+  return FieldCheck(error)
+      .need(ws_port >= -1 && ws_port <= 65535, "ws_port", ws_port, "-1 (off) .. 65535")
+      .need(max_frames >= 0, "max_frames", double(max_frames), ">= 0")
+      .need(idle_stop_s >= 0, "idle_stop_s", idle_stop_s, ">= 0 s")
+      .ok();
 }
 
 namespace {
@@ -43,11 +46,11 @@ struct Recorder {
   std::vector<float> times;
   std::vector<std::uint8_t> flags;
   io::ImuRecording input;
-  std::vector<pipeline::RawImuFrame> raw;  // as read (acceleration kinds mixed), converted at the end
+  std::vector<RawImuFrame> raw;  // as read (acceleration kinds mixed), converted at the end
   void reserve(long frames) {
     motion.R_local.reserve(size_t(frames) * body::kNumJoints);
     motion.root_w.reserve(size_t(frames));
-    times.reserve(size_t(frames)), flags.reserve(size_t(frames) * nn::kImus);
+    times.reserve(size_t(frames)), flags.reserve(size_t(frames) * kImus);
     input.frames.reserve(size_t(frames)), raw.reserve(size_t(frames));
   }
 };
@@ -58,9 +61,7 @@ struct LatencyRing {
   void add(double v) { us[size_t(n++ % long(us.size()))] = float(v); }
   std::pair<double, double> percentiles() const {
     std::vector<float> v(us.begin(), us.begin() + std::min<long>(n, long(us.size())));
-    if (v.empty()) return {0, 0};
-    std::sort(v.begin(), v.end());
-    return {v[v.size() / 2], v[std::min(v.size() - 1, v.size() * 99 / 100)]};
+    return median_p99(v.begin(), v.end());
   }
 };
 
@@ -68,7 +69,7 @@ struct LatencyRing {
 std::size_t frame_json(char* buf, std::size_t cap, const AssembledFrame& f, const pipeline::TrackerOutput& o) {
   int n = std::snprintf(buf, cap, "{\"type\":\"frame\",\"i\":%ld,\"t\":%.4f,\"root\":[%.4f,%.4f,%.4f],\"contact\":[%.3f,%.3f],\"flags\":[",
                         f.index, f.t_s, o.root_w.x(), o.root_w.y(), o.root_w.z(), o.contact[0], o.contact[1]);
-  for (int i = 0; i < nn::kImus; ++i) n += std::snprintf(buf + n, cap - size_t(n), i ? ",%d" : "%d", f.flag[size_t(i)]);
+  for (int i = 0; i < kImus; ++i) n += std::snprintf(buf + n, cap - size_t(n), i ? ",%d" : "%d", f.flag[size_t(i)]);
   n += std::snprintf(buf + n, cap - size_t(n), "],\"q\":[");
   for (int j = 0; j < body::kNumJoints; ++j) {
     const Quat q(o.R_local[size_t(j)]);
@@ -78,7 +79,7 @@ std::size_t frame_json(char* buf, std::size_t cap, const AssembledFrame& f, cons
   return size_t(n);
 }
 
-std::string skeleton_json(const pipeline::TrackerBody& b) {
+std::string skeleton_json(const body::UserBody& b) {
   std::string s = fmt::format("{{\"type\":\"skeleton\",\"fps\":60,\"height\":{:.4f},\"parents\":[", b.shape.height);
   for (int j = 0; j < body::kNumJoints; ++j) s += fmt::format("{}{}", j ? "," : "", body::kParents[size_t(j)]);
   s += "],\"offsets\":[";
@@ -93,13 +94,228 @@ void status_line(const LiveSummary& s, double fps, const LatencyRing& lat, const
   const long k = std::min<long>(lat.n, 120);
   std::array<float, 120> last{};
   for (long i = 0; i < k; ++i) last[size_t(i)] = lat.us[size_t((lat.n - 1 - i) % long(lat.us.size()))];
-  std::sort(last.begin(), last.begin() + k);
-  std::fprintf(stderr, "\rpsp live: %s %5.1f fps | latency %.2f ms (p99 %.2f) | held", phase, fps,
-               k ? last[size_t(k / 2)] / 1000 : 0.0, k ? last[size_t(std::min<long>(k - 1, k * 99 / 100))] / 1000 : 0.0);
+  const auto [p50, p99] = median_p99(last.begin(), last.begin() + k);
+  std::fprintf(stderr, "\rpsp live: %s %5.1f fps | latency %.2f ms (p99 %.2f) | held", phase, fps, p50 / 1000, p99 / 1000);
   for (const auto& st : s.site) std::fprintf(stderr, " %ld", st.held);
   std::fprintf(stderr, " | lost");
   for (const auto& st : s.site) std::fprintf(stderr, " %ld", st.lost);
   std::fprintf(stderr, " | bad %ld | %ld MB  ", s.malformed, resident_kb() / 1024);
+}
+
+}  // namespace
+
+namespace {
+
+// One live session: the constant inputs, the outputs opened at start, and every per-stream state.
+// run_live's stages below are functions on it.
+struct Session {
+  Session(const pipeline::TrackerModel& m, SensorSource& source, const SensorMap& sensor_map, const LiveParams& params,
+          LiveControl& control, const std::string& cal_out, std::optional<pipeline::Calibration> calibration)
+      : model(m), src(source), map(sensor_map), p(params), ctl(control), calibration_out(cal_out),
+        cal(std::move(calibration)), lcs(make_live_calibration(params.calibration)), ts(pipeline::make_state(m)) {}
+  const pipeline::TrackerModel& model;
+  SensorSource& src;
+  const SensorMap& map;
+  const LiveParams& p;
+  LiveControl& ctl;
+  const std::string& calibration_out;
+  std::optional<pipeline::Calibration> cal;
+  // outputs (set-up errors are boundary errors: thrown before anything runs)
+  std::unique_ptr<net::UdpSocket> vmc_socket;
+  net::Endpoint vmc_to;
+  std::unique_ptr<WebSocketServer> ws;
+  bool recording = false;
+  Recorder rec;
+  // per-stream state
+  AssemblerState as;
+  int bound_devices = 0;
+  LiveCalibrationState lcs;
+  pipeline::TrackerState ts;
+  pipeline::TrackerOutput out;
+  std::vector<SensorSample> samples;
+  std::vector<std::uint8_t> osc_buf = std::vector<std::uint8_t>(8192), json_buf = std::vector<std::uint8_t>(1 << 15);
+  OscWriter osc{osc_buf.data(), osc_buf.size()};
+  AssembledFrame frame;
+  LatencyRing lat;
+  LiveSummary s;
+  double last_data = 0, last_status = 0, status_frames_t = 0;
+  long status_frames = 0;
+  bool prompted = false, rss_taken = false;
+};
+
+// Start: outputs, the recorder, the assembler bound to the source, calibration and tracker states
+void open_session(Session& x) {
+  if (!x.p.vmc.empty()) x.vmc_to = net::parse_endpoint(x.p.vmc, "--vmc"), x.vmc_socket = std::make_unique<net::UdpSocket>();
+  if (x.p.ws_port >= 0) {
+    x.ws = std::make_unique<WebSocketServer>(x.p.ws_port);
+    x.ws->set_greeting(skeleton_json(x.model.body()));
+    x.ctl.ws_port = x.ws->port();
+  }
+  x.recording = !x.p.record_prefix.empty();
+  if (x.recording) x.rec.reserve(long(x.p.assembler.fps * 600));  // 10 minutes before the first regrowth
+  assembler_bind(x.as, x.map, x.src);
+  x.bound_devices = x.src.device_count();
+  pipeline::tracker_reset(x.model, x.ts);
+  x.samples.reserve(1 << 14);
+  x.last_data = x.last_status = x.status_frames_t = steady_seconds();
+}
+
+// Outputs of one tracked frame: VMC to the avatar app, JSON to the browser viewers
+void send_outputs(Session& x) {
+  if (x.vmc_socket) {
+    bool tracking = true;
+    for (auto fl : x.frame.flag) tracking &= fl != kLost;
+    bool sent = true;
+    for (int part = 0; part < kVmcBundles; ++part) {
+      encode_vmc(x.model.body().shape, VmcFrame{x.frame.t_s, &x.out.R_local, x.out.root_w, tracking}, part, x.osc);
+      sent &= !x.osc.overflow() && x.vmc_socket->send(x.osc.data(), x.osc.size(), x.vmc_to);
+    }
+    x.s.vmc_sent += sent;
+  }
+  if (x.ws && x.ws->clients() > 0) {
+    const std::size_t n = frame_json(reinterpret_cast<char*>(x.json_buf.data()), x.json_buf.size(), x.frame, x.out);
+    x.ws->broadcast(reinterpret_cast<const char*>(x.json_buf.data()), n);
+  }
+}
+
+// Tracking one calibrated frame (the tracker, paper Fig. 1), its outputs and its recording
+void track_frame(Session& x, const ImuFrame& in) {
+  pipeline::tracker_step(x.model, x.ts, in, x.out);
+  bool finite = x.out.root_w.allFinite();
+  for (const Mat3& R : x.out.R_local) finite &= R.allFinite();
+  x.s.nonfinite_out += !finite;
+  send_outputs(x);
+  x.lat.add((steady_seconds() - x.frame.trigger_arrival_s) * 1e6);
+  if (x.recording) {
+    x.rec.motion.R_local.insert(x.rec.motion.R_local.end(), x.out.R_local.begin(), x.out.R_local.end());
+    x.rec.motion.root_w.push_back(x.out.root_w);
+    x.rec.times.push_back(float(x.frame.t_s));
+    x.rec.flags.insert(x.rec.flags.end(), x.frame.flag.begin(), x.frame.flag.end());
+    x.rec.input.frames.push_back(in);
+  }
+  ++x.s.frames;
+  x.ctl.frames = x.s.frames;
+}
+
+// Live calibration of raw sensors (digest 6.3) until it is done; true while it goes on
+bool calibrating(Session& x) {
+  if (x.cal) return false;
+  ++x.s.calibration_frames;
+  if (!x.prompted) std::fprintf(stderr, "%s\n", x.lcs.last_message.c_str()), x.prompted = true;
+  if (live_calibration_feed(x.p.calibration, x.lcs, x.frame.raw)) {
+    std::fprintf(stderr, "%s\n", x.lcs.last_message.c_str());
+    if (x.lcs.phase == LiveCalibrationState::done) {
+      x.cal = x.lcs.result;
+      if (!x.calibration_out.empty())
+        pipeline::save_calibration(x.calibration_out, *x.cal), std::fprintf(stderr, "wrote %s\n", x.calibration_out.c_str());
+      pipeline::tracker_reset(x.model, x.ts);  // the user stands in the calibration pose
+    }
+  }
+  return true;
+}
+
+// One assembled frame: calibrated sensors go straight to tracking; raw ones are recorded, then
+// calibrate first, honour a heading reset, and are mapped into M
+void process_frame(Session& x) {
+  const AssembledFrame& f = x.frame;
+  if (f.calibrated) {
+    ImuFrame in;
+    in.R_mb = f.raw.R_is, in.acc_m = f.raw.acc_s, in.gyro_m = f.raw.gyro_s;
+    return track_frame(x, in);
+  }
+  if (x.recording) x.rec.raw.push_back(f.raw);
+  if (calibrating(x)) return;
+  if (x.ctl.heading_reset.exchange(false)) {
+    const double deg = pipeline::heading_reset(*x.cal, f.raw, x.p.calibration.calib.npose);
+    ++x.s.heading_resets;
+    std::fprintf(stderr, "\nheading reset: largest correction %.1f deg\n", deg);
+  }
+  track_frame(x, pipeline::apply_calibration(*x.cal, f.raw));
+}
+
+// One turn of the loop: poll the source, assemble and process frames, serve the viewers, print
+// the status line; false when the session should end
+bool poll_once(Session& x) {
+  x.samples.clear();
+  const bool alive = x.src.poll(0.005, x.samples);
+  if (x.src.device_count() != x.bound_devices) assembler_bind(x.as, x.map, x.src), x.bound_devices = x.src.device_count();
+  const double now = steady_seconds();
+  if (!x.samples.empty()) x.last_data = now;
+  // frames are taken out after every sample: a backlog (the tracker or the sender stalled) must
+  // not overrun the assembler's rings
+  for (const SensorSample& smp : x.samples) {
+    assembler_push(x.p.assembler, x.as, smp);
+    // bounded even if the assembler misbehaved: no sample may stall the loop (and Ctrl-C)
+    for (int k = 0; k < 4 * AssemblerState::kRing && assembler_next(x.p.assembler, x.as, x.frame); ++k) process_frame(x);
+  }
+  if (x.ws) x.ws->service();
+  LiveSummary& s = x.s;
+  if (!x.rss_taken && s.frames >= 600) s.rss_kb_start = resident_kb(), x.rss_taken = true;  // warmed up
+  if (x.p.status_period_s > 0 && now - x.last_status >= x.p.status_period_s) {
+    for (int i = 0; i < kImus; ++i) s.site[size_t(i)] = x.as.site[size_t(i)].stats;
+    s.malformed = x.src.stats().malformed;
+    const double fps = double(s.frames + s.calibration_frames - x.status_frames) / (now - x.status_frames_t);
+    status_line(s, fps, x.lat, x.cal || x.frame.calibrated ? "tracking" : "calibrating");
+    x.last_status = x.status_frames_t = now;
+    x.status_frames = s.frames + s.calibration_frames;
+  }
+  return alive && !(x.p.max_frames > 0 && s.frames >= x.p.max_frames) && !(x.p.idle_stop_s > 0 && now - x.last_data > x.p.idle_stop_s);
+}
+
+// The session's counters, from the assembler, the source, the tracker and the outputs
+void summarise(Session& x) {
+  LiveSummary& s = x.s;
+  for (int i = 0; i < kImus; ++i) {
+    s.site[size_t(i)] = x.as.site[size_t(i)].stats;
+    s.held += s.site[size_t(i)].held, s.lost += s.site[size_t(i)].lost, s.nonfinite_in += s.site[size_t(i)].nonfinite;
+  }
+  s.late = x.as.late, s.unmapped = x.as.unmapped;
+  s.malformed = x.src.stats().malformed, s.datagrams = x.src.stats().datagrams, s.samples = x.src.stats().samples;
+  s.physics_fallbacks = x.ts.physics_fallbacks;
+  s.calibration_retries = x.lcs.retries;
+  s.ws_dropped = x.ws ? x.ws->dropped_frames() : 0;
+  std::tie(s.median_us, s.p99_us) = x.lat.percentiles();
+  s.rss_kb_end = resident_kb();
+  s.calibration = x.cal;
+}
+
+// The --record files, whatever stopped the session: BVH and SMPL npz of the output, the tracker's
+// input, and the raw sensors with their calibration
+void write_recording(Session& x) {
+  const LiveParams& p = x.p;
+  const pipeline::TrackerModel& model = x.model;
+  Recorder& rec = x.rec;
+  rec.motion.fps = p.assembler.fps;
+  rec.motion.shape = model.body().shape;
+  io::BvhWriteParams bw;
+  bw.unit = p.bvh_unit;
+  io::write_bvh_file(p.record_prefix + ".bvh", rec.motion, bw);
+  body::BodySpec spec = p.wearer;  // the real wearer (was always written as a male of unknown age)
+  spec.height_m = model.body().shape.height;
+  const std::int64_t n = x.s.frames;
+  io::write_smpl_npz(p.record_prefix + ".npz", rec.motion, model.body(), spec,
+                     {io::npy_f32("time", rec.times, {n}), io::npy_u8("site_flags", rec.flags, {n, kImus})});
+  rec.input.fps = p.assembler.fps;
+  rec.input.height_m = model.body().shape.height;
+  rec.input.age = spec.age, rec.input.sex = spec.sex;
+  io::write_imu_recording_npz(p.record_prefix + "_sensors.npz", rec.input);
+  std::fprintf(stderr, "wrote %s.bvh, %s.npz, %s_sensors.npz", p.record_prefix.c_str(), p.record_prefix.c_str(), p.record_prefix.c_str());
+  if (x.cal && !rec.raw.empty()) {  // raw sensors as read (calibration phase included), for psp calibrate / track
+    io::ImuRecording raw;
+    raw.fps = p.assembler.fps;
+    raw.calibrated = false;
+    raw.height_m = model.body().shape.height;
+    raw.age = spec.age, raw.sex = spec.sex;
+    raw.frames.reserve(rec.raw.size());
+    for (const auto& f : rec.raw) {  // mixed acceleration kinds -> what an accelerometer reads (specific force in S)
+      const RawImuFrame r = pipeline::raw_from_calibrated(*x.cal, pipeline::apply_calibration(*x.cal, f));
+      raw.frames.push_back(ImuFrame{r.R_is, r.acc_s, r.gyro_s});
+    }
+    io::write_imu_recording_npz(p.record_prefix + "_raw.npz", raw);
+    pipeline::save_calibration(p.record_prefix + "_calibration.json", *x.cal);
+    std::fprintf(stderr, ", %s_raw.npz, %s_calibration.json", p.record_prefix.c_str(), p.record_prefix.c_str());
+  }
+  std::fprintf(stderr, "\n");
 }
 
 }  // namespace
@@ -109,174 +325,14 @@ LiveSummary run_live(const pipeline::TrackerModel& model, SensorSource& src, con
                      const std::string& calibration_out) {
   std::string err;
   if (!p.validate(&err)) throw Error("live: " + err);
-  // outputs (set-up errors are boundary errors: thrown before anything runs)
-  std::unique_ptr<UdpSocket> vmc_socket;
-  Endpoint vmc_to;
-  if (!p.vmc.empty()) vmc_to = parse_endpoint(p.vmc, "--vmc"), vmc_socket = std::make_unique<UdpSocket>();
-  std::unique_ptr<WebSocketServer> ws;
-  if (p.ws_port >= 0) {
-    ws = std::make_unique<WebSocketServer>(p.ws_port);
-    ws->set_greeting(skeleton_json(model.body()));
-    ctl.ws_port = ws->port();
-  }
-  const bool recording = !p.record_prefix.empty();
-  Recorder rec;
-  if (recording) rec.reserve(long(p.assembler.fps * 600));  // 10 minutes before the first regrowth
-
-  AssemblerState as;
-  assembler_bind(as, map, src);
-  int bound_devices = src.device_count();
-  LiveCalibrationState lcs = make_live_calibration(p.calibration);
-  pipeline::TrackerState ts = pipeline::make_state(model);
-  pipeline::tracker_reset(model, ts);
-  pipeline::TrackerOutput out;
-  std::vector<SensorSample> samples;
-  samples.reserve(1 << 14);
-  std::vector<std::uint8_t> osc_buf(8192), json_buf(1 << 15);
-  OscWriter osc(osc_buf.data(), osc_buf.size());
-  AssembledFrame frame;
-  LatencyRing lat;
-  LiveSummary s;
-  double last_data = steady_seconds(), last_status = last_data, status_frames_t = last_data;
-  long status_frames = 0;
-  bool prompted = false;
-  bool rss_taken = false;
-
-  auto track = [&](const nn::ImuFrame& in) {
-    pipeline::tracker_step(model, ts, in, out);
-    bool finite = out.root_w.allFinite();
-    for (const Mat3& R : out.R_local) finite &= R.allFinite();
-    s.nonfinite_out += !finite;
-    if (vmc_socket) {
-      bool tracking = true;
-      for (auto fl : frame.flag) tracking &= fl != kLost;
-      bool sent = true;
-      for (int part = 0; part < kVmcBundles; ++part) {
-        encode_vmc(model.body().shape, VmcFrame{frame.t_s, &out.R_local, out.root_w, tracking}, part, osc);
-        sent &= !osc.overflow() && vmc_socket->send(osc.data(), osc.size(), vmc_to);
-      }
-      s.vmc_sent += sent;
-    }
-    if (ws && ws->clients() > 0) {
-      const std::size_t n = frame_json(reinterpret_cast<char*>(json_buf.data()), json_buf.size(), frame, out);
-      ws->broadcast(reinterpret_cast<const char*>(json_buf.data()), n);
-    }
-    lat.add((steady_seconds() - frame.trigger_arrival_s) * 1e6);
-    if (recording) {
-      rec.motion.R_local.insert(rec.motion.R_local.end(), out.R_local.begin(), out.R_local.end());
-      rec.motion.root_w.push_back(out.root_w);
-      rec.times.push_back(float(frame.t_s));
-      rec.flags.insert(rec.flags.end(), frame.flag.begin(), frame.flag.end());
-      rec.input.frames.push_back(in);
-    }
-    ++s.frames;
-    ctl.frames = s.frames;
-  };
-
-  auto process = [&](const AssembledFrame& frame) {
-    if (frame.calibrated) {
-      nn::ImuFrame in;
-      in.R_mb = frame.raw.R_is, in.acc_m = frame.raw.acc_s, in.gyro_m = frame.raw.gyro_s;
-      track(in);
-      return;
-    }
-    if (recording) rec.raw.push_back(frame.raw);
-    if (!cal) {  // calibrate live first
-      ++s.calibration_frames;
-      if (!prompted) std::fprintf(stderr, "%s\n", lcs.last_message.c_str()), prompted = true;
-      if (live_calibration_feed(p.calibration, lcs, frame.raw)) {
-        std::fprintf(stderr, "%s\n", lcs.last_message.c_str());
-        if (lcs.phase == LiveCalibrationState::done) {
-          cal = lcs.result;
-          if (!calibration_out.empty()) pipeline::save_calibration(calibration_out, *cal), std::fprintf(stderr, "wrote %s\n", calibration_out.c_str());
-          pipeline::tracker_reset(model, ts);  // the user stands in the calibration pose
-        }
-      }
-      return;
-    }
-    if (ctl.heading_reset.exchange(false)) {
-      const double deg = pipeline::heading_reset(*cal, frame.raw, p.calibration.calib.npose);
-      ++s.heading_resets;
-      std::fprintf(stderr, "\nheading reset: largest correction %.1f deg\n", deg);
-    }
-    nn::ImuFrame in = pipeline::apply_calibration(*cal, frame.raw);
-    track(in);
-  };
-
-  while (!ctl.stop) {
-    samples.clear();
-    const bool alive = src.poll(0.005, samples);
-    if (src.device_count() != bound_devices) assembler_bind(as, map, src), bound_devices = src.device_count();
-    const double now = steady_seconds();
-    if (!samples.empty()) last_data = now;
-    // frames are taken out after every sample: a backlog (the tracker or the sender stalled) must
-    // not overrun the assembler's rings
-    for (const SensorSample& x : samples) {
-      assembler_push(p.assembler, as, x);
-      // bounded even if the assembler misbehaved: no sample may stall the loop (and Ctrl-C)
-      for (int k = 0; k < 4 * AssemblerState::kRing && assembler_next(p.assembler, as, frame); ++k) process(frame);
-    }
-    if (ws) ws->service();
-    if (!rss_taken && s.frames >= 600) s.rss_kb_start = resident_kb(), rss_taken = true;  // warmed up
-    if (p.status_period_s > 0 && now - last_status >= p.status_period_s) {
-      for (int i = 0; i < nn::kImus; ++i) s.site[size_t(i)] = as.site[size_t(i)].stats;
-      s.malformed = src.stats().malformed;
-      const double fps = double(s.frames + s.calibration_frames - status_frames) / (now - status_frames_t);
-      status_line(s, fps, lat, cal || frame.calibrated ? "tracking" : "calibrating");
-      last_status = status_frames_t = now;
-      status_frames = s.frames + s.calibration_frames;
-    }
-    if (!alive || (p.max_frames > 0 && s.frames >= p.max_frames) || (p.idle_stop_s > 0 && now - last_data > p.idle_stop_s)) break;
+  Session x(model, src, map, p, ctl, calibration_out, std::move(cal));
+  open_session(x);
+  while (!ctl.stop && poll_once(x)) {
   }
   if (p.status_period_s > 0) std::fprintf(stderr, "\n");
-
-  for (int i = 0; i < nn::kImus; ++i) {
-    s.site[size_t(i)] = as.site[size_t(i)].stats;
-    s.held += s.site[size_t(i)].held, s.lost += s.site[size_t(i)].lost, s.nonfinite_in += s.site[size_t(i)].nonfinite;
-  }
-  s.late = as.late, s.unmapped = as.unmapped;
-  s.malformed = src.stats().malformed, s.datagrams = src.stats().datagrams, s.samples = src.stats().samples;
-  s.physics_fallbacks = ts.physics_fallbacks;
-  s.calibration_retries = lcs.retries;
-  s.ws_dropped = ws ? ws->dropped_frames() : 0;
-  std::tie(s.median_us, s.p99_us) = lat.percentiles();
-  s.rss_kb_end = resident_kb();
-  s.calibration = cal;
-
-  if (recording && s.frames > 0) {  // the session, whatever stopped it
-    rec.motion.fps = p.assembler.fps;
-    rec.motion.shape = model.body().shape;
-    io::BvhWriteParams bw;
-    bw.unit = p.bvh_unit;
-    io::write_bvh_file(p.record_prefix + ".bvh", rec.motion, bw);
-    pipeline::BodySpec spec = p.wearer;  // the real wearer (was always written as a male of unknown age)
-    spec.height_m = model.body().shape.height;
-    const std::int64_t n = s.frames;
-    pipeline::write_smpl_npz(p.record_prefix + ".npz", rec.motion, model.body(), spec,
-                             {io::npy_f32("time", rec.times, {n}), io::npy_u8("site_flags", rec.flags, {n, nn::kImus})});
-    rec.input.fps = p.assembler.fps;
-    rec.input.height_m = model.body().shape.height;
-    rec.input.age = spec.age, rec.input.sex = spec.sex;
-    io::write_imu_recording_npz(p.record_prefix + "_sensors.npz", rec.input);
-    std::fprintf(stderr, "wrote %s.bvh, %s.npz, %s_sensors.npz", p.record_prefix.c_str(), p.record_prefix.c_str(), p.record_prefix.c_str());
-    if (cal && !rec.raw.empty()) {  // raw sensors as read (calibration phase included), for psp calibrate / track
-      io::ImuRecording raw;
-      raw.fps = p.assembler.fps;
-      raw.calibrated = false;
-      raw.height_m = model.body().shape.height;
-      raw.age = spec.age, raw.sex = spec.sex;
-      raw.frames.reserve(rec.raw.size());
-      for (const auto& f : rec.raw) {  // mixed acceleration kinds -> what an accelerometer reads (specific force in S)
-        const pipeline::RawImuFrame r = pipeline::raw_from_calibrated(*cal, pipeline::apply_calibration(*cal, f));
-        raw.frames.push_back(nn::ImuFrame{r.R_is, r.acc_s, r.gyro_s});
-      }
-      io::write_imu_recording_npz(p.record_prefix + "_raw.npz", raw);
-      pipeline::save_calibration(p.record_prefix + "_calibration.json", *cal);
-      std::fprintf(stderr, ", %s_raw.npz, %s_calibration.json", p.record_prefix.c_str(), p.record_prefix.c_str());
-    }
-    std::fprintf(stderr, "\n");
-  }
-  return s;
+  summarise(x);
+  if (x.recording && x.s.frames > 0) write_recording(x);
+  return x.s;
 }
 
 }  // namespace psp::live

@@ -23,7 +23,7 @@ struct LiveParams {
   std::string vmc;                     // "HOST:PORT" to send VMC to; empty: off
   int ws_port = -1;                    // WebSocket port for the viewer; -1 off, 0 any free port
   std::string record_prefix;           // PREFIX.bvh, PREFIX.npz, PREFIX_sensors.npz [, PREFIX_raw.npz]
-  pipeline::BodySpec wearer;
+  body::BodySpec wearer;
   io::LengthUnit bvh_unit = io::LengthUnit::kCentimetre;  // of PREFIX.bvh           // who is tracked, written into the recordings (age < 0: unknown)
   double status_period_s = 1;          // status line period; <= 0: none
   double idle_stop_s = 0;              // stop after this long without any sample; 0: never
@@ -49,7 +49,7 @@ struct LiveSummary {
   long vmc_sent = 0, ws_dropped = 0;
   double median_us = 0, p99_us = 0;       // trigger datagram arrival -> outputs sent
   long rss_kb_start = 0, rss_kb_end = 0;  // resident memory once running / at the end
-  std::array<SiteStats, nn::kImus> site{};
+  std::array<SiteStats, kImus> site{};
   std::optional<pipeline::Calibration> calibration;  // the one used
 };
 

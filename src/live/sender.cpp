@@ -7,10 +7,11 @@
 #include <thread>
 
 #include "core/error.h"
+#include "core/field_check.h"
 #include "live/native_protocol.h"
 #include "live/sensor_source.h"
 #include "live/slimevr.h"
-#include "live/udp.h"
+#include "net/udp.h"
 
 namespace psp::live {
 
@@ -20,8 +21,8 @@ DropSpec parse_drop(const std::string& text) {
   DropSpec d;
   const std::string name = text.substr(0, a);
   d.site = -1;
-  for (int i = 0; i < nn::kImus; ++i)
-    if (name == body::kImuNames[size_t(i)] || name == std::to_string(i)) d.site = i;
+  for (int i = 0; i < kImus; ++i)
+    if (name == kImuNames[size_t(i)] || name == std::to_string(i)) d.site = i;
   if (d.site < 0) throw Error("--drop " + text + ": SENSOR: expected a site name (left_forearm, ...) or 0-5, got '" + name + "'");
   try {
     d.t0 = std::stod(text.substr(a + 1, b - a - 1));
@@ -34,11 +35,14 @@ DropSpec parse_drop(const std::string& text) {
 }
 
 bool SendParams::validate(std::string* error) const {
-  if (!(loss >= 0 && loss < 1) || !(jitter_ms >= 0) || !(speed > 0) || max_frames < 0 || repeat < 1 || !(lead_in_s >= 0)) {
-    if (error) *error = "loss in [0, 1), jitter >= 0, speed > 0";
-    return false;
-  }
-  return true;
+  return FieldCheck(error)
+      .need(loss >= 0 && loss < 1, "loss", loss, "in [0, 1)")
+      .need(jitter_ms >= 0, "jitter_ms", jitter_ms, ">= 0")
+      .need(speed > 0, "speed", speed, "> 0")
+      .need(max_frames >= 0, "max_frames", double(max_frames), ">= 0")
+      .need(repeat >= 1, "repeat", double(repeat), ">= 1")
+      .need(lead_in_s >= 0, "lead_in_s", lead_in_s, ">= 0 s")
+      .ok();
 }
 
 namespace {
@@ -61,12 +65,12 @@ SendSummary send_recording(const io::ImuRecording& rec, const std::string& to, c
   if (c == std::string::npos || (kind != "udp" && kind != "slimevr")) throw Error("--to " + to + ": expected udp:HOST:PORT or slimevr:HOST:PORT");
   const bool slime = kind == "slimevr";
   if (slime && !rec.calibrated) throw Error("--to slimevr: needs a calibrated recording (emulated trackers are mounted along the bones)");
-  const Endpoint dest = parse_endpoint(to.substr(c + 1), "--to");
-  std::vector<UdpSocket> sockets;
+  const net::Endpoint dest = net::parse_endpoint(to.substr(c + 1), "--to");
+  std::vector<net::UdpSocket> sockets;
   sockets.emplace_back();
   if (slime) {  // six trackers, each with its own address, each greeted by the server
     sockets.clear();
-    for (int i = 0; i < nn::kImus; ++i) {
+    for (int i = 0; i < kImus; ++i) {
       sockets.emplace_back(0, "0.0.0.0");
       const std::array<std::uint8_t, 6> mac = {0x02, 0x50, 0x53, 0x50, 0x00, std::uint8_t(i)};
       const auto hs = slimevr_handshake(0, mac);
@@ -108,10 +112,10 @@ SendSummary send_recording(const io::ImuRecording& rec, const std::string& to, c
   };
   for (long t = 0; t < n && !(stop && *stop); ++t) {
     const double t_rec = double(t) / rec.fps;
-    SensorSample x[nn::kImus];
+    SensorSample x[kImus];
     recording_samples(rec, t % len, t_rec, x);
     std::vector<SensorSample> keep;
-    for (int i = 0; i < nn::kImus; ++i) {
+    for (int i = 0; i < kImus; ++i) {
       bool dropped = false;
       for (const DropSpec& d : p.drops) dropped |= d.site == i && t_rec >= d.t0 && t_rec < d.t1;
       if (dropped) ++s.dropped_samples;

@@ -12,7 +12,7 @@
 namespace psp::live {
 
 struct DropSpec {
-  int site = 0;           // 0-5 (body::kImuNames)
+  int site = 0;           // 0-5 (kImuNames)
   double t0 = 0, t1 = 0;  // seconds of the recording
 };
 /// "SENSOR:T0:T1" with SENSOR a site name or index; throws psp::Error naming the option.

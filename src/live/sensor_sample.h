@@ -4,16 +4,10 @@
 
 #include <cstdint>
 
+#include "core/imu_frame.h"
 #include "core/rotation.h"
 
 namespace psp::live {
-
-/// What the acceleration field holds (the native protocol's flag bits 0-1, docs/live.md).
-enum class AccKind : std::uint8_t {
-  specific_force_s = 0,  // accelerometer reading in the sensor frame S, +g upward at rest
-  free_i = 1,            // gravity-free acceleration in the sensor's global frame I (Xsens, Noitom)
-  free_s = 2,            // gravity-free acceleration in S (SlimeVR's linear acceleration)
-};
 
 struct SensorSample {
   int device = -1;             // the source's device index (SensorSource::device_name)

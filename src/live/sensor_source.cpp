@@ -39,8 +39,8 @@ bool NativeUdpSource::poll(double timeout_s, std::vector<SensorSample>& out) {
 }
 
 void recording_samples(const io::ImuRecording& rec, long t, double time_s, SensorSample* out) {
-  const nn::ImuFrame& f = rec.frames[size_t(t)];
-  for (int i = 0; i < nn::kImus; ++i) {
+  const ImuFrame& f = rec.frames[size_t(t)];
+  for (int i = 0; i < kImus; ++i) {
     SensorSample& s = out[i];
     s.device = i;
     s.t_s = time_s;
@@ -76,7 +76,7 @@ bool ReplaySource::poll(double timeout_s, std::vector<SensorSample>& out) {
     }
     if (due > now) std::this_thread::sleep_for(std::chrono::duration<double>(due - now));
   }
-  SensorSample s[nn::kImus];
+  SensorSample s[kImus];
   recording_samples(rec_, sent_ % n, double(sent_) / rec_.fps, s);
   const double arrival = steady_seconds();
   for (SensorSample& x : s) {
@@ -85,7 +85,7 @@ bool ReplaySource::poll(double timeout_s, std::vector<SensorSample>& out) {
   }
   ++sent_;
   ++stats_.datagrams;
-  stats_.samples += nn::kImus;
+  stats_.samples += kImus;
   return true;
 }
 
@@ -94,9 +94,9 @@ std::unique_ptr<SensorSource> open_source(const std::string& spec) {
   const std::string kind = spec.substr(0, c), rest = c == std::string::npos ? "" : spec.substr(c + 1);
   if (kind == "udp") {
     if (rest.empty()) throw Error("--source " + spec + ": expected udp:PORT");
-    return std::make_unique<NativeUdpSource>(parse_port(rest, "--source " + spec, true));
+    return std::make_unique<NativeUdpSource>(net::parse_port(rest, "--source " + spec, true));
   }
-  if (kind == "slimevr") return std::make_unique<SlimeVrSource>(rest.empty() ? kSlimeVrPort : parse_port(rest, "--source " + spec, true));
+  if (kind == "slimevr") return std::make_unique<SlimeVrSource>(rest.empty() ? kSlimeVrPort : net::parse_port(rest, "--source " + spec, true));
   if (kind == "replay") {
     if (rest.empty()) throw Error("--source " + spec + ": expected replay:FILE[@SPEED]");
     ReplayParams p;

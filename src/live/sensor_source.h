@@ -10,7 +10,7 @@
 
 #include "io/imu_recording.h"
 #include "live/sensor_sample.h"
-#include "live/udp.h"
+#include "net/udp.h"
 
 namespace psp::live {
 
@@ -34,7 +34,7 @@ class SensorSource {
   /// The recording behind a replay (its wearer), else null.
   virtual const io::ImuRecording* recording() const { return nullptr; }
   /// Network sources: accept datagrams only from these senders (others are counted in stats).
-  virtual void set_allow(const AllowList&) {}
+  virtual void set_allow(const net::AllowList&) {}
   const SourceStats& stats() const { return stats_; }
 
  protected:
@@ -50,11 +50,11 @@ class NativeUdpSource : public SensorSource {
   std::string device_name(int device) const override { return std::to_string(device); }
   std::string describe() const override;
   int port() const { return socket_.port(); }
-  void set_allow(const AllowList& a) override { socket_.set_allow(a); }
+  void set_allow(const net::AllowList& a) override { socket_.set_allow(a); }
   long refused() const { return socket_.refused(); }
 
  private:
-  UdpSocket socket_;
+  net::UdpSocket socket_;
   std::vector<std::uint8_t> buf_;
 };
 
@@ -70,7 +70,7 @@ class ReplaySource : public SensorSource {
  public:
   ReplaySource(io::ImuRecording rec, const ReplayParams& p);
   bool poll(double timeout_s, std::vector<SensorSample>& out) override;
-  int device_count() const override { return nn::kImus; }
+  int device_count() const override { return kImus; }
   std::string device_name(int device) const override { return std::to_string(device); }
   std::string describe() const override;
   const io::ImuRecording* recording() const override { return &rec_; }

@@ -201,7 +201,7 @@ std::string SlimeVrSource::describe() const {
   return "SlimeVR trackers on UDP 0.0.0.0:" + std::to_string(port()) + " (every interface), senders: " + socket_.allow().describe();
 }
 
-int SlimeVrSource::tracker_of(const Endpoint& e) const {
+int SlimeVrSource::tracker_of(const net::Endpoint& e) const {
   for (size_t i = 0; i < trackers_.size(); ++i)
     if (trackers_[i].active && trackers_[i].from.addr.sin_addr.s_addr == e.addr.sin_addr.s_addr &&
         trackers_[i].from.addr.sin_port == e.addr.sin_port)
@@ -215,7 +215,7 @@ int SlimeVrSource::live_trackers() const {
 
 // the tracker slot for a handshake: the same id again (a reconnect, maybe from a new port), a free
 // or expired slot, a new one while below the limit; -1 when every slot holds a live tracker
-int SlimeVrSource::admit(const Endpoint& from, const std::string& id, double now) {
+int SlimeVrSource::admit(const net::Endpoint& from, const std::string& id, double now) {
   for (size_t i = 0; i < trackers_.size(); ++i)
     if (trackers_[i].id == id) {
       trackers_[i].from = from, trackers_[i].active = true;
@@ -303,7 +303,7 @@ bool SlimeVrSource::poll(double timeout_s, std::vector<SensorSample>& out) {
   double wait = timeout_s;
   send_heartbeats(steady_seconds());
   for (;;) {
-    Endpoint from;
+    net::Endpoint from;
     const std::size_t n = socket_.receive(buf_.data(), buf_.size(), wait, &from);
     if (n == 0) return true;
     wait = 0;

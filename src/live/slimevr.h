@@ -58,13 +58,13 @@ class SlimeVrSource : public SensorSource {
   std::string describe() const override;
   int port() const { return socket_.port(); }
   long late_packets() const { return late_; }
-  void set_allow(const AllowList& a) override { socket_.set_allow(a); }
+  void set_allow(const net::AllowList& a) override { socket_.set_allow(a); }
   long refused_handshakes() const { return refused_; }
   int live_trackers() const;
 
  private:
   struct Tracker {
-    Endpoint from;
+    net::Endpoint from;
     std::string id;               // MAC, or ip:port when the MAC is zero
     std::int64_t last_number = -1;
     double last_heartbeat_s = 0;
@@ -77,18 +77,18 @@ class SlimeVrSource : public SensorSource {
   // silent for kExpireS makes room, and at most kMaxDevices devices are ever named.
   static constexpr int kMaxTrackers = 64, kMaxDevices = 256;
   static constexpr double kExpireS = 5.0;
-  int admit(const Endpoint& from, const std::string& id, double now);
+  int admit(const net::Endpoint& from, const std::string& id, double now);
   struct Device {
     int tracker = 0, sensor = 0;
     std::string name;
     Vec3 acc = Vec3::Zero();      // the latest acceleration (packet 4 arrives apart from rotations)
   };
-  int tracker_of(const Endpoint& e) const;
+  int tracker_of(const net::Endpoint& e) const;
   int device_of(int tracker, int sensor);
   void send_heartbeats(double now);
   void handle(int tracker, const SlimeEvent& ev, double now, std::vector<SensorSample>& out);
 
-  UdpSocket socket_;
+  net::UdpSocket socket_;
   std::vector<std::uint8_t> buf_;
   std::vector<Tracker> trackers_;
   std::vector<Device> devices_;

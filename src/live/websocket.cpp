@@ -13,7 +13,7 @@
 
 #include "core/error.h"
 #include "live/sensor_sample.h"
-#include "live/udp.h"
+#include "net/udp.h"
 
 namespace psp::live {
 
@@ -117,7 +117,7 @@ WsFrame parse_ws_frame(const std::string& in) {
 }
 
 WebSocketServer::WebSocketServer(int port, const std::string& host) {
-  listen_fd_ = tcp_listen(port, host, true, "--ws " + std::to_string(port), &port_);
+  listen_fd_ = net::tcp_listen(port, host, true, "--ws " + std::to_string(port), &port_);
   clients_.reserve(8);
   out_.reserve(1 << 16);
 }

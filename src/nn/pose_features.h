@@ -1,6 +1,7 @@
 // What the networks see and predict, assembled without LibTorch from calibrated IMU frames
-// (inference) or from `psp synth` sequences (training, validation). One place for every layout and
-// scaling of digest sections 0, 1.2, 1.4 and 1.5, so training and inference cannot drift apart.
+// (inference) and, through train/sequences.h, from `psp synth` sequences (training, validation).
+// One place for every layout and scaling of digest sections 0, 1.2, 1.4 and 1.5, so training and
+// inference cannot drift apart.
 #pragma once
 
 #include <array>
@@ -10,13 +11,12 @@
 
 #include "body/imu_sites.h"
 #include "body/skeleton.h"
+#include "core/imu_frame.h"
 #include "core/rotation.h"
 #include "nn/rnn.h"
 
 namespace psp::nn {
 
-constexpr int kImus = body::kNumImus;  // left forearm, right forearm, left shank, right shank, head, pelvis (digest 0)
-constexpr int kRootImu = 5;
 
 // joint sets (digest 0)
 constexpr std::array<int, 5> kLeafJoints{7, 8, 12, 20, 21};
@@ -33,32 +33,7 @@ constexpr float kPnpFictScale = 5;       // fictitious-acceleration output x 5
 constexpr float kRaAccScale = 30;        // R_a: accelerations / 30 in and out (TransPose acc_scale, digest 1.2)
 constexpr float kRvVelScale = 2;         // R_v: joint velocities / 2 in and out (as PNP's)
 
-/// One calibrated IMU frame in the global frame M (what a calibrated sensor set delivers).
-struct ImuFrame {
-  std::array<Mat3, kImus> R_mb;    // bone orientation R_MB
-  std::array<Vec3, kImus> acc_m;   // free acceleration, m/s^2
-  std::array<Vec3, kImus> gyro_m;  // angular velocity, rad/s
-};
-
-/// A `psp synth` sequence, decoded (docs/synth.md keys).
-struct SynthClip {
-  std::string path;
-  int frames = 0;
-  double fps = 60;
-  std::vector<ImuFrame> tgt_imu, tmpl_imu;                  // target body (maybe noisy), template (clean)
-  std::vector<std::array<Vec3, kImus>> tmpl_imu_pos;        // template sites, world
-  std::vector<std::array<Mat3, body::kNumJoints>> R_local;  // the pose (both bodies)
-  std::vector<std::array<Vec3, body::kNumJoints>> tmpl_joints_r, tgt_joints_r;  // root frame, root-relative
-  std::vector<std::array<Vec3, body::kNumJoints>> tmpl_vel_r, tgt_vel_r;        // root frame, m/s
-  std::vector<Vec3> tgt_trans;                              // target body's pelvis, world, m
-  std::vector<std::array<float, 2>> foot_contact;           // left, right (heel or toe down)
-  std::array<float, body::kNumBones> tgt_b{}, tmpl_b{};
-  double tgt_height = 0;
-};
-/// Reads one sequence; throws psp::Error naming the file and the array.
-SynthClip load_synth_clip(const std::string& npz_path);
-/// Reads many on two threads, in order, with a progress bar "load <what>".
-std::vector<SynthClip> load_synth_clips(const std::vector<std::string>& npz_paths, const std::string& what);
+// the decoded `psp synth` sequence (SynthClip): synth/synth_clip.h
 
 // --- per-frame inputs -----------------------------------------------------------------------
 
@@ -108,17 +83,6 @@ SubNetSpec subnet_spec(SubNet net);
 /// The sub-networks of an estimator, in training order ("pip", "pnp", "ra", "rv").
 std::vector<SubNet> subnets_of(const std::string& estimator);
 
-/// The (input, target) sequence of one network for one clip. Estimators learn the template body
-/// (targets tmpl_*, inputs the target body's signals: train them on template-sized data);
-/// R_a / R_v map between the target body and the template.
-Sequence make_sequence(SubNet net, const SynthClip& clip);
-
-/// All npz files of a folder (sorted; none if it does not exist).
-std::vector<std::string> npz_files(const std::string& dir);
-/// The sequences of a `psp synth` folder's split: as its manifest.json lists them (FOLDER or, for
-/// FOLDER = OUT/<split>, its parent), so stray files of another run are never read; throws naming
-/// the folder if the manifest says the run did not finish or lists a missing file. Folders without
-/// a manifest (shards, hand-made sets): the npz files in FOLDER/<split>, else in FOLDER.
-std::vector<std::string> synth_files(const std::string& folder, const char* split);
+// training sequences from synthesized clips: train/sequences.h
 
 }  // namespace psp::nn

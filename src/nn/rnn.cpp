@@ -169,6 +169,8 @@ void Rnn::step(RnnStream& s, const float* x, float* y) const {
   s.started = true;
 }
 
+// The training loop: epochs of shuffled mini-batches, validation, checkpoints and resume; ~130
+// lines because every piece shares the optimizer, the schedule and the history it records.
 TrainSummary Rnn::train(const std::vector<Sequence>& data, const TrainParams& p) {
   std::string err;
   if (!p.validate(&err)) throw Error("training: " + err);

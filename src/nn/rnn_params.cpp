@@ -1,37 +1,27 @@
 // The torch-free parts of nn/rnn.h: parameter validation and summaries.
 #include <fmt/format.h>
 
+#include "core/field_check.h"
 #include "nn/rnn.h"
 
 namespace psp::nn {
 
 bool RnnConfig::validate(std::string* error) const {
-  if (in <= 0 || out <= 0 || hidden <= 0 || layers <= 0 || !(dropout >= 0 && dropout < 1)) {
-    if (error) *error = "in, out, hidden and layers must be positive and dropout in [0, 1)";
-    return false;
-  }
-  if (kind == NetKind::mlp && init != InitKind::none) {
-    if (error) *error = "an MLP has no recurrent state to initialise";
-    return false;
-  }
-  return true;
+  FieldCheck c(error);
+  c.need(in > 0, "in", in, "> 0").need(out > 0, "out", out, "> 0").need(hidden > 0, "hidden", hidden, "> 0");
+  c.need(layers > 0, "layers", layers, "> 0").need(dropout >= 0 && dropout < 1, "dropout", dropout, "in [0, 1)");
+  c.need(kind != NetKind::mlp || init == InitKind::none, "init", int(init), "none for an MLP (no recurrent state)");
+  return c.ok();
 }
 
 bool TrainParams::validate(std::string* error) const {
-  for (float v : noise_per_input)
-    if (!(v >= 0)) {
-      if (error) *error = "noise_per_input must be >= 0";
-      return false;
-    }
-  if (!(lr_final >= 0)) {
-    if (error) *error = "lr_final must be >= 0";
-    return false;
-  }
-  if (epochs <= 0 || batch <= 0 || window <= 1 || !(lr > 0) || input_noise < 0 || threads <= 0) {
-    if (error) *error = "epochs, batch, threads must be positive, window > 1, lr > 0, noise >= 0";
-    return false;
-  }
-  return true;
+  FieldCheck c(error);
+  for (float v : noise_per_input) c.need(v >= 0, "noise_per_input", v, ">= 0");
+  c.need(lr_final >= 0, "lr_final", lr_final, ">= 0").need(epochs > 0, "epochs", epochs, "> 0");
+  c.need(batch > 0, "batch", batch, "> 0").need(threads > 0, "threads", threads, "> 0");
+  c.need(window > 1, "window", window, "> 1").need(lr > 0, "lr", lr, "> 0");
+  c.need(input_noise >= 0, "input_noise", input_noise, ">= 0");
+  return c.ok();
 }
 
 std::string TrainSummary::brief() const {

@@ -71,25 +71,6 @@ int PhysicsModel::nq() const { return m_->nq; }
 int PhysicsModel::nv() const { return m_->nv; }
 double PhysicsModel::total_mass() const { return mj_getTotalmass(m_); }
 
-std::array<SegmentInertia, kNumJoints> segments_from_masses(const BodyShape& shape,
-                                                            const std::array<double, kNumJoints>& mass) {
-  const BodyTables& t = embedded_tables();
-  auto seg = t.template_segments;
-  const BoneLengths b = bone_lengths(shape), b0 = bone_lengths(t.template_body.shape);
-  const double k_all = shape.height / t.template_body.shape.height;
-  for (int j = 0; j < kNumJoints; ++j) {
-    // a segment's size follows its child bone (or the overall scale for leaves and the pelvis)
-    double k = k_all;
-    for (int c = 1; c < kNumJoints; ++c)
-      if (kParents[size_t(c)] == j && b0[c - 1] > 1e-6) k = b[c - 1] / b0[c - 1];
-    const double mr = seg[size_t(j)].mass > 0 ? mass[size_t(j)] / seg[size_t(j)].mass : 0;
-    seg[size_t(j)].mass = mass[size_t(j)];
-    seg[size_t(j)].com_j *= k;
-    seg[size_t(j)].inertia *= mr * k * k;
-  }
-  return seg;
-}
-
 PhysicsState::PhysicsState(const PhysicsModel& model) : model_(&model), d_(mj_makeData(model.mj())) {
   if (!d_) throw Error("MuJoCo: cannot allocate the state");
 }

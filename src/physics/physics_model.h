@@ -47,10 +47,7 @@ class PhysicsModel {
   std::string xml_;
 };
 
-/// Segment inertias for a body without a mesh: the template's, each scaled by the body's segment
-/// mass and bone length (COM x length ratio, inertia x mass ratio x length ratio^2).
-std::array<body::SegmentInertia, body::kNumJoints> segments_from_masses(
-    const body::BodyShape& shape, const std::array<double, body::kNumJoints>& segment_mass);
+// segments_from_masses (a body without a mesh): body/user_body.h
 
 /// Per-stream state (owns the mjData). Allocation-free to use after construction.
 class PhysicsState {

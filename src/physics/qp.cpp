@@ -1,5 +1,7 @@
 #include "physics/qp.h"
 
+#include "core/field_check.h"
+
 #include <Eigen/Cholesky>
 #include <cmath>
 #include <limits>
@@ -7,11 +9,10 @@
 namespace psp::physics {
 
 bool QpParams::validate(std::string* error) const {
-  if (!(feasibility_tol > 0 && feasibility_tol < 1e-2 && max_iterations > 0)) {
-    if (error) *error = "feasibility_tol must be in (0, 1e-2) and max_iterations positive";
-    return false;
-  }
-  return true;
+  return FieldCheck(error)
+      .need(feasibility_tol > 0 && feasibility_tol < 1e-2, "feasibility_tol", feasibility_tol, "in (0, 1e-2)")
+      .need(max_iterations > 0, "max_iterations", max_iterations, "> 0")
+      .ok();
 }
 
 const char* qp_status_name(QpStatus s) {
@@ -95,6 +96,10 @@ QpWorkspace::QpWorkspace(int n, int me, int mi) : n_max(n), me_max(me), mi_max(m
   eq_sign.reserve(size_t(me)), is_active.reserve(size_t(mi));
 }
 
+// Goldfarb-Idnani's dual active-set method: the unconstrained optimum, the equalities, then the
+// loop that adds the most violated inequality with partial and full steps, dropping constraints;
+// ~145 lines because every step shares the factorisation (J, R) and the active set, and split
+// up the algorithm's order would be harder to check against the paper (issue 17).
 QpStatus solve_qp(QpWorkspace& ws, const RefM& G, const RefV& a, const RefM& Ce, const RefV& be, const RefM& Ci,
                   const RefV& bi, const QpParams& params, const std::vector<int>& warm_start) {
   const int n = int(G.rows()), me = int(Ce.cols()), mi = int(Ci.cols());

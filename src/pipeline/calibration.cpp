@@ -5,8 +5,9 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/field_check.h"
 #include "io/imu_recording.h"
-#include "io/text_reader.h"
+#include "core/text_reader.h"
 
 namespace psp::pipeline {
 
@@ -39,12 +40,12 @@ Mat3 calibration_pose_bone(int sensor, bool npose) {
 }
 
 bool CalibrationParams::validate(std::string* error) const {
-  if (reference < 0 || reference >= nn::kImus || !(max_motion_deg > 0) || !R_m_ref.allFinite() ||
-      std::abs(R_m_ref.determinant() - 1) > 1e-6) {
-    if (error) *error = "reference must be a sensor index 0-5, max_motion_deg > 0, R_m_ref a rotation";
-    return false;
-  }
-  return true;
+  return FieldCheck(error)
+      .need(reference >= 0 && reference < kImus, "reference", reference, "a sensor index 0-5")
+      .need(max_motion_deg > 0, "max_motion_deg", max_motion_deg, "> 0")
+      .need(R_m_ref.allFinite() && std::abs(R_m_ref.determinant() - 1) <= 1e-6, "R_m_ref (determinant)",
+            R_m_ref.determinant(), "a rotation (determinant 1)")
+      .ok();
 }
 
 void align_world(Calibration& c, const std::vector<RawImuFrame>& f, int a0, int a1, const CalibrationParams& p) {
@@ -54,7 +55,7 @@ void align_world(Calibration& c, const std::vector<RawImuFrame>& f, int a0, int 
   // step 1 (digest 6.3): R_MS = R_MI R_IS = known for the reference  =>  R_MI = R_m_ref R_IS^T;
   // 6-axis sensors: each its own, all held together
   double motion = 0;
-  for (int i = 0; i < nn::kImus; ++i) {
+  for (int i = 0; i < kImus; ++i) {
     const int ref = p.per_sensor ? i : p.reference;
     if (!p.per_sensor && i > 0) {
       c.R_mi[size_t(i)] = c.R_mi[0];
@@ -64,7 +65,7 @@ void align_world(Calibration& c, const std::vector<RawImuFrame>& f, int a0, int 
     c.R_mi[size_t(i)] = p.R_m_ref * mean_rotation(f, ref, a0, a1, &m).transpose();
     if (m > p.max_motion_deg)
       throw Error(fmt::format("calibration: sensor {} moved {:.1f} deg during the alignment (limit {:.1f}): "
-                              "hold {} still against the body's axes and retry", body::kImuNames[size_t(ref)], m,
+                              "hold {} still against the body's axes and retry", kImuNames[size_t(ref)], m,
                               p.max_motion_deg, p.per_sensor ? "the sensors" : "it"));
     motion = std::max(motion, m);
   }
@@ -74,12 +75,12 @@ void align_world(Calibration& c, const std::vector<RawImuFrame>& f, int a0, int 
 void calibrate_offsets(Calibration& c, const std::vector<RawImuFrame>& f, int t0, int t1, const CalibrationParams& p) {
   check_segment("T-pose", t0, t1, int(f.size()));
   // step 2: the pose's known bones R_MB  =>  R_SB = (R_MI R_IS)^T R_MB (T-pose: R_MB = I)
-  for (int i = 0; i < nn::kImus; ++i) {
+  for (int i = 0; i < kImus; ++i) {
     double m = 0;
     c.R_sb[size_t(i)] = (c.R_mi[size_t(i)] * mean_rotation(f, i, t0, t1, &m)).transpose() * calibration_pose_bone(i, p.npose);
     if (m > p.max_motion_deg)
       throw Error(fmt::format("calibration: sensor {} moved {:.1f} deg during the calibration pose (limit {:.1f}): "
-                              "stand still in the {}-pose and retry", body::kImuNames[size_t(i)], m, p.max_motion_deg, p.npose ? "N" : "T"));
+                              "stand still in the {}-pose and retry", kImuNames[size_t(i)], m, p.max_motion_deg, p.npose ? "N" : "T"));
     c.motion_deg = std::max(c.motion_deg, m);
   }
 }
@@ -93,7 +94,7 @@ Calibration calibrate(const std::vector<RawImuFrame>& f, int a0, int a1, int t0,
 
 double heading_reset(Calibration& c, const RawImuFrame& f, bool npose) {
   double worst = 0;
-  for (int i = 0; i < nn::kImus; ++i) {
+  for (int i = 0; i < kImus; ++i) {
     const Mat3 R_mb = c.R_mi[size_t(i)] * f.R_is[size_t(i)] * c.R_sb[size_t(i)];
     const Mat3 C = calibration_pose_bone(i, npose) * R_mb.transpose();  // the correction, on the left
     const double yaw = twist_angle(C, Vec3::UnitY());
@@ -103,24 +104,24 @@ double heading_reset(Calibration& c, const RawImuFrame& f, bool npose) {
   return worst;
 }
 
-nn::ImuFrame apply_calibration(const Calibration& c, const RawImuFrame& f) {
-  nn::ImuFrame o;
-  for (int i = 0; i < nn::kImus; ++i) {
+ImuFrame apply_calibration(const Calibration& c, const RawImuFrame& f) {
+  ImuFrame o;
+  for (int i = 0; i < kImus; ++i) {
     const Mat3 R_ms = c.R_mi[size_t(i)] * f.R_is[size_t(i)];
     o.R_mb[size_t(i)] = R_ms * c.R_sb[size_t(i)];
     switch (f.acc_kind[size_t(i)]) {
-      case 1: o.acc_m[size_t(i)] = c.R_mi[size_t(i)] * f.acc_s[size_t(i)]; break;  // free, in I
-      case 2: o.acc_m[size_t(i)] = R_ms * f.acc_s[size_t(i)]; break;               // free, in S
-      default: o.acc_m[size_t(i)] = R_ms * f.acc_s[size_t(i)] - kGravityUp_m;
+      case AccKind::free_i: o.acc_m[size_t(i)] = c.R_mi[size_t(i)] * f.acc_s[size_t(i)]; break;
+      case AccKind::free_s: o.acc_m[size_t(i)] = R_ms * f.acc_s[size_t(i)]; break;
+      default: o.acc_m[size_t(i)] = R_ms * f.acc_s[size_t(i)] - kGravityUp_m;  // specific force in S
     }
     o.gyro_m[size_t(i)] = R_ms * f.gyro_s[size_t(i)];
   }
   return o;
 }
 
-RawImuFrame raw_from_calibrated(const Calibration& c, const nn::ImuFrame& f) {
+RawImuFrame raw_from_calibrated(const Calibration& c, const ImuFrame& f) {
   RawImuFrame r;
-  for (int i = 0; i < nn::kImus; ++i) {
+  for (int i = 0; i < kImus; ++i) {
     const Mat3 R_ms = f.R_mb[size_t(i)] * c.R_sb[size_t(i)].transpose();
     r.R_is[size_t(i)] = c.R_mi[size_t(i)].transpose() * R_ms;
     r.acc_s[size_t(i)] = R_ms.transpose() * (f.acc_m[size_t(i)] + kGravityUp_m);
@@ -163,25 +164,25 @@ Mat3 json_mat(const nlohmann::json& j, const std::string& where) {
 void save_calibration(const std::string& path, const Calibration& c) {
   nlohmann::json j;
   j["format"] = "psp-calibration-1";
-  for (int i = 0; i < nn::kImus; ++i) {
-    j["R_mi"][body::kImuNames[size_t(i)]] = mat_json(c.R_mi[size_t(i)]);
-    j["R_sb"][body::kImuNames[size_t(i)]] = mat_json(c.R_sb[size_t(i)]);
+  for (int i = 0; i < kImus; ++i) {
+    j["R_mi"][kImuNames[size_t(i)]] = mat_json(c.R_mi[size_t(i)]);
+    j["R_sb"][kImuNames[size_t(i)]] = mat_json(c.R_sb[size_t(i)]);
   }
   j["motion_deg"] = c.motion_deg;
-  io::write_text_file(path, j.dump(2) + "\n");
+  write_text_file(path, j.dump(2) + "\n");
 }
 
 Calibration load_calibration(const std::string& path) {
   Calibration c;
   std::string field = "R_mi";
   try {
-    const nlohmann::json j = nlohmann::json::parse(io::TextFile::load(path).content());
+    const nlohmann::json j = nlohmann::json::parse(TextFile::load(path).content());
     const nlohmann::json& mi = j.at("R_mi");
-    for (int i = 0; i < nn::kImus; ++i) {  // one matrix for all (format 1) or one per sensor
-      field = std::string("R_mi.") + body::kImuNames[size_t(i)];
-      c.R_mi[size_t(i)] = json_mat(mi.is_array() ? mi : mi.at(body::kImuNames[size_t(i)]), path + ": " + field);
-      field = std::string("R_sb.") + body::kImuNames[size_t(i)];
-      c.R_sb[size_t(i)] = json_mat(j.at("R_sb").at(body::kImuNames[size_t(i)]), path + ": " + field);
+    for (int i = 0; i < kImus; ++i) {  // one matrix for all (format 1) or one per sensor
+      field = std::string("R_mi.") + kImuNames[size_t(i)];
+      c.R_mi[size_t(i)] = json_mat(mi.is_array() ? mi : mi.at(kImuNames[size_t(i)]), path + ": " + field);
+      field = std::string("R_sb.") + kImuNames[size_t(i)];
+      c.R_sb[size_t(i)] = json_mat(j.at("R_sb").at(kImuNames[size_t(i)]), path + ": " + field);
     }
     c.motion_deg = j.value("motion_deg", 0.0);
   } catch (const nlohmann::json::exception& e) {

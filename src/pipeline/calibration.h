@@ -13,23 +13,14 @@
 #include <vector>
 
 #include "io/imu_recording.h"
-#include "nn/pose_features.h"
+#include "core/imu_frame.h"
 
 namespace psp::pipeline {
 
-/// What raw sensors deliver: orientation in the sensor's own inertial frame I (shared by all
-/// sensors, as with a magnetometer), specific force and angular velocity in the sensor frame S.
-struct RawImuFrame {
-  std::array<Mat3, nn::kImus> R_is;
-  std::array<Vec3, nn::kImus> acc_s;   // m/s^2, includes gravity (unless acc_free says otherwise)
-  std::array<Vec3, nn::kImus> gyro_s;  // rad/s
-  /// Sensors that deliver gravity-free acceleration: 0 = specific force in S (above), 1 = free in
-  /// I (Xsens, Noitom), 2 = free in S (SlimeVR); live::AccKind's values.
-  std::array<std::uint8_t, nn::kImus> acc_kind{};
-};
+// RawImuFrame (what raw sensors deliver) and ImuFrame: core/imu_frame.h
 
 struct CalibrationParams {
-  int reference = nn::kRootImu;        // the sensor held with known axes during the alignment
+  int reference = kRootImu;        // the sensor held with known axes during the alignment
   Mat3 R_m_ref = Mat3::Identity();     // its orientation in M then (identity: x left, y up, z forward)
   double max_motion_deg = 4;           // stillness: every sample within this of the segment's mean
   bool npose = false;                  // the second segment is an N-pose (arms down), not a T-pose
@@ -39,8 +30,8 @@ struct CalibrationParams {
 
 struct Calibration {
   Calibration() { R_mi.fill(Mat3::Identity()), R_sb.fill(Mat3::Identity()); }  // identity: already in M
-  std::array<Mat3, nn::kImus> R_mi;    // per sensor (all equal after a reference-sensor alignment)
-  std::array<Mat3, nn::kImus> R_sb;
+  std::array<Mat3, kImus> R_mi;    // per sensor (all equal after a reference-sensor alignment)
+  std::array<Mat3, kImus> R_sb;
   double motion_deg = 0;               // largest deviation from the mean seen in the segments
 };
 
@@ -64,10 +55,10 @@ Mat3 calibration_pose_bone(int sensor, bool npose);
 double heading_reset(Calibration& c, const RawImuFrame& f, bool npose);
 
 /// One raw frame in M.
-nn::ImuFrame apply_calibration(const Calibration& c, const RawImuFrame& f);
+ImuFrame apply_calibration(const Calibration& c, const RawImuFrame& f);
 
 /// The inverse, for tests and simulations: what raw sensors with this calibration would read.
-RawImuFrame raw_from_calibrated(const Calibration& c, const nn::ImuFrame& f);
+RawImuFrame raw_from_calibrated(const Calibration& c, const ImuFrame& f);
 
 /// A raw recording's frames (io::ImuRecording keeps the stored quantities as they are).
 std::vector<RawImuFrame> raw_frames(const io::ImuRecording& raw);

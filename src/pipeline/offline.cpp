@@ -1,21 +1,14 @@
 #include "pipeline/offline.h"
 
 #include <algorithm>
+#include <tuple>
 #include <chrono>
 
+#include "core/percentile.h"
 #include "core/error.h"
 #include "core/progress.h"
 
 namespace psp::pipeline {
-
-BodySpec body_for(const io::ImuRecording& rec, double height_m, double age, char sex) {
-  BodySpec s;
-  s.height_m = height_m > 0 ? height_m : rec.height_m;
-  if (!(s.height_m > 0)) throw Error("--height: required (the recording does not say how tall its wearer is)");
-  s.age = height_m > 0 ? age : rec.age;
-  s.sex = height_m > 0 ? (sex ? sex : 'm') : (rec.sex ? rec.sex : 'm');
-  return s;
-}
 
 TrackResult track_recording(const TrackerModel& model, const io::ImuRecording& rec, bool progress, bool from_gt) {
   TrackerState st = make_state(model);
@@ -42,44 +35,10 @@ TrackResult track_recording(const TrackerModel& model, const io::ImuRecording& r
     if (bar) bar->tick();
   }
   if (bar) bar->done();
-  std::sort(us.begin(), us.end());
-  r.median_us = us[us.size() / 2];
-  r.p99_us = us[std::min(us.size() - 1, us.size() * 99 / 100)];
+  std::tie(r.median_us, r.p99_us) = median_p99(us.begin(), us.end());
   r.nonfinite = st.est.nonfinite;
   r.physics_fallbacks = st.physics_fallbacks;
-  if (!rec.gt_pose.empty()) {
-    std::vector<eval::Pose> pred(rec.frames.size());
-    for (size_t t = 0; t < pred.size(); ++t) std::copy(m.frame(int(t)), m.frame(int(t)) + body::kNumJoints, pred[t].begin());
-    r.pose = eval::pose_errors(model.body().shape, pred, rec.gt_pose, rec.fps);
-  }
-  if (!rec.gt_trans.empty()) r.translation = eval::translation_errors(m.root_w, rec.gt_trans);
   return r;
-}
-
-void write_smpl_npz(const std::string& path, const body::Motion& m, const TrackerBody& b, const BodySpec& spec,
-                    std::vector<io::NpyArray> extra) {
-  const std::int64_t n = m.n_frames();
-  std::vector<float> poses, trans, bl(b.b.begin(), b.b.end());
-  poses.reserve(size_t(n) * 72), trans.reserve(size_t(n) * 3);
-  for (int t = 0; t < n; ++t) {
-    for (int j = 0; j < body::kNumJoints; ++j) {
-      const Vec3 w = so3_log(m.R_local[size_t(t) * body::kNumJoints + size_t(j)]);
-      poses.insert(poses.end(), {float(w.x()), float(w.y()), float(w.z())});
-    }
-    const Vec3& r = m.root_w[size_t(t)];
-    trans.insert(trans.end(), {float(r.x()), float(r.y()), float(r.z())});
-  }
-  std::vector<io::NpyArray> arrays = {io::npy_f32("poses", poses, {n, 72}), io::npy_f32("trans", trans, {n, 3}),
-                                      // AMASS's layout: a 0-d rate, gender as a string, betas (a placeholder:
-                                      // PSP fits no SMPL shape, the body is in height / bone_lengths)
-                                      io::npy_f32("mocap_framerate", {float(m.fps)}, {}),
-                                      io::npy_f32("betas", std::vector<float>(16, 0.f), {16}),
-                                      io::npy_f32("height", {float(b.shape.height)}, {1}), io::npy_f32("bone_lengths", bl, {23}),
-                                      io::npy_f32("age", {float(spec.age)}, {1}),
-                                      io::npy_str("gender", spec.sex == 'f' ? "female" : spec.sex == 'm' ? "male" : "neutral"),
-                                      io::npy_u8("up_axis", {std::uint8_t('y')}, {1})};
-  for (auto& e : extra) arrays.push_back(std::move(e));
-  io::write_npz(path, arrays);
 }
 
 std::vector<io::NpyArray> result_extras(const TrackResult& r) {

@@ -13,7 +13,7 @@
 #include <memory>
 #include <string>
 
-#include "body/body_tables.h"
+#include "body/user_body.h"
 #include "nn/estimator.h"
 #include "nn/fast_net.h"
 #include "physics/optimizer.h"
@@ -24,25 +24,7 @@ enum class Method { pip, pnp, pnp_r, psp };
 Method parse_method(const std::string& name);  // "pip", "pnp", "pnp+r", "psp"; else psp::Error
 const char* method_name(Method m);
 
-/// The user's body: paper mode (the template scaled to the stature, paper Eq. 1) when age < 0,
-/// else realistic (MPFB2 shape space at that age, sex and stature).
-struct BodySpec {
-  double height_m = 1.768;
-  double age = -1;
-  char sex = 'm';
-  bool validate(std::string* error) const;
-};
-
-struct TrackerBody {
-  body::BodyShape shape;
-  std::array<body::SegmentInertia, body::kNumJoints> segments;
-  std::array<float, body::kNumBones> b{};  // bone lengths, the retargeters' input (paper Eq. 1)
-  std::string describe;
-};
-TrackerBody make_body(const BodySpec& spec);
-/// A body from the JSON `psp body --json` writes (offsets, feet, head top, height, segments);
-/// throws psp::Error naming the file and the field.
-TrackerBody load_body_file(const std::string& path);
+// the user's body (body::BodySpec, UserBody, make_body, load_body_file): body/user_body.h
 
 struct TrackerParams {
   Method method = Method::psp;
@@ -65,12 +47,12 @@ std::shared_ptr<const TrackerNetworks> load_networks(const std::string& model_di
 class TrackerModel {
  public:
   /// Loads the networks from `model_dir` (ra, rv, pnp_* or pip_*) and builds the physics model.
-  TrackerModel(const std::string& model_dir, const TrackerBody& body, const TrackerParams& params);
+  TrackerModel(const std::string& model_dir, const body::UserBody& body, const TrackerParams& params);
   /// The same with networks already loaded (for params.method).
-  TrackerModel(std::shared_ptr<const TrackerNetworks> nets, const TrackerBody& body, const TrackerParams& params);
+  TrackerModel(std::shared_ptr<const TrackerNetworks> nets, const body::UserBody& body, const TrackerParams& params);
   ~TrackerModel();
   const TrackerParams& params() const { return params_; }
-  const TrackerBody& body() const { return body_; }
+  const body::UserBody& body() const { return body_; }
   const nn::EstimatorModel& estimator() const { return nets_->estimator; }
   const nn::FastNet& ra() const { return nets_->ra; }
   const nn::FastNet& rv() const { return nets_->rv; }
@@ -79,7 +61,7 @@ class TrackerModel {
 
  private:
   TrackerParams params_;
-  TrackerBody body_;
+  body::UserBody body_;
   std::shared_ptr<const TrackerNetworks> nets_;
   std::unique_ptr<physics::PhysicsModel> phys_;
 };
@@ -96,8 +78,13 @@ struct TrackerState {
   nn::FastState ra, rv;
   nn::EstimatorState est;
   std::unique_ptr<physics::OptimizerState> opt;
-  nn::ImuFrame frame;            // the estimator's input (accelerations retargeted when R_a runs)
-  std::array<float, 96> x{}, y{};
+  ImuFrame frame;            // the estimator's input (accelerations retargeted when R_a runs)
+  // R_a's input [acc_m / 30 (6 x 3), b (23)] and output (6 x 3, template accelerations / 30);
+  // R_v's input [template joint velocities, root frame / 2 (24 x 3), b (23)] and output (24 x 3)
+  std::array<float, 3 * kImus + body::kNumBones> ra_in{};
+  std::array<float, 3 * kImus> ra_out{};
+  std::array<float, 3 * body::kNumJoints + body::kNumBones> rv_in{};
+  std::array<float, 3 * body::kNumJoints> rv_out{};
   Vec3 root_w = Vec3::Zero();    // without physics: integrated root velocity
   long frames = 0;
   long physics_fallbacks = 0;    // frames whose physics output was not finite (estimator pose used)
@@ -110,6 +97,6 @@ TrackerState make_state(const TrackerModel& m);
 /// Starts a stream at a pose (default T-pose) standing at root_xz.
 void tracker_reset(const TrackerModel& m, TrackerState& s, const Mat3* R_local24 = nullptr,
                    const Vec3& root_xz = Vec3::Zero());
-void tracker_step(const TrackerModel& m, TrackerState& s, const nn::ImuFrame& f, TrackerOutput& out);
+void tracker_step(const TrackerModel& m, TrackerState& s, const ImuFrame& f, TrackerOutput& out);
 
 }  // namespace psp::pipeline

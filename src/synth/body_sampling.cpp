@@ -42,7 +42,7 @@ SampledBody sample_body(const BodySamplingParams& p, std::uint64_t seed, int ind
     }
     b.scale = lo + (hi - lo) * u(rng);
     b.shape = body::scale_to_height(t.template_body.shape, b.scale * h0);
-    for (int k = 0; k < body::kNumImus; ++k) b.imu_offsets[size_t(k)] = t.template_body.imu_offsets[size_t(k)] * b.scale;
+    for (int k = 0; k < kImus; ++k) b.imu_offsets[size_t(k)] = t.template_body.imu_offsets[size_t(k)] * b.scale;
     b.age = 30;
     return b;
   }

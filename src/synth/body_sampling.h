@@ -24,7 +24,7 @@ struct BodySamplingParams {
 
 struct SampledBody {
   body::BodyShape shape;
-  std::array<Vec3, body::kNumImus> imu_offsets{};
+  std::array<Vec3, kImus> imu_offsets{};
   double age = 0, percentile = 0, scale = 1;
   char sex = 'm';
   std::string describe() const;

@@ -4,17 +4,17 @@
 
 #include "body/kinematics.h"
 #include "core/error.h"
+#include "core/field_check.h"
 
 namespace psp::synth {
 
 using namespace body;
 
 bool ContactParams::validate(std::string* error) const {
-  if (!(move_threshold > 0 && move_threshold < 0.1 && height_threshold > 0 && height_threshold < 0.5)) {
-    if (error) *error = "move_threshold must be in (0, 0.1) m and height_threshold in (0, 0.5) m";
-    return false;
-  }
-  return true;
+  return FieldCheck(error)
+      .need(move_threshold > 0 && move_threshold < 0.1, "move_threshold", move_threshold, "in (0, 0.1) m")
+      .need(height_threshold > 0 && height_threshold < 0.5, "height_threshold", height_threshold, "in (0, 0.5) m")
+      .ok();
 }
 
 ContactTranslation contact_translation(const Motion& gt, const BodyShape& target, const ContactParams& p) {

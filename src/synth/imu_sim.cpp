@@ -5,6 +5,7 @@
 
 #include "body/kinematics.h"
 #include "core/error.h"
+#include "core/field_check.h"
 
 namespace psp::synth {
 
@@ -15,21 +16,21 @@ const double kK = std::sqrt(M_PI / 8);  // digest 3.3: E|N(0, K^2 s^2 I3)| = s
 }
 
 bool ImuSimParams::validate(std::string* error) const {
-  if (acc_smoothing < 1 || acc_smoothing > 16 || std::abs(field_m.norm() - 1) > 1e-6) {
-    if (error) *error = "acc_smoothing must be in 1..16 and field_m a unit vector";
-    return false;
-  }
-  return true;
+  return FieldCheck(error)
+      .need(acc_smoothing >= 1 && acc_smoothing <= 16, "acc_smoothing", acc_smoothing, "in 1..16")
+      .need(std::abs(field_m.norm() - 1) <= 1e-6, "field_m (norm)", field_m.norm(), "1 (a unit vector)")
+      .ok();
 }
 
 bool NoiseParams::validate(std::string* error) const {
-  for (double v : {pos_offset_sigma, pos_walk_sigma, rot_offset_sigma, rot_walk_sigma, acc_white, acc_bias_walk,
-                   gyro_white, gyro_bias_walk, mag_white, mag_bias_walk})
-    if (!(v >= 0 && v < 10)) {
-      if (error) *error = "noise levels must be in [0, 10)";
-      return false;
-    }
-  return true;
+  FieldCheck c(error);
+  const std::pair<const char*, double> levels[] = {
+      {"pos_offset_sigma", pos_offset_sigma}, {"pos_walk_sigma", pos_walk_sigma}, {"rot_offset_sigma", rot_offset_sigma},
+      {"rot_walk_sigma", rot_walk_sigma},     {"acc_white", acc_white},           {"acc_bias_walk", acc_bias_walk},
+      {"gyro_white", gyro_white},             {"gyro_bias_walk", gyro_bias_walk}, {"mag_white", mag_white},
+      {"mag_bias_walk", mag_bias_walk}};
+  for (const auto& [name, v] : levels) c.need(v >= 0 && v < 10, name, v, "in [0, 10)");
+  return c.ok();
 }
 
 std::vector<Vec3> free_acceleration(const std::vector<Vec3>& p, double fps, int n) {

@@ -21,7 +21,6 @@
 
 namespace psp::synth {
 
-constexpr int kImus = body::kNumImus;
 
 struct ImuSimParams {
   int acc_smoothing = 4;  // n of the second difference (digest 3.1: n = 4 matches real sensors)

@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "core/error.h"
-#include "live/udp.h"
+#include "net/udp.h"
 
 namespace psp::view {
 
@@ -35,7 +35,7 @@ std::string mime_type(const std::string& p) {
 }
 
 HttpServer::HttpServer(int port, const std::string& host) {
-  fd_ = live::tcp_listen(port, host, false, "--port " + std::to_string(port), &port_);
+  fd_ = net::tcp_listen(port, host, false, "--port " + std::to_string(port), &port_);
 }
 
 HttpServer::~HttpServer() {

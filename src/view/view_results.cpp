@@ -14,9 +14,10 @@
 #include "eval/track_eval.h"
 #include "io/data_dir.h"
 #include "io/gltf.h"
-#include "io/motion_file.h"
+#include "retarget/motion_file.h"
 #include "io/npz.h"
-#include "io/text_reader.h"
+#include "io/smpl_npz.h"
+#include "core/text_reader.h"
 #include "pipeline/tracker.h"
 
 namespace psp::view {
@@ -27,7 +28,7 @@ namespace {
 
 struct Loaded {
   body::Motion motion;
-  pipeline::BodySpec spec;
+  body::BodySpec spec;
   std::vector<std::array<double, 2>> contact;
   std::vector<std::array<Vec3, 2>> grf;
 };
@@ -40,25 +41,7 @@ std::string file_bytes(const std::string& path) {
   return s.str();
 }
 
-std::optional<pipeline::BodySpec> wearer_of(std::map<std::string, io::NpyArray>& a, const std::string& path) {
-  if (!a.count("height")) return std::nullopt;
-  pipeline::BodySpec s;
-  s.height_m = io::npy_doubles(a["height"], path).at(0);
-  if (a.count("age")) s.age = io::npy_doubles(a["age"], path).at(0);
-  if (a.count("gender") && !a["gender"].bytes.empty())  // "female" / "male" (AMASS), or one byte 'f' / 'm' (before)
-    s.sex = a["gender"].bytes[0] == 'f' ? 'f' : 'm';
-  std::string err;
-  if (!s.validate(&err)) throw Error(path + ": height / age / gender: " + err);
-  return s;
-}
-
 }  // namespace
-
-std::optional<pipeline::BodySpec> npz_wearer(const std::string& path) {
-  std::map<std::string, io::NpyArray> a;
-  for (auto& x : io::read_npz(path)) a[x.name] = std::move(x);
-  return wearer_of(a, path);
-}
 
 namespace {
 
@@ -66,7 +49,7 @@ namespace {
 void npz_extras(const std::string& path, Loaded& l, const ViewOptions& o) {
   std::map<std::string, io::NpyArray> a;
   for (auto& x : io::read_npz(path)) a[x.name] = std::move(x);
-  if (const auto w = wearer_of(a, path)) l.spec = *w;
+  if (const auto w = io::smpl_npz_wearer(a, path)) l.spec = *w;
   if (o.height_m > 0) l.spec.height_m = o.height_m, l.spec.age = o.age, l.spec.sex = o.sex;
   if (a.count("contact")) {
     const auto c = io::npy_doubles(a["contact"], path);
@@ -101,12 +84,12 @@ std::shared_ptr<const body::Mpfb2Assets> optional_mpfb2(const std::string& data_
   return nullptr;
 }
 
-ShownBody shown_body(const pipeline::BodySpec& spec, const body::Mpfb2Assets* assets) {
+ShownBody shown_body(const body::BodySpec& spec, const body::Mpfb2Assets* assets) {
   ShownBody b;
-  const pipeline::TrackerBody tb = pipeline::make_body(spec);
+  const body::UserBody tb = body::make_body(spec);
   b.describe = tb.describe;
   if (assets) {
-    body::BodyModel bm = eval::mesh_body(*assets, spec);
+    body::BodyModel bm = body::mesh_body(*assets, spec);
     b.shape = bm.shape;
     b.mesh = io::skinned_mesh(bm.mesh);
     b.mpfb2 = true;
@@ -125,7 +108,7 @@ std::vector<ViewResult> prepare_view(const std::vector<std::string>& files, cons
   for (const std::string& f : files) {
     ViewResult r;
     r.name = fs::path(f).stem().string();
-    const std::string ext = io::to_lower(fs::path(f).extension().string());
+    const std::string ext = to_lower(fs::path(f).extension().string());
     if (!fs::exists(f)) throw Error(f + ": no such file");
     if (ext == ".glb") {
       r.glb = file_bytes(f);
@@ -139,9 +122,9 @@ std::vector<ViewResult> prepare_view(const std::vector<std::string>& files, cons
     l.spec.age = o.age, l.spec.sex = o.sex;
     if (ext == ".npz") npz_extras(f, l, o);
     const ShownBody sb = shown_body(l.spec, assets.get());
-    io::MotionLoadParams mp;
+    retarget::MotionLoadParams mp;
     mp.body = &sb.shape;
-    l.motion = io::load_motion(f, mp);
+    l.motion = retarget::load_motion(f, mp);
     const bool is_gt = !o.gt.empty() && fs::equivalent(fs::path(f), fs::path(o.gt));
     if (is_gt) gt_index = int(out.size());
     io::GltfParams gp;

@@ -33,9 +33,6 @@ struct ViewResult {
 /// MPFB2's assets from the data folder ("" = the default), or null when there is none.
 std::shared_ptr<const body::Mpfb2Assets> optional_mpfb2(const std::string& data_dir);
 
-/// The wearer a PSP result npz names (height, age, gender: psp track / live / demo), if any.
-std::optional<pipeline::BodySpec> npz_wearer(const std::string& npz_path);
-
 /// The body a motion is shown on: its skeleton and skinned mesh — the MPFB2 body of the spec when
 /// assets are given, else the tracker's body with boxes along its bones.
 struct ShownBody {
@@ -44,7 +41,7 @@ struct ShownBody {
   bool mpfb2 = false;
   std::string describe;
 };
-ShownBody shown_body(const pipeline::BodySpec& spec, const body::Mpfb2Assets* assets);
+ShownBody shown_body(const body::BodySpec& spec, const body::Mpfb2Assets* assets);
 
 /// Throws psp::Error naming the file that cannot be read.
 std::vector<ViewResult> prepare_view(const std::vector<std::string>& files, const ViewOptions& o);

@@ -3,13 +3,13 @@
 
 #include "core/error.h"
 #include "io/bvh.h"
-#include "io/text_reader.h"
+#include "core/text_reader.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   try {
     psp::io::BvhReadParams p;
     p.max_frames = 20000;
-    psp::io::read_bvh(psp::io::TextFile::from_string("fuzz.bvh", std::string(reinterpret_cast<const char*>(data), size)), p);
+    psp::io::read_bvh(psp::TextFile::from_string("fuzz.bvh", std::string(reinterpret_cast<const char*>(data), size)), p);
   } catch (const psp::Error&) {
   }
   return 0;

@@ -2,7 +2,7 @@
 #include "body/skeleton.h"
 #include "core/error.h"
 #include "fuzz_common.h"
-#include "io/name_maps.h"
+#include "retarget/name_maps.h"
 #include "pipeline/calibration.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -15,7 +15,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     skel.end_sites.push_back(psp::Vec3::Zero());
   }
   try {
-    psp::io::read_joint_map(path, skel);
+    psp::retarget::read_joint_map(path, skel);
   } catch (const psp::Error&) {
   }
   try {

@@ -6,7 +6,7 @@
 #include "physics/optimizer.h"
 #include "synth/contact_translation.h"
 
-namespace psp::physics {
+namespace psp::eval {
 
 struct TrackStats {
   double end_error = 0, max_error = 0;  // horizontal root error, m (after aligning frame 0)
@@ -19,7 +19,7 @@ struct TrackStats {
 
 /// Feeds gt (a motion on its own body, e.g. from synth::replay_on_body, with its contacts) to the
 /// optimizer with `model` (the same body, or another one such as the template).
-TrackStats track_ground_truth(const PhysicsModel& model, const body::Motion& gt,
-                              const synth::ContactTranslation& contacts, const OptimizerParams& params = {});
+TrackStats track_ground_truth(const physics::PhysicsModel& model, const body::Motion& gt,
+                              const synth::ContactTranslation& contacts, const physics::OptimizerParams& params = {});
 
-}  // namespace psp::physics
+}  // namespace psp::eval

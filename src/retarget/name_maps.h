@@ -9,7 +9,7 @@
 #include "body/skeleton.h"
 #include "io/source_skeleton.h"
 
-namespace psp::io {
+namespace psp::retarget {
 
 /// For each PSP joint, the index of the source joint that drives it, or -1 (unmapped).
 struct JointMap {
@@ -23,16 +23,16 @@ std::vector<std::string> builtin_families();
 /// Picks the built-in family that resolves the largest share of its names on this skeleton
 /// (names compared case-insensitively after dropping a "namespace:" prefix). Throws psp::Error
 /// listing the unmapped PSP joints if no family maps every required joint.
-JointMap detect_joint_map(const SourceSkeleton& skel, const std::string& file = "");
+JointMap detect_joint_map(const io::SourceSkeleton& skel, const std::string& file = "");
 
 /// A built-in family by name (throws if unknown or if required joints are missing).
-JointMap builtin_joint_map(const SourceSkeleton& skel, const std::string& family,
+JointMap builtin_joint_map(const io::SourceSkeleton& skel, const std::string& family,
                            const std::string& file = "");
 
 /// A user map from a JSON file: {"Pelvis": "hip", "L_Hip": "thigh.L", ...} (PSP joint name ->
 /// source joint name; "" or absent = unmapped). Throws naming the file and key on bad entries
 /// and listing the required joints left unmapped.
-JointMap read_joint_map(const std::string& json_path, const SourceSkeleton& skel);
+JointMap read_joint_map(const std::string& json_path, const io::SourceSkeleton& skel);
 
 /// A built-in family's first source name per PSP joint ("" where the family has no such joint),
 /// e.g. for building a rig of that family in tests. Throws psp::Error for an unknown family.
@@ -41,4 +41,4 @@ std::array<std::string, body::kNumJoints> family_joint_names(const std::string& 
 /// PSP joints a map must drive: pelvis, legs to the ankles, Spine3, neck, head, arms to wrists.
 bool joint_required(int j);
 
-}  // namespace psp::io
+}  // namespace psp::retarget

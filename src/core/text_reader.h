@@ -6,7 +6,7 @@
 #include <string_view>
 #include <vector>
 
-namespace psp::io {
+namespace psp {
 
 class TextFile {
  public:
@@ -71,4 +71,4 @@ class TokenStream {
   std::vector<std::string_view> toks_;
 };
 
-}  // namespace psp::io
+}  // namespace psp

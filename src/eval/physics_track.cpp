@@ -1,12 +1,13 @@
-#include "physics/tracking.h"
+#include "eval/physics_track.h"
 
 #include <chrono>
 
 #include "body/kinematics.h"
 
-namespace psp::physics {
+namespace psp::eval {
 
 using namespace body;
+using namespace physics;
 
 TrackStats track_ground_truth(const PhysicsModel& model, const Motion& gt, const synth::ContactTranslation& ct,
                               const OptimizerParams& p) {
@@ -48,4 +49,4 @@ TrackStats track_ground_truth(const PhysicsModel& model, const Motion& gt, const
   return st;
 }
 
-}  // namespace psp::physics
+}  // namespace psp::eval

@@ -10,7 +10,7 @@
 #include <utility>
 #include <vector>
 
-namespace psp::live {
+namespace psp::net {
 
 struct Endpoint {
   sockaddr_in addr{};
@@ -62,4 +62,4 @@ class UdpSocket {
   long refused_ = 0;
 };
 
-}  // namespace psp::live
+}  // namespace psp::net

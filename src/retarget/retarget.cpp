@@ -1,4 +1,4 @@
-#include "io/retarget.h"
+#include "retarget/retarget.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,9 @@
 #include "body/kinematics.h"
 #include "core/error.h"
 
-namespace psp::io {
+namespace psp::retarget {
+
+using namespace io;  // the source skeletons and file readers
 
 using namespace body;
 
@@ -382,7 +384,10 @@ double lowest_held(const std::vector<double>& v, int hold) {
 
 }  // namespace
 
-Motion retarget(const SourceMotion& src, const JointMap& map, const BodyShape& target,
+// The whole retargeting of a clip as its passes (docs/retargeting.md): the plan, world rotations
+// per frame (steps 1, 2, 4), the upright pelvis and twist fixes over the clip, local rotations and
+// the leg-scaled root (step 5), the floor, the report; ~130 lines, each pass a few of them.
+Motion retarget_motion(const SourceMotion& src, const JointMap& map, const BodyShape& target,
                 const RetargetParams& params, RetargetReport* report) {
   std::string err;
   if (!params.validate(&err)) throw Error("retarget: " + err);
@@ -512,4 +517,4 @@ Motion retarget(const SourceMotion& src, const JointMap& map, const BodyShape& t
   return out;
 }
 
-}  // namespace psp::io
+}  // namespace psp::retarget

@@ -6,12 +6,12 @@
 
 #include "body/motion.h"
 #include "io/bvh.h"
-#include "io/retarget.h"
+#include "retarget/retarget.h"
 
-namespace psp::io {
+namespace psp::retarget {
 
 struct MotionLoadParams {
-  LengthUnit unit = LengthUnit::kAuto;  // BVH length unit
+  io::LengthUnit unit = io::LengthUnit::kAuto;  // BVH length unit
   double source_fps = 0.0;              // > 0 overrides the file's rate (AMC: default 120)
   std::string asf;                      // AMC: skeleton file ("" = look next to it)
   std::string joint_map;                // JSON joint map ("" = a map.json beside the file, else
@@ -35,13 +35,13 @@ inline void use_tpose_first_frame(MotionLoadParams& p) {
 std::string sibling_joint_map(const std::string& motion_path);
 
 /// Reads the source motion of a .bvh or .amc file (no retargeting).
-SourceMotion read_source_motion(const std::string& path, const MotionLoadParams& params = {});
+io::SourceMotion read_source_motion(const std::string& path, const MotionLoadParams& params = {});
 
 /// Reads, retargets onto the body and resamples. `report` (optional) gets the fidelity numbers.
 body::Motion load_motion(const std::string& path, const MotionLoadParams& params = {},
                          RetargetReport* report = nullptr);
 
 /// True if the source skeleton is the PSP 24-joint skeleton (as the BVH writer writes it).
-bool is_psp_skeleton(const SourceSkeleton& s);
+bool is_psp_skeleton(const io::SourceSkeleton& s);
 
-}  // namespace psp::io
+}  // namespace psp::retarget

@@ -1,14 +1,16 @@
-#include "io/motion_file.h"
+#include "retarget/motion_file.h"
 
 #include <algorithm>
 #include <filesystem>
 
 #include "io/asf_amc.h"
 #include "io/smpl_npz.h"
-#include "io/text_reader.h"
+#include "core/text_reader.h"
 #include "core/error.h"
 
-namespace psp::io {
+namespace psp::retarget {
+
+using namespace io;  // the source skeletons and file readers
 
 namespace {
 
@@ -158,9 +160,9 @@ body::Motion load_motion(const std::string& path, const MotionLoadParams& params
     const std::string map_file = params.joint_map.empty() ? sibling_joint_map(path) : params.joint_map;
     const JointMap map = map_file.empty() ? detect_joint_map(src.skeleton, path)
                                           : read_joint_map(map_file, src.skeleton);
-    m = retarget(src, map, params.body ? *params.body : body::template_body(), params.retarget, report);
+    m = retarget_motion(src, map, params.body ? *params.body : body::template_body(), params.retarget, report);
   }
   return finish(path, params, std::move(m));
 }
 
-}  // namespace psp::io
+}  // namespace psp::retarget

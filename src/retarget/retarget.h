@@ -24,10 +24,10 @@
 #include <vector>
 
 #include "body/motion.h"
-#include "io/name_maps.h"
+#include "retarget/name_maps.h"
 #include "io/source_skeleton.h"
 
-namespace psp::io {
+namespace psp::retarget {
 
 struct RetargetParams {
   int rest_frame = -1;         // >= 0: use this frame as the source rest (e.g. a T-pose frame 0)
@@ -59,7 +59,7 @@ struct RetargetReport {
 };
 
 /// Retargets src onto body `target` with joint map `map`. Frame rate is kept (resample after).
-body::Motion retarget(const SourceMotion& src, const JointMap& map, const body::BodyShape& target,
+body::Motion retarget_motion(const io::SourceMotion& src, const JointMap& map, const body::BodyShape& target,
                       const RetargetParams& params = {}, RetargetReport* report = nullptr);
 
-}  // namespace psp::io
+}  // namespace psp::retarget

@@ -1,4 +1,4 @@
-#include "live/udp.h"
+#include "net/udp.h"
 
 #include <arpa/inet.h>
 #include <poll.h>
@@ -11,7 +11,7 @@
 
 #include "core/error.h"
 
-namespace psp::live {
+namespace psp::net {
 
 std::string Endpoint::describe() const {
   char host[INET_ADDRSTRLEN] = {};
@@ -161,4 +161,4 @@ bool UdpSocket::send(const std::uint8_t* data, std::size_t size, const Endpoint&
   return sendto(fd_, data, size, 0, reinterpret_cast<const sockaddr*>(&to.addr), sizeof to.addr) == ssize_t(size);
 }
 
-}  // namespace psp::live
+}  // namespace psp::net

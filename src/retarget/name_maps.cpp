@@ -1,4 +1,4 @@
-#include "io/name_maps.h"
+#include "retarget/name_maps.h"
 
 #include <nlohmann/json.hpp>
 
@@ -6,9 +6,11 @@
 #include <fstream>
 
 #include "core/error.h"
-#include "io/text_reader.h"
+#include "core/text_reader.h"
 
-namespace psp::io {
+namespace psp::retarget {
+
+using namespace io;  // the source skeletons and file readers
 
 namespace {
 
@@ -223,4 +225,4 @@ JointMap read_joint_map(const std::string& path, const SourceSkeleton& skel) {
   return m;
 }
 
-}  // namespace psp::io
+}  // namespace psp::retarget

@@ -1,4 +1,4 @@
-#include "io/text_reader.h"
+#include "core/text_reader.h"
 
 #include <cctype>
 #include <cerrno>
@@ -11,7 +11,7 @@
 
 #include "core/error.h"
 
-namespace psp::io {
+namespace psp {
 
 TextFile TextFile::load(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -140,4 +140,4 @@ void TokenStream::fail(const std::string& field, const std::string& problem) con
   throw ParseError(file_.name(), line_no_, field, problem);
 }
 
-}  // namespace psp::io
+}  // namespace psp

@@ -1,0 +1,149 @@
+#include "train/sequences.h"
+
+#include "core/flat.h"
+#include "synth/imu_sim.h"
+
+namespace psp::train {
+
+using namespace nn;
+using synth::SynthClip;
+
+namespace {
+
+// the PNP leaf-site trajectory of a clip (root frame), and the fictitious part of the measured
+// relative accelerations: fict = R^T (a_i - a_root) - d2/dt2 p_rb (digest 1.5 [derived])
+void pnp_leaf_kinematics(const SynthClip& c, std::vector<std::array<float, 15>>& p_rb,
+                         std::vector<std::array<float, 15>>& fict) {
+  const int T = c.frames;
+  p_rb.resize(size_t(T));
+  fict.resize(size_t(T));
+  std::array<std::vector<Vec3>, 5> p, p_dd;
+  for (int t = 0; t < T; ++t) {
+    leaf_imu_positions(c.tmpl_imu_pos[size_t(t)], c.tmpl_imu[size_t(t)].R_mb[kRootImu], p_rb[size_t(t)].data());
+    for (int i = 0; i < 5; ++i) p[size_t(i)].push_back(vec_from(&p_rb[size_t(t)][size_t(3 * i)]));
+  }
+  // the simulator's own second difference (docs/synth.md), so that it cancels exactly
+  for (int i = 0; i < 5; ++i) p_dd[size_t(i)] = synth::free_acceleration(p[size_t(i)], c.fps, synth::ImuSimParams{}.acc_smoothing);
+  for (int t = 0; t < T; ++t) {
+    const ImuFrame& f = c.tmpl_imu[size_t(t)];
+    const Mat3 Rt = f.R_mb[kRootImu].transpose();
+    for (int i = 0; i < 5; ++i) {
+      const Vec3 rel = Rt * (f.acc_m[size_t(i)] - f.acc_m[kRootImu]);
+      put(Vec3((rel - p_dd[size_t(i)][size_t(t)]) / kPnpFictScale), &fict[size_t(t)][size_t(3 * i)]);
+    }
+  }
+}
+
+void joints_flat(const std::array<Vec3, body::kNumJoints>& j, float* x69) {
+  for (int k = 1; k < body::kNumJoints; ++k) put(j[size_t(k)], x69 + 3 * (k - 1));
+}
+
+}  // namespace
+
+Sequence make_sequence(SubNet net, const SynthClip& c) {
+  Sequence s;
+  s.frames = c.frames;
+  const SubNetSpec spec = subnet_spec(net);
+  s.x.reserve(size_t(c.frames) * size_t(spec.config.in));
+  s.y.reserve(size_t(c.frames) * size_t(spec.config.out));
+  std::vector<std::array<float, 15>> p_rb, fict;
+  if (net == SubNet::pnp_fict || net == SubNet::pnp_leaf || net == SubNet::pnp_joint) pnp_leaf_kinematics(c, p_rb, fict);
+  float imu72[72], j69[69], r90[90], v72[72], buf[108];
+  PnpStatic st, prev;
+  for (int t = 0; t < c.frames; ++t) {
+    const ImuFrame& in = c.tgt_imu[size_t(t)];
+    const auto& jr = c.tmpl_joints_r[size_t(t)];
+    joints_flat(jr, j69);
+    switch (net) {
+      case SubNet::ra:
+        for (int i = 0; i < kImus; ++i)
+          for (int k = 0; k < 3; ++k) {
+            s.x.push_back(float(in.acc_m[size_t(i)][k]) / kRaAccScale);
+            s.y.push_back(float(c.tmpl_imu[size_t(t)].acc_m[size_t(i)][k]) / kRaAccScale);
+          }
+        append(s.x, c.tgt_b.data(), 23);
+        break;
+      case SubNet::rv:
+        for (int j = 0; j < body::kNumJoints; ++j)
+          for (int k = 0; k < 3; ++k) {
+            s.x.push_back(float(c.tmpl_vel_r[size_t(t)][size_t(j)][k]) / kRvVelScale);
+            s.y.push_back(float(c.tgt_vel_r[size_t(t)][size_t(j)][k]) / kRvVelScale);
+          }
+        append(s.x, c.tgt_b.data(), 23);
+        break;
+      case SubNet::pip_leaf:
+      case SubNet::pip_joint:
+      case SubNet::pip_rot:
+      case SubNet::pip_vel:
+      case SubNet::pip_contact: {
+        pip_imu_input(in, imu72);
+        append(s.x, imu72, 72);
+        float leaf[15];
+        for (int i = 0; i < 5; ++i) put(jr[size_t(kLeafJoints[size_t(i)])], leaf + 3 * i);
+        if (net == SubNet::pip_leaf) {
+          append(s.y, leaf, 15);
+        } else if (net == SubNet::pip_joint) {
+          append(s.x, leaf, 15);
+          append(s.y, j69, 69);
+        } else {
+          append(s.x, j69, 69);
+          if (net == SubNet::pip_rot) {
+            reduced_r6d(c.R_local[size_t(t)], r90);
+            append(s.y, r90, 90);
+          } else if (net == SubNet::pip_vel) {
+            for (int j = 0; j < body::kNumJoints; ++j) put(Vec3(c.tmpl_vel_r[size_t(t)][size_t(j)] / kPipVelScale), v72 + 3 * j);
+            append(s.y, v72, 72);
+          } else {
+            append(s.y, c.foot_contact[size_t(t)].data(), 2);
+          }
+        }
+        break;
+      }
+      default: {  // PNP
+        pnp_static(in, st);
+        const float* leafR = &st.R_sta[0];  // the five leaf orientations, R_sta[0..44]
+        if (net == SubNet::pnp_fict) {
+          // as at inference: p_rb and v_rb are the previous frame's (PL-A runs before PL-s1)
+          const Vec3 w_dot = t ? Vec3((st.w_rr - prev.w_rr) * c.fps) : Vec3::Zero();
+          const size_t a = size_t(std::max(t - 1, 0)), b = size_t(std::max(t - 2, 0));
+          float v15[15];
+          for (int k = 0; k < 15; ++k) v15[k] = float((p_rb[a][size_t(k)] - p_rb[b][size_t(k)]) * c.fps);
+          pnp_fict_input(st, w_dot, v15, p_rb[a].data(), buf);
+          append(s.x, buf, 108);
+          append(s.y, fict[size_t(t)].data(), 15);
+        } else if (net == SubNet::pnp_leaf) {
+          pnp_dyn_acc(st, fict[size_t(t)].data(), buf);  // the true fictitious part removed
+          append(s.x, buf, 15);
+          append(s.x, leafR, 45);
+          append(s.y, p_rb[size_t(t)].data(), 15);
+        } else if (net == SubNet::pnp_joint) {
+          append(s.x, leafR, 45);
+          append(s.x, p_rb[size_t(t)].data(), 15);
+          append(s.y, j69, 69);
+        } else if (net == SubNet::pnp_rot) {
+          append(s.x, leafR, 45);
+          append(s.x, j69, 69);
+          reduced_r6d(c.R_local[size_t(t)], r90);
+          append(s.y, r90, 90);
+        } else {
+          append(s.x, st.a_sta.data(), 18);
+          append(s.x, st.R_sta.data(), 54);
+          put(Vec3(st.w_rr / kPnpGyroScale), buf);
+          append(s.x, buf, 3);
+          append(s.x, j69, 69);
+          if (net == SubNet::pnp_vel) {
+            for (int j = 0; j < body::kNumJoints; ++j) put(Vec3(c.tmpl_vel_r[size_t(t)][size_t(j)] / kPnpVelScale), v72 + 3 * j);
+            append(s.y, v72, 72);
+          } else {
+            append(s.y, c.foot_contact[size_t(t)].data(), 2);
+          }
+        }
+        prev = st;
+        break;
+      }
+    }
+  }
+  return s;
+}
+
+}  // namespace psp::train

@@ -1,0 +1,15 @@
+// The (input, target) sequences the networks train on, made from synthesized clips with the
+// layouts and scalings of nn/pose_features.h (digest 1.2-1.5).
+#pragma once
+
+#include "nn/pose_features.h"
+#include "synth/synth_clip.h"
+
+namespace psp::train {
+
+/// The (input, target) sequence of one network for one clip. Estimators learn the template body
+/// (targets tmpl_*, inputs the target body's signals: train them on template-sized data);
+/// R_a / R_v map between the target body and the template.
+nn::Sequence make_sequence(nn::SubNet net, const synth::SynthClip& clip);
+
+}  // namespace psp::train
