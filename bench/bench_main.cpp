@@ -1,32 +1,32 @@
 // Benchmarks: BVH parse throughput, FK per frame, retargeting per frame, BVH writing.
 //   ./build/bin/psp_bench            (timings are noisy on 2-core VMs: compare runs, not machines)
 #include <benchmark/benchmark.h>
+#include <fmt/format.h>
 
 #include <random>
+#include <thread>
 
 #include "body/body_model.h"
 #include "body/kinematics.h"
 #include "body/mass_properties.h"
 #include "body/skinning.h"
 #include "core/error.h"
-#include "io/data_dir.h"
 #include "io/bvh.h"
-#include "retarget/name_maps.h"
-#include "physics/optimizer.h"
-#include "physics/physics_model.h"
-#include "physics/qp.h"
-#include "nn/estimator.h"
-#include "pipeline/tracker.h"
-#include "pipeline/offline.h"
+#include "io/data_dir.h"
 #include "io/imu_recording.h"
 #include "live/live_loop.h"
 #include "live/sender.h"
-#include <thread>
+#include "nn/estimator.h"
 #include "nn/fast_net.h"
 #include "nn/rnn.h"
-#include <fmt/format.h>
-#include "synth/dataset.h"
+#include "physics/optimizer.h"
+#include "physics/physics_model.h"
+#include "physics/qp.h"
+#include "pipeline/offline.h"
+#include "pipeline/tracker.h"
+#include "retarget/name_maps.h"
 #include "retarget/retarget.h"
+#include "synth/dataset.h"
 
 namespace {
 
@@ -39,7 +39,8 @@ body::Motion make_motion(int n) {
   m.fps = 60;
   m.resize(n);
   for (int t = 0; t < n; ++t) {
-    for (int j = 0; j < body::kNumJoints; ++j) m.frame(t)[j] = so3_exp(Vec3(g(rng), g(rng), g(rng)));
+    for (int j = 0; j < body::kNumJoints; ++j)
+      m.frame(t)[j] = so3_exp(Vec3(g(rng), g(rng), g(rng)));
     m.root_w[size_t(t)] = Vec3(0, 0.95, 0.01 * t);
   }
   return m;
@@ -52,16 +53,16 @@ void BM_BvhParse(benchmark::State& state) {
     benchmark::DoNotOptimize(m.R_local.data());
   }
   state.SetBytesProcessed(int64_t(state.iterations()) * int64_t(text.size()));
-  state.counters["frames/s"] = benchmark::Counter(double(state.iterations()) * double(state.range(0)),
-                                                  benchmark::Counter::kIsRate);
+  state.counters["frames/s"] = benchmark::Counter(
+      double(state.iterations()) * double(state.range(0)), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_BvhParse)->Arg(600)->Arg(6000)->Unit(benchmark::kMillisecond);
 
 void BM_BvhWrite(benchmark::State& state) {
   const body::Motion m = make_motion(int(state.range(0)));
   for (auto _ : state) benchmark::DoNotOptimize(io::write_bvh(m).size());
-  state.counters["frames/s"] = benchmark::Counter(double(state.iterations()) * double(state.range(0)),
-                                                  benchmark::Counter::kIsRate);
+  state.counters["frames/s"] = benchmark::Counter(
+      double(state.iterations()) * double(state.range(0)), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_BvhWrite)->Arg(600)->Unit(benchmark::kMillisecond);
 
@@ -86,7 +87,8 @@ void BM_RetargetPerFrame(benchmark::State& state) {
     const body::Motion out = retarget::retarget_motion(src, map, body::template_body());
     benchmark::DoNotOptimize(out.root_w.data());
   }
-  state.counters["frames/s"] = benchmark::Counter(double(state.iterations()) * 600, benchmark::Counter::kIsRate);
+  state.counters["frames/s"] =
+      benchmark::Counter(double(state.iterations()) * 600, benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_RetargetPerFrame)->Unit(benchmark::kMillisecond);
 
@@ -97,7 +99,8 @@ void BM_SynthSequence(benchmark::State& state) {
   synth::SequenceParams p;
   p.realistic_noise = state.range(0) != 0;
   for (auto _ : state) benchmark::DoNotOptimize(synth::make_sequence(gt, b, p).size());
-  state.counters["x_real_time"] = benchmark::Counter(10.0 * double(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["x_real_time"] =
+      benchmark::Counter(10.0 * double(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_SynthSequence)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
@@ -111,11 +114,14 @@ void BM_QpReducedContactSize(benchmark::State& state) {
   const Eigen::VectorXd a = Eigen::VectorXd::NullaryExpr(n, [&] { return g(rng); });
   const Eigen::MatrixXd Ci = Eigen::MatrixXd::NullaryExpr(n, mi, [&] { return g(rng); });
   const Eigen::VectorXd bi = Eigen::VectorXd::NullaryExpr(mi, [&] { return std::abs(g(rng)); });
-  const std::vector<int> warm = state.range(0)
-      ? physics::solve_qp(G, a, Eigen::MatrixXd(n, 0), Eigen::VectorXd(0), Ci, bi).active : std::vector<int>{};
+  const std::vector<int> warm =
+      state.range(0)
+          ? physics::solve_qp(G, a, Eigen::MatrixXd(n, 0), Eigen::VectorXd(0), Ci, bi).active
+          : std::vector<int>{};
   int active = 0, iterations = 0;
   for (auto _ : state) {
-    const physics::QpResult r = physics::solve_qp(G, a, Eigen::MatrixXd(n, 0), Eigen::VectorXd(0), Ci, bi, {}, warm);
+    const physics::QpResult r =
+        physics::solve_qp(G, a, Eigen::MatrixXd(n, 0), Eigen::VectorXd(0), Ci, bi, {}, warm);
     active = int(r.active.size());
     iterations = r.iterations;
     benchmark::DoNotOptimize(r.x.data());
@@ -179,11 +185,16 @@ void BM_RnnStep(benchmark::State& state) {
     benchmark::DoNotOptimize(y.data());
   }
 }
-BENCHMARK(BM_RnnStep)->Args({128, 2})->Args({256, 2})->Args({512, 4})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RnnStep)
+    ->Args({128, 2})
+    ->Args({256, 2})
+    ->Args({512, 4})
+    ->Unit(benchmark::kMicrosecond);
 
 // MPFB2 benchmarks need the data folder; they report an error (and skip) without it
 std::shared_ptr<const body::Mpfb2Assets> assets_or_null() {
-  static std::shared_ptr<const body::Mpfb2Assets> a = []() -> std::shared_ptr<const body::Mpfb2Assets> {
+  static std::shared_ptr<const body::Mpfb2Assets> a =
+      []() -> std::shared_ptr<const body::Mpfb2Assets> {
     try {
       return body::Mpfb2Assets::load(io::resolve_data_dir() + "/body/mpfb2");
     } catch (const Error&) {
@@ -247,12 +258,18 @@ void BM_FastLstmStep(benchmark::State& state) {
     benchmark::DoNotOptimize(y.data());
   }
 }
-BENCHMARK(BM_FastLstmStep)->Args({128, 2})->Args({256, 2})->Args({512, 3})->Args({512, 4})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_FastLstmStep)
+    ->Args({128, 2})
+    ->Args({256, 2})
+    ->Args({512, 3})
+    ->Args({512, 4})
+    ->Unit(benchmark::kMicrosecond);
 
 // every shipped network (models/), one step each, 1 thread; arg: the index in the list
 const std::vector<std::string>& shipped_nets() {
-  static const std::vector<std::string> names = {"ra", "rv", "pip_leaf", "pip_joint", "pip_rot", "pip_vel", "pip_contact",
-                                                 "pnp_fict", "pnp_leaf", "pnp_joint", "pnp_rot", "pnp_vel", "pnp_contact"};
+  static const std::vector<std::string> names = {
+      "ra",       "rv",       "pip_leaf",  "pip_joint", "pip_rot", "pip_vel",    "pip_contact",
+      "pnp_fict", "pnp_leaf", "pnp_joint", "pnp_rot",   "pnp_vel", "pnp_contact"};
   return names;
 }
 void BM_ShippedNetStep(benchmark::State& state) {
@@ -329,7 +346,13 @@ void BM_TrackerStep(benchmark::State& state) {
     benchmark::DoNotOptimize(out.root_w.data());
   }
 }
-BENCHMARK(BM_TrackerStep)->Args({0, 1})->Args({1, 1})->Args({2, 1})->Args({3, 1})->Args({3, 0})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_TrackerStep)
+    ->Args({0, 1})
+    ->Args({1, 1})
+    ->Args({2, 1})
+    ->Args({3, 1})
+    ->Args({3, 0})
+    ->Unit(benchmark::kMicrosecond);
 
 // issue 8's latency goal: from the arrival of the datagram that completes a frame to the VMC
 // bundle sent, median and p99 over 10 s of the demo recording streamed over loopback UDP at real
@@ -339,15 +362,17 @@ void BM_LiveDatagramToVmc(benchmark::State& state) {
   std::unique_ptr<pipeline::TrackerModel> m;
   try {
     rec = io::read_imu_recording(io::repo_file("samples/demo_child.npz"));
-    m = std::make_unique<pipeline::TrackerModel>(io::resolve_model_dir(), body::choose_body({}, io::recorded_wearer(rec)).body,
-                                                 pipeline::TrackerParams{});
+    m = std::make_unique<pipeline::TrackerModel>(
+        io::resolve_model_dir(), body::choose_body({}, io::recorded_wearer(rec)).body,
+        pipeline::TrackerParams{});
   } catch (const Error& e) {
     return state.SkipWithError(e.what());
   }
   live::LiveSummary s;
   for (auto _ : state) {
     live::NativeUdpSource src(0);
-    net::UdpSocket sink(0, "127.0.0.1");  // the VMC receiver (never read: the kernel drops the overflow)
+    net::UdpSocket sink(
+        0, "127.0.0.1");  // the VMC receiver (never read: the kernel drops the overflow)
     live::LiveParams p;
     p.status_period_s = 0;
     p.idle_stop_s = 0.5;
@@ -355,7 +380,8 @@ void BM_LiveDatagramToVmc(benchmark::State& state) {
     live::LiveControl ctl;
     live::SendParams sp;
     sp.per_sample = state.range(0) != 0;
-    std::thread sender([&] { live::send_recording(rec, "udp:127.0.0.1:" + std::to_string(src.port()), sp); });
+    std::thread sender(
+        [&] { live::send_recording(rec, "udp:127.0.0.1:" + std::to_string(src.port()), sp); });
     s = live::run_live(*m, src, live::SensorMap{}, std::nullopt, p, ctl);
     sender.join();
   }

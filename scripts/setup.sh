@@ -25,6 +25,8 @@ packages=(
   chromium
   # fuzzing and the sanitizer pass (scripts/fuzz.sh, scripts/sanitize.sh): clang with libFuzzer
   clang libclang-rt-14-dev
+  # the format check (scripts/check_format.sh, CI)
+  clang-format
 )
 # the viewer's build fetches three.js and uPlot with npm (an existing Node.js with npm is kept)
 command -v npm > /dev/null || packages+=(nodejs npm)

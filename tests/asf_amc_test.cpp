@@ -9,7 +9,8 @@ namespace {
 
 // a three-bone leg in CMU units (length 0.45 -> 1 unit = 0.05644 m), CRLF, a Latin-1 comment
 const char* kAsf =
-    "# ASF test \xe9\xe8\r\n:version 1.10\r\n:name test\r\n:units\r\n  mass 1.0\r\n  length 0.45\r\n"
+    "# ASF test \xe9\xe8\r\n:version 1.10\r\n:name test\r\n:units\r\n  mass 1.0\r\n  length "
+    "0.45\r\n"
     "  angle deg\r\n:documentation\r\n  anything here\r\n:root\r\n   order TX TY TZ RX RY RZ\r\n"
     "   axis XYZ\r\n   position 0 0 0\r\n   orientation 0 0 0\r\n:bonedata\r\n"
     "  begin\r\n     id 1\r\n     name lhipjoint\r\n     direction 1 0 0\r\n     length 1\r\n"
@@ -19,7 +20,8 @@ const char* kAsf =
     "           (-70.0 70.0)\r\n           (-60.0 70.0)\r\n  end\r\n"
     "  begin\r\n     id 3\r\n     name ltibia\r\n     direction 0 -1 0\r\n     length 7\r\n"
     "     axis 0 0 20  XYZ\r\n    dof rx\r\n    limits (-10.0 170.0)\r\n  end\r\n"
-    ":hierarchy\r\n  begin\r\n    root lhipjoint\r\n    lhipjoint lfemur\r\n    lfemur ltibia\r\n  end\r\n";
+    ":hierarchy\r\n  begin\r\n    root lhipjoint\r\n    lhipjoint lfemur\r\n    lfemur ltibia\r\n  "
+    "end\r\n";
 
 const char* kAmc =
     "#!OML:ASF test\r\n:FULLY-SPECIFIED\r\n:DEGREES\r\n"
@@ -33,10 +35,10 @@ TEST(AsfAmc, SkeletonUnitsAndJointsAtBoneStarts) {
   const SourceSkeleton& s = asf.skeleton;
   ASSERT_EQ(s.size(), 4);
   EXPECT_EQ(s.names[2], "lfemur");
-  EXPECT_LT(s.offsets[1].norm(), 1e-12);                          // lhipjoint starts at the root
-  EXPECT_LT((s.offsets[2] - Vec3(u, 0, 0)).norm(), 1e-12);          // lfemur at lhipjoint's end
-  EXPECT_LT((s.offsets[3] - Vec3(0, -8 * u, 0)).norm(), 1e-12);     // ltibia at the femur's end
-  EXPECT_LT((s.end_sites[3] - Vec3(0, -7 * u, 0)).norm(), 1e-12);   // the leaf's end
+  EXPECT_LT(s.offsets[1].norm(), 1e-12);                           // lhipjoint starts at the root
+  EXPECT_LT((s.offsets[2] - Vec3(u, 0, 0)).norm(), 1e-12);         // lfemur at lhipjoint's end
+  EXPECT_LT((s.offsets[3] - Vec3(0, -8 * u, 0)).norm(), 1e-12);    // ltibia at the femur's end
+  EXPECT_LT((s.end_sites[3] - Vec3(0, -7 * u, 0)).norm(), 1e-12);  // the leaf's end
 }
 
 TEST(AsfAmc, MotionFollowsAxisAndDofConventions) {
@@ -69,7 +71,9 @@ TEST(AsfAmc, ErrorsNameFileLineAndBone) {
     read_amc(TextFile::from_string("bad.amc", "1\nroot 0 0 0 0 0 0\nltibia 1 2\n"), asf);
     FAIL();
   } catch (const ParseError& e) {
-    EXPECT_NE(std::string(e.what()).find("bad.amc:3: ltibia: 2 values, expected 1"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("bad.amc:3: ltibia: 2 values, expected 1"),
+              std::string::npos)
+        << e.what();
   }
   EXPECT_THROW(read_amc(TextFile::from_string("b.amc", "1\nrfemur 0 0 0\n"), asf), ParseError);
   EXPECT_THROW(read_amc(TextFile::from_string("b.amc", "1\nltibia nan\n"), asf), ParseError);

@@ -21,18 +21,21 @@ BodyShape symmetric_body() {
   BodyShape b = template_body();
   for (int j = 0; j < kNumJoints; ++j) {
     const int m = mirror_joint(j);
-    if (m == j) b.offsets[size_t(j)].x() = 0;
-    else if (kJointNames[size_t(j)][0] == 'R') b.offsets[size_t(j)] = kS * b.offsets[size_t(m)];
+    if (m == j)
+      b.offsets[size_t(j)].x() = 0;
+    else if (kJointNames[size_t(j)][0] == 'R')
+      b.offsets[size_t(j)] = kS * b.offsets[size_t(m)];
   }
   b.feet[1].heel_j = kS * b.feet[0].heel_j;
   b.feet[1].toe_j = kS * b.feet[0].toe_j;
   return b;
 }
 
-// sites: left forearm, right forearm, left shank, right shank, head, pelvis (offsets in joint frames)
+// sites: left forearm, right forearm, left shank, right shank, head, pelvis (offsets in joint
+// frames)
 std::array<Vec3, kImus> symmetric_sites() {
-  return {Vec3(0.2, 0.0, -0.03), Vec3(-0.2, 0.0, -0.03), Vec3(0.01, -0.1, 0.05),
-          Vec3(-0.01, -0.1, 0.05), Vec3(0, 0.1, 0.08), Vec3(0, 0.05, -0.1)};
+  return {Vec3(0.2, 0.0, -0.03),   Vec3(-0.2, 0.0, -0.03), Vec3(0.01, -0.1, 0.05),
+          Vec3(-0.01, -0.1, 0.05), Vec3(0, 0.1, 0.08),     Vec3(0, 0.05, -0.1)};
 }
 
 TEST(Augment, MirroringARaisedLeftArmRaisesTheRightArm) {
@@ -40,9 +43,10 @@ TEST(Augment, MirroringARaisedLeftArmRaisesTheRightArm) {
   m.shape = symmetric_body();
   m.resize(60);
   for (int t = 0; t < 60; ++t) {
-    m.root_w[size_t(t)] = m.shape.offsets[0] + Vec3(0.4, 0, 0.1) * (t / 60.0);  // walking to the left
+    m.root_w[size_t(t)] =
+        m.shape.offsets[0] + Vec3(0.4, 0, 0.1) * (t / 60.0);    // walking to the left
     m.frame(t)[kLShoulder] = axis_rotation(2, 1.4 * t / 59.0);  // left arm up to 80 deg
-    m.frame(t)[kLKnee] = axis_rotation(0, 0.5);                  // left knee bent
+    m.frame(t)[kLKnee] = axis_rotation(0, 0.5);                 // left knee bent
   }
   const Motion mm = mirror_motion(m);
   FkFrame a, b;
@@ -53,7 +57,8 @@ TEST(Augment, MirroringARaisedLeftArmRaisesTheRightArm) {
   EXPECT_LT(std::abs(b.p_wj[kLWrist].y() - b.p_wj[kLShoulder].y()), 1e-9);
   EXPECT_LT(mm.root_w[59].x(), 0);  // and walking to the right
   for (int j = 0; j < kNumJoints; ++j)
-    EXPECT_LT((b.p_wj[size_t(j)] - kS * a.p_wj[size_t(mirror_joint(j))]).norm(), 1e-12) << kJointNames[size_t(j)];
+    EXPECT_LT((b.p_wj[size_t(j)] - kS * a.p_wj[size_t(mirror_joint(j))]).norm(), 1e-12)
+        << kJointNames[size_t(j)];
   EXPECT_GT(geodesic_angle(mm.frame(30)[kRKnee], Mat3::Identity()), 0.49);
   EXPECT_LT(geodesic_angle(mm.frame(30)[kLKnee], Mat3::Identity()), 1e-12);
 }
@@ -62,18 +67,22 @@ TEST(Augment, MirroredSensorsAreTheOtherSideReflected) {
   std::mt19937 rng(71);
   const Motion m = test::random_motion(rng, 180, 60, symmetric_body(), 0.7);
   const Motion mm = mirror_motion(m);
-  const ImuFrames f = simulate_clean(m, symmetric_sites()), g = simulate_clean(mm, symmetric_sites());
+  const ImuFrames f = simulate_clean(m, symmetric_sites()),
+                  g = simulate_clean(mm, symmetric_sites());
   const int swap[kImus] = {1, 0, 3, 2, 4, 5};
   for (int t = 0; t < f.n_frames(); ++t)
     for (int k = 0; k < kImus; ++k) {
       const int o = swap[k];
-      ASSERT_LT((g.R_mb[size_t(t)][size_t(k)] - kS * f.R_mb[size_t(t)][size_t(o)] * kS).norm(), 1e-9);
+      ASSERT_LT((g.R_mb[size_t(t)][size_t(k)] - kS * f.R_mb[size_t(t)][size_t(o)] * kS).norm(),
+                1e-9);
       ASSERT_LT((g.acc_m[size_t(t)][size_t(k)] - kS * f.acc_m[size_t(t)][size_t(o)]).norm(), 1e-7);
       // angular velocity is a pseudovector: a reflection flips it once more
-      ASSERT_LT((g.gyro_m[size_t(t)][size_t(k)] + kS * f.gyro_m[size_t(t)][size_t(o)]).norm(), 1e-7);
+      ASSERT_LT((g.gyro_m[size_t(t)][size_t(k)] + kS * f.gyro_m[size_t(t)][size_t(o)]).norm(),
+                1e-7);
     }
   const Motion back = mirror_motion(mm);
-  for (size_t i = 0; i < m.R_local.size(); ++i) ASSERT_LT((back.R_local[i] - m.R_local[i]).norm(), 1e-15);
+  for (size_t i = 0; i < m.R_local.size(); ++i)
+    ASSERT_LT((back.R_local[i] - m.R_local[i]).norm(), 1e-15);
 }
 
 TEST(Augment, SpeedPlaysTheSamePosesFaster) {
@@ -82,7 +91,8 @@ TEST(Augment, SpeedPlaysTheSamePosesFaster) {
   const Motion fast = change_speed(m, 1.25);
   EXPECT_DOUBLE_EQ(fast.fps, 60);
   EXPECT_NEAR(fast.duration(), m.duration() / 1.25, 1.0 / 60);
-  for (int k = 0; 5 * k < m.n_frames() && 4 * k < fast.n_frames(); ++k)  // t = 4k/60 s fast = 5k/60 s slow
+  for (int k = 0; 5 * k < m.n_frames() && 4 * k < fast.n_frames();
+       ++k)  // t = 4k/60 s fast = 5k/60 s slow
     for (int j = 0; j < kNumJoints; ++j)
       ASSERT_LT(geodesic_angle(fast.frame(4 * k)[j], m.frame(5 * k)[j]), 1e-9) << k << " " << j;
   const Motion slow = change_speed(m, 0.8);
@@ -94,7 +104,8 @@ TEST(Augment, HeadingTurnsTheRootOnly) {
   std::mt19937 rng(73);
   const Motion m = test::random_motion(rng, 30, 60, template_body(), 0.5);
   const Motion h = turn_heading(m, M_PI / 2);
-  EXPECT_LT((h.root_w[10] - Vec3(m.root_w[10].z(), m.root_w[10].y(), -m.root_w[10].x())).norm(), 1e-12);
+  EXPECT_LT((h.root_w[10] - Vec3(m.root_w[10].z(), m.root_w[10].y(), -m.root_w[10].x())).norm(),
+            1e-12);
   EXPECT_LT((h.frame(10)[5] - m.frame(10)[5]).norm(), 1e-15);
   AugmentDraw d;
   d.speed_min = 0.8;

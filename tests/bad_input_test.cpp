@@ -7,12 +7,12 @@
 #include <random>
 
 #include "core/error.h"
+#include "core/text_reader.h"
 #include "io/asf_amc.h"
 #include "io/bvh.h"
-#include "retarget/motion_file.h"
-#include "core/text_reader.h"
-#include "retarget/retarget.h"
 #include "pipeline/tracker.h"
+#include "retarget/motion_file.h"
+#include "retarget/retarget.h"
 #include "test_util.h"
 
 namespace psp::io {
@@ -45,7 +45,8 @@ std::string try_bvh(const std::string& text) {
 
 std::vector<std::string> mutations(const std::string& base, unsigned seed) {
   std::vector<std::string> out;
-  for (size_t cut = 0; cut < base.size(); cut += std::max<size_t>(1, base.size() / 97)) out.push_back(base.substr(0, cut));
+  for (size_t cut = 0; cut < base.size(); cut += std::max<size_t>(1, base.size() / 97))
+    out.push_back(base.substr(0, cut));
   std::mt19937 rng(seed);
   std::uniform_int_distribution<size_t> pos(0, base.size() - 1);
   std::uniform_int_distribution<int> byte(0, 255);
@@ -116,12 +117,15 @@ TEST(BadInput, AbsurdMagnitudesAndHugeSkeletonsAreRefused) {
     load_motion(path, lp);
     ADD_FAILURE() << "accepted an offset of 1e300";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("offset not finite or beyond 10 km"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("offset not finite or beyond 10 km"), std::string::npos)
+        << e.what();
   }
   std::string wide = "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 0\n";
-  for (int i = 0; i < 5000; ++i) wide += "JOINT j" + std::to_string(i) + "\n{\nOFFSET 0 1 0\nCHANNELS 0\n}\n";
+  for (int i = 0; i < 5000; ++i)
+    wide += "JOINT j" + std::to_string(i) + "\n{\nOFFSET 0 1 0\nCHANNELS 0\n}\n";
   wide += "}\nMOTION\nFrames: 0\nFrame Time: 0.1\n";
-  EXPECT_NE(try_bvh(wide).find("more than 1000 joints"), std::string::npos) << try_bvh(wide).substr(0, 200);
+  EXPECT_NE(try_bvh(wide).find("more than 1000 joints"), std::string::npos)
+      << try_bvh(wide).substr(0, 200);
 }
 
 std::string try_amc(const std::string& asf_text, const std::string& amc_text) {
@@ -137,14 +141,17 @@ std::string try_amc(const std::string& asf_text, const std::string& amc_text) {
 TEST(BadInput, MutatedAsfAmcNeverCrashes) {
   const std::string asf =
       ":units\nlength 0.45\nangle deg\n:root\norder TX TY TZ RX RY RZ\naxis XYZ\nposition 0 0 0\n"
-      ":bonedata\nbegin\nid 1\nname a\ndirection 0 1 0\nlength 2\naxis 0 0 0 XYZ\ndof rx ry rz\nend\n"
+      ":bonedata\nbegin\nid 1\nname a\ndirection 0 1 0\nlength 2\naxis 0 0 0 XYZ\ndof rx ry "
+      "rz\nend\n"
       "begin\nid 2\nname b\ndirection 1 0 0\nlength 3\naxis 0 0 10 XYZ\ndof rz\nend\n"
       ":hierarchy\nbegin\nroot a\na b\nend\n";
   const std::string amc = "1\nroot 0 1 0 0 0 0\na 1 2 3\nb 4\n2\nroot 0 1 0 0 0 0\na 1 2 3\nb 5\n";
   ASSERT_EQ(try_amc(asf, amc), "ok");
   for (const std::string& s : mutations(asf, 41)) {
     const std::string r = try_amc(s, amc);
-    if (r != "ok") ASSERT_TRUE(r.find("mut.asf") != std::string::npos || r.find("mut.amc") != std::string::npos) << r;
+    if (r != "ok")
+      ASSERT_TRUE(r.find("mut.asf") != std::string::npos || r.find("mut.amc") != std::string::npos)
+          << r;
   }
   for (const std::string& s : mutations(amc, 42)) {
     const std::string r = try_amc(asf, s);
@@ -173,7 +180,8 @@ std::string body_error(const nlohmann::json& j, const std::string& name) {
 
 TEST(BodyFile, ValuesNoBodyCanHaveAreRefusedByField) {
   const std::string good = ::testing::TempDir() + "/body_good.json";
-  const std::string cmd = std::string("PSP_DATA_DIR=none ") + PSP_BINARY + " body --age 6 --sex f --height 115 --json " + good + " > /dev/null";
+  const std::string cmd = std::string("PSP_DATA_DIR=none ") + PSP_BINARY +
+                          " body --age 6 --sex f --height 115 --json " + good + " > /dev/null";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   nlohmann::json j;
   std::ifstream(good) >> j;
@@ -183,13 +191,21 @@ TEST(BodyFile, ValuesNoBodyCanHaveAreRefusedByField) {
     change(k);
     return body_error(k, what);
   };
-  EXPECT_NE(bad("head", [](auto& k) { k["head_top_m"] = 1e300; }).find("head_top_m: 1e+300 is outside 0..0.5 m"), std::string::npos);
-  EXPECT_NE(bad("com", [](auto& k) { k["segments"]["L_Knee"]["com_m"][1] = 1e300; }).find("segments.L_Knee.com_m"), std::string::npos);
-  EXPECT_NE(bad("feet", [](auto& k) { k["feet"]["left"]["toe_in_foot_m"][2] = -3; }).find("feet.left.toe_in_foot_m: -3 is outside"),
+  EXPECT_NE(bad("head", [](auto& k) { k["head_top_m"] = 1e300; })
+                .find("head_top_m: 1e+300 is outside 0..0.5 m"),
             std::string::npos);
-  EXPECT_NE(bad("inertia", [](auto& k) { k["segments"]["Head"]["inertia_kgm2"][0] = -1; }).find("segments.Head.inertia_kgm2"),
+  EXPECT_NE(bad("com", [](auto& k) { k["segments"]["L_Knee"]["com_m"][1] = 1e300; })
+                .find("segments.L_Knee.com_m"),
             std::string::npos);
-  EXPECT_NE(bad("height", [](auto& k) { k["height_m"] = 12; }).find("height_m: 12 is outside 0.4..2.5 m"), std::string::npos);
+  EXPECT_NE(bad("feet", [](auto& k) { k["feet"]["left"]["toe_in_foot_m"][2] = -3; })
+                .find("feet.left.toe_in_foot_m: -3 is outside"),
+            std::string::npos);
+  EXPECT_NE(bad("inertia", [](auto& k) { k["segments"]["Head"]["inertia_kgm2"][0] = -1; })
+                .find("segments.Head.inertia_kgm2"),
+            std::string::npos);
+  EXPECT_NE(
+      bad("height", [](auto& k) { k["height_m"] = 12; }).find("height_m: 12 is outside 0.4..2.5 m"),
+      std::string::npos);
 }
 
 }  // namespace

@@ -34,7 +34,7 @@ const Data* data() {
   return d;
 }
 
-#define NEED_DATA()                                                                     \
+#define NEED_DATA() \
   if (!data()) GTEST_SKIP() << "shared data not found (../shared/data or PSP_DATA_DIR): skipped"
 
 BodyModel make(double age, char sex, double height_cm) {
@@ -95,7 +95,8 @@ TEST(BodyModel, RotatingAJointMovesOnlyItsSubtree) {
     for (size_t i = 0; i < out.size(); ++i) {
       bool weighted = false;
       for (int k = 0; k < 4; ++k)
-        weighted |= m.mesh.skin.weight[i][size_t(k)] > 0 && in_subtree[size_t(m.mesh.skin.joint[i][size_t(k)])];
+        weighted |= m.mesh.skin.weight[i][size_t(k)] > 0 &&
+                    in_subtree[size_t(m.mesh.skin.joint[i][size_t(k)])];
       const bool did_move = (out[i] - m.mesh.rest[i]).norm() > 1e-12;
       ASSERT_EQ(did_move, weighted) << "vertex " << i << " joint " << kJointNames[size_t(joint)];
       moved += did_move;
@@ -136,7 +137,8 @@ TEST(BodyModel, ShapeSpaceReproducesFullBodiesWithinOneCentimetre) {
     const BodyModel full = make(a, sex, h);
     const ShapeSample fit = shape_space_body(embedded_tables(), a, sex, h / 100);
     const auto pf = full.shape.rest_positions(), pq = fit.shape.rest_positions();
-    for (int j = 0; j < kNumJoints; ++j) ASSERT_LT((pf[size_t(j)] - pq[size_t(j)]).norm(), 0.01) << a << sex << j;
+    for (int j = 0; j < kNumJoints; ++j)
+      ASSERT_LT((pf[size_t(j)] - pq[size_t(j)]).norm(), 0.01) << a << sex << j;
   }
 }
 
@@ -155,7 +157,8 @@ TEST(BodyModel, ImuSitesSitOnTheirBonesForEveryAge) {
     const auto sites = imu_sites(m, v);
     for (int k = 0; k < kImus; ++k) {
       const int vi = sites[size_t(k)].vertex;
-      EXPECT_EQ(m.mesh.skin.joint[size_t(vi)][0], kImuJoints[size_t(k)]) << kImuNames[size_t(k)] << " at " << age;
+      EXPECT_EQ(m.mesh.skin.joint[size_t(vi)][0], kImuJoints[size_t(k)])
+          << kImuNames[size_t(k)] << " at " << age;
       EXPECT_LT(sites[size_t(k)].offset_j.norm(), 0.2 * m.shape.height + 0.05);
     }
     // the forearm site is near the wrist, the shank site near the knee

@@ -35,7 +35,8 @@ TEST(BodyTables, ShapeSpaceGivesChildrenTheirOwnProportions) {
   EXPECT_LT(leg_ratio(kid), leg_ratio(man) - 0.02);  // shorter legs for the height
   EXPECT_GT(kid.shape.head_top / kid.shape.height, man.shape.head_top / man.shape.height);
   // a requested height is met; mass grows with it
-  const ShapeSample tall = shape_space_body(t, 10, 'f', 1.50), small = shape_space_body(t, 10, 'f', 1.30);
+  const ShapeSample tall = shape_space_body(t, 10, 'f', 1.50),
+                    small = shape_space_body(t, 10, 'f', 1.30);
   EXPECT_NEAR(tall.shape.height, 1.50, 1e-9);
   EXPECT_GT(tall.mass, small.mass);
   std::string err;

@@ -70,14 +70,17 @@ TEST(Bvh, WriteReadRoundTripIsExact) {
     ASSERT_EQ(src.n_frames, m.n_frames());
     EXPECT_NEAR(src.fps, 60.0, 1e-6);
     std::array<int, body::kNumJoints> idx;  // the file lists joints depth first
-    for (int j = 0; j < body::kNumJoints; ++j) idx[size_t(j)] = src.skeleton.find(body::kJointNames[size_t(j)]);
+    for (int j = 0; j < body::kNumJoints; ++j)
+      idx[size_t(j)] = src.skeleton.find(body::kJointNames[size_t(j)]);
     for (int f = 0; f < m.n_frames(); ++f) {
       for (int j = 0; j < body::kNumJoints; ++j)
-        ASSERT_LT(geodesic_angle(src.rotations(f)[idx[size_t(j)]], m.frame(f)[j]), 1e-8) << order << " " << j;
+        ASSERT_LT(geodesic_angle(src.rotations(f)[idx[size_t(j)]], m.frame(f)[j]), 1e-8)
+            << order << " " << j;
       ASSERT_LT((src.translations(f)[0] - m.root_w[size_t(f)]).norm(), 1e-9);
     }
     for (int j = 1; j < body::kNumJoints; ++j)
-      ASSERT_LT((src.skeleton.offsets[size_t(idx[size_t(j)])] - shape.offsets[size_t(j)]).norm(), 1e-9);
+      ASSERT_LT((src.skeleton.offsets[size_t(idx[size_t(j)])] - shape.offsets[size_t(j)]).norm(),
+                1e-9);
   }
 }
 

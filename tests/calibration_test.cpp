@@ -2,12 +2,12 @@
 #include "pipeline/calibration.h"
 
 #include <gtest/gtest.h>
-#include "core/text_reader.h"
-#include <nlohmann/json.hpp>
 
+#include <nlohmann/json.hpp>
 #include <random>
 
 #include "core/error.h"
+#include "core/text_reader.h"
 
 namespace psp::pipeline {
 namespace {
@@ -16,14 +16,15 @@ constexpr double kDeg = M_PI / 180;
 
 // a session: 1 s holding the reference sensor aligned with M, 2 s of T-pose, 3 s of motion;
 // sensor noise of 0.5 deg on the orientations
-std::vector<RawImuFrame> session(const Calibration& truth, std::mt19937& rng, std::vector<ImuFrame>* calibrated,
-                                 bool npose = false) {
+std::vector<RawImuFrame> session(const Calibration& truth, std::mt19937& rng,
+                                 std::vector<ImuFrame>* calibrated, bool npose = false) {
   std::normal_distribution<double> n(0, 0.5 * kDeg);
   std::vector<RawImuFrame> raw;
   for (int t = 0; t < 360; ++t) {
     ImuFrame f;
     for (int i = 0; i < kImus; ++i) {
-      f.R_mb[size_t(i)] = t < 180 ? calibration_pose_bone(i, npose) : so3_exp(Vec3(0.3 * std::sin(0.05 * t + i), 0.2 * i, 0.1));
+      f.R_mb[size_t(i)] = t < 180 ? calibration_pose_bone(i, npose)
+                                  : so3_exp(Vec3(0.3 * std::sin(0.05 * t + i), 0.2 * i, 0.1));
       f.acc_m[size_t(i)] = t < 180 ? Vec3::Zero() : Vec3(std::sin(0.1 * t), 0.5, -0.2 * i);
       f.gyro_m[size_t(i)] = t < 180 ? Vec3::Zero() : Vec3(0.1 * i, -0.3, 0.2);
     }
@@ -47,12 +48,14 @@ TEST(Calibration, RecoversMountingsAndAlignmentWithinTwoDegrees) {
     const auto raw = session(truth, rng, &gt);
     const Calibration c = calibrate(raw, 0, 60, 60, 180);
     EXPECT_LT(geodesic_angle(c.R_mi[3], truth.R_mi[3]) / kDeg, 2.0);
-    for (int i = 0; i < kImus; ++i) EXPECT_LT(geodesic_angle(c.R_sb[size_t(i)], truth.R_sb[size_t(i)]) / kDeg, 2.0) << i;
+    for (int i = 0; i < kImus; ++i)
+      EXPECT_LT(geodesic_angle(c.R_sb[size_t(i)], truth.R_sb[size_t(i)]) / kDeg, 2.0) << i;
     // the calibrated stream reproduces the truth: bones, free accelerations (gravity removed)
     const ImuFrame f = apply_calibration(c, raw[300]);
     for (int i = 0; i < kImus; ++i) {
       EXPECT_LT(geodesic_angle(f.R_mb[size_t(i)], gt[300].R_mb[size_t(i)]) / kDeg, 3.0);
-      EXPECT_LT((f.acc_m[size_t(i)] - gt[300].acc_m[size_t(i)]).norm(), 0.6);  // 9.81 m/s^2 x ~2 deg
+      EXPECT_LT((f.acc_m[size_t(i)] - gt[300].acc_m[size_t(i)]).norm(),
+                0.6);  // 9.81 m/s^2 x ~2 deg
     }
   }
 }
@@ -61,13 +64,16 @@ TEST(Calibration, NPoseToo) {
   std::mt19937 rng(10);
   Calibration truth;
   truth.R_mi.fill(so3_exp(Vec3(0.3, -2.0, 0.4)));
-  for (size_t i = 0; i < truth.R_sb.size(); ++i) truth.R_sb[i] = so3_exp(Vec3(0.4 * double(i), 1.0, -0.5));
+  for (size_t i = 0; i < truth.R_sb.size(); ++i)
+    truth.R_sb[i] = so3_exp(Vec3(0.4 * double(i), 1.0, -0.5));
   const auto raw = session(truth, rng, nullptr, true);
   CalibrationParams p;
   p.npose = true;
   const Calibration c = calibrate(raw, 0, 60, 60, 180, p);
-  for (int i = 0; i < kImus; ++i) EXPECT_LT(geodesic_angle(c.R_sb[size_t(i)], truth.R_sb[size_t(i)]) / kDeg, 2.0) << i;
-  const Calibration wrong = calibrate(raw, 0, 60, 60, 180);  // taken for a T-pose: forearms 90 deg off
+  for (int i = 0; i < kImus; ++i)
+    EXPECT_LT(geodesic_angle(c.R_sb[size_t(i)], truth.R_sb[size_t(i)]) / kDeg, 2.0) << i;
+  const Calibration wrong =
+      calibrate(raw, 0, 60, 60, 180);  // taken for a T-pose: forearms 90 deg off
   EXPECT_GT(geodesic_angle(wrong.R_sb[0], truth.R_sb[0]) / kDeg, 80.0);
 }
 
@@ -77,7 +83,8 @@ TEST(Calibration, RefusesMovementWithARetryMessage) {
   truth.R_mi.fill(so3_exp(Vec3(0.1, 1.0, 0)));
   for (auto& R : truth.R_sb) R = so3_exp(Vec3(0.5, 0.2, 0));
   auto raw = session(truth, rng, nullptr);
-  for (int t = 100; t < 180; ++t) raw[size_t(t)].R_is[2] = raw[size_t(t)].R_is[2] * so3_exp(Vec3(0, 0.3, 0));  // a shank moves
+  for (int t = 100; t < 180; ++t)
+    raw[size_t(t)].R_is[2] = raw[size_t(t)].R_is[2] * so3_exp(Vec3(0, 0.3, 0));  // a shank moves
   try {
     calibrate(raw, 0, 60, 60, 180);
     FAIL() << "accepted a moving T-pose";
@@ -106,12 +113,31 @@ TEST(Calibration, RefusesMovementWithARetryMessage) {
     }
     return std::string("accepted");
   };
-  EXPECT_NE(refused("zero", [](auto& k) { k["R_sb"]["head"] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}}; }).find("R_sb.head: not a rotation matrix"),
+  EXPECT_NE(refused("zero",
+                    [](auto& k) {
+                      k["R_sb"]["head"] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+                    })
+                .find("R_sb.head: not a rotation matrix"),
             std::string::npos);
-  EXPECT_NE(refused("skew", [](auto& k) { k["R_sb"]["pelvis"] = {{1, 0.2, 0}, {0, 1, 0}, {0, 0, 1}}; }).find("not a rotation"), std::string::npos);
-  EXPECT_NE(refused("mirror", [](auto& k) { k["R_sb"]["pelvis"] = {{-1, 0, 0}, {0, 1, 0}, {0, 0, 1}}; }).find("not a rotation"), std::string::npos);
-  EXPECT_NE(refused("4x4", [](auto& k) { k["R_sb"]["pelvis"] = {{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}}; }).find("3 x 3"),
+  EXPECT_NE(refused("skew",
+                    [](auto& k) {
+                      k["R_sb"]["pelvis"] = {{1, 0.2, 0}, {0, 1, 0}, {0, 0, 1}};
+                    })
+                .find("not a rotation"),
             std::string::npos);
+  EXPECT_NE(refused("mirror",
+                    [](auto& k) {
+                      k["R_sb"]["pelvis"] = {{-1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+                    })
+                .find("not a rotation"),
+            std::string::npos);
+  EXPECT_NE(
+      refused("4x4",
+              [](auto& k) {
+                k["R_sb"]["pelvis"] = {{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}};
+              })
+          .find("3 x 3"),
+      std::string::npos);
 }
 
 }  // namespace

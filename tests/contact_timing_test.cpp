@@ -12,7 +12,8 @@ namespace {
 std::vector<std::array<float, 2>> steps(int n, double fps) {
   std::vector<std::array<float, 2>> c(static_cast<size_t>(n));
   for (int t = 0; t < n; ++t)
-    for (int f = 0; f < 2; ++f) c[size_t(t)][size_t(f)] = std::fmod(t / fps + 0.35 * f, 0.7) < 0.4 ? 1.f : 0.f;
+    for (int f = 0; f < 2; ++f)
+      c[size_t(t)][size_t(f)] = std::fmod(t / fps + 0.35 * f, 0.7) < 0.4 ? 1.f : 0.f;
   return c;
 }
 
@@ -22,7 +23,9 @@ TEST(ContactTiming, MeasuresALateAndNoisyPrediction) {
   const auto label = steps(n, fps);
   std::vector<std::array<double, 2>> prob(static_cast<size_t>(n));
   for (int t = 0; t < n; ++t)
-    for (int f = 0; f < 2; ++f) prob[size_t(t)][size_t(f)] = t >= 6 ? 0.1 + 0.8 * label[size_t(t - 6)][size_t(f)] : 0.1;  // 100 ms late
+    for (int f = 0; f < 2; ++f)
+      prob[size_t(t)][size_t(f)] =
+          t >= 6 ? 0.1 + 0.8 * label[size_t(t - 6)][size_t(f)] : 0.1;  // 100 ms late
   const ContactTiming c = contact_timing(label, prob, fps);
   EXPECT_GE(c.onsets, 26);
   EXPECT_EQ(c.matched, c.onsets);
@@ -30,7 +33,8 @@ TEST(ContactTiming, MeasuresALateAndNoisyPrediction) {
   EXPECT_NEAR(c.mean_ms(), 100, 1e-9);
   // early by 2 frames, one onset missed entirely: counted as unmatched, not as a huge lag
   for (int t = 0; t < n; ++t)
-    for (int f = 0; f < 2; ++f) prob[size_t(t)][size_t(f)] = t + 2 < n ? label[size_t(t + 2)][size_t(f)] : 0;
+    for (int f = 0; f < 2; ++f)
+      prob[size_t(t)][size_t(f)] = t + 2 < n ? label[size_t(t + 2)][size_t(f)] : 0;
   for (int t = 100; t < 160; ++t) prob[size_t(t)][0] = 0;
   const ContactTiming e = contact_timing(label, prob, fps);
   EXPECT_EQ(e.matched, e.onsets - 1);

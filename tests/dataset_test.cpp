@@ -1,3 +1,5 @@
+#include "synth/dataset.h"
+
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
@@ -8,13 +10,12 @@
 
 #include "body/body_tables.h"
 #include "core/error.h"
-#include "io/npz.h"
 #include "core/text_reader.h"
+#include "io/npz.h"
 #include "nn/pose_features.h"
-#include "synth/synth_clip.h"
 #include "synth/body_sampling.h"
-#include "synth/dataset.h"
 #include "synth/split.h"
+#include "synth/synth_clip.h"
 #include "test_util.h"
 
 namespace psp {
@@ -24,7 +25,8 @@ TEST(Npz, RoundTripsNamesShapesAndBytes) {
   const std::string path = ::testing::TempDir() + "/t.npz";
   std::vector<float> f(2 * 3 * 4);
   for (size_t i = 0; i < f.size(); ++i) f[i] = float(i) * 0.5f;
-  io::write_npz(path, {io::npy_f32("a", f, {2, 3, 4}), io::npy_u8("b", {1, 0, 1}, {3}), io::npy_i32("c", {7}, {1})});
+  io::write_npz(path, {io::npy_f32("a", f, {2, 3, 4}), io::npy_u8("b", {1, 0, 1}, {3}),
+                       io::npy_i32("c", {7}, {1})});
   const auto back = io::read_npz(path);
   ASSERT_EQ(back.size(), 3u);
   EXPECT_EQ(back[0].name, "a");
@@ -36,9 +38,11 @@ TEST(Npz, RoundTripsNamesShapesAndBytes) {
   EXPECT_EQ(back[1].shape, (std::vector<std::int64_t>{3}));
   EXPECT_THROW(io::npy_f32("bad", f, {5}), Error);
   // numpy itself, when Debian's python3-numpy is there
-  if (std::system("/usr/bin/python3 -c 'import numpy' 2>/dev/null") != 0) GTEST_SKIP() << "python3-numpy absent: numpy check skipped";
+  if (std::system("/usr/bin/python3 -c 'import numpy' 2>/dev/null") != 0)
+    GTEST_SKIP() << "python3-numpy absent: numpy check skipped";
   const std::string cmd = "/usr/bin/python3 -c \"import numpy as np; d=np.load('" + path +
-                          "'); assert d['a'].shape==(2,3,4) and d['a'][0,1,1]==2.5 and d['b'].dtype==np.uint8 and d['c'][0]==7\"";
+                          "'); assert d['a'].shape==(2,3,4) and d['a'][0,1,1]==2.5 and "
+                          "d['b'].dtype==np.uint8 and d['c'][0]==7\"";
   EXPECT_EQ(std::system(cmd.c_str()), 0);
 }
 
@@ -57,31 +61,48 @@ TEST(Npz, MalformedFilesAreRefusedByName) {
   const std::string dir = ::testing::TempDir();
   EXPECT_NE(npz_error(dir + "/absent.npz").find("no such file"), std::string::npos);
   io::NpyArray lie = io::npy_f32("poses", std::vector<float>(6, 1.f), {2, 3});
-  lie.shape = {1000, 72};  // the declared shape no longer matches the data (read past the end before)
+  lie.shape = {1000,
+               72};  // the declared shape no longer matches the data (read past the end before)
   io::write_npz(dir + "/lie.npz", {lie});
-  EXPECT_NE(npz_error(dir + "/lie.npz").find("poses.npy: shape (1000, 72) of <f4 needs 288000 bytes, the entry has 24"),
-            std::string::npos) << npz_error(dir + "/lie.npz");
+  EXPECT_NE(npz_error(dir + "/lie.npz")
+                .find("poses.npy: shape (1000, 72) of <f4 needs 288000 bytes, the entry has 24"),
+            std::string::npos)
+      << npz_error(dir + "/lie.npz");
   io::write_npz(dir + "/empty.npz", {io::npy_f32("e", {}, {0, 3})});  // empty arrays read fine
   EXPECT_EQ(io::read_npz(dir + "/empty.npz")[0].shape, (std::vector<std::int64_t>{0, 3}));
-  {
-    std::ofstream(dir + "/text.npz") << "not a zip";
-  }
+  { std::ofstream(dir + "/text.npz") << "not a zip"; }
   EXPECT_NE(npz_error(dir + "/text.npz").find("not an npz"), std::string::npos);
-  if (std::system("/usr/bin/python3 -c 'import numpy' 2>/dev/null") != 0) GTEST_SKIP() << "python3-numpy absent: numpy cases skipped";
-  const std::string py = "/usr/bin/python3 -c \"import numpy as np, zipfile, io\n"
-                         "np.savez('" + dir + "/fortran.npz', a=np.asfortranarray(np.ones((3, 4), np.float32)))\n"
-                         "np.savez('" + dir + "/shape.npz', a=np.ones(3, np.float32))\n"
-                         "b = open('" + dir + "/shape.npz', 'rb').read().replace(b\\\"'shape': (3,)\\\", b\\\"'shape': (x,)\\\")\n"
-                         "open('" + dir + "/shape.npz', 'wb').write(b)\n"
-                         "z = zipfile.ZipFile('" + dir + "/bomb.npz', 'w', zipfile.ZIP_DEFLATED, allowZip64=True)\n"
-                         "f = z.open('a.npy', 'w', force_zip64=True)\n"
-                         "[f.write(bytes(1 << 24)) for _ in range(80)]\n"
-                         "f.close(); z.close()\"";
+  if (std::system("/usr/bin/python3 -c 'import numpy' 2>/dev/null") != 0)
+    GTEST_SKIP() << "python3-numpy absent: numpy cases skipped";
+  const std::string py =
+      "/usr/bin/python3 -c \"import numpy as np, zipfile, io\n"
+      "np.savez('" +
+      dir +
+      "/fortran.npz', a=np.asfortranarray(np.ones((3, 4), np.float32)))\n"
+      "np.savez('" +
+      dir +
+      "/shape.npz', a=np.ones(3, np.float32))\n"
+      "b = open('" +
+      dir +
+      "/shape.npz', 'rb').read().replace(b\\\"'shape': (3,)\\\", b\\\"'shape': (x,)\\\")\n"
+      "open('" +
+      dir +
+      "/shape.npz', 'wb').write(b)\n"
+      "z = zipfile.ZipFile('" +
+      dir +
+      "/bomb.npz', 'w', zipfile.ZIP_DEFLATED, allowZip64=True)\n"
+      "f = z.open('a.npy', 'w', force_zip64=True)\n"
+      "[f.write(bytes(1 << 24)) for _ in range(80)]\n"
+      "f.close(); z.close()\"";
   ASSERT_EQ(std::system(py.c_str()), 0) << py;
-  EXPECT_NE(npz_error(dir + "/fortran.npz").find("a.npy: fortran_order: True is not supported"), std::string::npos);
-  EXPECT_NE(npz_error(dir + "/shape.npz").find("a.npy: shape: not a size"), std::string::npos) << npz_error(dir + "/shape.npz");
+  EXPECT_NE(npz_error(dir + "/fortran.npz").find("a.npy: fortran_order: True is not supported"),
+            std::string::npos);
+  EXPECT_NE(npz_error(dir + "/shape.npz").find("a.npy: shape: not a size"), std::string::npos)
+      << npz_error(dir + "/shape.npz");
   // 1.3 GB of zeros in a ~1.3 MB file: refused from the declared size, nothing inflated
-  EXPECT_NE(npz_error(dir + "/bomb.npz").find("a.npy: inflates to 1342177280 bytes, more than PSP reads"), std::string::npos)
+  EXPECT_NE(
+      npz_error(dir + "/bomb.npz").find("a.npy: inflates to 1342177280 bytes, more than PSP reads"),
+      std::string::npos)
       << npz_error(dir + "/bomb.npz");
 }
 
@@ -91,18 +112,23 @@ TEST(Split, FixedRulesAndStableHashes) {
   EXPECT_EQ(synth::split_of("x/subjects/005/005_04.bvh"), Split::kTest);
   EXPECT_EQ(synth::split_of("x/subjects/005/005_03.bvh"), Split::kTrain);
   int dance[3] = {0, 0, 0};  // CMU subject 5: whole routines in test, 12 of 20 trials in train
-  for (int t = 1; t <= 20; ++t) dance[int(synth::split_of(fmt::format("x/005/005_{:02d}.bvh", t)))]++;
+  for (int t = 1; t <= 20; ++t)
+    dance[int(synth::split_of(fmt::format("x/005/005_{:02d}.bvh", t)))]++;
   EXPECT_EQ(dance[int(Split::kTrain)], 12);
   EXPECT_EQ(dance[int(Split::kTest)], 8);
   for (int t : {9, 10, 14, 15, 18, 19, 20})
     EXPECT_EQ(synth::split_of(fmt::format("x/005/005_{:02d}.bvh", t)), Split::kTest) << t;
-  EXPECT_NE(synth::split_of("x/HDM_bd_squat1Reps_001_120.amc"), Split::kTest == synth::split_of("x/HDM_bd_squat1Reps_001_120.amc") ? Split::kVal : Split::kTest);
+  EXPECT_NE(synth::split_of("x/HDM_bd_squat1Reps_001_120.amc"),
+            Split::kTest == synth::split_of("x/HDM_bd_squat1Reps_001_120.amc") ? Split::kVal
+                                                                               : Split::kTest);
   int counts[3] = {0, 0, 0};
-  for (int i = 0; i < 2000; ++i) counts[int(synth::split_of("dataset-2_walk_normal_" + std::to_string(i) + ".bvh"))]++;
+  for (int i = 0; i < 2000; ++i)
+    counts[int(synth::split_of("dataset-2_walk_normal_" + std::to_string(i) + ".bvh"))]++;
   EXPECT_GT(counts[0], 1700);  // ~90 / 5 / 5
   EXPECT_GT(counts[1], 50);
   EXPECT_GT(counts[2], 50);
-  EXPECT_EQ(synth::split_of("a/b/dataset-1_bow_active_001.bvh"), synth::split_of("other/dataset-1_bow_active_001.bvh"));
+  EXPECT_EQ(synth::split_of("a/b/dataset-1_bow_active_001.bvh"),
+            synth::split_of("other/dataset-1_bow_active_001.bvh"));
   EXPECT_THROW(synth::parse_split("dev"), Error);
 }
 
@@ -163,22 +189,30 @@ TEST(SynthFolder, TrainingReadsTheManifestNotTheFolder) {
   const fs::path root = fs::path(::testing::TempDir()) / "synth_folder";
   fs::remove_all(root);
   fs::create_directories(root / "train");
-  for (const char* n : {"a__b0.npz", "b__b0.npz", "stray__b0.npz"}) io::write_npz((root / "train" / n).string(), {io::npy_f32("x", {1}, {1})});
-  nlohmann::json m = {{"version", "psp-synth-1"}, {"args", {{"seed", 1}}}, {"complete", true},
-                      {"sequences", {{{"npz", "train/a__b0.npz"}, {"split", "train"}}, {{"npz", "train/b__b0.npz"}, {"split", "train"}}}}};
+  for (const char* n : {"a__b0.npz", "b__b0.npz", "stray__b0.npz"})
+    io::write_npz((root / "train" / n).string(), {io::npy_f32("x", {1}, {1})});
+  nlohmann::json m = {{"version", "psp-synth-1"},
+                      {"args", {{"seed", 1}}},
+                      {"complete", true},
+                      {"sequences",
+                       {{{"npz", "train/a__b0.npz"}, {"split", "train"}},
+                        {{"npz", "train/b__b0.npz"}, {"split", "train"}}}}};
   write_text_file((root / "manifest.json").string(), m.dump());
   auto names = [](const std::vector<std::string>& v) {
     std::string s;
     for (const auto& p : v) s += fs::path(p).filename().string() + " ";
     return s;
   };
-  EXPECT_EQ(names(synth::synth_files(root.string(), "train")), "a__b0.npz b__b0.npz ");  // not the stray
-  EXPECT_EQ(names(synth::synth_files((root / "train").string(), "val")), "a__b0.npz b__b0.npz ");  // OUT/train given
+  EXPECT_EQ(names(synth::synth_files(root.string(), "train")),
+            "a__b0.npz b__b0.npz ");  // not the stray
+  EXPECT_EQ(names(synth::synth_files((root / "train").string(), "val")),
+            "a__b0.npz b__b0.npz ");  // OUT/train given
   m["complete"] = false;
   write_text_file((root / "manifest.json").string(), m.dump());
   EXPECT_THROW(synth::synth_files(root.string(), "train"), Error);
   fs::remove(root / "manifest.json");  // no manifest: the folder listing, as before
-  EXPECT_EQ(names(synth::synth_files(root.string(), "train")), "a__b0.npz b__b0.npz stray__b0.npz ");
+  EXPECT_EQ(names(synth::synth_files(root.string(), "train")),
+            "a__b0.npz b__b0.npz stray__b0.npz ");
 }
 
 }  // namespace

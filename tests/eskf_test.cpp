@@ -12,7 +12,8 @@
 namespace psp::synth {
 namespace {
 
-// the true world: y up, the field along +x with a 60 degree dip, so the filter's world is the true one
+// the true world: y up, the field along +x with a 60 degree dip, so the filter's world is the true
+// one
 const Vec3 kGravity(0, 9.81, 0);
 const Vec3 kField = Vec3(std::cos(M_PI / 3), -std::sin(M_PI / 3), 0);
 
@@ -30,7 +31,8 @@ TEST(Eskf, ConvergesWithinOneDegreeOnSyntheticMotion) {
     const double t = i * dt;
     const Vec3 w(1.5 * std::sin(0.9 * t), 0.8 * std::cos(1.3 * t), 1.1 * std::sin(0.5 * t + 1));
     R = R * so3_exp(w * dt);
-    const Vec3 lin(0.4 * std::sin(3 * t), 0.25 * std::sin(2.1 * t), 0.3 * std::cos(2.7 * t));  // body motion
+    const Vec3 lin(0.4 * std::sin(3 * t), 0.25 * std::sin(2.1 * t),
+                   0.3 * std::cos(2.7 * t));  // body motion
     const Vec3 acc = R.transpose() * (kGravity + lin) + 0.05 * Vec3(n(rng), n(rng), n(rng));
     const Vec3 gyro = w + bias + 0.005 * Vec3(n(rng), n(rng), n(rng));
     const Vec3 mag = R.transpose() * kField + 0.005 * Vec3(n(rng), n(rng), n(rng));

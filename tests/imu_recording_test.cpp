@@ -49,7 +49,8 @@ std::string error_of(const std::string& path) {
 
 TEST(ImuRecording, NpzAndCsvRoundTrip) {
   const ImuRecording r = sample(20);
-  const std::string npz = ::testing::TempDir() + "/rec.npz", csv = ::testing::TempDir() + "/rec.csv";
+  const std::string npz = ::testing::TempDir() + "/rec.npz",
+                    csv = ::testing::TempDir() + "/rec.csv";
   write_imu_recording_npz(npz, r);
   write_imu_recording_csv(csv, r);
   for (const std::string& p : {npz, csv}) {
@@ -58,9 +59,15 @@ TEST(ImuRecording, NpzAndCsvRoundTrip) {
     EXPECT_NEAR(b.fps, 60, 1e-9);
     for (int t = 0; t < 20; ++t)
       for (int i = 0; i < kImus; ++i) {
-        EXPECT_LT((b.frames[size_t(t)].R_mb[size_t(i)] - r.frames[size_t(t)].R_mb[size_t(i)]).norm(), 1e-5);
-        EXPECT_LT((b.frames[size_t(t)].acc_m[size_t(i)] - r.frames[size_t(t)].acc_m[size_t(i)]).norm(), 1e-4);
-        EXPECT_LT((b.frames[size_t(t)].gyro_m[size_t(i)] - r.frames[size_t(t)].gyro_m[size_t(i)]).norm(), 1e-4);
+        EXPECT_LT(
+            (b.frames[size_t(t)].R_mb[size_t(i)] - r.frames[size_t(t)].R_mb[size_t(i)]).norm(),
+            1e-5);
+        EXPECT_LT(
+            (b.frames[size_t(t)].acc_m[size_t(i)] - r.frames[size_t(t)].acc_m[size_t(i)]).norm(),
+            1e-4);
+        EXPECT_LT(
+            (b.frames[size_t(t)].gyro_m[size_t(i)] - r.frames[size_t(t)].gyro_m[size_t(i)]).norm(),
+            1e-4);
       }
   }
   const ImuRecording b = read_imu_recording(npz);  // ground truth and wearer travel in the npz
@@ -78,7 +85,8 @@ TEST(ImuRecording, NonFiniteGroundTruthAndAbsurdWearerAreRefused) {
   ImuRecording r = sample(10);
   r.gt_pose[3][5] = Mat3::Constant(std::nan(""));
   write_imu_recording_npz(path, r);
-  EXPECT_NE(error_of(path).find("gt_pose[3]: nan is not a finite value"), std::string::npos) << error_of(path);
+  EXPECT_NE(error_of(path).find("gt_pose[3]: nan is not a finite value"), std::string::npos)
+      << error_of(path);
   r = sample(10);
   r.gt_trans[7].y() = HUGE_VAL;
   write_imu_recording_npz(path, r);
@@ -86,27 +94,39 @@ TEST(ImuRecording, NonFiniteGroundTruthAndAbsurdWearerAreRefused) {
   r = sample(10);
   r.height_m = 1e300;
   write_imu_recording_npz(path, r);
-  EXPECT_NE(error_of(path).find("height_m: one stature in metres"), std::string::npos) << error_of(path);
+  EXPECT_NE(error_of(path).find("height_m: one stature in metres"), std::string::npos)
+      << error_of(path);
 }
 
 TEST(ImuRecording, CsvErrorsNameLineAndField) {
   const std::string h = "time,sensor,qw,qx,qy,qz,ax,ay,az,gx,gy,gz\n";
   std::string frame;
-  const char* names[] = {"left_forearm", "right_forearm", "left_lower_leg", "right_lower_leg", "head", "pelvis"};
+  const char* names[] = {"left_forearm",    "right_forearm", "left_lower_leg",
+                         "right_lower_leg", "head",          "pelvis"};
   for (const char* n : names) frame += std::string("0,") + n + ",1,0,0,0,0,0,0,0,0,0\n";
   EXPECT_NE(error_of(write("a.csv", "time,sensor\n")).find("a.csv:1: header"), std::string::npos);
-  EXPECT_NE(error_of(write("b.csv", h + frame.substr(0, frame.rfind("0,pelvis")))).find("pelvis missing"), std::string::npos);
-  EXPECT_NE(error_of(write("c.csv", h + "0,left_forearm,1,0,0,0,x,0,0,0,0,0\n")).find("c.csv:2: ax: not a number"), std::string::npos);
-  EXPECT_NE(error_of(write("d.csv", h + "0,left_knee,1,0,0,0,0,0,0,0,0,0\n")).find("d.csv:2: sensor: unknown"), std::string::npos);
-  EXPECT_NE(error_of(write("e.csv", h + "0,head,2,0,0,0,0,0,0,0,0,0\n")).find("quaternion norm"), std::string::npos);
+  EXPECT_NE(
+      error_of(write("b.csv", h + frame.substr(0, frame.rfind("0,pelvis")))).find("pelvis missing"),
+      std::string::npos);
+  EXPECT_NE(error_of(write("c.csv", h + "0,left_forearm,1,0,0,0,x,0,0,0,0,0\n"))
+                .find("c.csv:2: ax: not a number"),
+            std::string::npos);
+  EXPECT_NE(error_of(write("d.csv", h + "0,left_knee,1,0,0,0,0,0,0,0,0,0\n"))
+                .find("d.csv:2: sensor: unknown"),
+            std::string::npos);
+  EXPECT_NE(error_of(write("e.csv", h + "0,head,2,0,0,0,0,0,0,0,0,0\n")).find("quaternion norm"),
+            std::string::npos);
   std::string slow;  // 100 Hz
   for (int t = 0; t < 3; ++t)
-    for (const char* n : names) slow += std::to_string(t * 0.01) + "," + n + ",1,0,0,0,0,0,0,0,0,0\n";
+    for (const char* n : names)
+      slow += std::to_string(t * 0.01) + "," + n + ",1,0,0,0,0,0,0,0,0,0\n";
   EXPECT_NE(error_of(write("f.csv", h + slow)).find("60 Hz"), std::string::npos);
   EXPECT_NE(error_of(write("g.txt", h)).find("unknown recording type"), std::string::npos);
   // a NaN sample is kept and counted, not an error
   std::string second;
-  for (const char* n : names) second += std::string("0.0166667,") + n + ",1,0,0,0," + (n == names[2] ? "nan" : "0") + ",0,0,0,0,0\n";
+  for (const char* n : names)
+    second += std::string("0.0166667,") + n + ",1,0,0,0," + (n == names[2] ? "nan" : "0") +
+              ",0,0,0,0,0\n";
   const ImuRecording r = read_imu_recording(write("h.csv", h + frame + second));
   EXPECT_EQ(r.frames.size(), 2u);
   EXPECT_EQ(r.nan_samples, 1);

@@ -58,7 +58,8 @@ TEST(Kinematics, RandomPosesKeepBoneLengths) {
   const auto fk = forward_kinematics(m);
   for (const auto& f : fk)
     for (int j = 1; j < kNumJoints; ++j)
-      ASSERT_NEAR((f.p_wj[size_t(j)] - f.p_wj[size_t(kParents[size_t(j)])]).norm(), t.offsets[size_t(j)].norm(), 1e-12);
+      ASSERT_NEAR((f.p_wj[size_t(j)] - f.p_wj[size_t(kParents[size_t(j)])]).norm(),
+                  t.offsets[size_t(j)].norm(), 1e-12);
 }
 
 TEST(Kinematics, FiniteDifferencesAreExactForPolynomials) {
@@ -95,7 +96,8 @@ TEST(Resample, DownsamplingPicksFramesExactly) {
   ASSERT_EQ(r.n_frames(), 121);
   EXPECT_NEAR(r.duration(), m.duration(), 1e-12);
   for (int k = 0; k < r.n_frames(); ++k) {
-    for (int j = 0; j < kNumJoints; ++j) ASSERT_LT(geodesic_angle(r.frame(k)[j], m.frame(2 * k)[j]), 1e-9);
+    for (int j = 0; j < kNumJoints; ++j)
+      ASSERT_LT(geodesic_angle(r.frame(k)[j], m.frame(2 * k)[j]), 1e-9);
     ASSERT_LT((r.root_w[size_t(k)] - m.root_w[size_t(2 * k)]).norm(), 1e-12);
   }
 }
@@ -112,7 +114,8 @@ TEST(Resample, UpsamplingSlerpsRotationsAndKeepsLinearMotion) {
   ASSERT_EQ(r.n_frames(), 61);
   for (int k = 0; k < r.n_frames(); ++k) {
     const double s = k / 2.0;  // input frame position
-    for (int j = 0; j < kNumJoints; ++j) ASSERT_LT(geodesic_angle(r.frame(k)[j], axis_rotation(j % 3, 0.05 * s)), 1e-9);
+    for (int j = 0; j < kNumJoints; ++j)
+      ASSERT_LT(geodesic_angle(r.frame(k)[j], axis_rotation(j % 3, 0.05 * s)), 1e-9);
     ASSERT_LT((r.root_w[size_t(k)] - Vec3(0.1 * s, 0.9, -0.05 * s)).norm(), 1e-12);
   }
 }

@@ -12,10 +12,10 @@
 #include <thread>
 
 #include "core/error.h"
+#include "core/text_reader.h"
 #include "eval/motion_diff.h"
 #include "io/imu_recording.h"
 #include "io/smpl_npz.h"
-#include "core/text_reader.h"
 #include "live/frame_assembler.h"
 #include "live/live_calibration.h"
 #include "live/live_loop.h"
@@ -33,7 +33,8 @@
 // interposed, so Eigen's buffers and MuJoCo's count as well as operator new's (glibc's __libc_*)
 static std::atomic<bool> g_count_allocs{false};
 static std::atomic<long> g_allocs{0};
-#ifndef PSP_SANITIZE  // AddressSanitizer owns malloc: interposing it as well crashes (the two tests skip)
+#ifndef PSP_SANITIZE  // AddressSanitizer owns malloc: interposing it as well crashes (the two tests
+                      // skip)
 extern "C" {
 void* __libc_malloc(size_t);
 void* __libc_calloc(size_t, size_t);
@@ -82,7 +83,8 @@ SensorSample sample(int device, double t, const Quat& q) {
 
 // ---------------------------------------------------------------- native protocol
 TEST(NativeProtocol, RoundTripsSamples) {
-  SensorSample in[3] = {sample(0, 1.5, Quat(so3_exp(Vec3(0.1, 0.2, 0.3)))), sample(7, 1.5, Quat::Identity()),
+  SensorSample in[3] = {sample(0, 1.5, Quat(so3_exp(Vec3(0.1, 0.2, 0.3)))),
+                        sample(7, 1.5, Quat::Identity()),
                         sample(255, 2.25, Quat(so3_exp(Vec3(-1, 0, 2))))};
   in[1].acc_kind = AccKind::free_i, in[1].has_gyro = false, in[2].calibrated = true;
   std::uint8_t buf[kNativeMaxBytes];
@@ -155,8 +157,9 @@ TEST(FrameAssembler, EmitsCompleteFramesHoldsMissingAndMarksLost) {
   const double dt = 1 / 60.0;
   for (int k = 0; k < 20; ++k) {
     for (int d = 0; d < 6; ++d) {
-      if (d == 2 && k >= 5 && k < 15) continue;                       // device 2 (site 3) drops out for 10 frames
-      SensorSample x = sample(d, k * dt, Quat(so3_exp(Vec3(0, 0.5 * k * dt, 0))));  // turning at 0.5 rad/s
+      if (d == 2 && k >= 5 && k < 15) continue;  // device 2 (site 3) drops out for 10 frames
+      SensorSample x =
+          sample(d, k * dt, Quat(so3_exp(Vec3(0, 0.5 * k * dt, 0))));  // turning at 0.5 rad/s
       x.gyro = Vec3(0, 0.5, 0);
       assembler_push(p, s, x);
     }
@@ -190,7 +193,8 @@ TEST(FrameAssembler, ReorderedSamplesWithinTheLagAreUsedLateOnesCounted) {
   for (int k = 0; k < 30; ++k)
     for (int d = 0; d < 6; ++d) all.push_back(sample(d, k * dt, Quat::Identity()));
   std::mt19937 rng(3);
-  for (size_t i = 0; i + 1 < all.size(); i += 2)  // swap neighbours: reordering within a frame or across one
+  for (size_t i = 0; i + 1 < all.size();
+       i += 2)  // swap neighbours: reordering within a frame or across one
     if (rng() % 2) std::swap(all[i], all[i + 1]);
   AssembledFrame f;
   long frames = 0, held = 0;
@@ -222,7 +226,8 @@ TEST(FrameAssembler, AbsurdSampleTimesCannotStallTheStream) {
   long frames = 0;
   auto run = [&](int k0, int k1, double offset) {
     for (int k = k0; k < k1; ++k) {
-      for (int d = 0; d < 6; ++d) assembler_push(p, s, sample(d, offset + k * dt, Quat::Identity()));
+      for (int d = 0; d < 6; ++d)
+        assembler_push(p, s, sample(d, offset + k * dt, Quat::Identity()));
       for (int calls = 0; assembler_next(p, s, f); ++calls) {
         ASSERT_LT(calls, 64) << "assembler_next does not stop";
         ++frames;
@@ -240,7 +245,8 @@ TEST(FrameAssembler, AbsurdSampleTimesCannotStallTheStream) {
   run(30, 60, 0);  // the stream is unharmed
   EXPECT_GE(frames - before, 29);
   EXPECT_GE(f.t_s, 58 * dt);
-  // a sender whose clock really jumped (a restart with epoch seconds) is followed after kRing samples
+  // a sender whose clock really jumped (a restart with epoch seconds) is followed after kRing
+  // samples
   const long at_jump = frames;
   run(0, 40, 1.7e9);
   EXPECT_GE(frames - at_jump, 20);
@@ -273,13 +279,17 @@ TEST(SensorMap, LoadsSavesAndNamesErrors) {
   m.device = {"a", "b", "c", "d", "e", "f"};
   save_sensor_map(dir + "/map.json", m);
   EXPECT_EQ(load_sensor_map(dir + "/map.json").device, m.device);
-  write_text_file(dir + "/bad.json", R"({"left_forearm":"0","right_forearm":"0","left_lower_leg":"2","right_lower_leg":"3","head":"4","pelvis":"5"})");
+  write_text_file(
+      dir + "/bad.json",
+      R"({"left_forearm":"0","right_forearm":"0","left_lower_leg":"2","right_lower_leg":"3","head":"4","pelvis":"5"})");
   EXPECT_THROW(
       {
         try {
           load_sensor_map(dir + "/bad.json");
         } catch (const Error& e) {
-          EXPECT_NE(std::string(e.what()).find("right_forearm: device 0 is already left_forearm"), std::string::npos) << e.what();
+          EXPECT_NE(std::string(e.what()).find("right_forearm: device 0 is already left_forearm"),
+                    std::string::npos)
+              << e.what();
           throw;
         }
       },
@@ -327,7 +337,8 @@ TEST(Vmc, ReceiverDecodesBonesTypesAndHandedness) {
   for (int part = 0; part < kVmcBundles; ++part) {  // each bundle fits one Ethernet / Wi-Fi frame
     encode_vmc(shape, VmcFrame{1.25, &pose, Vec3(0.3, 0.9, -0.2), true}, part, w);
     ASSERT_FALSE(w.overflow());
-    EXPECT_LT(w.size(), 1400u) << "part " << part;  // it was one 1,844-byte bundle, fragmented on a 1500-byte MTU
+    EXPECT_LT(w.size(), 1400u)
+        << "part " << part;  // it was one 1,844-byte bundle, fragmented on a 1500-byte MTU
     const auto m = parse_osc(w.data(), w.size());
     msgs.insert(msgs.end(), m.begin(), m.end());
   }
@@ -345,10 +356,12 @@ TEST(Vmc, ReceiverDecodesBonesTypesAndHandedness) {
     for (size_t k = 1; k < 8; ++k) v.push_back(std::get<float>(msgs[i].args[k]));
     bones[std::get<std::string>(msgs[i].args[0])] = v;
   }
-  for (const char* name : {"Hips", "Spine", "Chest", "UpperChest", "Neck", "Head", "LeftUpperArm", "RightHand", "LeftToes"})
+  for (const char* name : {"Hips", "Spine", "Chest", "UpperChest", "Neck", "Head", "LeftUpperArm",
+                           "RightHand", "LeftToes"})
     EXPECT_TRUE(bones.count(name)) << name;
   EXPECT_EQ(bones.size(), size_t(kVmcBones));
-  // Unity is left-handed with x to the right: the pelvis at model x = +0.3 (left) is at Unity x = -0.3
+  // Unity is left-handed with x to the right: the pelvis at model x = +0.3 (left) is at Unity x =
+  // -0.3
   EXPECT_NEAR(bones["Hips"][0], -0.3, 1e-6);
   EXPECT_NEAR(bones["Hips"][2], -0.2, 1e-6);
   // the left arm (Unity -x) raised: its rotation takes -x upward (Unity quaternion math, x y z w)
@@ -366,17 +379,21 @@ TEST(Vmc, ReceiverDecodesBonesTypesAndHandedness) {
 
 // ---------------------------------------------------------------- WebSocket
 TEST(WebSocket, Rfc6455HandshakeVectorAndSha1) {
-  EXPECT_EQ(websocket_accept_key("dGhlIHNhbXBsZSBub25jZQ=="), "s3pPLMBiTxaQ9kYGzzhZRbK+xOo=");  // RFC 6455 1.3
+  EXPECT_EQ(websocket_accept_key("dGhlIHNhbXBsZSBub25jZQ=="),
+            "s3pPLMBiTxaQ9kYGzzhZRbK+xOo=");  // RFC 6455 1.3
   const auto h = sha1("abc");
   EXPECT_EQ(base64(h.data(), h.size()), "qZk+NkcGgWq6PiVxeFDCbJzQ2J0=");
 }
 
 TEST(WebSocket, HandshakeParserFindsTheKeyInAnyCaseAndNeedsTheBlankLine) {
-  EXPECT_EQ(parse_ws_handshake("GET / HTTP/1.1\r\nsec-websocket-key: abc").status, WsHandshake::incomplete);
-  const WsHandshake h = parse_ws_handshake("GET / HTTP/1.1\r\nSEC-WEBSOCKET-KEY:  aB+c= \t\r\nX: y\r\n\r\nrest");
+  EXPECT_EQ(parse_ws_handshake("GET / HTTP/1.1\r\nsec-websocket-key: abc").status,
+            WsHandshake::incomplete);
+  const WsHandshake h =
+      parse_ws_handshake("GET / HTTP/1.1\r\nSEC-WEBSOCKET-KEY:  aB+c= \t\r\nX: y\r\n\r\nrest");
   ASSERT_EQ(h.status, WsHandshake::ok);
   EXPECT_EQ(h.key, "aB+c=");  // the value keeps its case: it goes into the SHA-1
-  EXPECT_EQ(h.used, std::string("GET / HTTP/1.1\r\nSEC-WEBSOCKET-KEY:  aB+c= \t\r\nX: y\r\n\r\n").size());
+  EXPECT_EQ(h.used,
+            std::string("GET / HTTP/1.1\r\nSEC-WEBSOCKET-KEY:  aB+c= \t\r\nX: y\r\n\r\n").size());
   EXPECT_EQ(parse_ws_handshake("GET / HTTP/1.1\r\nHost: x\r\n\r\n").status, WsHandshake::no_key);
   // a key header that is the last line before the blank one
   EXPECT_EQ(parse_ws_handshake("GET /\r\nSec-WebSocket-Key: k\r\n\r\n").key, "k");
@@ -385,7 +402,8 @@ TEST(WebSocket, HandshakeParserFindsTheKeyInAnyCaseAndNeedsTheBlankLine) {
 TEST(WebSocket, FrameParserUnmasksAndBoundsThePayload) {
   // RFC 6455 section 5.7: a masked "Hello" text frame
   const std::string hello("\x81\x85\x37\xfa\x21\x3d\x7f\x9f\x4d\x51\x58", 11);
-  for (size_t n = 0; n < hello.size(); ++n) EXPECT_EQ(parse_ws_frame(hello.substr(0, n)).status, WsFrame::incomplete);
+  for (size_t n = 0; n < hello.size(); ++n)
+    EXPECT_EQ(parse_ws_frame(hello.substr(0, n)).status, WsFrame::incomplete);
   const WsFrame f = parse_ws_frame(hello + "next");
   ASSERT_EQ(f.status, WsFrame::ok);
   EXPECT_EQ(f.opcode, 1);
@@ -394,7 +412,8 @@ TEST(WebSocket, FrameParserUnmasksAndBoundsThePayload) {
   // a 64-bit length beyond the bound is refused before any payload arrives
   const std::string huge("\x89\xff\x00\x00\x00\x01\x00\x00\x00\x00", 10);
   EXPECT_EQ(parse_ws_frame(huge).status, WsFrame::too_large);
-  const std::string ping126 = std::string("\x89\x7e\x01\x00", 4) + std::string(256, 'p');  // 16-bit length
+  const std::string ping126 =
+      std::string("\x89\x7e\x01\x00", 4) + std::string(256, 'p');  // 16-bit length
   const WsFrame p = parse_ws_frame(ping126);
   ASSERT_EQ(p.status, WsFrame::ok);
   EXPECT_EQ(p.opcode, 9);
@@ -417,10 +436,12 @@ TEST(WebSocket, HalfOpenConnectionsCannotLockAViewerOut) {
   }
   const int fd = socket(AF_INET, SOCK_STREAM, 0);
   ASSERT_EQ(connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
-  const std::string req = "GET / HTTP/1.1\r\nHost: x\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
-                          "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n";
+  const std::string req =
+      "GET / HTTP/1.1\r\nHost: x\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+      "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n";
   ASSERT_EQ(send(fd, req.data(), req.size(), 0), ssize_t(req.size()));
-  for (int k = 0; k < 200 && ws.clients() == 0; ++k) ws.service(), std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  for (int k = 0; k < 200 && ws.clients() == 0; ++k)
+    ws.service(), std::this_thread::sleep_for(std::chrono::milliseconds(5));
   EXPECT_EQ(ws.clients(), 1);
   // and the idle ones are closed once their handshake time is over
   std::this_thread::sleep_for(std::chrono::milliseconds(2100));
@@ -442,11 +463,13 @@ TEST(WebSocket, ClientGetsGreetingThenFrames) {
   a.sin_port = htons(std::uint16_t(ws.port()));
   inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
   ASSERT_EQ(connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
-  const std::string req = "GET / HTTP/1.1\r\nHost: x\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
-                          "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n";
+  const std::string req =
+      "GET / HTTP/1.1\r\nHost: x\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+      "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n";
   ASSERT_EQ(send(fd, req.data(), req.size(), 0), ssize_t(req.size()));
   std::string got;
-  for (int k = 0; k < 200 && ws.clients() == 0; ++k) ws.service(), std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  for (int k = 0; k < 200 && ws.clients() == 0; ++k)
+    ws.service(), std::this_thread::sleep_for(std::chrono::milliseconds(5));
   ASSERT_EQ(ws.clients(), 1);
   ws.broadcast("{\"type\":\"frame\"}", 16);
   char buf[1024];
@@ -463,7 +486,8 @@ TEST(WebSocket, ClientGetsGreetingThenFrames) {
   EXPECT_EQ(got.substr(g + 2, 19), "{\"type\":\"skeleton\"}");
   EXPECT_NE(got.find("{\"type\":\"frame\"}"), std::string::npos);
   close(fd);
-  for (int k = 0; k < 50 && ws.clients() > 0; ++k) ws.service(), std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  for (int k = 0; k < 50 && ws.clients() > 0; ++k)
+    ws.service(), std::this_thread::sleep_for(std::chrono::milliseconds(2));
   EXPECT_EQ(ws.clients(), 0);
 }
 
@@ -514,7 +538,8 @@ TEST(SlimeVr, ParsesDocumentedPackets) {
 // is bounded, and a tracker reconnecting from a new port keeps its device.
 TEST(SlimeVr, SpoofedHandshakesCannotDisplaceARealTracker) {
   SlimeVrSource src(0);
-  const net::Endpoint server = net::parse_endpoint("127.0.0.1:" + std::to_string(src.port()), "test");
+  const net::Endpoint server =
+      net::parse_endpoint("127.0.0.1:" + std::to_string(src.port()), "test");
   std::vector<SensorSample> got;
   auto real = std::make_unique<net::UdpSocket>(0, "127.0.0.1");
   const std::array<std::uint8_t, 6> mac = {0x12, 0x34, 0x56, 0, 0, 7};
@@ -538,7 +563,8 @@ TEST(SlimeVr, SpoofedHandshakesCannotDisplaceARealTracker) {
     std::vector<std::unique_ptr<net::UdpSocket>> spoof;
     for (int i = 0; i < 100; ++i) {
       spoof.push_back(std::make_unique<net::UdpSocket>(0, "127.0.0.1"));
-      const auto h = slimevr_handshake(0, {0xde, 0xad, std::uint8_t(rng()), std::uint8_t(rng()), std::uint8_t(rng()), std::uint8_t(rng())});
+      const auto h = slimevr_handshake(0, {0xde, 0xad, std::uint8_t(rng()), std::uint8_t(rng()),
+                                           std::uint8_t(rng()), std::uint8_t(rng())});
       spoof.back()->send(h.data(), h.size(), server);
     }
     for (int k = 0; k < 20; ++k) src.poll(0.01, got);
@@ -576,7 +602,9 @@ TEST(Udp, AllowListDropsOtherSenders) {
   EXPECT_THROW(net::AllowList::parse("nothost/8", "--allow"), Error);
   EXPECT_THROW(net::AllowList::parse(",", "--allow"), Error);
   NativeUdpSource src(0);
-  EXPECT_NE(src.describe().find("0.0.0.0:" + std::to_string(src.port()) + " (every interface), senders: everyone"), std::string::npos);
+  EXPECT_NE(src.describe().find("0.0.0.0:" + std::to_string(src.port()) +
+                                " (every interface), senders: everyone"),
+            std::string::npos);
   src.set_allow(l);  // loopback is not in the list
   net::UdpSocket out(0, "127.0.0.1");
   SensorSample x;
@@ -598,7 +626,8 @@ TEST(Udp, AllowListDropsOtherSenders) {
 TEST(SlimeVr, MalformedPacketsAreRefusedNeverCrash) {
   SlimeEvent ev[8];
   const auto ra = slimevr_rotation_acceleration(7, 0, Quat::Identity(), Vec3::Zero());
-  for (size_t n = 0; n < ra.size(); ++n) EXPECT_EQ(parse_slimevr(ra.data(), n, ev, 8), -1) << n;  // every truncation
+  for (size_t n = 0; n < ra.size(); ++n)
+    EXPECT_EQ(parse_slimevr(ra.data(), n, ev, 8), -1) << n;  // every truncation
   auto zero_q = ra;
   std::fill(zero_q.begin() + 13, zero_q.begin() + 21, 0);  // quaternion (0,0,0,0)
   EXPECT_EQ(parse_slimevr(zero_q.data(), zero_q.size(), ev, 8), -1);
@@ -606,7 +635,8 @@ TEST(SlimeVr, MalformedPacketsAreRefusedNeverCrash) {
   for (int k = 0; k < 5000; ++k) {  // random bytes, random packet types with random payloads
     std::vector<std::uint8_t> junk(rng() % 80);
     for (auto& c : junk) c = std::uint8_t(rng());
-    if (junk.size() >= 4 && k % 2) junk[0] = junk[1] = junk[2] = 0, junk[3] = std::uint8_t(rng() % 30);
+    if (junk.size() >= 4 && k % 2)
+      junk[0] = junk[1] = junk[2] = 0, junk[3] = std::uint8_t(rng() % 30);
     const int n = parse_slimevr(junk.data(), junk.size(), ev, 8);
     EXPECT_LE(n, 8);
   }
@@ -615,7 +645,8 @@ TEST(SlimeVr, MalformedPacketsAreRefusedNeverCrash) {
 TEST(SlimeVr, SourceAnswersHandshakesAndDeliversSamples) {
   SlimeVrSource src(0);
   net::UdpSocket tracker(0, "127.0.0.1");
-  const net::Endpoint server = net::parse_endpoint("127.0.0.1:" + std::to_string(src.port()), "test");
+  const net::Endpoint server =
+      net::parse_endpoint("127.0.0.1:" + std::to_string(src.port()), "test");
   std::vector<SensorSample> got;
   // before a handshake: ignored
   auto early = slimevr_rotation_acceleration(1, 0, Quat::Identity(), Vec3::Zero());
@@ -650,7 +681,8 @@ TEST(SlimeVr, SourceAnswersHandshakesAndDeliversSamples) {
   EXPECT_EQ(src.stats().malformed, 1);
   EXPECT_EQ(src.late_packets(), 1);
   // sensor info is acknowledged, and a connected tracker hears a heartbeat at least every 0.5 s
-  std::vector<std::uint8_t> info = {0, 0, 0, 15, 0, 0, 0, 0, 0, 0, 0, 9, 1, 1, 5};  // sensor 1, status 1, type 5
+  std::vector<std::uint8_t> info = {0, 0, 0, 15, 0, 0, 0, 0,
+                                    0, 0, 0, 9,  1, 1, 5};  // sensor 1, status 1, type 5
   tracker.send(info.data(), info.size(), server);
   bool acked = false, heartbeat = false;
   for (int k = 0; k < 150 && !(acked && heartbeat); ++k) {
@@ -667,10 +699,12 @@ TEST(SlimeVr, SourceAnswersHandshakesAndDeliversSamples) {
 
 // ---------------------------------------------------------------- calibration
 // a raw stream with known world alignment and mountings: alignment, move, T-pose, then motion
-std::vector<RawImuFrame> raw_session(const pipeline::Calibration& truth, std::mt19937& rng, double noise_deg) {
+std::vector<RawImuFrame> raw_session(const pipeline::Calibration& truth, std::mt19937& rng,
+                                     double noise_deg) {
   std::normal_distribution<double> n(0, noise_deg * kDeg);
   ImuFrame still;
-  still.R_mb.fill(Mat3::Identity()), still.acc_m.fill(Vec3::Zero()), still.gyro_m.fill(Vec3::Zero());
+  still.R_mb.fill(Mat3::Identity()), still.acc_m.fill(Vec3::Zero()),
+      still.gyro_m.fill(Vec3::Zero());
   std::vector<RawImuFrame> out;
   for (int t = 0; t < 240; ++t) {
     ImuFrame f = still;
@@ -700,7 +734,8 @@ TEST(LiveCalibration, RecoversKnownMountingsWithinTwoDegrees) {
     EXPECT_NE(messages[0].find("hold the pelvis sensor still"), std::string::npos);
     EXPECT_NE(messages[1].find("T-pose"), std::string::npos);
     for (int i = 0; i < kImus; ++i) {
-      EXPECT_LT(geodesic_angle(s.result.R_sb[size_t(i)], truth.R_sb[size_t(i)]) / kDeg, 2.0) << "trial " << trial << " sensor " << i;
+      EXPECT_LT(geodesic_angle(s.result.R_sb[size_t(i)], truth.R_sb[size_t(i)]) / kDeg, 2.0)
+          << "trial " << trial << " sensor " << i;
       EXPECT_LT(geodesic_angle(s.result.R_mi[size_t(i)], truth.R_mi[size_t(i)]) / kDeg, 2.0);
     }
   }
@@ -731,21 +766,25 @@ TEST(LiveCalibration, HeadingResetRemovesPerSensorYawDrift) {
   for (auto& R : truth.R_mi) R = test::random_rotation(rng);  // 6-axis: one frame per sensor
   for (auto& R : truth.R_sb) R = test::random_rotation(rng);
   pipeline::Calibration drifted = truth;
-  for (int i = 0; i < kImus; ++i) drifted.R_mi[size_t(i)] = axis_rotation(1, 0.2 * (i - 2.5)) * truth.R_mi[size_t(i)];
+  for (int i = 0; i < kImus; ++i)
+    drifted.R_mi[size_t(i)] = axis_rotation(1, 0.2 * (i - 2.5)) * truth.R_mi[size_t(i)];
   ImuFrame tpose;
-  tpose.R_mb.fill(Mat3::Identity()), tpose.acc_m.fill(Vec3::Zero()), tpose.gyro_m.fill(Vec3::Zero());
+  tpose.R_mb.fill(Mat3::Identity()), tpose.acc_m.fill(Vec3::Zero()),
+      tpose.gyro_m.fill(Vec3::Zero());
   const RawImuFrame raw = pipeline::raw_from_calibrated(truth, tpose);
   const double worst = pipeline::heading_reset(drifted, raw, false);
   EXPECT_NEAR(worst, 0.2 * 2.5 / kDeg, 1e-6);
   const Mat3 bend = so3_exp(Vec3(0.3, 1.1, -0.4));  // any later pose reads right again
   ImuFrame moved = tpose;
   moved.R_mb.fill(bend);
-  const ImuFrame back = pipeline::apply_calibration(drifted, pipeline::raw_from_calibrated(truth, moved));
+  const ImuFrame back =
+      pipeline::apply_calibration(drifted, pipeline::raw_from_calibrated(truth, moved));
   for (int i = 0; i < kImus; ++i) EXPECT_LT(geodesic_angle(back.R_mb[size_t(i)], bend), 1e-9);
 }
 
 // ---------------------------------------------------------------- interactive assignment
-struct ScriptedSensors : SensorSource {  // six devices; device perm[k] turns during the k-th 60 polls
+struct ScriptedSensors
+    : SensorSource {  // six devices; device perm[k] turns during the k-th 60 polls
   std::array<int, 6> perm{3, 0, 5, 1, 4, 2};
   int polls = 0;  // the script runs on poll counts, not wall time: a loaded machine changes nothing
   bool poll(double, std::vector<SensorSample>& out) override {
@@ -755,7 +794,8 @@ struct ScriptedSensors : SensorSource {  // six devices; device perm[k] turns du
     for (int d = 0; d < 6; ++d) {
       double angle = 0;
       for (int j = 0; j < 6; ++j)
-        if (perm[size_t(j)] == d) angle = j < k ? 1.5 : j == k ? a : 0;  // turned sensors stay turned
+        if (perm[size_t(j)] == d)
+          angle = j < k ? 1.5 : j == k ? a : 0;  // turned sensors stay turned
       out.push_back(sample(d, polls / 60.0, Quat(axis_rotation(1, angle))));
     }
     ++polls;
@@ -772,7 +812,8 @@ TEST(SensorAssign, EachSiteGetsTheSensorThatTurns) {
   AssignParams p;
   p.settle_s = 0.005;
   const SensorMap m = assign_sensors(src, p, nullptr);
-  for (int k = 0; k < 6; ++k) EXPECT_EQ(m.device[size_t(k)], "dev" + std::to_string(src.perm[size_t(k)]));
+  for (int k = 0; k < 6; ++k)
+    EXPECT_EQ(m.device[size_t(k)], "dev" + std::to_string(src.perm[size_t(k)]));
 }
 
 // ---------------------------------------------------------------- end to end
@@ -805,21 +846,24 @@ TEST(LiveEndToEnd, LossyReorderedLoopbackMatchesOfflineOutsideTheGap) {
   p.status_period_s = 0;
   p.idle_stop_s = 1.0;
   p.record_prefix = dir + "/e2e";
-  p.vmc = "127.0.0.1:" + std::to_string(net::UdpSocket(0, "127.0.0.1").port());  // nobody listens: sending must not fail
+  p.vmc = "127.0.0.1:" +
+          std::to_string(
+              net::UdpSocket(0, "127.0.0.1").port());  // nobody listens: sending must not fail
   LiveControl ctl;
   SendParams sp;
   sp.loss = 0.05, sp.jitter_ms = 25, sp.speed = 4, sp.drops = {{2, 3.0, 4.0}}, sp.seed = 7;
   SendSummary sent;
-  std::thread sender([&] { sent = send_recording(rec, "udp:127.0.0.1:" + std::to_string(src.port()), sp); });
+  std::thread sender(
+      [&] { sent = send_recording(rec, "udp:127.0.0.1:" + std::to_string(src.port()), sp); });
   const LiveSummary s = run_live(model, src, SensorMap{}, std::nullopt, p, ctl);
   sender.join();
 
-  EXPECT_GT(sent.lost, 100);                 // 5 % of ~3,400 datagrams
-  EXPECT_EQ(sent.dropped_samples, 60);       // 1 s of one sensor
+  EXPECT_GT(sent.lost, 100);            // 5 % of ~3,400 datagrams
+  EXPECT_EQ(sent.dropped_samples, 60);  // 1 s of one sensor
   EXPECT_GE(s.frames, long(rec.frames.size()) - 3);
   EXPECT_EQ(s.nonfinite_out, 0);
-  EXPECT_GE(s.site[2].lost, 50);             // the gap is flagged lost ...
-  EXPECT_GT(s.held, 100);                    // ... single losses held
+  EXPECT_GE(s.site[2].lost, 50);  // the gap is flagged lost ...
+  EXPECT_GT(s.held, 100);         // ... single losses held
   EXPECT_EQ(s.malformed, 0);
   EXPECT_GT(s.vmc_sent, s.frames - 2);
   const Session live = read_session(dir + "/e2e.npz");
@@ -832,7 +876,8 @@ TEST(LiveEndToEnd, LossyReorderedLoopbackMatchesOfflineOutsideTheGap) {
   EXPECT_GT(d.frames, 400);
   EXPECT_LT(d.mean_deg, 0.25);
   EXPECT_LT(d.p95_deg, 1.0);
-  const eval::MotionDiff gap = eval::diff_motions(live.motion, live.time_s, ref, {{0, 3.0}, {4.0, 1e9}});  // inside: it differs, but sanely
+  const eval::MotionDiff gap = eval::diff_motions(
+      live.motion, live.time_s, ref, {{0, 3.0}, {4.0, 1e9}});  // inside: it differs, but sanely
   EXPECT_GT(gap.mean_deg, d.mean_deg);
   EXPECT_LT(gap.mean_deg, 20);
 }
@@ -906,13 +951,15 @@ struct CountingReplay : ReplaySource {
 
 TEST(LiveEndToEnd, PerFramePathAllocatesNothingWithoutPhysics) {
 #ifdef PSP_SANITIZE
-  GTEST_SKIP() << "the allocation count interposes malloc, which AddressSanitizer owns: checked in the normal build";
+  GTEST_SKIP() << "the allocation count interposes malloc, which AddressSanitizer owns: checked in "
+                  "the normal build";
 #endif
   io::ImuRecording rec = io::read_imu_recording(kSample);
   rec.frames.resize(300);
   pipeline::TrackerParams tp;
   tp.physics = false;  // the physics optimizer still allocates (docs/architecture.md, known gap)
-  const pipeline::TrackerModel model(kModels, body::choose_body({}, io::recorded_wearer(rec)).body, tp);
+  const pipeline::TrackerModel model(kModels, body::choose_body({}, io::recorded_wearer(rec)).body,
+                                     tp);
   ReplayParams rp;
   rp.speed = 0;
   CountingReplay src(rec, rp);
@@ -931,7 +978,8 @@ TEST(LiveEndToEnd, PerFramePathAllocatesNothingWithoutPhysics) {
 
 TEST(LiveEndToEnd, PerFramePathWithPhysicsAllocatesNothing) {
 #ifdef PSP_SANITIZE
-  GTEST_SKIP() << "the allocation count interposes malloc, which AddressSanitizer owns: checked in the normal build";
+  GTEST_SKIP() << "the allocation count interposes malloc, which AddressSanitizer owns: checked in "
+                  "the normal build";
 #endif
   io::ImuRecording rec = io::read_imu_recording(kSample);
   rec.frames.resize(300);
@@ -960,7 +1008,8 @@ TEST(LiveEndToEnd, RawStreamIsCalibratedLiveThenTracked) {
   io::ImuRecording raw = rec;  // alignment, move, T-pose, then the motion, as raw sensors read it
   raw.calibrated = false;
   raw.frames.clear(), raw.gt_pose.clear(), raw.gt_trans.clear();
-  for (const auto& r : raw_session(truth, rng, 0.2)) raw.frames.push_back(ImuFrame{r.R_is, r.acc_s, r.gyro_s});
+  for (const auto& r : raw_session(truth, rng, 0.2))
+    raw.frames.push_back(ImuFrame{r.R_is, r.acc_s, r.gyro_s});
   for (const auto& f : rec.frames) {
     const auto r = pipeline::raw_from_calibrated(truth, f);
     raw.frames.push_back(ImuFrame{r.R_is, r.acc_s, r.gyro_s});
@@ -978,16 +1027,21 @@ TEST(LiveEndToEnd, RawStreamIsCalibratedLiveThenTracked) {
   ASSERT_TRUE(s.calibration.has_value());
   EXPECT_GT(s.calibration_frames, 90);
   EXPECT_GT(s.frames, 240);
-  for (int i = 0; i < kImus; ++i) EXPECT_LT(geodesic_angle(s.calibration->R_sb[size_t(i)], truth.R_sb[size_t(i)]) / kDeg, 2.0);
+  for (int i = 0; i < kImus; ++i)
+    EXPECT_LT(geodesic_angle(s.calibration->R_sb[size_t(i)], truth.R_sb[size_t(i)]) / kDeg, 2.0);
   const pipeline::Calibration saved = pipeline::load_calibration(cal_out);
   EXPECT_LT((saved.R_sb[3] - s.calibration->R_sb[3]).norm(), 1e-9);
   // the raw stream was recorded and re-tracks offline through the saved calibration
   io::ImuRecording again = io::read_imu_recording(p.record_prefix + "_raw.npz");
   EXPECT_FALSE(again.calibrated);
   EXPECT_EQ(long(again.frames.size()), s.frames + s.calibration_frames);
-  pipeline::calibrate_recording(pipeline::load_calibration(p.record_prefix + "_calibration.json"), again);
+  pipeline::calibrate_recording(pipeline::load_calibration(p.record_prefix + "_calibration.json"),
+                                again);
   for (int i = 0; i < kImus; ++i)  // the last frame reads the source's bone orientation
-    EXPECT_LT(geodesic_angle(again.frames.back().R_mb[size_t(i)], rec.frames.back().R_mb[size_t(i)]) / kDeg, 2.0);
+    EXPECT_LT(
+        geodesic_angle(again.frames.back().R_mb[size_t(i)], rec.frames.back().R_mb[size_t(i)]) /
+            kDeg,
+        2.0);
 }
 
 TEST(LiveEndToEnd, EmulatedSlimeVrTrackersAreTracked) {
@@ -997,7 +1051,8 @@ TEST(LiveEndToEnd, EmulatedSlimeVrTrackersAreTracked) {
   const pipeline::TrackerModel model = demo_model(rec);
   SlimeVrSource src(0);
   SensorMap map;
-  for (int i = 0; i < kImus; ++i) map.device[size_t(i)] = "02:50:53:50:00:0" + std::to_string(i) + "/0";
+  for (int i = 0; i < kImus; ++i)
+    map.device[size_t(i)] = "02:50:53:50:00:0" + std::to_string(i) + "/0";
   LiveParams p;
   p.status_period_s = 0;
   p.idle_stop_s = 1.0;
@@ -1006,7 +1061,8 @@ TEST(LiveEndToEnd, EmulatedSlimeVrTrackersAreTracked) {
   SendParams sp;
   sp.speed = 1;
   sp.lead_in_s = 0.3;
-  std::thread sender([&] { send_recording(rec, "slimevr:127.0.0.1:" + std::to_string(src.port()), sp); });
+  std::thread sender(
+      [&] { send_recording(rec, "slimevr:127.0.0.1:" + std::to_string(src.port()), sp); });
   // the emulated trackers are mounted along the bones in the frame M: identity calibration
   const LiveSummary s = run_live(model, src, map, pipeline::Calibration{}, p, ctl);
   sender.join();

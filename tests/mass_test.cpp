@@ -11,7 +11,8 @@ namespace {
 // an axis-aligned box [x0,x1]x[y0,y1]x[z0,z1] as 6 outward quads, all weighted to one joint
 BodyMesh box(const Vec3& lo, const Vec3& hi, int joint) {
   BodyMesh m;
-  for (int i = 0; i < 8; ++i) m.rest.emplace_back(i & 1 ? hi.x() : lo.x(), i & 2 ? hi.y() : lo.y(), i & 4 ? hi.z() : lo.z());
+  for (int i = 0; i < 8; ++i)
+    m.rest.emplace_back(i & 1 ? hi.x() : lo.x(), i & 2 ? hi.y() : lo.y(), i & 4 ? hi.z() : lo.z());
   m.faces = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
   m.skin.joint.assign(8, {joint, 0, 0, 0});
   m.skin.weight.assign(8, {1.0, 0, 0, 0});

@@ -1,7 +1,4 @@
 // The recurrent block: it learns, streams exactly like whole sequences, and survives save / load.
-#include "nn/rnn.h"
-#include "synth/synth_clip.h"
-
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -11,14 +8,15 @@
 #include <new>
 
 #include "core/error.h"
-#include "io/npz.h"
-#include "nn/estimator.h"
-#include "pipeline/tracker.h"
 #include "eval/track_eval.h"
 #include "io/npz.h"
-#include "synth/dataset.h"
-#include "test_util.h"
+#include "nn/estimator.h"
 #include "nn/fast_net.h"
+#include "nn/rnn.h"
+#include "pipeline/tracker.h"
+#include "synth/dataset.h"
+#include "synth/synth_clip.h"
+#include "test_util.h"
 
 // counts heap allocations while armed (the per-frame path must make none)
 static std::atomic<bool> g_count_allocs{false};
@@ -40,7 +38,8 @@ Sequence toy(int frames, int in, int out, int seed) {
   s.frames = frames;
   for (int t = 0; t < frames; ++t) {
     for (int k = 0; k < in; ++k) s.x.push_back(float(std::sin(0.1 * t * (k + 1) + seed)));
-    for (int k = 0; k < out; ++k) s.y.push_back(0.5f * s.x[size_t(std::max(t - 2, 0) * in + k % in)]);
+    for (int k = 0; k < out; ++k)
+      s.y.push_back(0.5f * s.x[size_t(std::max(t - 2, 0) * in + k % in)]);
   }
   return s;
 }
@@ -77,7 +76,8 @@ TEST(Rnn, StreamingEqualsWholeSequence) {
   double worst = 0;
   for (int t = 0; t < s.frames; ++t) {
     net.step(st, s.x.data() + size_t(t) * 5, y);
-    for (int k = 0; k < 2; ++k) worst = std::max(worst, double(std::abs(y[k] - whole[size_t(t) * 2 + size_t(k)])));
+    for (int k = 0; k < 2; ++k)
+      worst = std::max(worst, double(std::abs(y[k] - whole[size_t(t) * 2 + size_t(k)])));
   }
   EXPECT_LT(worst, 1e-5);
 }
@@ -146,7 +146,8 @@ double fast_vs_torch(const RnnConfig& c, std::uint64_t seed) {
   double worst = 0;
   for (int t = 0; t < s.frames; ++t) {
     fast_step(fast, st, s.x.data() + size_t(t) * size_t(c.in), y.data());
-    for (int k = 0; k < c.out; ++k) worst = std::max(worst, double(std::abs(y[size_t(k)] - whole[size_t(t * c.out + k)])));
+    for (int k = 0; k < c.out; ++k)
+      worst = std::max(worst, double(std::abs(y[size_t(k)] - whole[size_t(t * c.out + k)])));
   }
   return worst;
 }
@@ -300,7 +301,8 @@ TEST(Estimator, StreamsBothKindsWithoutAllocatingOrNaN) {
 // a full model set of small untrained networks (sizes matter here, not values), in a folder of
 // the calling test's own: ctest runs tests as parallel processes sharing the temp folder
 std::string untrained_models() {
-  const std::string dir = ::testing::TempDir() + "/tracker_models_" + ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  const std::string dir = ::testing::TempDir() + "/tracker_models_" +
+                          ::testing::UnitTest::GetInstance()->current_test_info()->name();
   std::filesystem::create_directories(dir);
   for (const char* e : {"pip", "pnp", "ra", "rv"})
     for (SubNet n : subnets_of(e)) {
@@ -326,7 +328,9 @@ TEST(Tracker, EveryMethodStreamsFinitePoses) {
       p.method = pipeline::parse_method(method);
       p.physics = physics;
       const pipeline::TrackerModel m(dir, body, p);
-      if (physics) EXPECT_NEAR(m.physics()->shape().height, p.method == pipeline::Method::psp ? 1.1 : body::template_body().height, 1e-6);
+      if (physics)
+        EXPECT_NEAR(m.physics()->shape().height,
+                    p.method == pipeline::Method::psp ? 1.1 : body::template_body().height, 1e-6);
       pipeline::TrackerState s = pipeline::make_state(m);
       pipeline::TrackerOutput out;
       ImuFrame f;
@@ -369,7 +373,8 @@ TEST(Tracker, ScoringDoesNotDependOnThreads) {
   const eval::TrackScore one = eval::score_tracker(dir, p, clips, bodies, false, 1);
   const eval::TrackScore two = eval::score_tracker(dir, p, clips, bodies, false, 2);
   ASSERT_EQ(one.per_sequence.size(), 3u);
-  for (size_t i = 0; i < 3; ++i) EXPECT_EQ(one.per_sequence[i].joint_cm, two.per_sequence[i].joint_cm);
+  for (size_t i = 0; i < 3; ++i)
+    EXPECT_EQ(one.per_sequence[i].joint_cm, two.per_sequence[i].joint_cm);
   EXPECT_TRUE(std::isfinite(one.pose.sip_deg));
   EXPECT_EQ(one.pose.frames, 150);
 }

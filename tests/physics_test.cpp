@@ -1,12 +1,10 @@
 // The MuJoCo body model: structure, kinematics against PSP's FK, and unforced dynamics.
-#include "physics/physics_model.h"
-
-#include "body/user_body.h"
-
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
 
+#include "body/user_body.h"
+#include "physics/physics_model.h"
 #include "test_util.h"
 
 namespace psp::physics {
@@ -35,7 +33,8 @@ TEST(PhysicsModel, KinematicsMatchPspForwardKinematics) {
   for (int f = 0; f < mo.n_frames(); ++f) {
     set_pose(m, s, mo.frame(f), mo.root_w[size_t(f)]);
     forward_kinematics(kid, mo.frame(f), mo.root_w[size_t(f)], fk);
-    for (int j = 0; j < kNumJoints; ++j) ASSERT_LT((joint_position(m, s, j) - fk.p_wj[size_t(j)]).norm(), 1e-9) << j;
+    for (int j = 0; j < kNumJoints; ++j)
+      ASSERT_LT((joint_position(m, s, j) - fk.p_wj[size_t(j)]).norm(), 1e-9) << j;
   }
 }
 
@@ -51,9 +50,10 @@ TEST(PhysicsModel, UnforcedBodyFallsAtG) {
   mass_matrix_and_bias(m, s, M, h);
   EXPECT_LT((M - M.transpose()).norm(), 1e-9 * M.norm());
   Eigen::LLT<Eigen::MatrixXd> llt(M);
-  ASSERT_EQ(llt.info(), Eigen::Success);  // positive definite
+  ASSERT_EQ(llt.info(), Eigen::Success);       // positive definite
   const Eigen::VectorXd qacc = -llt.solve(h);  // M qacc + h = 0, zero velocity
-  EXPECT_LT((qacc.head<3>() - Eigen::Vector3d(0, -9.81, 0)).norm(), 0.01 * 9.81);  // free fall within 1 %
+  EXPECT_LT((qacc.head<3>() - Eigen::Vector3d(0, -9.81, 0)).norm(),
+            0.01 * 9.81);                                        // free fall within 1 %
   EXPECT_LT(qacc.tail(m.nv() - 3).cwiseAbs().maxCoeff(), 1e-6);  // no joint moves by itself
 }
 
@@ -76,7 +76,9 @@ namespace {
 struct Rig {
   PhysicsModel model;
   std::array<Mat3, body::kNumJoints> rest;
-  explicit Rig(const body::BodyShape& s, const std::array<body::SegmentInertia, body::kNumJoints>& seg) : model(s, seg) {
+  explicit Rig(const body::BodyShape& s,
+               const std::array<body::SegmentInertia, body::kNumJoints>& seg)
+      : model(s, seg) {
     rest.fill(Mat3::Identity());
   }
 };
@@ -123,14 +125,15 @@ TEST(Optimizer, StandingStaysPutAndCarriesItsWeight) {
     double grf_err = 0;
     for (int f = 1; f < 600; ++f) {  // 10 s
       optimizer_step(rig.model, p, s, in, out);
-      grf_err = std::max(grf_err, std::abs((out.grf[0] + out.grf[1]).y() / (rig.model.total_mass() * 9.81) - 1));
+      grf_err = std::max(
+          grf_err, std::abs((out.grf[0] + out.grf[1]).y() / (rig.model.total_mass() * 9.81) - 1));
     }
     EXPECT_LT((out.root_w - start).norm(), 1e-3) << height;
     EXPECT_LT(grf_err, 0.02) << height;
     EXPECT_TRUE(out.foot_contact[0] && out.foot_contact[1]);
     EXPECT_EQ(s.qp_failures, 0);
-    std::printf("[ physics ] standing %.2f m body, 10 s: drift %.3f mm, GRF/mg - 1 max %.4f\n", height,
-                1000 * (out.root_w - start).norm(), grf_err);
+    std::printf("[ physics ] standing %.2f m body, 10 s: drift %.3f mm, GRF/mg - 1 max %.4f\n",
+                height, 1000 * (out.root_w - start).norm(), grf_err);
   }
 }
 
@@ -138,7 +141,8 @@ TEST(Optimizer, StandingStaysPutAndCarriesItsWeight) {
 // the floor (the soles leave the contact margin, the root's residual force carries it); a foot
 // predicted in contact is now pulled onto the floor (OptimizerParams::coeff_floor)
 TEST(Optimizer, UpwardBiasedVelocitiesDoNotLiftAStandingBody) {
-  const body::BodyShape shape = body::scale_to_height(body::embedded_tables().template_body.shape, 1.14);
+  const body::BodyShape shape =
+      body::scale_to_height(body::embedded_tables().template_body.shape, 1.14);
   Rig rig(shape, body::template_segments_at(1.14));
   std::array<Vec3, body::kNumJoints> v_bias;
   v_bias.fill(Vec3(0, 0.05, 0));  // 5 cm/s upward on every joint
@@ -158,8 +162,10 @@ TEST(Optimizer, UpwardBiasedVelocitiesDoNotLiftAStandingBody) {
     return out.root_w.y() - y0;
   };
   const double pip_like = rise(0), ours = rise(OptimizerParams{}.coeff_floor);
-  std::printf("[ physics ] 10 s of +5 cm/s reference bias: pelvis rises %.1f cm without the floor rows, %.2f cm with\n",
-              100 * pip_like, 100 * ours);
+  std::printf(
+      "[ physics ] 10 s of +5 cm/s reference bias: pelvis rises %.1f cm without the floor rows, "
+      "%.2f cm with\n",
+      100 * pip_like, 100 * ours);
   EXPECT_GT(pip_like, 0.05);
   EXPECT_LT(std::abs(ours), 0.01);
 }
@@ -168,9 +174,9 @@ TEST(Optimizer, UpwardBiasedVelocitiesDoNotLiftAStandingBody) {
 }  // namespace psp::physics
 
 #include "core/error.h"
+#include "eval/physics_track.h"
 #include "io/data_dir.h"
 #include "retarget/motion_file.h"
-#include "eval/physics_track.h"
 #include "synth/contact_translation.h"
 
 namespace psp::physics {
@@ -189,13 +195,18 @@ TEST(Optimizer, ShapeAwareModelTracksAChildBetterThanTheTemplate) {
   const body::BodyShape child = body::scale_to_height(t.template_body.shape, 1.1);
   synth::ContactTranslation ct;
   const body::Motion gt = synth::replay_on_body(retarget::load_motion(walk), child, {}, &ct);
-  const eval::TrackStats a = eval::track_ground_truth(PhysicsModel(child, body::template_segments_at(1.1)), gt, ct);
-  const eval::TrackStats b = eval::track_ground_truth(PhysicsModel(t.template_body.shape, t.template_segments), gt, ct);
+  const eval::TrackStats a =
+      eval::track_ground_truth(PhysicsModel(child, body::template_segments_at(1.1)), gt, ct);
+  const eval::TrackStats b =
+      eval::track_ground_truth(PhysicsModel(t.template_body.shape, t.template_segments), gt, ct);
   const double own = a.end_error, tmpl = b.end_error, slip_own = a.slip, slip_tmpl = b.slip;
   EXPECT_LT(a.penetration, 0.01);  // no foot point more than 1 cm below the floor
   EXPECT_EQ(a.qp_failures, 0);
-  std::printf("[ physics ] 1.1 m child, %.1f s walk: translation error %.1f cm shape-aware, %.1f cm template; "
-              "stance slip %.2f / %.2f cm\n", gt.duration(), 100 * own, 100 * tmpl, 100 * slip_own, 100 * slip_tmpl);
+  std::printf(
+      "[ physics ] 1.1 m child, %.1f s walk: translation error %.1f cm shape-aware, %.1f cm "
+      "template; "
+      "stance slip %.2f / %.2f cm\n",
+      gt.duration(), 100 * own, 100 * tmpl, 100 * slip_own, 100 * slip_tmpl);
   EXPECT_LT(own, 0.25 * tmpl);
   EXPECT_LT(own, 0.3);
   EXPECT_LT(slip_own, 0.01);
@@ -219,7 +230,8 @@ TEST(Optimizer, JointsAtTheFloorCarryALyingBody) {
   // put the back on the floor: the lowest candidate joint at the joint floor height
   set_pose(m, s.phys, pose.data(), Vec3(s.qpos[0], s.qpos[1], s.qpos[2]));
   double lowest = 1e9;
-  for (int j : {int(body::kSpine1), int(body::kSpine2), int(body::kSpine3), int(body::kLHip), int(body::kHead)})
+  for (int j : {int(body::kSpine1), int(body::kSpine2), int(body::kSpine3), int(body::kLHip),
+                int(body::kHead)})
     lowest = std::min(lowest, joint_position(m, s.phys, j).y());
   s.qpos[1] += -t.template_body.shape.feet[0].toe_j.y() - lowest - 1e-3;
   FrameInput in;

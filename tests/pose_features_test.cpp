@@ -1,17 +1,18 @@
 // Network inputs / targets (digest 1.2, 1.4, 1.5), pose assembly and the pose metrics (digest 4.1).
+#include "nn/pose_features.h"
+
 #include <gtest/gtest.h>
 
 #include <random>
 
 #include "body/body_tables.h"
-#include "train/sequences.h"
 #include "body/kinematics.h"
 #include "eval/pose_metrics.h"
 #include "eval/translation_metrics.h"
 #include "io/npz.h"
-#include "nn/pose_features.h"
 #include "synth/dataset.h"
 #include "test_util.h"
+#include "train/sequences.h"
 
 namespace psp {
 namespace {
@@ -34,7 +35,8 @@ TEST(PoseFeatures, AssemblyInvertsTheReducedRotations) {
   nn::reduced_r6d(R, r90);
   std::array<Mat3, kNumJoints> back;
   nn::assemble_pose(r90, R[0], back.data());
-  for (int j = 0; j < kNumJoints; ++j) EXPECT_LT((back[size_t(j)] - R[size_t(j)]).norm(), 1e-5) << j;
+  for (int j = 0; j < kNumJoints; ++j)
+    EXPECT_LT((back[size_t(j)] - R[size_t(j)]).norm(), 1e-5) << j;
 }
 
 TEST(PoseFeatures, PipInputIsRootRelative) {
@@ -54,12 +56,12 @@ TEST(PoseFeatures, PipInputIsRootRelative) {
     EXPECT_NEAR(x[15 + k], a5[k], 1e-5);
   }
   const Mat3 R1 = Rt * f.R_mb[1];
-  EXPECT_NEAR(x[18 + 9 + 5], R1(1, 2), 1e-6);             // leaf: relative to the root, row-major
-  EXPECT_NEAR(x[18 + 45 + 1], f.R_mb[5](0, 1), 1e-6);      // root: global
+  EXPECT_NEAR(x[18 + 9 + 5], R1(1, 2), 1e-6);          // leaf: relative to the root, row-major
+  EXPECT_NEAR(x[18 + 45 + 1], f.R_mb[5](0, 1), 1e-6);  // root: global
 }
 
-// A body spinning about the vertical at 2 rad/s with a fixed pose: the leaf sites do not move in the
-// root frame, so the whole measured relative acceleration is centripetal, -w^2 r_perp, and the
+// A body spinning about the vertical at 2 rad/s with a fixed pose: the leaf sites do not move in
+// the root frame, so the whole measured relative acceleration is centripetal, -w^2 r_perp, and the
 // fictitious-acceleration target must be exactly that (digest 1.5 [derived]).
 TEST(PoseFeatures, FictitiousTargetOfASpinIsCentripetal) {
   body::Motion m;
@@ -103,10 +105,10 @@ TEST(PoseMetrics, ZeroForIdenticalAndExactForAKnownHipError) {
   std::vector<eval::Pose> pred = gt;
   for (auto& p : pred) {
     p[1] = p[1] * axis_rotation(0, 10 * M_PI / 180);  // the left hip 10 degrees off
-    p[0] = so3_exp(Vec3(1, 2, 3));                     // the root is ignored (digest 4.1)
+    p[0] = so3_exp(Vec3(1, 2, 3));                    // the root is ignored (digest 4.1)
   }
   const auto e = eval::pose_errors(body::template_body(), pred, gt, 60);
-  EXPECT_NEAR(e.sip_deg, 10.0 / 4, 1e-6);       // one of the four SIP joints
+  EXPECT_NEAR(e.sip_deg, 10.0 / 4, 1e-6);         // one of the four SIP joints
   EXPECT_NEAR(e.angle_deg, 4 * 10.0 / 24, 1e-6);  // hip, knee, ankle, foot inherit it
   EXPECT_GT(e.joint_cm, 0.5);
   EXPECT_GT(e.jitter_kms3, 0);
@@ -166,7 +168,7 @@ TEST(PoseMetrics, VertexErrorFollowsTheSkinnedMesh) {
   EXPECT_NEAR(eval::vertex_error_cm(b, pred, gt), 0, 1e-9);
   for (auto& p : pred) p[2] = axis_rotation(0, 0.3);  // the right hip
   const double e = eval::vertex_error_cm(b, pred, gt);
-  EXPECT_GT(e, 1.0);   // the right leg's vertices move
+  EXPECT_GT(e, 1.0);  // the right leg's vertices move
   EXPECT_LT(e, 20.0);
   for (auto& p : pred) p = rest, p[0] = axis_rotation(1, 1.0);  // the root is ignored
   EXPECT_NEAR(eval::vertex_error_cm(b, pred, gt), 0, 1e-9);

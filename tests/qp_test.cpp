@@ -2,14 +2,14 @@
 // R quadprog (the same algorithm, Fortran qpgen2_) as an oracle when r-cran-quadprog is installed.
 #include "physics/qp.h"
 
-#include "body/body_tables.h"
-#include "physics/optimizer.h"
-
 #include <dlfcn.h>
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
 #include <random>
+
+#include "body/body_tables.h"
+#include "physics/optimizer.h"
 
 namespace psp::physics {
 namespace {
@@ -71,7 +71,8 @@ TEST(Qp, UnconstrainedAndOneConstraint) {
 TEST(Qp, RandomProblemsSatisfyKkt) {
   std::mt19937 rng(71);
   for (int trial = 0; trial < 200; ++trial) {
-    const int n = 2 + trial % 30, me = trial % 3 == 0 ? 0 : std::min(n - 1, 1 + trial % 4), mi = 1 + trial % 40;
+    const int n = 2 + trial % 30, me = trial % 3 == 0 ? 0 : std::min(n - 1, 1 + trial % 4),
+              mi = 1 + trial % 40;
     const Problem p = random_problem(rng, n, me, mi);
     const QpResult r = solve_qp(p.G, p.a, p.Ce, p.be, p.Ci, p.bi);
     expect_kkt(p, r, 1e-8);
@@ -102,7 +103,8 @@ TEST(Qp, WarmStartGivesTheSameSolutionInFewerIterations) {
   }
   // adds and drops of the warm start count as iterations too
   EXPECT_LT(warm_it, cold_it) << "warm " << warm_it << " cold " << cold_it;
-  std::printf("[ qp ] 50 perturbed problems: %d iterations cold, %d warm-started\n", cold_it, warm_it);
+  std::printf("[ qp ] 50 perturbed problems: %d iterations cold, %d warm-started\n", cold_it,
+              warm_it);
 }
 
 TEST(Qp, ReportsInfeasibleAndNotPositiveDefinite) {
@@ -119,12 +121,13 @@ TEST(Qp, ReportsInfeasibleAndNotPositiveDefinite) {
 }
 
 // R quadprog's Fortran entry point (deps_eval section 3)
-using Qpgen2 = void (*)(double*, double*, int*, int*, double*, double*, double*, double*, double*, int*, int*,
-                        int*, int*, int*, int*, double*, int*);
+using Qpgen2 = void (*)(double*, double*, int*, int*, double*, double*, double*, double*, double*,
+                        int*, int*, int*, int*, int*, int*, double*, int*);
 
 TEST(Qp, AgreesWithRQuadprog) {
   void* lib = dlopen("/usr/lib/R/site-library/quadprog/libs/quadprog.so", RTLD_NOW);
-  if (!lib) GTEST_SKIP() << "r-cran-quadprog not installed: oracle test skipped (" << dlerror() << ")";
+  if (!lib)
+    GTEST_SKIP() << "r-cran-quadprog not installed: oracle test skipped (" << dlerror() << ")";
   auto qpgen2 = reinterpret_cast<Qpgen2>(dlsym(lib, "qpgen2_"));
   ASSERT_NE(qpgen2, nullptr);
   std::mt19937 rng(72);
@@ -146,14 +149,16 @@ TEST(Qp, AgreesWithRQuadprog) {
     double crval = 0;
     Eigen::VectorXi iact(q), iter(2);
     VecX work(2 * n + r_ * (r_ + 5) / 2 + 2 * q + 1);
-    qpgen2(D.data(), d.data(), &nn, &nn, sol.data(), lagr.data(), &crval, A.data(), b0.data(), &nn, &q, &meq,
-           iact.data(), &nact, iter.data(), work.data(), &ierr);
+    qpgen2(D.data(), d.data(), &nn, &nn, sol.data(), lagr.data(), &crval, A.data(), b0.data(), &nn,
+           &q, &meq, iact.data(), &nact, iter.data(), work.data(), &ierr);
     ASSERT_EQ(ierr, 0);
     worst = std::max(worst, (sol - r.x).cwiseAbs().maxCoeff());
     EXPECT_LT((sol - r.x).cwiseAbs().maxCoeff(), 1e-8) << trial;
     EXPECT_NEAR(crval, r.objective, 1e-8 * (1 + std::abs(crval)));
   }
-  std::printf("[ oracle ] 100 random QPs (n 3-42, up to 64 inequalities): max |x - x_quadprog| = %.2e\n", worst);
+  std::printf(
+      "[ oracle ] 100 random QPs (n 3-42, up to 64 inequalities): max |x - x_quadprog| = %.2e\n",
+      worst);
   // PIP-like problems: the optimizer's own QPs while standing on both feet and pushed sideways
   const body::BodyTables& t = body::embedded_tables();
   const PhysicsModel model(t.template_body.shape, t.template_segments);
@@ -174,17 +179,22 @@ TEST(Qp, AgreesWithRQuadprog) {
     optimizer_step(model, {}, st, in, out);
     const int n = int(st.last_G.rows()), q = int(st.last_C.cols());
     MatX D = st.last_G, A = st.last_C;
-    VecX d = -st.last_a, b0 = st.last_c, sol(n), lagr(q), work(2 * n + std::min(n, q) * (std::min(n, q) + 5) / 2 + 2 * q + 1);
+    VecX d = -st.last_a, b0 = st.last_c, sol(n), lagr(q),
+         work(2 * n + std::min(n, q) * (std::min(n, q) + 5) / 2 + 2 * q + 1);
     int nn = n, qq = q, meq = 0, ierr = 0, nact = 0;
     double crval = 0;
     Eigen::VectorXi iact(q), iter(2);
-    qpgen2(D.data(), d.data(), &nn, &nn, sol.data(), lagr.data(), &crval, A.data(), b0.data(), &nn, &qq, &meq,
-           iact.data(), &nact, iter.data(), work.data(), &ierr);
+    qpgen2(D.data(), d.data(), &nn, &nn, sol.data(), lagr.data(), &crval, A.data(), b0.data(), &nn,
+           &qq, &meq, iact.data(), &nact, iter.data(), work.data(), &ierr);
     ASSERT_EQ(ierr, 0);
-    worst_pip = std::max(worst_pip, (sol - st.last_x).cwiseAbs().maxCoeff() / (1 + sol.cwiseAbs().maxCoeff()));
+    worst_pip = std::max(worst_pip,
+                         (sol - st.last_x).cwiseAbs().maxCoeff() / (1 + sol.cwiseAbs().maxCoeff()));
   }
   EXPECT_LT(worst_pip, 1e-8);
-  std::printf("[ oracle ] 30 optimizer QPs (n 75-99, 12-44 inequalities): max relative |x - x_quadprog| = %.2e\n", worst_pip);
+  std::printf(
+      "[ oracle ] 30 optimizer QPs (n 75-99, 12-44 inequalities): max relative |x - x_quadprog| = "
+      "%.2e\n",
+      worst_pip);
   dlclose(lib);
 }
 

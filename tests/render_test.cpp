@@ -1,12 +1,12 @@
-#include "viz/stick_render.h"
-
 #include <cairo.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
+
 #include <filesystem>
 
 #include "core/error.h"
 #include "test_util.h"
+#include "viz/stick_render.h"
 
 namespace psp::viz {
 namespace {
@@ -48,8 +48,10 @@ TEST(StickRender, AFailedWriteLeavesTheOldFileWhole) {
   const std::string path = dir + "/p.png";
   render_stick_png(m, path);
   const auto size = std::filesystem::file_size(path);
-  for (const auto& e : std::filesystem::directory_iterator(dir)) EXPECT_EQ(e.path().filename(), "p.png");  // no temporary left
-  std::filesystem::permissions(dir, std::filesystem::perms::owner_read | std::filesystem::perms::owner_exec);
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    EXPECT_EQ(e.path().filename(), "p.png");  // no temporary left
+  std::filesystem::permissions(
+      dir, std::filesystem::perms::owner_read | std::filesystem::perms::owner_exec);
   if (::access((dir + "/x").c_str(), W_OK) != 0 && ::getuid() != 0) {  // root may write anyway
     EXPECT_THROW(render_stick_png(m, path), Error);
     EXPECT_EQ(std::filesystem::file_size(path), size);

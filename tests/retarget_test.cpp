@@ -16,21 +16,26 @@ using namespace body;
 
 // Mixamo names for the 24 joints (the "mixamo/noitom" family)
 const char* kMixamo[kNumJoints] = {
-    "mixamorig:Hips", "mixamorig:LeftUpLeg", "mixamorig:RightUpLeg", "mixamorig:Spine",
-    "mixamorig:LeftLeg", "mixamorig:RightLeg", "mixamorig:Spine1", "mixamorig:LeftFoot",
-    "mixamorig:RightFoot", "mixamorig:Spine2", "mixamorig:LeftToeBase", "mixamorig:RightToeBase",
-    "mixamorig:Neck", "mixamorig:LeftShoulder", "mixamorig:RightShoulder", "mixamorig:Head",
-    "mixamorig:LeftArm", "mixamorig:RightArm", "mixamorig:LeftForeArm", "mixamorig:RightForeArm",
-    "mixamorig:LeftHand", "mixamorig:RightHand", "mixamorig:LeftHandMiddle1", "mixamorig:RightHandMiddle1"};
+    "mixamorig:Hips",        "mixamorig:LeftUpLeg",       "mixamorig:RightUpLeg",
+    "mixamorig:Spine",       "mixamorig:LeftLeg",         "mixamorig:RightLeg",
+    "mixamorig:Spine1",      "mixamorig:LeftFoot",        "mixamorig:RightFoot",
+    "mixamorig:Spine2",      "mixamorig:LeftToeBase",     "mixamorig:RightToeBase",
+    "mixamorig:Neck",        "mixamorig:LeftShoulder",    "mixamorig:RightShoulder",
+    "mixamorig:Head",        "mixamorig:LeftArm",         "mixamorig:RightArm",
+    "mixamorig:LeftForeArm", "mixamorig:RightForeArm",    "mixamorig:LeftHand",
+    "mixamorig:RightHand",   "mixamorig:LeftHandMiddle1", "mixamorig:RightHandMiddle1"};
 
-bool is_leaf(int j) { return j == kLFoot || j == kRFoot || j == kHead || j == kLHand || j == kRHand; }
+bool is_leaf(int j) {
+  return j == kLFoot || j == kRFoot || j == kHead || j == kLHand || j == kRHand;
+}
 
 // The same motion on a source rig whose joint frames are rotated by O_j: G'_j = G_j O_j.
 // Leaves share their parent's frame offset (their rest orientation relative to the parent is
 // neutral, as in real rigs).
 SourceMotion disguise(const Motion& m, std::mt19937& rng) {
   std::array<Mat3, kNumJoints> O;
-  for (int j = 0; j < kNumJoints; ++j) O[size_t(j)] = is_leaf(j) ? O[size_t(kParents[size_t(j)])] : test::random_rotation(rng);
+  for (int j = 0; j < kNumJoints; ++j)
+    O[size_t(j)] = is_leaf(j) ? O[size_t(kParents[size_t(j)])] : test::random_rotation(rng);
   SourceMotion s;
   s.file = "disguised";
   s.fps = m.fps;
@@ -39,7 +44,8 @@ SourceMotion disguise(const Motion& m, std::mt19937& rng) {
     s.skeleton.names.push_back(kMixamo[j]);
     s.skeleton.parents.push_back(kParents[size_t(j)]);
     const Mat3 Op = j ? O[size_t(kParents[size_t(j)])] : Mat3::Identity();
-    s.skeleton.offsets.push_back(j ? Vec3(Op.transpose() * m.shape.offsets[size_t(j)]) : Vec3::Zero());
+    s.skeleton.offsets.push_back(j ? Vec3(Op.transpose() * m.shape.offsets[size_t(j)])
+                                   : Vec3::Zero());
     s.skeleton.end_sites.push_back(Vec3::Zero());
   }
   for (int f = 0; f < m.n_frames(); ++f) {
@@ -56,17 +62,29 @@ SourceMotion disguise(const Motion& m, std::mt19937& rng) {
 BodyShape axis_body() {
   BodyShape b = template_body();
   auto set = [&](int j, Vec3 v) { b.offsets[size_t(j)] = v; };
-  set(kLHip, {0.09, -0.08, 0}); set(kRHip, {-0.09, -0.08, 0});
-  set(kLKnee, {0, -0.4, 0}); set(kRKnee, {0, -0.4, 0});
-  set(kLAnkle, {0, -0.42, 0}); set(kRAnkle, {0, -0.42, 0});
-  set(kLFoot, {0, -0.06, 0.12}); set(kRFoot, {0, -0.06, 0.12});
-  set(kSpine1, {0, 0.12, 0}); set(kSpine2, {0, 0.13, 0}); set(kSpine3, {0, 0.06, 0});
-  set(kNeck, {0, 0.21, 0}); set(kHead, {0, 0.09, 0.03});
-  set(kLCollar, {0.07, 0.11, 0}); set(kRCollar, {-0.07, 0.11, 0});
-  set(kLShoulder, {0.12, 0, 0}); set(kRShoulder, {-0.12, 0, 0});
-  set(kLElbow, {0.26, 0, 0}); set(kRElbow, {-0.26, 0, 0});
-  set(kLWrist, {0.26, 0, 0}); set(kRWrist, {-0.26, 0, 0});
-  set(kLHand, {0.09, 0, 0}); set(kRHand, {-0.09, 0, 0});
+  set(kLHip, {0.09, -0.08, 0});
+  set(kRHip, {-0.09, -0.08, 0});
+  set(kLKnee, {0, -0.4, 0});
+  set(kRKnee, {0, -0.4, 0});
+  set(kLAnkle, {0, -0.42, 0});
+  set(kRAnkle, {0, -0.42, 0});
+  set(kLFoot, {0, -0.06, 0.12});
+  set(kRFoot, {0, -0.06, 0.12});
+  set(kSpine1, {0, 0.12, 0});
+  set(kSpine2, {0, 0.13, 0});
+  set(kSpine3, {0, 0.06, 0});
+  set(kNeck, {0, 0.21, 0});
+  set(kHead, {0, 0.09, 0.03});
+  set(kLCollar, {0.07, 0.11, 0});
+  set(kRCollar, {-0.07, 0.11, 0});
+  set(kLShoulder, {0.12, 0, 0});
+  set(kRShoulder, {-0.12, 0, 0});
+  set(kLElbow, {0.26, 0, 0});
+  set(kRElbow, {-0.26, 0, 0});
+  set(kLWrist, {0.26, 0, 0});
+  set(kRWrist, {-0.26, 0, 0});
+  set(kLHand, {0.09, 0, 0});
+  set(kRHand, {-0.09, 0, 0});
   return b;
 }
 
@@ -74,7 +92,8 @@ BodyShape axis_body() {
 // ankles about their rest hinge, no twist in spine, neck, collars, wrists and hands
 Motion anatomical_motion(const BodyShape& b, int n, std::mt19937& rng) {
   Motion m = test::random_motion(rng, n, 60, b, 0.8);
-  const Vec3 ankle_axis = b.offsets[kLAnkle].normalized().cross(b.offsets[kLFoot].normalized()).normalized();
+  const Vec3 ankle_axis =
+      b.offsets[kLAnkle].normalized().cross(b.offsets[kLFoot].normalized()).normalized();
   for (int t = 0; t < n; ++t) {
     Mat3* R = m.frame(t);
     const double s = t / 60.0;
@@ -85,9 +104,14 @@ Motion anatomical_motion(const BodyShape& b, int n, std::mt19937& rng) {
     R[kLAnkle] = Eigen::AngleAxisd(0.3 * std::sin(3 * s), ankle_axis).toRotationMatrix();
     R[kRAnkle] = Eigen::AngleAxisd(0.3 * std::sin(2.6 * s), ankle_axis).toRotationMatrix();
     for (int j : {kSpine1, kSpine2, kNeck, kLCollar, kRCollar, kLWrist, kRWrist, kLHand, kRHand}) {
-      const Vec3 d = b.offsets[size_t(j == kSpine1 ? kSpine2 : j == kSpine2 ? kSpine3 : j == kNeck ? kHead
-                                      : j == kLCollar ? kLShoulder : j == kRCollar ? kRShoulder
-                                      : j == kLWrist || j == kLHand ? kLHand : kRHand)].normalized();
+      const Vec3 d = b.offsets[size_t(j == kSpine1                  ? kSpine2
+                                      : j == kSpine2                ? kSpine3
+                                      : j == kNeck                  ? kHead
+                                      : j == kLCollar               ? kLShoulder
+                                      : j == kRCollar               ? kRShoulder
+                                      : j == kLWrist || j == kLHand ? kLHand
+                                                                    : kRHand)]
+                         .normalized();
       R[j] = rotation_between(d, R[j] * d);  // the swing part only: no twist about the bone
     }
   }
@@ -110,7 +134,8 @@ TEST(Retarget, RecoversAKnownMotionFromADisguisedRig) {
   EXPECT_NEAR(rep.scale, 1.0, 1e-12);
   double worst = 0;
   for (int t = 0; t < out.n_frames(); ++t) {
-    for (int j = 0; j < kNumJoints; ++j) worst = std::max(worst, geodesic_angle(out.frame(t)[j], truth.frame(t)[j]));
+    for (int j = 0; j < kNumJoints; ++j)
+      worst = std::max(worst, geodesic_angle(out.frame(t)[j], truth.frame(t)[j]));
     ASSERT_LT((out.root_w[size_t(t)] - truth.root_w[size_t(t)]).norm(), 1e-9);
   }
   EXPECT_LT(worst, 1e-6) << "worst local rotation error (rad)";
@@ -125,7 +150,8 @@ SourceMotion disguise_as_family(const Motion& m, const std::string& family, std:
   std::array<bool, kNumJoints> has_child{};
   for (int j = 1; j < kNumJoints; ++j)
     if (!names[size_t(j)].empty())
-      for (int a = kParents[size_t(j)]; a >= 0; a = kParents[size_t(a)]) has_child[size_t(a)] = true;
+      for (int a = kParents[size_t(j)]; a >= 0; a = kParents[size_t(a)])
+        has_child[size_t(a)] = true;
   std::array<Mat3, kNumJoints> O;
   SourceMotion s;
   s.file = family;
@@ -149,7 +175,9 @@ SourceMotion disguise_as_family(const Motion& m, const std::string& family, std:
   for (int j = 0; j < kNumJoints; ++j) {
     const int p = kept_parent[size_t(j)];
     if (idx[size_t(j)] < 0) continue;
-    s.skeleton.offsets.push_back(p >= 0 ? Vec3(O[size_t(p)].transpose() * (rest[size_t(j)] - rest[size_t(p)])) : Vec3::Zero());
+    s.skeleton.offsets.push_back(
+        p >= 0 ? Vec3(O[size_t(p)].transpose() * (rest[size_t(j)] - rest[size_t(p)]))
+               : Vec3::Zero());
   }
   for (int f = 0; f < m.n_frames(); ++f) {
     const auto& R = fk[size_t(f)].R_wj;
@@ -158,7 +186,8 @@ SourceMotion disguise_as_family(const Motion& m, const std::string& family, std:
       const int p = kept_parent[size_t(j)];
       const Mat3 Gp = p >= 0 ? Mat3(R[size_t(p)] * O[size_t(p)]) : Mat3::Identity();
       s.R_local.push_back(Gp.transpose() * R[size_t(j)] * O[size_t(j)]);
-      s.t_local.push_back(p >= 0 ? s.skeleton.offsets[size_t(idx[size_t(j)])] : m.root_w[size_t(f)]);
+      s.t_local.push_back(p >= 0 ? s.skeleton.offsets[size_t(idx[size_t(j)])]
+                                 : m.root_w[size_t(f)]);
     }
   }
   return s;
@@ -186,16 +215,19 @@ TEST_P(RetargetFamily, RecoversLocalRotationsWithTheFamilysJoints) {
   std::array<double, kNumJoints> worst{};
   for (int t = 0; t < out.n_frames(); ++t)
     for (int j = 0; j < kNumJoints; ++j)
-      worst[size_t(j)] = std::max(worst[size_t(j)], geodesic_angle(out.frame(t)[j], truth.frame(t)[j]));
-  for (int j = 0; j < kNumJoints; ++j) EXPECT_LT(worst[size_t(j)], 1e-6) << family << " " << kJointNames[size_t(j)];
+      worst[size_t(j)] =
+          std::max(worst[size_t(j)], geodesic_angle(out.frame(t)[j], truth.frame(t)[j]));
+  for (int j = 0; j < kNumJoints; ++j)
+    EXPECT_LT(worst[size_t(j)], 1e-6) << family << " " << kJointNames[size_t(j)];
 }
 
 INSTANTIATE_TEST_SUITE_P(Families, RetargetFamily,
-                         ::testing::Values("bandai", "cmu-bvh", "mixamo/noitom", "cmu-asf", "iclone",
-                                           "daz", "unreal"),
+                         ::testing::Values("bandai", "cmu-bvh", "mixamo/noitom", "cmu-asf",
+                                           "iclone", "daz", "unreal"),
                          [](const auto& info) {
                            std::string n = info.param;
-                           for (char& c : n) if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           for (char& c : n)
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
                            return n;
                          });
 
@@ -257,7 +289,8 @@ TEST(Retarget, StandingComesOutUpright) {
     R[0] = tilt;
     R[kLHip] = R[kRHip] = tilt.transpose();  // thighs vertical
     R[kSpine1] = tilt.transpose();           // trunk upright
-    if (t >= 60) R[kLHip] = tilt.transpose() * axis_rotation(0, -0.8 * std::sin((t - 60) / 20.0));  // a kick
+    if (t >= 60)
+      R[kLHip] = tilt.transpose() * axis_rotation(0, -0.8 * std::sin((t - 60) / 20.0));  // a kick
   }
   // the rig: hips and spine placed as on the tilted pelvis, so the source's own rest is tilted
   SourceMotion src = disguise(truth, rng);
@@ -269,10 +302,12 @@ TEST(Retarget, StandingComesOutUpright) {
   EXPECT_LT(geodesic_angle(out.frame(10)[0], Mat3::Identity()), 1e-6);
   EXPECT_LT(geodesic_angle(out.frame(10)[kLHip], Mat3::Identity()), 1e-6);
   EXPECT_LT(geodesic_angle(out.frame(10)[kSpine1], Mat3::Identity()), 1e-6);
-  EXPECT_LT(geodesic_angle(out.frame(100)[kLHip], axis_rotation(0, -0.8 * std::sin(40 / 20.0))), 1e-6);
+  EXPECT_LT(geodesic_angle(out.frame(100)[kLHip], axis_rotation(0, -0.8 * std::sin(40 / 20.0))),
+            1e-6);
   p.upright_pelvis = false;
   const Motion raw = retarget_motion(src, detect_joint_map(src.skeleton), b, p);
-  EXPECT_NEAR(geodesic_angle(raw.frame(10)[0], Mat3::Identity()), 0.35, 1e-6);  // without it: tilted
+  EXPECT_NEAR(geodesic_angle(raw.frame(10)[0], Mat3::Identity()), 0.35,
+              1e-6);  // without it: tilted
 }
 
 TEST(Retarget, FloorFitPutsTheFeetOnTheFloor) {
@@ -281,7 +316,8 @@ TEST(Retarget, FloorFitPutsTheFeetOnTheFloor) {
   for (auto& r : truth.root_w) r.y() += 0.37;  // a source whose floor is not at 0
   const SourceMotion src = disguise(truth, rng);
   RetargetReport rep;
-  const Motion out = retarget_motion(src, detect_joint_map(src.skeleton), template_body(), {}, &rep);
+  const Motion out =
+      retarget_motion(src, detect_joint_map(src.skeleton), template_body(), {}, &rep);
   EXPECT_NEAR(rep.lowest_foot_m, 0.0, 1e-9);
   EXPECT_LT(rep.floor_offset, -0.3);  // moved down by the 0.37 m the source floated
   double lo = 1e9;

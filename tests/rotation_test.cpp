@@ -118,7 +118,8 @@ TEST(Rotation, EulerIntrinsicMeansProductInListedOrder) {
   EXPECT_LT((R - ref).norm(), kTight);
   // extrinsic XYZ applies X first: Rz Ry Rx
   const Mat3 X = euler_extrinsic_to_matrix(e, EulerOrder::parse("XYZ"));
-  EXPECT_LT((X - axis_rotation(2, 1.1) * axis_rotation(1, -0.7) * axis_rotation(0, 0.3)).norm(), kTight);
+  EXPECT_LT((X - axis_rotation(2, 1.1) * axis_rotation(1, -0.7) * axis_rotation(0, 0.3)).norm(),
+            kTight);
 }
 
 TEST(Rotation, EulerGimbalLockStillReconstructs) {

@@ -7,7 +7,8 @@ namespace {
 
 TEST(Skeleton, ParentsPrecedeChildrenAndMatchDigest) {
   // digest 5.1 parent array
-  const int ref[kNumJoints] = {-1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21};
+  const int ref[kNumJoints] = {-1, 0, 0, 0,  1,  2,  3,  4,  5,  6,  7,  8,
+                               9,  9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21};
   for (int j = 0; j < kNumJoints; ++j) {
     EXPECT_EQ(kParents[size_t(j)], ref[j]);
     EXPECT_LT(kParents[size_t(j)], j);
@@ -41,7 +42,7 @@ TEST(Skeleton, TemplateIsTheEmbeddedMpfb2Adult) {
   EXPECT_NE(t.name.find("mpfb2-template"), std::string::npos) << t.name;
   EXPECT_NEAR(t.height, 1.768, 0.002);  // CDC P50 stature of a 20-year-old man (176.8 cm)
   const auto p = t.rest_positions();
-  EXPECT_GT(p[kLShoulder].x(), 0.1);    // x = left
+  EXPECT_GT(p[kLShoulder].x(), 0.1);  // x = left
   EXPECT_GT(p[kHead].y(), 1.4);
   EXPECT_LT(std::abs(p[kLElbow].y() - p[kLShoulder].y()), 0.01);  // arms horizontal: a T-pose
 }
@@ -59,7 +60,8 @@ TEST(Skeleton, SolesTouchTheFloorAtRest) {
 TEST(Skeleton, BoneLengthsAndHeightScalingFollowEq1) {
   const BodyShape& t = template_body();
   const BoneLengths b = bone_lengths(t);
-  EXPECT_NEAR(bone_lengths(smpl_reference_body())[kLKnee - 1], Vec3(0.0435, -0.3865, 0.0080).norm(), 1e-12);
+  EXPECT_NEAR(bone_lengths(smpl_reference_body())[kLKnee - 1], Vec3(0.0435, -0.3865, 0.0080).norm(),
+              1e-12);
   EXPECT_NEAR(b[kLKnee - 1], t.offsets[kLKnee].norm(), 1e-15);
   for (double h : {0.8, 1.1, 1.53, 2.0}) {
     const BodyShape s = scale_to_height(t, h);

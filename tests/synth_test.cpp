@@ -1,7 +1,7 @@
 #include <gtest/gtest.h>
 
-#include "body/kinematics.h"
 #include "body/body_tables.h"
+#include "body/kinematics.h"
 #include "core/error.h"
 #include "io/data_dir.h"
 #include "retarget/motion_file.h"
@@ -33,7 +33,8 @@ TEST(ImuSim, ConstantVelocityGivesZeroFreeAcceleration) {
   for (int t = 0; t < m.n_frames(); ++t) m.root_w[size_t(t)] += Vec3(0.7, -0.1, 1.3) * (t / 60.0);
   const ImuFrames f = simulate_clean(m, template_sites());
   for (int t = 0; t < f.n_frames(); ++t)
-    for (int k = 0; k < kImus; ++k) ASSERT_LT(f.acc_m[size_t(t)][size_t(k)].norm(), 1e-9) << t << " " << k;
+    for (int k = 0; k < kImus; ++k)
+      ASSERT_LT(f.acc_m[size_t(t)][size_t(k)].norm(), 1e-9) << t << " " << k;
 }
 
 TEST(ImuSim, StaticSensorMeasuresPlusGInAnyOrientation) {
@@ -75,7 +76,8 @@ TEST(ImuSim, RealisticIsDeterministicNoisyAndCalibrated) {
     for (int k = 0; k < kImus; ++k) {
       diff_ab += (a.acc_m[size_t(t)][size_t(k)] - b.acc_m[size_t(t)][size_t(k)]).norm();
       diff_ac += (a.acc_m[size_t(t)][size_t(k)] - c.acc_m[size_t(t)][size_t(k)]).norm();
-      const double e = geodesic_angle(a.R_mb[size_t(t)][size_t(k)], clean.R_mb[size_t(t)][size_t(k)]);
+      const double e =
+          geodesic_angle(a.R_mb[size_t(t)][size_t(k)], clean.R_mb[size_t(t)][size_t(k)]);
       ang = std::max(ang, e);
       ang_sum += e;
       acc_err += (a.acc_m[size_t(t)][size_t(k)] - clean.acc_m[size_t(t)][size_t(k)]).norm();
@@ -105,7 +107,8 @@ TEST(ContactTranslation, PlantedFeetStayPlantedOnASmallBody) {
     R[kLAnkle] = R[kRAnkle] = axis_rotation(0, -bend);
     forward_kinematics(tb, R, Vec3::Zero(), fk);
     const auto feet = foot_points_w(tb, fk);
-    gt.root_w[size_t(t)] = Vec3(0.1, -feet[0].y(), 0.3) - Vec3(feet[0].x(), 0, feet[0].z());  // left heel fixed
+    gt.root_w[size_t(t)] =
+        Vec3(0.1, -feet[0].y(), 0.3) - Vec3(feet[0].x(), 0, feet[0].z());  // left heel fixed
   }
   const BodyShape small = scale_to_height(tb, 0.6 * tb.height);
   ContactTranslation info;
@@ -157,11 +160,15 @@ TEST(ContactTranslation, WalkingOnASmallBodyKeepsStanceFeetStill) {
         start[size_t(k)] = p[size_t(k)];
         ++phases;
       }
-      if (c) worst = std::max(worst, Vec3(p[size_t(k)] - start[size_t(k)]).cwiseProduct(Vec3(1, 0, 1)).norm());
+      if (c)
+        worst = std::max(worst,
+                         Vec3(p[size_t(k)] - start[size_t(k)]).cwiseProduct(Vec3(1, 0, 1)).norm());
     }
   }
-  std::printf("[ data ] walk on a 0.6x body: %d contact phases, worst stance slip %.2f cm, lowest point %.2f cm\n",
-              phases, 100 * worst, 100 * lowest);
+  std::printf(
+      "[ data ] walk on a 0.6x body: %d contact phases, worst stance slip %.2f cm, lowest point "
+      "%.2f cm\n",
+      phases, 100 * worst, 100 * lowest);
   EXPECT_GT(phases, 8);
   EXPECT_LE(worst, 0.01);
   EXPECT_GT(lowest, -1e-9);

@@ -1,7 +1,5 @@
 // psp view's HTTP server: request paths that could leave the folder are refused, folders are not
 // files, and a slow client does not hold up the others (issue 16).
-#include "view/http_server.h"
-
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
@@ -13,6 +11,8 @@
 #include <fstream>
 #include <thread>
 
+#include "view/http_server.h"
+
 namespace psp::view {
 namespace {
 
@@ -22,8 +22,9 @@ TEST(HttpRequest, PathsThatCouldLeaveTheFolderAreRefused) {
   EXPECT_EQ(p, "/viewer.js");
   EXPECT_EQ(parse_request_path("GET / HTTP/1.1\r\n\r\n", &p), 0);
   EXPECT_EQ(p, "/");
-  for (const char* bad : {"GET -npm/package.json HTTP/1.1\r\n\r\n", "GET /../x HTTP/1.1\r\n\r\n", "GET //etc/passwd HTTP/1.1\r\n\r\n",
-                          "GET /a%2e%2e/b HTTP/1.1\r\n\r\n", "GET /a\\b HTTP/1.1\r\n\r\n", "GET /x HTTP/1.1", "GET /x\r\n\r\n", ""})
+  for (const char* bad : {"GET -npm/package.json HTTP/1.1\r\n\r\n", "GET /../x HTTP/1.1\r\n\r\n",
+                          "GET //etc/passwd HTTP/1.1\r\n\r\n", "GET /a%2e%2e/b HTTP/1.1\r\n\r\n",
+                          "GET /a\\b HTTP/1.1\r\n\r\n", "GET /x HTTP/1.1", "GET /x\r\n\r\n", ""})
     EXPECT_EQ(parse_request_path(bad, &p), 400) << bad;
   static const char kNul[] = "GET /a\0.html HTTP/1.1\r\n\r\n";
   EXPECT_EQ(parse_request_path(std::string(kNul, sizeof kNul - 1), &p), 400);  // a NUL
@@ -60,9 +61,17 @@ TEST(HttpServer, FoldersAreNotFilesAndASlowClientHoldsUpNobody) {
   std::ofstream(dir + "/index.html") << "hello";
   HttpServer server(0);
   std::atomic<bool> stop{false};
-  std::thread t([&] { server.serve(dir, [](const std::string&) { return HttpResponse{0, "", ""}; }, stop); });
+  std::thread t([&] {
+    server.serve(
+        dir,
+        [](const std::string&) {
+          return HttpResponse{0, "", ""};
+        },
+        stop);
+  });
   EXPECT_NE(get(server.port(), "/").find("200 OK"), std::string::npos);
-  EXPECT_NE(get(server.port(), "/sub").find("404"), std::string::npos);  // a folder gave 200 with an empty body
+  EXPECT_NE(get(server.port(), "/sub").find("404"),
+            std::string::npos);  // a folder gave 200 with an empty body
   EXPECT_NE(get(server.port(), "-npm/package.json").find("400"), std::string::npos);
   // a client that trickles its request: others are served meanwhile, and it is cut off after 2 s
   const int slow = connect_to(server.port());
@@ -76,8 +85,10 @@ TEST(HttpServer, FoldersAreNotFilesAndASlowClientHoldsUpNobody) {
     ::send(slow, "T", 1, MSG_NOSIGNAL);
     std::this_thread::sleep_for(std::chrono::milliseconds(400));
   }
-  for (ssize_t k; (k = recv(slow, buf, sizeof buf, MSG_DONTWAIT)) > 0;) answer.append(buf, size_t(k));
-  EXPECT_NE(answer.find("400"), std::string::npos) << "the slow request was not cut off: " << answer;
+  for (ssize_t k; (k = recv(slow, buf, sizeof buf, MSG_DONTWAIT)) > 0;)
+    answer.append(buf, size_t(k));
+  EXPECT_NE(answer.find("400"), std::string::npos)
+      << "the slow request was not cut off: " << answer;
   close(slow);
   stop = true;
   t.join();

@@ -27,8 +27,15 @@ void run_acc_plot(const AccPlotArgs& a) {
   int imu = -1;
   for (int k = 0; k < kImus; ++k)
     if (a.imu == kImuNames[size_t(k)]) imu = k;
-  if (imu < 0) throw Error("--imu: expected left_forearm, right_forearm, left_lower_leg, right_lower_leg, head or pelvis");
-  const int ax = a.axis == "x" ? 0 : a.axis == "y" ? 1 : a.axis == "z" ? 2 : a.axis == "norm" ? 3 : throw Error("--axis: x, y, z or norm");
+  if (imu < 0)
+    throw Error(
+        "--imu: expected left_forearm, right_forearm, left_lower_leg, right_lower_leg, head or "
+        "pelvis");
+  const int ax = a.axis == "x"      ? 0
+                 : a.axis == "y"    ? 1
+                 : a.axis == "z"    ? 2
+                 : a.axis == "norm" ? 3
+                                    : throw Error("--axis: x, y, z or norm");
   retarget::MotionLoadParams lp;
   if (a.tpose_first) retarget::use_tpose_first_frame(lp);
   const body::Motion gt = retarget::load_motion(a.motion, lp);
@@ -43,7 +50,9 @@ void run_acc_plot(const AccPlotArgs& a) {
     const synth::ImuFrames f = synth::simulate_clean(synth::replay_on_body(gt, shape), offs);
     viz::Series s;
     s.label = fmt::format("{:.0f} cm body", a.heights[i]);
-    s.r = colours[i % 4][0]; s.g = colours[i % 4][1]; s.b = colours[i % 4][2];
+    s.r = colours[i % 4][0];
+    s.g = colours[i % 4][1];
+    s.b = colours[i % 4][2];
     for (int t = 0; t < f.n_frames() && t / f.fps <= a.seconds; ++t) {
       const Vec3& v = f.acc_m[size_t(t)][size_t(imu)];
       s.x.push_back(t / f.fps);
@@ -52,7 +61,8 @@ void run_acc_plot(const AccPlotArgs& a) {
     series.push_back(std::move(s));
   }
   viz::PlotParams pp;
-  pp.title = fmt::format("{} IMU free acceleration ({}), {}", a.imu, a.axis, std::filesystem::path(a.motion).filename().string());
+  pp.title = fmt::format("{} IMU free acceleration ({}), {}", a.imu, a.axis,
+                         std::filesystem::path(a.motion).filename().string());
   pp.x_label = "time (s)";
   pp.y_label = "m/s^2";
   viz::plot_png(series, a.out, pp);
@@ -62,10 +72,14 @@ void run_acc_plot(const AccPlotArgs& a) {
 
 void add_acc_plot(CLI::App& app) {
   auto a = std::make_shared<AccPlotArgs>();
-  CLI::App* cmd = app.add_subcommand("acc-plot", "plot one IMU's acceleration for a clip on bodies of several heights (paper Fig. 3a)");
+  CLI::App* cmd = app.add_subcommand(
+      "acc-plot",
+      "plot one IMU's acceleration for a clip on bodies of several heights (paper Fig. 3a)");
   cmd->add_option("MOTION", a->motion, "motion file")->required()->check(CLI::ExistingFile);
   cmd->add_option("OUT", a->out, "output PNG")->required();
-  cmd->add_option("--heights", a->heights, "body statures in cm (template scaled)")->delimiter(',')->capture_default_str();
+  cmd->add_option("--heights", a->heights, "body statures in cm (template scaled)")
+      ->delimiter(',')
+      ->capture_default_str();
   cmd->add_option("--imu", a->imu, "which sensor")->capture_default_str();
   cmd->add_option("--axis", a->axis, "x, y, z or norm")->capture_default_str();
   cmd->add_option("--seconds", a->seconds, "length shown")->capture_default_str();

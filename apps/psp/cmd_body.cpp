@@ -16,12 +16,12 @@
 #include "body/imu_sites.h"
 #include "body/mass_properties.h"
 #include "body/skinning.h"
-#include "core/error.h"
 #include "body/user_body.h"
+#include "core/error.h"
 #include "core/text_reader.h"
 #include "io/data_dir.h"
-#include "retarget/motion_file.h"
 #include "io/obj.h"
+#include "retarget/motion_file.h"
 #include "viz/mesh_render.h"
 
 namespace psp::apps {
@@ -46,8 +46,8 @@ struct Result {
   std::array<double, body::kNumJoints> segment_mass{};
   std::array<body::SegmentInertia, body::kNumJoints> segments{};
   double mass = 0;
-  std::string source;                       // "mpfb2", "shape space", "template x k"
-  std::optional<body::BodyModel> model;     // when a mesh exists
+  std::string source;                    // "mpfb2", "shape space", "template x k"
+  std::optional<body::BodyModel> model;  // when a mesh exists
   double cdc_weight = 0;
 };
 
@@ -74,8 +74,9 @@ Result make_result(const BodyArgs& a) {
   if (!a.params.validate(&err)) throw Error(err);
   const auto dir = data_dir(a.data);
   Result r;
-  if (dir && a.mode != "paper") r.cdc_weight = body::GrowthTables::load(*dir + "/anthropometry/cdc-growth-2000")
-                              .weight_kg(a.params.sex, std::min(a.params.age_years, 20.0));
+  if (dir && a.mode != "paper")
+    r.cdc_weight = body::GrowthTables::load(*dir + "/anthropometry/cdc-growth-2000")
+                       .weight_kg(a.params.sex, std::min(a.params.age_years, 20.0));
   if (a.mode == "paper") {
     if (a.params.height_cm <= 0) throw Error("--mode paper needs --height CM (paper Eq. 1)");
     const double h = a.params.height_cm / 100;
@@ -83,21 +84,25 @@ Result make_result(const BodyArgs& a) {
     fill_masses(r, body::template_segments_at(h));
     r.source = fmt::format("template x {:.4f} (paper Eq. 1)", h / body::template_body().height);
     if (dir) {  // the template's mesh, scaled like its bones
-      body::BodyModel m = body::mesh_body(*body::Mpfb2Assets::load(*dir + "/body/mpfb2"), {h, -1, 'm'});
+      body::BodyModel m =
+          body::mesh_body(*body::Mpfb2Assets::load(*dir + "/body/mpfb2"), {h, -1, 'm'});
       m.shape = r.shape;
       r.model = std::move(m);
     }
     return r;
   }
-  if (a.mode != "realistic") throw Error("--mode: expected paper or realistic, got '" + a.mode + "'");
+  if (a.mode != "realistic")
+    throw Error("--mode: expected paper or realistic, got '" + a.mode + "'");
   if (!dir) {
-    if (a.params.weight_kg > 0) throw Error("--weight needs the MPFB2 data (--data DIR or PSP_DATA_DIR)");
-    const body::ShapeSample s = body::shape_space_body(body::embedded_tables(), a.params.age_years, a.params.sex,
-                                                       a.params.height_cm / 100);
+    if (a.params.weight_kg > 0)
+      throw Error("--weight needs the MPFB2 data (--data DIR or PSP_DATA_DIR)");
+    const body::ShapeSample s = body::shape_space_body(body::embedded_tables(), a.params.age_years,
+                                                       a.params.sex, a.params.height_cm / 100);
     r.shape = s.shape;
     // centres of mass and inertias as the physics derives them for a body without a mesh
     fill_masses(r, body::segments_from_masses(s.shape, s.segment_mass));
-    r.source = "embedded shape space (no data folder: no mesh; inertias scaled from the template's)";
+    r.source =
+        "embedded shape space (no data folder: no mesh; inertias scaled from the template's)";
     return r;
   }
   const auto assets = body::Mpfb2Assets::load(*dir + "/body/mpfb2");
@@ -105,32 +110,43 @@ Result make_result(const BodyArgs& a) {
   const body::MassProperties mp = body::mass_properties(m.mesh, m.shape);
   r.shape = m.shape;
   fill_masses(r, mp.segments);
-  r.source = fmt::format("MPFB2 (sliders: age {:.4f}, height {:.4f}, weight {:.4f}; residual scale {:.4f})",
-                         m.sliders.age, m.sliders.height, m.sliders.weight, m.residual_scale);
+  r.source = fmt::format(
+      "MPFB2 (sliders: age {:.4f}, height {:.4f}, weight {:.4f}; residual scale {:.4f})",
+      m.sliders.age, m.sliders.height, m.sliders.weight, m.residual_scale);
   if (a.params.weight_kg > 0 && (m.sliders.weight < 1e-6 || m.sliders.weight > 1 - 1e-6))
-    std::fprintf(stderr, "psp body: the weight slider is at its limit; MPFB2 cannot reach %.1f kg at this age and height\n",
+    std::fprintf(stderr,
+                 "psp body: the weight slider is at its limit; MPFB2 cannot reach %.1f kg at this "
+                 "age and height\n",
                  a.params.weight_kg);
   r.model = std::move(m);
   return r;
 }
 
 void print(const Result& r) {
-  std::printf("body        %s\nsource      %s\nheight      %.4f m\n", r.shape.name.c_str(), r.source.c_str(), r.shape.height);
+  std::printf("body        %s\nsource      %s\nheight      %.4f m\n", r.shape.name.c_str(),
+              r.source.c_str(), r.shape.height);
   const body::BoneLengths b = body::bone_lengths(r.shape);
   std::printf("bones b (m)");
   for (int k = 1; k < body::kNumJoints; ++k)
-    std::printf("%s %-10s %.4f", k % 4 == 1 ? "\n           " : "", body::kJointNames[size_t(k)], b[k - 1]);
+    std::printf("%s %-10s %.4f", k % 4 == 1 ? "\n           " : "", body::kJointNames[size_t(k)],
+                b[k - 1]);
   std::printf("\nmass        %.2f kg", r.mass);
-  if (r.cdc_weight > 0) std::printf(" (CDC P50 weight for the age: %.1f kg, %+.0f%%)", r.cdc_weight, 100 * (r.mass / r.cdc_weight - 1));
+  if (r.cdc_weight > 0)
+    std::printf(" (CDC P50 weight for the age: %.1f kg, %+.0f%%)", r.cdc_weight,
+                100 * (r.mass / r.cdc_weight - 1));
   std::printf("\nsegments (kg)");
   for (int k = 0; k < body::kNumJoints; ++k)
-    std::printf("%s %-10s %.3f", k % 4 == 0 ? "\n           " : "", body::kJointNames[size_t(k)], r.segment_mass[size_t(k)]);
+    std::printf("%s %-10s %.3f", k % 4 == 0 ? "\n           " : "", body::kJointNames[size_t(k)],
+                r.segment_mass[size_t(k)]);
   std::printf("\n");
 }
 
 nlohmann::json to_json(const Result& r, const BodyArgs& a) {
-  const nlohmann::json params = {{"age_years", a.params.age_years}, {"sex", std::string(1, a.params.sex)},
-                                 {"height_cm", a.params.height_cm}, {"weight_kg", a.params.weight_kg}, {"mode", a.mode}};
+  const nlohmann::json params = {{"age_years", a.params.age_years},
+                                 {"sex", std::string(1, a.params.sex)},
+                                 {"height_cm", a.params.height_cm},
+                                 {"weight_kg", a.params.weight_kg},
+                                 {"mode", a.mode}};
   if (!r.model) return body::body_file_json(r.shape, r.segments, r.source, params);
   const auto sites = body::imu_sites(*r.model, body::embedded_tables().imu_vertices);
   return body::body_file_json(r.shape, r.segments, r.source, params, &sites);
@@ -150,7 +166,8 @@ void run_body(BodyArgs& a) {
       lp.body = &r.model->shape;
       const body::Motion mo = retarget::load_motion(a.motion, lp);
       if (a.frame < 0 || a.frame >= mo.n_frames())
-        throw Error(fmt::format("--frame {} outside the motion's {} frames", a.frame, mo.n_frames()));
+        throw Error(
+            fmt::format("--frame {} outside the motion's {} frames", a.frame, mo.n_frames()));
       Vec3 root = mo.root_w[size_t(a.frame)];
       root.x() = root.z() = 0;  // centred for the picture
       body::pose_mesh(*r.model, mo.frame(a.frame), root, verts);
@@ -167,20 +184,28 @@ void run_body(BodyArgs& a) {
 
 void add_body(CLI::App& app) {
   auto a = std::make_shared<BodyArgs>();
-  CLI::App* cmd = app.add_subcommand("body", "make a body of any age, sex and height and describe it");
+  CLI::App* cmd =
+      app.add_subcommand("body", "make a body of any age, sex and height and describe it");
   cmd->add_option("--age", a->params.age_years, "age in years (1..90)")->capture_default_str();
   cmd->add_option("--sex", a->sex, "f or m")->capture_default_str();
-  cmd->add_option("--height", a->params.height_cm, "stature in cm (default: MPFB2's own for the age and sex)");
-  cmd->add_option("--weight", a->params.weight_kg, "body mass in kg: solves MakeHuman's weight slider");
-  cmd->add_option("--muscle", a->params.muscle, "MakeHuman muscle slider 0..1")->capture_default_str();
-  cmd->add_option("--weight-slider", a->params.weight, "MakeHuman weight slider 0..1")->capture_default_str();
-  cmd->add_option("--mode", a->mode, "realistic (MPFB2 by age/sex/height) or paper (template scaled, Eq. 1)")
+  cmd->add_option("--height", a->params.height_cm,
+                  "stature in cm (default: MPFB2's own for the age and sex)");
+  cmd->add_option("--weight", a->params.weight_kg,
+                  "body mass in kg: solves MakeHuman's weight slider");
+  cmd->add_option("--muscle", a->params.muscle, "MakeHuman muscle slider 0..1")
+      ->capture_default_str();
+  cmd->add_option("--weight-slider", a->params.weight, "MakeHuman weight slider 0..1")
+      ->capture_default_str();
+  cmd->add_option("--mode", a->mode,
+                  "realistic (MPFB2 by age/sex/height) or paper (template scaled, Eq. 1)")
       ->capture_default_str();
   cmd->add_option("--obj", a->obj, "write the mesh as OBJ (rest T-pose, or posed with --motion)");
   cmd->add_option("--png", a->png, "render the mesh, front and side");
-  cmd->add_option("--motion", a->motion, "pose the mesh with a frame of this motion (BVH/AMC), retargeted onto the body");
+  cmd->add_option("--motion", a->motion,
+                  "pose the mesh with a frame of this motion (BVH/AMC), retargeted onto the body");
   cmd->add_option("--frame", a->frame, "the frame of --motion (at 60 Hz)")->capture_default_str();
-  cmd->add_option("--json", a->json, "write height, offsets, bone lengths, segment masses/COM/inertia, IMU sites");
+  cmd->add_option("--json", a->json,
+                  "write height, offsets, bone lengths, segment masses/COM/inertia, IMU sites");
   cmd->add_option("--data", a->data, "data folder (default $PSP_DATA_DIR or ../shared/data)");
   cmd->callback([a] { run_body(*a); });
 }

@@ -38,13 +38,19 @@ double arm_length(const body::BodyModel& m) {
 }
 
 // reference segment percentages: Jensen (6, 12, 15, 18 y) for children, Zatsiorsky-Seluyanov adults
-std::pair<std::string, std::array<double, body::kNumGroups>> reference_percent(const std::string& bsp, double age, char sex) {
+std::pair<std::string, std::array<double, body::kNumGroups>> reference_percent(
+    const std::string& bsp, double age, char sex) {
   std::string file;
-  if (age < 9) file = "jensen1989-6yr";
-  else if (age < 13.5) file = "jensen1986-12yr";
-  else if (age < 16.5) file = "jensen1986-15yr";
-  else if (age < 19) file = "jensen1989-18yr";
-  else file = sex == 'm' ? "zats-selu1979m" : "zats-selu1979f";
+  if (age < 9)
+    file = "jensen1989-6yr";
+  else if (age < 13.5)
+    file = "jensen1986-12yr";
+  else if (age < 16.5)
+    file = "jensen1986-15yr";
+  else if (age < 19)
+    file = "jensen1989-18yr";
+  else
+    file = sex == 'm' ? "zats-selu1979m" : "zats-selu1979f";
   const std::string path = bsp + "/scaled-mass/" + file + ".csv";
   std::ifstream in(path);
   if (!in) throw Error(path + ": cannot open");
@@ -59,7 +65,8 @@ std::pair<std::string, std::array<double, body::kNumGroups>> reference_percent(c
     for (int k = 0; k < body::kNumGroups; ++k)
       if (name == body::segment_group_name(body::SegmentGroup(k))) out[size_t(k)] = rescaled;
     // the female Zatsiorsky-Seluyanov table splits the trunk into thorax, abdomen and pelvis
-    if (name == "thorax" || name == "abdo" || name == "pelvis") out[size_t(body::SegmentGroup::kTrunk)] += rescaled;
+    if (name == "thorax" || name == "abdo" || name == "pelvis")
+      out[size_t(body::SegmentGroup::kTrunk)] += rescaled;
   }
   return {file, out};
 }
@@ -70,9 +77,12 @@ void run_report(const ReportArgs& a) {
   const auto cdc = body::GrowthTables::load(data + "/anthropometry/cdc-growth-2000");
   const std::string bsp = data + "/anthropometry/body-segment-parameters";
   nlohmann::json J = nlohmann::json::array();
-  std::printf("| age (y) | sex | CDC P50 stature (cm) | measured (cm) | head/height | leg/height | arm/height | "
-              "mass (kg) | CDC P50 weight (kg) | mass diff | head+neck %% (ref) | trunk %% (ref) | thigh %% (ref) | ref |\n"
-              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "| age (y) | sex | CDC P50 stature (cm) | measured (cm) | head/height | leg/height | "
+      "arm/height | "
+      "mass (kg) | CDC P50 weight (kg) | mass diff | head+neck %% (ref) | trunk %% (ref) | thigh "
+      "%% (ref) | ref |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (double age : a.ages)
     for (char sex : {'f', 'm'}) {
       body::BodyParams p;
@@ -88,13 +98,22 @@ void run_report(const ReportArgs& a) {
       const double H = m.shape.height;
       const double leg = 0.5 * (Jr[body::kLHip].y() + Jr[body::kRHip].y());
       const double hh = body::measure_head_height(m), arm = arm_length(m);
-      std::printf("| %g | %c | %.1f | %.2f | 1/%.2f | %.3f | %.3f | %.1f | %.1f | %+.0f%% | %.1f (%.1f) | %.1f (%.1f) | %.1f (%.1f) | %s |\n",
-                  age, sex, p.height_cm, 100 * H, H / hh, leg / H, arm / H, mp.mass, wt, 100 * (mp.mass / wt - 1),
-                  g[0], ref[0], g[1], ref[1], g[5], ref[5], ref_name.c_str());
-      nlohmann::json row = {{"age", age}, {"sex", std::string(1, sex)}, {"cdc_stature_cm", p.height_cm},
-                            {"measured_cm", 100 * H}, {"head_over_height", hh / H}, {"leg_over_height", leg / H},
-                            {"arm_over_height", arm / H}, {"mass_kg", mp.mass}, {"cdc_weight_kg", wt},
-                            {"odd_voxel_columns", mp.odd_columns}, {"reference", ref_name}};
+      std::printf(
+          "| %g | %c | %.1f | %.2f | 1/%.2f | %.3f | %.3f | %.1f | %.1f | %+.0f%% | %.1f (%.1f) | "
+          "%.1f (%.1f) | %.1f (%.1f) | %s |\n",
+          age, sex, p.height_cm, 100 * H, H / hh, leg / H, arm / H, mp.mass, wt,
+          100 * (mp.mass / wt - 1), g[0], ref[0], g[1], ref[1], g[5], ref[5], ref_name.c_str());
+      nlohmann::json row = {{"age", age},
+                            {"sex", std::string(1, sex)},
+                            {"cdc_stature_cm", p.height_cm},
+                            {"measured_cm", 100 * H},
+                            {"head_over_height", hh / H},
+                            {"leg_over_height", leg / H},
+                            {"arm_over_height", arm / H},
+                            {"mass_kg", mp.mass},
+                            {"cdc_weight_kg", wt},
+                            {"odd_voxel_columns", mp.odd_columns},
+                            {"reference", ref_name}};
       for (int k = 0; k < body::kNumGroups; ++k) {
         row["segment_percent"][body::segment_group_name(body::SegmentGroup(k))] = g[size_t(k)];
         row["reference_percent"][body::segment_group_name(body::SegmentGroup(k))] = ref[size_t(k)];
@@ -115,8 +134,9 @@ void run_report(const ReportArgs& a) {
     }
     std::vector<viz::MeshView> views;
     for (size_t i = 0; i < models.size(); ++i)
-      views.push_back({models[i].mesh.rest, &models[i].mesh.faces,
-                       fmt::format("{:g} y, {:.0f} cm", a.lineup[i], 100 * models[i].shape.height)});
+      views.push_back(
+          {models[i].mesh.rest, &models[i].mesh.faces,
+           fmt::format("{:g} y, {:.0f} cm", a.lineup[i], 100 * models[i].shape.height)});
     viz::MeshRenderParams rp;
     rp.px_per_m = 260;
     viz::render_meshes_png(views, a.png, rp);
@@ -128,10 +148,13 @@ void run_report(const ReportArgs& a) {
 
 void add_body_report(CLI::App& app) {
   auto a = std::make_shared<ReportArgs>();
-  CLI::App* cmd = app.add_subcommand("body-report", "the body model against CDC growth and segment-mass tables");
+  CLI::App* cmd = app.add_subcommand("body-report",
+                                     "the body model against CDC growth and segment-mass tables");
   cmd->add_option("--data", a->data, "data folder (default $PSP_DATA_DIR or ../shared/data)");
   cmd->add_option("--ages", a->ages, "ages in years")->delimiter(',')->capture_default_str();
-  cmd->add_option("--lineup", a->lineup, "ages drawn side by side (boys at CDC P50)")->delimiter(',')->capture_default_str();
+  cmd->add_option("--lineup", a->lineup, "ages drawn side by side (boys at CDC P50)")
+      ->delimiter(',')
+      ->capture_default_str();
   cmd->add_option("--json", a->json, "write the table as JSON");
   cmd->add_option("--png", a->png, "draw the lineup at true scale");
   cmd->callback([a] { run_report(*a); });

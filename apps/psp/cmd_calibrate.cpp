@@ -9,8 +9,8 @@
 
 #include "apps/psp/commands.h"
 #include "core/error.h"
-#include "io/output_path.h"
 #include "io/imu_recording.h"
+#include "io/output_path.h"
 #include "pipeline/calibration.h"
 
 namespace psp::apps {
@@ -41,20 +41,25 @@ void run_calibrate(const CalibrateArgs& a) {
   io::check_output(a.out, {a.raw}, "--out", {".json"});
   if (!a.apply.empty()) io::check_output(a.apply, {a.raw, a.out}, "--apply", {".npz", ".csv"});
   io::ImuRecording rec = io::read_imu_recording(a.raw);
-  if (rec.calibrated) throw Error(a.raw + ": calibrated: the recording says it is calibrated already (set calibrated = 0 for raw sensors)");
+  if (rec.calibrated)
+    throw Error(a.raw +
+                ": calibrated: the recording says it is calibrated already (set calibrated = 0 for "
+                "raw sensors)");
   pipeline::CalibrationParams p;
   p.max_motion_deg = a.max_motion;
   p.npose = a.npose;
   p.reference = -1;
   for (int i = 0; i < kImus; ++i)
     if (a.reference == kImuNames[size_t(i)]) p.reference = i;
-  if (p.reference < 0) throw Error("--ref " + a.reference + ": not a sensor name (left_forearm, ..., pelvis)");
+  if (p.reference < 0)
+    throw Error("--ref " + a.reference + ": not a sensor name (left_forearm, ..., pelvis)");
   const auto [a0, a1] = seconds_range(a.align, rec.fps, "--align");
   const auto [t0, t1] = seconds_range(a.tpose, rec.fps, "--tpose");
   const std::vector<RawImuFrame> raw = pipeline::raw_frames(rec);
   const pipeline::Calibration c = pipeline::calibrate(raw, a0, a1, t0, t1, p);
   pipeline::save_calibration(a.out, c);
-  std::printf("wrote %s (largest movement in the segments %.2f deg)\n", a.out.c_str(), c.motion_deg);
+  std::printf("wrote %s (largest movement in the segments %.2f deg)\n", a.out.c_str(),
+              c.motion_deg);
   if (!a.apply.empty()) {
     pipeline::calibrate_recording(c, rec);
     io::write_imu_recording_npz(a.apply, rec);
@@ -76,7 +81,9 @@ void run_make_raw(const MakeRawArgs& a) {
   if (!in.calibrated) throw Error(a.in + ": already raw");
   std::mt19937 rng(a.seed);
   std::normal_distribution<double> n(0, 1);
-  auto random_rotation = [&] { return Mat3(Quat(n(rng), n(rng), n(rng), n(rng)).normalized().toRotationMatrix()); };
+  auto random_rotation = [&] {
+    return Mat3(Quat(n(rng), n(rng), n(rng), n(rng)).normalized().toRotationMatrix());
+  };
   pipeline::Calibration truth;
   truth.R_mi.fill(random_rotation());
   for (auto& R : truth.R_sb) R = random_rotation();
@@ -96,35 +103,47 @@ void run_make_raw(const MakeRawArgs& a) {
   const int lead = int(3 * in.fps);
   for (int t = 0; t < lead + int(in.frames.size()); ++t) {
     const bool calib = t < lead;
-    RawImuFrame r = pipeline::raw_from_calibrated(truth, calib ? still : in.frames[size_t(t - lead)]);
-    if (t < int(in.fps)) r.R_is[kRootImu] = truth.R_mi[0].transpose();  // reference held with R_MS = I
+    RawImuFrame r =
+        pipeline::raw_from_calibrated(truth, calib ? still : in.frames[size_t(t - lead)]);
+    if (t < int(in.fps))
+      r.R_is[kRootImu] = truth.R_mi[0].transpose();  // reference held with R_MS = I
     ImuFrame f;
     f.R_mb = r.R_is, f.acc_m = r.acc_s, f.gyro_m = r.gyro_s;
     out.frames.push_back(f);
     if (!in.gt_pose.empty()) out.gt_pose.push_back(calib ? tpose : in.gt_pose[size_t(t - lead)]);
-    if (!in.gt_trans.empty()) out.gt_trans.push_back(calib ? in.gt_trans[0] : in.gt_trans[size_t(t - lead)]);
+    if (!in.gt_trans.empty())
+      out.gt_trans.push_back(calib ? in.gt_trans[0] : in.gt_trans[size_t(t - lead)]);
   }
   io::write_imu_recording_npz(a.out, out);
-  std::printf("wrote %s: raw, 1 s alignment + 2 s T-pose + %zu frames (calibrate with --align 0:1 --tpose 1:3)\n",
-              a.out.c_str(), in.frames.size());
+  std::printf(
+      "wrote %s: raw, 1 s alignment + 2 s T-pose + %zu frames (calibrate with --align 0:1 --tpose "
+      "1:3)\n",
+      a.out.c_str(), in.frames.size());
 }
 
 void add_calibrate(CLI::App& app) {
   auto m = std::make_shared<MakeRawArgs>();
-  CLI::App* raw = app.add_subcommand("make-raw", "simulate raw sensors (random mountings, alignment + T-pose lead-in) from a calibrated recording");
+  CLI::App* raw = app.add_subcommand("make-raw",
+                                     "simulate raw sensors (random mountings, alignment + T-pose "
+                                     "lead-in) from a calibrated recording");
   raw->add_option("in", m->in, "calibrated recording (.npz)")->required();
   raw->add_option("out", m->out, "raw recording to write (.npz)")->required();
   raw->add_option("--seed", m->seed, "seed of the mountings")->capture_default_str();
   raw->callback([m] { run_make_raw(*m); });
 
   auto a = std::make_shared<CalibrateArgs>();
-  CLI::App* cmd = app.add_subcommand("calibrate", "T-pose calibration of a raw recording (digest 6.3)");
+  CLI::App* cmd =
+      app.add_subcommand("calibrate", "T-pose calibration of a raw recording (digest 6.3)");
   cmd->add_option("raw", a->raw, "raw recording (.npz with calibrated = 0)")->required();
-  cmd->add_option("--align", a->align, "seconds START:END: the reference sensor held along the body's axes")->capture_default_str();
-  cmd->add_option("--tpose", a->tpose, "seconds START:END: standing still in the T-pose")->capture_default_str();
+  cmd->add_option("--align", a->align,
+                  "seconds START:END: the reference sensor held along the body's axes")
+      ->capture_default_str();
+  cmd->add_option("--tpose", a->tpose, "seconds START:END: standing still in the T-pose")
+      ->capture_default_str();
   cmd->add_option("--ref", a->reference, "the reference sensor")->capture_default_str();
   cmd->add_flag("--npose", a->npose, "the --tpose segment is an N-pose (arms down along the body)");
-  cmd->add_option("--max-motion", a->max_motion, "stillness limit in degrees")->capture_default_str();
+  cmd->add_option("--max-motion", a->max_motion, "stillness limit in degrees")
+      ->capture_default_str();
   cmd->add_option("--out", a->out, "calibration file (JSON)")->required();
   cmd->add_option("--apply", a->apply, "also write the calibrated recording here");
   cmd->callback([a] { run_calibrate(*a); });

@@ -29,21 +29,27 @@ void run_diff(const DiffArgs& a) {
     }
   }
   io::SmplNpzInfo info;
-  const body::Motion first = io::read_smpl_npz_motion(a.a, {}, &info), second = io::read_smpl_npz_motion(a.b);
+  const body::Motion first = io::read_smpl_npz_motion(a.a, {}, &info),
+                     second = io::read_smpl_npz_motion(a.b);
   const eval::MotionDiff d = eval::diff_motions(first, info.time_s, second, ex);
-  std::printf("%ld frames compared: joint rotation difference mean %.3f deg, p95 %.3f, max %.3f; root mean %.2f cm, max %.2f cm\n",
-              d.frames, d.mean_deg, d.p95_deg, d.max_deg, d.root_mean_cm, d.root_max_cm);
+  std::printf(
+      "%ld frames compared: joint rotation difference mean %.3f deg, p95 %.3f, max %.3f; root mean "
+      "%.2f cm, max %.2f cm\n",
+      d.frames, d.mean_deg, d.p95_deg, d.max_deg, d.root_mean_cm, d.root_max_cm);
   if (d.frames == 0) throw Error("no frames in common (check the times)");
   if (a.max_mean_deg > 0 && d.mean_deg > a.max_mean_deg)
-    throw Error("mean difference " + std::to_string(d.mean_deg) + " deg is over --max-mean-deg " + std::to_string(a.max_mean_deg));
+    throw Error("mean difference " + std::to_string(d.mean_deg) + " deg is over --max-mean-deg " +
+                std::to_string(a.max_mean_deg));
   if (a.max_p95_deg > 0 && d.p95_deg > a.max_p95_deg)
-    throw Error("p95 difference " + std::to_string(d.p95_deg) + " deg is over --max-p95-deg " + std::to_string(a.max_p95_deg));
+    throw Error("p95 difference " + std::to_string(d.p95_deg) + " deg is over --max-p95-deg " +
+                std::to_string(a.max_p95_deg));
 }
 }  // namespace
 
 void add_diff(CLI::App& app) {
   auto a = std::make_shared<DiffArgs>();
-  CLI::App* cmd = app.add_subcommand("diff", "compare two tracked motions (SMPL npz), frames matched by time");
+  CLI::App* cmd =
+      app.add_subcommand("diff", "compare two tracked motions (SMPL npz), frames matched by time");
   cmd->add_option("a", a->a, "first motion (.npz; its `time` key places the frames)")->required();
   cmd->add_option("b", a->b, "reference motion (.npz)")->required();
   cmd->add_option("--exclude", a->exclude, "T0:T1 seconds to leave out (repeatable)");

@@ -3,8 +3,8 @@
 // JSON keyed by method name (one number per metric) and CSV.
 #include <fmt/format.h>
 
-#include <filesystem>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <memory>
@@ -12,15 +12,15 @@
 #include <sstream>
 
 #include "apps/psp/commands.h"
-#include "synth/synth_clip.h"
+#include "body/mpfb2.h"
 #include "core/error.h"
 #include "core/progress.h"
-#include "body/mpfb2.h"
+#include "core/text_reader.h"
 #include "eval/figures.h"
 #include "eval/track_eval.h"
-#include "nn/fast_net.h"
 #include "io/data_dir.h"
-#include "core/text_reader.h"
+#include "nn/fast_net.h"
+#include "synth/synth_clip.h"
 #include "viz/plot.h"
 
 namespace psp::apps {
@@ -53,7 +53,8 @@ Group load_group(const std::string& dir, int max_clips) {
   for (const auto& [k, v] : bodies) rel.push_back(k);
   if (max_clips > 0 && int(rel.size()) > max_clips) {  // a spread subset
     std::vector<std::string> pick;
-    for (int i = 0; i < max_clips; ++i) pick.push_back(rel[size_t(i) * rel.size() / size_t(max_clips)]);
+    for (int i = 0; i < max_clips; ++i)
+      pick.push_back(rel[size_t(i) * rel.size() / size_t(max_clips)]);
     rel = pick;
   }
   std::vector<std::string> paths;
@@ -72,7 +73,8 @@ nlohmann::json score_json(const eval::TrackScore& s) {
   nlohmann::json w = nlohmann::json::array();
   for (double e : s.translation.error_m) w.push_back(e);
   return {{"sip_deg", s.pose.sip_deg},
-          {"vertex_cm", s.pose.vertex_cm >= 0 ? nlohmann::json(s.pose.vertex_cm) : nlohmann::json(nullptr)},
+          {"vertex_cm",
+           s.pose.vertex_cm >= 0 ? nlohmann::json(s.pose.vertex_cm) : nlohmann::json(nullptr)},
           {"angle_deg", s.pose.angle_deg},
           {"joint_cm", s.pose.joint_cm},
           {"jitter_kms3", s.pose.jitter_kms3},
@@ -90,11 +92,13 @@ nlohmann::json score_json(const eval::TrackScore& s) {
 }
 
 // joint and SIP error against stature, 10 cm bins, one line per method
-void plot_against_height(const std::map<std::string, std::vector<std::pair<double, eval::PoseErrors>>>& data,
-                         const std::string& dir) {
+void plot_against_height(
+    const std::map<std::string, std::vector<std::pair<double, eval::PoseErrors>>>& data,
+    const std::string& dir) {
   fs::create_directories(dir);
-  const double colours[][3] = {{0.85, 0.37, 0.0}, {0.0, 0.45, 0.70}, {0.8, 0.6, 0.7}, {0.0, 0.62, 0.45},
-                               {0.9, 0.6, 0.0}, {0.35, 0.7, 0.9}, {0.5, 0.5, 0.5}, {0.0, 0.0, 0.0}};
+  const double colours[][3] = {{0.85, 0.37, 0.0}, {0.0, 0.45, 0.70}, {0.8, 0.6, 0.7},
+                               {0.0, 0.62, 0.45}, {0.9, 0.6, 0.0},   {0.35, 0.7, 0.9},
+                               {0.5, 0.5, 0.5},   {0.0, 0.0, 0.0}};
   for (int metric = 0; metric < 2; ++metric) {
     std::vector<viz::Series> series;
     size_t c = 0;
@@ -120,7 +124,9 @@ void plot_against_height(const std::map<std::string, std::vector<std::pair<doubl
     p.title = metric ? "SIP error against stature" : "joint position error against stature";
     p.x_label = "stature (cm, 10 cm bins)";
     p.y_label = metric ? "SIP error (deg)" : "joint error (cm)";
-    viz::plot_png(series, (fs::path(dir) / (metric ? "sip_vs_height.png" : "joint_vs_height.png")).string(), p);
+    viz::plot_png(series,
+                  (fs::path(dir) / (metric ? "sip_vs_height.png" : "joint_vs_height.png")).string(),
+                  p);
   }
 }
 
@@ -148,29 +154,40 @@ void run_eval(const EvalArgs& a) {
     }
   }
   nlohmann::json all;
-  std::map<std::string, std::vector<std::pair<double, eval::PoseErrors>>> by_height;  // method -> (height, errors)
+  std::map<std::string, std::vector<std::pair<double, eval::PoseErrors>>>
+      by_height;  // method -> (height, errors)
   std::ostringstream md, csv;
-  csv << "group,method,sip_deg,angle_deg,joint_cm,jitter_kms3,translation_cm_per_m,sequences,frames,us_per_frame\n";
+  csv << "group,method,sip_deg,angle_deg,joint_cm,jitter_kms3,translation_cm_per_m,sequences,"
+         "frames,us_per_frame\n";
   synth::SynthClip fig3;  // the smallest body's clip, for paper Fig. 3
   for (const std::string& dir : a.data) {
     const Group g = load_group(dir, a.max_clips);
     for (const auto& c : g.clips)
       if (fig3.path.empty() || c.tgt_height < fig3.tgt_height) fig3 = c;
-    md << fmt::format("\n### {} ({} sequences, bodies {:.0f}-{:.0f} cm)\n\n", g.name, g.clips.size(), g.hmin * 100, g.hmax * 100)
-       << "| method | SIP err (deg) | angular err (deg) | joint err (cm) | vertex err (cm) | jitter (km/s^3) | translation (cm/m) | contact lag (ms) |\n"
+    md << fmt::format("\n### {} ({} sequences, bodies {:.0f}-{:.0f} cm)\n\n", g.name,
+                      g.clips.size(), g.hmin * 100, g.hmax * 100)
+       << "| method | SIP err (deg) | angular err (deg) | joint err (cm) | vertex err (cm) | "
+          "jitter (km/s^3) | translation (cm/m) | contact lag (ms) |\n"
        << "|---|---|---|---|---|---|---|---|\n";
     for (const auto& [name, p] : methods) {
-      const eval::TrackScore s = eval::score_tracker(models, p, g.clips, g.bodies, true, 2, assets.get());
-      md << fmt::format("| {} | {:.2f} | {:.2f} | {:.2f} | {} | {:.3f} | {:.1f} | {:.0f} ({}/{}) |\n", name, s.pose.sip_deg,
-                        s.pose.angle_deg, s.pose.joint_cm, s.pose.vertex_cm >= 0 ? fmt::format("{:.2f}", s.pose.vertex_cm) : "-",
-                        s.pose.jitter_kms3, s.translation.per_metre * 100, s.contact.median_ms(), s.contact.matched, s.contact.onsets);
-      csv << fmt::format("{},{},{:.4f},{:.4f},{:.4f},{:.5f},{:.3f},{},{},{:.1f}\n", g.name, name, s.pose.sip_deg,
-                         s.pose.angle_deg, s.pose.joint_cm, s.pose.jitter_kms3, s.translation.per_metre * 100, s.sequences,
-                         s.pose.frames, s.us_per_frame);
-      for (size_t i = 0; i < s.per_sequence.size(); ++i) by_height[name].push_back({g.bodies[i].height_m, s.per_sequence[i]});
+      const eval::TrackScore s =
+          eval::score_tracker(models, p, g.clips, g.bodies, true, 2, assets.get());
+      md << fmt::format(
+          "| {} | {:.2f} | {:.2f} | {:.2f} | {} | {:.3f} | {:.1f} | {:.0f} ({}/{}) |\n", name,
+          s.pose.sip_deg, s.pose.angle_deg, s.pose.joint_cm,
+          s.pose.vertex_cm >= 0 ? fmt::format("{:.2f}", s.pose.vertex_cm) : "-", s.pose.jitter_kms3,
+          s.translation.per_metre * 100, s.contact.median_ms(), s.contact.matched,
+          s.contact.onsets);
+      csv << fmt::format("{},{},{:.4f},{:.4f},{:.4f},{:.5f},{:.3f},{},{},{:.1f}\n", g.name, name,
+                         s.pose.sip_deg, s.pose.angle_deg, s.pose.joint_cm, s.pose.jitter_kms3,
+                         s.translation.per_metre * 100, s.sequences, s.pose.frames, s.us_per_frame);
+      for (size_t i = 0; i < s.per_sequence.size(); ++i)
+        by_height[name].push_back({g.bodies[i].height_m, s.per_sequence[i]});
       nlohmann::json j = score_json(s);
-      if (a.data.size() == 1) all[name] = j;
-      else all[g.name][name] = j;
+      if (a.data.size() == 1)
+        all[name] = j;
+      else
+        all[g.name][name] = j;
     }
   }
   std::printf("%s\n", md.str().c_str());
@@ -179,7 +196,8 @@ void run_eval(const EvalArgs& a) {
   if (!a.plots.empty()) {
     plot_against_height(by_height, a.plots);
     if (!fig3.path.empty()) {
-      eval::plot_fig3(nn::load_fast_net(models + "/ra.npz"), fig3, (fs::path(a.plots) / "fig3_pelvis_acc.png").string());
+      eval::plot_fig3(nn::load_fast_net(models + "/ra.npz"), fig3,
+                      (fs::path(a.plots) / "fig3_pelvis_acc.png").string());
     }
   }
 }
@@ -188,18 +206,28 @@ void run_eval(const EvalArgs& a) {
 
 void add_eval(CLI::App& app) {
   auto a = std::make_shared<EvalArgs>();
-  CLI::App* cmd = app.add_subcommand("eval", "score the tracker's methods on psp synth folders (paper Tables 1, 2)");
-  cmd->add_option("--data", a->data, "psp synth output folders (with manifest.json); one table each")->required();
+  CLI::App* cmd = app.add_subcommand(
+      "eval", "score the tracker's methods on psp synth folders (paper Tables 1, 2)");
+  cmd->add_option("--data", a->data,
+                  "psp synth output folders (with manifest.json); one table each")
+      ->required();
   cmd->add_option("--models", a->models, "network folder (default: the shipped models/)");
-  cmd->add_option("--methods", a->methods, "comma list of pip, pnp, pnp+r, psp")->capture_default_str();
+  cmd->add_option("--methods", a->methods, "comma list of pip, pnp, pnp+r, psp")
+      ->capture_default_str();
   cmd->add_flag("--no-physics", a->no_physics, "every method without the physics optimizer");
   cmd->add_flag("--ablations", a->with_no_physics, "also each method without physics");
-  cmd->add_flag("--no-vertex", a->no_vertex, "skip the vertex error (it needs the MPFB2 mesh from the data folder)");
-  cmd->add_option("--data-dir", a->data_dir, "shared data folder for the MPFB2 mesh (default ../shared/data)");
-  cmd->add_option("--max-clips", a->max_clips, "a spread subset of N sequences per folder (0 = all)")->capture_default_str();
-  cmd->add_option("--json", a->json, "write the scores (keyed by method; by folder then method for several)");
+  cmd->add_flag("--no-vertex", a->no_vertex,
+                "skip the vertex error (it needs the MPFB2 mesh from the data folder)");
+  cmd->add_option("--data-dir", a->data_dir,
+                  "shared data folder for the MPFB2 mesh (default ../shared/data)");
+  cmd->add_option("--max-clips", a->max_clips,
+                  "a spread subset of N sequences per folder (0 = all)")
+      ->capture_default_str();
+  cmd->add_option("--json", a->json,
+                  "write the scores (keyed by method; by folder then method for several)");
   cmd->add_option("--csv", a->csv, "write the scores as CSV");
-  cmd->add_option("--plots", a->plots, "write joint / SIP error against stature (PNG) into this folder");
+  cmd->add_option("--plots", a->plots,
+                  "write joint / SIP error against stature (PNG) into this folder");
   cmd->callback([a] { run_eval(*a); });
 }
 

@@ -28,7 +28,8 @@ namespace {
 
 struct LiveArgs {
   std::string allow;
-  std::string source, map, calibration, vmc, record, models, method = "psp", body_file, sex = "m", ref = "pelvis", out_unit = "cm";
+  std::string source, map, calibration, vmc, record, models, method = "psp", body_file, sex = "m",
+                                                             ref = "pelvis", out_unit = "cm";
   double height_cm = 0, age = -1, status = 1, idle_stop = 0, lag_ms = 35, max_motion = 4;
   int ws = -1, max_hold = 6;
   long max_frames = 0;
@@ -38,29 +39,41 @@ struct LiveArgs {
 live::LiveControl* g_control = nullptr;
 extern "C" void on_signal(int sig) {
   if (!g_control) return;
-  if (sig == SIGUSR1) g_control->heading_reset = true;
-  else g_control->stop = true;
+  if (sig == SIGUSR1)
+    g_control->heading_reset = true;
+  else
+    g_control->stop = true;
 }
 
 void print_summary(const live::LiveSummary& s, bool json) {
   if (json) {
-    std::printf("{\"frames\": %ld, \"calibration_frames\": %ld, \"held\": %ld, \"lost\": %ld, \"late\": %ld, \"malformed\": %ld, "
-                "\"datagrams\": %ld, \"nonfinite_out\": %ld, \"physics_fallbacks\": %ld, \"vmc_sent\": %ld, "
-                "\"median_us\": %.1f, \"p99_us\": %.1f, \"rss_kb_start\": %ld, \"rss_kb_end\": %ld}\n",
-                s.frames, s.calibration_frames, s.held, s.lost, s.late, s.malformed, s.datagrams, s.nonfinite_out,
-                s.physics_fallbacks, s.vmc_sent, s.median_us, s.p99_us, s.rss_kb_start, s.rss_kb_end);
+    std::printf(
+        "{\"frames\": %ld, \"calibration_frames\": %ld, \"held\": %ld, \"lost\": %ld, \"late\": "
+        "%ld, \"malformed\": %ld, "
+        "\"datagrams\": %ld, \"nonfinite_out\": %ld, \"physics_fallbacks\": %ld, \"vmc_sent\": "
+        "%ld, "
+        "\"median_us\": %.1f, \"p99_us\": %.1f, \"rss_kb_start\": %ld, \"rss_kb_end\": %ld}\n",
+        s.frames, s.calibration_frames, s.held, s.lost, s.late, s.malformed, s.datagrams,
+        s.nonfinite_out, s.physics_fallbacks, s.vmc_sent, s.median_us, s.p99_us, s.rss_kb_start,
+        s.rss_kb_end);
     return;
   }
-  std::printf("psp live: %ld frames tracked (%ld calibrating); latency arrival -> outputs median %.2f ms, p99 %.2f ms\n",
-              s.frames, s.calibration_frames, s.median_us / 1000, s.p99_us / 1000);
-  std::printf("  site-frames held %ld, lost %ld; late samples %ld; malformed datagrams %ld of %ld; non-finite outputs %ld; "
-              "physics fallbacks %ld; VMC frames %ld; memory %s\n",
-              s.held, s.lost, s.late, s.malformed, s.datagrams, s.nonfinite_out, s.physics_fallbacks, s.vmc_sent,
-              s.rss_kb_start > 0 ? fmt::format("{} -> {} kB", s.rss_kb_start, s.rss_kb_end).c_str()
-                                 : fmt::format("{} kB (measured from frame 600)", s.rss_kb_end).c_str());
+  std::printf(
+      "psp live: %ld frames tracked (%ld calibrating); latency arrival -> outputs median %.2f ms, "
+      "p99 %.2f ms\n",
+      s.frames, s.calibration_frames, s.median_us / 1000, s.p99_us / 1000);
+  std::printf(
+      "  site-frames held %ld, lost %ld; late samples %ld; malformed datagrams %ld of %ld; "
+      "non-finite outputs %ld; "
+      "physics fallbacks %ld; VMC frames %ld; memory %s\n",
+      s.held, s.lost, s.late, s.malformed, s.datagrams, s.nonfinite_out, s.physics_fallbacks,
+      s.vmc_sent,
+      s.rss_kb_start > 0 ? fmt::format("{} -> {} kB", s.rss_kb_start, s.rss_kb_end).c_str()
+                         : fmt::format("{} kB (measured from frame 600)", s.rss_kb_end).c_str());
   for (int i = 0; i < kImus; ++i)
-    std::printf("  %-16s samples %ld, held %ld, lost %ld, late %ld\n", kImuNames[size_t(i)], s.site[size_t(i)].samples,
-                s.site[size_t(i)].held, s.site[size_t(i)].lost, s.site[size_t(i)].late);
+    std::printf("  %-16s samples %ld, held %ld, lost %ld, late %ld\n", kImuNames[size_t(i)],
+                s.site[size_t(i)].samples, s.site[size_t(i)].held, s.site[size_t(i)].lost,
+                s.site[size_t(i)].late);
 }
 
 void run_live_cmd(const LiveArgs& a) {
@@ -68,11 +81,13 @@ void run_live_cmd(const LiveArgs& a) {
   if (!a.vmc.empty()) net::parse_endpoint(a.vmc, "--vmc");
   const io::LengthUnit bvh_unit = io::parse_length_unit(a.out_unit);
   if (bvh_unit == io::LengthUnit::kAuto) throw Error("--out-unit must be m, cm, mm or in");
-  const net::AllowList allow = a.allow.empty() ? net::AllowList{} : net::AllowList::parse(a.allow, "--allow");
+  const net::AllowList allow =
+      a.allow.empty() ? net::AllowList{} : net::AllowList::parse(a.allow, "--allow");
   std::unique_ptr<live::SensorSource> src = live::open_source(a.source);
   src->set_allow(allow);
-  const auto [spec, body] = body::choose_body({a.body_file, a.height_cm / 100, a.age, a.sex[0]},
-                                              src->recording() ? io::recorded_wearer(*src->recording()) : std::nullopt);
+  const auto [spec, body] =
+      body::choose_body({a.body_file, a.height_cm / 100, a.age, a.sex[0]},
+                        src->recording() ? io::recorded_wearer(*src->recording()) : std::nullopt);
   pipeline::TrackerParams tp;
   tp.method = pipeline::parse_method(a.method);
   tp.physics = !a.no_physics;
@@ -87,14 +102,17 @@ void run_live_cmd(const LiveArgs& a) {
   live::SensorMap map;
   if (a.assign) {
     map = live::assign_sensors(*src, {}, stderr, &control.stop);
-    if (!a.map.empty()) live::save_sensor_map(a.map, map), std::fprintf(stderr, "wrote %s\n", a.map.c_str());
+    if (!a.map.empty())
+      live::save_sensor_map(a.map, map), std::fprintf(stderr, "wrote %s\n", a.map.c_str());
   } else if (!a.map.empty()) {
     map = live::load_sensor_map(a.map);
   }
   std::optional<pipeline::Calibration> cal;
   std::string cal_out;
-  if (!a.calibration.empty() && fs::exists(a.calibration)) cal = pipeline::load_calibration(a.calibration);
-  else cal_out = a.calibration;
+  if (!a.calibration.empty() && fs::exists(a.calibration))
+    cal = pipeline::load_calibration(a.calibration);
+  else
+    cal_out = a.calibration;
 
   live::LiveParams p;
   p.assembler.lag_s = a.lag_ms / 1000;
@@ -114,17 +132,20 @@ void run_live_cmd(const LiveArgs& a) {
   p.status_period_s = a.status;
   p.idle_stop_s = a.idle_stop;
   p.max_frames = a.max_frames;
-  std::fprintf(stderr, "psp live: %s; %s on %s%s%s (Ctrl-C stops and writes the recording; kill -USR1 %d or 'r' + Enter: heading reset)\n",
+  std::fprintf(stderr,
+               "psp live: %s; %s on %s%s%s (Ctrl-C stops and writes the recording; kill -USR1 %d "
+               "or 'r' + Enter: heading reset)\n",
                src->describe().c_str(), pipeline::method_name(tp.method), body.describe.c_str(),
-               a.vmc.empty() ? "" : (", VMC to " + a.vmc).c_str(), a.ws >= 0 ? (", WebSocket on " + std::to_string(a.ws)).c_str() : "",
-               int(getpid()));
+               a.vmc.empty() ? "" : (", VMC to " + a.vmc).c_str(),
+               a.ws >= 0 ? (", WebSocket on " + std::to_string(a.ws)).c_str() : "", int(getpid()));
   std::thread([&control] {  // keyboard: r = heading reset, q = stop (detached: blocks on stdin)
     std::string line;
     while (std::getline(std::cin, line)) {
       if (line == "r") control.heading_reset = true;
       if (line == "q") control.stop = true;
     }
-  }).detach();
+  })
+      .detach();
   const live::LiveSummary s = live::run_live(model, *src, map, cal, p, control, cal_out);
   g_control = nullptr;
   print_summary(s, a.json);
@@ -142,11 +163,11 @@ void run_send(const SendArgs& a) {
   live::SendParams p = a.p;
   p.per_sample = !a.per_frame;
   for (const auto& d : a.drops) p.drops.push_back(live::parse_drop(d));
-  std::fprintf(stderr, "psp send: %zu frames to %s at %.1fx, loss %.0f %%, jitter %.0f ms\n", rec.frames.size(), a.to.c_str(), p.speed,
-               p.loss * 100, p.jitter_ms);
+  std::fprintf(stderr, "psp send: %zu frames to %s at %.1fx, loss %.0f %%, jitter %.0f ms\n",
+               rec.frames.size(), a.to.c_str(), p.speed, p.loss * 100, p.jitter_ms);
   const live::SendSummary s = live::send_recording(rec, a.to, p);
-  std::printf("psp send: %ld frames, %ld datagrams (%ld lost), %ld samples dropped, %.1f s\n", s.frames, s.datagrams, s.lost,
-              s.dropped_samples, s.seconds);
+  std::printf("psp send: %ld frames, %ld datagrams (%ld lost), %ld samples dropped, %.1f s\n",
+              s.frames, s.datagrams, s.lost, s.dropped_samples, s.seconds);
 }
 
 }  // namespace
@@ -154,10 +175,16 @@ void run_send(const SendArgs& a) {
 void add_live(CLI::App& app) {
   auto a = std::make_shared<LiveArgs>();
   CLI::App* cmd = app.add_subcommand("live", "real-time tracking from live sensors (docs/live.md)");
-  cmd->add_option("--source", a->source, "udp:PORT (native protocol), slimevr[:PORT] (default 6969) or replay:FILE[@SPEED]")->required();
-  cmd->add_option("--allow", a->allow, "accept sensor datagrams only from these senders: CIDR[,CIDR...] (e.g. 192.168.1.0/24)");
+  cmd->add_option(
+         "--source", a->source,
+         "udp:PORT (native protocol), slimevr[:PORT] (default 6969) or replay:FILE[@SPEED]")
+      ->required();
+  cmd->add_option(
+      "--allow", a->allow,
+      "accept sensor datagrams only from these senders: CIDR[,CIDR...] (e.g. 192.168.1.0/24)");
   cmd->add_option("--map", a->map, "sensor-to-site map (JSON); with --assign, where to save it");
-  cmd->add_flag("--assign", a->assign, "assign sensors to sites interactively (turn each when asked)");
+  cmd->add_flag("--assign", a->assign,
+                "assign sensors to sites interactively (turn each when asked)");
   cmd->add_option("--height", a->height_cm, "stature in cm")->check(CLI::Range(50.0, 250.0));
   cmd->add_option("--age", a->age, "age in years (realistic MPFB2 body)");
   cmd->add_option("--sex", a->sex, "m or f")->check(CLI::IsMember({"m", "f"}));
@@ -165,37 +192,57 @@ void add_live(CLI::App& app) {
   cmd->add_option("--method", a->method, "pip, pnp, pnp+r or psp")->capture_default_str();
   cmd->add_flag("--no-physics", a->no_physics, "no physics optimizer");
   cmd->add_option("--models", a->models, "network folder (default: the shipped models/)");
-  cmd->add_option("--calibration", a->calibration, "calibration JSON: used if it exists, else calibrated live and written there");
-  cmd->add_flag("--per-sensor", a->per_sensor, "6-axis sensors (SlimeVR): align each sensor (all held together) instead of one reference");
+  cmd->add_option("--calibration", a->calibration,
+                  "calibration JSON: used if it exists, else calibrated live and written there");
+  cmd->add_flag(
+      "--per-sensor", a->per_sensor,
+      "6-axis sensors (SlimeVR): align each sensor (all held together) instead of one reference");
   cmd->add_flag("--npose", a->npose, "calibrate from an N-pose instead of a T-pose");
   cmd->add_option("--ref", a->ref, "the alignment's reference sensor")->capture_default_str();
-  cmd->add_option("--max-motion", a->max_motion, "stillness limit of the calibration, degrees")->capture_default_str();
-  cmd->add_option("--vmc", a->vmc, "send VMC (OSC) to HOST:PORT; --vmc alone: 127.0.0.1:39539, where receivers listen")
+  cmd->add_option("--max-motion", a->max_motion, "stillness limit of the calibration, degrees")
+      ->capture_default_str();
+  cmd->add_option(
+         "--vmc", a->vmc,
+         "send VMC (OSC) to HOST:PORT; --vmc alone: 127.0.0.1:39539, where receivers listen")
       ->expected(0, 1)
       ->default_str("127.0.0.1:39539");
   cmd->add_option("--ws", a->ws, "WebSocket port for the browser viewer");
-  cmd->add_option("--record", a->record, "record the session: PREFIX.bvh, PREFIX.npz, PREFIX_sensors.npz (+ _raw.npz, _calibration.json)");
-  cmd->add_option("--out-unit", a->out_unit, "length unit of PREFIX.bvh: m (Blender), cm, mm, in")->capture_default_str();
-  cmd->add_option("--lag-ms", a->lag_ms, "wait this long for late samples before holding a sensor")->capture_default_str();
-  cmd->add_option("--max-hold", a->max_hold, "frames a missing sensor is extrapolated before it counts as lost")->capture_default_str();
+  cmd->add_option("--record", a->record,
+                  "record the session: PREFIX.bvh, PREFIX.npz, PREFIX_sensors.npz (+ _raw.npz, "
+                  "_calibration.json)");
+  cmd->add_option("--out-unit", a->out_unit, "length unit of PREFIX.bvh: m (Blender), cm, mm, in")
+      ->capture_default_str();
+  cmd->add_option("--lag-ms", a->lag_ms, "wait this long for late samples before holding a sensor")
+      ->capture_default_str();
+  cmd->add_option("--max-hold", a->max_hold,
+                  "frames a missing sensor is extrapolated before it counts as lost")
+      ->capture_default_str();
   cmd->add_option("--status", a->status, "status line period, s (0: none)")->capture_default_str();
-  cmd->add_option("--idle-stop", a->idle_stop, "stop after this many seconds without data (0: never)");
+  cmd->add_option("--idle-stop", a->idle_stop,
+                  "stop after this many seconds without data (0: never)");
   cmd->add_option("--max-frames", a->max_frames, "stop after this many tracked frames");
   cmd->add_flag("--json", a->json, "print the summary as JSON");
   cmd->callback([a] { run_live_cmd(*a); });
 
   auto s = std::make_shared<SendArgs>();
-  CLI::App* snd = app.add_subcommand("send", "stream a recording to psp live (native protocol or emulated SlimeVR trackers)");
+  CLI::App* snd = app.add_subcommand(
+      "send", "stream a recording to psp live (native protocol or emulated SlimeVR trackers)");
   snd->add_option("recording", s->recording, "recording (.npz or .csv)")->required();
   snd->add_option("--to", s->to, "udp:HOST:PORT or slimevr:HOST:PORT")->required();
-  snd->add_option("--loss", s->p.loss, "probability a datagram is lost")->check(CLI::Range(0.0, 0.99));
-  snd->add_option("--jitter", s->p.jitter_ms, "random delay per datagram up to MS (reorders)")->check(CLI::Range(0.0, 1000.0));
-  snd->add_option("--drop", s->drops, "SENSOR:T0:T1: the sensor sends nothing from T0 to T1 s (repeatable)");
+  snd->add_option("--loss", s->p.loss, "probability a datagram is lost")
+      ->check(CLI::Range(0.0, 0.99));
+  snd->add_option("--jitter", s->p.jitter_ms, "random delay per datagram up to MS (reorders)")
+      ->check(CLI::Range(0.0, 1000.0));
+  snd->add_option("--drop", s->drops,
+                  "SENSOR:T0:T1: the sensor sends nothing from T0 to T1 s (repeatable)");
   snd->add_option("--speed", s->p.speed, "1 = real rate")->capture_default_str();
-  snd->add_flag("--per-frame", s->per_frame, "one datagram per frame of six samples (default: one per sample)");
+  snd->add_flag("--per-frame", s->per_frame,
+                "one datagram per frame of six samples (default: one per sample)");
   snd->add_option("--seed", s->p.seed, "loss / jitter seed")->capture_default_str();
   snd->add_option("--max-frames", s->p.max_frames, "send at most this many frames");
-  snd->add_option("--repeat", s->p.repeat, "send the recording this many times back to back (soak tests)")->check(CLI::Range(1, 1000000));
+  snd->add_option("--repeat", s->p.repeat,
+                  "send the recording this many times back to back (soak tests)")
+      ->check(CLI::Range(1, 1000000));
   snd->callback([s] { run_send(*s); });
 }
 

@@ -12,11 +12,11 @@
 #include "apps/psp/commands.h"
 #include "core/error.h"
 #include "core/progress.h"
+#include "core/text_reader.h"
 #include "eval/estimator_eval.h"
 #include "eval/figures.h"
 #include "eval/retarget_eval.h"
 #include "io/data_dir.h"
-#include "core/text_reader.h"
 #include "nn/fast_net.h"
 #include "nn/pose_features.h"
 #include "synth/synth_clip.h"
@@ -42,9 +42,11 @@ void run_net_eval(const NetEvalArgs& a) {
   if (files.empty()) files = synth::npz_files(a.data);
   if (files.empty()) throw Error(a.data + ": no npz files (in it or its val/, test/, train/)");
   if (a.max_clips > 0 && int(files.size()) > a.max_clips) files.resize(size_t(a.max_clips));
-  const std::vector<synth::SynthClip> clips = synth::load_synth_clips(files, fs::path(a.data).filename().string());
+  const std::vector<synth::SynthClip> clips =
+      synth::load_synth_clips(files, fs::path(a.data).filename().string());
   double hmin = 1e9, hmax = 0;
-  for (const auto& c : clips) hmin = std::min(hmin, c.tgt_height), hmax = std::max(hmax, c.tgt_height);
+  for (const auto& c : clips)
+    hmin = std::min(hmin, c.tgt_height), hmax = std::max(hmax, c.tgt_height);
   nlohmann::json out;
   out["data"] = a.data;
   out["clips"] = clips.size();
@@ -57,10 +59,16 @@ void run_net_eval(const NetEvalArgs& a) {
     } else {
       const nn::EstimatorModel m = nn::load_estimator(dir, nn::estimator_kind(n));
       const eval::EstimatorScore s = eval::score_estimator(m, clips);
-      out[n] = {{"sip_deg", s.pose.sip_deg},         {"angle_deg", s.pose.angle_deg},     {"joint_cm", s.pose.joint_cm},
-                {"jitter_kms3", s.pose.jitter_kms3}, {"gt_jitter_kms3", s.pose.gt_jitter_kms3},
-                {"contact_accuracy", s.contact_accuracy}, {"velocity_rmse", s.velocity_rmse},
-                {"nonfinite", s.nonfinite},          {"us_per_frame", s.us_per_frame},    {"frames", s.pose.frames}};
+      out[n] = {{"sip_deg", s.pose.sip_deg},
+                {"angle_deg", s.pose.angle_deg},
+                {"joint_cm", s.pose.joint_cm},
+                {"jitter_kms3", s.pose.jitter_kms3},
+                {"gt_jitter_kms3", s.pose.gt_jitter_kms3},
+                {"contact_accuracy", s.contact_accuracy},
+                {"velocity_rmse", s.velocity_rmse},
+                {"nonfinite", s.nonfinite},
+                {"us_per_frame", s.us_per_frame},
+                {"frames", s.pose.frames}};
     }
   }
   if (!a.plot.empty()) eval::plot_fig3(nn::load_fast_net(dir + "/ra.npz"), clips.front(), a.plot);
@@ -72,13 +80,18 @@ void run_net_eval(const NetEvalArgs& a) {
 
 void add_net_eval(CLI::App& app) {
   auto a = std::make_shared<NetEvalArgs>();
-  CLI::App* cmd = app.add_subcommand("net-eval", "score trained networks (R_a, R_v, estimators) on a psp synth folder");
-  cmd->add_option("--data", a->data, "psp synth output (its val/, test/ or train/ npz)")->required();
+  CLI::App* cmd = app.add_subcommand(
+      "net-eval", "score trained networks (R_a, R_v, estimators) on a psp synth folder");
+  cmd->add_option("--data", a->data, "psp synth output (its val/, test/ or train/ npz)")
+      ->required();
   cmd->add_option("--models", a->models, "network folder (default: the shipped models/)");
   cmd->add_option("--nets", a->nets, "comma list of ra, rv, pip, pnp")->capture_default_str();
-  cmd->add_option("--max-clips", a->max_clips, "only the first N clips (0 = all)")->capture_default_str();
+  cmd->add_option("--max-clips", a->max_clips, "only the first N clips (0 = all)")
+      ->capture_default_str();
   cmd->add_option("--json", a->json, "also write the result here");
-  cmd->add_option("--plot", a->plot, "paper Fig. 3 for the first clip: pelvis acceleration, measured / R_a / template (PNG)");
+  cmd->add_option(
+      "--plot", a->plot,
+      "paper Fig. 3 for the first clip: pelvis acceleration, measured / R_a / template (PNG)");
   cmd->callback([a] { run_net_eval(*a); });
 }
 

@@ -12,8 +12,8 @@
 
 #include "apps/psp/motion_options.h"
 #include "core/error.h"
-#include "core/text_reader.h"
 #include "core/progress.h"
+#include "core/text_reader.h"
 #include "io/data_dir.h"
 
 namespace psp::apps {
@@ -31,14 +31,14 @@ struct ScanArgs {
 struct ClipResult {
   std::string file, group, error;
   int frames = 0;  // at 60 Hz
-  double minutes = 0, mean_err = 0, max_err = 0, raw_err = 0, lowest = 0, below = 0, floor_offset = 0;
+  double minutes = 0, mean_err = 0, max_err = 0, raw_err = 0, lowest = 0, below = 0,
+         floor_offset = 0;
 };
 
 struct Job {
   std::string path, dataset, group;
   bool tpose_first = false;
 };
-
 
 // --only "a,b": the archive name contains one of the comma-separated words
 bool selected(const std::string& name, const std::string& only) {
@@ -59,7 +59,8 @@ std::vector<Job> collect_jobs(const std::string& data, const ScanArgs& a) {
   const fs::path mocap = fs::path(data) / "mocap";
   std::vector<fs::path> archives;
   for (const auto& e : fs::directory_iterator(mocap))
-    if (e.path().string().size() > 7 && e.path().string().rfind(".tar.xz") == e.path().string().size() - 7)
+    if (e.path().string().size() > 7 &&
+        e.path().string().rfind(".tar.xz") == e.path().string().size() - 7)
       archives.push_back(e.path());
   std::sort(archives.begin(), archives.end());
   for (const auto& ar : archives) {
@@ -113,7 +114,8 @@ ClipResult run_job(const Job& job) {
 
 struct Summary {
   int files = 0, ok = 0, within_2cm = 0;
-  double minutes = 0, err_sum = 0, raw_sum = 0, err_max = 0, lowest_min = 1e9, lowest_max = -1e9, floor_abs_max = 0;
+  double minutes = 0, err_sum = 0, raw_sum = 0, err_max = 0, lowest_min = 1e9, lowest_max = -1e9,
+         floor_abs_max = 0;
   int floor_within_2cm = 0;
   long frames = 0;
   std::vector<std::string> failures;
@@ -136,26 +138,36 @@ struct Summary {
     floor_within_2cm += std::abs(r.floor_offset) <= 0.02;
   }
   nlohmann::json json() const {
-    return {{"files", files}, {"converted", ok}, {"minutes", minutes}, {"frames_60hz", frames},
-            {"bone_error_mean_deg", frames ? err_sum / double(frames) : 0.0}, {"bone_error_max_deg", err_max},
+    return {{"files", files},
+            {"converted", ok},
+            {"minutes", minutes},
+            {"frames_60hz", frames},
+            {"bone_error_mean_deg", frames ? err_sum / double(frames) : 0.0},
+            {"bone_error_max_deg", err_max},
             {"bone_error_raw_mean_deg", frames ? raw_sum / double(frames) : 0.0},
-            {"lowest_foot_min_m", ok ? lowest_min : 0.0}, {"lowest_foot_max_m", ok ? lowest_max : 0.0},
+            {"lowest_foot_min_m", ok ? lowest_min : 0.0},
+            {"lowest_foot_max_m", ok ? lowest_max : 0.0},
             {"clips_lowest_foot_within_2cm", within_2cm},
-            {"floor_fit_abs_max_m", floor_abs_max}, {"clips_floor_fit_within_2cm", floor_within_2cm},
+            {"floor_fit_abs_max_m", floor_abs_max},
+            {"clips_floor_fit_within_2cm", floor_within_2cm},
             {"failures", failures}};
   }
 };
 
 void print_table(const std::map<std::string, Summary>& by) {
-  std::printf("| dataset / group | files | converted | minutes | bone dir. mean (deg) | max (deg) | raw mean (deg) | "
-              "lowest foot min..max (cm) | clips within 2 cm | floor fit max (cm) | clips fit within 2 cm |\n"
-              "|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "| dataset / group | files | converted | minutes | bone dir. mean (deg) | max (deg) | raw "
+      "mean (deg) | "
+      "lowest foot min..max (cm) | clips within 2 cm | floor fit max (cm) | clips fit within 2 cm "
+      "|\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const auto& [name, s] : by)
-    std::printf("| %s | %d | %d | %.1f | %.3f | %.2f | %.2f | %.2f..%.2f | %d/%d | %.2f | %d/%d |\n", name.c_str(),
-                s.files, s.ok, s.minutes, s.frames ? s.err_sum / double(s.frames) : 0.0, s.err_max,
-                s.frames ? s.raw_sum / double(s.frames) : 0.0,
-                s.ok ? 100 * s.lowest_min : 0.0, s.ok ? 100 * s.lowest_max : 0.0, s.within_2cm, s.ok,
-                100 * s.floor_abs_max, s.floor_within_2cm, s.ok);
+    std::printf(
+        "| %s | %d | %d | %.1f | %.3f | %.2f | %.2f | %.2f..%.2f | %d/%d | %.2f | %d/%d |\n",
+        name.c_str(), s.files, s.ok, s.minutes, s.frames ? s.err_sum / double(s.frames) : 0.0,
+        s.err_max, s.frames ? s.raw_sum / double(s.frames) : 0.0, s.ok ? 100 * s.lowest_min : 0.0,
+        s.ok ? 100 * s.lowest_max : 0.0, s.within_2cm, s.ok, 100 * s.floor_abs_max,
+        s.floor_within_2cm, s.ok);
 }
 
 void run_scan(const ScanArgs& a) {
@@ -189,9 +201,14 @@ void run_scan(const ScanArgs& a) {
     nlohmann::json j;
     for (const auto& [name, s] : by) j["datasets"][name] = s.json();
     for (const auto& r : results)
-      j["clips"].push_back({{"file", fs::relative(r.file, io::cache_dir()).string()}, {"frames", r.frames},
-                            {"bone_error_mean_deg", r.mean_err}, {"bone_error_max_deg", r.max_err}, {"bone_error_raw_mean_deg", r.raw_err},
-                            {"lowest_foot_m", r.lowest}, {"frames_below_1cm", r.below}, {"floor_fit_m", r.floor_offset},
+      j["clips"].push_back({{"file", fs::relative(r.file, io::cache_dir()).string()},
+                            {"frames", r.frames},
+                            {"bone_error_mean_deg", r.mean_err},
+                            {"bone_error_max_deg", r.max_err},
+                            {"bone_error_raw_mean_deg", r.raw_err},
+                            {"lowest_foot_m", r.lowest},
+                            {"frames_below_1cm", r.below},
+                            {"floor_fit_m", r.floor_offset},
                             {"error", r.error}});
     write_text_file(a.json, j.dump(1) + "\n");
   }
@@ -201,12 +218,15 @@ void run_scan(const ScanArgs& a) {
 
 void add_scan(CLI::App& app) {
   auto a = std::make_shared<ScanArgs>();
-  CLI::App* cmd = app.add_subcommand("scan", "load and convert every motion file in the data folder; report per dataset");
+  CLI::App* cmd = app.add_subcommand(
+      "scan", "load and convert every motion file in the data folder; report per dataset");
   cmd->add_option("--data", a->data, "data folder (default $PSP_DATA_DIR or ../shared/data)");
   cmd->add_option("--json", a->json, "write per-dataset and per-clip results (JSON)");
   cmd->add_option("--only", a->only, "only archives whose name contains this text");
   cmd->add_option("--limit", a->limit, "at most this many files per archive (0 = all)");
-  cmd->add_option("--threads", a->threads, "worker threads")->capture_default_str()->check(CLI::Range(1, 64));
+  cmd->add_option("--threads", a->threads, "worker threads")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 64));
   cmd->callback([a] { run_scan(*a); });
 }
 

@@ -14,10 +14,10 @@
 
 #include "apps/psp/commands.h"
 #include "core/error.h"
-#include "io/smpl_npz.h"
-#include "core/text_reader.h"
 #include "core/progress.h"
+#include "core/text_reader.h"
 #include "io/data_dir.h"
+#include "io/smpl_npz.h"
 #include "retarget/motion_file.h"
 #include "synth/augment.h"
 #include "synth/dataset.h"
@@ -39,8 +39,8 @@ struct SynthArgs {
   double source_fps = 0;
   std::vector<double> height_range, age_range;
   bool tpose_first = false;
-  bool mirror = false;                  // add a mirrored copy of every sequence
-  std::vector<double> speed_range;      // playback speed drawn per sequence
+  bool mirror = false;              // add a mirrored copy of every sequence
+  std::vector<double> speed_range;  // playback speed drawn per sequence
   bool random_heading = false;
 };
 
@@ -53,7 +53,8 @@ std::vector<std::string> collect(const std::vector<std::string>& inputs) {
     if (fs::is_directory(in)) {
       for (const auto& e : fs::recursive_directory_iterator(in)) {
         const std::string ext = e.path().extension().string();
-        if (ext == ".bvh" || ext == ".amc" || io::is_amass_motion_name(e.path().string())) files.push_back(e.path().string());
+        if (ext == ".bvh" || ext == ".amc" || io::is_amass_motion_name(e.path().string()))
+          files.push_back(e.path().string());
       }
     } else if (fs::exists(in)) {
       files.push_back(in);
@@ -79,21 +80,25 @@ std::pair<int, int> parse_shard(const std::string& s) {
 // A folder holds one synthesis: a manifest with other arguments, or npz files without a manifest,
 // mean another run (perhaps a killed one), whose files training would read mixed with ours (issue
 // 16). The manifest is written first, marked incomplete, so an interrupted run is recognised.
-void claim_folder(const std::string& out, const std::string& manifest_path, const nlohmann::json& args) {
+void claim_folder(const std::string& out, const std::string& manifest_path,
+                  const nlohmann::json& args) {
   std::error_code ec;
   if (fs::exists(manifest_path, ec)) {
     nlohmann::json old;
     try {
       old = nlohmann::json::parse(TextFile::load(manifest_path).content());
     } catch (const nlohmann::json::exception& e) {
-      throw Error(manifest_path + ": not valid JSON (" + e.what() + "); synthesize into a new folder");
+      throw Error(manifest_path + ": not valid JSON (" + e.what() +
+                  "); synthesize into a new folder");
     }
     if (old.value("args", nlohmann::json()) != args)
-      throw Error(out + ": holds a synthesis with other arguments (" + manifest_path + "); use a new folder or delete it");
+      throw Error(out + ": holds a synthesis with other arguments (" + manifest_path +
+                  "); use a new folder or delete it");
   } else {
     for (const auto& e : fs::recursive_directory_iterator(out, ec))
       if (e.path().extension() == ".npz")
-        throw Error(out + ": holds npz files without a manifest (" + e.path().string() + ": an interrupted run?); use a new folder or delete it");
+        throw Error(out + ": holds npz files without a manifest (" + e.path().string() +
+                    ": an interrupted run?); use a new folder or delete it");
   }
   nlohmann::json m;
   m["version"] = kDatasetVersion;
@@ -112,9 +117,11 @@ struct ItemResult {
 void run_synth(const SynthArgs& a) {
   synth::BodySamplingParams bp;
   bp.mode = a.mode == "paper" ? synth::BodySamplingParams::Mode::kPaper
-            : a.mode == "realistic" ? synth::BodySamplingParams::Mode::kRealistic
-                                    : throw Error("--mode: expected paper or realistic, got '" + a.mode + "'");
-  if (a.noise != "clean" && a.noise != "realistic") throw Error("--noise: expected clean or realistic, got '" + a.noise + "'");
+            : a.mode == "realistic"
+                ? synth::BodySamplingParams::Mode::kRealistic
+                : throw Error("--mode: expected paper or realistic, got '" + a.mode + "'");
+  if (a.noise != "clean" && a.noise != "realistic")
+    throw Error("--noise: expected clean or realistic, got '" + a.noise + "'");
   if (!a.height_range.empty()) {
     if (a.height_range.size() != 2) throw Error("--height-range takes MIN MAX (cm)");
     bp.height_min = a.height_range[0];
@@ -138,7 +145,8 @@ void run_synth(const SynthArgs& a) {
   std::optional<body::GrowthTables> cdc;
   if (bp.mode == synth::BodySamplingParams::Mode::kRealistic)
     cdc = body::GrowthTables::load(io::resolve_data_dir(a.data) + "/anthropometry/cdc-growth-2000");
-  const std::optional<synth::Split> only = a.split.empty() ? std::nullopt : std::optional(synth::parse_split(a.split));
+  const std::optional<synth::Split> only =
+      a.split.empty() ? std::nullopt : std::optional(synth::parse_split(a.split));
   const auto [shard_i, shard_n] = parse_shard(a.shard);
 
   std::vector<std::string> files;
@@ -147,13 +155,24 @@ void run_synth(const SynthArgs& a) {
   std::vector<std::string> mine;
   for (size_t i = 0; i < files.size(); ++i)
     if (int(i % size_t(shard_n)) == shard_i) mine.push_back(files[i]);
-  if (mine.empty()) throw Error("no motion files to synthesise (check --motions, --split and --shard)");
+  if (mine.empty())
+    throw Error("no motion files to synthesise (check --motions, --split and --shard)");
   fs::create_directories(a.out);
-  const nlohmann::json args = {{"mode", a.mode}, {"noise", a.noise}, {"bodies", a.bodies}, {"seed", a.seed},
-                               {"split", a.split}, {"shard", a.shard}, {"motions", a.motions},
-                               {"mirror", a.mirror}, {"speed_range", {draw.speed_min, draw.speed_max}},
+  const nlohmann::json args = {{"mode", a.mode},
+                               {"noise", a.noise},
+                               {"bodies", a.bodies},
+                               {"seed", a.seed},
+                               {"split", a.split},
+                               {"shard", a.shard},
+                               {"motions", a.motions},
+                               {"mirror", a.mirror},
+                               {"speed_range", {draw.speed_min, draw.speed_max}},
                                {"random_heading", a.random_heading}};
-  const std::string mpath = (fs::path(a.out) / (a.shard.empty() ? "manifest.json" : fmt::format("manifest-{}-of-{}.json", shard_i, shard_n))).string();
+  const std::string mpath =
+      (fs::path(a.out) / (a.shard.empty()
+                              ? "manifest.json"
+                              : fmt::format("manifest-{}-of-{}.json", shard_i, shard_n)))
+          .string();
   claim_folder(a.out, mpath, args);
 
   std::vector<ItemResult> results(mine.size());
@@ -169,32 +188,44 @@ void run_synth(const SynthArgs& a) {
       try {
         retarget::MotionLoadParams lp;
         lp.source_fps = a.source_fps;
-        if (a.tpose_first || file.find("cmu-iclone") != std::string::npos) retarget::use_tpose_first_frame(lp);
+        if (a.tpose_first || file.find("cmu-iclone") != std::string::npos)
+          retarget::use_tpose_first_frame(lp);
         const body::Motion gt = retarget::load_motion(file, lp);
         const synth::Split sp = synth::split_of(file);
         const fs::path dir = fs::path(a.out) / synth::split_name(sp);
         fs::create_directories(dir);
-        const std::uint64_t file_seed = a.seed * 7919 + std::hash<std::string>{}(fs::path(file).filename().string());
+        const std::uint64_t file_seed =
+            a.seed * 7919 + std::hash<std::string>{}(fs::path(file).filename().string());
         for (int k = 0; k < a.bodies; ++k) {
           const synth::SampledBody b = synth::sample_body(bp, file_seed, k, cdc ? &*cdc : nullptr);
           for (int mirrored = 0; mirrored <= int(a.mirror); ++mirrored) {
             synth::SequenceParams sp_params;
             sp_params.realistic_noise = a.noise == "realistic";
-            sp_params.seed = file_seed + std::uint64_t(k) * 104729 + std::uint64_t(mirrored) * 15485863;
-            const synth::AugmentParams aug = synth::draw_augment(draw, sp_params.seed, mirrored != 0);
+            sp_params.seed =
+                file_seed + std::uint64_t(k) * 104729 + std::uint64_t(mirrored) * 15485863;
+            const synth::AugmentParams aug =
+                synth::draw_augment(draw, sp_params.seed, mirrored != 0);
             const body::Motion motion = aug.identity() ? gt : synth::augment(gt, aug);
             synth::SequenceInfo info;
             const auto arrays = synth::make_sequence(motion, b, sp_params, &info);
-            const fs::path npz = dir / fmt::format("{}__b{}{}.npz", fs::path(file).stem().string(), k, mirrored ? "m" : "");
+            const fs::path npz = dir / fmt::format("{}__b{}{}.npz", fs::path(file).stem().string(),
+                                                   k, mirrored ? "m" : "");
             io::write_npz(npz.string(), arrays);
             r.bytes += long(fs::file_size(npz));
             r.seconds_of_motion += motion.duration();
-            r.entries.push_back({{"npz", fs::relative(npz, a.out).string()}, {"source", file},
-                                 {"split", synth::split_name(sp)}, {"body", b.describe()},
-                                 {"height_m", b.shape.height}, {"age", b.age}, {"sex", std::string(1, b.sex)},
-                                 {"scale", b.scale}, {"frames", info.frames}, {"seed", sp_params.seed},
+            r.entries.push_back({{"npz", fs::relative(npz, a.out).string()},
+                                 {"source", file},
+                                 {"split", synth::split_name(sp)},
+                                 {"body", b.describe()},
+                                 {"height_m", b.shape.height},
+                                 {"age", b.age},
+                                 {"sex", std::string(1, b.sex)},
+                                 {"scale", b.scale},
+                                 {"frames", info.frames},
+                                 {"seed", sp_params.seed},
                                  {"augment", aug.describe()},
-                                 {"contact_fraction", info.contact_fraction}, {"lifted_frames", info.lifted_frames},
+                                 {"contact_fraction", info.contact_fraction},
+                                 {"lifted_frames", info.lifted_frames},
                                  {"filter_resets", info.filter_resets}});
             std::lock_guard<std::mutex> lock(mu);
             bar.tick(1, fs::path(file).filename().string());
@@ -232,34 +263,51 @@ void run_synth(const SynthArgs& a) {
     }
   }
   write_text_file(mpath, manifest.dump(1) + "\n");
-  std::printf("synthesised %zu sequences from %zu clips (%d failed): %.1f min of motion in %.1f s on %d threads "
-              "= %.0fx real time per core; %.1f MB, %.0f MB per hour of motion\nmanifest: %s\n",
-              manifest["sequences"].size(), mine.size(), failed, motion_s / 60, wall, a.threads,
-              motion_s / wall / std::max(1, a.threads), bytes / 1e6, motion_s > 0 ? bytes / 1e6 / (motion_s / 3600) : 0.0,
-              mpath.c_str());
+  std::printf(
+      "synthesised %zu sequences from %zu clips (%d failed): %.1f min of motion in %.1f s on %d "
+      "threads "
+      "= %.0fx real time per core; %.1f MB, %.0f MB per hour of motion\nmanifest: %s\n",
+      manifest["sequences"].size(), mine.size(), failed, motion_s / 60, wall, a.threads,
+      motion_s / wall / std::max(1, a.threads), bytes / 1e6,
+      motion_s > 0 ? bytes / 1e6 / (motion_s / 3600) : 0.0, mpath.c_str());
 }
 
 }  // namespace
 
 void add_synth(CLI::App& app) {
   auto a = std::make_shared<SynthArgs>();
-  CLI::App* cmd = app.add_subcommand("synth", "synthesise training data: motions on sampled bodies, IMU signals and labels");
-  cmd->add_option("--motions", a->motions, "motion files, folders (BVH, AMC) or shared-data .tar.xz archives")->required();
+  CLI::App* cmd = app.add_subcommand(
+      "synth", "synthesise training data: motions on sampled bodies, IMU signals and labels");
+  cmd->add_option("--motions", a->motions,
+                  "motion files, folders (BVH, AMC) or shared-data .tar.xz archives")
+      ->required();
   cmd->add_option("--out", a->out, "output folder")->required();
-  cmd->add_option("--bodies", a->bodies, "bodies per clip")->capture_default_str()->check(CLI::Range(1, 10000));
-  cmd->add_option("--mode", a->mode, "paper (template x 0.5-1.2) or realistic (MPFB2 ages 3-60, P5-P95)")->capture_default_str();
-  cmd->add_option("--height-range", a->height_range, "paper mode: MIN MAX stature in cm")->expected(2);
+  cmd->add_option("--bodies", a->bodies, "bodies per clip")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 10000));
+  cmd->add_option("--mode", a->mode,
+                  "paper (template x 0.5-1.2) or realistic (MPFB2 ages 3-60, P5-P95)")
+      ->capture_default_str();
+  cmd->add_option("--height-range", a->height_range, "paper mode: MIN MAX stature in cm")
+      ->expected(2);
   cmd->add_option("--age-range", a->age_range, "realistic mode: MIN MAX age in years")->expected(2);
-  cmd->add_option("--noise", a->noise, "clean or realistic target-body signals")->capture_default_str();
+  cmd->add_option("--noise", a->noise, "clean or realistic target-body signals")
+      ->capture_default_str();
   cmd->add_option("--split", a->split, "only clips of this split: train, val or test");
   cmd->add_option("--shard", a->shard, "i/n: this machine's share of the clips");
   cmd->add_option("--seed", a->seed, "master seed")->capture_default_str();
-  cmd->add_option("--threads", a->threads, "worker threads")->capture_default_str()->check(CLI::Range(1, 64));
+  cmd->add_option("--threads", a->threads, "worker threads")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 64));
   cmd->add_option("--source-fps", a->source_fps, "override the files' frame rate");
-  cmd->add_flag("--tpose-first", a->tpose_first, "frame 0 of every file is a T-pose (automatic for CMU iClone)");
+  cmd->add_flag("--tpose-first", a->tpose_first,
+                "frame 0 of every file is a T-pose (automatic for CMU iClone)");
   cmd->add_option("--data", a->data, "data folder (realistic mode: CDC tables)");
-  cmd->add_flag("--mirror", a->mirror, "also synthesise every sequence mirrored left-right (x2 data)");
-  cmd->add_option("--speed-range", a->speed_range, "MIN MAX playback speed drawn per sequence (e.g. 0.8 1.25)")->expected(2);
+  cmd->add_flag("--mirror", a->mirror,
+                "also synthesise every sequence mirrored left-right (x2 data)");
+  cmd->add_option("--speed-range", a->speed_range,
+                  "MIN MAX playback speed drawn per sequence (e.g. 0.8 1.25)")
+      ->expected(2);
   cmd->add_flag("--random-heading", a->random_heading, "turn every sequence to a random heading");
   cmd->callback([a] { run_synth(*a); });
 }

@@ -11,16 +11,16 @@
 #include "apps/psp/commands.h"
 #include "core/error.h"
 #include "core/progress.h"
+#include "core/text_reader.h"
 #include "eval/pose_metrics.h"
-#include "eval/translation_metrics.h"
 #include "eval/track_eval.h"
-#include "io/smpl_npz.h"
-#include "io/output_path.h"
+#include "eval/translation_metrics.h"
 #include "io/bvh.h"
 #include "io/data_dir.h"
 #include "io/imu_recording.h"
 #include "io/npz.h"
-#include "core/text_reader.h"
+#include "io/output_path.h"
+#include "io/smpl_npz.h"
 #include "pipeline/calibration.h"
 #include "pipeline/offline.h"
 #include "pipeline/tracker.h"
@@ -33,7 +33,8 @@ namespace fs = std::filesystem;
 namespace {
 
 struct TrackArgs {
-  std::string recording, out, preview, models, method = "psp", body_file, calibration, out_unit = "cm";
+  std::string recording, out, preview, models, method = "psp", body_file, calibration,
+                                               out_unit = "cm";
   double height_cm = 0, age = -1;
   std::string sex = "m";
   bool no_physics = false, quiet = false, tpose_start = false;
@@ -43,39 +44,53 @@ void run_track(const TrackArgs& a) {
   // before any work: a bad --out must not cost a tracking run, and no output replaces an input
   const std::vector<std::string> inputs = {a.recording, a.calibration, a.body_file};
   io::check_output(a.out, inputs, "--out", {".bvh", ".npz"});
-  const std::string preview_path = a.preview.empty() ? fs::path(a.out).replace_extension(".png").string() : a.preview;
+  const std::string preview_path =
+      a.preview.empty() ? fs::path(a.out).replace_extension(".png").string() : a.preview;
   io::check_output(preview_path, inputs, "--preview", {".png"});
   io::BvhWriteParams bvh_unit;
   bvh_unit.unit = io::parse_length_unit(a.out_unit);
   if (bvh_unit.unit == io::LengthUnit::kAuto) throw Error("--out-unit must be m, cm, mm or in");
   io::ImuRecording rec = io::read_imu_recording(a.recording);
   if (!a.calibration.empty()) {  // raw sensors: into M first (digest 6.3)
-    if (rec.calibrated) throw Error(a.recording + ": calibrated: already calibrated; --calibration is for raw recordings");
+    if (rec.calibrated)
+      throw Error(a.recording +
+                  ": calibrated: already calibrated; --calibration is for raw recordings");
     pipeline::calibrate_recording(pipeline::load_calibration(a.calibration), rec);
   }
-  if (!rec.calibrated) throw Error(a.recording + ": raw sensors: run psp calibrate and pass --calibration CAL.json");
-  const auto [spec, body] = body::choose_body({a.body_file, a.height_cm / 100, a.age, a.sex.empty() ? 'm' : a.sex[0]},
-                                              io::recorded_wearer(rec));
+  if (!rec.calibrated)
+    throw Error(a.recording + ": raw sensors: run psp calibrate and pass --calibration CAL.json");
+  const auto [spec, body] =
+      body::choose_body({a.body_file, a.height_cm / 100, a.age, a.sex.empty() ? 'm' : a.sex[0]},
+                        io::recorded_wearer(rec));
   pipeline::TrackerParams p;
   p.method = pipeline::parse_method(a.method);
   p.physics = !a.no_physics;
   const pipeline::TrackerModel model(io::resolve_model_dir(a.models), body, p);
   const pipeline::TrackResult r = pipeline::track_recording(model, rec, true, !a.tpose_start);
   const std::string ext = to_lower(fs::path(a.out).extension().string());
-  if (ext == ".bvh") io::write_bvh_file(a.out, r.motion, bvh_unit);
-  else if (ext == ".npz") io::write_smpl_npz(a.out, r.motion, body, spec, pipeline::result_extras(r));
-  else throw Error("--out " + a.out + ": .bvh or .npz expected");
+  if (ext == ".bvh")
+    io::write_bvh_file(a.out, r.motion, bvh_unit);
+  else if (ext == ".npz")
+    io::write_smpl_npz(a.out, r.motion, body, spec, pipeline::result_extras(r));
+  else
+    throw Error("--out " + a.out + ": .bvh or .npz expected");
   const std::string& preview = preview_path;
   viz::render_stick_png(r.motion, preview);
-  std::fprintf(stderr, "psp track: %s on %s, %d frames; per frame median %.0f us, p99 %.0f us (1 thread); %ld NaN samples held, %ld physics fallbacks\n",
-               pipeline::method_name(p.method), body.describe.c_str(), r.motion.n_frames(), r.median_us, r.p99_us, r.nonfinite,
-               r.physics_fallbacks);
+  std::fprintf(stderr,
+               "psp track: %s on %s, %d frames; per frame median %.0f us, p99 %.0f us (1 thread); "
+               "%ld NaN samples held, %ld physics fallbacks\n",
+               pipeline::method_name(p.method), body.describe.c_str(), r.motion.n_frames(),
+               r.median_us, r.p99_us, r.nonfinite, r.physics_fallbacks);
   std::printf("wrote %s and %s\n", a.out.c_str(), preview.c_str());
   const eval::RecordingScore sc = eval::score_recording(r.motion, rec);
   if (sc.pose) {
-    std::printf("against the ground truth: SIP error %.2f deg, angular error %.2f deg, joint error %.2f cm, jitter %.3f km/s^3",
-                sc.pose->sip_deg, sc.pose->angle_deg, sc.pose->joint_cm, sc.pose->jitter_kms3);
-    if (sc.translation) std::printf(", translation %.1f cm per m travelled (%.1f m)", sc.translation->per_metre * 100, sc.translation->travelled_m);
+    std::printf(
+        "against the ground truth: SIP error %.2f deg, angular error %.2f deg, joint error %.2f "
+        "cm, jitter %.3f km/s^3",
+        sc.pose->sip_deg, sc.pose->angle_deg, sc.pose->joint_cm, sc.pose->jitter_kms3);
+    if (sc.translation)
+      std::printf(", translation %.1f cm per m travelled (%.1f m)", sc.translation->per_metre * 100,
+                  sc.translation->travelled_m);
     std::printf("\n");
   }
 }
@@ -84,20 +99,31 @@ void run_track(const TrackArgs& a) {
 
 void add_track(CLI::App& app) {
   auto a = std::make_shared<TrackArgs>();
-  CLI::App* cmd = app.add_subcommand("track", "track a calibrated IMU recording (docs/recording.md) on a body of any size");
+  CLI::App* cmd = app.add_subcommand(
+      "track", "track a calibrated IMU recording (docs/recording.md) on a body of any size");
   cmd->add_option("recording", a->recording, "recording (.npz or .csv)")->required();
-  cmd->add_option("--height", a->height_cm, "stature in cm (default: the recording's wearer)")->check(CLI::Range(50.0, 250.0));
-  cmd->add_option("--age", a->age, "age in years: the MPFB2 body of that age (realistic), else the template scaled (paper Eq. 1)");
+  cmd->add_option("--height", a->height_cm, "stature in cm (default: the recording's wearer)")
+      ->check(CLI::Range(50.0, 250.0));
+  cmd->add_option("--age", a->age,
+                  "age in years: the MPFB2 body of that age (realistic), else the template scaled "
+                  "(paper Eq. 1)");
   cmd->add_option("--sex", a->sex, "m or f (with --age)")->check(CLI::IsMember({"m", "f"}));
   cmd->add_option("--calibration", a->calibration, "a psp calibrate file, for a raw recording");
-  cmd->add_option("--body", a->body_file, "a body file written by psp body --json (instead of --height/--age)");
+  cmd->add_option("--body", a->body_file,
+                  "a body file written by psp body --json (instead of --height/--age)");
   cmd->add_option("--method", a->method, "pip, pnp, pnp+r or psp")->capture_default_str();
-  cmd->add_flag("--no-physics", a->no_physics, "the estimator's pose and integrated root velocity, no physics optimizer");
-  cmd->add_flag("--tpose-start", a->tpose_start, "start from the T-pose at the origin even if the recording has ground truth (as psp live does)");
+  cmd->add_flag("--no-physics", a->no_physics,
+                "the estimator's pose and integrated root velocity, no physics optimizer");
+  cmd->add_flag("--tpose-start", a->tpose_start,
+                "start from the T-pose at the origin even if the recording has ground truth (as "
+                "psp live does)");
   cmd->add_option("--models", a->models, "network folder (default: the shipped models/)");
-  cmd->add_option("--out", a->out, "output: .bvh (24-joint skeleton at the body's size) or .npz (SMPL convention)")->required();
+  cmd->add_option("--out", a->out,
+                  "output: .bvh (24-joint skeleton at the body's size) or .npz (SMPL convention)")
+      ->required();
   cmd->add_option("--preview", a->preview, "preview PNG (default: OUT with .png)");
-  cmd->add_option("--out-unit", a->out_unit, "length unit of a BVH output: m (Blender), cm, mm, in")->capture_default_str();
+  cmd->add_option("--out-unit", a->out_unit, "length unit of a BVH output: m (Blender), cm, mm, in")
+      ->capture_default_str();
   cmd->callback([a] { run_track(*a); });
 }
 

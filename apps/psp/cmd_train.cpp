@@ -5,21 +5,21 @@
 
 #include <filesystem>
 #include <memory>
-#include <nlohmann/json.hpp>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <thread>
 
 #include "apps/psp/commands.h"
-#include "train/sequences.h"
 #include "core/error.h"
 #include "core/progress.h"
-#include "eval/estimator_eval.h"
 #include "core/text_reader.h"
+#include "eval/estimator_eval.h"
 #include "eval/retarget_eval.h"
 #include "nn/fast_net.h"
 #include "nn/pose_features.h"
-#include "synth/synth_clip.h"
 #include "nn/rnn.h"
+#include "synth/synth_clip.h"
+#include "train/sequences.h"
 
 namespace psp::apps {
 
@@ -30,7 +30,8 @@ namespace {
 struct TrainArgs {
   std::string net = "ra", out, val;
   std::vector<std::string> data;
-  int hidden = 128, layers = 2, contact_hidden = 64, val_clips = 40, val_frames = 600, max_clips = 0;
+  int hidden = 128, layers = 2, contact_hidden = 64, val_clips = 40, val_frames = 600,
+      max_clips = 0;
   nn::TrainParams train;
 };
 
@@ -39,7 +40,8 @@ std::vector<std::string> files_of(const std::vector<std::string>& dirs, const ch
   std::vector<std::string> all;
   for (const std::string& d : dirs) {
     auto f = synth::synth_files(d, split);  // the manifest's list: never stray files of another run
-    if (f.empty()) throw Error(d + ": no npz files (in it or in " + split + "/; run psp synth first)");
+    if (f.empty())
+      throw Error(d + ": no npz files (in it or in " + split + "/; run psp synth first)");
     all.insert(all.end(), f.begin(), f.end());
   }
   return all;
@@ -54,15 +56,18 @@ std::vector<nn::Sequence> sequences(nn::SubNet net, const std::vector<synth::Syn
 }
 
 // validation of one network on its own inputs: its loss, and an error in physical units
-nlohmann::json own_validation(const nn::Rnn& net, const nn::SubNetSpec& spec, const std::vector<nn::Sequence>& val) {
+nlohmann::json own_validation(const nn::Rnn& net, const nn::SubNetSpec& spec,
+                              const std::vector<nn::Sequence>& val) {
   const int out = spec.config.out;
   double sq = 0, base_sq = 0, bce = 0, correct = 0;
   long n = 0;
   for (const nn::Sequence& s : val) {
-    const std::vector<float> p = net.run(s.x, s.frames, spec.config.init == nn::InitKind::output ? s.y.data() : nullptr);
+    const std::vector<float> p =
+        net.run(s.x, s.frames, spec.config.init == nn::InitKind::output ? s.y.data() : nullptr);
     for (int t = 0; t < s.frames; ++t)
       for (int k = 0; k < out; ++k) {
-        const double y = s.y[size_t(t) * size_t(out) + size_t(k)], q = p[size_t(t) * size_t(out) + size_t(k)];
+        const double y = s.y[size_t(t) * size_t(out) + size_t(k)],
+                     q = p[size_t(t) * size_t(out) + size_t(k)];
         if (spec.loss == nn::Loss::bce) {
           const double pr = 1 / (1 + std::exp(-q));
           bce -= y * std::log(std::max(pr, 1e-7)) + (1 - y) * std::log(std::max(1 - pr, 1e-7));
@@ -70,7 +75,8 @@ nlohmann::json own_validation(const nn::Rnn& net, const nn::SubNetSpec& spec, co
         } else {
           sq += (q - y) * (q - y);
           if (spec.net == nn::SubNet::ra || spec.net == nn::SubNet::rv) {
-            const double b = s.x[size_t(t) * size_t(spec.config.in) + size_t(k)];  // unchanged input
+            const double b =
+                s.x[size_t(t) * size_t(spec.config.in) + size_t(k)];  // unchanged input
             base_sq += (b - y) * (b - y);
           }
         }
@@ -86,7 +92,9 @@ nlohmann::json own_validation(const nn::Rnn& net, const nn::SubNetSpec& spec, co
   }
   j["mse"] = sq / double(n);
   // physical units: R_a m/s^2 (x 30), R_v m/s (x 2)
-  const double unit = spec.net == nn::SubNet::ra ? 30.0 : spec.net == nn::SubNet::rv ? nn::kRvVelScale : 1.0;
+  const double unit = spec.net == nn::SubNet::ra   ? 30.0
+                      : spec.net == nn::SubNet::rv ? nn::kRvVelScale
+                                                   : 1.0;
   j["rmse"] = std::sqrt(sq / double(n)) * unit;
   if (base_sq > 0) {
     j["unchanged_rmse"] = std::sqrt(base_sq / double(n)) * unit;
@@ -96,9 +104,15 @@ nlohmann::json own_validation(const nn::Rnn& net, const nn::SubNetSpec& spec, co
 }
 
 nlohmann::json score_json(const eval::EstimatorScore& s) {
-  return {{"sip_deg", s.pose.sip_deg},     {"angle_deg", s.pose.angle_deg},       {"joint_cm", s.pose.joint_cm},
-          {"jitter_kms3", s.pose.jitter_kms3}, {"gt_jitter_kms3", s.pose.gt_jitter_kms3}, {"contact_accuracy", s.contact_accuracy},
-          {"velocity_rmse", s.velocity_rmse},  {"frames", s.pose.frames},           {"nonfinite", s.nonfinite},
+  return {{"sip_deg", s.pose.sip_deg},
+          {"angle_deg", s.pose.angle_deg},
+          {"joint_cm", s.pose.joint_cm},
+          {"jitter_kms3", s.pose.jitter_kms3},
+          {"gt_jitter_kms3", s.pose.gt_jitter_kms3},
+          {"contact_accuracy", s.contact_accuracy},
+          {"velocity_rmse", s.velocity_rmse},
+          {"frames", s.pose.frames},
+          {"nonfinite", s.nonfinite},
           {"us_per_frame", s.us_per_frame}};
 }
 
@@ -110,13 +124,15 @@ void run_train(TrainArgs& a) {
   if (!a.train.validate(&err)) throw Error("psp train: " + err);
   fs::create_directories(a.out);
   std::vector<std::string> train_files = files_of(a.data, "train");
-  if (a.max_clips > 0 && int(train_files.size()) > a.max_clips) train_files.resize(size_t(a.max_clips));
+  if (a.max_clips > 0 && int(train_files.size()) > a.max_clips)
+    train_files.resize(size_t(a.max_clips));
   const std::vector<synth::SynthClip> train = synth::load_synth_clips(train_files, "train");
-  std::vector<synth::SynthClip> val =
-      synth::load_synth_clips(files_of({a.val.empty() ? (fs::path(a.data[0]) / "val").string() : a.val}, "val"), "val");
+  std::vector<synth::SynthClip> val = synth::load_synth_clips(
+      files_of({a.val.empty() ? (fs::path(a.data[0]) / "val").string() : a.val}, "val"), "val");
   // a fixed, spread subset for per-epoch validation
   std::vector<synth::SynthClip> quick;
-  for (size_t k = 0; k < val.size() && int(quick.size()) < a.val_clips; k += std::max<size_t>(1, val.size() / size_t(a.val_clips)))
+  for (size_t k = 0; k < val.size() && int(quick.size()) < a.val_clips;
+       k += std::max<size_t>(1, val.size() / size_t(a.val_clips)))
     quick.push_back(val[k]);
   nn::set_threads(a.train.threads);
   nlohmann::json summary;
@@ -130,8 +146,10 @@ void run_train(TrainArgs& a) {
     const nn::SubNetSpec spec = nn::subnet_spec(n);
     const std::string base = (fs::path(a.out) / spec.name).string();
     if (a.train.resume && fs::exists(base + ".json") && fs::exists(base + ".npz")) {
-      std::fprintf(stderr, "psp train: %s already trained (%s.json), skipped\n", spec.name, base.c_str());
-      summary["subnets"][spec.name] = nlohmann::json::parse(TextFile::load(base + ".json").content());
+      std::fprintf(stderr, "psp train: %s already trained (%s.json), skipped\n", spec.name,
+                   base.c_str());
+      summary["subnets"][spec.name] =
+          nlohmann::json::parse(TextFile::load(base + ".json").content());
       continue;
     }
     nn::RnnConfig cfg = spec.config;
@@ -146,7 +164,8 @@ void run_train(TrainArgs& a) {
     p.noise_per_input = spec.noise;
     p.checkpoint = base + ".ckpt";
     nlohmann::json history = nlohmann::json::array();
-    const bool chain = is_estimator(a.net) && (n == nn::SubNet::pip_rot || n == nn::SubNet::pnp_rot);
+    const bool chain =
+        is_estimator(a.net) && (n == nn::SubNet::pip_rot || n == nn::SubNet::pnp_rot);
     p.on_epoch = [&](int epoch) {
       nlohmann::json h = own_validation(net, spec, vq);
       h["epoch"] = epoch;
@@ -161,18 +180,33 @@ void run_train(TrainArgs& a) {
     const nn::TrainSummary s = net.train(tr, p);
     std::fprintf(stderr, "psp train: %s: %s\n", spec.name, s.brief().c_str());
     if (s.epochs_done < p.epochs) {  // --stop-after: the checkpoint holds it; --resume continues
-      std::fprintf(stderr, "psp train: %s stopped at epoch %d of %d; run again with --resume\n", spec.name, s.epochs_done, p.epochs);
+      std::fprintf(stderr, "psp train: %s stopped at epoch %d of %d; run again with --resume\n",
+                   spec.name, s.epochs_done, p.epochs);
       return;
     }
     net.save(base + ".pt");
     net.export_npz(base + ".npz");
     nlohmann::json j;
-    j["config"] = {{"in", cfg.in}, {"out", cfg.out}, {"hidden", cfg.hidden}, {"layers", cfg.layers},
-                   {"kind", cfg.kind == nn::NetKind::mlp ? "mlp" : "lstm"}, {"input_linear", cfg.input_linear},
+    j["config"] = {{"in", cfg.in},
+                   {"out", cfg.out},
+                   {"hidden", cfg.hidden},
+                   {"layers", cfg.layers},
+                   {"kind", cfg.kind == nn::NetKind::mlp ? "mlp" : "lstm"},
+                   {"input_linear", cfg.input_linear},
                    {"dropout", cfg.dropout}};
-    j["training"] = {{"sequences", tr.size()}, {"epochs", p.epochs}, {"steps", s.steps}, {"seconds", s.seconds},
-                     {"first_loss", s.first_loss}, {"last_loss", s.last_loss}, {"lr", p.lr}, {"lr_final", p.lr_final}, {"seed", p.seed},
-                     {"batch", p.batch}, {"window", p.window}, {"threads", p.threads}, {"resumed_at_epoch", s.first_epoch}};
+    j["training"] = {{"sequences", tr.size()},
+                     {"epochs", p.epochs},
+                     {"steps", s.steps},
+                     {"seconds", s.seconds},
+                     {"first_loss", s.first_loss},
+                     {"last_loss", s.last_loss},
+                     {"lr", p.lr},
+                     {"lr_final", p.lr_final},
+                     {"seed", p.seed},
+                     {"batch", p.batch},
+                     {"window", p.window},
+                     {"threads", p.threads},
+                     {"resumed_at_epoch", s.first_epoch}};
     j["history"] = history;
     const std::vector<nn::Sequence> vall = sequences(n, val);
     j["validation"] = own_validation(net, spec, vall);
@@ -189,34 +223,50 @@ void run_train(TrainArgs& a) {
   write_text_file((fs::path(a.out) / (a.net + "-train.json")).string(), summary.dump(2) + "\n");
   // a short summary; the whole record (history, validation) is in the file, not on the terminal
   const std::string record = (fs::path(a.out) / (a.net + "-train.json")).string();
-  std::fprintf(stderr, "psp train: %s done; the record (per-epoch history, validation) in %s\n", a.net.c_str(), record.c_str());
-  if (summary.contains("validation")) std::printf("%s validation: %s\n", a.net.c_str(), summary["validation"].dump().c_str());
+  std::fprintf(stderr, "psp train: %s done; the record (per-epoch history, validation) in %s\n",
+               a.net.c_str(), record.c_str());
+  if (summary.contains("validation"))
+    std::printf("%s validation: %s\n", a.net.c_str(), summary["validation"].dump().c_str());
 }
 
 }  // namespace
 
 void add_train(CLI::App& app) {
   auto a = std::make_shared<TrainArgs>();
-  CLI::App* cmd = app.add_subcommand("train", "train R_a, R_v or an estimator (PIP-style, PNP-style) on psp synth output");
+  CLI::App* cmd = app.add_subcommand(
+      "train", "train R_a, R_v or an estimator (PIP-style, PNP-style) on psp synth output");
   cmd->add_option("--net", a->net, "ra | rv | pip | pnp")->capture_default_str();
-  cmd->add_option("--data", a->data, "psp synth output folders (their train/ subfolder, or the npz in them)")->required();
+  cmd->add_option("--data", a->data,
+                  "psp synth output folders (their train/ subfolder, or the npz in them)")
+      ->required();
   cmd->add_option("--val", a->val, "validation folder (default DATA/val)");
-  cmd->add_option("--out", a->out, "output folder: <subnet>.npz (inference), .pt, .ckpt, .json")->required();
-  cmd->add_option("--hidden", a->hidden, "LSTM width (the papers: 256 PIP, 512 PNP / PSP)")->capture_default_str();
-  cmd->add_option("--layers", a->layers, "LSTM layers (the papers: 2 PIP, 3 PNP, 4 PSP)")->capture_default_str();
-  cmd->add_option("--contact-hidden", a->contact_hidden, "width of the contact networks")->capture_default_str();
+  cmd->add_option("--out", a->out, "output folder: <subnet>.npz (inference), .pt, .ckpt, .json")
+      ->required();
+  cmd->add_option("--hidden", a->hidden, "LSTM width (the papers: 256 PIP, 512 PNP / PSP)")
+      ->capture_default_str();
+  cmd->add_option("--layers", a->layers, "LSTM layers (the papers: 2 PIP, 3 PNP, 4 PSP)")
+      ->capture_default_str();
+  cmd->add_option("--contact-hidden", a->contact_hidden, "width of the contact networks")
+      ->capture_default_str();
   cmd->add_option("--epochs", a->train.epochs, "epochs")->capture_default_str();
   cmd->add_option("--batch", a->train.batch, "sequences per step")->capture_default_str();
   cmd->add_option("--window", a->train.window, "frames per window")->capture_default_str();
   cmd->add_option("--lr", a->train.lr, "Adam learning rate")->capture_default_str();
-  cmd->add_option("--lr-final", a->train.lr_final, "decay the learning rate exponentially to this by the last epoch (0 = constant)");
+  cmd->add_option("--lr-final", a->train.lr_final,
+                  "decay the learning rate exponentially to this by the last epoch (0 = constant)");
   cmd->add_option("--seed", a->train.seed, "seed")->capture_default_str();
   cmd->add_option("--threads", a->train.threads, "torch threads")->capture_default_str();
-  cmd->add_option("--val-clips", a->val_clips, "clips for the per-epoch validation")->capture_default_str();
-  cmd->add_option("--val-frames", a->val_frames, "frames per clip for the per-epoch pose validation")->capture_default_str();
-  cmd->add_option("--max-clips", a->max_clips, "use only the first N training clips (0 = all)")->capture_default_str();
-  cmd->add_option("--stop-after", a->train.stop_after, "stop after N epochs of this run (continue with --resume)");
-  cmd->add_flag("--resume", a->train.resume, "skip finished sub-networks, continue the current one from its checkpoint");
+  cmd->add_option("--val-clips", a->val_clips, "clips for the per-epoch validation")
+      ->capture_default_str();
+  cmd->add_option("--val-frames", a->val_frames,
+                  "frames per clip for the per-epoch pose validation")
+      ->capture_default_str();
+  cmd->add_option("--max-clips", a->max_clips, "use only the first N training clips (0 = all)")
+      ->capture_default_str();
+  cmd->add_option("--stop-after", a->train.stop_after,
+                  "stop after N epochs of this run (continue with --resume)");
+  cmd->add_flag("--resume", a->train.resume,
+                "skip finished sub-networks, continue the current one from its checkpoint");
   cmd->callback([a] { run_train(*a); });
 }
 

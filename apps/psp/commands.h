@@ -28,6 +28,7 @@ void add_view(CLI::App& app);
 
 /// Exit codes: 0 ok, 1 bad input or failure, 2 usage (CLI11 uses its own codes for parse errors).
 constexpr int kExitFailure = 1;  // the work failed (bad input file, ...): the message says why
-constexpr int kExitUsage = 2;    // the command line was wrong (unknown command, missing or bad option)
+constexpr int kExitUsage =
+    2;  // the command line was wrong (unknown command, missing or bad option)
 
 }  // namespace psp::apps

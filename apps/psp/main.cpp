@@ -30,7 +30,8 @@ int main(int argc, char** argv) {
   psp::apps::add_view(app);
   // a first word that is no command: say so (CLI11 only says "a subcommand is required")
   bool known = false;
-  for (const CLI::App* c : app.get_subcommands([](const CLI::App*) { return true; })) known |= argc > 1 && c->get_name() == argv[1];
+  for (const CLI::App* c : app.get_subcommands([](const CLI::App*) { return true; }))
+    known |= argc > 1 && c->get_name() == argv[1];
   if (argc > 1 && argv[1][0] != '-' && !known) {
     std::fprintf(stderr, "psp: unknown command '%s' (psp --help lists them)\n", argv[1]);
     return psp::apps::kExitUsage;

@@ -22,7 +22,8 @@ struct MotionOptions {
 /// Adds --fps, --source-fps, --unit, --asf, --map, --height, --rest-frame, --skip, --tpose-first.
 void add_motion_options(CLI::App& cmd, MotionOptions& o);
 /// Loads a motion with the options (resolving the body and the T-pose shortcut).
-body::Motion load_with_options(const std::string& path, MotionOptions& o, retarget::RetargetReport* rep);
+body::Motion load_with_options(const std::string& path, MotionOptions& o,
+                               retarget::RetargetReport* rep);
 /// The report as JSON (frames, duration, fidelity per bone, floor).
 nlohmann::json report_json(const retarget::RetargetReport& r, const body::Motion& m);
 

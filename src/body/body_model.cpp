@@ -16,10 +16,10 @@ constexpr double kDm = 0.1;  // metres per decimetre (the base mesh unit)
 
 // the game-engine bone whose head is each PSP joint
 const char* kBoneOfJoint[kNumJoints] = {
-    "pelvis",     "thigh_l",    "thigh_r",    "spine_01",   "calf_l",     "calf_r",
-    "spine_02",   "foot_l",     "foot_r",     "spine_03",   "ball_l",     "ball_r",
-    "neck_01",    "clavicle_l", "clavicle_r", "head",       "upperarm_l", "upperarm_r",
-    "lowerarm_l", "lowerarm_r", "hand_l",     "hand_r",     "middle_01_l", "middle_01_r"};
+    "pelvis",     "thigh_l",    "thigh_r",    "spine_01", "calf_l",      "calf_r",
+    "spine_02",   "foot_l",     "foot_r",     "spine_03", "ball_l",      "ball_r",
+    "neck_01",    "clavicle_l", "clavicle_r", "head",     "upperarm_l",  "upperarm_r",
+    "lowerarm_l", "lowerarm_r", "hand_l",     "hand_r",   "middle_01_l", "middle_01_r"};
 
 }  // namespace
 
@@ -40,13 +40,15 @@ bool BodyParams::validate(std::string* error) const {
     if (error) *error = m;
     return false;
   };
-  if (!(age_years >= 1 && age_years <= 90)) return fail(fmt::format("age {} y is outside 1..90 (MPFB2's range)", age_years));
+  if (!(age_years >= 1 && age_years <= 90))
+    return fail(fmt::format("age {} y is outside 1..90 (MPFB2's range)", age_years));
   if (sex != 'f' && sex != 'm') return fail(fmt::format("sex '{}' is not f or m", sex));
   if (height_cm != 0 && !(height_cm >= 50 && height_cm <= 250))
     return fail(fmt::format("height {} cm is outside 50..250", height_cm));
   if (weight_kg != 0 && !(weight_kg >= 3 && weight_kg <= 250))
     return fail(fmt::format("weight {} kg is outside 3..250", weight_kg));
-  for (auto [name, v] : {std::pair{"muscle", muscle}, {"weight", weight}, {"proportions", proportions}})
+  for (auto [name, v] :
+       {std::pair{"muscle", muscle}, {"weight", weight}, {"proportions", proportions}})
     if (!(v >= 0 && v <= 1)) return fail(fmt::format("{} slider {} is outside 0..1", name, v));
   return true;
 }
@@ -56,7 +58,8 @@ double measure_head_height(const BodyModel& m) {
   for (size_t i = 0; i < m.mesh.rest.size(); ++i) {
     const Vec3& v = m.mesh.rest[i];
     top = std::max(top, v.y());
-    if (m.mesh.skin.joint[i][0] == kHead && m.mesh.skin.weight[i][0] > 0.9 && std::abs(v.x()) < 0.02 && v.z() > 0)
+    if (m.mesh.skin.joint[i][0] == kHead && m.mesh.skin.weight[i][0] > 0.9 &&
+        std::abs(v.x()) < 0.02 && v.z() > 0)
       chin = std::min(chin, v.y());
   }
   return top - chin;
@@ -92,7 +95,8 @@ Vec3 place(const BonePlacement& p, const std::vector<Vec3>& v_dm) {
 std::array<Vec3, kNumJoints> place_joints(const Mpfb2Assets& a, const std::vector<Vec3>& v_dm) {
   std::array<Vec3, kNumJoints> J;
   for (int j = 0; j < kNumJoints; ++j) {
-    auto it = std::find_if(a.bones.begin(), a.bones.end(), [&](const RigBone& b) { return b.name == kBoneOfJoint[j]; });
+    auto it = std::find_if(a.bones.begin(), a.bones.end(),
+                           [&](const RigBone& b) { return b.name == kBoneOfJoint[j]; });
     if (it == a.bones.end()) throw Error(a.dir + ": rig has no bone " + kBoneOfJoint[j]);
     J[size_t(j)] = place(it->head, v_dm) * kDm;
   }
@@ -116,13 +120,15 @@ SkinWeights fold_weights(const Mpfb2Assets& a) {
   for (int i = 0; i < n; ++i) {
     std::array<int, kNumJoints> order;
     for (int j = 0; j < kNumJoints; ++j) order[size_t(j)] = j;
-    std::partial_sort(order.begin(), order.begin() + 4, order.end(),
-                      [&](int x, int y) { return acc[size_t(i)][size_t(x)] > acc[size_t(i)][size_t(y)]; });
+    std::partial_sort(order.begin(), order.begin() + 4, order.end(), [&](int x, int y) {
+      return acc[size_t(i)][size_t(x)] > acc[size_t(i)][size_t(y)];
+    });
     double sum = 0;
     for (int k = 0; k < 4; ++k) sum += acc[size_t(i)][size_t(order[size_t(k)])];
     for (int k = 0; k < 4; ++k) {
       s.joint[size_t(i)][size_t(k)] = order[size_t(k)];
-      s.weight[size_t(i)][size_t(k)] = sum > 0 ? acc[size_t(i)][size_t(order[size_t(k)])] / sum : (k == 0 ? 1.0 : 0.0);
+      s.weight[size_t(i)][size_t(k)] =
+          sum > 0 ? acc[size_t(i)][size_t(order[size_t(k)])] / sum : (k == 0 ? 1.0 : 0.0);
     }
     if (sum <= 0) s.joint[size_t(i)][0] = kPelvis;  // unweighted vertex: rides on the pelvis
   }
@@ -137,7 +143,8 @@ std::array<Mat3, kNumJoints> tpose_rotations(const std::array<Vec3, kNumJoints>&
   G.fill(Mat3::Identity());
   for (int side = 0; side < 2; ++side) {
     const double sx = side == 0 ? 1.0 : -1.0;
-    const int hip = side ? kRHip : kLHip, knee = side ? kRKnee : kLKnee, ankle = side ? kRAnkle : kLAnkle;
+    const int hip = side ? kRHip : kLHip, knee = side ? kRKnee : kLKnee,
+              ankle = side ? kRAnkle : kLAnkle;
     const Vec3 leg = J[size_t(ankle)] - J[size_t(hip)];
     const double phi = std::atan2(leg.x(), -leg.y());  // frontal-plane lean of the leg
     G[size_t(hip)] = G[size_t(knee)] = axis_rotation(2, -phi);
@@ -146,16 +153,18 @@ std::array<Mat3, kNumJoints> tpose_rotations(const std::array<Vec3, kNumJoints>&
     const int wr = side ? kRWrist : kLWrist, hd = side ? kRHand : kLHand;
     const Vec3 lateral(sx, 0, 0);
     G[size_t(sh)] = rotation_between(J[size_t(el)] - J[size_t(sh)], lateral);
-    G[size_t(el)] = rotation_between(G[size_t(sh)] * (J[size_t(wr)] - J[size_t(el)]), lateral) * G[size_t(sh)];
-    G[size_t(wr)] = rotation_between(G[size_t(el)] * (J[size_t(hd)] - J[size_t(wr)]), lateral) * G[size_t(el)];
+    G[size_t(el)] =
+        rotation_between(G[size_t(sh)] * (J[size_t(wr)] - J[size_t(el)]), lateral) * G[size_t(sh)];
+    G[size_t(wr)] =
+        rotation_between(G[size_t(el)] * (J[size_t(hd)] - J[size_t(wr)]), lateral) * G[size_t(el)];
     G[size_t(hd)] = G[size_t(wr)];
   }
   return G;
 }
 
 struct Posed {
-  std::vector<Vec3> verts;            // metres, T-pose, soles on y = 0, pelvis at x = z = 0
-  std::array<Vec3, kNumJoints> J;     // T-pose joints, same frame
+  std::vector<Vec3> verts;         // metres, T-pose, soles on y = 0, pelvis at x = z = 0
+  std::array<Vec3, kNumJoints> J;  // T-pose joints, same frame
 };
 
 Posed make_tposed(const Mpfb2Assets& a, const MacroSliders& s, const SkinWeights& skin) {
@@ -190,7 +199,8 @@ BodyShape shape_from(const Posed& p, const std::string& name) {
   BodyShape s;
   s.name = name;
   s.offsets[0] = p.J[0];
-  for (int j = 1; j < kNumJoints; ++j) s.offsets[size_t(j)] = p.J[size_t(j)] - p.J[size_t(kParents[size_t(j)])];
+  for (int j = 1; j < kNumJoints; ++j)
+    s.offsets[size_t(j)] = p.J[size_t(j)] - p.J[size_t(kParents[size_t(j)])];
   const double stature = measure_stature(p.verts);
   for (int side = 0; side < 2; ++side) {
     const int ankle = side ? kRAnkle : kLAnkle, foot = side ? kRFoot : kLFoot;
@@ -232,8 +242,10 @@ BodyModel build_body(const Mpfb2Assets& a, const BodyParams& params) {
       return measure_stature(make_tposed(a, t, skin).verts);
     };
     double lo = 0, hi = 1;
-    if (stature_at(lo) >= want) hi = lo;
-    else if (stature_at(hi) <= want) lo = hi;
+    if (stature_at(lo) >= want)
+      hi = lo;
+    else if (stature_at(hi) <= want)
+      lo = hi;
     else
       for (int it = 0; it < 30; ++it) {
         const double mid = 0.5 * (lo + hi);

@@ -27,14 +27,14 @@ struct BodyParams {
 
 /// Linear-blend-skinning weights folded onto the 24 joints: up to 4 influences per vertex.
 struct SkinWeights {
-  std::vector<std::array<int, 4>> joint;     // (n_vertices x 4) joint indices
+  std::vector<std::array<int, 4>> joint;      // (n_vertices x 4) joint indices
   std::vector<std::array<double, 4>> weight;  // (n_vertices x 4), rows sum to 1
 };
 
 /// The body surface in the rest T-pose.
 struct BodyMesh {
-  std::vector<Vec3> rest;                  // (n x 3) metres, PSP frame, T-pose
-  std::vector<std::array<int, 4>> faces;   // quads (a triangle repeats its third index)
+  std::vector<Vec3> rest;                 // (n x 3) metres, PSP frame, T-pose
+  std::vector<std::array<int, 4>> faces;  // quads (a triangle repeats its third index)
   SkinWeights skin;
 };
 
@@ -43,8 +43,8 @@ struct BodyModel {
   BodyShape shape;
   BodyMesh mesh;
   BodyParams params;
-  MacroSliders sliders;        // the MakeHuman sliders used (height solved)
-  double residual_scale = 1;   // uniform scale applied after the height slider hit its limit
+  MacroSliders sliders;       // the MakeHuman sliders used (height solved)
+  double residual_scale = 1;  // uniform scale applied after the height slider hit its limit
 };
 
 /// Builds a body from MPFB2: macro targets by age/sex/sliders, joints placed from the rig,

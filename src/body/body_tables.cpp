@@ -49,8 +49,9 @@ const BodyTables& embedded_tables() {
   static const BodyTables t = [] {
     namespace g = generated;
     if (g::kNumAges > 0 && g::kPacked != kPackedSize)
-      throw Error("src/body/generated/body_tables_data.cpp was written for another layout: regenerate it "
-                  "with psp body-tables");
+      throw Error(
+          "src/body/generated/body_tables_data.cpp was written for another layout: regenerate it "
+          "with psp body-tables");
     BodyTables b;
     b.template_body = unpack(g::kTemplate, "mpfb2-template-m-30y-177cm");
     for (int j = 0; j < kNumJoints; ++j) {
@@ -62,15 +63,18 @@ const BodyTables& embedded_tables() {
     }
     for (int k = 0; k < kImus; ++k) {
       b.imu_vertices[size_t(k)] = g::kImuVertices[k];
-      b.template_imu_offsets[size_t(k)] = Vec3(g::kImuOffsets[3 * k], g::kImuOffsets[3 * k + 1], g::kImuOffsets[3 * k + 2]);
+      b.template_imu_offsets[size_t(k)] =
+          Vec3(g::kImuOffsets[3 * k], g::kImuOffsets[3 * k + 1], g::kImuOffsets[3 * k + 2]);
     }
     b.ages.assign(g::kAges, g::kAges + g::kNumAges);
     for (int sx = 0; sx < 2; ++sx) {
       for (int a = 0; a < g::kNumAges; ++a) {
         b.p50_height[sx].push_back(g::kP50Height[sx * g::kNumAges + a]);
         std::array<double, kPackedSize> p50, pm;
-        std::copy_n(g::kAtP50 + size_t(sx * g::kNumAges + a) * kPackedSize, kPackedSize, p50.begin());
-        std::copy_n(g::kPerMetre + size_t(sx * g::kNumAges + a) * kPackedSize, kPackedSize, pm.begin());
+        std::copy_n(g::kAtP50 + size_t(sx * g::kNumAges + a) * kPackedSize, kPackedSize,
+                    p50.begin());
+        std::copy_n(g::kPerMetre + size_t(sx * g::kNumAges + a) * kPackedSize, kPackedSize,
+                    pm.begin());
         b.at_p50[sx].push_back(p50);
         b.per_metre[sx].push_back(pm);
       }
@@ -81,10 +85,12 @@ const BodyTables& embedded_tables() {
 }
 
 ShapeSample shape_space_body(const BodyTables& t, double age, char sex, double height_m) {
-  if (t.ages.empty()) throw Error("the body tables hold no shape space (regenerate with psp body-tables)");
+  if (t.ages.empty())
+    throw Error("the body tables hold no shape space (regenerate with psp body-tables)");
   if (!(age >= 1 && age <= 90)) throw Error(fmt::format("age {} y is outside 1..90", age));
   if (sex != 'm' && sex != 'f') throw Error(fmt::format("sex '{}' is not f or m", sex));
-  if (height_m != 0 && !(height_m >= 0.5 && height_m <= 2.5)) throw Error(fmt::format("height {} m is outside 0.5..2.5", height_m));
+  if (height_m != 0 && !(height_m >= 0.5 && height_m <= 2.5))
+    throw Error(fmt::format("height {} m is outside 0.5..2.5", height_m));
   const int s = sex == 'm' ? 0 : 1;
   const double a = std::clamp(age, t.ages.front(), t.ages.back());
   size_t i = size_t(std::upper_bound(t.ages.begin(), t.ages.end(), a) - t.ages.begin());
@@ -94,9 +100,11 @@ ShapeSample shape_space_body(const BodyTables& t, double age, char sex, double h
   const double dh = height_m > 0 ? height_m - h50 : 0.0;
   std::array<double, kPackedSize> v;
   for (int k = 0; k < kPackedSize; ++k)
-    v[size_t(k)] = (1 - u) * (t.at_p50[s][i - 1][size_t(k)] + dh * t.per_metre[s][i - 1][size_t(k)]) +
-                   u * (t.at_p50[s][i][size_t(k)] + dh * t.per_metre[s][i][size_t(k)]);
-  ShapeSample out = unpack(v.data(), fmt::format("shape-space-{}-{:g}y-{:.0f}cm", sex, age, 100 * (h50 + dh)));
+    v[size_t(k)] =
+        (1 - u) * (t.at_p50[s][i - 1][size_t(k)] + dh * t.per_metre[s][i - 1][size_t(k)]) +
+        u * (t.at_p50[s][i][size_t(k)] + dh * t.per_metre[s][i][size_t(k)]);
+  ShapeSample out =
+      unpack(v.data(), fmt::format("shape-space-{}-{:g}y-{:.0f}cm", sex, age, 100 * (h50 + dh)));
   out.shape.height = h50 + dh;  // exact by construction
   return out;
 }

@@ -22,10 +22,11 @@ struct ShapeSample {
   BodyShape shape;
   std::array<double, kNumJoints> segment_mass{};  // kg
   double mass = 0;                                // kg
-  std::array<Vec3, kImus> imu_offsets{};       // IMU site - its joint, joint frame (rest), m
+  std::array<Vec3, kImus> imu_offsets{};          // IMU site - its joint, joint frame (rest), m
 };
 
-/// Doubles per packed sample: offsets (72), feet (12), head top, height, masses (24), mass, IMU (18).
+/// Doubles per packed sample: offsets (72), feet (12), head top, height, masses (24), mass, IMU
+/// (18).
 constexpr int kPackedSize = 72 + 12 + 2 + 24 + 1 + 18;
 std::array<double, kPackedSize> pack(const ShapeSample& s);
 ShapeSample unpack(const double* v, const std::string& name);
@@ -34,11 +35,11 @@ struct BodyTables {
   ShapeSample template_body;
   std::array<SegmentInertia, kNumJoints> template_segments{};
   std::array<int, kImus> imu_vertices{};
-  std::array<Vec3, kImus> template_imu_offsets{};  // site - joint, joint frame, m
-  std::vector<double> ages;                          // age knots, years
-  std::vector<double> p50_height[2];                 // [sex 0 = m, 1 = f][age] metres
-  std::vector<std::array<double, kPackedSize>> at_p50[2];      // [sex][age] packed sample
-  std::vector<std::array<double, kPackedSize>> per_metre[2];   // [sex][age] d(sample)/d(height)
+  std::array<Vec3, kImus> template_imu_offsets{};             // site - joint, joint frame, m
+  std::vector<double> ages;                                   // age knots, years
+  std::vector<double> p50_height[2];                          // [sex 0 = m, 1 = f][age] metres
+  std::vector<std::array<double, kPackedSize>> at_p50[2];     // [sex][age] packed sample
+  std::vector<std::array<double, kPackedSize>> per_metre[2];  // [sex][age] d(sample)/d(height)
 };
 
 /// The tables compiled into the library.

@@ -29,7 +29,8 @@ void load_table(const std::string& path, std::vector<LmsRow> out[2]) {
     double v[5];
     bool ok = cells.size() >= 5;
     for (int k = 0; ok && k < 5; ++k) ok = parse_double(cells[size_t(k)], v[k]);
-    if (!ok || (v[0] != 1 && v[0] != 2)) throw ParseError(path, i + 1, "Sex,Agemos,L,M,S", "expected numbers");
+    if (!ok || (v[0] != 1 && v[0] != 2))
+      throw ParseError(path, i + 1, "Sex,Agemos,L,M,S", "expected numbers");
     out[int(v[0]) - 1].push_back({v[1], v[2], v[3], v[4]});
   }
   for (int s = 0; s < 2; ++s)
@@ -38,7 +39,8 @@ void load_table(const std::string& path, std::vector<LmsRow> out[2]) {
 
 double interp(const std::vector<LmsRow>& t, double months, double z) {
   months = std::clamp(months, t.front().age_months, t.back().age_months);
-  auto it = std::lower_bound(t.begin(), t.end(), months, [](const LmsRow& r, double m) { return r.age_months < m; });
+  auto it = std::lower_bound(t.begin(), t.end(), months,
+                             [](const LmsRow& r, double m) { return r.age_months < m; });
   if (it == t.begin()) return lms_value(*it, z);
   const LmsRow& b = *it;
   const LmsRow& a = *(it - 1);
@@ -63,12 +65,12 @@ double normal_quantile(double p) {
   // Acklam's rational approximation, |error| < 1.2e-9
   if (!(p > 0 && p < 100)) throw Error(fmt::format("percentile {} outside (0, 100)", p));
   const double q = p / 100;
-  static const double a[] = {-3.969683028665376e+01, 2.209460984245205e+02, -2.759285104469687e+02,
-                             1.383577518672690e+02, -3.066479806614716e+01, 2.506628277459239e+00};
+  static const double a[] = {-3.969683028665376e+01, 2.209460984245205e+02,  -2.759285104469687e+02,
+                             1.383577518672690e+02,  -3.066479806614716e+01, 2.506628277459239e+00};
   static const double b[] = {-5.447609879822406e+01, 1.615858368580409e+02, -1.556989798598866e+02,
                              6.680131188771972e+01, -1.328068155288572e+01};
   static const double c[] = {-7.784894002430293e-03, -3.223964580411365e-01, -2.400758277161838e+00,
-                             -2.549732539343734e+00, 4.374664141464968e+00, 2.938163982698783e+00};
+                             -2.549732539343734e+00, 4.374664141464968e+00,  2.938163982698783e+00};
   static const double d[] = {7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e+00,
                              3.754408661907416e+00};
   if (q < 0.02425) {

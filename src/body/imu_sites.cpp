@@ -10,7 +10,8 @@ namespace {
 
 // the vertex maximising score among those mostly moved by `joint` whose position along the bone
 // (joint -> child) falls in [t0, t1]; `lateral_max` bounds the distance from the bone line
-int pick(const BodyModel& b, int joint, int child, double t0, double t1, const Vec3& outward, double lateral_max) {
+int pick(const BodyModel& b, int joint, int child, double t0, double t1, const Vec3& outward,
+         double lateral_max) {
   const auto J = b.shape.rest_positions();
   const Vec3 a = J[size_t(joint)], d = J[size_t(child)] - a;
   int best = -1;
@@ -28,7 +29,8 @@ int pick(const BodyModel& b, int joint, int child, double t0, double t1, const V
       best = int(i);
     }
   }
-  if (best < 0) throw Error("IMU site: no vertex found on joint " + std::string(kJointNames[size_t(joint)]));
+  if (best < 0)
+    throw Error("IMU site: no vertex found on joint " + std::string(kJointNames[size_t(joint)]));
   return best;
 }
 
@@ -76,7 +78,8 @@ std::array<ImuSite, kImus> imu_sites(const BodyModel& b, const std::array<int, k
       throw Error("IMU site " + std::string(kImuNames[size_t(k)]) + ": vertex index out of range");
     s[size_t(k)].vertex = vertices[size_t(k)];
     s[size_t(k)].joint = kImuJoints[size_t(k)];
-    s[size_t(k)].offset_j = b.mesh.rest[size_t(vertices[size_t(k)])] - J[size_t(kImuJoints[size_t(k)])];
+    s[size_t(k)].offset_j =
+        b.mesh.rest[size_t(vertices[size_t(k)])] - J[size_t(kImuJoints[size_t(k)])];
   }
   return s;
 }

@@ -15,9 +15,10 @@ extern const std::array<int, kImus> kImuJoints;
 
 /// One sensor on one body.
 struct ImuSite {
-  int vertex = -1;             // base-mesh vertex index
-  int joint = -1;              // the bone it rides on (kImuJoints)
-  Vec3 offset_j = Vec3::Zero();  // site position relative to the joint, joint frame (= world at rest), m
+  int vertex = -1;  // base-mesh vertex index
+  int joint = -1;   // the bone it rides on (kImuJoints)
+  Vec3 offset_j =
+      Vec3::Zero();  // site position relative to the joint, joint frame (= world at rest), m
 };
 
 /// Picks the site vertices on a body by rule (done once on the template; the indices then serve

@@ -27,7 +27,8 @@ std::array<Vec3, 4> foot_points_w(const BodyShape& shape, const FkFrame& fk) {
 
 std::vector<FkFrame> forward_kinematics(const Motion& m) {
   std::vector<FkFrame> fk(size_t(m.n_frames()));
-  for (int f = 0; f < m.n_frames(); ++f) forward_kinematics(m.shape, m.frame(f), m.root_w[f], fk[f]);
+  for (int f = 0; f < m.n_frames(); ++f)
+    forward_kinematics(m.shape, m.frame(f), m.root_w[f], fk[f]);
   return fk;
 }
 
@@ -50,8 +51,9 @@ std::vector<std::array<Vec3, kNumJoints>> joint_accelerations(const std::vector<
   for (int t = 0; t < n; ++t) {
     const int c = std::clamp(t, 1, std::max(n - 2, 1));
     for (int j = 0; j < kNumJoints; ++j) {
-      acc[t][j] = n < 3 ? Vec3::Zero()
-                        : Vec3((fk[c + 1].p_wj[j] - 2 * fk[c].p_wj[j] + fk[c - 1].p_wj[j]) * fps * fps);
+      acc[t][j] =
+          n < 3 ? Vec3::Zero()
+                : Vec3((fk[c + 1].p_wj[j] - 2 * fk[c].p_wj[j] + fk[c - 1].p_wj[j]) * fps * fps);
     }
   }
   return acc;

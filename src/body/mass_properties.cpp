@@ -23,15 +23,21 @@ namespace {
 struct VertexGrid {
   double cell;
   std::unordered_map<long long, std::vector<int>> bins;
-  static long long key(long i, long j, long k) { return (i * 73856093LL) ^ (j * 19349663LL) ^ (k * 83492791LL); }
+  static long long key(long i, long j, long k) {
+    return (i * 73856093LL) ^ (j * 19349663LL) ^ (k * 83492791LL);
+  }
   VertexGrid(const std::vector<Vec3>& v, double c) : cell(c) {
     for (size_t n = 0; n < v.size(); ++n)
-      bins[key(long(std::floor(v[n].x() / c)), long(std::floor(v[n].y() / c)), long(std::floor(v[n].z() / c)))].push_back(int(n));
+      bins[key(long(std::floor(v[n].x() / c)), long(std::floor(v[n].y() / c)),
+               long(std::floor(v[n].z() / c)))]
+          .push_back(int(n));
   }
   // the k nearest vertices within the 3x3x3 (growing) neighbourhood
-  void nearest(const std::vector<Vec3>& v, const Vec3& p, int k, std::vector<std::pair<double, int>>& out) const {
+  void nearest(const std::vector<Vec3>& v, const Vec3& p, int k,
+               std::vector<std::pair<double, int>>& out) const {
     out.clear();
-    const long ci = long(std::floor(p.x() / cell)), cj = long(std::floor(p.y() / cell)), ck = long(std::floor(p.z() / cell));
+    const long ci = long(std::floor(p.x() / cell)), cj = long(std::floor(p.y() / cell)),
+               ck = long(std::floor(p.z() / cell));
     for (int r = 1; r <= 4 && int(out.size()) < k; ++r) {
       out.clear();
       for (long i = ci - r; i <= ci + r; ++i)
@@ -64,7 +70,8 @@ MassProperties mass_properties(const BodyMesh& mesh, const BodyShape& shape, con
     hi = hi.cwiseMax(v);
   }
   const double h = p.voxel_m;
-  const int nx = int(std::ceil((hi.x() - lo.x()) / h)) + 1, nz = int(std::ceil((hi.z() - lo.z()) / h)) + 1;
+  const int nx = int(std::ceil((hi.x() - lo.x()) / h)) + 1,
+            nz = int(std::ceil((hi.z() - lo.z()) / h)) + 1;
   // vertical rays through the column centres: surface crossings per column
   std::vector<std::vector<double>> cross(size_t(nx) * size_t(nz));
   auto tri = [&](const Vec3& a, const Vec3& b, const Vec3& c) {
@@ -81,7 +88,8 @@ MassProperties mass_properties(const BodyMesh& mesh, const BodyShape& shape, con
         const double u = ((x - a.x()) * (c.z() - a.z()) - (c.x() - a.x()) * (z - a.z())) / det;
         const double w = ((b.x() - a.x()) * (z - a.z()) - (x - a.x()) * (b.z() - a.z())) / det;
         if (u < 0 || w < 0 || u + w > 1) continue;
-        cross[size_t(i) * size_t(nz) + size_t(k)].push_back(a.y() + u * (b.y() - a.y()) + w * (c.y() - a.y()));
+        cross[size_t(i) * size_t(nz) + size_t(k)].push_back(a.y() + u * (b.y() - a.y()) +
+                                                            w * (c.y() - a.y()));
       }
     }
   };
@@ -108,14 +116,17 @@ MassProperties mass_properties(const BodyMesh& mesh, const BodyShape& shape, con
         c.pop_back();
       }
       for (size_t e = 0; e + 1 < c.size(); e += 2)
-        for (int j = int(std::ceil((c[e] - lo.y()) / h - 0.5)); lo.y() + (j + 0.5) * h < c[e + 1]; ++j) {
+        for (int j = int(std::ceil((c[e] - lo.y()) / h - 0.5)); lo.y() + (j + 0.5) * h < c[e + 1];
+             ++j) {
           const Vec3 q(lo.x() + (i + 0.5) * h, lo.y() + (j + 0.5) * h, lo.z() + (k + 0.5) * h);
           grid.nearest(V, q, p.neighbours, nn);
           double wsum = 0;
           std::array<double, kNumJoints> wj{};
           for (const auto& [d2, n] : nn) {
             const double iw = 1.0 / (std::sqrt(d2) + 1e-4);
-            for (int t = 0; t < 4; ++t) wj[size_t(mesh.skin.joint[size_t(n)][size_t(t)])] += iw * mesh.skin.weight[size_t(n)][size_t(t)];
+            for (int t = 0; t < 4; ++t)
+              wj[size_t(mesh.skin.joint[size_t(n)][size_t(t)])] +=
+                  iw * mesh.skin.weight[size_t(n)][size_t(t)];
             wsum += iw;
           }
           ++out.n_voxels;
@@ -152,20 +163,40 @@ const char* segment_group_name(SegmentGroup g) {
 
 SegmentGroup segment_group_of_joint(int j) {
   switch (j) {
-    case kNeck: case kHead: return SegmentGroup::kHeadNeck;
-    case kLShoulder: case kRShoulder: return SegmentGroup::kUpperArm;
-    case kLElbow: case kRElbow: return SegmentGroup::kForearm;
-    case kLWrist: case kRWrist: case kLHand: case kRHand: return SegmentGroup::kHand;
-    case kLHip: case kRHip: return SegmentGroup::kThigh;
-    case kLKnee: case kRKnee: return SegmentGroup::kShank;
-    case kLAnkle: case kRAnkle: case kLFoot: case kRFoot: return SegmentGroup::kFoot;
-    default: return SegmentGroup::kTrunk;  // pelvis, spine, collars
+    case kNeck:
+    case kHead:
+      return SegmentGroup::kHeadNeck;
+    case kLShoulder:
+    case kRShoulder:
+      return SegmentGroup::kUpperArm;
+    case kLElbow:
+    case kRElbow:
+      return SegmentGroup::kForearm;
+    case kLWrist:
+    case kRWrist:
+    case kLHand:
+    case kRHand:
+      return SegmentGroup::kHand;
+    case kLHip:
+    case kRHip:
+      return SegmentGroup::kThigh;
+    case kLKnee:
+    case kRKnee:
+      return SegmentGroup::kShank;
+    case kLAnkle:
+    case kRAnkle:
+    case kLFoot:
+    case kRFoot:
+      return SegmentGroup::kFoot;
+    default:
+      return SegmentGroup::kTrunk;  // pelvis, spine, collars
   }
 }
 
 std::array<double, kNumGroups> group_mass_percent(const MassProperties& m) {
   std::array<double, kNumGroups> g{};
-  for (int j = 0; j < kNumJoints; ++j) g[size_t(segment_group_of_joint(j))] += m.segments[size_t(j)].mass;
+  for (int j = 0; j < kNumJoints; ++j)
+    g[size_t(segment_group_of_joint(j))] += m.segments[size_t(j)].mass;
   for (int k = 0; k < kNumGroups; ++k) {
     const bool limb = k >= int(SegmentGroup::kUpperArm);
     g[size_t(k)] *= 100.0 / m.mass / (limb ? 2.0 : 1.0);

@@ -20,7 +20,8 @@ Vec3 catmull_rom(const Vec3& p0, const Vec3& p1, const Vec3& p2, const Vec3& p3,
 Motion resample(const Motion& in, const ResampleParams& params) {
   // 1-2000 frames per second: an infinite rate divided by zero, 0.001 asked for 8 GB
   if (!(params.fps >= 1 && params.fps <= 2000) || !(in.fps >= 1 && in.fps <= 2000))
-    throw Error(fmt::format("resample: frame rates must be within 1-2000 per second (got {} -> {})", in.fps, params.fps));
+    throw Error(fmt::format("resample: frame rates must be within 1-2000 per second (got {} -> {})",
+                            in.fps, params.fps));
   const int n_in = in.n_frames();
   Motion out;
   out.fps = params.fps;
@@ -38,7 +39,10 @@ Motion resample(const Motion& in, const ResampleParams& params) {
     const Mat3* b = in.frame(i1);
     Mat3* o = out.frame(k);
     for (int j = 0; j < kNumJoints; ++j) {
-      if (u < 1e-12) { o[j] = a[j]; continue; }
+      if (u < 1e-12) {
+        o[j] = a[j];
+        continue;
+      }
       o[j] = slerp(Quat(a[j]), Quat(b[j]), u).toRotationMatrix();
     }
     // phantom end points continue the end segments linearly, so a line stays a line

@@ -57,7 +57,8 @@ void load_obj(const std::string& path, Mpfb2Assets& a) {
     } else if (t[0] == "g") {
       group = t.size() > 1 ? std::string(t[1]) : "";
     } else if (t[0] == "f" && group == "body") {
-      if (t.size() < 4 || t.size() > 5) throw ParseError(path, i + 1, "f", "expected a triangle or a quad");
+      if (t.size() < 4 || t.size() > 5)
+        throw ParseError(path, i + 1, "f", "expected a triangle or a quad");
       std::array<int, 4> q{};
       for (size_t k = 1; k < t.size(); ++k) {
         long idx = 0;
@@ -111,7 +112,8 @@ std::shared_ptr<const Mpfb2Assets> Mpfb2Assets::load(const std::string& dir) {
     std::vector<int>& g = a->groups[name];
     for (const auto& r : ranges) {
       const int lo = r.at(0).get<int>(), hi = r.at(1).get<int>();
-      if (lo < 0 || hi < lo || hi >= int(a->base_dm.size())) throw Error(groups_path + ": bad range in " + name);
+      if (lo < 0 || hi < lo || hi >= int(a->base_dm.size()))
+        throw Error(groups_path + ": bad range in " + name);
       for (int v = lo; v <= hi; ++v) g.push_back(v);
     }
   }
@@ -136,7 +138,8 @@ std::shared_ptr<const Mpfb2Assets> Mpfb2Assets::load(const std::string& dir) {
       auto& w = a->weights[name];
       for (const auto& e : list) {
         const int v = e.at(0).get<int>();
-        if (v < 0 || v >= int(a->base_dm.size())) throw Error(w_path + ": vertex index out of range in " + name);
+        if (v < 0 || v >= int(a->base_dm.size()))
+          throw Error(w_path + ": vertex index out of range in " + name);
         w.emplace_back(v, e.at(1).get<double>());
       }
     }
@@ -160,7 +163,8 @@ const Target& Mpfb2Assets::target(const std::string& rel) const {
       if (tok.empty() || tok[0][0] == '#') continue;
       long idx = 0;
       Vec3 d;
-      bool ok = tok.size() == 4 && parse_long(tok[0], idx) && idx >= 0 && idx < long(base_dm.size());
+      bool ok =
+          tok.size() == 4 && parse_long(tok[0], idx) && idx >= 0 && idx < long(base_dm.size());
       for (int k = 0; ok && k < 3; ++k) ok = parse_double(tok[size_t(k) + 1], d[k]);
       if (!ok) throw ParseError(path, i + 1, "target", "expected 'index dx dy dz'");
       t->index.push_back(int(idx));
@@ -238,10 +242,12 @@ std::vector<std::pair<std::string, double>> macro_targets(const MacroSliders& s)
   for (const auto& [n, w] : combine({race, gender, age})) out.emplace_back(n + ".target.gz", w);
   for (const auto& [n, w] : combine({gender, age, muscle, weight}))
     out.emplace_back("universal-" + n + ".target.gz", w);
-  for (const auto& [n, w] : combine({gender, age, muscle, weight, two_sided(s.height, "minheight", "maxheight")}))
+  for (const auto& [n, w] :
+       combine({gender, age, muscle, weight, two_sided(s.height, "minheight", "maxheight")}))
     out.emplace_back("height/" + n + ".target.gz", w);
   for (const auto& [n, w] :
-       combine({gender, age, muscle, weight, two_sided(s.proportions, "uncommonproportions", "idealproportions")}))
+       combine({gender, age, muscle, weight,
+                two_sided(s.proportions, "uncommonproportions", "idealproportions")}))
     out.emplace_back("proportions/" + n + ".target.gz", w);
   return out;
 }

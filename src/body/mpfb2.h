@@ -34,12 +34,12 @@ struct RigBone {
 
 /// The constant MPFB2 assets, loaded once from the data folder (model part of model/state).
 struct Mpfb2Assets {
-  std::string dir;                               // .../body/mpfb2
-  std::vector<Vec3> base_dm;                     // (19158) base mesh vertices, decimetres
-  int n_body_vertices = 13380;                   // the first ones are the body, the rest helpers
-  std::vector<std::array<int, 4>> body_faces;    // quads of the body group (tris repeat index 2)
+  std::string dir;                                 // .../body/mpfb2
+  std::vector<Vec3> base_dm;                       // (19158) base mesh vertices, decimetres
+  int n_body_vertices = 13380;                     // the first ones are the body, the rest helpers
+  std::vector<std::array<int, 4>> body_faces;      // quads of the body group (tris repeat index 2)
   std::map<std::string, std::vector<int>> groups;  // vertex groups (joint-* cubes, ...)
-  std::vector<RigBone> bones;                    // game-engine rig, 53 bones
+  std::vector<RigBone> bones;                      // game-engine rig, 53 bones
   std::map<std::string, std::vector<std::pair<int, double>>> weights;  // bone -> (vertex, w)
 
   /// Loads from `mpfb2_dir`; throws psp::Error naming the file on missing or bad data.
@@ -54,8 +54,8 @@ struct Mpfb2Assets {
 
 /// MakeHuman macro sliders. Defaults are MakeHuman's neutral values.
 struct MacroSliders {
-  double gender = 0.5;       // 0 female, 1 male
-  double age = 0.5;          // 0 = 1 y, 0.1875 = 10 y, 0.5 = 25 y, 1 = 90 y
+  double gender = 0.5;  // 0 female, 1 male
+  double age = 0.5;     // 0 = 1 y, 0.1875 = 10 y, 0.5 = 25 y, 1 = 90 y
   double muscle = 0.5;
   double weight = 0.5;
   double height = 0.5;

@@ -17,9 +17,30 @@ constexpr int kNumJoints = 24;
 constexpr int kNumBones = 23;  // one bone per non-root joint: parent(j) -> j
 
 enum Joint : int {
-  kPelvis = 0, kLHip, kRHip, kSpine1, kLKnee, kRKnee, kSpine2, kLAnkle, kRAnkle, kSpine3,
-  kLFoot, kRFoot, kNeck, kLCollar, kRCollar, kHead, kLShoulder, kRShoulder, kLElbow, kRElbow,
-  kLWrist, kRWrist, kLHand, kRHand
+  kPelvis = 0,
+  kLHip,
+  kRHip,
+  kSpine1,
+  kLKnee,
+  kRKnee,
+  kSpine2,
+  kLAnkle,
+  kRAnkle,
+  kSpine3,
+  kLFoot,
+  kRFoot,
+  kNeck,
+  kLCollar,
+  kRCollar,
+  kHead,
+  kLShoulder,
+  kRShoulder,
+  kLElbow,
+  kRElbow,
+  kLWrist,
+  kRWrist,
+  kLHand,
+  kRHand
 };
 
 /// Parent of each joint; -1 for the root (digest 5.1).

@@ -7,7 +7,8 @@ void skin_vertices(const std::vector<Vec3>& rest, const SkinWeights& skin,
                    std::vector<Vec3>& out) {
   // per joint: v' = R v + t with t = J' - R J
   std::array<Vec3, kNumJoints> t;
-  for (int j = 0; j < kNumJoints; ++j) t[size_t(j)] = posed.p_wj[size_t(j)] - posed.R_wj[size_t(j)] * J_rest[size_t(j)];
+  for (int j = 0; j < kNumJoints; ++j)
+    t[size_t(j)] = posed.p_wj[size_t(j)] - posed.R_wj[size_t(j)] * J_rest[size_t(j)];
   out.resize(rest.size());
   for (size_t i = 0; i < rest.size(); ++i) {
     Vec3 acc = Vec3::Zero();
@@ -21,7 +22,8 @@ void skin_vertices(const std::vector<Vec3>& rest, const SkinWeights& skin,
   }
 }
 
-void pose_mesh(const BodyModel& body, const Mat3* R_local, const Vec3& root_w, std::vector<Vec3>& out) {
+void pose_mesh(const BodyModel& body, const Mat3* R_local, const Vec3& root_w,
+               std::vector<Vec3>& out) {
   FkFrame fk;
   forward_kinematics(body.shape, R_local, root_w, fk);
   skin_vertices(body.mesh.rest, body.mesh.skin, body.shape.rest_positions(), fk, out);

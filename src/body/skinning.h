@@ -16,6 +16,7 @@ void skin_vertices(const std::vector<Vec3>& rest, const SkinWeights& skin,
                    std::vector<Vec3>& out);
 
 /// The mesh posed by one motion frame (local rotations + root) of a body model.
-void pose_mesh(const BodyModel& body, const Mat3* R_local, const Vec3& root_w, std::vector<Vec3>& out);
+void pose_mesh(const BodyModel& body, const Mat3* R_local, const Vec3& root_w,
+               std::vector<Vec3>& out);
 
 }  // namespace psp::body

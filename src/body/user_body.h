@@ -35,8 +35,8 @@ UserBody make_body(const BodySpec& spec);
 
 /// Segment inertias for a body without a mesh: the template's, each scaled by the body's segment
 /// mass and bone length (COM x length ratio, inertia x mass ratio x length ratio^2).
-std::array<SegmentInertia, kNumJoints> segments_from_masses(const BodyShape& shape,
-                                                            const std::array<double, kNumJoints>& segment_mass);
+std::array<SegmentInertia, kNumJoints> segments_from_masses(
+    const BodyShape& shape, const std::array<double, kNumJoints>& segment_mass);
 
 /// What the user said about the wearer (the CLI's --body, --height, --age, --sex).
 struct BodyChoice {
@@ -58,7 +58,8 @@ ChosenBody choose_body(const BodyChoice& choice, const std::optional<BodySpec>& 
 /// The body file `psp body --json` writes (offsets, feet, head top, height, segments, and the IMU
 /// sites when the body has a mesh) and `--body` reads. `source` and `params` describe how it was
 /// made (informative, not read back).
-nlohmann::json body_file_json(const BodyShape& shape, const std::array<SegmentInertia, kNumJoints>& segments,
+nlohmann::json body_file_json(const BodyShape& shape,
+                              const std::array<SegmentInertia, kNumJoints>& segments,
                               const std::string& source, const nlohmann::json& params,
                               const std::array<ImuSite, kImus>* sites = nullptr);
 /// Reads a body file; throws psp::Error naming the file and the field.

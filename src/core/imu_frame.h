@@ -13,8 +13,8 @@ namespace psp {
 /// head, pelvis. The pelvis sensor is the root.
 constexpr int kImus = 6;
 constexpr int kRootImu = 5;
-inline constexpr std::array<const char*, kImus> kImuNames = {"left_forearm", "right_forearm", "left_lower_leg",
-                                                             "right_lower_leg", "head", "pelvis"};
+inline constexpr std::array<const char*, kImus> kImuNames = {
+    "left_forearm", "right_forearm", "left_lower_leg", "right_lower_leg", "head", "pelvis"};
 
 /// What a sensor's acceleration field holds (the native protocol's flag bits 0-1, docs/live.md).
 enum class AccKind : std::uint8_t {

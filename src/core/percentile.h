@@ -9,7 +9,9 @@
 namespace psp {
 
 /// Index of the p-th percentile (p in 0..100) among n >= 1 sorted values.
-inline std::size_t percentile_index(std::size_t n, int p) { return std::min(n - 1, n * std::size_t(p) / 100); }
+inline std::size_t percentile_index(std::size_t n, int p) {
+  return std::min(n - 1, n * std::size_t(p) / 100);
+}
 
 /// The median and the 99th percentile of [first, last) (sorted in place); {0, 0} if empty.
 template <class It>

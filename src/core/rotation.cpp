@@ -86,13 +86,16 @@ EulerOrder EulerOrder::parse(std::string_view text) {
   bool ok = text.size() == 3;
   for (int i = 0; ok && i < 3; ++i) {
     const char c = char(std::toupper(static_cast<unsigned char>(text[i])));
-    if (c < 'X' || c > 'Z') ok = false;
-    else o.axis[i] = c - 'X';
+    if (c < 'X' || c > 'Z')
+      ok = false;
+    else
+      o.axis[i] = c - 'X';
   }
   // consecutive axes must differ; the first and last may coincide (proper Euler)
   if (ok) ok = o.axis[0] != o.axis[1] && o.axis[1] != o.axis[2];
-  if (!ok) throw Error("Euler order: expected three axes such as ZXY or ZXZ, got '" +
-                       std::string(text) + "'");
+  if (!ok)
+    throw Error("Euler order: expected three axes such as ZXY or ZXZ, got '" + std::string(text) +
+                "'");
   return o;
 }
 

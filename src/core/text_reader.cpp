@@ -2,10 +2,10 @@
 
 #include <cctype>
 #include <cerrno>
-#include <cstdio>
-#include <cstring>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 
@@ -97,14 +97,17 @@ std::string printable(std::string_view tok) {
   std::string s;
   for (char c : tok.substr(0, 40)) {
     const unsigned char u = static_cast<unsigned char>(c);
-    if (u >= 32 && u < 127) s += c;
-    else s += "\\x" + std::string(1, "0123456789abcdef"[u >> 4]) + "0123456789abcdef"[u & 15];
+    if (u >= 32 && u < 127)
+      s += c;
+    else
+      s += "\\x" + std::string(1, "0123456789abcdef"[u >> 4]) + "0123456789abcdef"[u & 15];
   }
   if (tok.size() > 40) s += "...";
   return "'" + s + "'";
 }
 
-TokenStream::TokenStream(const TextFile& file, int first_line) : file_(file), cur_line_(first_line - 1) {}
+TokenStream::TokenStream(const TextFile& file, int first_line)
+    : file_(file), cur_line_(first_line - 1) {}
 
 bool TokenStream::fill() {
   while (pos_ >= toks_.size()) {

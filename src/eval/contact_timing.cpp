@@ -34,18 +34,23 @@ double ContactTiming::median_ms() const {
 }
 
 double ContactTiming::mean_ms() const {
-  return lag_ms.empty() ? 0 : std::accumulate(lag_ms.begin(), lag_ms.end(), 0.0) / double(lag_ms.size());
+  return lag_ms.empty()
+             ? 0
+             : std::accumulate(lag_ms.begin(), lag_ms.end(), 0.0) / double(lag_ms.size());
 }
 
-ContactTiming contact_timing(const std::vector<std::array<float, 2>>& label, const std::vector<std::array<double, 2>>& prob,
-                             double fps, double window_s) {
+ContactTiming contact_timing(const std::vector<std::array<float, 2>>& label,
+                             const std::vector<std::array<double, 2>>& prob, double fps,
+                             double window_s) {
   ContactTiming c;
   const int n = int(std::min(label.size(), prob.size()));
   const int min_off = std::max(1, int(std::lround(0.05 * fps)));
   const int window = int(std::lround(window_s * fps));
   for (int foot = 0; foot < 2; ++foot) {
-    const auto truth = onsets(n, min_off, [&](int t) { return label[size_t(t)][size_t(foot)] > 0.5f; });
-    const auto pred = onsets(n, min_off, [&](int t) { return prob[size_t(t)][size_t(foot)] > 0.5; });
+    const auto truth =
+        onsets(n, min_off, [&](int t) { return label[size_t(t)][size_t(foot)] > 0.5f; });
+    const auto pred =
+        onsets(n, min_off, [&](int t) { return prob[size_t(t)][size_t(foot)] > 0.5; });
     for (int t : truth) {
       ++c.onsets;
       int best = window + 1;

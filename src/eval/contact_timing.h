@@ -11,16 +11,17 @@
 namespace psp::eval {
 
 struct ContactTiming {
-  long onsets = 0;            // labelled onsets
-  long matched = 0;           // with a predicted onset within the window
-  std::vector<double> lag_ms; // per matched onset, predicted - labelled
+  long onsets = 0;             // labelled onsets
+  long matched = 0;            // with a predicted onset within the window
+  std::vector<double> lag_ms;  // per matched onset, predicted - labelled
   double median_ms() const;
   double mean_ms() const;
 };
 
 /// One sequence: per frame, left / right labelled contact (0/1) and predicted probability.
 ContactTiming contact_timing(const std::vector<std::array<float, 2>>& label,
-                             const std::vector<std::array<double, 2>>& prob, double fps, double window_s = 0.3);
+                             const std::vector<std::array<double, 2>>& prob, double fps,
+                             double window_s = 0.3);
 
 /// Pools sequences (lags of all of them).
 ContactTiming pool_contact_timing(const std::vector<ContactTiming>& per_sequence);

@@ -5,7 +5,8 @@
 
 namespace psp::eval {
 
-EstimatorScore score_estimator(const nn::EstimatorModel& model, const std::vector<synth::SynthClip>& clips, int max_frames) {
+EstimatorScore score_estimator(const nn::EstimatorModel& model,
+                               const std::vector<synth::SynthClip>& clips, int max_frames) {
   EstimatorScore sc;
   std::vector<PoseErrors> per;
   nn::EstimatorState st = nn::make_state(model);
@@ -23,8 +24,11 @@ EstimatorScore score_estimator(const nn::EstimatorModel& model, const std::vecto
       pred[size_t(t)] = out.R_local;
       const Mat3& R_root = c.tmpl_imu[size_t(t)].R_mb[kRootImu];
       for (int j = 0; j < body::kNumJoints; ++j)
-        vel_sq += (out.vel_w[size_t(j)] - R_root * c.tmpl_vel_r[size_t(t)][size_t(j)]).squaredNorm();
-      for (int k = 0; k < 2; ++k) contact_ok += (out.contact[size_t(k)] > 0.5) == (c.foot_contact[size_t(t)][size_t(k)] > 0.5);
+        vel_sq +=
+            (out.vel_w[size_t(j)] - R_root * c.tmpl_vel_r[size_t(t)][size_t(j)]).squaredNorm();
+      for (int k = 0; k < 2; ++k)
+        contact_ok +=
+            (out.contact[size_t(k)] > 0.5) == (c.foot_contact[size_t(t)][size_t(k)] > 0.5);
     }
     seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     frames += T;

@@ -5,22 +5,22 @@
 #include <vector>
 
 #include "eval/pose_metrics.h"
-#include "synth/synth_clip.h"
 #include "nn/estimator.h"
+#include "synth/synth_clip.h"
 
 namespace psp::eval {
 
 struct EstimatorScore {
-  PoseErrors pose;               // digest 4.1 metrics on the template body
-  double contact_accuracy = 0;   // thresholded at 0.5, both feet
-  double velocity_rmse = 0;      // joint velocities, m/s (template body, world frame norm per joint)
+  PoseErrors pose;              // digest 4.1 metrics on the template body
+  double contact_accuracy = 0;  // thresholded at 0.5, both feet
+  double velocity_rmse = 0;     // joint velocities, m/s (template body, world frame norm per joint)
   long nonfinite = 0;
   double us_per_frame = 0;
 };
 
 /// Scores `model` on the clips (their target-body signals; the template's pose as ground truth).
 /// max_frames > 0 cuts each clip (for quick per-epoch validation).
-EstimatorScore score_estimator(const nn::EstimatorModel& model, const std::vector<synth::SynthClip>& clips,
-                               int max_frames = 0);
+EstimatorScore score_estimator(const nn::EstimatorModel& model,
+                               const std::vector<synth::SynthClip>& clips, int max_frames = 0);
 
 }  // namespace psp::eval

@@ -1,9 +1,9 @@
 #include "eval/figures.h"
-#include "train/sequences.h"
 
 #include <cmath>
 #include <filesystem>
 
+#include "train/sequences.h"
 #include "viz/plot.h"
 
 namespace psp::eval {
@@ -15,7 +15,13 @@ void plot_fig3(const nn::FastNet& ra, const synth::SynthClip& c, const std::stri
   nn::FastState st = nn::make_state(ra);
   nn::fast_reset(ra, st);
   std::vector<float> y(18);
-  viz::Series in{"target body (" + std::to_string(int(std::lround(c.tgt_height * 100))) + " cm), measured", {}, {}, 0.85, 0.37, 0.0};
+  viz::Series in{
+      "target body (" + std::to_string(int(std::lround(c.tgt_height * 100))) + " cm), measured",
+      {},
+      {},
+      0.85,
+      0.37,
+      0.0};
   viz::Series out{"R_a: retargeted to the template", {}, {}, 0.0, 0.45, 0.70};
   viz::Series gt{"template (177 cm), simulated", {}, {}, 0.0, 0.0, 0.0};
   const int k = 3 * kRootImu + 1;  // pelvis, y

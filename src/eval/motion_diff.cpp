@@ -5,7 +5,8 @@
 
 namespace psp::eval {
 
-MotionDiff diff_motions(const body::Motion& a, const std::vector<double>& a_time_s, const body::Motion& b,
+MotionDiff diff_motions(const body::Motion& a, const std::vector<double>& a_time_s,
+                        const body::Motion& b,
                         const std::vector<std::pair<double, double>>& exclude) {
   MotionDiff d;
   std::vector<double> per_frame;
@@ -17,7 +18,8 @@ MotionDiff diff_motions(const body::Motion& a, const std::vector<double>& a_time
     const long k = std::lround(t * b.fps);
     if (skip || k < 0 || k >= b.n_frames()) continue;
     double sum = 0;
-    for (int j = 0; j < body::kNumJoints; ++j) sum += geodesic_angle(a.frame(f)[j], b.frame(int(k))[j]);
+    for (int j = 0; j < body::kNumJoints; ++j)
+      sum += geodesic_angle(a.frame(f)[j], b.frame(int(k))[j]);
     per_frame.push_back(sum / body::kNumJoints * 180 / M_PI);
     const double r = (a.root_w[size_t(f)] - b.root_w[size_t(k)]).norm() * 100;
     root_sum += r;

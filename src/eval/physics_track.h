@@ -20,6 +20,7 @@ struct TrackStats {
 /// Feeds gt (a motion on its own body, e.g. from synth::replay_on_body, with its contacts) to the
 /// optimizer with `model` (the same body, or another one such as the template).
 TrackStats track_ground_truth(const physics::PhysicsModel& model, const body::Motion& gt,
-                              const synth::ContactTranslation& contacts, const physics::OptimizerParams& params = {});
+                              const synth::ContactTranslation& contacts,
+                              const physics::OptimizerParams& params = {});
 
 }  // namespace psp::eval

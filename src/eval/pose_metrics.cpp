@@ -30,14 +30,18 @@ double jitter(const std::vector<body::FkFrame>& fk, double fps) {
   double sum = 0;
   for (size_t t = 0; t + 3 < fk.size(); ++t)
     for (int j = 0; j < body::kNumJoints; ++j)
-      sum += (fk[t + 3].p_wj[size_t(j)] - 3 * fk[t + 2].p_wj[size_t(j)] + 3 * fk[t + 1].p_wj[size_t(j)] - fk[t].p_wj[size_t(j)]).norm();
+      sum += (fk[t + 3].p_wj[size_t(j)] - 3 * fk[t + 2].p_wj[size_t(j)] +
+              3 * fk[t + 1].p_wj[size_t(j)] - fk[t].p_wj[size_t(j)])
+                 .norm();
   return sum / double((fk.size() - 3) * body::kNumJoints) * fps * fps * fps / 1000.0;
 }
 
 }  // namespace
 
-PoseErrors pose_errors(const body::BodyShape& body, const std::vector<Pose>& pred, const std::vector<Pose>& gt, double fps) {
-  if (pred.size() != gt.size() || pred.empty()) throw Error("pose metrics: prediction and ground truth lengths differ or are empty");
+PoseErrors pose_errors(const body::BodyShape& body, const std::vector<Pose>& pred,
+                       const std::vector<Pose>& gt, double fps) {
+  if (pred.size() != gt.size() || pred.empty())
+    throw Error("pose metrics: prediction and ground truth lengths differ or are empty");
   const auto fp = reduced_fk(body, pred), fg = reduced_fk(body, gt);
   PoseErrors e;
   e.frames = long(pred.size());
@@ -48,7 +52,8 @@ PoseErrors pose_errors(const body::BodyShape& body, const std::vector<Pose>& pre
       ang += a;
       pos += (fp[t].p_wj[size_t(j)] - fg[t].p_wj[size_t(j)]).norm();
     }
-    for (int j : kSip) sip += geodesic_angle(fp[t].R_wj[size_t(j)], fg[t].R_wj[size_t(j)]) * kRadToDeg;
+    for (int j : kSip)
+      sip += geodesic_angle(fp[t].R_wj[size_t(j)], fg[t].R_wj[size_t(j)]) * kRadToDeg;
     e.sip_deg += sip / kSip.size();
     e.angle_deg += ang / body::kNumJoints;
     e.joint_cm += pos / body::kNumJoints * 100;
@@ -61,8 +66,10 @@ PoseErrors pose_errors(const body::BodyShape& body, const std::vector<Pose>& pre
   return e;
 }
 
-double vertex_error_cm(const body::BodyModel& body, const std::vector<Pose>& pred, const std::vector<Pose>& gt) {
-  if (pred.size() != gt.size() || pred.empty()) throw Error("vertex error: prediction and ground truth lengths differ or are empty");
+double vertex_error_cm(const body::BodyModel& body, const std::vector<Pose>& pred,
+                       const std::vector<Pose>& gt) {
+  if (pred.size() != gt.size() || pred.empty())
+    throw Error("vertex error: prediction and ground truth lengths differ or are empty");
   std::vector<Vec3> vp, vg;
   double sum = 0;
   for (size_t t = 0; t < pred.size(); ++t) {
@@ -87,7 +94,8 @@ PoseErrors mean_errors(const std::vector<PoseErrors>& v) {
     m.joint_cm += e.joint_cm;
     m.jitter_kms3 += e.jitter_kms3;
     m.gt_jitter_kms3 += e.gt_jitter_kms3;
-    if (e.vertex_cm >= 0) m.vertex_cm = (m.vertex_cm < 0 ? 0 : m.vertex_cm) + e.vertex_cm, ++with_vertex;
+    if (e.vertex_cm >= 0)
+      m.vertex_cm = (m.vertex_cm < 0 ? 0 : m.vertex_cm) + e.vertex_cm, ++with_vertex;
     m.frames += e.frames;
   }
   const double n = double(v.size());

@@ -25,10 +25,11 @@ struct PoseErrors {
 };
 
 /// Errors of one sequence (pred and gt the same length, at least 1 frame) on `body`.
-PoseErrors pose_errors(const body::BodyShape& body, const std::vector<Pose>& pred, const std::vector<Pose>& gt,
-                       double fps);
+PoseErrors pose_errors(const body::BodyShape& body, const std::vector<Pose>& pred,
+                       const std::vector<Pose>& gt, double fps);
 /// Mean vertex distance of the skinned body mesh, ignored joints and root as in pose_errors, cm.
-double vertex_error_cm(const body::BodyModel& body, const std::vector<Pose>& pred, const std::vector<Pose>& gt);
+double vertex_error_cm(const body::BodyModel& body, const std::vector<Pose>& pred,
+                       const std::vector<Pose>& gt);
 
 /// Unweighted mean over sequences (digest 4.1 aggregation); frames summed.
 PoseErrors mean_errors(const std::vector<PoseErrors>& per_sequence);

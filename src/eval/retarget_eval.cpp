@@ -1,17 +1,19 @@
 #include "eval/retarget_eval.h"
-#include "train/sequences.h"
 
 #include <cmath>
+
+#include "train/sequences.h"
 
 namespace psp::eval {
 
 namespace {
 
-
-// retargeter error per group of 3 outputs (IMU or joint), against the unchanged input, physical units
+// retargeter error per group of 3 outputs (IMU or joint), against the unchanged input, physical
+// units
 }  // namespace
 
-nlohmann::json retarget_score(const nn::FastNet& net, nn::SubNet which, const std::vector<synth::SynthClip>& clips) {
+nlohmann::json retarget_score(const nn::FastNet& net, nn::SubNet which,
+                              const std::vector<synth::SynthClip>& clips) {
   const int groups = which == nn::SubNet::ra ? 6 : 24;
   const double unit = which == nn::SubNet::ra ? 30.0 : nn::kRvVelScale;
   std::vector<double> base(size_t(groups), 0), err(size_t(groups), 0);
@@ -38,8 +40,10 @@ nlohmann::json retarget_score(const nn::FastNet& net, nn::SubNet which, const st
     sb += base[size_t(g)];
     se += err[size_t(g)];
     if (which == nn::SubNet::ra) {
-      const double b = std::sqrt(base[size_t(g)] / double(3 * frames)), e = std::sqrt(err[size_t(g)] / double(3 * frames));
-      j["per_imu"][kImuNames[size_t(g)]] = {{"unchanged_rmse", b}, {"rmse", e}, {"reduction", b > 0 ? 1 - e / b : 0.0}};
+      const double b = std::sqrt(base[size_t(g)] / double(3 * frames)),
+                   e = std::sqrt(err[size_t(g)] / double(3 * frames));
+      j["per_imu"][kImuNames[size_t(g)]] = {
+          {"unchanged_rmse", b}, {"rmse", e}, {"reduction", b > 0 ? 1 - e / b : 0.0}};
     }
   }
   j["unchanged_rmse"] = std::sqrt(sb / double(3 * groups * frames));

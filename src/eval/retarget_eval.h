@@ -13,6 +13,7 @@ namespace psp::eval {
 
 /// RMSE of the network and of the unchanged input against the target, overall and (R_a) per IMU,
 /// in m/s^2 (R_a) or m/s (R_v), over the clips' whole lengths, streamed as at run time.
-nlohmann::json retarget_score(const nn::FastNet& net, nn::SubNet which, const std::vector<synth::SynthClip>& clips);
+nlohmann::json retarget_score(const nn::FastNet& net, nn::SubNet which,
+                              const std::vector<synth::SynthClip>& clips);
 
 }  // namespace psp::eval

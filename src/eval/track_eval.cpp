@@ -2,11 +2,11 @@
 
 #include <atomic>
 #include <chrono>
-#include <mutex>
-#include <thread>
 #include <filesystem>
 #include <memory>
+#include <mutex>
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "core/error.h"
 #include "core/progress.h"
@@ -24,7 +24,8 @@ std::map<std::string, body::BodySpec> manifest_bodies(const std::string& dir) {
   }
   const bool realistic = j.value("/args/mode"_json_pointer, std::string("paper")) == "realistic";
   std::map<std::string, body::BodySpec> out;
-  if (!j.contains("sequences")) throw Error(path + ": sequences: missing (not a psp synth manifest?)");
+  if (!j.contains("sequences"))
+    throw Error(path + ": sequences: missing (not a psp synth manifest?)");
   for (const auto& s : j["sequences"]) {
     body::BodySpec b;
     try {
@@ -45,7 +46,8 @@ RecordingScore score_recording(const body::Motion& m, const io::ImuRecording& re
   RecordingScore r;
   if (!rec.gt_pose.empty()) {
     std::vector<Pose> pred(rec.frames.size());
-    for (size_t t = 0; t < pred.size(); ++t) std::copy(m.frame(int(t)), m.frame(int(t)) + body::kNumJoints, pred[t].begin());
+    for (size_t t = 0; t < pred.size(); ++t)
+      std::copy(m.frame(int(t)), m.frame(int(t)) + body::kNumJoints, pred[t].begin());
     r.pose = pose_errors(m.shape, pred, rec.gt_pose, rec.fps);
   }
   if (!rec.gt_trans.empty()) r.translation = translation_errors(m.root_w, rec.gt_trans);
@@ -53,8 +55,9 @@ RecordingScore score_recording(const body::Motion& m, const io::ImuRecording& re
 }
 
 TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerParams& params,
-                         const std::vector<synth::SynthClip>& clips, const std::vector<body::BodySpec>& bodies,
-                         bool progress, int threads, const body::Mpfb2Assets* assets) {
+                         const std::vector<synth::SynthClip>& clips,
+                         const std::vector<body::BodySpec>& bodies, bool progress, int threads,
+                         const body::Mpfb2Assets* assets) {
   if (clips.size() != bodies.size()) throw Error("score_tracker: one body per clip");
   const size_t n = clips.size();
   std::vector<PoseErrors> pose(n);
@@ -76,7 +79,8 @@ TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerPa
         const body::UserBody body = body::make_body(bodies[i]);
         const pipeline::TrackerModel model(nets, body, params);
         pipeline::TrackerState st = pipeline::make_state(model);
-        pipeline::tracker_reset(model, st, c.R_local[0].data(), Vec3(c.tgt_trans[0].x(), 0, c.tgt_trans[0].z()));
+        pipeline::tracker_reset(model, st, c.R_local[0].data(),
+                                Vec3(c.tgt_trans[0].x(), 0, c.tgt_trans[0].z()));
         std::vector<Pose> pred(static_cast<size_t>(c.frames));
         std::vector<Vec3> root(static_cast<size_t>(c.frames));
         std::vector<std::array<double, 2>> contact(static_cast<size_t>(c.frames));
@@ -90,7 +94,8 @@ TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerPa
         seconds[i] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const std::vector<Pose> gt(c.R_local.begin(), c.R_local.end());
         pose[i] = pose_errors(body.shape, pred, gt, c.fps);
-        if (assets) pose[i].vertex_cm = vertex_error_cm(body::mesh_body(*assets, bodies[i]), pred, gt);
+        if (assets)
+          pose[i].vertex_cm = vertex_error_cm(body::mesh_body(*assets, bodies[i]), pred, gt);
         trans[i] = translation_errors(root, c.tgt_trans);
         timing[i] = contact_timing(c.foot_contact, contact, c.fps);
         nonfinite[i] = st.est.nonfinite;

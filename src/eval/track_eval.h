@@ -13,8 +13,8 @@
 #include "eval/translation_metrics.h"
 #include "io/imu_recording.h"
 #include "nn/pose_features.h"
-#include "synth/synth_clip.h"
 #include "pipeline/tracker.h"
+#include "synth/synth_clip.h"
 
 namespace psp::eval {
 
@@ -33,7 +33,7 @@ RecordingScore score_recording(const body::Motion& result, const io::ImuRecordin
 struct TrackScore {
   PoseErrors pose;
   TranslationErrors translation;
-  ContactTiming contact;                 // foot-contact onsets, predicted against labelled
+  ContactTiming contact;  // foot-contact onsets, predicted against labelled
   long sequences = 0, nonfinite = 0, physics_fallbacks = 0;
   double us_per_frame = 0;
   std::vector<PoseErrors> per_sequence;  // in clip order
@@ -44,7 +44,8 @@ struct TrackScore {
 /// `threads` threads (results do not depend on it; us_per_frame is per thread). With MPFB2 assets
 /// the vertex error is computed on each sequence's skinned body.
 TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerParams& params,
-                         const std::vector<synth::SynthClip>& clips, const std::vector<body::BodySpec>& bodies,
-                         bool progress = true, int threads = 2, const body::Mpfb2Assets* mesh_assets = nullptr);
+                         const std::vector<synth::SynthClip>& clips,
+                         const std::vector<body::BodySpec>& bodies, bool progress = true,
+                         int threads = 2, const body::Mpfb2Assets* mesh_assets = nullptr);
 
 }  // namespace psp::eval

@@ -5,7 +5,8 @@
 namespace psp::eval {
 
 TranslationErrors translation_errors(const std::vector<Vec3>& pred, const std::vector<Vec3>& gt) {
-  if (pred.size() != gt.size()) throw Error("translation metrics: prediction and ground truth lengths differ");
+  if (pred.size() != gt.size())
+    throw Error("translation metrics: prediction and ground truth lengths differ");
   TranslationErrors r;
   const size_t n = gt.size();
   std::vector<double> d(n, 0.0);

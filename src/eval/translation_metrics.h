@@ -13,8 +13,8 @@ namespace psp::eval {
 struct TranslationErrors {
   std::array<double, 7> error_m{};  // mean error at W = 1..7 m (0 where no pair exists)
   std::array<long, 7> pairs{};
-  double per_metre = 0;             // mean over all pairs of error / W (m per m travelled)
-  double travelled_m = 0;           // ground-truth path length
+  double per_metre = 0;    // mean over all pairs of error / W (m per m travelled)
+  double travelled_m = 0;  // ground-truth path length
 };
 
 TranslationErrors translation_errors(const std::vector<Vec3>& pred, const std::vector<Vec3>& gt);

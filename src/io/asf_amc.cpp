@@ -30,7 +30,8 @@ void parse_axis(const std::vector<std::string_view>& t, const TextFile& f, long 
   if (t.size() != 5) throw ParseError(f.name(), line, "axis", "expected 'axis ax ay az ORDER'");
   for (int k = 0; k < 3; ++k)
     if (!parse_double(t[size_t(k) + 1], b.axis[k]))
-      throw ParseError(f.name(), line, "axis", "expected a number, got " + printable(t[size_t(k) + 1]));
+      throw ParseError(f.name(), line, "axis",
+                       "expected a number, got " + printable(t[size_t(k) + 1]));
   b.axis_order = std::string(t[4]);
   try {
     EulerOrder::parse(b.axis_order);
@@ -39,12 +40,14 @@ void parse_axis(const std::vector<std::string_view>& t, const TextFile& f, long 
   }
 }
 
-Vec3 parse_vec3(const std::vector<std::string_view>& t, const TextFile& f, long line, const char* field) {
+Vec3 parse_vec3(const std::vector<std::string_view>& t, const TextFile& f, long line,
+                const char* field) {
   if (t.size() < 4) throw ParseError(f.name(), line, field, "expected three numbers");
   Vec3 v;
   for (int k = 0; k < 3; ++k)
     if (!parse_double(t[size_t(k) + 1], v[k]))
-      throw ParseError(f.name(), line, field, "expected a number, got " + printable(t[size_t(k) + 1]));
+      throw ParseError(f.name(), line, field,
+                       "expected a number, got " + printable(t[size_t(k) + 1]));
   return v;
 }
 
@@ -82,13 +85,15 @@ AsfSkeleton read_asf(const TextFile& f) {
     if (section == ":units") {
       if (t.size() < 2) throw ParseError(f.name(), line, key, "missing value");
       if (key == "length" && (!parse_double(t[1], length_unit) || length_unit <= 0))
-        throw ParseError(f.name(), line, "length", "expected a positive number, got " + printable(t[1]));
+        throw ParseError(f.name(), line, "length",
+                         "expected a positive number, got " + printable(t[1]));
       if (key == "angle") degrees = lower(t[1]) != "rad";
     } else if (section == ":root") {
       if (key == "order") {
         for (size_t k = 1; k < t.size(); ++k) {
           const std::string o = lower(t[k]);
-          if (!valid_dof(o) || o == "l") throw ParseError(f.name(), line, "order", "unknown channel " + printable(t[k]));
+          if (!valid_dof(o) || o == "l")
+            throw ParseError(f.name(), line, "order", "unknown channel " + printable(t[k]));
           asf.root_order.push_back(o);
         }
       } else if (key == "axis" && t.size() >= 2) {
@@ -105,7 +110,8 @@ AsfSkeleton read_asf(const TextFile& f) {
       if (key == "begin") {
         // no body has this many bones; a 20k-bone file took 30 s (issue 16)
         if (bones.size() >= kMaxSourceJoints)
-          throw ParseError(f.name(), line, "bonedata", "more than " + std::to_string(kMaxSourceJoints) + " bones");
+          throw ParseError(f.name(), line, "bonedata",
+                           "more than " + std::to_string(kMaxSourceJoints) + " bones");
         bones.emplace_back();
         cur = &bones.back();
         cur->line = line;
@@ -127,7 +133,8 @@ AsfSkeleton read_asf(const TextFile& f) {
       } else if (key == "dof") {
         for (size_t k = 1; k < t.size(); ++k) {
           const std::string d = lower(t[k]);
-          if (!valid_dof(d)) throw ParseError(f.name(), line, "dof", "unknown dof " + printable(t[k]));
+          if (!valid_dof(d))
+            throw ParseError(f.name(), line, "dof", "unknown dof " + printable(t[k]));
           cur->dofs.push_back(d);
         }
         in_limits = false;
@@ -187,7 +194,8 @@ AsfSkeleton read_asf(const TextFile& f) {
         if (!bone_index.count(kid))
           throw ParseError(f.name(), hierarchy_lines[h], ":hierarchy", "unknown bone " + kid);
         if (joint_of.count(kid))
-          throw ParseError(f.name(), hierarchy_lines[h], ":hierarchy", "bone " + kid + " has two parents");
+          throw ParseError(f.name(), hierarchy_lines[h], ":hierarchy",
+                           "bone " + kid + " has two parents");
         const BoneData& b = bones[size_t(bone_index[kid])];
         if (b.direction.norm() < 1e-12 && b.length > 0)
           throw ParseError(f.name(), b.line, "direction", "zero direction for bone " + kid);
@@ -252,12 +260,16 @@ SourceMotion read_amc(const TextFile& f, const AsfSkeleton& asf, const AmcReadPa
   const EulerOrder root_axis = EulerOrder::parse(asf.root_axis);
   for (; i < f.n_lines();) {
     split_ws(f.line(i), t);
-    if (t.empty()) { ++i; continue; }
+    if (t.empty()) {
+      ++i;
+      continue;
+    }
     long frame_no = 0;
     if (t.size() != 1 || !parse_long(t[0], frame_no))
       throw ParseError(f.name(), i + 1, "frame", "expected a frame number, got " + printable(t[0]));
     if (m.n_frames >= params.max_frames)
-      throw ParseError(f.name(), i + 1, "frame", fmt::format("more than {} frames", params.max_frames));
+      throw ParseError(f.name(), i + 1, "frame",
+                       fmt::format("more than {} frames", params.max_frames));
     ++i;
     const size_t base = size_t(m.n_frames) * nj;
     m.R_local.resize(base + nj, Mat3::Identity());
@@ -278,7 +290,8 @@ SourceMotion read_amc(const TextFile& f, const AsfSkeleton& asf, const AmcReadPa
       seen[size_t(j)] = true;
       const size_t want = j == 0 ? asf.root_order.size() : asf.dofs[size_t(j)].size();
       if (t.size() - 1 != want)
-        throw ParseError(f.name(), i + 1, name, fmt::format("{} values, expected {}", t.size() - 1, want));
+        throw ParseError(f.name(), i + 1, name,
+                         fmt::format("{} values, expected {}", t.size() - 1, want));
       vals.resize(want);
       for (size_t k = 0; k < want; ++k)
         if (!parse_double(t[k + 1], vals[k]))
@@ -297,7 +310,8 @@ SourceMotion read_amc(const TextFile& f, const AsfSkeleton& asf, const AmcReadPa
         m.R_local[base] = euler_extrinsic_to_matrix(ordered * rad, root_axis);
       } else {
         const Mat3& C = asf.C[size_t(j)];
-        m.R_local[base + j] = C * dof_rotation(asf.dofs[size_t(j)], vals.data(), rad) * C.transpose();
+        m.R_local[base + j] =
+            C * dof_rotation(asf.dofs[size_t(j)], vals.data(), rad) * C.transpose();
       }
     }
     ++m.n_frames;
@@ -306,7 +320,8 @@ SourceMotion read_amc(const TextFile& f, const AsfSkeleton& asf, const AmcReadPa
   return m;
 }
 
-SourceMotion read_amc(const std::string& path, const AsfSkeleton& asf, const AmcReadParams& params) {
+SourceMotion read_amc(const std::string& path, const AsfSkeleton& asf,
+                      const AmcReadParams& params) {
   return read_amc(TextFile::load(path), asf, params);
 }
 
@@ -316,7 +331,8 @@ std::string find_asf_for(const std::string& amc_path) {
   const std::string stem = p.stem().string();
   std::string best;
   size_t best_len = 0;
-  for (const fs::path& dir : {p.parent_path(), p.parent_path().parent_path() / "asf", p.parent_path() / "asf"}) {
+  for (const fs::path& dir :
+       {p.parent_path(), p.parent_path().parent_path() / "asf", p.parent_path() / "asf"}) {
     std::error_code ec;
     if (!fs::is_directory(dir.empty() ? "." : dir, ec)) continue;
     for (const auto& e : fs::directory_iterator(dir.empty() ? "." : dir, ec)) {

@@ -21,11 +21,16 @@ LengthUnit parse_length_unit(const std::string& s) {
 
 double metres_per_unit(LengthUnit u) {
   switch (u) {
-    case LengthUnit::kMetre: return 1.0;
-    case LengthUnit::kCentimetre: return 0.01;
-    case LengthUnit::kMillimetre: return 0.001;
-    case LengthUnit::kInch: return 0.0254;
-    default: return 0.0;
+    case LengthUnit::kMetre:
+      return 1.0;
+    case LengthUnit::kCentimetre:
+      return 0.01;
+    case LengthUnit::kMillimetre:
+      return 0.001;
+    case LengthUnit::kInch:
+      return 0.0254;
+    default:
+      return 0.0;
   }
 }
 
@@ -79,7 +84,8 @@ void parse_joint(TokenStream& ts, Hierarchy& h, int parent, int depth) {
   if (name == "{") ts.fail("JOINT", "missing joint name");
   const int self = h.skel.size();
   // no body has this many joints; a 200k-joint file took 31 s (issue 16)
-  if (self >= kMaxSourceJoints) ts.fail("JOINT", "more than " + std::to_string(kMaxSourceJoints) + " joints");
+  if (self >= kMaxSourceJoints)
+    ts.fail("JOINT", "more than " + std::to_string(kMaxSourceJoints) + " joints");
   h.skel.names.push_back(name);
   h.skel.parents.push_back(parent);
   h.skel.end_sites.push_back(Vec3::Zero());
@@ -123,12 +129,13 @@ double rest_span(const SourceSkeleton& s) {
 
 double guess_scale(const TextFile& file, const SourceSkeleton& s) {
   const double span = rest_span(s);
-  if (span >= 0.3 && span < 3.0) return 1.0;        // metres
-  if (span >= 25.0 && span < 300.0) return 0.01;    // centimetres (inches overlap: use --unit)
-  if (span >= 300.0 && span < 3000.0) return 0.001; // millimetres
+  if (span >= 0.3 && span < 3.0) return 1.0;         // metres
+  if (span >= 25.0 && span < 300.0) return 0.01;     // centimetres (inches overlap: use --unit)
+  if (span >= 300.0 && span < 3000.0) return 0.001;  // millimetres
   throw ParseError(file.name(), 0, "OFFSET",
                    fmt::format("cannot tell the length unit from a skeleton spanning {:.3g} units; "
-                               "give it explicitly (m, cm, mm, in)", span));
+                               "give it explicitly (m, cm, mm, in)",
+                               span));
 }
 
 }  // namespace
@@ -148,12 +155,14 @@ SourceMotion read_bvh(const TextFile& file, const BvhReadParams& params) {
   if (!parse_long(ft, n_frames) || n_frames < 0)
     ts.fail("Frames", "expected a frame count, got " + printable(ft));
   if (n_frames > params.max_frames)
-    ts.fail("Frames", fmt::format("{} frames is more than the limit of {}", n_frames, params.max_frames));
+    ts.fail("Frames",
+            fmt::format("{} frames is more than the limit of {}", n_frames, params.max_frames));
   expect(ts, "Frame", "Frame Time");
   expect(ts, "Time:", "Frame Time");
   const double frame_time = ts.number("Frame Time");
   if (!(frame_time > 1e-5 && frame_time < 10))
-    ts.fail("Frame Time", fmt::format("expected seconds per frame in (1e-5, 10), got {}", frame_time));
+    ts.fail("Frame Time",
+            fmt::format("expected seconds per frame in (1e-5, 10), got {}", frame_time));
 
   SourceMotion m;
   m.file = file.name();
@@ -170,8 +179,9 @@ SourceMotion read_bvh(const TextFile& file, const BvhReadParams& params) {
   // frame lines: one frame per non-empty line
   const int remaining_lines = file.n_lines() - ts.next_line_index();
   if (n_frames > remaining_lines)
-    throw ParseError(file.name(), file.n_lines(), "MOTION",
-                     fmt::format("Frames: {} declared but only {} lines follow", n_frames, remaining_lines));
+    throw ParseError(
+        file.name(), file.n_lines(), "MOTION",
+        fmt::format("Frames: {} declared but only {} lines follow", n_frames, remaining_lines));
   m.n_frames = int(n_frames);
   m.R_local.assign(size_t(n_frames) * nj, Mat3::Identity());
   m.t_local.resize(size_t(n_frames) * nj);
@@ -186,8 +196,9 @@ SourceMotion read_bvh(const TextFile& file, const BvhReadParams& params) {
       split_ws(file.line(li++), toks);
     } while (toks.empty());
     if (toks.size() != n_channels)
-      throw ParseError(file.name(), li, "frame " + std::to_string(f),
-                       fmt::format("{} values, expected {} (sum of CHANNELS)", toks.size(), n_channels));
+      throw ParseError(
+          file.name(), li, "frame " + std::to_string(f),
+          fmt::format("{} values, expected {} (sum of CHANNELS)", toks.size(), n_channels));
     size_t k = 0;
     Mat3* R = m.R_local.data() + size_t(f) * nj;
     Vec3* t = m.t_local.data() + size_t(f) * nj;
@@ -200,8 +211,10 @@ SourceMotion read_bvh(const TextFile& file, const BvhReadParams& params) {
           throw ParseError(file.name(), li, fmt::format("frame {} value {}", f, k + 1),
                            "expected a finite number, got " + printable(toks[k]));
         ++k;
-        if (c <= kZpos) pos[c] = v;
-        else R[j] = R[j] * axis_rotation(c - kXrot, v * M_PI / 180.0);
+        if (c <= kZpos)
+          pos[c] = v;
+        else
+          R[j] = R[j] * axis_rotation(c - kXrot, v * M_PI / 180.0);
       }
       for (int a = 0; a < 3; ++a)
         if (std::isfinite(pos[a])) t[j][a] = pos[a];  // raw channel value; resolved below
@@ -255,9 +268,13 @@ void write_joint(std::string& out, const body::BodyShape& s, int j, int depth, d
                  const BvhWriteParams& p, const std::string& order) {
   const std::string ind(size_t(depth) * 2, ' ');
   const Vec3 o = s.offsets[size_t(j)] * k;
-  out += fmt::format("{}{} {}\n{}{{\n", ind, j == 0 ? "ROOT" : "JOINT", body::kJointNames[size_t(j)], ind);
-  if (j == 0) out += fmt::format("{}  OFFSET 0 0 0\n", ind);
-  else out += fmt::format("{}  OFFSET {:.{}g} {:.{}g} {:.{}g}\n", ind, o.x(), p.precision, o.y(), p.precision, o.z(), p.precision);
+  out += fmt::format("{}{} {}\n{}{{\n", ind, j == 0 ? "ROOT" : "JOINT",
+                     body::kJointNames[size_t(j)], ind);
+  if (j == 0)
+    out += fmt::format("{}  OFFSET 0 0 0\n", ind);
+  else
+    out += fmt::format("{}  OFFSET {:.{}g} {:.{}g} {:.{}g}\n", ind, o.x(), p.precision, o.y(),
+                       p.precision, o.z(), p.precision);
   out += ind + "  CHANNELS " + (j == 0 ? "6 Xposition Yposition Zposition " : "3 ");
   for (char c : order) out += fmt::format("{}rotation ", c);
   out.back() = '\n';
@@ -269,8 +286,8 @@ void write_joint(std::string& out, const body::BodyShape& s, int j, int depth, d
     }
   if (leaf) {
     const Vec3 e = end_site(s, j) * k;
-    out += fmt::format("{}  End Site\n{}  {{\n{}    OFFSET {:.{}g} {:.{}g} {:.{}g}\n{}  }}\n", ind, ind,
-                       ind, e.x(), p.precision, e.y(), p.precision, e.z(), p.precision, ind);
+    out += fmt::format("{}  End Site\n{}  {{\n{}    OFFSET {:.{}g} {:.{}g} {:.{}g}\n{}  }}\n", ind,
+                       ind, ind, e.x(), p.precision, e.y(), p.precision, e.z(), p.precision, ind);
   }
   out += ind + "}\n";
 }
@@ -280,7 +297,8 @@ void write_joint(std::string& out, const body::BodyShape& s, int j, int depth, d
 std::string write_bvh(const body::Motion& m, const BvhWriteParams& p) {
   const EulerOrder order = EulerOrder::parse(p.rotation_order);
   if (order.proper()) throw Error("BVH rotation order must use three different axes");
-  const double k = 1.0 / metres_per_unit(p.unit == LengthUnit::kAuto ? LengthUnit::kCentimetre : p.unit);
+  const double k =
+      1.0 / metres_per_unit(p.unit == LengthUnit::kAuto ? LengthUnit::kCentimetre : p.unit);
   const std::string ord = order.str();
   std::string out = "HIERARCHY\n";
   write_joint(out, m.shape, 0, 0, k, p, ord);

@@ -5,8 +5,8 @@
 #include <string>
 
 #include "body/motion.h"
-#include "io/source_skeleton.h"
 #include "core/text_reader.h"
+#include "io/source_skeleton.h"
 
 namespace psp::io {
 
@@ -32,7 +32,7 @@ SourceMotion read_bvh(const std::string& path, const BvhReadParams& params = {})
 
 struct BvhWriteParams {
   LengthUnit unit = LengthUnit::kCentimetre;  // cm is what most tools expect
-  std::string rotation_order = "ZXY";        // intrinsic, as BVH channels are listed
+  std::string rotation_order = "ZXY";         // intrinsic, as BVH channels are listed
   int precision = 6;                          // significant digits
 };
 

@@ -21,13 +21,15 @@ std::string resolve_dir(const std::string& explicit_dir, const char* option, con
                         const std::vector<fs::path>& defaults, const char* missing) {
   std::error_code ec;
   if (!explicit_dir.empty()) {
-    if (!fs::is_directory(explicit_dir, ec)) throw Error(std::string(option) + " " + explicit_dir + ": not a directory");
+    if (!fs::is_directory(explicit_dir, ec))
+      throw Error(std::string(option) + " " + explicit_dir + ": not a directory");
     return explicit_dir;
   }
   if (const char* env = std::getenv(env_name); env && *env) {
     // "none": behave as on a machine without the folder (CI runs the tests this way too)
     if (std::string(env) == "none") throw Error(std::string(missing) + " (" + env_name + "=none)");
-    if (!fs::is_directory(env, ec)) throw Error(std::string(env_name) + "=" + env + ": not a directory");
+    if (!fs::is_directory(env, ec))
+      throw Error(std::string(env_name) + "=" + env + ": not a directory");
     return env;
   }
   for (const fs::path& p : defaults)
@@ -37,24 +39,32 @@ std::string resolve_dir(const std::string& explicit_dir, const char* option, con
 }  // namespace
 
 std::string resolve_data_dir(const std::string& explicit_dir) {
-  return resolve_dir(explicit_dir, "--data", "PSP_DATA_DIR",
-                     {fs::path("../shared/data"), fs::path(PSP_SOURCE_DIR) / "../shared/data"},
-                     "data folder not found: give --data DIR or set PSP_DATA_DIR (default ../shared/data)");
+  return resolve_dir(
+      explicit_dir, "--data", "PSP_DATA_DIR",
+      {fs::path("../shared/data"), fs::path(PSP_SOURCE_DIR) / "../shared/data"},
+      "data folder not found: give --data DIR or set PSP_DATA_DIR (default ../shared/data)");
 }
 
 std::string resolve_model_dir(const std::string& explicit_dir) {
   return resolve_dir(explicit_dir, "--models", "PSP_MODELS", {fs::path(PSP_SOURCE_DIR) / "models"},
-                     "models folder not found: give --models DIR or set PSP_MODELS (default: the repository's models/)");
+                     "models folder not found: give --models DIR or set PSP_MODELS (default: the "
+                     "repository's models/)");
 }
 
-std::string repo_file(const std::string& relative) { return (fs::path(PSP_SOURCE_DIR) / relative).string(); }
+std::string repo_file(const std::string& relative) {
+  return (fs::path(PSP_SOURCE_DIR) / relative).string();
+}
 
 std::string cache_dir() {
   fs::path p;
-  if (const char* env = std::getenv("PSP_CACHE_DIR"); env && *env) p = env;
-  else if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) p = fs::path(x) / "psp";
-  else if (const char* h = std::getenv("HOME"); h && *h) p = fs::path(h) / ".cache" / "psp";
-  else p = fs::temp_directory_path() / "psp-cache";
+  if (const char* env = std::getenv("PSP_CACHE_DIR"); env && *env)
+    p = env;
+  else if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x)
+    p = fs::path(x) / "psp";
+  else if (const char* h = std::getenv("HOME"); h && *h)
+    p = fs::path(h) / ".cache" / "psp";
+  else
+    p = fs::temp_directory_path() / "psp-cache";
   std::error_code ec;
   fs::create_directories(p, ec);
   if (ec) throw Error("cache folder " + p.string() + ": " + ec.message());
@@ -73,7 +83,8 @@ std::string unpack_archive(const std::string& archive) {
   if (!fs::exists(archive)) throw Error(archive + ": no such archive");
   std::string stem = fs::path(archive).filename().string();
   for (const char* ext : {".tar.xz", ".tar.gz", ".tgz", ".tar"})
-    if (stem.size() > std::string(ext).size() && stem.compare(stem.size() - std::string(ext).size(), std::string::npos, ext) == 0) {
+    if (stem.size() > std::string(ext).size() &&
+        stem.compare(stem.size() - std::string(ext).size(), std::string::npos, ext) == 0) {
       stem.resize(stem.size() - std::string(ext).size());
       break;
     }

@@ -18,7 +18,8 @@ std::string cache_dir();
 /// (the shipped default set); throws psp::Error when none exists.
 std::string resolve_model_dir(const std::string& explicit_dir = "");
 
-/// A file shipped in the repository (e.g. "samples/demo_child.npz"), by its path in the source tree.
+/// A file shipped in the repository (e.g. "samples/demo_child.npz"), by its path in the source
+/// tree.
 std::string repo_file(const std::string& relative);
 
 /// Unpacks a .tar.xz archive into cache_dir()/<stem>/ once (a marker file records success) and

@@ -33,21 +33,22 @@ struct GltfParams {
 /// The .glb bytes; throws psp::Error for an empty motion.
 std::string glb_bytes(const body::Motion& m, const SkinnedMesh& mesh, const GltfParams& p = {});
 /// Writes OUT.glb (replaced only when complete).
-void write_glb(const std::string& path, const body::Motion& m, const SkinnedMesh& mesh, const GltfParams& p = {});
+void write_glb(const std::string& path, const body::Motion& m, const SkinnedMesh& mesh,
+               const GltfParams& p = {});
 
 /// What a glb holds, read back and checked (header, chunks, every accessor inside its buffer
 /// view, counts and types as PSP writes them); throws psp::Error naming what is wrong.
 struct GlbContents {
   int nodes = 0, joints = 0, vertices = 0, triangles = 0, frames = 0;
-  std::vector<int> parent;                          // per joint node (-1: root)
-  std::vector<Vec3> rest_translation;               // per joint node
-  std::vector<float> times;                         // animation input
+  std::vector<int> parent;                                   // per joint node (-1: root)
+  std::vector<Vec3> rest_translation;                        // per joint node
+  std::vector<float> times;                                  // animation input
   std::vector<std::array<Quat, body::kNumJoints>> rotation;  // [frame][joint]
-  std::vector<Vec3> root_translation;               // [frame]
-  std::vector<Vec3> positions;                      // mesh rest positions
-  std::vector<std::array<int, 4>> skin_joints;      // JOINTS_0
-  std::vector<std::array<float, 4>> skin_weights;   // WEIGHTS_0
-  std::vector<Eigen::Matrix4d> inverse_bind;        // per joint
+  std::vector<Vec3> root_translation;                        // [frame]
+  std::vector<Vec3> positions;                               // mesh rest positions
+  std::vector<std::array<int, 4>> skin_joints;               // JOINTS_0
+  std::vector<std::array<float, 4>> skin_weights;            // WEIGHTS_0
+  std::vector<Eigen::Matrix4d> inverse_bind;                 // per joint
 };
 GlbContents read_glb(const std::string& path);
 

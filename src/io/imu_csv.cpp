@@ -28,7 +28,8 @@ std::vector<std::vector<double>> read_numeric_csv(const std::string& path, size_
       r.push_back(v);
       start = c + 1;
     }
-    if (r.size() != n) throw ParseError(path, i + 1, "", fmt::format("{} columns, expected {}", r.size(), n));
+    if (r.size() != n)
+      throw ParseError(path, i + 1, "", fmt::format("{} columns, expected {}", r.size(), n));
     if (!rows.empty() && r[0] <= rows.back()[0])
       throw ParseError(path, i + 1, "Timestamp", "timestamps must increase");
     rows.push_back(std::move(r));
@@ -43,7 +44,8 @@ XImu3Recording read_ximu3(const std::string& dir) {
   XImu3Recording r;
   r.dir = dir;
   for (const auto& row : read_numeric_csv(dir + "/Inertial.csv", 7))
-    r.inertial.push_back({row[0] * 1e-6, Vec3(row[1], row[2], row[3]), Vec3(row[4], row[5], row[6])});
+    r.inertial.push_back(
+        {row[0] * 1e-6, Vec3(row[1], row[2], row[3]), Vec3(row[4], row[5], row[6])});
   for (const auto& row : read_numeric_csv(dir + "/Magnetometer.csv", 4)) {
     r.mag_t.push_back(row[0] * 1e-6);
     r.mag.emplace_back(row[1], row[2], row[3]);

@@ -11,18 +11,18 @@
 namespace psp::io {
 
 struct ImuSample {
-  double t = 0;      // seconds
-  Vec3 gyro_dps;     // deg/s
-  Vec3 acc_g;        // g
+  double t = 0;   // seconds
+  Vec3 gyro_dps;  // deg/s
+  Vec3 acc_g;     // g
 };
 
 struct XImu3Recording {
   std::string dir;
   std::vector<ImuSample> inertial;
-  std::vector<double> mag_t;        // seconds
-  std::vector<Vec3> mag;            // arbitrary units
-  std::vector<double> quat_t;       // seconds
-  std::vector<Quat> quat;           // vendor orientation
+  std::vector<double> mag_t;   // seconds
+  std::vector<Vec3> mag;       // arbitrary units
+  std::vector<double> quat_t;  // seconds
+  std::vector<Quat> quat;      // vendor orientation
 };
 
 /// Reads one sensor folder; throws psp::ParseError naming file, line and column.

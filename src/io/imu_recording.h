@@ -13,10 +13,9 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <string>
 #include <vector>
-
-#include <optional>
 
 #include "body/skeleton.h"
 #include "body/user_body.h"
@@ -29,10 +28,10 @@ struct ImuRecording {
   std::vector<ImuFrame> frames;
   std::vector<std::array<Mat3, body::kNumJoints>> gt_pose;  // optional (empty)
   std::vector<Vec3> gt_trans;                               // optional (empty)
-  long nan_samples = 0;                                     // sensor samples with a non-finite value
-  double height_m = 0, age = -1;                            // the wearer, when recorded (0 / -1: unknown)
-  bool calibrated = true;  // npz key `calibrated` = 0: raw sensors (ori = R_IS, acc = specific force
-                           // a_S, gyro = w_S, sensor frame); `psp calibrate` maps them into M
+  long nan_samples = 0;           // sensor samples with a non-finite value
+  double height_m = 0, age = -1;  // the wearer, when recorded (0 / -1: unknown)
+  bool calibrated = true;  // npz key `calibrated` = 0: raw sensors (ori = R_IS, acc = specific
+                           // force a_S, gyro = w_S, sensor frame); `psp calibrate` maps them into M
   char sex = 0;
 };
 

@@ -16,24 +16,35 @@ namespace psp::io {
 namespace {
 
 std::int64_t count(const std::vector<std::int64_t>& shape) {
-  return std::accumulate(shape.begin(), shape.end(), std::int64_t(1), std::multiplies<std::int64_t>());
+  return std::accumulate(shape.begin(), shape.end(), std::int64_t(1),
+                         std::multiplies<std::int64_t>());
 }
 
 template <typename T>
-NpyArray make(const std::string& name, const char* dtype, const std::vector<T>& data, std::vector<std::int64_t> shape) {
+NpyArray make(const std::string& name, const char* dtype, const std::vector<T>& data,
+              std::vector<std::int64_t> shape) {
   if (count(shape) != std::int64_t(data.size()))
     throw Error("npy " + name + ": shape does not match the data size");
   NpyArray a{name, dtype, std::move(shape), {}};
   a.bytes.resize(data.size() * sizeof(T));
-  if (!data.empty()) std::memcpy(a.bytes.data(), data.data(), a.bytes.size());  // little-endian host
+  if (!data.empty())
+    std::memcpy(a.bytes.data(), data.data(), a.bytes.size());  // little-endian host
   return a;
 }
 
 }  // namespace
 
-NpyArray npy_f32(const std::string& n, const std::vector<float>& d, std::vector<std::int64_t> s) { return make(n, "<f4", d, std::move(s)); }
-NpyArray npy_i32(const std::string& n, const std::vector<std::int32_t>& d, std::vector<std::int64_t> s) { return make(n, "<i4", d, std::move(s)); }
-NpyArray npy_u8(const std::string& n, const std::vector<std::uint8_t>& d, std::vector<std::int64_t> s) { return make(n, "|u1", d, std::move(s)); }
+NpyArray npy_f32(const std::string& n, const std::vector<float>& d, std::vector<std::int64_t> s) {
+  return make(n, "<f4", d, std::move(s));
+}
+NpyArray npy_i32(const std::string& n, const std::vector<std::int32_t>& d,
+                 std::vector<std::int64_t> s) {
+  return make(n, "<i4", d, std::move(s));
+}
+NpyArray npy_u8(const std::string& n, const std::vector<std::uint8_t>& d,
+                std::vector<std::int64_t> s) {
+  return make(n, "|u1", d, std::move(s));
+}
 
 NpyArray npy_str(const std::string& n, const std::string& text) {
   NpyArray a{n, "<U" + std::to_string(std::max<size_t>(1, text.size())), {}, {}};
@@ -44,9 +55,13 @@ NpyArray npy_str(const std::string& n, const std::string& text) {
 
 std::string npy_bytes(const NpyArray& a) {
   std::string shape = "(";
-  for (size_t i = 0; i < a.shape.size(); ++i) shape += std::to_string(a.shape[i]) + (a.shape.size() == 1 ? "," : i + 1 < a.shape.size() ? ", " : "");
+  for (size_t i = 0; i < a.shape.size(); ++i)
+    shape += std::to_string(a.shape[i]) + (a.shape.size() == 1      ? ","
+                                           : i + 1 < a.shape.size() ? ", "
+                                                                    : "");
   shape += ")";
-  std::string header = "{'descr': '" + a.dtype + "', 'fortran_order': False, 'shape': " + shape + ", }";
+  std::string header =
+      "{'descr': '" + a.dtype + "', 'fortran_order': False, 'shape': " + shape + ", }";
   const size_t total = 10 + header.size() + 1;
   header += std::string((64 - total % 64) % 64, ' ') + "\n";
   std::string out = "\x93NUMPY";
@@ -71,7 +86,8 @@ void write_npz(const std::string& path, const std::vector<NpyArray>& arrays, boo
   for (const NpyArray& a : arrays) {
     buffers.push_back(npy_bytes(a));
     zip_source_t* src = zip_source_buffer(z, buffers.back().data(), buffers.back().size(), 0);
-    const zip_int64_t idx = src ? zip_file_add(z, (a.name + ".npy").c_str(), src, ZIP_FL_OVERWRITE) : -1;
+    const zip_int64_t idx =
+        src ? zip_file_add(z, (a.name + ".npy").c_str(), src, ZIP_FL_OVERWRITE) : -1;
     if (idx < 0) {
       if (src) zip_source_free(src);
       zip_discard(z);
@@ -111,9 +127,12 @@ NpyArray parse_npy(const std::string& path, const std::string& entry, const std:
   const int major = static_cast<unsigned char>(buf[6]);
   size_t hlen = 0, start = 0;
   if (major == 1) {
-    hlen = size_t(static_cast<unsigned char>(buf[8])) | (size_t(static_cast<unsigned char>(buf[9])) << 8), start = 10;
+    hlen = size_t(static_cast<unsigned char>(buf[8])) |
+           (size_t(static_cast<unsigned char>(buf[9])) << 8),
+    start = 10;
   } else if ((major == 2 || major == 3) && buf.size() >= 12) {
-    for (int k = 0; k < 4; ++k) hlen |= size_t(static_cast<unsigned char>(buf[size_t(8 + k)])) << (8 * k);
+    for (int k = 0; k < 4; ++k)
+      hlen |= size_t(static_cast<unsigned char>(buf[size_t(8 + k)])) << (8 * k);
     start = 12;
   } else {
     throw Error(where + "unsupported .npy version " + std::to_string(major));
@@ -121,7 +140,9 @@ NpyArray parse_npy(const std::string& path, const std::string& entry, const std:
   if (hlen > buf.size() - start) throw Error(where + "header longer than the entry");
   const std::string header = buf.substr(start, hlen);
   NpyArray a;
-  a.name = entry.size() > 4 && entry.compare(entry.size() - 4, 4, ".npy") == 0 ? entry.substr(0, entry.size() - 4) : entry;
+  a.name = entry.size() > 4 && entry.compare(entry.size() - 4, 4, ".npy") == 0
+               ? entry.substr(0, entry.size() - 4)
+               : entry;
   const size_t d = header.find("'descr': '");
   const size_t d_end = d == std::string::npos ? d : header.find('\'', d + 10);
   if (d_end == std::string::npos) throw Error(where + "descr: missing");
@@ -141,21 +162,24 @@ NpyArray parse_npy(const std::string& path, const std::string& entry, const std:
     for (size_t i = q; i < c; ++i) {
       const char ch = sh[i];
       if (ch == ' ' || ch == 'L') continue;
-      if (!std::isdigit(static_cast<unsigned char>(ch)) || v > (std::int64_t(1) << 40)) throw Error(where + "shape: not a size: (" + sh + ")");
+      if (!std::isdigit(static_cast<unsigned char>(ch)) || v > (std::int64_t(1) << 40))
+        throw Error(where + "shape: not a size: (" + sh + ")");
       v = v * 10 + (ch - '0');
       digits = true;
     }
     if (digits) {
       a.shape.push_back(v);
-      elements = v == 0 ? 0 : (elements > (std::int64_t(1) << 40) / v ? (std::int64_t(1) << 40) : elements * v);
+      elements = v == 0 ? 0
+                        : (elements > (std::int64_t(1) << 40) / v ? (std::int64_t(1) << 40)
+                                                                  : elements * v);
     }
     q = c + 1;
   }
   const size_t data = buf.size() - start - hlen;
   const std::int64_t item = itemsize(a.dtype);
   if (item > 0 && std::uint64_t(elements) * std::uint64_t(item) != data)
-    throw Error(where + "shape (" + sh + ") of " + a.dtype + " needs " + std::to_string(elements * item) + " bytes, the entry has " +
-                std::to_string(data));
+    throw Error(where + "shape (" + sh + ") of " + a.dtype + " needs " +
+                std::to_string(elements * item) + " bytes, the entry has " + std::to_string(data));
   a.bytes.assign(buf.begin() + long(start + hlen), buf.end());
   return a;
 }
@@ -175,16 +199,19 @@ std::vector<NpyArray> read_npz(const std::string& path) {
     for (zip_int64_t i = 0; i < n; ++i) {
       zip_stat_t st;
       zip_stat_init(&st);
-      if (zip_stat_index(z, zip_uint64_t(i), 0, &st) != 0 || !(st.valid & ZIP_STAT_SIZE) || !(st.valid & ZIP_STAT_NAME))
+      if (zip_stat_index(z, zip_uint64_t(i), 0, &st) != 0 || !(st.valid & ZIP_STAT_SIZE) ||
+          !(st.valid & ZIP_STAT_NAME))
         throw Error(path + ": entry " + std::to_string(i) + ": unreadable");
       const std::string name = st.name;  // copied: st.name dies with the archive
       if (st.size > kMaxEntryBytes || total + st.size > kMaxTotalBytes)
-        throw Error(path + ": " + name + ": inflates to " + std::to_string(st.size) + " bytes, more than PSP reads (" +
-                    std::to_string(kMaxEntryBytes >> 20) + " MB per array, " + std::to_string(kMaxTotalBytes >> 20) + " MB in all)");
+        throw Error(path + ": " + name + ": inflates to " + std::to_string(st.size) +
+                    " bytes, more than PSP reads (" + std::to_string(kMaxEntryBytes >> 20) +
+                    " MB per array, " + std::to_string(kMaxTotalBytes >> 20) + " MB in all)");
       total += st.size;
       std::string buf(size_t(st.size), '\0');
       zip_file_t* f = zip_fopen_index(z, zip_uint64_t(i), 0);
-      const bool ok = f && (st.size == 0 || zip_fread(f, buf.data(), st.size) == zip_int64_t(st.size));
+      const bool ok =
+          f && (st.size == 0 || zip_fread(f, buf.data(), st.size) == zip_int64_t(st.size));
       if (f) zip_fclose(f);
       if (!ok) throw Error(path + ": cannot read " + name);
       out.push_back(parse_npy(path, name, buf));

@@ -9,16 +9,20 @@ namespace psp::io {
 
 /// One array: float32 or int32/uint8 data in C order with its shape.
 struct NpyArray {
-  std::string name;               // key in the npz (without .npy)
-  std::string dtype;              // "<f4", "<i4", "|u1"
+  std::string name;   // key in the npz (without .npy)
+  std::string dtype;  // "<f4", "<i4", "|u1"
   std::vector<std::int64_t> shape;
   std::vector<unsigned char> bytes;
 };
 
-NpyArray npy_f32(const std::string& name, const std::vector<float>& data, std::vector<std::int64_t> shape);
-NpyArray npy_i32(const std::string& name, const std::vector<std::int32_t>& data, std::vector<std::int64_t> shape);
-NpyArray npy_u8(const std::string& name, const std::vector<std::uint8_t>& data, std::vector<std::int64_t> shape);
-/// A 0-d numpy string ('<U<n>', UTF-32LE, ASCII text): np.load(f)['gender'] == 'female', as AMASS writes it.
+NpyArray npy_f32(const std::string& name, const std::vector<float>& data,
+                 std::vector<std::int64_t> shape);
+NpyArray npy_i32(const std::string& name, const std::vector<std::int32_t>& data,
+                 std::vector<std::int64_t> shape);
+NpyArray npy_u8(const std::string& name, const std::vector<std::uint8_t>& data,
+                std::vector<std::int64_t> shape);
+/// A 0-d numpy string ('<U<n>', UTF-32LE, ASCII text): np.load(f)['gender'] == 'female', as AMASS
+/// writes it.
 NpyArray npy_str(const std::string& name, const std::string& ascii);
 
 /// The .npy bytes (format version 1.0, header padded to 64 bytes).

@@ -17,8 +17,10 @@ void write_obj(const std::string& path, const std::vector<Vec3>& v,
   out += "# PSP frame: x = left, y = up, z = forward, metres\n";
   for (const Vec3& p : v) out += fmt::format("v {:.6f} {:.6f} {:.6f}\n", p.x(), p.y(), p.z());
   for (const auto& f : faces) {
-    if (f[3] == f[2]) out += fmt::format("f {} {} {}\n", f[0] + 1, f[1] + 1, f[2] + 1);
-    else out += fmt::format("f {} {} {} {}\n", f[0] + 1, f[1] + 1, f[2] + 1, f[3] + 1);
+    if (f[3] == f[2])
+      out += fmt::format("f {} {} {}\n", f[0] + 1, f[1] + 1, f[2] + 1);
+    else
+      out += fmt::format("f {} {} {} {}\n", f[0] + 1, f[1] + 1, f[2] + 1, f[3] + 1);
   }
   write_text_file(path, out);
 }

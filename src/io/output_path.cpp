@@ -9,8 +9,8 @@ namespace psp::io {
 
 namespace fs = std::filesystem;
 
-void check_output(const std::string& out, const std::vector<std::string>& inputs, const char* option,
-                  const std::vector<std::string>& extensions) {
+void check_output(const std::string& out, const std::vector<std::string>& inputs,
+                  const char* option, const std::vector<std::string>& extensions) {
   if (!extensions.empty()) {
     const std::string ext = to_lower(fs::path(out).extension().string());
     std::string list;
@@ -23,8 +23,11 @@ void check_output(const std::string& out, const std::vector<std::string>& inputs
   for (const auto& in : inputs) {
     if (in.empty()) continue;
     std::error_code e1, e2;
-    const bool same = fs::exists(out, e1) && fs::exists(in, e2) ? fs::equivalent(out, in, e1) : o == fs::weakly_canonical(in, e2);
-    if (same) throw Error(std::string(option) + " " + out + ": is the input file " + in + "; refusing to overwrite it");
+    const bool same = fs::exists(out, e1) && fs::exists(in, e2) ? fs::equivalent(out, in, e1)
+                                                                : o == fs::weakly_canonical(in, e2);
+    if (same)
+      throw Error(std::string(option) + " " + out + ": is the input file " + in +
+                  "; refusing to overwrite it");
   }
 }
 

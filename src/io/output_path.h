@@ -10,7 +10,7 @@ namespace psp::io {
 /// Throws psp::Error if `out` names the same file as one of `inputs` (after resolving the path;
 /// hard links and symlinks count), or if its extension is not one of `extensions` (lower case,
 /// with the dot; empty = any). `option` names the output in the message ("--out").
-void check_output(const std::string& out, const std::vector<std::string>& inputs, const char* option,
-                  const std::vector<std::string>& extensions = {});
+void check_output(const std::string& out, const std::vector<std::string>& inputs,
+                  const char* option, const std::vector<std::string>& extensions = {});
 
 }  // namespace psp::io

@@ -30,26 +30,28 @@ struct SmplNpzParams {
 };
 
 struct SmplNpzInfo {
-  int source_joints = 0;    // 24, 52 or 55
+  int source_joints = 0;  // 24, 52 or 55
   double source_fps = 0;
   bool z_up = true;
-  std::string gender;       // as stored (may be empty)
+  std::string gender;          // as stored (may be empty)
   std::vector<double> time_s;  // the `time` key of a psp live session (N), else empty
 };
 
 /// Reads the motion at its own rate (resample with body::resample); psp::Error naming the file and
 /// the key when keys, shapes or dtypes are wrong.
-body::Motion read_smpl_npz_motion(const std::string& path, const SmplNpzParams& p = {}, SmplNpzInfo* info = nullptr);
+body::Motion read_smpl_npz_motion(const std::string& path, const SmplNpzParams& p = {},
+                                  SmplNpzInfo* info = nullptr);
 
 /// True for npz names AMASS uses for motions (*_poses.npz, *_stageii.npz), for folder scans.
 bool is_amass_motion_name(const std::string& filename);
 
 /// SMPL-convention npz as PSP writes results (poses N x 72 axis-angle, trans N x 3 = the pelvis
 /// position, mocap_framerate, height, bone_lengths, age, gender, up_axis 'y') plus extra arrays.
-void write_smpl_npz(const std::string& path, const body::Motion& m, const body::UserBody& b, const body::BodySpec& spec,
-                    std::vector<NpyArray> extra = {});
+void write_smpl_npz(const std::string& path, const body::Motion& m, const body::UserBody& b,
+                    const body::BodySpec& spec, std::vector<NpyArray> extra = {});
 /// The wearer a PSP result npz names (height, age, gender: psp track / live / demo), if any.
 std::optional<body::BodySpec> smpl_npz_wearer(const std::string& npz_path);
-std::optional<body::BodySpec> smpl_npz_wearer(const std::map<std::string, NpyArray>& arrays, const std::string& path);
+std::optional<body::BodySpec> smpl_npz_wearer(const std::map<std::string, NpyArray>& arrays,
+                                              const std::string& path);
 
 }  // namespace psp::io

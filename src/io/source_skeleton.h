@@ -10,7 +10,8 @@ namespace psp::io {
 
 /// Topology and rest offsets of a source skeleton. In its rest pose (all local rotations
 /// identity) every joint frame is aligned with the source world frame.
-/// The most joints a source skeleton may have (the iClone rigs have 99, with fingers and twist bones).
+/// The most joints a source skeleton may have (the iClone rigs have 99, with fingers and twist
+/// bones).
 constexpr int kMaxSourceJoints = 1000;
 /// The largest joint translation accepted, metres (BVH offsets of 1e300, ASF lengths of 3.4e38
 /// passed into the outputs before).

@@ -19,20 +19,28 @@ SensorMap load_sensor_map(const std::string& path) {
   } catch (const nlohmann::json::exception& e) {
     throw Error(path + ": not JSON: " + e.what());
   }
-  if (!j.is_object()) throw Error(path + ": expected an object {\"left_forearm\": \"DEVICE\", ...}");
+  if (!j.is_object())
+    throw Error(path + ": expected an object {\"left_forearm\": \"DEVICE\", ...}");
   for (auto it = j.begin(); it != j.end(); ++it) {
     int site = -1;
     for (int i = 0; i < kImus; ++i)
       if (it.key() == kImuNames[size_t(i)]) site = i;
-    if (site < 0) throw Error(path + ": " + it.key() + ": not a sensor site (left_forearm, right_forearm, left_lower_leg, right_lower_leg, head, pelvis)");
-    if (!it->is_string() && !it->is_number_integer()) throw Error(path + ": " + it.key() + ": expected a device name string");
-    m.device[size_t(site)] = it->is_string() ? it->get<std::string>() : std::to_string(it->get<int>());
+    if (site < 0)
+      throw Error(path + ": " + it.key() +
+                  ": not a sensor site (left_forearm, right_forearm, left_lower_leg, "
+                  "right_lower_leg, head, pelvis)");
+    if (!it->is_string() && !it->is_number_integer())
+      throw Error(path + ": " + it.key() + ": expected a device name string");
+    m.device[size_t(site)] =
+        it->is_string() ? it->get<std::string>() : std::to_string(it->get<int>());
   }
   for (int i = 0; i < kImus; ++i) {
-    if (!j.contains(kImuNames[size_t(i)])) throw Error(path + ": " + kImuNames[size_t(i)] + ": missing");
+    if (!j.contains(kImuNames[size_t(i)]))
+      throw Error(path + ": " + kImuNames[size_t(i)] + ": missing");
     for (int k = 0; k < i; ++k)
       if (m.device[size_t(k)] == m.device[size_t(i)])
-        throw Error(path + ": " + kImuNames[size_t(i)] + ": device " + m.device[size_t(i)] + " is already " + kImuNames[size_t(k)]);
+        throw Error(path + ": " + kImuNames[size_t(i)] + ": device " + m.device[size_t(i)] +
+                    " is already " + kImuNames[size_t(k)]);
   }
   return m;
 }
@@ -61,7 +69,9 @@ void assembler_bind(AssemblerState& s, const SensorMap& map, const SensorSource&
 
 namespace {
 
-double frame_time(const AssemblerParams& p, const AssemblerState& s, long k) { return s.t0 + double(k) / p.fps; }
+double frame_time(const AssemblerParams& p, const AssemblerState& s, long k) {
+  return s.t0 + double(k) / p.fps;
+}
 
 // the ring sample nearest t within half a frame, or null
 const SensorSample* nearest(const AssemblerParams& p, const AssemblerState::Site& site, double t) {
@@ -82,8 +92,10 @@ Vec3 derived_gyro(const Quat& q0, const Quat& q1, double dt, bool calibrated) {
 }
 
 void take(AssemblerState::Site& site, const SensorSample& x) {
-  if (site.have && !x.has_gyro && x.t_s > site.t_last) site.gyro_last = derived_gyro(site.q_last, x.q, x.t_s - site.t_last, x.calibrated);
-  else if (x.has_gyro) site.gyro_last = x.gyro;
+  if (site.have && !x.has_gyro && x.t_s > site.t_last)
+    site.gyro_last = derived_gyro(site.q_last, x.q, x.t_s - site.t_last, x.calibrated);
+  else if (x.has_gyro)
+    site.gyro_last = x.gyro;
   if (!x.acc.allFinite() || !x.gyro.allFinite()) ++site.stats.nonfinite;
   site.q_last = x.q;
   site.acc_last = x.acc;
@@ -104,7 +116,9 @@ void restart(AssemblerState& s) {
 }  // namespace
 
 void assembler_push(const AssemblerParams& p, AssemblerState& s, const SensorSample& x) {
-  const int site = x.device >= 0 && x.device < int(s.site_of_device.size()) ? s.site_of_device[size_t(x.device)] : -1;
+  const int site = x.device >= 0 && x.device < int(s.site_of_device.size())
+                       ? s.site_of_device[size_t(x.device)]
+                       : -1;
   if (site < 0) {
     ++s.unmapped;
     return;
@@ -123,7 +137,8 @@ void assembler_push(const AssemblerParams& p, AssemblerState& s, const SensorSam
   s.jumped_in_a_row = 0;
   if (s.started) {
     const double t_next = frame_time(p, s, s.next_index);
-    if (x.t_s < t_next - 1.0) restart(s);  // the sender's clock went back: a new stream
+    if (x.t_s < t_next - 1.0)
+      restart(s);                             // the sender's clock went back: a new stream
     else if (x.t_s < t_next - 0.5 / p.fps) {  // for a frame already emitted
       ++s.late;
       ++s.site[size_t(site)].stats.late;
@@ -151,7 +166,8 @@ bool assembler_next(const AssemblerParams& p, AssemblerState& s, AssembledFrame&
     s.t0 = t0, s.next_index = 0, s.started = true;
   }
   double t = frame_time(p, s, s.next_index);
-  if (s.newest_t > t + 1.0) {  // a long pause in the whole stream: skip ahead instead of replaying it
+  if (s.newest_t >
+      t + 1.0) {  // a long pause in the whole stream: skip ahead instead of replaying it
     // bounded: newest_t is at most max_jump_s past the stream (assembler_push)
     const double skip = std::floor((s.newest_t - p.lag_s - t) * p.fps);
     s.next_index += long(std::clamp(skip, 0.0, 1e12));
@@ -159,13 +175,15 @@ bool assembler_next(const AssemblerParams& p, AssemblerState& s, AssembledFrame&
   }
   const SensorSample* pick[kImus];
   bool complete = true;
-  for (int i = 0; i < kImus; ++i) complete &= (pick[i] = nearest(p, s.site[size_t(i)], t)) != nullptr;
+  for (int i = 0; i < kImus; ++i)
+    complete &= (pick[i] = nearest(p, s.site[size_t(i)], t)) != nullptr;
   if (!complete && s.newest_t < t + p.lag_s) return false;
   out.index = s.next_index++;
   out.t_s = t;
   out.trigger_arrival_s = s.newest_arrival;
   bool calibrated = true;
-  for (int i = 0; i < kImus; ++i) calibrated &= pick[i] ? pick[i]->calibrated : s.site[size_t(i)].calibrated;
+  for (int i = 0; i < kImus; ++i)
+    calibrated &= pick[i] ? pick[i]->calibrated : s.site[size_t(i)].calibrated;
   for (int i = 0; i < kImus; ++i) {
     AssemblerState::Site& site = s.site[size_t(i)];
     Quat q;
@@ -181,7 +199,8 @@ bool assembler_next(const AssemblerParams& p, AssemblerState& s, AssembledFrame&
       const double dt = std::min(t - site.t_last, (p.max_hold_frames + 1) / p.fps);
       const Vec3 w = site.gyro_last.allFinite() ? site.gyro_last : Vec3::Zero();
       q = lost ? site.q_last
-               : (calibrated ? quat_from_rotvec(w * dt) * site.q_last : site.q_last * quat_from_rotvec(w * dt));
+               : (calibrated ? quat_from_rotvec(w * dt) * site.q_last
+                             : site.q_last * quat_from_rotvec(w * dt));
     }
     const bool lost = out.flag[size_t(i)] == kLost;
     out.raw.R_is[size_t(i)] = q.normalized().toRotationMatrix();

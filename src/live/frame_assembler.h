@@ -40,10 +40,10 @@ enum SiteFlag : std::uint8_t { kFresh = 0, kHeld = 1, kLost = 2 };
 
 struct AssembledFrame {
   long index = 0;
-  double t_s = 0;                            // frame time, senders' clock
-  double trigger_arrival_s = 0;              // arrival of the sample that completed / released it
-  bool calibrated = false;                   // samples were in M already
-  RawImuFrame raw;                 // R_IS / acc / gyro per site (R_MB etc. if calibrated)
+  double t_s = 0;                // frame time, senders' clock
+  double trigger_arrival_s = 0;  // arrival of the sample that completed / released it
+  bool calibrated = false;       // samples were in M already
+  RawImuFrame raw;               // R_IS / acc / gyro per site (R_MB etc. if calibrated)
   std::array<std::uint8_t, kImus> flag{};
 };
 
@@ -55,9 +55,9 @@ struct AssemblerState {
   static constexpr int kRing = 16;
   struct Site {
     std::array<SensorSample, kRing> ring;
-    int count = 0, head = 0;                 // ring of the newest samples
-    bool have = false;                       // a sample was ever used
-    int missing = 0;                         // consecutive frames without a fresh sample
+    int count = 0, head = 0;  // ring of the newest samples
+    bool have = false;        // a sample was ever used
+    int missing = 0;          // consecutive frames without a fresh sample
     Quat q_last = Quat::Identity();
     Vec3 acc_last = Vec3::Zero(), gyro_last = Vec3::Zero();
     double t_last = 0;
@@ -66,13 +66,13 @@ struct AssemblerState {
     SiteStats stats;
   };
   std::array<Site, kImus> site;
-  std::vector<int> site_of_device;           // -1: not mapped (sized at start-up)
+  std::vector<int> site_of_device;  // -1: not mapped (sized at start-up)
   bool started = false;
   long next_index = 0;
   double t0 = 0, newest_t = -1e300, newest_arrival = 0;
   long late = 0, unmapped = 0;
-  long bad_time = 0;                         // samples refused for their time (max_jump_s)
-  int jumped_in_a_row = 0;                   // consecutive samples far ahead of the stream
+  long bad_time = 0;        // samples refused for their time (max_jump_s)
+  int jumped_in_a_row = 0;  // consecutive samples far ahead of the stream
 };
 
 class SensorSource;

@@ -19,7 +19,8 @@ void extend_window(const LiveCalibrationParams& p, LiveCalibrationState& s, int 
   bool still = n - 1 > s.window_start;
   for (int i = 0; i < kImus && still; ++i)
     if (sensor_or_all < 0 || i == sensor_or_all)
-      still = geodesic_angle(nearest_rotation(s.window_sum[size_t(i)]), R[size_t(i)]) <= p.calib.max_motion_deg * kDeg;
+      still = geodesic_angle(nearest_rotation(s.window_sum[size_t(i)]), R[size_t(i)]) <=
+              p.calib.max_motion_deg * kDeg;
   if (!still) {
     s.window_start = n - 1;
     for (auto& m : s.window_sum) m.setZero();
@@ -28,7 +29,8 @@ void extend_window(const LiveCalibrationParams& p, LiveCalibrationState& s, int 
 }
 
 // acceptance of a finished calibration on the pose window; empty if fine
-std::string check(const LiveCalibrationParams& p, const pipeline::Calibration& c, const std::vector<RawImuFrame>& f, int b) {
+std::string check(const LiveCalibrationParams& p, const pipeline::Calibration& c,
+                  const std::vector<RawImuFrame>& f, int b) {
   for (int i = 0; i < kImus; ++i) {
     Vec3 mean_acc = Vec3::Zero(), mean_force = Vec3::Zero();
     int n = 0;
@@ -38,12 +40,18 @@ std::string check(const LiveCalibrationParams& p, const pipeline::Calibration& c
     }
     mean_acc /= n, mean_force /= n;
     const char* name = kImuNames[size_t(i)];
-    if (f.back().acc_kind[size_t(i)] == AccKind::specific_force_s && vector_angle(mean_force, kUp) > p.max_gravity_deg * kDeg)
-      return fmt::format("the {} sensor's gravity points {:.0f} deg away from up (limit {:.0f}): was the reference sensor "
-                         "held with y up? Redo the alignment", name, vector_angle(mean_force, kUp) / kDeg, p.max_gravity_deg);
+    if (f.back().acc_kind[size_t(i)] == AccKind::specific_force_s &&
+        vector_angle(mean_force, kUp) > p.max_gravity_deg * kDeg)
+      return fmt::format(
+          "the {} sensor's gravity points {:.0f} deg away from up (limit {:.0f}): was the "
+          "reference sensor "
+          "held with y up? Redo the alignment",
+          name, vector_angle(mean_force, kUp) / kDeg, p.max_gravity_deg);
     if (!mean_acc.allFinite() || mean_acc.norm() > p.max_rest_acc)
-      return fmt::format("the {} sensor reads {:.1f} m/s^2 at rest after calibration (limit {:.1f}): check its "
-                         "acceleration units / kind and redo", name, mean_acc.norm(), p.max_rest_acc);
+      return fmt::format(
+          "the {} sensor reads {:.1f} m/s^2 at rest after calibration (limit {:.1f}): check its "
+          "acceleration units / kind and redo",
+          name, mean_acc.norm(), p.max_rest_acc);
   }
   return {};
 }
@@ -83,11 +91,15 @@ std::string live_calibration_prompt(const LiveCalibrationParams& p, const LiveCa
   const char* ref = kImuNames[size_t(p.calib.reference)];
   switch (s.phase) {
     case LiveCalibrationState::align:
-      return p.calib.per_sensor
-                 ? "calibration 1/2: lay all six sensors together, axes x to your left, y up, z forward, and keep them still"
-                 : fmt::format("calibration 1/2: hold the {} sensor still with its x axis to your left, y up, z forward", ref);
+      return p.calib.per_sensor ? "calibration 1/2: lay all six sensors together, axes x to your "
+                                  "left, y up, z forward, and keep them still"
+                                : fmt::format(
+                                      "calibration 1/2: hold the {} sensor still with its x axis "
+                                      "to your left, y up, z forward",
+                                      ref);
     case LiveCalibrationState::wait_move:
-      return "calibration 2/2: strap the sensors on, then stand still in a " + std::string(p.calib.npose ? "N-pose (arms down)" : "T-pose");
+      return "calibration 2/2: strap the sensors on, then stand still in a " +
+             std::string(p.calib.npose ? "N-pose (arms down)" : "T-pose");
     case LiveCalibrationState::pose:
       return "calibration 2/2: hold the pose ...";
     default:
@@ -95,9 +107,11 @@ std::string live_calibration_prompt(const LiveCalibrationParams& p, const LiveCa
   }
 }
 
-bool live_calibration_feed(const LiveCalibrationParams& p, LiveCalibrationState& s, const RawImuFrame& f) {
+bool live_calibration_feed(const LiveCalibrationParams& p, LiveCalibrationState& s,
+                           const RawImuFrame& f) {
   if (s.phase == LiveCalibrationState::done) return false;
-  if (s.frames.size() + 1 >= s.frames.capacity()) enter(s, s.phase);  // never grow: a 10-minute phase starts over
+  if (s.frames.size() + 1 >= s.frames.capacity())
+    enter(s, s.phase);  // never grow: a 10-minute phase starts over
   s.frames.push_back(f);
   const int n = int(s.frames.size());
   const int ref = p.calib.reference;

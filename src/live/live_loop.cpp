@@ -6,16 +6,16 @@
 #include <algorithm>
 #include <memory>
 
-#include "core/percentile.h"
 #include "core/error.h"
 #include "core/field_check.h"
-#include "io/smpl_npz.h"
+#include "core/percentile.h"
 #include "io/bvh.h"
 #include "io/imu_recording.h"
+#include "io/smpl_npz.h"
 #include "live/osc.h"
-#include "net/udp.h"
 #include "live/vmc.h"
 #include "live/websocket.h"
+#include "net/udp.h"
 #include "pipeline/offline.h"
 
 namespace psp::live {
@@ -66,36 +66,48 @@ struct LatencyRing {
 };
 
 // the viewer's per-frame JSON into a fixed buffer (no allocation)
-std::size_t frame_json(char* buf, std::size_t cap, const AssembledFrame& f, const pipeline::TrackerOutput& o) {
-  int n = std::snprintf(buf, cap, "{\"type\":\"frame\",\"i\":%ld,\"t\":%.4f,\"root\":[%.4f,%.4f,%.4f],\"contact\":[%.3f,%.3f],\"flags\":[",
-                        f.index, f.t_s, o.root_w.x(), o.root_w.y(), o.root_w.z(), o.contact[0], o.contact[1]);
-  for (int i = 0; i < kImus; ++i) n += std::snprintf(buf + n, cap - size_t(n), i ? ",%d" : "%d", f.flag[size_t(i)]);
+std::size_t frame_json(char* buf, std::size_t cap, const AssembledFrame& f,
+                       const pipeline::TrackerOutput& o) {
+  int n = std::snprintf(buf, cap,
+                        "{\"type\":\"frame\",\"i\":%ld,\"t\":%.4f,\"root\":[%.4f,%.4f,%.4f],"
+                        "\"contact\":[%.3f,%.3f],\"flags\":[",
+                        f.index, f.t_s, o.root_w.x(), o.root_w.y(), o.root_w.z(), o.contact[0],
+                        o.contact[1]);
+  for (int i = 0; i < kImus; ++i)
+    n += std::snprintf(buf + n, cap - size_t(n), i ? ",%d" : "%d", f.flag[size_t(i)]);
   n += std::snprintf(buf + n, cap - size_t(n), "],\"q\":[");
   for (int j = 0; j < body::kNumJoints; ++j) {
     const Quat q(o.R_local[size_t(j)]);
-    n += std::snprintf(buf + n, cap - size_t(n), "%s%.5f,%.5f,%.5f,%.5f", j ? "," : "", q.w(), q.x(), q.y(), q.z());
+    n += std::snprintf(buf + n, cap - size_t(n), "%s%.5f,%.5f,%.5f,%.5f", j ? "," : "", q.w(),
+                       q.x(), q.y(), q.z());
   }
   n += std::snprintf(buf + n, cap - size_t(n), "]}");
   return size_t(n);
 }
 
 std::string skeleton_json(const body::UserBody& b) {
-  std::string s = fmt::format("{{\"type\":\"skeleton\",\"fps\":60,\"height\":{:.4f},\"parents\":[", b.shape.height);
-  for (int j = 0; j < body::kNumJoints; ++j) s += fmt::format("{}{}", j ? "," : "", body::kParents[size_t(j)]);
+  std::string s = fmt::format("{{\"type\":\"skeleton\",\"fps\":60,\"height\":{:.4f},\"parents\":[",
+                              b.shape.height);
+  for (int j = 0; j < body::kNumJoints; ++j)
+    s += fmt::format("{}{}", j ? "," : "", body::kParents[size_t(j)]);
   s += "],\"offsets\":[";
   for (int j = 0; j < body::kNumJoints; ++j) {
     const Vec3& o = b.shape.offsets[size_t(j)];
     s += fmt::format("{}[{:.4f},{:.4f},{:.4f}]", j ? "," : "", o.x(), o.y(), o.z());
   }
-  return s + "],\"sites\":[\"left_forearm\",\"right_forearm\",\"left_lower_leg\",\"right_lower_leg\",\"head\",\"pelvis\"]}";
+  return s +
+         "],\"sites\":[\"left_forearm\",\"right_forearm\",\"left_lower_leg\",\"right_lower_leg\","
+         "\"head\",\"pelvis\"]}";
 }
 
 void status_line(const LiveSummary& s, double fps, const LatencyRing& lat, const char* phase) {
   const long k = std::min<long>(lat.n, 120);
   std::array<float, 120> last{};
-  for (long i = 0; i < k; ++i) last[size_t(i)] = lat.us[size_t((lat.n - 1 - i) % long(lat.us.size()))];
+  for (long i = 0; i < k; ++i)
+    last[size_t(i)] = lat.us[size_t((lat.n - 1 - i) % long(lat.us.size()))];
   const auto [p50, p99] = median_p99(last.begin(), last.begin() + k);
-  std::fprintf(stderr, "\rpsp live: %s %5.1f fps | latency %.2f ms (p99 %.2f) | held", phase, fps, p50 / 1000, p99 / 1000);
+  std::fprintf(stderr, "\rpsp live: %s %5.1f fps | latency %.2f ms (p99 %.2f) | held", phase, fps,
+               p50 / 1000, p99 / 1000);
   for (const auto& st : s.site) std::fprintf(stderr, " %ld", st.held);
   std::fprintf(stderr, " | lost");
   for (const auto& st : s.site) std::fprintf(stderr, " %ld", st.lost);
@@ -109,10 +121,18 @@ namespace {
 // One live session: the constant inputs, the outputs opened at start, and every per-stream state.
 // run_live's stages below are functions on it.
 struct Session {
-  Session(const pipeline::TrackerModel& m, SensorSource& source, const SensorMap& sensor_map, const LiveParams& params,
-          LiveControl& control, const std::string& cal_out, std::optional<pipeline::Calibration> calibration)
-      : model(m), src(source), map(sensor_map), p(params), ctl(control), calibration_out(cal_out),
-        cal(std::move(calibration)), lcs(make_live_calibration(params.calibration)), ts(pipeline::make_state(m)) {}
+  Session(const pipeline::TrackerModel& m, SensorSource& source, const SensorMap& sensor_map,
+          const LiveParams& params, LiveControl& control, const std::string& cal_out,
+          std::optional<pipeline::Calibration> calibration)
+      : model(m),
+        src(source),
+        map(sensor_map),
+        p(params),
+        ctl(control),
+        calibration_out(cal_out),
+        cal(std::move(calibration)),
+        lcs(make_live_calibration(params.calibration)),
+        ts(pipeline::make_state(m)) {}
   const pipeline::TrackerModel& model;
   SensorSource& src;
   const SensorMap& map;
@@ -133,7 +153,8 @@ struct Session {
   pipeline::TrackerState ts;
   pipeline::TrackerOutput out;
   std::vector<SensorSample> samples;
-  std::vector<std::uint8_t> osc_buf = std::vector<std::uint8_t>(8192), json_buf = std::vector<std::uint8_t>(1 << 15);
+  std::vector<std::uint8_t> osc_buf = std::vector<std::uint8_t>(8192),
+                            json_buf = std::vector<std::uint8_t>(1 << 15);
   OscWriter osc{osc_buf.data(), osc_buf.size()};
   AssembledFrame frame;
   LatencyRing lat;
@@ -145,14 +166,17 @@ struct Session {
 
 // Start: outputs, the recorder, the assembler bound to the source, calibration and tracker states
 void open_session(Session& x) {
-  if (!x.p.vmc.empty()) x.vmc_to = net::parse_endpoint(x.p.vmc, "--vmc"), x.vmc_socket = std::make_unique<net::UdpSocket>();
+  if (!x.p.vmc.empty())
+    x.vmc_to = net::parse_endpoint(x.p.vmc, "--vmc"),
+    x.vmc_socket = std::make_unique<net::UdpSocket>();
   if (x.p.ws_port >= 0) {
     x.ws = std::make_unique<WebSocketServer>(x.p.ws_port);
     x.ws->set_greeting(skeleton_json(x.model.body()));
     x.ctl.ws_port = x.ws->port();
   }
   x.recording = !x.p.record_prefix.empty();
-  if (x.recording) x.rec.reserve(long(x.p.assembler.fps * 600));  // 10 minutes before the first regrowth
+  if (x.recording)
+    x.rec.reserve(long(x.p.assembler.fps * 600));  // 10 minutes before the first regrowth
   assembler_bind(x.as, x.map, x.src);
   x.bound_devices = x.src.device_count();
   pipeline::tracker_reset(x.model, x.ts);
@@ -167,13 +191,15 @@ void send_outputs(Session& x) {
     for (auto fl : x.frame.flag) tracking &= fl != kLost;
     bool sent = true;
     for (int part = 0; part < kVmcBundles; ++part) {
-      encode_vmc(x.model.body().shape, VmcFrame{x.frame.t_s, &x.out.R_local, x.out.root_w, tracking}, part, x.osc);
+      encode_vmc(x.model.body().shape,
+                 VmcFrame{x.frame.t_s, &x.out.R_local, x.out.root_w, tracking}, part, x.osc);
       sent &= !x.osc.overflow() && x.vmc_socket->send(x.osc.data(), x.osc.size(), x.vmc_to);
     }
     x.s.vmc_sent += sent;
   }
   if (x.ws && x.ws->clients() > 0) {
-    const std::size_t n = frame_json(reinterpret_cast<char*>(x.json_buf.data()), x.json_buf.size(), x.frame, x.out);
+    const std::size_t n =
+        frame_json(reinterpret_cast<char*>(x.json_buf.data()), x.json_buf.size(), x.frame, x.out);
     x.ws->broadcast(reinterpret_cast<const char*>(x.json_buf.data()), n);
   }
 }
@@ -187,7 +213,8 @@ void track_frame(Session& x, const ImuFrame& in) {
   send_outputs(x);
   x.lat.add((steady_seconds() - x.frame.trigger_arrival_s) * 1e6);
   if (x.recording) {
-    x.rec.motion.R_local.insert(x.rec.motion.R_local.end(), x.out.R_local.begin(), x.out.R_local.end());
+    x.rec.motion.R_local.insert(x.rec.motion.R_local.end(), x.out.R_local.begin(),
+                                x.out.R_local.end());
     x.rec.motion.root_w.push_back(x.out.root_w);
     x.rec.times.push_back(float(x.frame.t_s));
     x.rec.flags.insert(x.rec.flags.end(), x.frame.flag.begin(), x.frame.flag.end());
@@ -207,7 +234,8 @@ bool calibrating(Session& x) {
     if (x.lcs.phase == LiveCalibrationState::done) {
       x.cal = x.lcs.result;
       if (!x.calibration_out.empty())
-        pipeline::save_calibration(x.calibration_out, *x.cal), std::fprintf(stderr, "wrote %s\n", x.calibration_out.c_str());
+        pipeline::save_calibration(x.calibration_out, *x.cal),
+            std::fprintf(stderr, "wrote %s\n", x.calibration_out.c_str());
       pipeline::tracker_reset(x.model, x.ts);  // the user stands in the calibration pose
     }
   }
@@ -238,7 +266,8 @@ void process_frame(Session& x) {
 bool poll_once(Session& x) {
   x.samples.clear();
   const bool alive = x.src.poll(0.005, x.samples);
-  if (x.src.device_count() != x.bound_devices) assembler_bind(x.as, x.map, x.src), x.bound_devices = x.src.device_count();
+  if (x.src.device_count() != x.bound_devices)
+    assembler_bind(x.as, x.map, x.src), x.bound_devices = x.src.device_count();
   const double now = steady_seconds();
   if (!x.samples.empty()) x.last_data = now;
   // frames are taken out after every sample: a backlog (the tracker or the sender stalled) must
@@ -246,20 +275,25 @@ bool poll_once(Session& x) {
   for (const SensorSample& smp : x.samples) {
     assembler_push(x.p.assembler, x.as, smp);
     // bounded even if the assembler misbehaved: no sample may stall the loop (and Ctrl-C)
-    for (int k = 0; k < 4 * AssemblerState::kRing && assembler_next(x.p.assembler, x.as, x.frame); ++k) process_frame(x);
+    for (int k = 0; k < 4 * AssemblerState::kRing && assembler_next(x.p.assembler, x.as, x.frame);
+         ++k)
+      process_frame(x);
   }
   if (x.ws) x.ws->service();
   LiveSummary& s = x.s;
-  if (!x.rss_taken && s.frames >= 600) s.rss_kb_start = resident_kb(), x.rss_taken = true;  // warmed up
+  if (!x.rss_taken && s.frames >= 600)
+    s.rss_kb_start = resident_kb(), x.rss_taken = true;  // warmed up
   if (x.p.status_period_s > 0 && now - x.last_status >= x.p.status_period_s) {
     for (int i = 0; i < kImus; ++i) s.site[size_t(i)] = x.as.site[size_t(i)].stats;
     s.malformed = x.src.stats().malformed;
-    const double fps = double(s.frames + s.calibration_frames - x.status_frames) / (now - x.status_frames_t);
+    const double fps =
+        double(s.frames + s.calibration_frames - x.status_frames) / (now - x.status_frames_t);
     status_line(s, fps, x.lat, x.cal || x.frame.calibrated ? "tracking" : "calibrating");
     x.last_status = x.status_frames_t = now;
     x.status_frames = s.frames + s.calibration_frames;
   }
-  return alive && !(x.p.max_frames > 0 && s.frames >= x.p.max_frames) && !(x.p.idle_stop_s > 0 && now - x.last_data > x.p.idle_stop_s);
+  return alive && !(x.p.max_frames > 0 && s.frames >= x.p.max_frames) &&
+         !(x.p.idle_stop_s > 0 && now - x.last_data > x.p.idle_stop_s);
 }
 
 // The session's counters, from the assembler, the source, the tracker and the outputs
@@ -267,10 +301,12 @@ void summarise(Session& x) {
   LiveSummary& s = x.s;
   for (int i = 0; i < kImus; ++i) {
     s.site[size_t(i)] = x.as.site[size_t(i)].stats;
-    s.held += s.site[size_t(i)].held, s.lost += s.site[size_t(i)].lost, s.nonfinite_in += s.site[size_t(i)].nonfinite;
+    s.held += s.site[size_t(i)].held, s.lost += s.site[size_t(i)].lost,
+        s.nonfinite_in += s.site[size_t(i)].nonfinite;
   }
   s.late = x.as.late, s.unmapped = x.as.unmapped;
-  s.malformed = x.src.stats().malformed, s.datagrams = x.src.stats().datagrams, s.samples = x.src.stats().samples;
+  s.malformed = x.src.stats().malformed, s.datagrams = x.src.stats().datagrams,
+  s.samples = x.src.stats().samples;
   s.physics_fallbacks = x.ts.physics_fallbacks;
   s.calibration_retries = x.lcs.retries;
   s.ws_dropped = x.ws ? x.ws->dropped_frames() : 0;
@@ -293,27 +329,33 @@ void write_recording(Session& x) {
   body::BodySpec spec = p.wearer;  // the real wearer (was always written as a male of unknown age)
   spec.height_m = model.body().shape.height;
   const std::int64_t n = x.s.frames;
-  io::write_smpl_npz(p.record_prefix + ".npz", rec.motion, model.body(), spec,
-                     {io::npy_f32("time", rec.times, {n}), io::npy_u8("site_flags", rec.flags, {n, kImus})});
+  io::write_smpl_npz(
+      p.record_prefix + ".npz", rec.motion, model.body(), spec,
+      {io::npy_f32("time", rec.times, {n}), io::npy_u8("site_flags", rec.flags, {n, kImus})});
   rec.input.fps = p.assembler.fps;
   rec.input.height_m = model.body().shape.height;
   rec.input.age = spec.age, rec.input.sex = spec.sex;
   io::write_imu_recording_npz(p.record_prefix + "_sensors.npz", rec.input);
-  std::fprintf(stderr, "wrote %s.bvh, %s.npz, %s_sensors.npz", p.record_prefix.c_str(), p.record_prefix.c_str(), p.record_prefix.c_str());
-  if (x.cal && !rec.raw.empty()) {  // raw sensors as read (calibration phase included), for psp calibrate / track
+  std::fprintf(stderr, "wrote %s.bvh, %s.npz, %s_sensors.npz", p.record_prefix.c_str(),
+               p.record_prefix.c_str(), p.record_prefix.c_str());
+  if (x.cal && !rec.raw.empty()) {  // raw sensors as read (calibration phase included), for psp
+                                    // calibrate / track
     io::ImuRecording raw;
     raw.fps = p.assembler.fps;
     raw.calibrated = false;
     raw.height_m = model.body().shape.height;
     raw.age = spec.age, raw.sex = spec.sex;
     raw.frames.reserve(rec.raw.size());
-    for (const auto& f : rec.raw) {  // mixed acceleration kinds -> what an accelerometer reads (specific force in S)
-      const RawImuFrame r = pipeline::raw_from_calibrated(*x.cal, pipeline::apply_calibration(*x.cal, f));
+    for (const auto& f : rec.raw) {  // mixed acceleration kinds -> what an accelerometer reads
+                                     // (specific force in S)
+      const RawImuFrame r =
+          pipeline::raw_from_calibrated(*x.cal, pipeline::apply_calibration(*x.cal, f));
       raw.frames.push_back(ImuFrame{r.R_is, r.acc_s, r.gyro_s});
     }
     io::write_imu_recording_npz(p.record_prefix + "_raw.npz", raw);
     pipeline::save_calibration(p.record_prefix + "_calibration.json", *x.cal);
-    std::fprintf(stderr, ", %s_raw.npz, %s_calibration.json", p.record_prefix.c_str(), p.record_prefix.c_str());
+    std::fprintf(stderr, ", %s_raw.npz, %s_calibration.json", p.record_prefix.c_str(),
+                 p.record_prefix.c_str());
   }
   std::fprintf(stderr, "\n");
 }
@@ -321,8 +363,8 @@ void write_recording(Session& x) {
 }  // namespace
 
 LiveSummary run_live(const pipeline::TrackerModel& model, SensorSource& src, const SensorMap& map,
-                     std::optional<pipeline::Calibration> cal, const LiveParams& p, LiveControl& ctl,
-                     const std::string& calibration_out) {
+                     std::optional<pipeline::Calibration> cal, const LiveParams& p,
+                     LiveControl& ctl, const std::string& calibration_out) {
   std::string err;
   if (!p.validate(&err)) throw Error("live: " + err);
   Session x(model, src, map, p, ctl, calibration_out, std::move(cal));

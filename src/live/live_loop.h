@@ -19,15 +19,17 @@ namespace psp::live {
 
 struct LiveParams {
   AssemblerParams assembler;
-  LiveCalibrationParams calibration;   // for a raw stream without a calibration file
-  std::string vmc;                     // "HOST:PORT" to send VMC to; empty: off
-  int ws_port = -1;                    // WebSocket port for the viewer; -1 off, 0 any free port
-  std::string record_prefix;           // PREFIX.bvh, PREFIX.npz, PREFIX_sensors.npz [, PREFIX_raw.npz]
+  LiveCalibrationParams calibration;  // for a raw stream without a calibration file
+  std::string vmc;                    // "HOST:PORT" to send VMC to; empty: off
+  int ws_port = -1;                   // WebSocket port for the viewer; -1 off, 0 any free port
+  std::string record_prefix;  // PREFIX.bvh, PREFIX.npz, PREFIX_sensors.npz [, PREFIX_raw.npz]
   body::BodySpec wearer;
-  io::LengthUnit bvh_unit = io::LengthUnit::kCentimetre;  // of PREFIX.bvh           // who is tracked, written into the recordings (age < 0: unknown)
-  double status_period_s = 1;          // status line period; <= 0: none
-  double idle_stop_s = 0;              // stop after this long without any sample; 0: never
-  long max_frames = 0;                 // stop after this many tracked frames; 0: no limit
+  io::LengthUnit bvh_unit =
+      io::LengthUnit::kCentimetre;  // of PREFIX.bvh           // who is tracked, written into the
+                                    // recordings (age < 0: unknown)
+  double status_period_s = 1;       // status line period; <= 0: none
+  double idle_stop_s = 0;           // stop after this long without any sample; 0: never
+  long max_frames = 0;              // stop after this many tracked frames; 0: no limit
   bool validate(std::string* error) const;
 };
 
@@ -40,11 +42,11 @@ struct LiveControl {
 };
 
 struct LiveSummary {
-  long frames = 0;                        // tracked frames
-  long calibration_frames = 0;            // frames spent calibrating
-  long held = 0, lost = 0, late = 0;      // site-frames held / lost, samples too late
+  long frames = 0;                    // tracked frames
+  long calibration_frames = 0;        // frames spent calibrating
+  long held = 0, lost = 0, late = 0;  // site-frames held / lost, samples too late
   long malformed = 0, datagrams = 0, samples = 0, unmapped = 0;
-  long nonfinite_out = 0;                 // output frames with a non-finite value (must stay 0)
+  long nonfinite_out = 0;  // output frames with a non-finite value (must stay 0)
   long physics_fallbacks = 0, nonfinite_in = 0, heading_resets = 0, calibration_retries = 0;
   long vmc_sent = 0, ws_dropped = 0;
   double median_us = 0, p99_us = 0;       // trigger datagram arrival -> outputs sent
@@ -54,9 +56,10 @@ struct LiveSummary {
 };
 
 /// `calibration`: for raw streams (empty: calibrate live, then write it to calibration_out if set).
-LiveSummary run_live(const pipeline::TrackerModel& model, SensorSource& source, const SensorMap& map,
-                     std::optional<pipeline::Calibration> calibration, const LiveParams& params,
-                     LiveControl& control, const std::string& calibration_out = "");
+LiveSummary run_live(const pipeline::TrackerModel& model, SensorSource& source,
+                     const SensorMap& map, std::optional<pipeline::Calibration> calibration,
+                     const LiveParams& params, LiveControl& control,
+                     const std::string& calibration_out = "");
 
 /// Resident set size of this process, kB (from /proc/self/statm).
 long resident_kb();

@@ -42,7 +42,8 @@ std::size_t encode_native(const SensorSample* s, int n, std::uint32_t sequence, 
   for (int i = 0; i < n; ++i) {
     const SensorSample& x = s[i];
     put<std::uint8_t>(p, std::uint8_t(x.device));
-    put<std::uint8_t>(p, std::uint8_t(std::uint8_t(x.acc_kind) | (x.has_gyro ? 4 : 0) | (x.calibrated ? 8 : 0)));
+    put<std::uint8_t>(
+        p, std::uint8_t(std::uint8_t(x.acc_kind) | (x.has_gyro ? 4 : 0) | (x.calibrated ? 8 : 0)));
     put<std::uint16_t>(p, 0);
     put<double>(p, x.t_s);
     for (double v : {x.q.w(), x.q.x(), x.q.y(), x.q.z()}) put<float>(p, float(v));
@@ -63,7 +64,8 @@ DecodeStatus decode_native(const std::uint8_t* data, std::size_t size, SensorSam
   p += 2;
   *sequence = get<std::uint32_t>(p);
   p += 4;
-  if (count < 1 || count > int(kNativeMaxSamples) || size != kNativeHeaderBytes + std::size_t(count) * kNativeSampleBytes)
+  if (count < 1 || count > int(kNativeMaxSamples) ||
+      size != kNativeHeaderBytes + std::size_t(count) * kNativeSampleBytes)
     return DecodeStatus::bad_size;
   for (int i = 0; i < count; ++i) {
     SensorSample& x = out[i];

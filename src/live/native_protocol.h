@@ -20,7 +20,8 @@ constexpr std::size_t kNativeMaxBytes = kNativeHeaderBytes + kNativeMaxSamples *
 
 /// Writes a datagram of n samples (device = sensor id 0-255) into buf (>= kNativeMaxBytes);
 /// returns its size.
-std::size_t encode_native(const SensorSample* samples, int n, std::uint32_t sequence, std::uint8_t* buf);
+std::size_t encode_native(const SensorSample* samples, int n, std::uint32_t sequence,
+                          std::uint8_t* buf);
 
 enum class DecodeStatus { ok, bad_size, bad_magic, bad_version, bad_sample };
 

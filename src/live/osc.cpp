@@ -77,7 +77,8 @@ struct Cursor {
   std::string str() {
     const void* z = std::memchr(p, 0, left);
     if (!z) throw Error("OSC: unterminated string");
-    const std::size_t len = std::size_t(static_cast<const std::uint8_t*>(z) - p), total = pad4(len + 1);
+    const std::size_t len = std::size_t(static_cast<const std::uint8_t*>(z) - p),
+                      total = pad4(len + 1);
     if (total > left) throw Error("OSC: string padding past the end");
     std::string s(reinterpret_cast<const char*>(p), len);
     p += total, left -= total;
@@ -92,7 +93,8 @@ struct Cursor {
   }
 };
 
-void parse_into(const std::uint8_t* data, std::size_t size, std::vector<OscMessage>& out, int depth) {
+void parse_into(const std::uint8_t* data, std::size_t size, std::vector<OscMessage>& out,
+                int depth) {
   if (depth > 4) throw Error("OSC: bundles nested too deep");
   Cursor c{data, size};
   if (size >= 8 && std::memcmp(data, "#bundle\0", 8) == 0) {
@@ -100,7 +102,8 @@ void parse_into(const std::uint8_t* data, std::size_t size, std::vector<OscMessa
     c.p += 16, c.left -= 16;
     while (c.left > 0) {
       const std::uint32_t n = c.u32();
-      if (n > c.left || n % 4) throw Error("OSC: bundle element size " + std::to_string(n) + " is wrong");
+      if (n > c.left || n % 4)
+        throw Error("OSC: bundle element size " + std::to_string(n) + " is wrong");
       parse_into(c.p, n, out, depth + 1);
       c.p += n, c.left -= n;
     }
@@ -110,17 +113,21 @@ void parse_into(const std::uint8_t* data, std::size_t size, std::vector<OscMessa
   m.address = c.str();
   if (m.address.empty() || m.address[0] != '/') throw Error("OSC: address must start with '/'");
   const std::string tags = c.str();
-  if (tags.empty() || tags[0] != ',') throw Error("OSC: " + m.address + ": type tags must start with ','");
+  if (tags.empty() || tags[0] != ',')
+    throw Error("OSC: " + m.address + ": type tags must start with ','");
   m.types = tags.substr(1);
   for (char t : m.types) {
-    if (t == 'i') m.args.emplace_back(std::int32_t(c.u32()));
+    if (t == 'i')
+      m.args.emplace_back(std::int32_t(c.u32()));
     else if (t == 'f') {
       const std::uint32_t u = c.u32();
       float f;
       std::memcpy(&f, &u, 4);
       m.args.emplace_back(f);
-    } else if (t == 's') m.args.emplace_back(c.str());
-    else throw Error("OSC: " + m.address + ": unsupported type tag '" + std::string(1, t) + "'");
+    } else if (t == 's')
+      m.args.emplace_back(c.str());
+    else
+      throw Error("OSC: " + m.address + ": unsupported type tag '" + std::string(1, t) + "'");
   }
   out.push_back(std::move(m));
 }

@@ -15,7 +15,7 @@ namespace psp::live {
 class OscWriter {
  public:
   OscWriter(std::uint8_t* buf, std::size_t cap) : buf_(buf), cap_(cap) {}
-  void begin_bundle();                         // time tag 1 = "immediately"
+  void begin_bundle();  // time tag 1 = "immediately"
   /// A message inside the bundle (or alone): address, then the arguments in order.
   void begin_message(const char* address, const char* type_tags);  // tags without the ','
   void add_int(std::int32_t v);

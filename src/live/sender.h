@@ -19,15 +19,15 @@ struct DropSpec {
 DropSpec parse_drop(const std::string& text);
 
 struct SendParams {
-  double loss = 0;          // probability that a datagram is lost
-  double jitter_ms = 0;     // each datagram is delayed by U(0, jitter): larger than a frame reorders
+  double loss = 0;       // probability that a datagram is lost
+  double jitter_ms = 0;  // each datagram is delayed by U(0, jitter): larger than a frame reorders
   std::vector<DropSpec> drops;
-  double speed = 1;         // 1 = real rate; 4 = four times faster
-  bool per_sample = true;   // one datagram per sensor sample (else one per frame of six)
+  double speed = 1;        // 1 = real rate; 4 = four times faster
+  bool per_sample = true;  // one datagram per sensor sample (else one per frame of six)
   unsigned seed = 1;
-  long max_frames = 0;      // 0: the whole recording
-  int repeat = 1;           // send it this many times back to back, time running on (soak tests)
-  double lead_in_s = 0.2;   // wait before the first datagram (lets the receiver start)
+  long max_frames = 0;     // 0: the whole recording
+  int repeat = 1;          // send it this many times back to back, time running on (soak tests)
+  double lead_in_s = 0.2;  // wait before the first datagram (lets the receiver start)
   bool validate(std::string* error) const;
 };
 

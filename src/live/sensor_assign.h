@@ -13,11 +13,12 @@ namespace psp::live {
 
 struct AssignParams {
   double turn_deg = 45;
-  double settle_s = 1.0;    // ignore motion this long after each assignment (the hand moves on)
-  double timeout_s = 120;   // per site
+  double settle_s = 1.0;   // ignore motion this long after each assignment (the hand moves on)
+  double timeout_s = 120;  // per site
 };
 
 /// Throws psp::Error if a site gets no sensor within the timeout or the source ends.
-SensorMap assign_sensors(SensorSource& src, const AssignParams& p, std::FILE* prompts, const std::atomic<bool>* stop = nullptr);
+SensorMap assign_sensors(SensorSource& src, const AssignParams& p, std::FILE* prompts,
+                         const std::atomic<bool>* stop = nullptr);
 
 }  // namespace psp::live

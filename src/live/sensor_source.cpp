@@ -12,7 +12,8 @@ namespace psp::live {
 NativeUdpSource::NativeUdpSource(int port) : socket_(port), buf_(65536) {}
 
 std::string NativeUdpSource::describe() const {
-  return "native UDP on 0.0.0.0:" + std::to_string(port()) + " (every interface), senders: " + socket_.allow().describe();
+  return "native UDP on 0.0.0.0:" + std::to_string(port()) +
+         " (every interface), senders: " + socket_.allow().describe();
 }
 
 bool NativeUdpSource::poll(double timeout_s, std::vector<SensorSample>& out) {
@@ -53,13 +54,15 @@ void recording_samples(const io::ImuRecording& rec, long t, double time_s, Senso
   }
 }
 
-ReplaySource::ReplaySource(io::ImuRecording rec, const ReplayParams& p) : rec_(std::move(rec)), p_(p) {
+ReplaySource::ReplaySource(io::ImuRecording rec, const ReplayParams& p)
+    : rec_(std::move(rec)), p_(p) {
   if (rec_.frames.empty()) throw Error("replay: the recording has no frames");
   if (!(p_.speed >= 0)) throw Error("replay: speed must be >= 0");
 }
 
 std::string ReplaySource::describe() const {
-  return "replay of " + std::to_string(rec_.frames.size()) + " frames" + (p_.speed > 0 ? "" : " (as fast as possible)");
+  return "replay of " + std::to_string(rec_.frames.size()) + " frames" +
+         (p_.speed > 0 ? "" : " (as fast as possible)");
 }
 
 bool ReplaySource::poll(double timeout_s, std::vector<SensorSample>& out) {
@@ -91,12 +94,15 @@ bool ReplaySource::poll(double timeout_s, std::vector<SensorSample>& out) {
 
 std::unique_ptr<SensorSource> open_source(const std::string& spec) {
   const size_t c = spec.find(':');
-  const std::string kind = spec.substr(0, c), rest = c == std::string::npos ? "" : spec.substr(c + 1);
+  const std::string kind = spec.substr(0, c),
+                    rest = c == std::string::npos ? "" : spec.substr(c + 1);
   if (kind == "udp") {
     if (rest.empty()) throw Error("--source " + spec + ": expected udp:PORT");
     return std::make_unique<NativeUdpSource>(net::parse_port(rest, "--source " + spec, true));
   }
-  if (kind == "slimevr") return std::make_unique<SlimeVrSource>(rest.empty() ? kSlimeVrPort : net::parse_port(rest, "--source " + spec, true));
+  if (kind == "slimevr")
+    return std::make_unique<SlimeVrSource>(
+        rest.empty() ? kSlimeVrPort : net::parse_port(rest, "--source " + spec, true));
   if (kind == "replay") {
     if (rest.empty()) throw Error("--source " + spec + ": expected replay:FILE[@SPEED]");
     ReplayParams p;

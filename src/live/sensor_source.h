@@ -16,8 +16,8 @@ namespace psp::live {
 
 struct SourceStats {
   long datagrams = 0, samples = 0;
-  long malformed = 0;   // datagrams or packets that failed to decode (counted, ignored)
-  long ignored = 0;     // well-formed but not sensor data (pings, battery, unknown types)
+  long malformed = 0;  // datagrams or packets that failed to decode (counted, ignored)
+  long ignored = 0;    // well-formed but not sensor data (pings, battery, unknown types)
 };
 
 class SensorSource {
@@ -59,9 +59,10 @@ class NativeUdpSource : public SensorSource {
 };
 
 struct ReplayParams {
-  double speed = 1;        // 1 = real rate (60 Hz), 0 = as fast as the consumer takes frames
-  bool loop = false;       // start again at the end (soak tests)
-  long max_frames = 0;     // stop after this many frames in total (0: the recording, or forever when looping)
+  double speed = 1;   // 1 = real rate (60 Hz), 0 = as fast as the consumer takes frames
+  bool loop = false;  // start again at the end (soak tests)
+  long max_frames =
+      0;  // stop after this many frames in total (0: the recording, or forever when looping)
 };
 
 /// A recording (docs/recording.md) replayed as the six sensors "0".."5" would send it: calibrated

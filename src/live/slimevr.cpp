@@ -10,7 +10,15 @@ namespace psp::live {
 
 namespace {
 
-enum : std::int32_t { kRotation = 1, kHandshake = 3, kAccel = 4, kSensorInfo = 15, kRotationData = 17, kRotAcc = 23, kBundle = 100 };
+enum : std::int32_t {
+  kRotation = 1,
+  kHandshake = 3,
+  kAccel = 4,
+  kSensorInfo = 15,
+  kRotationData = 17,
+  kRotAcc = 23,
+  kBundle = 100
+};
 
 struct Reader {  // big-endian, bounds-checked
   const std::uint8_t* p;
@@ -140,20 +148,28 @@ int parse_slimevr(const std::uint8_t* data, std::size_t size, SlimeEvent* ev, in
   return n;
 }
 
-std::vector<std::uint8_t> slimevr_handshake(std::int64_t number, const std::array<std::uint8_t, 6>& mac, const std::string& fw) {
+std::vector<std::uint8_t> slimevr_handshake(std::int64_t number,
+                                            const std::array<std::uint8_t, 6>& mac,
+                                            const std::string& fw) {
   Writer w = header(kHandshake, number);
-  for (int v : {0, 0, 0, 0, 0, 0, 1}) w.uint(std::uint32_t(v), 4);  // board, imu, mcu, imu info, build
+  for (int v : {0, 0, 0, 0, 0, 0, 1})
+    w.uint(std::uint32_t(v), 4);  // board, imu, mcu, imu info, build
   w.uint(fw.size(), 1);
   for (char c : fw) w.b.push_back(std::uint8_t(c));
   for (auto m : mac) w.b.push_back(m);
   return w.b;
 }
 
-std::vector<std::uint8_t> slimevr_rotation_acceleration(std::int64_t number, int sensor, const Quat& q, const Vec3& a) {
+std::vector<std::uint8_t> slimevr_rotation_acceleration(std::int64_t number, int sensor,
+                                                        const Quat& q, const Vec3& a) {
   Writer w = header(kRotAcc, number);
   w.uint(std::uint8_t(sensor), 1);
-  auto q15 = [](double v) { return std::uint16_t(std::int16_t(std::lround(std::clamp(v, -1.0, 32767.0 / 32768) * 32768))); };
-  auto a7 = [](double v) { return std::uint16_t(std::int16_t(std::lround(std::clamp(v * 128, -32768.0, 32767.0)))); };
+  auto q15 = [](double v) {
+    return std::uint16_t(std::int16_t(std::lround(std::clamp(v, -1.0, 32767.0 / 32768) * 32768)));
+  };
+  auto a7 = [](double v) {
+    return std::uint16_t(std::int16_t(std::lround(std::clamp(v * 128, -32768.0, 32767.0))));
+  };
   for (double v : {q.x(), q.y(), q.z(), q.w()}) w.uint(q15(v), 2);
   for (int k = 0; k < 3; ++k) w.uint(a7(a[k]), 2);
   return w.b;
@@ -198,7 +214,8 @@ SlimeVrSource::SlimeVrSource(int port) : socket_(port), buf_(65536) {
 }
 
 std::string SlimeVrSource::describe() const {
-  return "SlimeVR trackers on UDP 0.0.0.0:" + std::to_string(port()) + " (every interface), senders: " + socket_.allow().describe();
+  return "SlimeVR trackers on UDP 0.0.0.0:" + std::to_string(port()) +
+         " (every interface), senders: " + socket_.allow().describe();
 }
 
 int SlimeVrSource::tracker_of(const net::Endpoint& e) const {
@@ -210,7 +227,8 @@ int SlimeVrSource::tracker_of(const net::Endpoint& e) const {
 }
 
 int SlimeVrSource::live_trackers() const {
-  return int(std::count_if(trackers_.begin(), trackers_.end(), [](const Tracker& t) { return t.active; }));
+  return int(
+      std::count_if(trackers_.begin(), trackers_.end(), [](const Tracker& t) { return t.active; }));
 }
 
 // the tracker slot for a handshake: the same id again (a reconnect, maybe from a new port), a free
@@ -227,7 +245,8 @@ int SlimeVrSource::admit(const net::Endpoint& from, const std::string& id, doubl
   fresh.last_packet_s = now;
   for (size_t i = 0; i < trackers_.size(); ++i)
     if (!trackers_[i].active) {
-      for (Device& d : devices_)  // the old tracker's devices keep their names, detached from the slot
+      for (Device& d :
+           devices_)  // the old tracker's devices keep their names, detached from the slot
         if (d.tracker == int(i)) d.tracker = -1;
       trackers_[i] = fresh;
       return int(i);
@@ -241,7 +260,8 @@ int SlimeVrSource::device_of(int tracker, int sensor) {
   for (size_t i = 0; i < devices_.size(); ++i)
     if (devices_[i].tracker == tracker && devices_[i].sensor == sensor) return int(i);
   const std::string name = trackers_[size_t(tracker)].id + "/" + std::to_string(sensor);
-  for (size_t i = 0; i < devices_.size(); ++i)  // a tracker that came back: its old device, its old index
+  for (size_t i = 0; i < devices_.size();
+       ++i)  // a tracker that came back: its old device, its old index
     if (devices_[i].tracker < 0 && devices_[i].name == name) {
       devices_[i].tracker = tracker;
       return int(i);
@@ -251,11 +271,13 @@ int SlimeVrSource::device_of(int tracker, int sensor) {
   return int(devices_.size()) - 1;
 }
 
-void SlimeVrSource::handle(int tracker, const SlimeEvent& ev, double now, std::vector<SensorSample>& out) {
+void SlimeVrSource::handle(int tracker, const SlimeEvent& ev, double now,
+                           std::vector<SensorSample>& out) {
   switch (ev.kind) {
     case SlimeEvent::sensor_info: {
       if (device_of(tracker, ev.sensor) < 0) return;
-      std::uint8_t ack[6] = {0, 0, 0, kSensorInfo, std::uint8_t(ev.sensor), std::uint8_t(ev.status)};
+      std::uint8_t ack[6] = {
+          0, 0, 0, kSensorInfo, std::uint8_t(ev.sensor), std::uint8_t(ev.status)};
       socket_.send(ack, sizeof ack, trackers_[size_t(tracker)].from);
       return;
     }
@@ -283,7 +305,8 @@ void SlimeVrSource::handle(int tracker, const SlimeEvent& ev, double now, std::v
       ++stats_.samples;
       return;
     }
-    default: ++stats_.ignored;
+    default:
+      ++stats_.ignored;
   }
 }
 
@@ -319,7 +342,10 @@ bool SlimeVrSource::poll(double timeout_s, std::vector<SensorSample>& out) {
       if (t < 0) {
         const auto& m = ev[0].mac;
         const bool zero = std::all_of(m.begin(), m.end(), [](std::uint8_t b) { return b == 0; });
-        t = admit(from, zero ? from.describe() : fmt::format("{:02x}:{:02x}:{:02x}:{:02x}:{:02x}:{:02x}", m[0], m[1], m[2], m[3], m[4], m[5]),
+        t = admit(from,
+                  zero ? from.describe()
+                       : fmt::format("{:02x}:{:02x}:{:02x}:{:02x}:{:02x}:{:02x}", m[0], m[1], m[2],
+                                     m[3], m[4], m[5]),
                   now);
         if (t < 0) {  // full of live trackers: not answered (the firmware retries)
           ++refused_;

@@ -26,7 +26,14 @@ namespace psp::live {
 constexpr int kSlimeVrPort = 6969;
 
 struct SlimeEvent {
-  enum Kind { handshake, sensor_info, rotation, acceleration, rotation_acceleration, ignored } kind = ignored;
+  enum Kind {
+    handshake,
+    sensor_info,
+    rotation,
+    acceleration,
+    rotation_acceleration,
+    ignored
+  } kind = ignored;
   int sensor = 0, status = 0;  // status: sensor info's sensor state
   Quat q = Quat::Identity();
   Vec3 acc = Vec3::Zero();
@@ -39,9 +46,11 @@ struct SlimeEvent {
 int parse_slimevr(const std::uint8_t* data, std::size_t size, SlimeEvent* events, int cap);
 
 /// Packet builders (what a tracker sends; for tests and `psp send --to slimevr:...`).
-std::vector<std::uint8_t> slimevr_handshake(std::int64_t number, const std::array<std::uint8_t, 6>& mac,
+std::vector<std::uint8_t> slimevr_handshake(std::int64_t number,
+                                            const std::array<std::uint8_t, 6>& mac,
                                             const std::string& firmware = "psp-sim");
-std::vector<std::uint8_t> slimevr_rotation_acceleration(std::int64_t number, int sensor, const Quat& q, const Vec3& acc);
+std::vector<std::uint8_t> slimevr_rotation_acceleration(std::int64_t number, int sensor,
+                                                        const Quat& q, const Vec3& acc);
 std::vector<std::uint8_t> slimevr_rotation_data(std::int64_t number, int sensor, const Quat& q);
 std::vector<std::uint8_t> slimevr_acceleration(std::int64_t number, int sensor, const Vec3& acc);
 /// The server's handshake answer, heartbeat and sensor-info acknowledgement.
@@ -65,11 +74,11 @@ class SlimeVrSource : public SensorSource {
  private:
   struct Tracker {
     net::Endpoint from;
-    std::string id;               // MAC, or ip:port when the MAC is zero
+    std::string id;  // MAC, or ip:port when the MAC is zero
     std::int64_t last_number = -1;
     double last_heartbeat_s = 0;
     double last_packet_s = 0;
-    bool active = true;           // false: expired, its slot free (its devices keep their names)
+    bool active = true;  // false: expired, its slot free (its devices keep their names)
   };
   // Bounds against a flood of spoofed handshakes (issue 16: 20k of them grew the table without
   // limit and real trackers came back under stale identities with 0 frames): a tracker is keyed by
@@ -81,7 +90,7 @@ class SlimeVrSource : public SensorSource {
   struct Device {
     int tracker = 0, sensor = 0;
     std::string name;
-    Vec3 acc = Vec3::Zero();      // the latest acceleration (packet 4 arrives apart from rotations)
+    Vec3 acc = Vec3::Zero();  // the latest acceleration (packet 4 arrives apart from rotations)
   };
   int tracker_of(const net::Endpoint& e) const;
   int device_of(int tracker, int sensor);

@@ -3,9 +3,9 @@
 namespace psp::live {
 
 const std::array<const char*, kVmcBones> kVmcBoneNames = {
-    "Hips",         "LeftUpperLeg",  "RightUpperLeg", "Spine",        "LeftLowerLeg",  "RightLowerLeg",
-    "Chest",        "LeftFoot",      "RightFoot",     "UpperChest",   "LeftToes",      "RightToes",
-    "Neck",         "LeftShoulder",  "RightShoulder", "Head",         "LeftUpperArm",  "RightUpperArm",
+    "Hips",         "LeftUpperLeg",  "RightUpperLeg", "Spine",      "LeftLowerLeg", "RightLowerLeg",
+    "Chest",        "LeftFoot",      "RightFoot",     "UpperChest", "LeftToes",     "RightToes",
+    "Neck",         "LeftShoulder",  "RightShoulder", "Head",       "LeftUpperArm", "RightUpperArm",
     "LeftLowerArm", "RightLowerArm", "LeftHand",      "RightHand"};
 
 Vec3 unity_from_model(const Vec3& p) { return Vec3(-p.x(), p.y(), p.z()); }
@@ -14,15 +14,18 @@ Quat unity_from_model(const Quat& q) { return Quat(q.w(), q.x(), -q.y(), -q.z())
 namespace {
 void transform(OscWriter& w, const Vec3& p, const Quat& q) {
   for (int k = 0; k < 3; ++k) w.add_float(float(p[k]));
-  w.add_float(float(q.x())), w.add_float(float(q.y())), w.add_float(float(q.z())), w.add_float(float(q.w()));
+  w.add_float(float(q.x())), w.add_float(float(q.y())), w.add_float(float(q.z())),
+      w.add_float(float(q.w()));
 }
 }  // namespace
 
 void encode_vmc(const body::BodyShape& shape, const VmcFrame& f, int part, OscWriter& w) {
   w.begin_bundle();
-  const int first = part == 0 ? 0 : kVmcBonesInFirst, last = part == 0 ? kVmcBonesInFirst : kVmcBones;
+  const int first = part == 0 ? 0 : kVmcBonesInFirst,
+            last = part == 0 ? kVmcBonesInFirst : kVmcBones;
   if (part == 0) {
-    w.begin_message("/VMC/Ext/OK", "iiii");  // loaded, calibration state 3 = calibrated, mode 0, tracking status
+    w.begin_message("/VMC/Ext/OK",
+                    "iiii");  // loaded, calibration state 3 = calibrated, mode 0, tracking status
     w.add_int(1), w.add_int(3), w.add_int(0), w.add_int(f.tracking ? 1 : 0);
     w.end_message();
     w.begin_message("/VMC/Ext/T", "f");

@@ -28,16 +28,22 @@ std::array<std::uint8_t, 20> sha1(const std::string& data) {
   for (size_t off = 0; off < m.size(); off += 64) {
     std::uint32_t w[80];
     for (int i = 0; i < 16; ++i)
-      w[i] = std::uint32_t(std::uint8_t(m[off + 4 * i])) << 24 | std::uint32_t(std::uint8_t(m[off + 4 * i + 1])) << 16 |
-             std::uint32_t(std::uint8_t(m[off + 4 * i + 2])) << 8 | std::uint32_t(std::uint8_t(m[off + 4 * i + 3]));
+      w[i] = std::uint32_t(std::uint8_t(m[off + 4 * i])) << 24 |
+             std::uint32_t(std::uint8_t(m[off + 4 * i + 1])) << 16 |
+             std::uint32_t(std::uint8_t(m[off + 4 * i + 2])) << 8 |
+             std::uint32_t(std::uint8_t(m[off + 4 * i + 3]));
     for (int i = 16; i < 80; ++i) w[i] = rol(w[i - 3] ^ w[i - 8] ^ w[i - 14] ^ w[i - 16], 1);
     std::uint32_t a = h[0], b = h[1], c = h[2], d = h[3], e = h[4];
     for (int i = 0; i < 80; ++i) {
       std::uint32_t f, k;
-      if (i < 20) f = (b & c) | (~b & d), k = 0x5A827999;
-      else if (i < 40) f = b ^ c ^ d, k = 0x6ED9EBA1;
-      else if (i < 60) f = (b & c) | (b & d) | (c & d), k = 0x8F1BBCDC;
-      else f = b ^ c ^ d, k = 0xCA62C1D6;
+      if (i < 20)
+        f = (b & c) | (~b & d), k = 0x5A827999;
+      else if (i < 40)
+        f = b ^ c ^ d, k = 0x6ED9EBA1;
+      else if (i < 60)
+        f = (b & c) | (b & d) | (c & d), k = 0x8F1BBCDC;
+      else
+        f = b ^ c ^ d, k = 0xCA62C1D6;
       const std::uint32_t t = rol(a, 5) + f + e + k + w[i];
       e = d, d = c, c = rol(b, 30), b = a, a = t;
     }
@@ -52,7 +58,9 @@ std::string base64(const std::uint8_t* d, std::size_t n) {
   static const char* t = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
   std::string s;
   for (std::size_t i = 0; i < n; i += 3) {
-    const std::uint32_t v = std::uint32_t(d[i]) << 16 | (i + 1 < n ? std::uint32_t(d[i + 1]) << 8 : 0) | (i + 2 < n ? d[i + 2] : 0);
+    const std::uint32_t v = std::uint32_t(d[i]) << 16 |
+                            (i + 1 < n ? std::uint32_t(d[i + 1]) << 8 : 0) |
+                            (i + 2 < n ? d[i + 2] : 0);
     s += t[(v >> 18) & 63], s += t[(v >> 12) & 63];
     s += i + 1 < n ? t[(v >> 6) & 63] : '=';
     s += i + 2 < n ? t[v & 63] : '=';
@@ -79,7 +87,8 @@ WsHandshake parse_ws_handshake(const std::string& in) {
   }
   const size_t v = k + 18, e = lower.find("\r\n", v);
   hs.key = in.substr(v, std::min(e, end) - v);
-  while (!hs.key.empty() && (hs.key.front() == ' ' || hs.key.front() == '\t')) hs.key.erase(hs.key.begin());
+  while (!hs.key.empty() && (hs.key.front() == ' ' || hs.key.front() == '\t'))
+    hs.key.erase(hs.key.begin());
   while (!hs.key.empty() && (hs.key.back() == ' ' || hs.key.back() == '\t')) hs.key.pop_back();
   hs.status = WsHandshake::ok;
   return hs;
@@ -144,8 +153,10 @@ void WebSocketServer::drop(Client& c) {
 bool WebSocketServer::send_frame(Client& c, std::uint8_t opcode, const char* data, std::size_t n) {
   out_.clear();
   out_.push_back(std::uint8_t(0x80 | opcode));
-  if (n < 126) out_.push_back(std::uint8_t(n));
-  else if (n < 65536) out_.insert(out_.end(), {126, std::uint8_t(n >> 8), std::uint8_t(n)});
+  if (n < 126)
+    out_.push_back(std::uint8_t(n));
+  else if (n < 65536)
+    out_.insert(out_.end(), {126, std::uint8_t(n >> 8), std::uint8_t(n)});
   else {
     out_.push_back(127);
     for (int i = 7; i >= 0; --i) out_.push_back(std::uint8_t(std::uint64_t(n) >> (8 * i)));
@@ -212,8 +223,10 @@ void WebSocketServer::service() {
         drop(c);
         continue;
       }
-      const std::string resp = "HTTP/1.1 101 Switching Protocols\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
-                               "Sec-WebSocket-Accept: " + websocket_accept_key(hs.key) + "\r\n\r\n";
+      const std::string resp =
+          "HTTP/1.1 101 Switching Protocols\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+          "Sec-WebSocket-Accept: " +
+          websocket_accept_key(hs.key) + "\r\n\r\n";
       ::send(c.fd, resp.data(), resp.size(), MSG_NOSIGNAL);
       c.in.erase(0, hs.used);
       c.open = true;

@@ -56,7 +56,7 @@ class WebSocketServer {
   struct Client {
     int fd = -1;
     bool open = false;
-    std::string in;  // the handshake request, then client frames being read
+    std::string in;      // the handshake request, then client frames being read
     double since_s = 0;  // accepted at (steady clock)
   };
   // Half-open connections must not lock viewers out (issue 16: ten of them did, with 8 slots and no

@@ -28,7 +28,8 @@ Endpoint parse_endpoint(const std::string& text, const char* what) {
   e.addr.sin_port = htons(std::uint16_t(parse_port(port_s, std::string(what) + " " + text, false)));
   const std::string h = host == "localhost" ? "127.0.0.1" : host;
   if (inet_pton(AF_INET, h.c_str(), &e.addr.sin_addr) != 1)
-    throw Error(std::string(what) + " " + text + ": host: expected an IPv4 address, got '" + host + "'");
+    throw Error(std::string(what) + " " + text + ": host: expected an IPv4 address, got '" + host +
+                "'");
   return e;
 }
 
@@ -41,7 +42,8 @@ int parse_port(const std::string& s, const std::string& what, bool allow_any) {
   return int(p);
 }
 
-int tcp_listen(int port, const std::string& host, bool nonblocking, const std::string& what, int* bound) {
+int tcp_listen(int port, const std::string& host, bool nonblocking, const std::string& what,
+               int* bound) {
   const int fd = socket(AF_INET, SOCK_STREAM | (nonblocking ? SOCK_NONBLOCK : 0), 0);
   if (fd < 0) throw Error(what + ": socket: " + std::strerror(errno));
   const int one = 1;
@@ -49,8 +51,8 @@ int tcp_listen(int port, const std::string& host, bool nonblocking, const std::s
   sockaddr_in a{};
   a.sin_family = AF_INET;
   a.sin_port = htons(std::uint16_t(port));
-  if (inet_pton(AF_INET, host.c_str(), &a.sin_addr) != 1 || bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
-      listen(fd, 16) != 0) {
+  if (inet_pton(AF_INET, host.c_str(), &a.sin_addr) != 1 ||
+      bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 || listen(fd, 16) != 0) {
     const std::string why = std::strerror(errno);
     close(fd);
     throw Error(what + ": cannot listen: " + why);
@@ -69,7 +71,8 @@ UdpSocket::UdpSocket(int port, const std::string& host) : UdpSocket() {
   sockaddr_in a{};
   a.sin_family = AF_INET;
   a.sin_port = htons(std::uint16_t(port));
-  if (inet_pton(AF_INET, host.c_str(), &a.sin_addr) != 1) throw Error("UDP bind: host: bad IPv4 address " + host);
+  if (inet_pton(AF_INET, host.c_str(), &a.sin_addr) != 1)
+    throw Error("UDP bind: host: bad IPv4 address " + host);
   const int big = 4 << 20;  // room for bursts while a frame is being tracked
   setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &big, sizeof big);
   if (bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
@@ -93,13 +96,15 @@ int UdpSocket::port() const {
   return ntohs(a.sin_port);
 }
 
-std::size_t UdpSocket::receive(std::uint8_t* buf, std::size_t cap, double timeout_s, Endpoint* from) {
+std::size_t UdpSocket::receive(std::uint8_t* buf, std::size_t cap, double timeout_s,
+                               Endpoint* from) {
   for (double wait = timeout_s;; wait = 0) {
     pollfd p{fd_, POLLIN, 0};
     if (poll(&p, 1, int(std::ceil(std::max(0.0, wait) * 1000))) <= 0) return 0;
     Endpoint e;
     socklen_t n = sizeof e.addr;
-    const ssize_t r = recvfrom(fd_, buf, cap, MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&e.addr), &n);
+    const ssize_t r =
+        recvfrom(fd_, buf, cap, MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&e.addr), &n);
     if (r <= 0) return 0;
     if (!allow_.allows(e)) {  // not one of ours: dropped before any parsing
       ++refused_;
@@ -144,12 +149,14 @@ AllowList AllowList::parse(const std::string& spec, const std::string& what) {
     int bits = 32;
     if (slash != std::string::npos) {
       const std::string b = item.substr(slash + 1);
-      if (b.empty() || b.size() > 2 || b.find_first_not_of("0123456789") != std::string::npos || std::stoi(b) > 32)
+      if (b.empty() || b.size() > 2 || b.find_first_not_of("0123456789") != std::string::npos ||
+          std::stoi(b) > 32)
         throw Error(what + ": '" + item + "': the prefix length must be 0-32");
       bits = std::stoi(b);
     }
     in_addr a{};
-    if (inet_pton(AF_INET, host.c_str(), &a) != 1) throw Error(what + ": '" + item + "': not an IPv4 address");
+    if (inet_pton(AF_INET, host.c_str(), &a) != 1)
+      throw Error(what + ": '" + item + "': not an IPv4 address");
     const std::uint32_t mask = bits == 0 ? 0 : ~std::uint32_t(0) << (32 - bits);
     l.nets.push_back({ntohl(a.s_addr) & mask, mask});
   }
@@ -158,7 +165,8 @@ AllowList AllowList::parse(const std::string& spec, const std::string& what) {
 }
 
 bool UdpSocket::send(const std::uint8_t* data, std::size_t size, const Endpoint& to) {
-  return sendto(fd_, data, size, 0, reinterpret_cast<const sockaddr*>(&to.addr), sizeof to.addr) == ssize_t(size);
+  return sendto(fd_, data, size, 0, reinterpret_cast<const sockaddr*>(&to.addr), sizeof to.addr) ==
+         ssize_t(size);
 }
 
 }  // namespace psp::net

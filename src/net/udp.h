@@ -34,12 +34,14 @@ struct AllowList {
 
 /// A listening TCP socket on host:port (0: any free port), SO_REUSEADDR; its descriptor, the
 /// bound port in *bound. Throws psp::Error starting with `what` (e.g. "--ws 8765").
-int tcp_listen(int port, const std::string& host, bool nonblocking, const std::string& what, int* bound);
+int tcp_listen(int port, const std::string& host, bool nonblocking, const std::string& what,
+               int* bound);
 
 class UdpSocket {
  public:
   UdpSocket();  // unbound (for sending)
-  explicit UdpSocket(int port, const std::string& host = "0.0.0.0");  // bound; port 0 = any free one
+  explicit UdpSocket(int port,
+                     const std::string& host = "0.0.0.0");  // bound; port 0 = any free one
   ~UdpSocket();
   UdpSocket(const UdpSocket&) = delete;
   UdpSocket& operator=(const UdpSocket&) = delete;
@@ -48,7 +50,8 @@ class UdpSocket {
   int port() const;  // the bound port
   /// Waits up to timeout_s; returns the datagram size, 0 on timeout. `from` gets the sender.
   /// Datagrams from senders the allow list refuses are dropped and counted.
-  std::size_t receive(std::uint8_t* buf, std::size_t cap, double timeout_s, Endpoint* from = nullptr);
+  std::size_t receive(std::uint8_t* buf, std::size_t cap, double timeout_s,
+                      Endpoint* from = nullptr);
   void set_allow(AllowList allow) { allow_ = std::move(allow); }
   const AllowList& allow() const { return allow_; }
   long refused() const { return refused_; }

@@ -26,12 +26,14 @@ void joints69(const body::FkFrame& fk, float* x69) {
 
 bool finite(const EstimatorOutput& o) {
   for (int j = 0; j < body::kNumJoints; ++j)
-    if (!o.R_local[size_t(j)].allFinite() || !o.vel_w[size_t(j)].allFinite() || !o.joints_r[size_t(j)].allFinite()) return false;
+    if (!o.R_local[size_t(j)].allFinite() || !o.vel_w[size_t(j)].allFinite() ||
+        !o.joints_r[size_t(j)].allFinite())
+      return false;
   return std::isfinite(o.contact[0]) && std::isfinite(o.contact[1]);
 }
 
-void velocities_and_contacts(const EstimatorModel& m, EstimatorState& s, size_t k, const float* x, float vel_scale,
-                             const Mat3& R_root, float* y, EstimatorOutput& out) {
+void velocities_and_contacts(const EstimatorModel& m, EstimatorState& s, size_t k, const float* x,
+                             float vel_scale, const Mat3& R_root, float* y, EstimatorOutput& out) {
   if (m.nets.size() < k + 2) {  // a partial model (validation while training)
     out.vel_w.fill(Vec3::Zero());
     out.contact = {0.5, 0.5};
@@ -59,14 +61,18 @@ EstimatorModel load_estimator(const std::string& dir, EstimatorKind kind, bool p
   m.kind = kind;
   for (SubNet n : subnets_of(kind == EstimatorKind::pip ? "pip" : "pnp")) {
     const SubNetSpec spec = subnet_spec(n);
-    const std::string path = (std::filesystem::path(dir) / (std::string(spec.name) + ".npz")).string();
+    const std::string path =
+        (std::filesystem::path(dir) / (std::string(spec.name) + ".npz")).string();
     if (!std::filesystem::exists(path)) {
-      if (partial && (n == SubNet::pip_vel || n == SubNet::pip_contact || n == SubNet::pnp_vel || n == SubNet::pnp_contact)) break;
+      if (partial && (n == SubNet::pip_vel || n == SubNet::pip_contact || n == SubNet::pnp_vel ||
+                      n == SubNet::pnp_contact))
+        break;
       throw Error(path + ": missing (train it with psp train, or use the shipped models/)");
     }
     FastNet net = load_fast_net(path);
     const RnnConfig& c = net.config;
-    if (c.in != spec.config.in || c.out != spec.config.out || c.kind != spec.config.kind || c.init != spec.config.init)
+    if (c.in != spec.config.in || c.out != spec.config.out || c.kind != spec.config.kind ||
+        c.init != spec.config.init)
       throw Error(path + ": the network's inputs / outputs are not those of " + spec.name);
     m.nets.push_back(std::move(net));
   }
@@ -103,7 +109,8 @@ void estimator_reset(const EstimatorModel& m, EstimatorState& s, const Mat3* R_l
   float init[15];
   if (m.kind == EstimatorKind::pip) {
     for (int i = 0; i < 5; ++i)
-      for (int k = 0; k < 3; ++k) init[3 * i + k] = float(fk.p_wj[size_t(kLeafJoints[size_t(i)])][k]);
+      for (int k = 0; k < 3; ++k)
+        init[3 * i + k] = float(fk.p_wj[size_t(kLeafJoints[size_t(i)])][k]);
   } else {
     std::array<Vec3, kImus> site;
     for (int i = 0; i < kImus; ++i) {
@@ -127,17 +134,22 @@ void estimator_reset(const EstimatorModel& m, EstimatorState& s, const Mat3* R_l
 namespace {
 bool finite(const ImuFrame& f) {
   for (int i = 0; i < kImus; ++i)
-    if (!f.R_mb[size_t(i)].allFinite() || !f.acc_m[size_t(i)].allFinite() || !f.gyro_m[size_t(i)].allFinite()) return false;
+    if (!f.R_mb[size_t(i)].allFinite() || !f.acc_m[size_t(i)].allFinite() ||
+        !f.gyro_m[size_t(i)].allFinite())
+      return false;
   return true;
 }
 
 }  // namespace
 
-void estimator_step(const EstimatorModel& m, EstimatorState& s, const ImuFrame& f_in, EstimatorOutput& out) {
+void estimator_step(const EstimatorModel& m, EstimatorState& s, const ImuFrame& f_in,
+                    EstimatorOutput& out) {
   // a non-finite sample would poison the recurrent states for good: hold the last good input
   const bool good_input = finite(f_in);
-  if (good_input) s.last_input = f_in;
-  else ++s.nonfinite;
+  if (good_input)
+    s.last_input = f_in;
+  else
+    ++s.nonfinite;
   const ImuFrame& f = s.last_input;
   float* x = s.x.data();
   float* y = s.y.data();
@@ -156,7 +168,8 @@ void estimator_step(const EstimatorModel& m, EstimatorState& s, const ImuFrame& 
     pnp_static(f, st);
     const Vec3 w_dot = s.frames ? Vec3((st.w_rr - s.w_rr_prev) * kFps) : Vec3::Zero();
     float v15[15], a15[15];
-    for (int k = 0; k < 15; ++k) v15[k] = float((s.p_rb[size_t(k)] - s.p_rb_prev[size_t(k)]) * kFps);
+    for (int k = 0; k < 15; ++k)
+      v15[k] = float((s.p_rb[size_t(k)] - s.p_rb_prev[size_t(k)]) * kFps);
     pnp_fict_input(st, w_dot, v15, s.p_rb.data(), x);
     fast_step(m.nets[0], s.nets[0], x, y);  // fictitious acceleration / 5
     pnp_dyn_acc(st, y, a15);
@@ -180,7 +193,8 @@ void estimator_step(const EstimatorModel& m, EstimatorState& s, const ImuFrame& 
     s.w_rr_prev = st.w_rr;
   }
   out.joints_r[0].setZero();
-  for (int j = 1; j < body::kNumJoints; ++j) out.joints_r[size_t(j)] = Vec3(j69[3 * (j - 1)], j69[3 * (j - 1) + 1], j69[3 * (j - 1) + 2]);
+  for (int j = 1; j < body::kNumJoints; ++j)
+    out.joints_r[size_t(j)] = Vec3(j69[3 * (j - 1)], j69[3 * (j - 1) + 1], j69[3 * (j - 1) + 2]);
   ++s.frames;
   if (finite(out)) {
     s.last = out;
@@ -194,6 +208,5 @@ void estimator_step(const EstimatorModel& m, EstimatorState& s, const ImuFrame& 
     s.last = out;
   }
 }
-
 
 }  // namespace psp::nn

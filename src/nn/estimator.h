@@ -1,6 +1,7 @@
 // The pose estimators, streamed one frame at a time without LibTorch (digest 1.4, 1.5):
-//   PIP-style: leaf joints (RNN with init) -> all joints -> 15 reduced rotations, velocities, contacts;
-//   PNP-style: fictitious-acceleration MLP -> leaf IMU sites (RNN with init, auto-regressive through
+//   PIP-style: leaf joints (RNN with init) -> all joints -> 15 reduced rotations, velocities,
+//   contacts; PNP-style: fictitious-acceleration MLP -> leaf IMU sites (RNN with init,
+//   auto-regressive through
 //     the MLP) -> joints -> rotations; FK of the pose -> velocities, contacts.
 // EstimatorModel is constant (weights + the template body); EstimatorState is one stream. Both
 // predict for the template body: PSP feeds them R_a's accelerations (paper Fig. 1).
@@ -20,9 +21,10 @@ enum class EstimatorKind { pip, pnp };
 
 struct EstimatorModel {
   EstimatorKind kind = EstimatorKind::pnp;
-  std::vector<FastNet> nets;   // subnets_of(kind) order
-  body::BodyShape body;        // the template the networks learned
-  std::array<Vec3, kImus> imu_offsets_j{};  // template IMU sites, joint frames (PNP's initial state)
+  std::vector<FastNet> nets;  // subnets_of(kind) order
+  body::BodyShape body;       // the template the networks learned
+  std::array<Vec3, kImus>
+      imu_offsets_j{};  // template IMU sites, joint frames (PNP's initial state)
 };
 
 /// Reads DIR/<subnet>.npz for every sub-network of `kind` ("pip" or "pnp").
@@ -32,28 +34,32 @@ EstimatorModel load_estimator(const std::string& dir, EstimatorKind kind, bool p
 EstimatorKind estimator_kind(const std::string& name);  // "pip" | "pnp", else psp::Error
 
 struct EstimatorOutput {
-  std::array<Mat3, body::kNumJoints> R_local;   // assembled pose (local[0] = measured root orientation)
-  std::array<Vec3, body::kNumJoints> joints_r;  // network joint positions, root frame, root-relative (m)
-  std::array<Vec3, body::kNumJoints> vel_w;     // joint velocities, world, m/s
-  std::array<double, 2> contact{};              // left / right foot contact probability
+  std::array<Mat3, body::kNumJoints>
+      R_local;  // assembled pose (local[0] = measured root orientation)
+  std::array<Vec3, body::kNumJoints>
+      joints_r;  // network joint positions, root frame, root-relative (m)
+  std::array<Vec3, body::kNumJoints> vel_w;  // joint velocities, world, m/s
+  std::array<double, 2> contact{};           // left / right foot contact probability
 };
 
 struct EstimatorState {
   std::vector<FastState> nets;
-  std::vector<float> x, y;        // scratch (max sizes)
+  std::vector<float> x, y;                    // scratch (max sizes)
   std::array<float, 15> p_rb{}, p_rb_prev{};  // PNP: leaf sites, root frame (now, previous)
   Vec3 w_rr_prev = Vec3::Zero();
   long frames = 0;
-  long nonfinite = 0;             // frames with non-finite input (held: the last good input is used)
-                                  // or output (the last good output, networks restarted from it)
-  EstimatorOutput last;           // the last finite output
-  ImuFrame last_input;            // the last finite input
+  long nonfinite = 0;    // frames with non-finite input (held: the last good input is used)
+                         // or output (the last good output, networks restarted from it)
+  EstimatorOutput last;  // the last finite output
+  ImuFrame last_input;   // the last finite input
 };
 
 EstimatorState make_state(const EstimatorModel& m);
-/// Starts a stream from a known pose (local rotations; the root's is ignored), by default the T-pose.
+/// Starts a stream from a known pose (local rotations; the root's is ignored), by default the
+/// T-pose.
 void estimator_reset(const EstimatorModel& m, EstimatorState& s, const Mat3* R_local24 = nullptr);
 /// One calibrated frame -> pose, velocities, contacts. Allocates nothing.
-void estimator_step(const EstimatorModel& m, EstimatorState& s, const ImuFrame& f, EstimatorOutput& out);
+void estimator_step(const EstimatorModel& m, EstimatorState& s, const ImuFrame& f,
+                    EstimatorOutput& out);
 
 }  // namespace psp::nn

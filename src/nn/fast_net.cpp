@@ -22,7 +22,8 @@ const io::NpyArray& need(const Arrays& a, const std::string& name, const std::st
   return it->second;
 }
 
-RowMatF matrix(const Arrays& a, const std::string& name, const std::string& file, int rows, int cols) {
+RowMatF matrix(const Arrays& a, const std::string& name, const std::string& file, int rows,
+               int cols) {
   const io::NpyArray& x = need(a, name, file, {rows, cols});
   RowMatF m(rows, cols);
   std::memcpy(m.data(), x.bytes.data(), size_t(rows) * size_t(cols) * 4);
@@ -35,7 +36,6 @@ Eigen::VectorXf vector(const Arrays& a, const std::string& name, const std::stri
   std::memcpy(v.data(), x.bytes.data(), size_t(n) * 4);
   return v;
 }
-
 
 // the init net (digest 1.1) on y0, into s.h / s.c
 void init_state(const FastNet& n, FastState& s, const float* y0) {
@@ -53,7 +53,8 @@ void init_state(const FastNet& n, FastState& s, const float* y0) {
 
 long FastNet::parameters() const {
   long n = lin_in_w.size() + lin_in_b.size() + lin_out_w.size() + lin_out_b.size();
-  for (size_t k = 0; k < w_ih.size(); ++k) n += w_ih[k].size() + w_hh[k].size() + 2 * b_gates[k].size();
+  for (size_t k = 0; k < w_ih.size(); ++k)
+    n += w_ih[k].size() + w_hh[k].size() + 2 * b_gates[k].size();
   for (size_t k = 0; k < hidden_w.size(); ++k) n += hidden_w[k].size() + hidden_b[k].size();
   return n;
 }
@@ -66,13 +67,15 @@ FastNet load_fast_net(const std::string& path) {
     throw Error(path + ": psp_net_config: missing or malformed (not a network exported by psp?)");
   std::int32_t v[8];
   std::memcpy(v, it->second.bytes.data(), sizeof v);
-  if (v[0] != kNetFormat) throw Error(path + ": psp_net_config: format " + std::to_string(v[0]) + " is not supported");
+  if (v[0] != kNetFormat)
+    throw Error(path + ": psp_net_config: format " + std::to_string(v[0]) + " is not supported");
   FastNet n;
   RnnConfig& c = n.config;
   c.in = v[1], c.out = v[2], c.hidden = v[3], c.layers = v[4], c.input_linear = v[5] != 0;
   c.kind = NetKind(v[6]), c.init = InitKind(v[7]);
   std::string err;
-  if (!c.validate(&err) || v[6] < 0 || v[6] > 1 || v[7] < 0 || v[7] > 2) throw Error(path + ": psp_net_config: " + err);
+  if (!c.validate(&err) || v[6] < 0 || v[6] > 1 || v[7] < 0 || v[7] > 2)
+    throw Error(path + ": psp_net_config: " + err);
   const int H = c.hidden;
   if (c.kind == NetKind::mlp) {
     int w = c.in;
@@ -93,7 +96,8 @@ FastNet load_fast_net(const std::string& path) {
     const int in_l = l == 0 ? (c.input_linear ? H : c.in) : H;
     n.w_ih.push_back(matrix(a, "lstm.weight_ih_l" + s, path, 4 * H, in_l));
     n.w_hh.push_back(matrix(a, "lstm.weight_hh_l" + s, path, 4 * H, H));
-    n.b_gates.push_back(vector(a, "lstm.bias_ih_l" + s, path, 4 * H) + vector(a, "lstm.bias_hh_l" + s, path, 4 * H));
+    n.b_gates.push_back(vector(a, "lstm.bias_ih_l" + s, path, 4 * H) +
+                        vector(a, "lstm.bias_hh_l" + s, path, 4 * H));
   }
   n.lin_out_w = matrix(a, "lin_out.weight", path, c.out, H);
   n.lin_out_b = vector(a, "lin_out.bias", path, c.out);
@@ -101,7 +105,8 @@ FastNet load_fast_net(const std::string& path) {
     const int hl = H * c.layers;
     n.hidden_w = {matrix(a, "init0.weight", path, H, c.out), matrix(a, "init1.weight", path, hl, H),
                   matrix(a, "init2.weight", path, 2 * hl, hl)};
-    n.hidden_b = {vector(a, "init0.bias", path, H), vector(a, "init1.bias", path, hl), vector(a, "init2.bias", path, 2 * hl)};
+    n.hidden_b = {vector(a, "init0.bias", path, H), vector(a, "init1.bias", path, hl),
+                  vector(a, "init2.bias", path, 2 * hl)};
     if (c.init == InitKind::zero) {
       FastState s = make_state(n);
       const std::vector<float> zero(size_t(c.out), 0.0f);

@@ -19,20 +19,20 @@ using RowMatF = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowM
 
 struct FastNet {
   RnnConfig config;
-  RowMatF lin_in_w, lin_out_w;             // (hidden x in), (out x hidden)
+  RowMatF lin_in_w, lin_out_w;  // (hidden x in), (out x hidden)
   Eigen::VectorXf lin_in_b, lin_out_b;
-  std::vector<RowMatF> w_ih, w_hh;         // per LSTM layer: (4H x in_l), (4H x H)
-  std::vector<Eigen::VectorXf> b_gates;    // per layer: b_ih + b_hh (4H)
-  std::vector<RowMatF> hidden_w;           // MLP hidden layers, or the init net's three layers
+  std::vector<RowMatF> w_ih, w_hh;       // per LSTM layer: (4H x in_l), (4H x H)
+  std::vector<Eigen::VectorXf> b_gates;  // per layer: b_ih + b_hh (4H)
+  std::vector<RowMatF> hidden_w;         // MLP hidden layers, or the init net's three layers
   std::vector<Eigen::VectorXf> hidden_b;
-  std::vector<float> init_zero_state;      // InitKind::zero: the learned first (h, c), 2 L H
+  std::vector<float> init_zero_state;  // InitKind::zero: the learned first (h, c), 2 L H
   long parameters() const;
 };
 
 struct FastState {
-  Eigen::VectorXf h, c;       // (layers x hidden) each, layer-major
-  Eigen::VectorXf gates;      // 4H scratch
-  Eigen::VectorXf a, b;       // layer input / output scratch (max width)
+  Eigen::VectorXf h, c;   // (layers x hidden) each, layer-major
+  Eigen::VectorXf gates;  // 4H scratch
+  Eigen::VectorXf a, b;   // layer input / output scratch (max width)
   bool started = false;
 };
 

@@ -19,13 +19,13 @@ std::vector<float> noise_for(int in, std::initializer_list<std::tuple<int, int, 
   return v;
 }
 
-
 }  // namespace
 
 void pip_imu_input(const ImuFrame& f, float* x) {
   const Mat3 Rt = f.R_mb[kRootImu].transpose();
   for (int i = 0; i < kImus; ++i) {
-    const Vec3 a = i == kRootImu ? Vec3(Rt * f.acc_m[size_t(i)]) : Vec3(Rt * (f.acc_m[size_t(i)] - f.acc_m[kRootImu]));
+    const Vec3 a = i == kRootImu ? Vec3(Rt * f.acc_m[size_t(i)])
+                                 : Vec3(Rt * (f.acc_m[size_t(i)] - f.acc_m[kRootImu]));
     const Mat3 R = i == kRootImu ? f.R_mb[kRootImu] : Mat3(Rt * f.R_mb[size_t(i)]);
     put(a, x + 3 * i);
     put(R, x + 18 + 9 * i);
@@ -41,7 +41,8 @@ void pnp_static(const ImuFrame& f, PnpStatic& s) {
   s.w_rr = Rt * f.gyro_m[kRootImu];
 }
 
-void pnp_fict_input(const PnpStatic& s, const Vec3& w_dot, const float* v_rb, const float* p_rb, float* x) {
+void pnp_fict_input(const PnpStatic& s, const Vec3& w_dot, const float* v_rb, const float* p_rb,
+                    float* x) {
   std::copy(s.a_sta.begin(), s.a_sta.end(), x);
   std::copy(s.R_sta.begin(), s.R_sta.end(), x + 18);
   put(Vec3(s.w_rr / kPnpGyroScale), x + 72);
@@ -53,17 +54,20 @@ void pnp_fict_input(const PnpStatic& s, const Vec3& w_dot, const float* v_rb, co
 void pnp_dyn_acc(const PnpStatic& s, const float* fict, float* a15) {
   for (int i = 0; i < 5; ++i)
     for (int k = 0; k < 3; ++k)
-      a15[3 * i + k] = s.a_sta[size_t(3 * i + k)] - s.a_sta[size_t(3 * kRootImu + k)] - fict[3 * i + k] * kPnpFictScale / kPnpAccScale;
+      a15[3 * i + k] = s.a_sta[size_t(3 * i + k)] - s.a_sta[size_t(3 * kRootImu + k)] -
+                       fict[3 * i + k] * kPnpFictScale / kPnpAccScale;
 }
 
 void leaf_imu_positions(const std::array<Vec3, kImus>& pos_w, const Mat3& R_root, float* p15) {
-  for (int i = 0; i < 5; ++i) put(Vec3(R_root.transpose() * (pos_w[size_t(i)] - pos_w[kRootImu])), p15 + 3 * i);
+  for (int i = 0; i < 5; ++i)
+    put(Vec3(R_root.transpose() * (pos_w[size_t(i)] - pos_w[kRootImu])), p15 + 3 * i);
 }
 
 void reduced_r6d(const std::array<Mat3, kNumJoints>& R_local, float* r90) {
   std::array<Mat3, kNumJoints> G;  // root-frame globals: root = identity
   G[0] = Mat3::Identity();
-  for (int j = 1; j < kNumJoints; ++j) G[size_t(j)] = G[size_t(body::kParents[size_t(j)])] * R_local[size_t(j)];
+  for (int j = 1; j < kNumJoints; ++j)
+    G[size_t(j)] = G[size_t(body::kParents[size_t(j)])] * R_local[size_t(j)];
   for (size_t k = 0; k < kReducedJoints.size(); ++k) {
     const Vec6 r = r6d_from_matrix(G[size_t(kReducedJoints[k])]);
     for (int q = 0; q < 6; ++q) r90[6 * k + size_t(q)] = float(r[q]);
@@ -84,7 +88,8 @@ void assemble_pose(const float* r90, const Mat3& R_root, Mat3* R_local) {
   for (int j = 1; j < kNumJoints; ++j)
     if (!known[size_t(j)]) G[size_t(j)] = G[size_t(body::kParents[size_t(j)])];
   R_local[0] = R_root;
-  for (int j = 1; j < kNumJoints; ++j) R_local[j] = G[size_t(body::kParents[size_t(j)])].transpose() * G[size_t(j)];
+  for (int j = 1; j < kNumJoints; ++j)
+    R_local[j] = G[size_t(body::kParents[size_t(j)])].transpose() * G[size_t(j)];
   for (int j : kIgnoredJoints)
     if (j) R_local[j] = Mat3::Identity();
 }
@@ -99,15 +104,27 @@ SubNetSpec subnet_spec(SubNet net) {
     c.out = out;
   };
   switch (net) {
-    case SubNet::ra: set("ra", 18 + 23, 18); break;
+    case SubNet::ra:
+      set("ra", 18 + 23, 18);
+      break;
     case SubNet::rv:
       set("rv", 72 + 23, 72);
       s.noise = noise_for(c.in, {{0, 72, 0.02f}});
       break;
-    // PIP (digest 1.4): every input starts with the 72 IMU values; noise on upstream estimates (TransPose)
-    case SubNet::pip_leaf: set("pip_leaf", 72, 15); c.init = InitKind::output; break;
-    case SubNet::pip_joint: set("pip_joint", 87, 69); s.noise = noise_for(87, {{72, 15, 0.04f}}); break;
-    case SubNet::pip_rot: set("pip_rot", 141, 90); s.noise = noise_for(141, {{72, 69, 0.025f}}); break;
+    // PIP (digest 1.4): every input starts with the 72 IMU values; noise on upstream estimates
+    // (TransPose)
+    case SubNet::pip_leaf:
+      set("pip_leaf", 72, 15);
+      c.init = InitKind::output;
+      break;
+    case SubNet::pip_joint:
+      set("pip_joint", 87, 69);
+      s.noise = noise_for(87, {{72, 15, 0.04f}});
+      break;
+    case SubNet::pip_rot:
+      set("pip_rot", 141, 90);
+      s.noise = noise_for(141, {{72, 69, 0.025f}});
+      break;
     case SubNet::pip_vel:
       set("pip_vel", 141, 72);
       c.init = InitKind::zero;
@@ -163,9 +180,12 @@ SubNetSpec subnet_spec(SubNet net) {
 std::vector<SubNet> subnets_of(const std::string& e) {
   if (e == "ra") return {SubNet::ra};
   if (e == "rv") return {SubNet::rv};
-  if (e == "pip") return {SubNet::pip_leaf, SubNet::pip_joint, SubNet::pip_rot, SubNet::pip_vel, SubNet::pip_contact};
+  if (e == "pip")
+    return {SubNet::pip_leaf, SubNet::pip_joint, SubNet::pip_rot, SubNet::pip_vel,
+            SubNet::pip_contact};
   if (e == "pnp")
-    return {SubNet::pnp_fict, SubNet::pnp_leaf, SubNet::pnp_joint, SubNet::pnp_rot, SubNet::pnp_vel, SubNet::pnp_contact};
+    return {SubNet::pnp_fict, SubNet::pnp_leaf, SubNet::pnp_joint,
+            SubNet::pnp_rot,  SubNet::pnp_vel,  SubNet::pnp_contact};
   throw Error("--net: '" + e + "' is not one of ra, rv, pip, pnp");
 }
 

@@ -17,7 +17,6 @@
 
 namespace psp::nn {
 
-
 // joint sets (digest 0)
 constexpr std::array<int, 5> kLeafJoints{7, 8, 12, 20, 21};
 constexpr std::array<int, 15> kReducedJoints{1, 2, 3, 4, 5, 6, 9, 12, 13, 14, 15, 16, 17, 18, 19};
@@ -30,8 +29,9 @@ constexpr float kPnpGyroScale = 4;       // angular velocity / 4
 constexpr float kPnpGyroDotScale = 400;  // angular acceleration / 400
 constexpr float kPnpVelScale = 2;        // velocities / 2, joint-velocity output x 2
 constexpr float kPnpFictScale = 5;       // fictitious-acceleration output x 5
-constexpr float kRaAccScale = 30;        // R_a: accelerations / 30 in and out (TransPose acc_scale, digest 1.2)
-constexpr float kRvVelScale = 2;         // R_v: joint velocities / 2 in and out (as PNP's)
+constexpr float kRaAccScale =
+    30;  // R_a: accelerations / 30 in and out (TransPose acc_scale, digest 1.2)
+constexpr float kRvVelScale = 2;  // R_v: joint velocities / 2 in and out (as PNP's)
 
 // the decoded `psp synth` sequence (SynthClip): synth/synth_clip.h
 
@@ -49,7 +49,8 @@ struct PnpStatic {
 };
 void pnp_static(const ImuFrame& f, PnpStatic& out);
 /// PL-A input (108): [a_sta/20, R_sta, w_rr/4, w_dot/400, v_rb/2 (15), p_rb (15)].
-void pnp_fict_input(const PnpStatic& s, const Vec3& w_dot, const float* v_rb15, const float* p_rb15, float* x108);
+void pnp_fict_input(const PnpStatic& s, const Vec3& w_dot, const float* v_rb15, const float* p_rb15,
+                    float* x108);
 /// Compensated leaf accelerations / 20 (15): (a_leaf - a_root)/20 - fict_scaled * 5 / 20.
 void pnp_dyn_acc(const PnpStatic& s, const float* fict15_scaled, float* a15);
 
@@ -66,9 +67,19 @@ void assemble_pose(const float* r90, const Mat3& R_root, Mat3* R_local24);
 // --- training sequences ----------------------------------------------------------------------
 
 enum class SubNet {
-  ra, rv,
-  pip_leaf, pip_joint, pip_rot, pip_vel, pip_contact,
-  pnp_fict, pnp_leaf, pnp_joint, pnp_rot, pnp_vel, pnp_contact
+  ra,
+  rv,
+  pip_leaf,
+  pip_joint,
+  pip_rot,
+  pip_vel,
+  pip_contact,
+  pnp_fict,
+  pnp_leaf,
+  pnp_joint,
+  pnp_rot,
+  pnp_vel,
+  pnp_contact
 };
 
 /// Sizes, kind, loss and the augmentation noise (per input, scaled units) of one network.

@@ -1,20 +1,19 @@
 #include "nn/rnn.h"
 
+#include <ATen/CPUGeneratorImpl.h>
 #include <fmt/format.h>
 #include <torch/torch.h>
 
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <random>
+#include <sstream>
 
 #include "core/error.h"
 #include "core/progress.h"
 #include "io/npz.h"
 #include "nn/fast_net.h"
-
-#include <ATen/CPUGeneratorImpl.h>
-#include <filesystem>
-#include <sstream>
 
 namespace psp::nn {
 
@@ -33,10 +32,11 @@ struct NetImpl : torch::nn::Module {
       return;
     }
     if (c.input_linear) lin_in = register_module("lin_in", torch::nn::Linear(c.in, c.hidden));
-    lstm = register_module("lstm", torch::nn::LSTM(torch::nn::LSTMOptions(c.input_linear ? c.hidden : c.in, c.hidden)
-                                                       .num_layers(c.layers)
-                                                       .dropout(c.layers > 1 ? c.dropout : 0.0)
-                                                       .batch_first(true)));
+    lstm = register_module(
+        "lstm", torch::nn::LSTM(torch::nn::LSTMOptions(c.input_linear ? c.hidden : c.in, c.hidden)
+                                    .num_layers(c.layers)
+                                    .dropout(c.layers > 1 ? c.dropout : 0.0)
+                                    .batch_first(true)));
     lin_out = register_module("lin_out", torch::nn::Linear(c.hidden, c.out));
     if (c.init != InitKind::none) {
       const int hl = c.hidden * c.layers;
@@ -45,21 +45,28 @@ struct NetImpl : torch::nn::Module {
       init_net.push_back(register_module("init2", torch::nn::Linear(hl, 2 * hl)));
     }
   }
-  // (h0, c0) [L, B, H] from the first outputs y0 [B, out]: flat order [h|c][layer][unit] (PIP's view)
+  // (h0, c0) [L, B, H] from the first outputs y0 [B, out]: flat order [h|c][layer][unit] (PIP's
+  // view)
   std::tuple<torch::Tensor, torch::Tensor> initial_state(torch::Tensor y0) {
     torch::Tensor z = torch::relu(init_net[0]->forward(y0));
     z = torch::relu(init_net[1]->forward(z));
-    z = init_net[2]->forward(z).view({-1, 2, cfg.layers, cfg.hidden}).permute({1, 2, 0, 3}).contiguous();
+    z = init_net[2]
+            ->forward(z)
+            .view({-1, 2, cfg.layers, cfg.hidden})
+            .permute({1, 2, 0, 3})
+            .contiguous();
     return {z[0], z[1]};
   }
   // x: [B, T, in]; returns y [B, T, out] and the final (h, c)
   std::tuple<torch::Tensor, std::tuple<torch::Tensor, torch::Tensor>> forward(
       torch::Tensor x, torch::optional<std::tuple<torch::Tensor, torch::Tensor>> hx = {}) {
     if (cfg.kind == NetKind::mlp) {
-      for (auto& l : mlp) x = torch::dropout(torch::relu(l->forward(x)), cfg.dropout, is_training());
+      for (auto& l : mlp)
+        x = torch::dropout(torch::relu(l->forward(x)), cfg.dropout, is_training());
       return {lin_out->forward(x), {}};
     }
-    if (cfg.input_linear) x = torch::dropout(torch::relu(lin_in->forward(x)), cfg.dropout, is_training());
+    if (cfg.input_linear)
+      x = torch::dropout(torch::relu(lin_in->forward(x)), cfg.dropout, is_training());
     auto [seq, state] = lstm->forward(x, hx);
     return {lin_out->forward(seq), state};
   }
@@ -71,7 +78,8 @@ struct NetImpl : torch::nn::Module {
 TORCH_MODULE(Net);
 
 // the first state of a batch: none, or the init net on y0 (InitKind::output) or on zeros
-torch::optional<std::tuple<torch::Tensor, torch::Tensor>> first_state(Net& net, const torch::Tensor& y0) {
+torch::optional<std::tuple<torch::Tensor, torch::Tensor>> first_state(Net& net,
+                                                                      const torch::Tensor& y0) {
   if (net->cfg.kind == NetKind::mlp || net->cfg.init == InitKind::none) return {};
   return net->initial_state(net->cfg.init == InitKind::zero ? torch::zeros_like(y0) : y0);
 }
@@ -113,14 +121,19 @@ const RnnConfig& Rnn::config() const { return impl_->net->cfg; }
 
 std::vector<float> Rnn::run(const std::vector<float>& x, int frames, const float* init) const {
   const RnnConfig& c = config();
-  if (frames < 0 || x.size() != size_t(frames) * size_t(c.in)) throw Error("network input: size does not match frames x in");
-  if (c.init == InitKind::output && !init) throw Error("network input: this network needs its first output (init)");
+  if (frames < 0 || x.size() != size_t(frames) * size_t(c.in))
+    throw Error("network input: size does not match frames x in");
+  if (c.init == InitKind::output && !init)
+    throw Error("network input: this network needs its first output (init)");
   c10::InferenceMode guard;
   impl_->net->eval();
-  const torch::Tensor in = torch::from_blob(const_cast<float*>(x.data()), {1, frames, c.in}, torch::kFloat32);
-  const torch::Tensor y0 = init ? torch::from_blob(const_cast<float*>(init), {1, c.out}, torch::kFloat32)
-                                : torch::zeros({1, c.out});
-  const torch::Tensor y = std::get<0>(impl_->net->forward(in, first_state(impl_->net, y0))).contiguous();
+  const torch::Tensor in =
+      torch::from_blob(const_cast<float*>(x.data()), {1, frames, c.in}, torch::kFloat32);
+  const torch::Tensor y0 =
+      init ? torch::from_blob(const_cast<float*>(init), {1, c.out}, torch::kFloat32)
+           : torch::zeros({1, c.out});
+  const torch::Tensor y =
+      std::get<0>(impl_->net->forward(in, first_state(impl_->net, y0))).contiguous();
   return std::vector<float>(y.data_ptr<float>(), y.data_ptr<float>() + y.numel());
 }
 
@@ -128,11 +141,13 @@ void Rnn::reset(RnnStream& s, const float* init) const {
   const RnnConfig& c = config();
   s.started = false;
   if (c.kind == NetKind::mlp || c.init == InitKind::none) return;
-  if (c.init == InitKind::output && !init) throw Error("network stream: this network needs its first output (init)");
+  if (c.init == InitKind::output && !init)
+    throw Error("network stream: this network needs its first output (init)");
   c10::InferenceMode guard;
   impl_->net->eval();
-  const torch::Tensor y0 = init ? torch::from_blob(const_cast<float*>(init), {1, c.out}, torch::kFloat32)
-                                : torch::zeros({1, c.out});
+  const torch::Tensor y0 =
+      init ? torch::from_blob(const_cast<float*>(init), {1, c.out}, torch::kFloat32)
+           : torch::zeros({1, c.out});
   auto [h, cc] = impl_->net->initial_state(y0);
   const size_t n = size_t(c.layers) * size_t(c.hidden);
   const torch::Tensor hc = h.contiguous(), ccc = cc.contiguous();
@@ -152,7 +167,8 @@ void Rnn::step(RnnStream& s, const float* x, float* y) const {
     return;
   }
   if (!s.started && c.init == InitKind::zero) reset(s);
-  if (!s.started && c.init == InitKind::output) throw Error("network stream: call reset with the first output first");
+  if (!s.started && c.init == InitKind::output)
+    throw Error("network stream: call reset with the first output first");
   const size_t n = size_t(c.layers) * size_t(c.hidden);
   torch::optional<std::tuple<torch::Tensor, torch::Tensor>> hx;
   if (s.started)
@@ -160,7 +176,8 @@ void Rnn::step(RnnStream& s, const float* x, float* y) const {
                          torch::from_blob(s.c.data(), {c.layers, 1, c.hidden}, torch::kFloat32));
   const torch::Tensor in = torch::from_blob(const_cast<float*>(x), {1, 1, c.in}, torch::kFloat32);
   auto [out, state] = impl_->net->forward(in, hx);
-  const torch::Tensor o = out.contiguous(), h = std::get<0>(state).contiguous(), cc = std::get<1>(state).contiguous();
+  const torch::Tensor o = out.contiguous(), h = std::get<0>(state).contiguous(),
+                      cc = std::get<1>(state).contiguous();
   std::copy_n(o.data_ptr<float>(), c.out, y);
   s.h.resize(n);
   s.c.resize(n);
@@ -178,7 +195,8 @@ TrainSummary Rnn::train(const std::vector<Sequence>& data, const TrainParams& p)
   if (!p.noise_per_input.empty() && int(p.noise_per_input.size()) != c.in)
     throw Error("training: noise_per_input must have one value per input");
   for (const Sequence& s : data)
-    if (s.frames < 2 || s.x.size() != size_t(s.frames) * size_t(c.in) || s.y.size() != size_t(s.frames) * size_t(c.out))
+    if (s.frames < 2 || s.x.size() != size_t(s.frames) * size_t(c.in) ||
+        s.y.size() != size_t(s.frames) * size_t(c.out))
       throw Error("training data: a sequence's sizes do not match its frames and the network");
   if (data.empty()) throw Error("training data: no sequences");
   torch::set_num_threads(p.threads);
@@ -215,7 +233,8 @@ TrainSummary Rnn::train(const std::vector<Sequence>& data, const TrainParams& p)
       cpu_gen.set_state(gen);
       torch::Tensor rng_bytes;
       ar.read("std_rng", rng_bytes);
-      std::istringstream in(std::string(static_cast<const char*>(rng_bytes.data_ptr()), size_t(rng_bytes.numel())));
+      std::istringstream in(
+          std::string(static_cast<const char*>(rng_bytes.data_ptr()), size_t(rng_bytes.numel())));
       in >> rng;
     } catch (const c10::Error& e) {
       throw Error(p.checkpoint + ": cannot resume: " + e.what_without_backtrace());
@@ -225,18 +244,24 @@ TrainSummary Rnn::train(const std::vector<Sequence>& data, const TrainParams& p)
   sum.epochs_done = first_epoch;
   torch::Tensor noise;  // [in], broadcast over batch and time
   if (!p.noise_per_input.empty())
-    noise = torch::from_blob(const_cast<float*>(p.noise_per_input.data()), {c.in}, torch::kFloat32).clone();
+    noise = torch::from_blob(const_cast<float*>(p.noise_per_input.data()), {c.in}, torch::kFloat32)
+                .clone();
   impl_->net->train();
   const auto t0 = std::chrono::steady_clock::now();
   const int steps_per_epoch = std::max(1, int(data.size()) / p.batch);
   std::unique_ptr<Progress> bar;
-  if (p.progress) bar = std::make_unique<Progress>("train", long(p.epochs - first_epoch) * steps_per_epoch);
+  if (p.progress)
+    bar = std::make_unique<Progress>("train", long(p.epochs - first_epoch) * steps_per_epoch);
   for (int e = first_epoch; e < p.epochs; ++e) {
-    if (p.stop_after > 0 && e - first_epoch >= p.stop_after) break;  // a time-boxed session: resume later
+    if (p.stop_after > 0 && e - first_epoch >= p.stop_after)
+      break;  // a time-boxed session: resume later
     sum.epochs_done = e + 1;
-    if (p.lr_final > 0) {  // exponential decay from lr to lr_final over the epochs (set each epoch: resumable)
-      const double lr = p.lr * std::pow(p.lr_final / p.lr, p.epochs > 1 ? double(e) / (p.epochs - 1) : 0.0);
-      for (auto& g : opt.param_groups()) static_cast<torch::optim::AdamOptions&>(g.options()).lr(lr);
+    if (p.lr_final >
+        0) {  // exponential decay from lr to lr_final over the epochs (set each epoch: resumable)
+      const double lr =
+          p.lr * std::pow(p.lr_final / p.lr, p.epochs > 1 ? double(e) / (p.epochs - 1) : 0.0);
+      for (auto& g : opt.param_groups())
+        static_cast<torch::optim::AdamOptions&>(g.options()).lr(lr);
     }
     for (int k = 0; k < steps_per_epoch; ++k) {
       // a batch of equal-length random windows
@@ -249,13 +274,16 @@ TrainSummary Rnn::train(const std::vector<Sequence>& data, const TrainParams& p)
       torch::Tensor X = torch::empty({p.batch, w, c.in}), Y = torch::empty({p.batch, w, c.out});
       for (int b = 0; b < p.batch; ++b) {
         const int start = std::uniform_int_distribution<int>(0, pick[size_t(b)]->frames - w)(rng);
-        std::copy_n(pick[size_t(b)]->x.data() + size_t(start) * c.in, size_t(w) * c.in, X[b].data_ptr<float>());
-        std::copy_n(pick[size_t(b)]->y.data() + size_t(start) * c.out, size_t(w) * c.out, Y[b].data_ptr<float>());
+        std::copy_n(pick[size_t(b)]->x.data() + size_t(start) * c.in, size_t(w) * c.in,
+                    X[b].data_ptr<float>());
+        std::copy_n(pick[size_t(b)]->y.data() + size_t(start) * c.out, size_t(w) * c.out,
+                    Y[b].data_ptr<float>());
       }
       if (!noise.defined() && p.input_noise > 0) X = X + p.input_noise * torch::randn_like(X);
       if (noise.defined()) X = X + noise * torch::randn_like(X);
       opt.zero_grad();
-      const torch::Tensor pred = std::get<0>(impl_->net->forward(X, first_state(impl_->net, Y.select(1, 0))));
+      const torch::Tensor pred =
+          std::get<0>(impl_->net->forward(X, first_state(impl_->net, Y.select(1, 0))));
       const torch::Tensor loss = loss_of(p.loss, pred, Y);
       loss.backward();
       opt.step();
@@ -285,7 +313,9 @@ TrainSummary Rnn::train(const std::vector<Sequence>& data, const TrainParams& p)
         std::ostringstream out;
         out << rng;
         const std::string text = out.str();
-        ar.write("std_rng", torch::from_blob(const_cast<char*>(text.data()), {int64_t(text.size())}, torch::kInt8).clone());
+        ar.write("std_rng", torch::from_blob(const_cast<char*>(text.data()), {int64_t(text.size())},
+                                             torch::kInt8)
+                                .clone());
         ar.save_to(p.checkpoint + ".tmp");
         std::filesystem::rename(p.checkpoint + ".tmp", p.checkpoint);
       } catch (const std::exception& ex) {
@@ -302,8 +332,8 @@ TrainSummary Rnn::train(const std::vector<Sequence>& data, const TrainParams& p)
 namespace {
 // the sizes travel with the weights: torch's Module::load would silently take tensors of any shape
 torch::Tensor config_tensor(const RnnConfig& c) {
-  return torch::tensor({int64_t(c.in), int64_t(c.out), int64_t(c.hidden), int64_t(c.layers), int64_t(c.input_linear),
-                        int64_t(c.kind), int64_t(c.init)});
+  return torch::tensor({int64_t(c.in), int64_t(c.out), int64_t(c.hidden), int64_t(c.layers),
+                        int64_t(c.input_linear), int64_t(c.kind), int64_t(c.init)});
 }
 }  // namespace
 
@@ -325,10 +355,13 @@ void Rnn::load(const std::string& path) {
     torch::Tensor saved;
     ar.read("psp_rnn_config", saved);
     if (!torch::equal(saved, config_tensor(config())))
-      throw Error(path + ": the network in the file has other sizes (in, out, hidden, layers, input_linear, kind, init) than this one");
+      throw Error(path +
+                  ": the network in the file has other sizes (in, out, hidden, layers, "
+                  "input_linear, kind, init) than this one");
     impl_->net->load(ar);
   } catch (const c10::Error& e) {
-    throw Error(path + ": cannot load the network (wrong file or sizes?): " + e.what_without_backtrace());
+    throw Error(path +
+                ": cannot load the network (wrong file or sizes?): " + e.what_without_backtrace());
   }
   impl_->net->eval();
 }
@@ -340,13 +373,15 @@ namespace psp::nn {
 void Rnn::export_npz(const std::string& path) const {
   const RnnConfig& c = config();
   std::vector<io::NpyArray> arrays;
-  arrays.push_back(io::npy_i32("psp_net_config",
-                               {kNetFormat, c.in, c.out, c.hidden, c.layers, int(c.input_linear), int(c.kind), int(c.init)},
-                               {8}));
+  arrays.push_back(io::npy_i32(
+      "psp_net_config",
+      {kNetFormat, c.in, c.out, c.hidden, c.layers, int(c.input_linear), int(c.kind), int(c.init)},
+      {8}));
   for (const auto& kv : impl_->net->named_parameters()) {
     const torch::Tensor t = kv.value().detach().contiguous().to(torch::kFloat32);
     std::vector<std::int64_t> shape(t.sizes().begin(), t.sizes().end());
-    arrays.push_back(io::npy_f32(kv.key(), std::vector<float>(t.data_ptr<float>(), t.data_ptr<float>() + t.numel()), shape));
+    arrays.push_back(io::npy_f32(
+        kv.key(), std::vector<float>(t.data_ptr<float>(), t.data_ptr<float>() + t.numel()), shape));
   }
   io::write_npz(path, arrays);
 }

@@ -1,8 +1,10 @@
 // The building blocks of every PSP network (digest 1.1):
-//   RNN block:  [Linear(in -> H) -> ReLU -> Dropout]  ->  LSTM(H, L layers, unidirectional)  ->  Linear(H -> out)
-//   RNN with initialisation: the same, with (h0, c0) regressed from a known first output by
+//   RNN block:  [Linear(in -> H) -> ReLU -> Dropout]  ->  LSTM(H, L layers, unidirectional)  ->
+//   Linear(H -> out) RNN with initialisation: the same, with (h0, c0) regressed from a known first
+//   output by
 //     Linear(out -> H) -> ReLU -> Linear(H -> H L) -> ReLU -> Linear(H L -> 2 L H) (digest 1.1);
-//   MLP (PNP's fictitious-acceleration net PL-A, digest 1.5): in -> [H -> ReLU -> Dropout] x L -> out.
+//   MLP (PNP's fictitious-acceleration net PL-A, digest 1.5): in -> [H -> ReLU -> Dropout] x L ->
+//   out.
 // Training (this class, LibTorch) is separate from real-time inference (nn/fast_net.h, Eigen): a
 // trained network is exported as an .npz of named float32 arrays that both can read.
 // LibTorch stays inside src/nn/*.cpp: this header has none (each torch TU costs ~15 s to compile).
@@ -27,7 +29,7 @@ struct RnnConfig {
   NetKind kind = NetKind::lstm;
   InitKind init = InitKind::none;
   int in = 0, out = 0;
-  int hidden = 256;          // the papers use 256 (PIP) to 512 (PSP's R_a / R_v)
+  int hidden = 256;  // the papers use 256 (PIP) to 512 (PSP's R_a / R_v)
   int layers = 2;
   double dropout = 0.2;      // digest 1.1
   bool input_linear = true;  // PNP's input_linear flag
@@ -46,28 +48,29 @@ struct Sequence {
 
 struct TrainParams {
   int epochs = 50;
-  int batch = 16;             // sequences per step
-  int window = 200;           // frames per training window (random crops)
-  double lr = 1e-3;           // Adam
-  double lr_final = 0;        // > 0: the learning rate decays exponentially to this by the last epoch
-  double input_noise = 0.0;   // Gaussian augmentation on the inputs (std)
+  int batch = 16;       // sequences per step
+  int window = 200;     // frames per training window (random crops)
+  double lr = 1e-3;     // Adam
+  double lr_final = 0;  // > 0: the learning rate decays exponentially to this by the last epoch
+  double input_noise = 0.0;            // Gaussian augmentation on the inputs (std)
   std::vector<float> noise_per_input;  // if set (size in): a std per input, replaces input_noise
   Loss loss = Loss::mse;
   std::uint64_t seed = 1;
-  int threads = 2;            // torch threads for training (deps_eval 1)
-  std::string checkpoint;     // written after every epoch (weights, Adam state, RNGs, epoch) if set
-  bool resume = false;        // continue from `checkpoint` if it exists
-  int stop_after = 0;         // > 0: stop after this many epochs of this run (resume later)
-  bool progress = true;       // a progress bar on stderr
-  /// Called after every epoch (network in eval mode): validation; the text goes to the progress line.
+  int threads = 2;         // torch threads for training (deps_eval 1)
+  std::string checkpoint;  // written after every epoch (weights, Adam state, RNGs, epoch) if set
+  bool resume = false;     // continue from `checkpoint` if it exists
+  int stop_after = 0;      // > 0: stop after this many epochs of this run (resume later)
+  bool progress = true;    // a progress bar on stderr
+  /// Called after every epoch (network in eval mode): validation; the text goes to the progress
+  /// line.
   std::function<std::string(int epoch)> on_epoch;
   bool validate(std::string* error) const;
 };
 
 struct TrainSummary {
   int steps = 0;
-  int first_epoch = 0;        // > 0 when resumed
-  int epochs_done = 0;        // epochs completed in all (== params.epochs when finished)
+  int first_epoch = 0;  // > 0 when resumed
+  int epochs_done = 0;  // epochs completed in all (== params.epochs when finished)
   double first_loss = 0, last_loss = 0, seconds = 0;
   std::string brief() const;
 };
@@ -87,8 +90,10 @@ class Rnn {
   Rnn& operator=(const Rnn&) = delete;
 
   const RnnConfig& config() const;
-  /// Whole-sequence inference (eval mode): T x in -> T x out; `init` (size out) for InitKind::output.
-  std::vector<float> run(const std::vector<float>& x, int frames, const float* init = nullptr) const;
+  /// Whole-sequence inference (eval mode): T x in -> T x out; `init` (size out) for
+  /// InitKind::output.
+  std::vector<float> run(const std::vector<float>& x, int frames,
+                         const float* init = nullptr) const;
   /// Starts a stream (the init net's state when the config has one; `init` as for run).
   void reset(RnnStream& stream, const float* init = nullptr) const;
   /// One frame through a stream's state (eval mode, 1 thread recommended): in -> out.

@@ -8,9 +8,13 @@ namespace psp::nn {
 
 bool RnnConfig::validate(std::string* error) const {
   FieldCheck c(error);
-  c.need(in > 0, "in", in, "> 0").need(out > 0, "out", out, "> 0").need(hidden > 0, "hidden", hidden, "> 0");
-  c.need(layers > 0, "layers", layers, "> 0").need(dropout >= 0 && dropout < 1, "dropout", dropout, "in [0, 1)");
-  c.need(kind != NetKind::mlp || init == InitKind::none, "init", int(init), "none for an MLP (no recurrent state)");
+  c.need(in > 0, "in", in, "> 0")
+      .need(out > 0, "out", out, "> 0")
+      .need(hidden > 0, "hidden", hidden, "> 0");
+  c.need(layers > 0, "layers", layers, "> 0")
+      .need(dropout >= 0 && dropout < 1, "dropout", dropout, "in [0, 1)");
+  c.need(kind != NetKind::mlp || init == InitKind::none, "init", int(init),
+         "none for an MLP (no recurrent state)");
   return c.ok();
 }
 
@@ -25,7 +29,8 @@ bool TrainParams::validate(std::string* error) const {
 }
 
 std::string TrainSummary::brief() const {
-  return fmt::format("{} steps in {:.1f} s, loss {:.3g} -> {:.3g}", steps, seconds, first_loss, last_loss);
+  return fmt::format("{} steps in {:.1f} s, loss {:.3g} -> {:.3g}", steps, seconds, first_loss,
+                     last_loss);
 }
 
 }  // namespace psp::nn

@@ -77,7 +77,8 @@ Vec3 jdot_qdot(const mjModel* m, mjData* d, int body) {
 
 }  // namespace
 
-void optimizer_reset(const PhysicsModel& model, OptimizerState& s, const Mat3* R_local, const Vec3& root_xz) {
+void optimizer_reset(const PhysicsModel& model, OptimizerState& s, const Mat3* R_local,
+                     const Vec3& root_xz) {
   FkFrame fk;
   forward_kinematics(model.shape(), R_local, Vec3::Zero(), fk);
   double lo = 1e9;
@@ -126,8 +127,8 @@ void load_dynamics(const PhysicsModel& model, OptimizerState& s) {
 // Stage 2, contacts (digest 2.4): a foot whose sole is near the floor with a confident contact
 // probability, and any other candidate joint at the floor, gets a support square of 4 points,
 // sized with the body; their translational Jacobians into s.Jc (rows 3k..3k+2 for point k)
-void find_contacts(const PhysicsModel& model, const OptimizerParams& p, OptimizerState& s, const FrameInput& in,
-                   FrameOutput& out, FrameSize& n) {
+void find_contacts(const PhysicsModel& model, const OptimizerParams& p, OptimizerState& s,
+                   const FrameInput& in, FrameOutput& out, FrameSize& n) {
   const double scale = model.shape().height / embedded_tables().template_body.shape.height;
   const double half = p.support_half * scale;
   n.nc = 0;
@@ -142,12 +143,15 @@ void find_contacts(const PhysicsModel& model, const OptimizerParams& p, Optimize
   for (int side = 0; side < 2; ++side) {
     const Vec3 pj = joint_position(model, s.phys, kFeet[side]);
     const double sole = pj.y() - sole_offset(model.shape(), side);
-    out.foot_contact[size_t(side)] = in.contact[side] > p.contact_threshold && sole <= p.foot_margin;
-    if (out.foot_contact[size_t(side)]) add_square(Vec3(pj.x(), sole, pj.z()), model.body_id(kFeet[side]), side);
+    out.foot_contact[size_t(side)] =
+        in.contact[side] > p.contact_threshold && sole <= p.foot_margin;
+    if (out.foot_contact[size_t(side)])
+      add_square(Vec3(pj.x(), sole, pj.z()), model.body_id(kFeet[side]), side);
   }
   // the 14 other candidates (PIP's): a joint centre closer to the floor than a foot joint at rest
-  static const int kCandidates[] = {kLHip, kRHip, kSpine1, kLKnee, kRKnee, kSpine2, kSpine3,
-                                    kLShoulder, kRShoulder, kHead, kLElbow, kRElbow, kLHand, kRHand};
+  static const int kCandidates[] = {kLHip,   kRHip,   kSpine1,    kLKnee,     kRKnee,
+                                    kSpine2, kSpine3, kLShoulder, kRShoulder, kHead,
+                                    kLElbow, kRElbow, kLHand,     kRHand};
   const double joint_floor = sole_offset(model.shape(), 0);
   n.n_touching = 0;
   for (int j : kCandidates) {
@@ -158,7 +162,8 @@ void find_contacts(const PhysicsModel& model, const OptimizerParams& p, Optimize
   }
   n.nx = n.nv + 3 * n.nc;
   for (int k = 0; k < n.nc; ++k)
-    point_jacobian(model.mj(), s.phys.mj(), s.cpt[size_t(k)], s.cbody[size_t(k)], s.Jc.data() + size_t(3 * k * n.nv));
+    point_jacobian(model.mj(), s.phys.mj(), s.cpt[size_t(k)], s.cbody[size_t(k)],
+                   s.Jc.data() + size_t(3 * k * n.nv));
 }
 
 // Stage 3a: rotation PD on the root orientation and the 23 ball joints (singularity-free: log map)
@@ -167,13 +172,14 @@ void rotation_pd_rows(const PhysicsModel& model, const OptimizerParams& p, const
   for (int j = 0; j < kNumJoints; ++j) {
     const Vec3 err = so3_log(joint_rotation(model, s.qpos, j).transpose() * in.R_local_ref[j]);
     const int dof = model.dof_adr(j) + (j == 0 ? 3 : 0);
-    for (int k = 0; k < 3; ++k) r.A(r.next(p.kp_angular * err[k] - p.kd_angular * s.qvel[dof + k], 1.0), dof + k) = 1;
+    for (int k = 0; k < 3; ++k)
+      r.A(r.next(p.kp_angular * err[k] - p.kd_angular * s.qvel[dof + k], 1.0), dof + k) = 1;
   }
 }
 
 // Stage 3b: joint-position PD from the reference velocities (joints 0..21 without the feet)
-void velocity_pd_rows(const PhysicsModel& model, const OptimizerParams& p, OptimizerState& s, const FrameInput& in,
-                      int nv, Rows& r) {
+void velocity_pd_rows(const PhysicsModel& model, const OptimizerParams& p, OptimizerState& s,
+                      const FrameInput& in, int nv, Rows& r) {
   if (!in.v_ref || !(p.coeff_jvel > 0)) return;
   const mjModel* m = model.mj();
   mjData* d = s.phys.mj();
@@ -191,8 +197,8 @@ void velocity_pd_rows(const PhysicsModel& model, const OptimizerParams& p, Optim
 // Stage 3c (ours): a foot the estimator says is in contact is pulled onto the floor, a vertical PD
 // on its sole: the reference velocities' bias otherwise lifts the body a few cm per second, the
 // soles leave the contact margin and the root's residual force carries the body instead
-void foot_floor_rows(const PhysicsModel& model, const OptimizerParams& p, OptimizerState& s, const FrameInput& in,
-                     int nv, Rows& r) {
+void foot_floor_rows(const PhysicsModel& model, const OptimizerParams& p, OptimizerState& s,
+                     const FrameInput& in, int nv, Rows& r) {
   if (!(p.coeff_floor > 0)) return;
   for (int side = 0; side < 2; ++side) {
     if (in.contact[side] <= p.contact_threshold) continue;
@@ -211,8 +217,8 @@ void foot_floor_rows(const PhysicsModel& model, const OptimizerParams& p, Optimi
 // units: forces per body mass, torques per m h^2. PIP's weights were set for its 40 kg body with
 // 0.1 kg m^2 links (digest 2.2); normalised, the same weights balance the PD rows for a 20 kg child
 // and a 90 kg adult alike
-void force_and_torque_rows(const PhysicsModel& model, const OptimizerParams& p, const OptimizerState& s,
-                           const FrameSize& n, Rows& r) {
+void force_and_torque_rows(const PhysicsModel& model, const OptimizerParams& p,
+                           const OptimizerState& s, const FrameSize& n, Rows& r) {
   const double inv_mass = 1.0 / model.total_mass();
   for (int k = 0; k < n.nc; ++k) {
     const double w = p.coeff_lambda * std::max(s.cpt[size_t(k)].y(), p.signorini_floor);
@@ -220,7 +226,8 @@ void force_and_torque_rows(const PhysicsModel& model, const OptimizerParams& p, 
   }
   const double inv_inertia = inv_mass / (model.shape().height * model.shape().height);
   for (int i = 0; i < n.nv; ++i) {
-    const double w = i < 6 ? p.coeff_virtual : p.coeff_tau, k = (i < 3 ? inv_mass : inv_inertia) * std::sqrt(w);
+    const double w = i < 6 ? p.coeff_virtual : p.coeff_tau,
+                 k = (i < 3 ? inv_mass : inv_inertia) * std::sqrt(w);
     const int row = r.next(-(i < 3 ? inv_mass : inv_inertia) * s.h[i], w);
     r.A.row(row).head(n.nv) = k * s.M.row(i);
     if (n.nc) r.A.row(row).segment(n.nv, 3 * n.nc) = -k * s.Jc.col(i).head(3 * n.nc).transpose();
@@ -229,9 +236,10 @@ void force_and_torque_rows(const PhysicsModel& model, const OptimizerParams& p, 
 
 // Stage 3: the objective's rows, then G = A^T A (lower triangle by a rank update, mirrored) and
 // a = -A^T b
-void build_objective(const PhysicsModel& model, const OptimizerParams& p, OptimizerState& s, const FrameInput& in,
-                     const FrameSize& n) {
-  const int rows = 3 * kNumJoints + 3 * 22 + 2 + 3 * n.nc + n.nv;  // rotation, position, floor, forces, torques
+void build_objective(const PhysicsModel& model, const OptimizerParams& p, OptimizerState& s,
+                     const FrameInput& in, const FrameSize& n) {
+  const int rows =
+      3 * kNumJoints + 3 * 22 + 2 + 3 * n.nc + n.nv;  // rotation, position, floor, forces, torques
   Rows r{s.A.topLeftCorner(rows, n.nx), s.b.head(rows)};
   r.A.setZero();
   r.b.setZero();
@@ -251,8 +259,8 @@ void build_objective(const PhysicsModel& model, const OptimizerParams& p, Optimi
 }
 
 // lo <= v + dt J qdd <= hi for the 3 rows of s.J3, as 6 columns of C^T x >= c from `col` on
-void velocity_bounds(OptimizerState& s, const OptimizerParams& p, int nv, const Vec3& v, const double* lo,
-                     const double* hi, int& col) {
+void velocity_bounds(OptimizerState& s, const OptimizerParams& p, int nv, const Vec3& v,
+                     const double* lo, const double* hi, int& col) {
   for (int k = 0; k < 3; ++k) {
     s.C.col(col).head(nv) = p.dt * s.J3.row(k).transpose();
     s.c[col++] = lo[k] - v[k];
@@ -264,8 +272,8 @@ void velocity_bounds(OptimizerState& s, const OptimizerParams& p, int nv, const 
 // Stage 4, inequalities C^T x >= c (digest 2.6): the friction pyramid, the foot velocity bounds
 // from the contact probability, and joints at the floor neither sinking further nor sliding fast;
 // returns their number
-int build_inequalities(const PhysicsModel& model, const OptimizerParams& p, OptimizerState& s, const FrameInput& in,
-                       const FrameSize& n) {
+int build_inequalities(const PhysicsModel& model, const OptimizerParams& p, OptimizerState& s,
+                       const FrameInput& in, const FrameSize& n) {
   const int n_in = 4 * n.nc + 12 + 6 * n.n_touching;
   auto C = s.C.topLeftCorner(n.nx, n_in);
   C.setZero();
@@ -314,7 +322,8 @@ void solve_frame(OptimizerState& s, const FrameSize& n, int n_in, FrameOutput& o
   const auto none_b = s.c.head(0);
   QpStatus st = solve_qp(ws, G, a, none, none_b, C, c, {}, warm);
   auto x = s.x.head(n.nx);
-  out.qp_ok = st == QpStatus::kOptimal && ws.x.head(n.nx).allFinite() && ws.x.head(n.nx).norm() < 1e5;
+  out.qp_ok =
+      st == QpStatus::kOptimal && ws.x.head(n.nx).allFinite() && ws.x.head(n.nx).norm() < 1e5;
   if (s.keep_qp) {  // tests only: copies
     s.last_G = G;
     s.last_a = a;
@@ -331,7 +340,8 @@ void solve_frame(OptimizerState& s, const FrameSize& n, int n_in, FrameOutput& o
   }
   ++s.qp_failures;
   st = solve_qp(ws, G, a, none, none_b, none, none_b);
-  if (st == QpStatus::kOptimal && ws.x.head(n.nx).allFinite()) x = ws.x.head(n.nx);
+  if (st == QpStatus::kOptimal && ws.x.head(n.nx).allFinite())
+    x = ws.x.head(n.nx);
   else {
     ++s.fallback_failures;
     x.setZero();
@@ -340,8 +350,8 @@ void solve_frame(OptimizerState& s, const FrameSize& n, int n_in, FrameOutput& o
 }
 
 // Stage 6: semi-implicit Euler, then the pose, root and ground reaction forces of the frame
-void integrate(const PhysicsModel& model, const OptimizerParams& p, OptimizerState& s, const FrameSize& n,
-               FrameOutput& out) {
+void integrate(const PhysicsModel& model, const OptimizerParams& p, OptimizerState& s,
+               const FrameSize& n, FrameOutput& out) {
   const auto x = s.x.head(n.nx);
   mjData* d = s.phys.mj();
   s.qvel += p.dt * x.head(n.nv);
@@ -358,8 +368,8 @@ void integrate(const PhysicsModel& model, const OptimizerParams& p, OptimizerSta
 
 // The dual PD controller + dynamics + contact QP of one frame (paper Sec. 3.4, digest 2), as its
 // stages: dynamics, contacts, objective, inequalities, QP, integration
-void optimizer_step(const PhysicsModel& model, const OptimizerParams& p, OptimizerState& s, const FrameInput& in,
-                    FrameOutput& out) {
+void optimizer_step(const PhysicsModel& model, const OptimizerParams& p, OptimizerState& s,
+                    const FrameInput& in, FrameOutput& out) {
   if (!s.started) optimizer_reset(model, s, in.R_local_ref, Vec3::Zero());
   ++s.frames;
   FrameSize n;

@@ -29,21 +29,21 @@ struct OptimizerParams {
   double coeff_virtual = 0.1;                 // root (residual) torque regularisation (term 4)
   double coeff_tau = 0.01;                    // joint torque regularisation
   double mu = 0.6;                            // friction pyramid (digest 2.6)
-  double support_half = 0.1;                  // half side of the support square at the adult template, m
-  double foot_margin = 0.03;                  // contact when the sole is this close to the floor, m
-  double contact_threshold = 0.5;             // foot contact probability threshold
-  double coeff_floor = 10;                     // ours: a foot predicted in contact is pulled onto the
-  double kp_floor = 400, kd_floor = 40;       // floor (vertical PD on its sole; 0 = PIP's behaviour)
-  double th_saturation = 0.85;                // th = -ln(min(c, 0.84999) / 0.85)
+  double support_half = 0.1;             // half side of the support square at the adult template, m
+  double foot_margin = 0.03;             // contact when the sole is this close to the floor, m
+  double contact_threshold = 0.5;        // foot contact probability threshold
+  double coeff_floor = 10;               // ours: a foot predicted in contact is pulled onto the
+  double kp_floor = 400, kd_floor = 40;  // floor (vertical PD on its sole; 0 = PIP's behaviour)
+  double th_saturation = 0.85;           // th = -ln(min(c, 0.84999) / 0.85)
   double dt = 1.0 / 60;
   bool validate(std::string* error) const;
 };
 
 /// One frame of references.
 struct FrameInput {
-  const Mat3* R_local_ref = nullptr;               // 24 reference local rotations (R_local[0] = root global)
+  const Mat3* R_local_ref = nullptr;  // 24 reference local rotations (R_local[0] = root global)
   const std::array<Vec3, body::kNumJoints>* v_ref = nullptr;  // world joint velocities, or nullptr
-  double contact[2] = {0, 0};                      // left / right foot contact probability
+  double contact[2] = {0, 0};  // left / right foot contact probability
 };
 
 struct FrameOutput {
@@ -66,28 +66,32 @@ struct OptimizerState {
   int warm_contacts = -1;
   // per-frame workspaces, sized once for the most contacts a frame can have (the step allocates
   // nothing; the problem of a frame is their top-left blocks)
-  static constexpr int kMaxContacts = 4 * (2 + 14);  // support squares: 2 feet + 14 joints (digest 2.4)
-  Eigen::MatrixXd A;      // least-squares rows (rows x [qdd; lambda])
+  static constexpr int kMaxContacts =
+      4 * (2 + 14);   // support squares: 2 feet + 14 joints (digest 2.4)
+  Eigen::MatrixXd A;  // least-squares rows (rows x [qdd; lambda])
   Eigen::VectorXd b;
-  Eigen::MatrixXd M, G, C;  // mass matrix (nv x nv), QP Hessian (nx x nx), inequality normals (nx x n_in)
+  Eigen::MatrixXd M, G,
+      C;  // mass matrix (nv x nv), QP Hessian (nx x nx), inequality normals (nx x n_in)
   Eigen::VectorXd h, a, c, x;
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Jc;  // contact Jacobians (3 nc x nv)
-  Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor> J3;                // one point's (3 x nv)
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>
+      Jc;                                                        // contact Jacobians (3 nc x nv)
+  Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor> J3;  // one point's (3 x nv)
   std::array<Vec3, kMaxContacts> cpt;
   std::array<int, kMaxContacts> cbody{}, cfoot{};
   std::array<int, 14> touching{};
   std::unique_ptr<QpWorkspace> qp;
-  bool keep_qp = false;   // tests: keep the last QP (G, a, C, c) for an oracle
+  bool keep_qp = false;  // tests: keep the last QP (G, a, C, c) for an oracle
   Eigen::MatrixXd last_G, last_C;
   Eigen::VectorXd last_a, last_c, last_x;
 };
 
 /// Starts (or restarts) a stream at a pose, with the body's soles on the floor and zero velocity.
-void optimizer_reset(const PhysicsModel& model, OptimizerState& s, const Mat3* R_local, const Vec3& root_xz);
+void optimizer_reset(const PhysicsModel& model, OptimizerState& s, const Mat3* R_local,
+                     const Vec3& root_xz);
 
 /// One frame. Never throws on numerical trouble: a failed QP falls back to dropping the
 /// inequalities (as PIP does), then to zero acceleration; both are counted.
-void optimizer_step(const PhysicsModel& model, const OptimizerParams& p, OptimizerState& s, const FrameInput& in,
-                    FrameOutput& out);
+void optimizer_step(const PhysicsModel& model, const OptimizerParams& p, OptimizerState& s,
+                    const FrameInput& in, FrameOutput& out);
 
 }  // namespace psp::physics

@@ -16,17 +16,24 @@ namespace {
 constexpr double kMinMass = 1e-3;     // MuJoCo needs mass on every moving body (kg)
 constexpr double kMinInertia = 1e-6;  // kg m^2
 
-void body_xml(std::string& out, const BodyShape& s, const std::array<SegmentInertia, kNumJoints>& seg, int j, int depth) {
+void body_xml(std::string& out, const BodyShape& s,
+              const std::array<SegmentInertia, kNumJoints>& seg, int j, int depth) {
   const std::string ind(size_t(depth) * 2, ' ');
   const Vec3 pos = j == 0 ? s.offsets[0] : s.offsets[size_t(j)];
-  out += fmt::format("{}<body name=\"{}\" pos=\"{:.9g} {:.9g} {:.9g}\">\n", ind, kJointNames[size_t(j)], pos.x(), pos.y(), pos.z());
-  out += j == 0 ? ind + "  <freejoint name=\"root\"/>\n" : fmt::format("{}  <joint name=\"{}\" type=\"ball\"/>\n", ind, kJointNames[size_t(j)]);
+  out += fmt::format("{}<body name=\"{}\" pos=\"{:.9g} {:.9g} {:.9g}\">\n", ind,
+                     kJointNames[size_t(j)], pos.x(), pos.y(), pos.z());
+  out += j == 0
+             ? ind + "  <freejoint name=\"root\"/>\n"
+             : fmt::format("{}  <joint name=\"{}\" type=\"ball\"/>\n", ind, kJointNames[size_t(j)]);
   const SegmentInertia& g = seg[size_t(j)];
   const double m = std::max(g.mass, kMinMass);
   Mat3 I = g.inertia;
   for (int k = 0; k < 3; ++k) I(k, k) = std::max(I(k, k), kMinInertia);
-  out += fmt::format("{}  <inertial pos=\"{:.9g} {:.9g} {:.9g}\" mass=\"{:.9g}\" fullinertia=\"{:.9g} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g}\"/>\n",
-                     ind, g.com_j.x(), g.com_j.y(), g.com_j.z(), m, I(0, 0), I(1, 1), I(2, 2), I(0, 1), I(0, 2), I(1, 2));
+  out += fmt::format(
+      "{}  <inertial pos=\"{:.9g} {:.9g} {:.9g}\" mass=\"{:.9g}\" fullinertia=\"{:.9g} {:.9g} "
+      "{:.9g} {:.9g} {:.9g} {:.9g}\"/>\n",
+      ind, g.com_j.x(), g.com_j.y(), g.com_j.z(), m, I(0, 0), I(1, 1), I(2, 2), I(0, 1), I(0, 2),
+      I(1, 2));
   for (int c = 1; c < kNumJoints; ++c)
     if (kParents[size_t(c)] == j) body_xml(out, s, seg, c, depth + 1);
   out += ind + "</body>\n";
@@ -36,7 +43,8 @@ std::string model_xml(const BodyShape& s, const std::array<SegmentInertia, kNumJ
   std::string out =
       "<mujoco model=\"psp-body\">\n"
       "  <compiler angle=\"radian\" balanceinertia=\"true\" inertiafromgeom=\"false\"/>\n"
-      "  <option gravity=\"0 -9.81 0\" timestep=\"0.0166666666666667\"/>\n"  // y up (digest 0), 60 Hz
+      "  <option gravity=\"0 -9.81 0\" timestep=\"0.0166666666666667\"/>\n"  // y up (digest 0), 60
+                                                                             // Hz
       "  <worldbody>\n";
   body_xml(out, s, seg, 0, 2);
   return out + "  </worldbody>\n</mujoco>\n";
@@ -44,12 +52,15 @@ std::string model_xml(const BodyShape& s, const std::array<SegmentInertia, kNumJ
 
 }  // namespace
 
-PhysicsModel::PhysicsModel(const BodyShape& shape, const std::array<SegmentInertia, kNumJoints>& seg) : shape_(shape) {
+PhysicsModel::PhysicsModel(const BodyShape& shape,
+                           const std::array<SegmentInertia, kNumJoints>& seg)
+    : shape_(shape) {
   xml_ = model_xml(shape, seg);
   mjVFS vfs;
   mj_defaultVFS(&vfs);
   const char* name = "psp_body.xml";
-  if (mj_makeEmptyFileVFS(&vfs, name, int(xml_.size())) != 0) throw Error("MuJoCo: cannot create the in-memory model file");
+  if (mj_makeEmptyFileVFS(&vfs, name, int(xml_.size())) != 0)
+    throw Error("MuJoCo: cannot create the in-memory model file");
   std::memcpy(vfs.filedata[mj_findFileVFS(&vfs, name)], xml_.data(), xml_.size());
   char err[1000] = "";
   m_ = mj_loadXML(name, &vfs, err, sizeof err);
@@ -71,7 +82,8 @@ int PhysicsModel::nq() const { return m_->nq; }
 int PhysicsModel::nv() const { return m_->nv; }
 double PhysicsModel::total_mass() const { return mj_getTotalmass(m_); }
 
-PhysicsState::PhysicsState(const PhysicsModel& model) : model_(&model), d_(mj_makeData(model.mj())) {
+PhysicsState::PhysicsState(const PhysicsModel& model)
+    : model_(&model), d_(mj_makeData(model.mj())) {
   if (!d_) throw Error("MuJoCo: cannot allocate the state");
 }
 
@@ -79,7 +91,8 @@ PhysicsState::~PhysicsState() {
   if (d_) mj_deleteData(d_);
 }
 
-void set_pose(const PhysicsModel& model, PhysicsState& state, const Mat3* R_local, const Vec3& root_w) {
+void set_pose(const PhysicsModel& model, PhysicsState& state, const Mat3* R_local,
+              const Vec3& root_w) {
   const mjModel* m = model.mj();
   mjData* d = state.mj();
   for (int j = 0; j < kNumJoints; ++j) {
@@ -103,7 +116,8 @@ Vec3 joint_position(const PhysicsModel& model, const PhysicsState& state, int jo
   return Vec3(p[0], p[1], p[2]);
 }
 
-void mass_matrix_and_bias(const PhysicsModel& model, PhysicsState& state, Eigen::MatrixXd& M, Eigen::VectorXd& h) {
+void mass_matrix_and_bias(const PhysicsModel& model, PhysicsState& state, Eigen::MatrixXd& M,
+                          Eigen::VectorXd& h) {
   const mjModel* m = model.mj();
   mjData* d = state.mj();
   mj_kinematics(m, d);

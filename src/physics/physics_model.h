@@ -25,7 +25,8 @@ namespace psp::physics {
 class PhysicsModel {
  public:
   /// Builds the model of a body with given segment inertias (throws psp::Error on failure).
-  PhysicsModel(const body::BodyShape& shape, const std::array<body::SegmentInertia, body::kNumJoints>& segments);
+  PhysicsModel(const body::BodyShape& shape,
+               const std::array<body::SegmentInertia, body::kNumJoints>& segments);
   ~PhysicsModel();
   PhysicsModel(const PhysicsModel&) = delete;
   PhysicsModel& operator=(const PhysicsModel&) = delete;
@@ -65,10 +66,12 @@ class PhysicsState {
 };
 
 /// Sets qpos from a pose (local rotations R_local[24], root world position) and runs kinematics.
-void set_pose(const PhysicsModel& model, PhysicsState& state, const Mat3* R_local, const Vec3& root_w);
+void set_pose(const PhysicsModel& model, PhysicsState& state, const Mat3* R_local,
+              const Vec3& root_w);
 /// World position of a PSP joint after set_pose / a step.
 Vec3 joint_position(const PhysicsModel& model, const PhysicsState& state, int joint);
 /// Dense mass matrix M(q) (nv x nv) and bias h(q, qdot) = Coriolis + gravity (nv), at the state.
-void mass_matrix_and_bias(const PhysicsModel& model, PhysicsState& state, Eigen::MatrixXd& M, Eigen::VectorXd& h);
+void mass_matrix_and_bias(const PhysicsModel& model, PhysicsState& state, Eigen::MatrixXd& M,
+                          Eigen::VectorXd& h);
 
 }  // namespace psp::physics

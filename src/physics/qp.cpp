@@ -1,27 +1,33 @@
 #include "physics/qp.h"
 
-#include "core/field_check.h"
-
 #include <Eigen/Cholesky>
 #include <cmath>
 #include <limits>
+
+#include "core/field_check.h"
 
 namespace psp::physics {
 
 bool QpParams::validate(std::string* error) const {
   return FieldCheck(error)
-      .need(feasibility_tol > 0 && feasibility_tol < 1e-2, "feasibility_tol", feasibility_tol, "in (0, 1e-2)")
+      .need(feasibility_tol > 0 && feasibility_tol < 1e-2, "feasibility_tol", feasibility_tol,
+            "in (0, 1e-2)")
       .need(max_iterations > 0, "max_iterations", max_iterations, "> 0")
       .ok();
 }
 
 const char* qp_status_name(QpStatus s) {
   switch (s) {
-    case QpStatus::kOptimal: return "optimal";
-    case QpStatus::kInfeasible: return "infeasible";
-    case QpStatus::kNotPositiveDefinite: return "G not positive definite";
-    case QpStatus::kMaxIterations: return "iteration limit";
-    default: return "bad input";
+    case QpStatus::kOptimal:
+      return "optimal";
+    case QpStatus::kInfeasible:
+      return "infeasible";
+    case QpStatus::kNotPositiveDefinite:
+      return "G not positive definite";
+    case QpStatus::kMaxIterations:
+      return "iteration limit";
+    default:
+      return "bad input";
   }
 }
 
@@ -33,7 +39,8 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // (R upper triangular), n the problem size.
 
 // appends a constraint whose d = J^T n is in ws.d; rotates d's tail onto d[q]; false if dependent
-bool active_add(QpWorkspace& ws, int n, int id, double mult, double eps, const VecX& nrm, double rhs) {
+bool active_add(QpWorkspace& ws, int n, int id, double mult, double eps, const VecX& nrm,
+                double rhs) {
   auto d = ws.d.head(n);
   const int q = ws.q;
   for (int j = n - 1; j > q; --j) {
@@ -100,14 +107,16 @@ QpWorkspace::QpWorkspace(int n, int me, int mi) : n_max(n), me_max(me), mi_max(m
 // loop that adds the most violated inequality with partial and full steps, dropping constraints;
 // ~145 lines because every step shares the factorisation (J, R) and the active set, and split
 // up the algorithm's order would be harder to check against the paper (issue 17).
-QpStatus solve_qp(QpWorkspace& ws, const RefM& G, const RefV& a, const RefM& Ce, const RefV& be, const RefM& Ci,
-                  const RefV& bi, const QpParams& params, const std::vector<int>& warm_start) {
+QpStatus solve_qp(QpWorkspace& ws, const RefM& G, const RefV& a, const RefM& Ce, const RefV& be,
+                  const RefM& Ci, const RefV& bi, const QpParams& params,
+                  const std::vector<int>& warm_start) {
   const int n = int(G.rows()), me = int(Ce.cols()), mi = int(Ci.cols());
   ws.iterations = 0, ws.q = 0, ws.objective = 0;
   ws.index.clear(), ws.u.clear(), ws.b.clear(), ws.active.clear();
   std::string err;
-  if (!params.validate(&err) || n > ws.n_max || me > ws.me_max || mi > ws.mi_max || G.cols() != n || a.size() != n ||
-      (me && Ce.rows() != n) || be.size() != me || (mi && Ci.rows() != n) || bi.size() != mi || !G.allFinite() || !a.allFinite())
+  if (!params.validate(&err) || n > ws.n_max || me > ws.me_max || mi > ws.mi_max || G.cols() != n ||
+      a.size() != n || (me && Ce.rows() != n) || be.size() != me || (mi && Ci.rows() != n) ||
+      bi.size() != mi || !G.allFinite() || !a.allFinite())
     return QpStatus::kBadInput;
   auto L = ws.L.topLeftCorner(n, n);
   L = G;
@@ -189,7 +198,8 @@ QpStatus solve_qp(QpWorkspace& ws, const RefM& G, const RefV& a, const RefM& Ce,
     for (;;) {
       const int q = ws.q;
       auto w = ws.w.head(q);
-      for (int j = 0; j < q; ++j) w[j] = ws.b[size_t(j)] - ws.N.col(j).head(n).dot(ws.x_unc.head(n));
+      for (int j = 0; j < q; ++j)
+        w[j] = ws.b[size_t(j)] - ws.N.col(j).head(n).dot(ws.x_unc.head(n));
       const auto Rq = ws.R.topLeftCorner(q, q).triangularView<Eigen::Upper>();
       Rq.transpose().solveInPlace(w);  // w = R^-T rhs
       auto u = ws.r.head(q);
@@ -246,11 +256,12 @@ QpStatus solve_qp(QpWorkspace& ws, const RefM& G, const RefV& a, const RefM& Ce,
   return status;
 }
 
-QpResult solve_qp(const MatX& G, const VecX& a, const MatX& Ce, const VecX& be, const MatX& Ci, const VecX& bi,
-                  const QpParams& params, const std::vector<int>& warm_start) {
+QpResult solve_qp(const MatX& G, const VecX& a, const MatX& Ce, const VecX& be, const MatX& Ci,
+                  const VecX& bi, const QpParams& params, const std::vector<int>& warm_start) {
   QpResult res;
   const int n = int(G.rows()), me = int(Ce.cols()), mi = int(Ci.cols());
-  if (G.cols() != n || a.size() != n || (me && Ce.rows() != n) || (mi && Ci.rows() != n)) return res;
+  if (G.cols() != n || a.size() != n || (me && Ce.rows() != n) || (mi && Ci.rows() != n))
+    return res;
   QpWorkspace ws(n, me, mi);
   res.status = solve_qp(ws, G, a, Ce, be, Ci, bi, params, warm_start);
   res.iterations = ws.iterations;
@@ -261,8 +272,10 @@ QpResult solve_qp(const MatX& G, const VecX& a, const MatX& Ce, const VecX& be, 
   res.lambda_in = VecX::Zero(mi);
   for (int j = 0; j < ws.q; ++j) {
     const int id = ws.index[size_t(j)];
-    if (id >= 0) res.lambda_in[id] = ws.u[size_t(j)];
-    else res.lambda_eq[-1 - id] = ws.u[size_t(j)] * ws.eq_sign[size_t(-1 - id)];
+    if (id >= 0)
+      res.lambda_in[id] = ws.u[size_t(j)];
+    else
+      res.lambda_eq[-1 - id] = ws.u[size_t(j)] * ws.eq_sign[size_t(-1 - id)];
   }
   res.active = ws.active;
   return res;

@@ -9,8 +9,8 @@
 // G must be symmetric positive definite. A workspace struct holds every buffer, sized once.
 #pragma once
 
-#include <Eigen/Core>
 #include <Eigen/Cholesky>
+#include <Eigen/Core>
 #include <string>
 #include <vector>
 
@@ -30,10 +30,10 @@ const char* qp_status_name(QpStatus s);
 
 struct QpResult {
   QpStatus status = QpStatus::kBadInput;
-  VecX x;                    // solution
-  double objective = 0;      // 1/2 x^T G x + a^T x
-  VecX lambda_eq, lambda_in; // Lagrange multipliers (>= 0 for the inequalities)
-  std::vector<int> active;   // active inequality indices at the solution
+  VecX x;                     // solution
+  double objective = 0;       // 1/2 x^T G x + a^T x
+  VecX lambda_eq, lambda_in;  // Lagrange multipliers (>= 0 for the inequalities)
+  std::vector<int> active;    // active inequality indices at the solution
   int iterations = 0;
 };
 
@@ -43,12 +43,12 @@ struct QpResult {
 struct QpWorkspace {
   QpWorkspace(int n_max, int me_max, int mi_max);
   int n_max = 0, me_max = 0, mi_max = 0;
-  MatX L, J, R, N;                  // n_max x n_max: Cholesky factor, J = Q^T L^-T, R, active normals
-  VecX x, x_unc, d, z, r, w, nrm;   // n_max
-  std::vector<int> index;           // active constraints: equality k -> -1 - k, inequality i -> i
+  MatX L, J, R, N;  // n_max x n_max: Cholesky factor, J = Q^T L^-T, R, active normals
+  VecX x, x_unc, d, z, r, w, nrm;  // n_max
+  std::vector<int> index;          // active constraints: equality k -> -1 - k, inequality i -> i
   std::vector<double> u, b, eq_sign;
   std::vector<char> is_active;
-  std::vector<int> active;          // active inequality indices at the solution
+  std::vector<int> active;  // active inequality indices at the solution
   int q = 0, iterations = 0;
   double objective = 0;
 };
@@ -61,12 +61,14 @@ using RefV = Eigen::Ref<const VecX>;
 /// `warm_start`: inequality indices expected to be active (e.g. the previous frame's): they are
 /// made active first, those with negative multipliers dropped, then the method goes on as usual,
 /// so a wrong guess costs iterations, never correctness.
-QpStatus solve_qp(QpWorkspace& ws, const RefM& G, const RefV& a, const RefM& C_eq, const RefV& b_eq, const RefM& C_in,
-                  const RefV& b_in, const QpParams& params = {}, const std::vector<int>& warm_start = {});
+QpStatus solve_qp(QpWorkspace& ws, const RefM& G, const RefV& a, const RefM& C_eq, const RefV& b_eq,
+                  const RefM& C_in, const RefV& b_in, const QpParams& params = {},
+                  const std::vector<int>& warm_start = {});
 
 /// The same with a workspace of its own and the full result (allocates; for tests and tools).
 /// Never throws on numerical trouble: the status says what happened.
-QpResult solve_qp(const MatX& G, const VecX& a, const MatX& C_eq, const VecX& b_eq, const MatX& C_in,
-                  const VecX& b_in, const QpParams& params = {}, const std::vector<int>& warm_start = {});
+QpResult solve_qp(const MatX& G, const VecX& a, const MatX& C_eq, const VecX& b_eq,
+                  const MatX& C_in, const VecX& b_in, const QpParams& params = {},
+                  const std::vector<int>& warm_start = {});
 
 }  // namespace psp::physics

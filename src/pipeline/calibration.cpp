@@ -6,8 +6,8 @@
 
 #include "core/error.h"
 #include "core/field_check.h"
-#include "io/imu_recording.h"
 #include "core/text_reader.h"
+#include "io/imu_recording.h"
 
 namespace psp::pipeline {
 
@@ -21,21 +21,24 @@ Mat3 mean_rotation(const std::vector<RawImuFrame>& f, int sensor, int b, int e, 
   Mat3 sum = Mat3::Zero();
   for (int t = b; t < e; ++t) sum += f[size_t(t)].R_is[size_t(sensor)];
   const Mat3 mean = nearest_rotation(sum);
-  for (int t = b; t < e; ++t) *worst_deg = std::max(*worst_deg, geodesic_angle(mean, f[size_t(t)].R_is[size_t(sensor)]) * kRadToDeg);
+  for (int t = b; t < e; ++t)
+    *worst_deg =
+        std::max(*worst_deg, geodesic_angle(mean, f[size_t(t)].R_is[size_t(sensor)]) * kRadToDeg);
   return mean;
 }
 
 void check_segment(const char* what, int b, int e, int n) {
   if (b < 0 || e > n || e - b < 1)
-    throw Error(fmt::format("calibration: the {} segment [{}, {}) is empty or outside the {} frames", what, b, e, n));
+    throw Error(fmt::format(
+        "calibration: the {} segment [{}, {}) is empty or outside the {} frames", what, b, e, n));
 }
 
 }  // namespace
 
 Mat3 calibration_pose_bone(int sensor, bool npose) {
   Mat3 R = Mat3::Identity();
-  if (npose && sensor == 0) R << 0, 1, 0, -1, 0, 0, 0, 0, 1;   // left forearm
-  if (npose && sensor == 1) R << 0, -1, 0, 1, 0, 0, 0, 0, 1;   // right forearm
+  if (npose && sensor == 0) R << 0, 1, 0, -1, 0, 0, 0, 0, 1;  // left forearm
+  if (npose && sensor == 1) R << 0, -1, 0, 1, 0, 0, 0, 0, 1;  // right forearm
   return R;
 }
 
@@ -43,12 +46,13 @@ bool CalibrationParams::validate(std::string* error) const {
   return FieldCheck(error)
       .need(reference >= 0 && reference < kImus, "reference", reference, "a sensor index 0-5")
       .need(max_motion_deg > 0, "max_motion_deg", max_motion_deg, "> 0")
-      .need(R_m_ref.allFinite() && std::abs(R_m_ref.determinant() - 1) <= 1e-6, "R_m_ref (determinant)",
-            R_m_ref.determinant(), "a rotation (determinant 1)")
+      .need(R_m_ref.allFinite() && std::abs(R_m_ref.determinant() - 1) <= 1e-6,
+            "R_m_ref (determinant)", R_m_ref.determinant(), "a rotation (determinant 1)")
       .ok();
 }
 
-void align_world(Calibration& c, const std::vector<RawImuFrame>& f, int a0, int a1, const CalibrationParams& p) {
+void align_world(Calibration& c, const std::vector<RawImuFrame>& f, int a0, int a1,
+                 const CalibrationParams& p) {
   std::string err;
   if (!p.validate(&err)) throw Error("calibration: " + err);
   check_segment("alignment", a0, a1, int(f.size()));
@@ -64,28 +68,34 @@ void align_world(Calibration& c, const std::vector<RawImuFrame>& f, int a0, int 
     double m = 0;
     c.R_mi[size_t(i)] = p.R_m_ref * mean_rotation(f, ref, a0, a1, &m).transpose();
     if (m > p.max_motion_deg)
-      throw Error(fmt::format("calibration: sensor {} moved {:.1f} deg during the alignment (limit {:.1f}): "
-                              "hold {} still against the body's axes and retry", kImuNames[size_t(ref)], m,
-                              p.max_motion_deg, p.per_sensor ? "the sensors" : "it"));
+      throw Error(fmt::format(
+          "calibration: sensor {} moved {:.1f} deg during the alignment (limit {:.1f}): "
+          "hold {} still against the body's axes and retry",
+          kImuNames[size_t(ref)], m, p.max_motion_deg, p.per_sensor ? "the sensors" : "it"));
     motion = std::max(motion, m);
   }
   c.motion_deg = std::max(c.motion_deg, motion);
 }
 
-void calibrate_offsets(Calibration& c, const std::vector<RawImuFrame>& f, int t0, int t1, const CalibrationParams& p) {
+void calibrate_offsets(Calibration& c, const std::vector<RawImuFrame>& f, int t0, int t1,
+                       const CalibrationParams& p) {
   check_segment("T-pose", t0, t1, int(f.size()));
   // step 2: the pose's known bones R_MB  =>  R_SB = (R_MI R_IS)^T R_MB (T-pose: R_MB = I)
   for (int i = 0; i < kImus; ++i) {
     double m = 0;
-    c.R_sb[size_t(i)] = (c.R_mi[size_t(i)] * mean_rotation(f, i, t0, t1, &m)).transpose() * calibration_pose_bone(i, p.npose);
+    c.R_sb[size_t(i)] = (c.R_mi[size_t(i)] * mean_rotation(f, i, t0, t1, &m)).transpose() *
+                        calibration_pose_bone(i, p.npose);
     if (m > p.max_motion_deg)
-      throw Error(fmt::format("calibration: sensor {} moved {:.1f} deg during the calibration pose (limit {:.1f}): "
-                              "stand still in the {}-pose and retry", kImuNames[size_t(i)], m, p.max_motion_deg, p.npose ? "N" : "T"));
+      throw Error(fmt::format(
+          "calibration: sensor {} moved {:.1f} deg during the calibration pose (limit {:.1f}): "
+          "stand still in the {}-pose and retry",
+          kImuNames[size_t(i)], m, p.max_motion_deg, p.npose ? "N" : "T"));
     c.motion_deg = std::max(c.motion_deg, m);
   }
 }
 
-Calibration calibrate(const std::vector<RawImuFrame>& f, int a0, int a1, int t0, int t1, const CalibrationParams& p) {
+Calibration calibrate(const std::vector<RawImuFrame>& f, int a0, int a1, int t0, int t1,
+                      const CalibrationParams& p) {
   Calibration c;
   align_world(c, f, a0, a1, p);
   calibrate_offsets(c, f, t0, t1, p);
@@ -96,7 +106,8 @@ double heading_reset(Calibration& c, const RawImuFrame& f, bool npose) {
   double worst = 0;
   for (int i = 0; i < kImus; ++i) {
     const Mat3 R_mb = c.R_mi[size_t(i)] * f.R_is[size_t(i)] * c.R_sb[size_t(i)];
-    const Mat3 C = calibration_pose_bone(i, npose) * R_mb.transpose();  // the correction, on the left
+    const Mat3 C =
+        calibration_pose_bone(i, npose) * R_mb.transpose();  // the correction, on the left
     const double yaw = twist_angle(C, Vec3::UnitY());
     c.R_mi[size_t(i)] = axis_rotation(1, yaw) * c.R_mi[size_t(i)];
     worst = std::max(worst, std::abs(yaw) * kRadToDeg);
@@ -110,9 +121,14 @@ ImuFrame apply_calibration(const Calibration& c, const RawImuFrame& f) {
     const Mat3 R_ms = c.R_mi[size_t(i)] * f.R_is[size_t(i)];
     o.R_mb[size_t(i)] = R_ms * c.R_sb[size_t(i)];
     switch (f.acc_kind[size_t(i)]) {
-      case AccKind::free_i: o.acc_m[size_t(i)] = c.R_mi[size_t(i)] * f.acc_s[size_t(i)]; break;
-      case AccKind::free_s: o.acc_m[size_t(i)] = R_ms * f.acc_s[size_t(i)]; break;
-      default: o.acc_m[size_t(i)] = R_ms * f.acc_s[size_t(i)] - kGravityUp_m;  // specific force in S
+      case AccKind::free_i:
+        o.acc_m[size_t(i)] = c.R_mi[size_t(i)] * f.acc_s[size_t(i)];
+        break;
+      case AccKind::free_s:
+        o.acc_m[size_t(i)] = R_ms * f.acc_s[size_t(i)];
+        break;
+      default:
+        o.acc_m[size_t(i)] = R_ms * f.acc_s[size_t(i)] - kGravityUp_m;  // specific force in S
     }
     o.gyro_m[size_t(i)] = R_ms * f.gyro_s[size_t(i)];
   }
@@ -132,12 +148,14 @@ RawImuFrame raw_from_calibrated(const Calibration& c, const ImuFrame& f) {
 
 std::vector<RawImuFrame> raw_frames(const io::ImuRecording& r) {
   std::vector<RawImuFrame> raw(r.frames.size());
-  for (size_t t = 0; t < raw.size(); ++t) raw[t] = {r.frames[t].R_mb, r.frames[t].acc_m, r.frames[t].gyro_m, {}};
+  for (size_t t = 0; t < raw.size(); ++t)
+    raw[t] = {r.frames[t].R_mb, r.frames[t].acc_m, r.frames[t].gyro_m, {}};
   return raw;
 }
 
 void calibrate_recording(const Calibration& c, io::ImuRecording& rec) {
-  if (rec.calibrated) throw Error("calibration: the recording is calibrated already (calibrated = 1)");
+  if (rec.calibrated)
+    throw Error("calibration: the recording is calibrated already (calibrated = 1)");
   for (auto& f : rec.frames) f = apply_calibration(c, RawImuFrame{f.R_mb, f.acc_m, f.gyro_m, {}});
   rec.calibrated = true;
 }
@@ -149,13 +167,16 @@ nlohmann::json mat_json(const Mat3& R) {
 // a 3 x 3 rotation (issue 16: zero, skewed and 4 x 4 matrices were accepted and the root travelled
 // 1e4-1e19 m); the saved files have 9 significant digits, so 1e-4 is far beyond rounding
 Mat3 json_mat(const nlohmann::json& j, const std::string& where) {
-  if (!j.is_array() || j.size() != 3) throw Error(where + ": a 3 x 3 rotation matrix (3 rows) expected");
+  if (!j.is_array() || j.size() != 3)
+    throw Error(where + ": a 3 x 3 rotation matrix (3 rows) expected");
   Mat3 R;
   for (int r = 0; r < 3; ++r) {
-    if (!j[size_t(r)].is_array() || j[size_t(r)].size() != 3) throw Error(where + ": row " + std::to_string(r) + ": 3 numbers expected");
+    if (!j[size_t(r)].is_array() || j[size_t(r)].size() != 3)
+      throw Error(where + ": row " + std::to_string(r) + ": 3 numbers expected");
     for (int k = 0; k < 3; ++k) R(r, k) = j[size_t(r)][size_t(k)].get<double>();
   }
-  if (!R.allFinite() || (R.transpose() * R - Mat3::Identity()).norm() > 1e-4 || !(R.determinant() > 0))
+  if (!R.allFinite() || (R.transpose() * R - Mat3::Identity()).norm() > 1e-4 ||
+      !(R.determinant() > 0))
     throw Error(where + ": not a rotation matrix (R^T R must be I and det R = +1)");
   return R;
 }
@@ -180,7 +201,8 @@ Calibration load_calibration(const std::string& path) {
     const nlohmann::json& mi = j.at("R_mi");
     for (int i = 0; i < kImus; ++i) {  // one matrix for all (format 1) or one per sensor
       field = std::string("R_mi.") + kImuNames[size_t(i)];
-      c.R_mi[size_t(i)] = json_mat(mi.is_array() ? mi : mi.at(kImuNames[size_t(i)]), path + ": " + field);
+      c.R_mi[size_t(i)] =
+          json_mat(mi.is_array() ? mi : mi.at(kImuNames[size_t(i)]), path + ": " + field);
       field = std::string("R_sb.") + kImuNames[size_t(i)];
       c.R_sb[size_t(i)] = json_mat(j.at("R_sb").at(kImuNames[size_t(i)]), path + ": " + field);
     }

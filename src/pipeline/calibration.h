@@ -12,27 +12,29 @@
 #include <string>
 #include <vector>
 
-#include "io/imu_recording.h"
 #include "core/imu_frame.h"
+#include "io/imu_recording.h"
 
 namespace psp::pipeline {
 
 // RawImuFrame (what raw sensors deliver) and ImuFrame: core/imu_frame.h
 
 struct CalibrationParams {
-  int reference = kRootImu;        // the sensor held with known axes during the alignment
-  Mat3 R_m_ref = Mat3::Identity();     // its orientation in M then (identity: x left, y up, z forward)
-  double max_motion_deg = 4;           // stillness: every sample within this of the segment's mean
-  bool npose = false;                  // the second segment is an N-pose (arms down), not a T-pose
-  bool per_sensor = false;             // all sensors held together with R_m_ref during the alignment
+  int reference = kRootImu;         // the sensor held with known axes during the alignment
+  Mat3 R_m_ref = Mat3::Identity();  // its orientation in M then (identity: x left, y up, z forward)
+  double max_motion_deg = 4;        // stillness: every sample within this of the segment's mean
+  bool npose = false;               // the second segment is an N-pose (arms down), not a T-pose
+  bool per_sensor = false;          // all sensors held together with R_m_ref during the alignment
   bool validate(std::string* error) const;
 };
 
 struct Calibration {
-  Calibration() { R_mi.fill(Mat3::Identity()), R_sb.fill(Mat3::Identity()); }  // identity: already in M
-  std::array<Mat3, kImus> R_mi;    // per sensor (all equal after a reference-sensor alignment)
+  Calibration() {
+    R_mi.fill(Mat3::Identity()), R_sb.fill(Mat3::Identity());
+  }                              // identity: already in M
+  std::array<Mat3, kImus> R_mi;  // per sensor (all equal after a reference-sensor alignment)
   std::array<Mat3, kImus> R_sb;
-  double motion_deg = 0;               // largest deviation from the mean seen in the segments
+  double motion_deg = 0;  // largest deviation from the mean seen in the segments
 };
 
 /// Frames [a0, a1) are the alignment (reference sensor held still with known axes), [t0, t1) the
@@ -43,8 +45,10 @@ Calibration calibrate(const std::vector<RawImuFrame>& frames, int a0, int a1, in
 
 /// The two steps apart (what calibrate() does in turn; the live calibration runs them as the
 /// user gets there): R_MI from the alignment segment, then R_SB from the pose segment.
-void align_world(Calibration& c, const std::vector<RawImuFrame>& frames, int a0, int a1, const CalibrationParams& params);
-void calibrate_offsets(Calibration& c, const std::vector<RawImuFrame>& frames, int t0, int t1, const CalibrationParams& params);
+void align_world(Calibration& c, const std::vector<RawImuFrame>& frames, int a0, int a1,
+                 const CalibrationParams& params);
+void calibrate_offsets(Calibration& c, const std::vector<RawImuFrame>& frames, int t0, int t1,
+                       const CalibrationParams& params);
 
 /// The bone orientations R_MB of the calibration pose (digest 6.3: T-pose all identity; N-pose the
 /// forearms rotated 90 deg about z, left [[0,1,0],[-1,0,0],[0,0,1]], right its mirror).

@@ -1,19 +1,22 @@
 #include "pipeline/offline.h"
 
 #include <algorithm>
-#include <tuple>
 #include <chrono>
+#include <tuple>
 
-#include "core/percentile.h"
 #include "core/error.h"
+#include "core/percentile.h"
 #include "core/progress.h"
 
 namespace psp::pipeline {
 
-TrackResult track_recording(const TrackerModel& model, const io::ImuRecording& rec, bool progress, bool from_gt) {
+TrackResult track_recording(const TrackerModel& model, const io::ImuRecording& rec, bool progress,
+                            bool from_gt) {
   TrackerState st = make_state(model);
   const Mat3* first = rec.gt_pose.empty() || !from_gt ? nullptr : rec.gt_pose[0].data();
-  const Vec3 xz = rec.gt_trans.empty() || !from_gt ? Vec3::Zero() : Vec3(rec.gt_trans[0].x(), 0, rec.gt_trans[0].z());
+  const Vec3 xz = rec.gt_trans.empty() || !from_gt
+                      ? Vec3::Zero()
+                      : Vec3(rec.gt_trans[0].x(), 0, rec.gt_trans[0].z());
   tracker_reset(model, st, first, xz);
   TrackResult r;
   body::Motion& m = r.motion;
@@ -27,7 +30,8 @@ TrackResult track_recording(const TrackerModel& model, const io::ImuRecording& r
   for (size_t t = 0; t < rec.frames.size(); ++t) {
     const auto t0 = std::chrono::steady_clock::now();
     tracker_step(model, st, rec.frames[t], out);
-    us[t] = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+    us[t] =
+        std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
     std::copy(out.R_local.begin(), out.R_local.end(), m.frame(int(t)));
     m.root_w[t] = out.root_w;
     r.contact.push_back(out.contact);

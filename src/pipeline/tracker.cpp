@@ -47,10 +47,14 @@ Method parse_method(const std::string& n) {
 
 const char* method_name(Method m) {
   switch (m) {
-    case Method::pip: return "pip";
-    case Method::pnp: return "pnp";
-    case Method::pnp_r: return "pnp+r";
-    case Method::psp: return "psp";
+    case Method::pip:
+      return "pip";
+    case Method::pnp:
+      return "pnp";
+    case Method::pnp_r:
+      return "pnp+r";
+    case Method::psp:
+      return "psp";
   }
   return "?";
 }
@@ -58,7 +62,8 @@ const char* method_name(Method m) {
 std::shared_ptr<const TrackerNetworks> load_networks(const std::string& dir, Method method) {
   auto n = std::make_shared<TrackerNetworks>();
   n->method = method;
-  n->estimator = nn::load_estimator(dir, method == Method::pip ? nn::EstimatorKind::pip : nn::EstimatorKind::pnp);
+  n->estimator = nn::load_estimator(
+      dir, method == Method::pip ? nn::EstimatorKind::pip : nn::EstimatorKind::pnp);
   if (method == Method::pnp_r || method == Method::psp) {
     n->ra = nn::load_fast_net((std::filesystem::path(dir) / "ra.npz").string());
     n->rv = nn::load_fast_net((std::filesystem::path(dir) / "rv.npz").string());
@@ -66,17 +71,23 @@ std::shared_ptr<const TrackerNetworks> load_networks(const std::string& dir, Met
   return n;
 }
 
-TrackerModel::TrackerModel(const std::string& dir, const body::UserBody& body, const TrackerParams& p)
+TrackerModel::TrackerModel(const std::string& dir, const body::UserBody& body,
+                           const TrackerParams& p)
     : TrackerModel(load_networks(dir, p.method), body, p) {}
 
-TrackerModel::TrackerModel(std::shared_ptr<const TrackerNetworks> nets, const body::UserBody& body, const TrackerParams& p)
+TrackerModel::TrackerModel(std::shared_ptr<const TrackerNetworks> nets, const body::UserBody& body,
+                           const TrackerParams& p)
     : params_(p), body_(body), nets_(std::move(nets)) {
   std::string err;
   if (!p.optimizer.validate(&err)) throw Error("physics parameters: " + err);
-  if (!nets_ || nets_->method != p.method) throw Error("tracker: the networks were loaded for another method");
+  if (!nets_ || nets_->method != p.method)
+    throw Error("tracker: the networks were loaded for another method");
   if (p.physics) {
-    if (p.method == Method::psp) phys_ = std::make_unique<physics::PhysicsModel>(body.shape, body.segments);
-    else phys_ = std::make_unique<physics::PhysicsModel>(body::template_body(), body::template_segments_at(body::template_body().height));
+    if (p.method == Method::psp)
+      phys_ = std::make_unique<physics::PhysicsModel>(body.shape, body.segments);
+    else
+      phys_ = std::make_unique<physics::PhysicsModel>(
+          body::template_body(), body::template_segments_at(body::template_body().height));
   }
 }
 
@@ -97,7 +108,8 @@ TrackerState make_state(const TrackerModel& m) {
   return s;
 }
 
-void tracker_reset(const TrackerModel& m, TrackerState& s, const Mat3* R_local, const Vec3& root_xz) {
+void tracker_reset(const TrackerModel& m, TrackerState& s, const Mat3* R_local,
+                   const Vec3& root_xz) {
   std::array<Mat3, body::kNumJoints> R;
   R.fill(Mat3::Identity());
   if (R_local) std::copy(R_local, R_local + body::kNumJoints, R.begin());
@@ -117,18 +129,20 @@ namespace {
 // non-finite sample goes on unchanged (the estimator holds it, nn/estimator.h)
 void retarget_accelerations(const TrackerModel& m, TrackerState& s, const ImuFrame& f) {
   for (int i = 0; i < kImus; ++i)
-    for (int k = 0; k < 3; ++k) s.ra_in[size_t(3 * i + k)] = float(f.acc_m[size_t(i)][k]) / nn::kRaAccScale;
+    for (int k = 0; k < 3; ++k)
+      s.ra_in[size_t(3 * i + k)] = float(f.acc_m[size_t(i)][k]) / nn::kRaAccScale;
   std::copy(m.body().b.begin(), m.body().b.end(), s.ra_in.begin() + 3 * kImus);
   for (int k = 0; k < 3 * kImus; ++k)
     if (!std::isfinite(s.ra_in[size_t(k)])) return;
   nn::fast_step(m.ra(), s.ra, s.ra_in.data(), s.ra_out.data());
   for (int i = 0; i < kImus; ++i)
-    for (int k = 0; k < 3; ++k) s.frame.acc_m[size_t(i)][k] = double(s.ra_out[size_t(3 * i + k)]) * nn::kRaAccScale;
+    for (int k = 0; k < 3; ++k)
+      s.frame.acc_m[size_t(i)][k] = double(s.ra_out[size_t(3 * i + k)]) * nn::kRaAccScale;
 }
 
 // Stage 3, R_v (paper Sec. 3.3): the template's joint velocities to the user's body, in out.vel_w
-void retarget_velocities(const TrackerModel& m, TrackerState& s, const Mat3& R_root, const nn::EstimatorOutput& e,
-                         TrackerOutput& out) {
+void retarget_velocities(const TrackerModel& m, TrackerState& s, const Mat3& R_root,
+                         const nn::EstimatorOutput& e, TrackerOutput& out) {
   for (int j = 0; j < body::kNumJoints; ++j) {
     const Vec3 v = R_root.transpose() * e.vel_w[size_t(j)] / double(nn::kRvVelScale);
     for (int k = 0; k < 3; ++k) s.rv_in[size_t(3 * j + k)] = float(v[k]);
@@ -137,13 +151,16 @@ void retarget_velocities(const TrackerModel& m, TrackerState& s, const Mat3& R_r
   nn::fast_step(m.rv(), s.rv, s.rv_in.data(), s.rv_out.data());
   for (int j = 0; j < body::kNumJoints; ++j)
     out.vel_w[size_t(j)] =
-        R_root * Vec3(s.rv_out[size_t(3 * j)], s.rv_out[size_t(3 * j + 1)], s.rv_out[size_t(3 * j + 2)]) * double(nn::kRvVelScale);
+        R_root *
+        Vec3(s.rv_out[size_t(3 * j)], s.rv_out[size_t(3 * j + 1)], s.rv_out[size_t(3 * j + 2)]) *
+        double(nn::kRvVelScale);
 }
 
 // Stage 4, the physics optimizer (paper Sec. 3.4) on the estimated pose, velocities and contacts;
 // false when it diverged (non-finite, or faster than 30 m/s): the stream goes on from the
 // estimator's pose at the last position
-bool physics_stage(const TrackerModel& m, TrackerState& s, const nn::EstimatorOutput& e, TrackerOutput& out) {
+bool physics_stage(const TrackerModel& m, TrackerState& s, const nn::EstimatorOutput& e,
+                   TrackerOutput& out) {
   physics::FrameInput in;
   in.R_local_ref = e.R_local.data();
   in.v_ref = &out.vel_w;
@@ -159,20 +176,23 @@ bool physics_stage(const TrackerModel& m, TrackerState& s, const nn::EstimatorOu
     return true;
   }
   ++s.physics_fallbacks;
-  physics::optimizer_reset(*m.physics(), *s.opt, e.R_local.data(), Vec3(s.root_w.x(), 0, s.root_w.z()));
+  physics::optimizer_reset(*m.physics(), *s.opt, e.R_local.data(),
+                           Vec3(s.root_w.x(), 0, s.root_w.z()));
   return false;
 }
 
 // Without physics: the integrated root velocity, with the floor: no point below it, and a
 // supporting foot on it
-void integrate_root(const TrackerModel& m, TrackerState& s, const nn::EstimatorOutput& e, const TrackerOutput& out) {
+void integrate_root(const TrackerModel& m, TrackerState& s, const nn::EstimatorOutput& e,
+                    const TrackerOutput& out) {
   const Vec3 v = out.vel_w[0];
   if (v.allFinite()) s.root_w += v * kDt;
   body::FkFrame fk;
   body::forward_kinematics(m.body().shape, e.R_local.data(), s.root_w, fk);
   double low = 1e9;
   for (const Vec3& p : body::foot_points_w(m.body().shape, fk)) low = std::min(low, p.y());
-  if (low < 0 || (m.params().floor_contact && std::max(e.contact[0], e.contact[1]) > 0.5)) s.root_w.y() -= low;
+  if (low < 0 || (m.params().floor_contact && std::max(e.contact[0], e.contact[1]) > 0.5))
+    s.root_w.y() -= low;
 }
 
 }  // namespace

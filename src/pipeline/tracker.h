@@ -1,7 +1,8 @@
 // The PSP tracker (paper Fig. 1) and its baselines, one calibrated IMU frame at a time:
 //   pip    PIP-style estimator on the measured signals, physics on the template body
 //   pnp    PNP-style estimator on the measured signals, physics on the template body
-//   pnp+r  R_a (accelerations to the template) -> PNP-style estimator -> R_v (velocities back to the
+//   pnp+r  R_a (accelerations to the template) -> PNP-style estimator -> R_v (velocities back to
+//   the
 //          user's body), physics on the template body
 //   psp    R_a -> PNP-style estimator -> R_v, physics on the user's own body (shape-aware)
 // `physics = false` replaces the optimizer by the estimator's pose and the integrated root
@@ -47,16 +48,20 @@ std::shared_ptr<const TrackerNetworks> load_networks(const std::string& model_di
 class TrackerModel {
  public:
   /// Loads the networks from `model_dir` (ra, rv, pnp_* or pip_*) and builds the physics model.
-  TrackerModel(const std::string& model_dir, const body::UserBody& body, const TrackerParams& params);
+  TrackerModel(const std::string& model_dir, const body::UserBody& body,
+               const TrackerParams& params);
   /// The same with networks already loaded (for params.method).
-  TrackerModel(std::shared_ptr<const TrackerNetworks> nets, const body::UserBody& body, const TrackerParams& params);
+  TrackerModel(std::shared_ptr<const TrackerNetworks> nets, const body::UserBody& body,
+               const TrackerParams& params);
   ~TrackerModel();
   const TrackerParams& params() const { return params_; }
   const body::UserBody& body() const { return body_; }
   const nn::EstimatorModel& estimator() const { return nets_->estimator; }
   const nn::FastNet& ra() const { return nets_->ra; }
   const nn::FastNet& rv() const { return nets_->rv; }
-  bool retargets() const { return params_.method == Method::pnp_r || params_.method == Method::psp; }
+  bool retargets() const {
+    return params_.method == Method::pnp_r || params_.method == Method::psp;
+  }
   const physics::PhysicsModel* physics() const { return phys_.get(); }  // null without physics
 
  private:
@@ -71,23 +76,23 @@ struct TrackerOutput {
   Vec3 root_w = Vec3::Zero();                  // pelvis, world, m
   std::array<double, 2> contact{};             // left / right foot contact probability
   std::array<Vec3, body::kNumJoints> vel_w;    // joint velocities fed to physics (user's body), m/s
-  std::array<Vec3, 2> grf_w{};                 // ground reaction force per foot (physics), N, world; 0 without
+  std::array<Vec3, 2> grf_w{};  // ground reaction force per foot (physics), N, world; 0 without
 };
 
 struct TrackerState {
   nn::FastState ra, rv;
   nn::EstimatorState est;
   std::unique_ptr<physics::OptimizerState> opt;
-  ImuFrame frame;            // the estimator's input (accelerations retargeted when R_a runs)
+  ImuFrame frame;  // the estimator's input (accelerations retargeted when R_a runs)
   // R_a's input [acc_m / 30 (6 x 3), b (23)] and output (6 x 3, template accelerations / 30);
   // R_v's input [template joint velocities, root frame / 2 (24 x 3), b (23)] and output (24 x 3)
   std::array<float, 3 * kImus + body::kNumBones> ra_in{};
   std::array<float, 3 * kImus> ra_out{};
   std::array<float, 3 * body::kNumJoints + body::kNumBones> rv_in{};
   std::array<float, 3 * body::kNumJoints> rv_out{};
-  Vec3 root_w = Vec3::Zero();    // without physics: integrated root velocity
+  Vec3 root_w = Vec3::Zero();  // without physics: integrated root velocity
   long frames = 0;
-  long physics_fallbacks = 0;    // frames whose physics output was not finite (estimator pose used)
+  long physics_fallbacks = 0;  // frames whose physics output was not finite (estimator pose used)
   TrackerState();
   ~TrackerState();
   TrackerState(TrackerState&&) noexcept;

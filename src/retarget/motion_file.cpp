@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <filesystem>
 
+#include "core/error.h"
+#include "core/text_reader.h"
 #include "io/asf_amc.h"
 #include "io/smpl_npz.h"
-#include "core/text_reader.h"
-#include "core/error.h"
 
 namespace psp::retarget {
 
@@ -22,8 +22,10 @@ std::string extension(const std::string& path) {
 body::Motion finish(const std::string& path, const MotionLoadParams& params, body::Motion m) {
   if (params.skip_frames > 0) {
     if (params.skip_frames >= m.n_frames())
-      throw Error(path + ": skipping " + std::to_string(params.skip_frames) + " frames leaves none");
-    m.R_local.erase(m.R_local.begin(), m.R_local.begin() + long(params.skip_frames) * body::kNumJoints);
+      throw Error(path + ": skipping " + std::to_string(params.skip_frames) +
+                  " frames leaves none");
+    m.R_local.erase(m.R_local.begin(),
+                    m.R_local.begin() + long(params.skip_frames) * body::kNumJoints);
     m.root_w.erase(m.root_w.begin(), m.root_w.begin() + params.skip_frames);
   }
   body::ResampleParams rp;
@@ -41,13 +43,16 @@ body::Motion direct_motion(const SourceMotion& src) {
   s.name = "from-file";
   std::array<int, kNumJoints> idx;  // PSP joint -> index in the file (depth-first order there)
   for (int j = 0; j < kNumJoints; ++j) idx[size_t(j)] = src.skeleton.find(kJointNames[size_t(j)]);
-  for (int j = 1; j < kNumJoints; ++j) s.offsets[size_t(j)] = src.skeleton.offsets[size_t(idx[size_t(j)])];
+  for (int j = 1; j < kNumJoints; ++j)
+    s.offsets[size_t(j)] = src.skeleton.offsets[size_t(idx[size_t(j)])];
   // the writer puts the root OFFSET at 0; the soles (toe End Sites) define the rest height
   s.offsets[0] = Vec3::Zero();
   for (int side = 0; side < 2; ++side)
-    s.feet[size_t(side)].toe_j = src.skeleton.end_sites[size_t(idx[size_t(side == 0 ? kLFoot : kRFoot)])];
+    s.feet[size_t(side)].toe_j =
+        src.skeleton.end_sites[size_t(idx[size_t(side == 0 ? kLFoot : kRFoot)])];
   const auto rel = s.rest_positions();
-  s.offsets[0].y() = -0.5 * (rel[kLFoot].y() + s.feet[0].toe_j.y() + rel[kRFoot].y() + s.feet[1].toe_j.y());
+  s.offsets[0].y() =
+      -0.5 * (rel[kLFoot].y() + s.feet[0].toe_j.y() + rel[kRFoot].y() + s.feet[1].toe_j.y());
   const auto rest = s.rest_positions();
   for (int side = 0; side < 2; ++side) {
     const int ankle = side == 0 ? kLAnkle : kRAnkle;
@@ -86,12 +91,13 @@ void check_magnitudes(const SourceMotion& m, const std::string& path) {
   for (int j = 0; j < m.skeleton.size(); ++j)
     if (!(m.skeleton.offsets[size_t(j)].cwiseAbs().maxCoeff() <= kMaxSourceMetres) ||
         !(m.skeleton.end_sites[size_t(j)].cwiseAbs().maxCoeff() <= kMaxSourceMetres))
-      throw Error(path + ": " + m.skeleton.names[size_t(j)] + ": offset not finite or beyond 10 km");
+      throw Error(path + ": " + m.skeleton.names[size_t(j)] +
+                  ": offset not finite or beyond 10 km");
   for (size_t i = 0; i < m.t_local.size(); ++i) {
     const size_t j = i % size_t(m.skeleton.size());
     if (!(m.t_local[i].cwiseAbs().maxCoeff() <= kMaxSourceMetres) || !m.R_local[i].allFinite())
-      throw Error(path + ": frame " + std::to_string(i / size_t(m.skeleton.size())) + ": " + m.skeleton.names[j] +
-                  ": position or rotation not finite or beyond 10 km");
+      throw Error(path + ": frame " + std::to_string(i / size_t(m.skeleton.size())) + ": " +
+                  m.skeleton.names[j] + ": position or rotation not finite or beyond 10 km");
   }
 }
 
@@ -139,7 +145,9 @@ body::Motion load_motion(const std::string& path, const MotionLoadParams& params
     if (params.source_fps > 0) m.fps = params.source_fps;
     if (report) {
       *report = RetargetReport{};
-      report->family = info.source_joints == 24 ? "smpl npz (direct)" : info.source_joints == 52 ? "amass smpl+h (direct)" : "amass smpl-x (direct)";
+      report->family = info.source_joints == 24   ? "smpl npz (direct)"
+                       : info.source_joints == 52 ? "amass smpl+h (direct)"
+                                                  : "amass smpl-x (direct)";
       report->n_frames = m.n_frames();
       report->source_fps = m.fps;
     }
@@ -157,10 +165,12 @@ body::Motion load_motion(const std::string& path, const MotionLoadParams& params
       report->source_fps = src.fps;
     }
   } else {
-    const std::string map_file = params.joint_map.empty() ? sibling_joint_map(path) : params.joint_map;
+    const std::string map_file =
+        params.joint_map.empty() ? sibling_joint_map(path) : params.joint_map;
     const JointMap map = map_file.empty() ? detect_joint_map(src.skeleton, path)
                                           : read_joint_map(map_file, src.skeleton);
-    m = retarget_motion(src, map, params.body ? *params.body : body::template_body(), params.retarget, report);
+    m = retarget_motion(src, map, params.body ? *params.body : body::template_body(),
+                        params.retarget, report);
   }
   return finish(path, params, std::move(m));
 }

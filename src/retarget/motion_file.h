@@ -12,12 +12,12 @@ namespace psp::retarget {
 
 struct MotionLoadParams {
   io::LengthUnit unit = io::LengthUnit::kAuto;  // BVH length unit
-  double source_fps = 0.0;              // > 0 overrides the file's rate (AMC: default 120)
-  std::string asf;                      // AMC: skeleton file ("" = look next to it)
-  std::string joint_map;                // JSON joint map ("" = a map.json beside the file, else
-                                        // detect the family)
-  double fps = 60.0;                    // output rate
-  int skip_frames = 0;                  // dropped from the start before resampling (T-pose frame)
+  double source_fps = 0.0;                      // > 0 overrides the file's rate (AMC: default 120)
+  std::string asf;                              // AMC: skeleton file ("" = look next to it)
+  std::string joint_map;                  // JSON joint map ("" = a map.json beside the file, else
+                                          // detect the family)
+  double fps = 60.0;                      // output rate
+  int skip_frames = 0;                    // dropped from the start before resampling (T-pose frame)
   const body::BodyShape* body = nullptr;  // target body (nullptr = the template)
   bool keep_psp_skeleton = true;  // a file already on the PSP skeleton keeps its own bone offsets
   RetargetParams retarget;

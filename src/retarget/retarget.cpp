@@ -42,14 +42,15 @@ struct Plan {
   std::array<Mat3, kNumJoints> C{};      // R_w = G_src * C before the swing fix
   std::array<Vec3, kNumJoints> leaf_axis{};  // leaves: the bone their twist is about (unit, rest)
   std::array<std::vector<int>, kNumJoints> frame_joints;  // branch joints: Kabsch targets
-  std::array<Vec3, kNumJoints> P{};      // PSP rest positions
+  std::array<Vec3, kNumJoints> P{};                       // PSP rest positions
 };
 
 // a leaf's bone: towards its first PSP child at rest (a Bandai wrist: the hand), else its own
 Vec3 leaf_axis(const Plan& pl, int j) {
   for (int k = 1; k < kNumJoints; ++k)
     if (kParents[size_t(k)] == j) return (pl.P[size_t(k)] - pl.P[size_t(j)]).normalized();
-  return j > 0 ? Vec3((pl.P[size_t(j)] - pl.P[size_t(kParents[size_t(j)])]).normalized()) : Vec3::Zero();
+  return j > 0 ? Vec3((pl.P[size_t(j)] - pl.P[size_t(kParents[size_t(j)])]).normalized())
+               : Vec3::Zero();
 }
 
 int first_mapped_down(const Plan& pl, int j) {
@@ -66,8 +67,11 @@ int first_mapped_down(const Plan& pl, int j) {
 // the neck at one point, so Spine3 takes the shoulders instead)
 std::vector<int> frame_joints_of(const Plan& pl, int j, const std::vector<Vec3>& p_rest) {
   const std::vector<std::vector<int>> sets =
-      j == kPelvis ? std::vector<std::vector<int>>{{kLHip, kRHip, kSpine1}, {kLHip, kRHip, kSpine2}, {kLHip, kRHip, kSpine3}}
-                   : std::vector<std::vector<int>>{{kNeck, kLCollar, kRCollar}, {kNeck, kLShoulder, kRShoulder},
+      j == kPelvis ? std::vector<std::vector<int>>{{kLHip, kRHip, kSpine1},
+                                                   {kLHip, kRHip, kSpine2},
+                                                   {kLHip, kRHip, kSpine3}}
+                   : std::vector<std::vector<int>>{{kNeck, kLCollar, kRCollar},
+                                                   {kNeck, kLShoulder, kRShoulder},
                                                    {kHead, kLShoulder, kRShoulder}};
   const Vec3& pj = p_rest[size_t(pl.src[size_t(j)])];
   for (const auto& set : sets) {
@@ -143,7 +147,8 @@ Plan make_plan(const SourceMotion& src, const JointMap& map, const BodyShape& ta
       continue;
     }
     const int a = first_mapped_down(pl, j);
-    const Vec3 ds = a >= 0 ? Vec3(p_rest[size_t(pl.src[size_t(a)])] - p_rest[size_t(s)]) : Vec3::Zero();
+    const Vec3 ds =
+        a >= 0 ? Vec3(p_rest[size_t(pl.src[size_t(a)])] - p_rest[size_t(s)]) : Vec3::Zero();
     if (a >= 0 && ds.norm() > 1e-9) {
       pl.aim[size_t(j)] = a;
       pl.d[size_t(j)] = (pl.P[size_t(a)] - pl.P[size_t(j)]).normalized();
@@ -187,21 +192,26 @@ void solve_frame(const Plan& pl, const std::vector<Mat3>& G, const std::vector<V
 // ---- step 3: anatomical twist ------------------------------------------------------------
 
 struct HingeRule {
-  int joint;      // the bone whose twist is fixed
-  int bone_a;     // hinge normal = dir(bone_a) x dir(bone_b)
+  int joint;   // the bone whose twist is fixed
+  int bone_a;  // hinge normal = dir(bone_a) x dir(bone_b)
   int bone_b;
-  Vec3 axis;      // where the normal must point in the joint frame; zero: as in the PSP rest
+  Vec3 axis;  // where the normal must point in the joint frame; zero: as in the PSP rest
 };
 
 // knee flexion moves the shank back: (down) x (down, back) = +x for both legs; elbow flexion
 // brings the forearm forward: -y left, +y right. Knees and elbows are straight at rest, so their
 // axes are fixed here; the ankle's comes from the rest shank and foot directions.
 const HingeRule kHinges[] = {
-    {kLHip, kLHip, kLKnee, Vec3::UnitX()},        {kRHip, kRHip, kRKnee, Vec3::UnitX()},
-    {kLKnee, kLHip, kLKnee, Vec3::UnitX()},       {kRKnee, kRHip, kRKnee, Vec3::UnitX()},
-    {kLAnkle, kLKnee, kLAnkle, Vec3::Zero()},     {kRAnkle, kRKnee, kRAnkle, Vec3::Zero()},
-    {kLShoulder, kLShoulder, kLElbow, -Vec3::UnitY()}, {kRShoulder, kRShoulder, kRElbow, Vec3::UnitY()},
-    {kLElbow, kLShoulder, kLElbow, -Vec3::UnitY()},    {kRElbow, kRShoulder, kRElbow, Vec3::UnitY()},
+    {kLHip, kLHip, kLKnee, Vec3::UnitX()},
+    {kRHip, kRHip, kRKnee, Vec3::UnitX()},
+    {kLKnee, kLHip, kLKnee, Vec3::UnitX()},
+    {kRKnee, kRHip, kRKnee, Vec3::UnitX()},
+    {kLAnkle, kLKnee, kLAnkle, Vec3::Zero()},
+    {kRAnkle, kRKnee, kRAnkle, Vec3::Zero()},
+    {kLShoulder, kLShoulder, kLElbow, -Vec3::UnitY()},
+    {kRShoulder, kRShoulder, kRElbow, Vec3::UnitY()},
+    {kLElbow, kLShoulder, kLElbow, -Vec3::UnitY()},
+    {kRElbow, kRShoulder, kRElbow, Vec3::UnitY()},
 };
 
 // signed angle of v about unit axis d from reference r (both projected on the plane of d)
@@ -210,19 +220,21 @@ double angle_about(const Vec3& r, const Vec3& v, const Vec3& d) {
   return std::atan2(d.dot(rp.cross(vp)), rp.dot(vp));
 }
 
-double hinge_twist(const Plan& pl, const HingeRule& h, const std::vector<Mat3>& R_all, int n, int min_frames,
-                   bool* fixed) {
+double hinge_twist(const Plan& pl, const HingeRule& h, const std::vector<Mat3>& R_all, int n,
+                   int min_frames, bool* fixed) {
   const int j = h.joint;
   *fixed = false;
   if (pl.aim[size_t(h.bone_a)] < 0 || pl.aim[size_t(h.bone_b)] < 0 || pl.aim[size_t(j)] < 0)
     return 0.0;
-  const Vec3 axis = h.axis.norm() > 0 ? h.axis : Vec3(pl.d[size_t(h.bone_a)].cross(pl.d[size_t(h.bone_b)]));
+  const Vec3 axis =
+      h.axis.norm() > 0 ? h.axis : Vec3(pl.d[size_t(h.bone_a)].cross(pl.d[size_t(h.bone_b)]));
   if (axis.norm() < 1e-6) return 0.0;
   double sx = 0, sy = 0, wsum = 0;
   int used = 0;
   for (int t = 0; t < n; ++t) {
     const Mat3* R = R_all.data() + size_t(t) * kNumJoints;
-    const Vec3 nw = (R[h.bone_a] * pl.d[size_t(h.bone_a)]).cross(R[h.bone_b] * pl.d[size_t(h.bone_b)]);
+    const Vec3 nw =
+        (R[h.bone_a] * pl.d[size_t(h.bone_a)]).cross(R[h.bone_b] * pl.d[size_t(h.bone_b)]);
     // sin of the bend: straight limbs say nothing, and below ~30 deg the carrying angle of an
     // elbow or a knee's valgus can point the normal anywhere (HDM05 hanging arms came out
     // twisted by 174 deg with an 11.5 deg limit)
@@ -239,7 +251,9 @@ double hinge_twist(const Plan& pl, const HingeRule& h, const std::vector<Mat3>& 
 }
 
 // the bone a joint's twist is about: its aim direction, or a leaf's bone
-const Vec3& twist_axis(const Plan& pl, int j) { return pl.aim[size_t(j)] >= 0 ? pl.d[size_t(j)] : pl.leaf_axis[size_t(j)]; }
+const Vec3& twist_axis(const Plan& pl, int j) {
+  return pl.aim[size_t(j)] >= 0 ? pl.d[size_t(j)] : pl.leaf_axis[size_t(j)];
+}
 
 double mean_zero_twist(const Plan& pl, int j, const std::vector<Mat3>& R_all, int n) {
   const Vec3& d = twist_axis(pl, j);
@@ -266,7 +280,8 @@ void apply_twist(const Plan& pl, int j, double tau, std::vector<Mat3>& R_all, in
 }
 
 // min_frames: bent frames a hinge rule needs (0.2 s of the clip)
-std::array<double, kNumJoints> fix_twists(const Plan& pl, std::vector<Mat3>& R_all, int n, int min_frames) {
+std::array<double, kNumJoints> fix_twists(const Plan& pl, std::vector<Mat3>& R_all, int n,
+                                          int min_frames) {
   std::array<double, kNumJoints> tau{};
   for (int j = 1; j < kNumJoints; ++j) {
     if (pl.src[size_t(j)] < 0 || is_branch(j)) continue;
@@ -277,7 +292,8 @@ std::array<double, kNumJoints> fix_twists(const Plan& pl, std::vector<Mat3>& R_a
     // wrists (pronation happens in the forearm) and hands, also where they end the rig (Bandai's
     // wrists kept 53-82 deg of the rig's hand roll, a CMU-prediction hand a 174 deg flip)
     const bool spine_like = j == kSpine1 || j == kSpine2 || j == kNeck || j == kLCollar ||
-                            j == kRCollar || j == kLWrist || j == kRWrist || j == kLHand || j == kRHand;
+                            j == kRCollar || j == kLWrist || j == kRWrist || j == kLHand ||
+                            j == kRHand;
     // a hinge that the clip never bends enough says nothing about the twist: then, as for the
     // spine, zero mean twist relative to the parent (the rig's own axes are arbitrary: Bandai's
     // straight-legged clips kept 157-171 deg hip / ankle twists and 174 deg shoulder twists)
@@ -285,7 +301,8 @@ std::array<double, kNumJoints> fix_twists(const Plan& pl, std::vector<Mat3>& R_a
     if (rule) tau[size_t(j)] = hinge_twist(pl, *rule, R_all, n, min_frames, &fixed);
     // a neck that ends the rig (DeepMimic, Reallusion: head = neck) carries the head's turns
     const bool head_leaf = j == kNeck && pl.aim[size_t(j)] < 0;
-    if ((spine_like && !head_leaf) || (rule && !fixed)) tau[size_t(j)] = mean_zero_twist(pl, j, R_all, n);
+    if ((spine_like && !head_leaf) || (rule && !fixed))
+      tau[size_t(j)] = mean_zero_twist(pl, j, R_all, n);
     if (tau[size_t(j)] != 0.0) apply_twist(pl, j, tau[size_t(j)], R_all, n);
   }
   return tau;
@@ -300,7 +317,8 @@ bool standing_legs(const Vec3* p_src) {
   const Vec3 lateral = p_src[kLHip] - p_src[kRHip];
   if (lateral.norm() < 1e-9) return false;
   const Vec3 x = lateral.normalized();
-  for (auto [h, k, a] : {std::array<int, 3>{kLHip, kLKnee, kLAnkle}, std::array<int, 3>{kRHip, kRKnee, kRAnkle}}) {
+  for (auto [h, k, a] :
+       {std::array<int, 3>{kLHip, kLKnee, kLAnkle}, std::array<int, 3>{kRHip, kRKnee, kRAnkle}}) {
     const Vec3 thigh = p_src[k] - p_src[h], shank = p_src[a] - p_src[k];
     if (vector_angle(thigh, shank) > 15 * M_PI / 180) return false;
     const Vec3 side = thigh - thigh.dot(x) * x;  // the thigh seen from the side
@@ -353,7 +371,8 @@ double rest_pelvis_pitch(const Plan& pl, const SourceMotion& src, const Retarget
     G.assign(size_t(src.skeleton.size()), Mat3::Identity());
   }
   Vec3 q[kNumJoints];
-  for (int j = 0; j < kNumJoints; ++j) q[j] = pl.src[size_t(j)] >= 0 ? p[size_t(pl.src[size_t(j)])] : Vec3::Zero();
+  for (int j = 0; j < kNumJoints; ++j)
+    q[j] = pl.src[size_t(j)] >= 0 ? p[size_t(pl.src[size_t(j)])] : Vec3::Zero();
   if (!standing_legs(q)) return 0.0;
   Mat3 R[kNumJoints];
   solve_frame(pl, G, p, R);
@@ -388,7 +407,7 @@ double lowest_held(const std::vector<double>& v, int hold) {
 // per frame (steps 1, 2, 4), the upright pelvis and twist fixes over the clip, local rotations and
 // the leg-scaled root (step 5), the floor, the report; ~130 lines, each pass a few of them.
 Motion retarget_motion(const SourceMotion& src, const JointMap& map, const BodyShape& target,
-                const RetargetParams& params, RetargetReport* report) {
+                       const RetargetParams& params, RetargetReport* report) {
   std::string err;
   if (!params.validate(&err)) throw Error("retarget: " + err);
   const int n = src.n_frames;
@@ -403,13 +422,16 @@ Motion retarget_motion(const SourceMotion& src, const JointMap& map, const BodyS
     source_fk(src, t, G, p);
     solve_frame(pl, G, p, R_all.data() + size_t(t) * kNumJoints);
     for (int j = 0; j < kNumJoints; ++j)
-      if (pl.src[size_t(j)] >= 0) p_src_all[size_t(t) * kNumJoints + j] = p[size_t(pl.src[size_t(j)])];
+      if (pl.src[size_t(j)] >= 0)
+        p_src_all[size_t(t) * kNumJoints + j] = p[size_t(pl.src[size_t(j)])];
   }
   double pelvis_turn = 0;
-  if (params.upright_pelvis) pelvis_turn = upright_pelvis(R_all, p_src_all, n, rest_pelvis_pitch(pl, src, params),
-                                                          std::max(3, int(std::lround(0.25 * src.fps))));
+  if (params.upright_pelvis)
+    pelvis_turn = upright_pelvis(R_all, p_src_all, n, rest_pelvis_pitch(pl, src, params),
+                                 std::max(3, int(std::lround(0.25 * src.fps))));
   std::array<double, kNumJoints> tau{};
-  if (params.fix_twist) tau = fix_twists(pl, R_all, n, std::max(3, int(std::lround(0.2 * src.fps))));
+  if (params.fix_twist)
+    tau = fix_twists(pl, R_all, n, std::max(3, int(std::lround(0.2 * src.fps))));
   follow_parents(pl, R_all, n);
 
   // local rotations and the root translation (step 5)
@@ -483,7 +505,8 @@ Motion retarget_motion(const SourceMotion& src, const JointMap& map, const BodyS
         u = pl.d[size_t(pj)];
       } else {
         for (int t = 0; t < n; ++t) {
-          const Vec3 v = p_src_all[size_t(t) * kNumJoints + j] - p_src_all[size_t(t) * kNumJoints + pj];
+          const Vec3 v =
+              p_src_all[size_t(t) * kNumJoints + j] - p_src_all[size_t(t) * kNumJoints + pj];
           if (v.norm() > 1e-6) u += R_all[size_t(t) * kNumJoints + pj].transpose() * v.normalized();
         }
         if (u.norm() < 1e-9) continue;
@@ -493,7 +516,8 @@ Motion retarget_motion(const SourceMotion& src, const JointMap& map, const BodyS
       long bc = 0;
       const Vec3 bone = target.offsets[size_t(j)];
       for (int t = 0; t < n; ++t) {
-        const Vec3 v = p_src_all[size_t(t) * kNumJoints + j] - p_src_all[size_t(t) * kNumJoints + pj];
+        const Vec3 v =
+            p_src_all[size_t(t) * kNumJoints + j] - p_src_all[size_t(t) * kNumJoints + pj];
         if (v.norm() < 1e-6) continue;
         const Mat3& Rp = R_all[size_t(t) * kNumJoints + pj];
         const double e = vector_angle(v, Rp * u) * kRad2Deg;

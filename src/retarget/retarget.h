@@ -24,8 +24,8 @@
 #include <vector>
 
 #include "body/motion.h"
-#include "retarget/name_maps.h"
 #include "io/source_skeleton.h"
+#include "retarget/name_maps.h"
 
 namespace psp::retarget {
 
@@ -40,26 +40,27 @@ struct RetargetParams {
 
 /// Fidelity of one retargeted clip: angles between source and retargeted bone directions.
 struct RetargetReport {
-  std::string family;             // the joint-map family used
+  std::string family;  // the joint-map family used
   int n_frames = 0;
   double source_fps = 0;
-  double scale = 1;               // translation scale (target / source leg length)
-  double floor_offset = 0;        // metres added to y to put the floor at 0
-  double pelvis_turn_deg = 0;     // constant pitch that makes standing frames upright (step 2b)
-  double mean_bone_error_deg = 0;     // over bones and frames
+  double scale = 1;                // translation scale (target / source leg length)
+  double floor_offset = 0;         // metres added to y to put the floor at 0
+  double pelvis_turn_deg = 0;      // constant pitch that makes standing frames upright (step 2b)
+  double mean_bone_error_deg = 0;  // over bones and frames
   double max_bone_error_deg = 0;
   std::array<double, body::kNumJoints> bone_mean_deg{};  // per bone (parent -> j), -1 if unmeasured
   std::array<double, body::kNumJoints> bone_max_deg{};
   std::array<double, body::kNumJoints> twist_fix_deg{};  // constant twist correction per joint
   double raw_mean_bone_error_deg = 0;  // the same against the PSP bone itself: includes rest-shape
   double raw_max_bone_error_deg = 0;   // differences (e.g. where the hips sit on the pelvis)
-  double lowest_foot_m = 0;       // lowest heel/toe point over the clip (y), after the floor fit
-  int lowest_foot_frame = 0;      // source frame where it happens
-  double frames_below_1cm = 0;    // fraction of frames with a foot point below -1 cm
+  double lowest_foot_m = 0;     // lowest heel/toe point over the clip (y), after the floor fit
+  int lowest_foot_frame = 0;    // source frame where it happens
+  double frames_below_1cm = 0;  // fraction of frames with a foot point below -1 cm
 };
 
 /// Retargets src onto body `target` with joint map `map`. Frame rate is kept (resample after).
-body::Motion retarget_motion(const io::SourceMotion& src, const JointMap& map, const body::BodyShape& target,
-                      const RetargetParams& params = {}, RetargetReport* report = nullptr);
+body::Motion retarget_motion(const io::SourceMotion& src, const JointMap& map,
+                             const body::BodyShape& target, const RetargetParams& params = {},
+                             RetargetReport* report = nullptr);
 
 }  // namespace psp::retarget

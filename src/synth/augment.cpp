@@ -24,7 +24,8 @@ Motion mirror_motion(const Motion& m) {
 }
 
 Motion change_speed(const Motion& m, double factor) {
-  if (!(factor >= 0.25 && factor <= 4)) throw Error(fmt::format("speed factor {} outside [0.25, 4]", factor));
+  if (!(factor >= 0.25 && factor <= 4))
+    throw Error(fmt::format("speed factor {} outside [0.25, 4]", factor));
   if (factor == 1.0) return m;
   Motion fast = m;
   fast.fps = m.fps * factor;  // the same frames played faster
@@ -62,8 +63,10 @@ AugmentParams draw_augment(const AugmentDraw& d, std::uint64_t seed, bool mirror
   std::mt19937_64 rng(seed ^ 0x6a09e667f3bcc909ull);
   AugmentParams p;
   p.mirror = mirror;
-  if (d.speed_max > d.speed_min) p.speed = std::uniform_real_distribution<double>(d.speed_min, d.speed_max)(rng);
-  else p.speed = d.speed_min;
+  if (d.speed_max > d.speed_min)
+    p.speed = std::uniform_real_distribution<double>(d.speed_min, d.speed_max)(rng);
+  else
+    p.speed = d.speed_min;
   if (d.random_heading) p.yaw = std::uniform_real_distribution<double>(-M_PI, M_PI)(rng);
   return p;
 }

@@ -23,10 +23,10 @@ body::Motion change_speed(const body::Motion& m, double factor);
 body::Motion turn_heading(const body::Motion& m, double yaw);
 
 struct AugmentParams {
-  bool mirror = false;                  // this sequence mirrored
-  double speed = 1.0;                   // playback speed factor
-  double yaw = 0.0;                     // heading turn, radians
-  std::string describe() const;         // e.g. "mirror speed 1.12 yaw 40"
+  bool mirror = false;           // this sequence mirrored
+  double speed = 1.0;            // playback speed factor
+  double yaw = 0.0;              // heading turn, radians
+  std::string describe() const;  // e.g. "mirror speed 1.12 yaw 40"
   bool identity() const { return !mirror && speed == 1.0 && yaw == 0.0; }
 };
 

@@ -1,7 +1,7 @@
 // Seeded sampling of target bodies (issue 4):
-//   paper mode: the template scaled by a factor in [0.5, 1.2] (statures ~0.88-2.12 m; paper: 0.5-1.2);
-//   realistic mode: MPFB2 ages 3-60, both sexes, stature percentile P5-P95 from CDC, through the
-//   embedded shape space (no mesh needed; IMU sites come with it).
+//   paper mode: the template scaled by a factor in [0.5, 1.2] (statures ~0.88-2.12 m; paper:
+//   0.5-1.2); realistic mode: MPFB2 ages 3-60, both sexes, stature percentile P5-P95 from CDC,
+//   through the embedded shape space (no mesh needed; IMU sites come with it).
 #pragma once
 
 #include <array>
@@ -15,9 +15,9 @@ namespace psp::synth {
 
 struct BodySamplingParams {
   enum class Mode { kPaper, kRealistic } mode = Mode::kPaper;
-  double scale_min = 0.5, scale_max = 1.2;    // paper mode, x template
-  double height_min = 0, height_max = 0;      // cm; > 0 overrides the scale range (paper mode)
-  double age_min = 3, age_max = 60;           // realistic mode, years
+  double scale_min = 0.5, scale_max = 1.2;  // paper mode, x template
+  double height_min = 0, height_max = 0;    // cm; > 0 overrides the scale range (paper mode)
+  double age_min = 3, age_max = 60;         // realistic mode, years
   double percentile_min = 5, percentile_max = 95;
   bool validate(std::string* error) const;
 };

@@ -12,12 +12,15 @@ using namespace body;
 
 bool ContactParams::validate(std::string* error) const {
   return FieldCheck(error)
-      .need(move_threshold > 0 && move_threshold < 0.1, "move_threshold", move_threshold, "in (0, 0.1) m")
-      .need(height_threshold > 0 && height_threshold < 0.5, "height_threshold", height_threshold, "in (0, 0.5) m")
+      .need(move_threshold > 0 && move_threshold < 0.1, "move_threshold", move_threshold,
+            "in (0, 0.1) m")
+      .need(height_threshold > 0 && height_threshold < 0.5, "height_threshold", height_threshold,
+            "in (0, 0.5) m")
       .ok();
 }
 
-ContactTranslation contact_translation(const Motion& gt, const BodyShape& target, const ContactParams& p) {
+ContactTranslation contact_translation(const Motion& gt, const BodyShape& target,
+                                       const ContactParams& p) {
   std::string err;
   if (!p.validate(&err)) throw Error("contact translation: " + err);
   const int n = gt.n_frames();
@@ -59,7 +62,8 @@ ContactTranslation contact_translation(const Motion& gt, const BodyShape& target
       // the anchor: the point in contact in both frames the longest
       int anchor = -1;
       for (int k = 0; k < 4; ++k)
-        if (c[size_t(k)] && out.contact[size_t(t - 1)][size_t(k)] && (anchor < 0 || run[size_t(k)] > run[size_t(anchor)]))
+        if (c[size_t(k)] && out.contact[size_t(t - 1)][size_t(k)] &&
+            (anchor < 0 || run[size_t(k)] > run[size_t(anchor)]))
           anchor = k;
       if (anchor >= 0) {  // Eqs. 2-3: keep the contact point where it is
         root -= rel[size_t(t)][size_t(anchor)] - rel[size_t(t - 1)][size_t(anchor)];
@@ -83,7 +87,8 @@ ContactTranslation contact_translation(const Motion& gt, const BodyShape& target
   return out;
 }
 
-Motion replay_on_body(const Motion& gt, const BodyShape& target, const ContactParams& p, ContactTranslation* info) {
+Motion replay_on_body(const Motion& gt, const BodyShape& target, const ContactParams& p,
+                      ContactTranslation* info) {
   ContactTranslation ct = contact_translation(gt, target, p);
   Motion m = gt;
   m.shape = target;

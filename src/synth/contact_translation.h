@@ -5,9 +5,9 @@
 //   translation): a heel or toe point is in contact in frame i when it moved less than
 //   `move_threshold` since frame i-1 and is within `height_threshold` of the floor;
 // - on the target body (same local rotations, other bones), while a point stays in contact the root
-//   moves so that it stays fixed: tran_i = tran_{i-1} - (r_i - r_{i-1}), r the point relative to the
-//   root (Eqs. 2-3). The anchor is the point in contact longest; the contact points are then put on
-//   the floor (y = 0);
+//   moves so that it stays fixed: tran_i = tran_{i-1} - (r_i - r_{i-1}), r the point relative to
+//   the root (Eqs. 2-3). The anchor is the point in contact longest; the contact points are then
+//   put on the floor (y = 0);
 // - with no point in contact the root follows the ground-truth translation change (Eq. 4), so
 //   flight phases keep the source's ballistics and a small body lands when the template does;
 // - no foot point ever goes below the floor.
@@ -21,8 +21,8 @@
 namespace psp::synth {
 
 struct ContactParams {
-  double move_threshold = 0.005;    // m per frame at 60 Hz (issue 4: 0.5 cm)
-  double height_threshold = 0.05;   // m above the floor, on the ground-truth body
+  double move_threshold = 0.005;   // m per frame at 60 Hz (issue 4: 0.5 cm)
+  double height_threshold = 0.05;  // m above the floor, on the ground-truth body
   bool validate(std::string* error) const;
 };
 

@@ -63,8 +63,8 @@ void imu_arrays(const std::string& prefix, const ImuFrames& f, std::vector<io::N
 
 }  // namespace
 
-std::vector<io::NpyArray> make_sequence(const Motion& gt, const SampledBody& target, const SequenceParams& p,
-                                        SequenceInfo* info) {
+std::vector<io::NpyArray> make_sequence(const Motion& gt, const SampledBody& target,
+                                        const SequenceParams& p, SequenceInfo* info) {
   ContactTranslation ct;
   const Motion tgt = replay_on_body(gt, target.shape, p.contact, &ct);
   const I64 n = gt.n_frames();
@@ -85,8 +85,10 @@ std::vector<io::NpyArray> make_sequence(const Motion& gt, const SampledBody& tar
   // IMU signals: the template's clean (regression targets), the target's clean or realistic
   imu_arrays("tmpl_", simulate_clean(gt, embedded_tables().template_body.imu_offsets, p.imu), out);
   long resets = 0;
-  imu_arrays("tgt_", p.realistic_noise ? simulate_realistic(tgt, target.imu_offsets, p.seed, p.noise, p.imu, p.eskf, &resets)
-                                       : simulate_clean(tgt, target.imu_offsets, p.imu),
+  imu_arrays("tgt_",
+             p.realistic_noise ? simulate_realistic(tgt, target.imu_offsets, p.seed, p.noise, p.imu,
+                                                    p.eskf, &resets)
+                               : simulate_clean(tgt, target.imu_offsets, p.imu),
              out);
   std::vector<std::uint8_t> contact;
   long in_contact = 0;

@@ -14,8 +14,9 @@
 namespace psp::synth {
 
 struct SequenceParams {
-  bool realistic_noise = false;  // target-body signals: clean or realistic (the template's are clean)
-  std::uint64_t seed = 0;        // noise seed of this sequence
+  bool realistic_noise =
+      false;               // target-body signals: clean or realistic (the template's are clean)
+  std::uint64_t seed = 0;  // noise seed of this sequence
   ImuSimParams imu;
   NoiseParams noise;
   ContactParams contact;

@@ -13,9 +13,11 @@ bool EskfParams::validate(std::string* error) const {
     if (error) *error = m;
     return false;
   };
-  if (!(gyro_noise > 0 && gyro_bias_walk >= 0 && acc_noise > 0 && mag_noise > 0)) return fail("noises must be positive");
+  if (!(gyro_noise > 0 && gyro_bias_walk >= 0 && acc_noise > 0 && mag_noise > 0))
+    return fail("noises must be positive");
   if (!(gravity > 9 && gravity < 10.5)) return fail("gravity must be in (9, 10.5) m/s^2");
-  if (!(acc_gate > 0 && mag_gate > 0 && mag_dip_gate_deg > 0)) return fail("gates must be positive");
+  if (!(acc_gate > 0 && mag_gate > 0 && mag_dip_gate_deg > 0))
+    return fail("gates must be positive");
   return true;
 }
 
@@ -51,15 +53,19 @@ void correct(EskfState& s, const Vec3& z, const Vec3& u, double sigma) {
   s.q_ws = (s.q_ws * quat_from_rotvec(dx.head<3>())).normalized();
   s.gyro_bias += dx.tail<3>();
   const Mat6 I_KH = Mat6::Identity() - K * H;
-  s.P = I_KH * s.P * I_KH.transpose() + K * (Mat3::Identity() * sigma * sigma) * K.transpose();  // Joseph
+  s.P = I_KH * s.P * I_KH.transpose() +
+        K * (Mat3::Identity() * sigma * sigma) * K.transpose();  // Joseph
 }
 
 }  // namespace
 
-void eskf_step(const EskfParams& p, EskfState& s, const Vec3& gyro_s, const Vec3& acc_s, const Vec3* mag_s, double dt) {
+void eskf_step(const EskfParams& p, EskfState& s, const Vec3& gyro_s, const Vec3& acc_s,
+               const Vec3* mag_s, double dt) {
   if (!s.initialized) {
-    if (mag_s) eskf_init(p, s, acc_s, *mag_s);
-    else eskf_init(p, s, acc_s, acc_s.unitOrthogonal());
+    if (mag_s)
+      eskf_init(p, s, acc_s, *mag_s);
+    else
+      eskf_init(p, s, acc_s, acc_s.unitOrthogonal());
     return;
   }
   ++s.steps;
@@ -87,7 +93,8 @@ void eskf_step(const EskfParams& p, EskfState& s, const Vec3& gyro_s, const Vec3
     const Vec3 up_s = s.q_ws.conjugate() * Vec3::UnitY();
     const double dip = std::asin(std::clamp(mag_s->dot(up_s) / std::max(mn, 1e-12), -1.0, 1.0));
     const double dip_ref = std::asin(std::clamp(s.mag_ref_w.y(), -1.0, 1.0));
-    if (std::abs(mn / s.mag_norm - 1) < p.mag_gate && std::abs(dip - dip_ref) < p.mag_dip_gate_deg * M_PI / 180) {
+    if (std::abs(mn / s.mag_norm - 1) < p.mag_gate &&
+        std::abs(dip - dip_ref) < p.mag_dip_gate_deg * M_PI / 180) {
       correct(s, *mag_s / mn, s.mag_ref_w, p.mag_noise);
       ++s.mag_updates;
     }

@@ -18,17 +18,23 @@ const double kK = std::sqrt(M_PI / 8);  // digest 3.3: E|N(0, K^2 s^2 I3)| = s
 bool ImuSimParams::validate(std::string* error) const {
   return FieldCheck(error)
       .need(acc_smoothing >= 1 && acc_smoothing <= 16, "acc_smoothing", acc_smoothing, "in 1..16")
-      .need(std::abs(field_m.norm() - 1) <= 1e-6, "field_m (norm)", field_m.norm(), "1 (a unit vector)")
+      .need(std::abs(field_m.norm() - 1) <= 1e-6, "field_m (norm)", field_m.norm(),
+            "1 (a unit vector)")
       .ok();
 }
 
 bool NoiseParams::validate(std::string* error) const {
   FieldCheck c(error);
-  const std::pair<const char*, double> levels[] = {
-      {"pos_offset_sigma", pos_offset_sigma}, {"pos_walk_sigma", pos_walk_sigma}, {"rot_offset_sigma", rot_offset_sigma},
-      {"rot_walk_sigma", rot_walk_sigma},     {"acc_white", acc_white},           {"acc_bias_walk", acc_bias_walk},
-      {"gyro_white", gyro_white},             {"gyro_bias_walk", gyro_bias_walk}, {"mag_white", mag_white},
-      {"mag_bias_walk", mag_bias_walk}};
+  const std::pair<const char*, double> levels[] = {{"pos_offset_sigma", pos_offset_sigma},
+                                                   {"pos_walk_sigma", pos_walk_sigma},
+                                                   {"rot_offset_sigma", rot_offset_sigma},
+                                                   {"rot_walk_sigma", rot_walk_sigma},
+                                                   {"acc_white", acc_white},
+                                                   {"acc_bias_walk", acc_bias_walk},
+                                                   {"gyro_white", gyro_white},
+                                                   {"gyro_bias_walk", gyro_bias_walk},
+                                                   {"mag_white", mag_white},
+                                                   {"mag_bias_walk", mag_bias_walk}};
   for (const auto& [name, v] : levels) c.need(v >= 0 && v < 10, name, v, "in [0, 10)");
   return c.ok();
 }
@@ -53,7 +59,8 @@ std::vector<Vec3> angular_velocity_s(const std::vector<Mat3>& R, double fps) {
   return w;
 }
 
-ImuFrames simulate_clean(const Motion& m, const std::array<Vec3, kImus>& offs, const ImuSimParams& p) {
+ImuFrames simulate_clean(const Motion& m, const std::array<Vec3, kImus>& offs,
+                         const ImuSimParams& p) {
   std::string err;
   if (!p.validate(&err)) throw Error("IMU simulation: " + err);
   const int n = m.n_frames();
@@ -89,13 +96,16 @@ ImuFrames simulate_clean(const Motion& m, const std::array<Vec3, kImus>& offs, c
   return f;
 }
 
-ImuFrames simulate_realistic(const Motion& m, const std::array<Vec3, kImus>& offs, std::uint64_t seed,
-                             const NoiseParams& nz, const ImuSimParams& p, const EskfParams& eskf, long* resets) {
+ImuFrames simulate_realistic(const Motion& m, const std::array<Vec3, kImus>& offs,
+                             std::uint64_t seed, const NoiseParams& nz, const ImuSimParams& p,
+                             const EskfParams& eskf, long* resets) {
   std::string err;
   if (!nz.validate(&err)) throw Error("IMU noise: " + err);
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> g(0, 1);
-  auto gauss3 = [&](double s) -> Vec3 { return Vec3(g(rng), g(rng), g(rng)) * s; };  // Vec3, not an expression
+  auto gauss3 = [&](double s) -> Vec3 {
+    return Vec3(g(rng), g(rng), g(rng)) * s;
+  };  // Vec3, not an expression
   const int n = m.n_frames();
   const double dt = 1.0 / m.fps, sq = std::sqrt(dt);
   const Vec3 grav = -kGravity_w;  // (0, 9.81, 0): a static sensor measures +g

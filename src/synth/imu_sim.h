@@ -21,20 +21,20 @@
 
 namespace psp::synth {
 
-
 struct ImuSimParams {
   int acc_smoothing = 4;  // n of the second difference (digest 3.1: n = 4 matches real sensors)
-  Vec3 field_m = Vec3(0.5, -0.8660254037844386, 0);  // unit magnetic field in M: north +x, 60 deg dip
+  Vec3 field_m =
+      Vec3(0.5, -0.8660254037844386, 0);  // unit magnetic field in M: north +x, 60 deg dip
   bool validate(std::string* error) const;
 };
 
 /// Calibrated signals per frame and sensor: what the networks take.
 struct ImuFrames {
   double fps = 60;
-  std::vector<std::array<Mat3, kImus>> R_mb;   // bone orientation in M (n x 6 x 3 x 3)
-  std::vector<std::array<Vec3, kImus>> acc_m;  // free acceleration in M, m/s^2 (n x 6 x 3)
-  std::vector<std::array<Vec3, kImus>> gyro_m; // angular velocity in M, rad/s (n x 6 x 3)
-  std::vector<std::array<Vec3, kImus>> pos_m;  // site positions in M, m (n x 6 x 3)
+  std::vector<std::array<Mat3, kImus>> R_mb;    // bone orientation in M (n x 6 x 3 x 3)
+  std::vector<std::array<Vec3, kImus>> acc_m;   // free acceleration in M, m/s^2 (n x 6 x 3)
+  std::vector<std::array<Vec3, kImus>> gyro_m;  // angular velocity in M, rad/s (n x 6 x 3)
+  std::vector<std::array<Vec3, kImus>> pos_m;   // site positions in M, m (n x 6 x 3)
   int n_frames() const { return int(R_mb.size()); }
 };
 
@@ -44,14 +44,14 @@ ImuFrames simulate_clean(const body::Motion& m, const std::array<Vec3, kImus>& s
 
 struct NoiseParams {
   // digest 3.3 nominal values (GlobalPose imu_synthesis.py), K = sqrt(pi/8)
-  double pos_offset_sigma = 1e-2;     // m, constant site offset (x K)
-  double pos_walk_sigma = 1e-3;       // m per sqrt(s) (x K)
-  double rot_offset_sigma = 0.1;      // rad, constant calibration error (x K)
-  double rot_walk_sigma = 1e-2;       // rad per sqrt(s) (x K)
-  double acc_white = 0.05;            // m/s^2
-  double acc_bias_walk = 1e-4;        // m/s^2 per sqrt(s)
-  double gyro_white = 0.005;          // rad/s
-  double gyro_bias_walk = 1e-5;       // rad/s per sqrt(s)
+  double pos_offset_sigma = 1e-2;  // m, constant site offset (x K)
+  double pos_walk_sigma = 1e-3;    // m per sqrt(s) (x K)
+  double rot_offset_sigma = 0.1;   // rad, constant calibration error (x K)
+  double rot_walk_sigma = 1e-2;    // rad per sqrt(s) (x K)
+  double acc_white = 0.05;         // m/s^2
+  double acc_bias_walk = 1e-4;     // m/s^2 per sqrt(s)
+  double gyro_white = 0.005;       // rad/s
+  double gyro_bias_walk = 1e-5;    // rad/s per sqrt(s)
   double mag_white = 0.005;
   double mag_bias_walk = 1e-5;
   bool validate(std::string* error) const;
@@ -67,7 +67,9 @@ ImuFrames simulate_realistic(const body::Motion& m, const std::array<Vec3, kImus
 /// Free acceleration by the second difference with smoothing n (digest 3.1), for a position track.
 std::vector<Vec3> free_acceleration(const std::vector<Vec3>& p, double fps, int n);
 /// Specific force in the sensor frame: what an accelerometer measures, R_MS^T (a_free - g).
-inline Vec3 specific_force_s(const Mat3& R_ms, const Vec3& a_free_m) { return R_ms.transpose() * (a_free_m - kGravity_w); }
+inline Vec3 specific_force_s(const Mat3& R_ms, const Vec3& a_free_m) {
+  return R_ms.transpose() * (a_free_m - kGravity_w);
+}
 /// Angular velocity in the sensor frame, vee(R^T dR/dt), by central differences.
 std::vector<Vec3> angular_velocity_s(const std::vector<Mat3>& R_ws, double fps);
 

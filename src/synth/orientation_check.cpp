@@ -7,7 +7,8 @@
 
 namespace psp::synth {
 
-VendorComparison compare_with_vendor(const io::XImu3Recording& rec, const EskfParams& params, double warmup_s) {
+VendorComparison compare_with_vendor(const io::XImu3Recording& rec, const EskfParams& params,
+                                     double warmup_s) {
   std::string err;
   if (!params.validate(&err)) throw Error("ESKF: " + err);
   if (rec.mag.empty() || rec.inertial.size() < 2) throw Error(rec.dir + ": too few samples");
@@ -30,7 +31,9 @@ VendorComparison compare_with_vendor(const io::XImu3Recording& rec, const EskfPa
   size_t q = 0;
   for (size_t i = 0; i < ours.size(); ++i) {
     const double t = rec.inertial[i].t;
-    while (q + 1 < rec.quat_t.size() && std::abs(rec.quat_t[q + 1] - t) <= std::abs(rec.quat_t[q] - t)) ++q;
+    while (q + 1 < rec.quat_t.size() &&
+           std::abs(rec.quat_t[q + 1] - t) <= std::abs(rec.quat_t[q] - t))
+      ++q;
     vendor[i] = rec.quat[q].toRotationMatrix();
   }
   const double t0 = rec.inertial.front().t + warmup_s;
@@ -41,7 +44,8 @@ VendorComparison compare_with_vendor(const io::XImu3Recording& rec, const EskfPa
   c.R_vendor_ours = nearest_rotation(sum);
   std::vector<double> e;
   for (size_t i = 0; i < ours.size(); ++i)
-    if (rec.inertial[i].t >= t0) e.push_back(geodesic_angle(vendor[i], c.R_vendor_ours * ours[i]) / deg);
+    if (rec.inertial[i].t >= t0)
+      e.push_back(geodesic_angle(vendor[i], c.R_vendor_ours * ours[i]) / deg);
   if (e.empty()) throw Error(rec.dir + ": recording shorter than the warm-up");
   c.samples = int(e.size());
   for (double v : e) c.mean_deg += v;

@@ -7,7 +7,7 @@
 namespace psp::synth {
 
 struct VendorComparison {
-  int samples = 0;              // compared (after the warm-up)
+  int samples = 0;  // compared (after the warm-up)
   double mean_deg = 0, max_deg = 0, p95_deg = 0;
   Mat3 R_vendor_ours = Mat3::Identity();  // the constant world alignment found (chordal mean)
   long acc_updates = 0, mag_updates = 0, resets = 0;

@@ -22,17 +22,19 @@ namespace {
 using body::kNumJoints;
 using Arrays = std::map<std::string, io::NpyArray>;
 
-std::vector<float> floats(const Arrays& a, const std::string& key, const std::string& file, size_t per_frame,
-                          int* frames) {
+std::vector<float> floats(const Arrays& a, const std::string& key, const std::string& file,
+                          size_t per_frame, int* frames) {
   const auto it = a.find(key);
   if (it == a.end()) throw Error(file + ": " + key + ": missing (not a psp synth file?)");
   if (it->second.dtype != "<f4") throw Error(file + ": " + key + ": not float32");
   std::vector<float> v(it->second.bytes.size() / 4);
   std::memcpy(v.data(), it->second.bytes.data(), v.size() * 4);
   if (frames) {
-    if (v.size() % per_frame) throw Error(file + ": " + key + ": size is not a multiple of " + std::to_string(per_frame));
+    if (v.size() % per_frame)
+      throw Error(file + ": " + key + ": size is not a multiple of " + std::to_string(per_frame));
     const int n = int(v.size() / per_frame);
-    if (*frames >= 0 && n != *frames) throw Error(file + ": " + key + ": frame count differs from the other arrays");
+    if (*frames >= 0 && n != *frames)
+      throw Error(file + ": " + key + ": frame count differs from the other arrays");
     *frames = n;
   } else if (v.size() != per_frame) {
     throw Error(file + ": " + key + ": expected " + std::to_string(per_frame) + " values");
@@ -40,8 +42,10 @@ std::vector<float> floats(const Arrays& a, const std::string& key, const std::st
   return v;
 }
 
-std::vector<ImuFrame> imu(const Arrays& a, const std::string& prefix, const std::string& file, int* n) {
-  const auto ori = floats(a, prefix + "imu_ori", file, 54, n), acc = floats(a, prefix + "imu_acc", file, 18, n),
+std::vector<ImuFrame> imu(const Arrays& a, const std::string& prefix, const std::string& file,
+                          int* n) {
+  const auto ori = floats(a, prefix + "imu_ori", file, 54, n),
+             acc = floats(a, prefix + "imu_acc", file, 18, n),
              gyr = floats(a, prefix + "imu_gyro", file, 18, n);
   std::vector<ImuFrame> f(static_cast<size_t>(*n));
   for (int t = 0; t < *n; ++t)
@@ -53,12 +57,13 @@ std::vector<ImuFrame> imu(const Arrays& a, const std::string& prefix, const std:
   return f;
 }
 
-std::vector<std::array<Vec3, kNumJoints>> joints(const Arrays& a, const std::string& key, const std::string& file,
-                                                 int* n) {
+std::vector<std::array<Vec3, kNumJoints>> joints(const Arrays& a, const std::string& key,
+                                                 const std::string& file, int* n) {
   const auto v = floats(a, key, file, 72, n);
   std::vector<std::array<Vec3, kNumJoints>> out(static_cast<size_t>(*n));
   for (int t = 0; t < *n; ++t)
-    for (int j = 0; j < kNumJoints; ++j) out[size_t(t)][size_t(j)] = vec_from(&v[size_t(t) * 72 + size_t(j) * 3]);
+    for (int j = 0; j < kNumJoints; ++j)
+      out[size_t(t)][size_t(j)] = vec_from(&v[size_t(t) * 72 + size_t(j) * 3]);
   return out;
 }
 
@@ -80,7 +85,8 @@ SynthClip load_synth_clip(const std::string& path) {
   c.tmpl_imu_pos.resize(size_t(n));
   c.R_local.resize(size_t(n));
   for (int t = 0; t < n; ++t) {
-    for (int k = 0; k < kImus; ++k) c.tmpl_imu_pos[size_t(t)][size_t(k)] = vec_from(&pos[size_t(t) * 18 + size_t(k) * 3]);
+    for (int k = 0; k < kImus; ++k)
+      c.tmpl_imu_pos[size_t(t)][size_t(k)] = vec_from(&pos[size_t(t) * 18 + size_t(k) * 3]);
     for (int j = 0; j < kNumJoints; ++j) {
       Vec6 r;
       for (int q = 0; q < 6; ++q) r[q] = r6[size_t(t) * 144 + size_t(j) * 6 + size_t(q)];
@@ -101,14 +107,16 @@ SynthClip load_synth_clip(const std::string& path) {
     const unsigned char* q = &it->second.bytes[size_t(t) * 4];  // L heel, L toe, R heel, R toe
     c.foot_contact[size_t(t)] = {float(q[0] || q[1]), float(q[2] || q[3])};
   }
-  const auto tb = floats(a, "tgt_bone_lengths", path, 23, nullptr), mb = floats(a, "tmpl_bone_lengths", path, 23, nullptr);
+  const auto tb = floats(a, "tgt_bone_lengths", path, 23, nullptr),
+             mb = floats(a, "tmpl_bone_lengths", path, 23, nullptr);
   std::copy(tb.begin(), tb.end(), c.tgt_b.begin());
   std::copy(mb.begin(), mb.end(), c.tmpl_b.begin());
   c.tgt_height = floats(a, "tgt_height", path, 1, nullptr)[0];
   return c;
 }
 
-std::vector<SynthClip> load_synth_clips(const std::vector<std::string>& files, const std::string& what) {
+std::vector<SynthClip> load_synth_clips(const std::vector<std::string>& files,
+                                        const std::string& what) {
   std::vector<SynthClip> clips(files.size());
   Progress bar("load " + what, long(files.size()));
   std::atomic<size_t> next{0};
@@ -139,7 +147,8 @@ std::vector<std::string> synth_files(const std::string& folder, const char* spli
   std::error_code ec;
   fs::path root = folder;
   std::string want = split;
-  if (!fs::exists(root / "manifest.json", ec) && fs::exists(root.parent_path() / "manifest.json", ec) &&
+  if (!fs::exists(root / "manifest.json", ec) &&
+      fs::exists(root.parent_path() / "manifest.json", ec) &&
       (root.filename() == "train" || root.filename() == "val" || root.filename() == "test")) {
     want = root.filename().string();
     root = root.parent_path();
@@ -156,12 +165,15 @@ std::vector<std::string> synth_files(const std::string& folder, const char* spli
     throw Error(manifest.string() + ": not valid JSON: " + e.what());
   }
   if (!j.value("complete", true))
-    throw Error(manifest.string() + ": complete: false (the synthesis was interrupted); run psp synth again into a new folder");
+    throw Error(
+        manifest.string() +
+        ": complete: false (the synthesis was interrupted); run psp synth again into a new folder");
   std::vector<std::string> f;
   for (const auto& e : j.value("sequences", nlohmann::json::array())) {
     if (e.value("split", std::string()) != want) continue;
     const fs::path p = root / e.value("npz", std::string());
-    if (!fs::exists(p, ec)) throw Error(manifest.string() + ": lists " + p.string() + ", which is missing");
+    if (!fs::exists(p, ec))
+      throw Error(manifest.string() + ": lists " + p.string() + ", which is missing");
     f.push_back(p.string());
   }
   std::sort(f.begin(), f.end());

@@ -16,20 +16,22 @@ struct SynthClip {
   std::string path;
   int frames = 0;
   double fps = 60;
-  std::vector<ImuFrame> tgt_imu, tmpl_imu;                  // target body (maybe noisy), template (clean)
-  std::vector<std::array<Vec3, kImus>> tmpl_imu_pos;        // template sites, world
+  std::vector<ImuFrame> tgt_imu, tmpl_imu;            // target body (maybe noisy), template (clean)
+  std::vector<std::array<Vec3, kImus>> tmpl_imu_pos;  // template sites, world
   std::vector<std::array<Mat3, body::kNumJoints>> R_local;  // the pose (both bodies)
-  std::vector<std::array<Vec3, body::kNumJoints>> tmpl_joints_r, tgt_joints_r;  // root frame, root-relative
-  std::vector<std::array<Vec3, body::kNumJoints>> tmpl_vel_r, tgt_vel_r;        // root frame, m/s
-  std::vector<Vec3> tgt_trans;                              // target body's pelvis, world, m
-  std::vector<std::array<float, 2>> foot_contact;           // left, right (heel or toe down)
+  std::vector<std::array<Vec3, body::kNumJoints>> tmpl_joints_r,
+      tgt_joints_r;  // root frame, root-relative
+  std::vector<std::array<Vec3, body::kNumJoints>> tmpl_vel_r, tgt_vel_r;  // root frame, m/s
+  std::vector<Vec3> tgt_trans;                     // target body's pelvis, world, m
+  std::vector<std::array<float, 2>> foot_contact;  // left, right (heel or toe down)
   std::array<float, body::kNumBones> tgt_b{}, tmpl_b{};
   double tgt_height = 0;
 };
 /// Reads one sequence; throws psp::Error naming the file and the array.
 SynthClip load_synth_clip(const std::string& npz_path);
 /// Reads many on two threads, in order, with a progress bar "load <what>".
-std::vector<SynthClip> load_synth_clips(const std::vector<std::string>& npz_paths, const std::string& what);
+std::vector<SynthClip> load_synth_clips(const std::vector<std::string>& npz_paths,
+                                        const std::string& what);
 
 /// All npz files of a folder (sorted; none if it does not exist).
 std::vector<std::string> npz_files(const std::string& dir);

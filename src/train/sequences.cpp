@@ -19,17 +19,21 @@ void pnp_leaf_kinematics(const SynthClip& c, std::vector<std::array<float, 15>>&
   fict.resize(size_t(T));
   std::array<std::vector<Vec3>, 5> p, p_dd;
   for (int t = 0; t < T; ++t) {
-    leaf_imu_positions(c.tmpl_imu_pos[size_t(t)], c.tmpl_imu[size_t(t)].R_mb[kRootImu], p_rb[size_t(t)].data());
+    leaf_imu_positions(c.tmpl_imu_pos[size_t(t)], c.tmpl_imu[size_t(t)].R_mb[kRootImu],
+                       p_rb[size_t(t)].data());
     for (int i = 0; i < 5; ++i) p[size_t(i)].push_back(vec_from(&p_rb[size_t(t)][size_t(3 * i)]));
   }
   // the simulator's own second difference (docs/synth.md), so that it cancels exactly
-  for (int i = 0; i < 5; ++i) p_dd[size_t(i)] = synth::free_acceleration(p[size_t(i)], c.fps, synth::ImuSimParams{}.acc_smoothing);
+  for (int i = 0; i < 5; ++i)
+    p_dd[size_t(i)] =
+        synth::free_acceleration(p[size_t(i)], c.fps, synth::ImuSimParams{}.acc_smoothing);
   for (int t = 0; t < T; ++t) {
     const ImuFrame& f = c.tmpl_imu[size_t(t)];
     const Mat3 Rt = f.R_mb[kRootImu].transpose();
     for (int i = 0; i < 5; ++i) {
       const Vec3 rel = Rt * (f.acc_m[size_t(i)] - f.acc_m[kRootImu]);
-      put(Vec3((rel - p_dd[size_t(i)][size_t(t)]) / kPnpFictScale), &fict[size_t(t)][size_t(3 * i)]);
+      put(Vec3((rel - p_dd[size_t(i)][size_t(t)]) / kPnpFictScale),
+          &fict[size_t(t)][size_t(3 * i)]);
     }
   }
 }
@@ -47,7 +51,8 @@ Sequence make_sequence(SubNet net, const SynthClip& c) {
   s.x.reserve(size_t(c.frames) * size_t(spec.config.in));
   s.y.reserve(size_t(c.frames) * size_t(spec.config.out));
   std::vector<std::array<float, 15>> p_rb, fict;
-  if (net == SubNet::pnp_fict || net == SubNet::pnp_leaf || net == SubNet::pnp_joint) pnp_leaf_kinematics(c, p_rb, fict);
+  if (net == SubNet::pnp_fict || net == SubNet::pnp_leaf || net == SubNet::pnp_joint)
+    pnp_leaf_kinematics(c, p_rb, fict);
   float imu72[72], j69[69], r90[90], v72[72], buf[108];
   PnpStatic st, prev;
   for (int t = 0; t < c.frames; ++t) {
@@ -91,7 +96,8 @@ Sequence make_sequence(SubNet net, const SynthClip& c) {
             reduced_r6d(c.R_local[size_t(t)], r90);
             append(s.y, r90, 90);
           } else if (net == SubNet::pip_vel) {
-            for (int j = 0; j < body::kNumJoints; ++j) put(Vec3(c.tmpl_vel_r[size_t(t)][size_t(j)] / kPipVelScale), v72 + 3 * j);
+            for (int j = 0; j < body::kNumJoints; ++j)
+              put(Vec3(c.tmpl_vel_r[size_t(t)][size_t(j)] / kPipVelScale), v72 + 3 * j);
             append(s.y, v72, 72);
           } else {
             append(s.y, c.foot_contact[size_t(t)].data(), 2);
@@ -107,7 +113,8 @@ Sequence make_sequence(SubNet net, const SynthClip& c) {
           const Vec3 w_dot = t ? Vec3((st.w_rr - prev.w_rr) * c.fps) : Vec3::Zero();
           const size_t a = size_t(std::max(t - 1, 0)), b = size_t(std::max(t - 2, 0));
           float v15[15];
-          for (int k = 0; k < 15; ++k) v15[k] = float((p_rb[a][size_t(k)] - p_rb[b][size_t(k)]) * c.fps);
+          for (int k = 0; k < 15; ++k)
+            v15[k] = float((p_rb[a][size_t(k)] - p_rb[b][size_t(k)]) * c.fps);
           pnp_fict_input(st, w_dot, v15, p_rb[a].data(), buf);
           append(s.x, buf, 108);
           append(s.y, fict[size_t(t)].data(), 15);
@@ -132,7 +139,8 @@ Sequence make_sequence(SubNet net, const SynthClip& c) {
           append(s.x, buf, 3);
           append(s.x, j69, 69);
           if (net == SubNet::pnp_vel) {
-            for (int j = 0; j < body::kNumJoints; ++j) put(Vec3(c.tmpl_vel_r[size_t(t)][size_t(j)] / kPnpVelScale), v72 + 3 * j);
+            for (int j = 0; j < body::kNumJoints; ++j)
+              put(Vec3(c.tmpl_vel_r[size_t(t)][size_t(j)] / kPnpVelScale), v72 + 3 * j);
             append(s.y, v72, 72);
           } else {
             append(s.y, c.foot_contact[size_t(t)].data(), 2);

@@ -23,7 +23,10 @@
 namespace psp::view {
 
 std::string mime_type(const std::string& p) {
-  auto ends = [&](const char* e) { return p.size() >= std::strlen(e) && p.compare(p.size() - std::strlen(e), std::strlen(e), e) == 0; };
+  auto ends = [&](const char* e) {
+    return p.size() >= std::strlen(e) &&
+           p.compare(p.size() - std::strlen(e), std::strlen(e), e) == 0;
+  };
   if (ends(".html")) return "text/html; charset=utf-8";
   if (ends(".js") || ends(".mjs")) return "text/javascript; charset=utf-8";
   if (ends(".css")) return "text/css; charset=utf-8";
@@ -45,11 +48,16 @@ HttpServer::~HttpServer() {
 namespace {
 
 void reply(int c, const HttpResponse& r) {
-  const char* reason = r.status == 200 ? "OK" : r.status == 404 ? "Not Found" : r.status == 400 ? "Bad Request"
-                       : r.status == 405 ? "Method Not Allowed" : r.status == 503 ? "Service Unavailable" : "Error";
+  const char* reason = r.status == 200   ? "OK"
+                       : r.status == 404 ? "Not Found"
+                       : r.status == 400 ? "Bad Request"
+                       : r.status == 405 ? "Method Not Allowed"
+                       : r.status == 503 ? "Service Unavailable"
+                                         : "Error";
   std::ostringstream h;
   h << "HTTP/1.1 " << r.status << ' ' << reason << "\r\nContent-Type: " << r.content_type
-    << "\r\nContent-Length: " << r.body.size() << "\r\nCache-Control: no-store\r\nConnection: close\r\n\r\n";
+    << "\r\nContent-Length: " << r.body.size()
+    << "\r\nCache-Control: no-store\r\nConnection: close\r\n\r\n";
   const std::string head = h.str();
   for (const std::string* part : {&head, &r.body}) {
     size_t sent = 0;
@@ -65,7 +73,8 @@ HttpResponse static_file(const std::string& dir, std::string path) {
   if (path == "/") path = "/index.html";
   const std::string file = dir + path;
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(file, ec)) return {404, "text/plain", "not found: " + path};  // folders too
+  if (!std::filesystem::is_regular_file(file, ec))
+    return {404, "text/plain", "not found: " + path};  // folders too
   std::ifstream f(file, std::ios::binary);
   if (!f) return {404, "text/plain", "not found: " + path};
   std::ostringstream s;
@@ -73,10 +82,13 @@ HttpResponse static_file(const std::string& dir, std::string path) {
   return {200, mime_type(path), s.str()};
 }
 
-double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+double now_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
 
 // one connection: the whole request within 2 s (a byte now and then does not extend it), answered
-void handle(int c, const std::string& dir, const std::function<HttpResponse(const std::string&)>& handler, std::mutex& mu) {
+void handle(int c, const std::string& dir,
+            const std::function<HttpResponse(const std::string&)>& handler, std::mutex& mu) {
   std::string req;
   char buf[4096];
   const double deadline = now_s() + 2.0;
@@ -117,14 +129,17 @@ int parse_request_path(const std::string& req, std::string* path) {
   if (q != std::string::npos) p.resize(q);
   // a path inside the folder: absolute, plain characters, no "..", no empty segment ("GET -npm/x"
   // read a sibling folder before, a NUL cut the path short)
-  if (p.empty() || p[0] != '/' || p.find("..") != std::string::npos || p.find("//") != std::string::npos) return 400;
+  if (p.empty() || p[0] != '/' || p.find("..") != std::string::npos ||
+      p.find("//") != std::string::npos)
+    return 400;
   for (unsigned char ch : p)
     if (!(std::isalnum(ch) || ch == '/' || ch == '.' || ch == '_' || ch == '-')) return 400;
   *path = p;
   return 0;
 }
 
-void HttpServer::serve(const std::string& dir, const std::function<HttpResponse(const std::string&)>& handler,
+void HttpServer::serve(const std::string& dir,
+                       const std::function<HttpResponse(const std::string&)>& handler,
                        const std::atomic<bool>& stop) {
   // a thread per connection (at most kMaxClients), so a slow client delays nobody else
   constexpr int kMaxClients = 16;

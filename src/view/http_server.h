@@ -32,7 +32,8 @@ class HttpServer {
   int port() const { return port_; }
   /// Serves until *stop: `handler(path)` first (return status 0 to decline), then files under
   /// static_dir ("/" = index.html).
-  void serve(const std::string& static_dir, const std::function<HttpResponse(const std::string&)>& handler,
+  void serve(const std::string& static_dir,
+             const std::function<HttpResponse(const std::string&)>& handler,
              const std::atomic<bool>& stop);
 
  private:

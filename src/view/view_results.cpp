@@ -3,22 +3,22 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <optional>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "body/kinematics.h"
 #include "body/mpfb2.h"
 #include "core/error.h"
+#include "core/text_reader.h"
 #include "eval/pose_metrics.h"
 #include "eval/track_eval.h"
 #include "io/data_dir.h"
 #include "io/gltf.h"
-#include "retarget/motion_file.h"
 #include "io/npz.h"
 #include "io/smpl_npz.h"
-#include "core/text_reader.h"
 #include "pipeline/tracker.h"
+#include "retarget/motion_file.h"
 
 namespace psp::view {
 
@@ -57,7 +57,8 @@ void npz_extras(const std::string& path, Loaded& l, const ViewOptions& o) {
   }
   if (a.count("grf")) {
     const auto g = io::npy_doubles(a["grf"], path);
-    for (size_t t = 0; t + 5 < g.size(); t += 6) l.grf.push_back({Vec3(g[t], g[t + 1], g[t + 2]), Vec3(g[t + 3], g[t + 4], g[t + 5])});
+    for (size_t t = 0; t + 5 < g.size(); t += 6)
+      l.grf.push_back({Vec3(g[t], g[t + 1], g[t + 2]), Vec3(g[t + 3], g[t + 4], g[t + 5])});
   }
 }
 
@@ -133,16 +134,26 @@ std::vector<ViewResult> prepare_view(const std::vector<std::string>& files, cons
     r.glb = io::glb_bytes(l.motion, sb.mesh, gp);
     nlohmann::json contact = nlohmann::json::array(), grf = nlohmann::json::array();
     for (const auto& c : l.contact) contact.push_back({c[0], c[1]});
-    for (const auto& g : l.grf) grf.push_back({{g[0].x(), g[0].y(), g[0].z()}, {g[1].x(), g[1].y(), g[1].z()}});
-    r.meta = {{"name", r.name}, {"kind", ext.substr(1)}, {"frames", l.motion.n_frames()}, {"fps", l.motion.fps},
-              {"height", l.motion.shape.height}, {"mesh", sb.mpfb2 ? "mpfb2" : "bones"}, {"contact", contact},
-              {"grf", grf}, {"is_gt", is_gt}, {"body", sb.describe}};
+    for (const auto& g : l.grf)
+      grf.push_back({{g[0].x(), g[0].y(), g[0].z()}, {g[1].x(), g[1].y(), g[1].z()}});
+    r.meta = {{"name", r.name},
+              {"kind", ext.substr(1)},
+              {"frames", l.motion.n_frames()},
+              {"fps", l.motion.fps},
+              {"height", l.motion.shape.height},
+              {"mesh", sb.mpfb2 ? "mpfb2" : "bones"},
+              {"contact", contact},
+              {"grf", grf},
+              {"is_gt", is_gt},
+              {"body", sb.describe}};
     motions.push_back(l.motion);
     out.push_back(std::move(r));
   }
-  if (!o.gt.empty() && gt_index < 0) throw Error("--gt " + o.gt + ": must be one of the files shown");
+  if (!o.gt.empty() && gt_index < 0)
+    throw Error("--gt " + o.gt + ": must be one of the files shown");
   for (size_t i = 0; gt_index >= 0 && i < out.size(); ++i)
-    if (int(i) != gt_index && motions[i].n_frames() > 0) out[i].meta["error_cm"] = joint_error(motions[i], motions[size_t(gt_index)]);
+    if (int(i) != gt_index && motions[i].n_frames() > 0)
+      out[i].meta["error_cm"] = joint_error(motions[i], motions[size_t(gt_index)]);
   return out;
 }
 

@@ -5,8 +5,8 @@
 #pragma once
 
 #include <memory>
-#include <optional>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,17 +17,18 @@
 namespace psp::view {
 
 struct ViewOptions {
-  double height_m = 0;        // for files that do not name their wearer (0: the file's, else the template)
+  double height_m =
+      0;  // for files that do not name their wearer (0: the file's, else the template)
   double age = -1;
   char sex = 'm';
-  std::string gt;             // a result to score the others against (joint error per frame)
-  std::string data_dir;       // MPFB2 meshes from here ("" = the default data folder, if present)
-  bool mesh = true;           // false: always the bone boxes
+  std::string gt;        // a result to score the others against (joint error per frame)
+  std::string data_dir;  // MPFB2 meshes from here ("" = the default data folder, if present)
+  bool mesh = true;      // false: always the bone boxes
 };
 
 struct ViewResult {
-  std::string name, glb;      // glb bytes
-  nlohmann::json meta;        // {name, frames, fps, height, mesh, contact, grf, error_cm, is_gt}
+  std::string name, glb;  // glb bytes
+  nlohmann::json meta;    // {name, frames, fps, height, mesh, contact, grf, error_cm, is_gt}
 };
 
 /// MPFB2's assets from the data folder ("" = the default), or null when there is none.

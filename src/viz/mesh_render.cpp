@@ -22,7 +22,8 @@ struct View {
   double depth_sign;
 };
 
-void draw_mesh(cairo_t* cr, const MeshView& m, const View& v, double x_centre, double y_floor, double s) {
+void draw_mesh(cairo_t* cr, const MeshView& m, const View& v, double x_centre, double y_floor,
+               double s) {
   const auto& F = *m.faces;
   std::vector<double> depth(F.size());
   for (size_t i = 0; i < F.size(); ++i) {
@@ -32,7 +33,8 @@ void draw_mesh(cairo_t* cr, const MeshView& m, const View& v, double x_centre, d
   }
   std::vector<size_t> order(F.size());
   std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return depth[a] < depth[b]; });  // far first
+  std::sort(order.begin(), order.end(),
+            [&](size_t a, size_t b) { return depth[a] < depth[b]; });  // far first
   Vec3 view_dir = Vec3::Zero();
   view_dir[v.depth] = v.depth_sign;
   const Vec3 light = (view_dir + Vec3(0.3, 0.6, 0)).normalized();
@@ -51,8 +53,10 @@ void draw_mesh(cairo_t* cr, const MeshView& m, const View& v, double x_centre, d
     for (int k = 0; k < 4; ++k) {
       const Vec3& p = m.vertices[size_t(f[size_t(k)])];
       const double X = x_centre + v.sign * p[v.hor] * s, Y = y_floor - p.y() * s;
-      if (k == 0) cairo_move_to(cr, X, Y);
-      else cairo_line_to(cr, X, Y);
+      if (k == 0)
+        cairo_move_to(cr, X, Y);
+      else
+        cairo_line_to(cr, X, Y);
     }
     cairo_close_path(cr);
     cairo_fill_preserve(cr);
@@ -63,7 +67,8 @@ void draw_mesh(cairo_t* cr, const MeshView& m, const View& v, double x_centre, d
 
 }  // namespace
 
-void render_meshes_png(const std::vector<MeshView>& meshes, const std::string& path, const MeshRenderParams& p) {
+void render_meshes_png(const std::vector<MeshView>& meshes, const std::string& path,
+                       const MeshRenderParams& p) {
   if (meshes.empty()) throw Error(path + ": no meshes to render");
   double hmax = 0;
   std::vector<double> widths;
@@ -106,8 +111,10 @@ void render_meshes_png(const std::vector<MeshView>& meshes, const std::string& p
     const MeshView& m = meshes[i];
     double xl = 1e9, xh = -1e9, zl = 1e9, zh = -1e9;
     for (const Vec3& v : m.vertices) {
-      xl = std::min(xl, v.x()); xh = std::max(xh, v.x());
-      zl = std::min(zl, v.z()); zh = std::max(zh, v.z());
+      xl = std::min(xl, v.x());
+      xh = std::max(xh, v.x());
+      zl = std::min(zl, v.z());
+      zh = std::max(zh, v.z());
     }
     // front: the subject faces the viewer (+z), its left (+x) on the picture's right
     draw_mesh(cr.get(), m, {0, 1.0, 2, 1.0}, x + 0.1 * s - xl * s, y_floor, s);

@@ -11,7 +11,7 @@
 namespace psp::viz {
 
 struct MeshView {
-  std::vector<Vec3> vertices;               // metres, PSP frame, floor at y = 0
+  std::vector<Vec3> vertices;  // metres, PSP frame, floor at y = 0
   const std::vector<std::array<int, 4>>* faces = nullptr;
   std::string label;
 };

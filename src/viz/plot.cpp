@@ -24,14 +24,20 @@ double nice_step(double range) {
 void plot_png(const std::vector<Series>& series, const std::string& path, const PlotParams& p) {
   double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
   for (const Series& s : series) {
-    if (s.x.empty() || s.x.size() != s.y.size()) throw Error(path + ": series '" + s.label + "' is empty or ragged");
+    if (s.x.empty() || s.x.size() != s.y.size())
+      throw Error(path + ": series '" + s.label + "' is empty or ragged");
     for (size_t i = 0; i < s.x.size(); ++i) {
-      x0 = std::min(x0, s.x[i]); x1 = std::max(x1, s.x[i]);
-      y0 = std::min(y0, s.y[i]); y1 = std::max(y1, s.y[i]);
+      x0 = std::min(x0, s.x[i]);
+      x1 = std::max(x1, s.x[i]);
+      y0 = std::min(y0, s.y[i]);
+      y1 = std::max(y1, s.y[i]);
     }
   }
   if (series.empty()) throw Error(path + ": nothing to plot");
-  if (y1 - y0 < 1e-9) { y0 -= 1; y1 += 1; }
+  if (y1 - y0 < 1e-9) {
+    y0 -= 1;
+    y1 += 1;
+  }
   if (x1 - x0 < 1e-9) x1 = x0 + 1;
   const double L = 70, R = 20, T = 36, B = 50, W = p.width - L - R, H = p.height - T - B;
   auto X = [&](double x) { return L + (x - x0) / (x1 - x0) * W; };
@@ -49,13 +55,20 @@ void plot_png(const std::vector<Series>& series, const std::string& path, const 
     for (double v = std::ceil(lo / step) * step; v <= hi + 1e-12; v += step) {
       cairo_set_source_rgb(c, 0.88, 0.88, 0.88);
       cairo_set_line_width(c, 1);
-      if (axis) { cairo_move_to(c, L, Y(v)); cairo_line_to(c, L + W, Y(v)); }
-      else { cairo_move_to(c, X(v), T); cairo_line_to(c, X(v), T + H); }
+      if (axis) {
+        cairo_move_to(c, L, Y(v));
+        cairo_line_to(c, L + W, Y(v));
+      } else {
+        cairo_move_to(c, X(v), T);
+        cairo_line_to(c, X(v), T + H);
+      }
       cairo_stroke(c);
       cairo_set_source_rgb(c, 0.2, 0.2, 0.2);
       const std::string s = fmt::format("{:g}", std::abs(v) < 1e-12 ? 0.0 : v);
-      if (axis) cairo_move_to(c, 32, Y(v) + 4);
-      else cairo_move_to(c, X(v) - 8, T + H + 16);
+      if (axis)
+        cairo_move_to(c, 32, Y(v) + 4);
+      else
+        cairo_move_to(c, X(v) - 8, T + H + 16);
       cairo_show_text(c, s.c_str());
     }
   }
@@ -79,8 +92,10 @@ void plot_png(const std::vector<Series>& series, const std::string& path, const 
     cairo_set_source_rgb(c, s.r, s.g, s.b);
     cairo_set_line_width(c, 1.6);
     for (size_t i = 0; i < s.x.size(); ++i) {
-      if (i == 0) cairo_move_to(c, X(s.x[i]), Y(s.y[i]));
-      else cairo_line_to(c, X(s.x[i]), Y(s.y[i]));
+      if (i == 0)
+        cairo_move_to(c, X(s.x[i]), Y(s.y[i]));
+      else
+        cairo_line_to(c, X(s.x[i]), Y(s.y[i]));
     }
     cairo_stroke(c);
     const double ly = T + 16 + 18 * double(k);

@@ -18,6 +18,7 @@ struct PlotParams {
 };
 
 /// One panel of line series; throws psp::Error if the PNG cannot be written or a series is empty.
-void plot_png(const std::vector<Series>& series, const std::string& path, const PlotParams& params = {});
+void plot_png(const std::vector<Series>& series, const std::string& path,
+              const PlotParams& params = {});
 
 }  // namespace psp::viz

@@ -1,7 +1,8 @@
 #include "viz/png.h"
 
-#include <cstdio>
 #include <unistd.h>
+
+#include <cstdio>
 
 #include "core/error.h"
 

@@ -25,14 +25,17 @@ int side_of(int j) {
 }
 
 struct View {
-  int hor;       // world axis drawn to the right
-  double sign;   // +1 or -1 for that axis
+  int hor;      // world axis drawn to the right
+  double sign;  // +1 or -1 for that axis
 };
 
 void draw_panel(cairo_t* cr, const FkFrame& fk, const BodyShape& shape, double x0, double y0,
-                double size, const View& v, const Vec3& centre, double metres, const std::string& label) {
+                double size, const View& v, const Vec3& centre, double metres,
+                const std::string& label) {
   const double px_per_m = size * 0.85 / metres;
-  auto X = [&](const Vec3& p) { return x0 + size / 2 + v.sign * (p[v.hor] - centre[v.hor]) * px_per_m; };
+  auto X = [&](const Vec3& p) {
+    return x0 + size / 2 + v.sign * (p[v.hor] - centre[v.hor]) * px_per_m;
+  };
   auto Y = [&](const Vec3& p) { return y0 + size * 0.93 - p.y() * px_per_m; };
   // floor
   cairo_set_source_rgb(cr, 0.75, 0.75, 0.75);
@@ -46,9 +49,12 @@ void draw_panel(cairo_t* cr, const FkFrame& fk, const BodyShape& shape, double x
   for (int pass : {-1, 0, 1}) {
     for (int j = 1; j < kNumJoints; ++j) {
       if (side_of(j) != pass) continue;
-      if (pass > 0) cairo_set_source_rgb(cr, 0.15, 0.35, 0.85);
-      else if (pass < 0) cairo_set_source_rgb(cr, 0.85, 0.25, 0.2);
-      else cairo_set_source_rgb(cr, 0.25, 0.25, 0.25);
+      if (pass > 0)
+        cairo_set_source_rgb(cr, 0.15, 0.35, 0.85);
+      else if (pass < 0)
+        cairo_set_source_rgb(cr, 0.85, 0.25, 0.2);
+      else
+        cairo_set_source_rgb(cr, 0.25, 0.25, 0.25);
       const Vec3& a = fk.p_wj[size_t(kParents[size_t(j)])];
       const Vec3& b = fk.p_wj[size_t(j)];
       cairo_move_to(cr, X(a), Y(a));
@@ -96,7 +102,8 @@ void render_stick_png(const Motion& m, const std::string& path, const StickRende
     const Vec3 c = fk.p_wj[0];
     const std::string label = fmt::format("t={:.2f}s", f / m.fps);
     // front: the subject faces the viewer, so its left (+x) is on the picture's right
-    draw_panel(cr.get(), fk, m.shape, i * p.panel_px, title_px, p.panel_px, {0, 1.0}, c, metres, label);
+    draw_panel(cr.get(), fk, m.shape, i * p.panel_px, title_px, p.panel_px, {0, 1.0}, c, metres,
+               label);
     // side: seen from the subject's right, so forward (+z) is to the picture's right
     if (p.side_view)
       draw_panel(cr.get(), fk, m.shape, i * p.panel_px, title_px + p.panel_px, p.panel_px, {2, 1.0},

@@ -8,10 +8,10 @@
 namespace psp::viz {
 
 struct StickRenderParams {
-  int n_frames = 6;        // key frames, evenly spaced over the clip
-  int panel_px = 260;      // size of one panel (square)
-  bool side_view = true;   // a second row seen from the subject's left
-  std::string title;       // printed at the top ("" = none)
+  int n_frames = 6;       // key frames, evenly spaced over the clip
+  int panel_px = 260;     // size of one panel (square)
+  bool side_view = true;  // a second row seen from the subject's left
+  std::string title;      // printed at the top ("" = none)
 };
 
 /// Renders key frames of the motion to a PNG file; throws psp::Error if it cannot be written.

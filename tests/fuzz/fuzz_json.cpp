@@ -2,8 +2,8 @@
 #include "body/skeleton.h"
 #include "core/error.h"
 #include "fuzz_common.h"
-#include "retarget/name_maps.h"
 #include "pipeline/calibration.h"
+#include "retarget/name_maps.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string path = psp::fuzz::temp_file(data, size, ".json");

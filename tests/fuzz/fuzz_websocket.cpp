@@ -16,7 +16,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   for (;;) {  // the frames, as the server reads them
     const psp::live::WsFrame f = psp::live::parse_ws_frame(in);
     if (f.status != psp::live::WsFrame::ok) break;
-    if (f.used == 0 || f.used > in.size() || f.payload.size() > psp::live::kWsMaxPayload) std::abort();
+    if (f.used == 0 || f.used > in.size() || f.payload.size() > psp::live::kWsMaxPayload)
+      std::abort();
     in.erase(0, f.used);
   }
   return 0;
