@@ -99,9 +99,8 @@ void run_export(ExportArgs& a) {
   // thigh 0.428 m: the mesh tore and the feet sank 20 cm)
   const bool npz = to_lower(fs::path(a.in).extension().string()) == ".npz";
   const body::BodySpec spec =
-      body::choose_body({"", a.motion.height_cm / 100, a.age, a.sex[0]},
-                        npz ? io::smpl_npz_wearer(a.in) : std::nullopt, true)
-          .spec;
+      body::choose_spec({"", a.motion.height_cm / 100, a.age, a.sex[0]},
+                        npz ? io::smpl_npz_wearer(a.in) : std::nullopt, true);
   const auto assets = a.no_mesh ? nullptr : view::optional_mpfb2(a.data);
   const view::ShownBody sb = view::shown_body(spec, assets.get());
   a.motion.height_cm = 0;  // the body is set: not the template scaled

@@ -138,6 +138,16 @@ std::array<SegmentInertia, kNumJoints> segments_from_masses(
   return seg;
 }
 
+BodySpec choose_spec(const BodyChoice& c, const std::optional<BodySpec>& recorded,
+                     bool template_if_unknown) {
+  if (!c.body_file.empty()) throw Error("choose_spec: a body file is not a spec (use choose_body)");
+  if (c.height_m > 0) return {c.height_m, c.age, c.sex};
+  if (recorded) return *recorded;
+  if (template_if_unknown) return {template_body().height, c.age, c.sex};
+  throw Error(
+      "--height CM is required (or --body FILE): the input does not say how tall its wearer is");
+}
+
 ChosenBody choose_body(const BodyChoice& c, const std::optional<BodySpec>& recorded,
                        bool template_if_unknown) {
   ChosenBody out;
@@ -147,15 +157,7 @@ ChosenBody choose_body(const BodyChoice& c, const std::optional<BodySpec>& recor
     out.spec.sex = c.sex;
     return out;
   }
-  if (c.height_m > 0)
-    out.spec = {c.height_m, c.age, c.sex};
-  else if (recorded)
-    out.spec = *recorded;
-  else if (template_if_unknown)
-    out.spec = {template_body().height, c.age, c.sex};
-  else
-    throw Error(
-        "--height CM is required (or --body FILE): the input does not say how tall its wearer is");
+  out.spec = choose_spec(c, recorded, template_if_unknown);
   out.body = make_body(out.spec);  // validates the spec
   return out;
 }

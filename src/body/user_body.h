@@ -54,6 +54,9 @@ struct ChosenBody {
 /// `template_if_unknown`, else psp::Error asking for --height.
 ChosenBody choose_body(const BodyChoice& choice, const std::optional<BodySpec>& recorded,
                        bool template_if_unknown = false);
+/// The same rule for the spec alone (choice.body_file must be empty: a body file is no spec).
+BodySpec choose_spec(const BodyChoice& choice, const std::optional<BodySpec>& recorded,
+                     bool template_if_unknown = false);
 
 /// The body file `psp body --json` writes (offsets, feet, head top, height, segments, and the IMU
 /// sites when the body has a mesh) and `--body` reads. `source` and `params` describe how it was

@@ -95,9 +95,9 @@ std::string skeleton_json(const body::UserBody& b) {
     const Vec3& o = b.shape.offsets[size_t(j)];
     s += fmt::format("{}[{:.4f},{:.4f},{:.4f}]", j ? "," : "", o.x(), o.y(), o.z());
   }
-  return s +
-         "],\"sites\":[\"left_forearm\",\"right_forearm\",\"left_lower_leg\",\"right_lower_leg\","
-         "\"head\",\"pelvis\"]}";
+  s += "],\"sites\":[";
+  for (int i = 0; i < kImus; ++i) s += fmt::format("{}\"{}\"", i ? "," : "", kImuNames[size_t(i)]);
+  return s + "]}";
 }
 
 void status_line(const LiveSummary& s, double fps, const LatencyRing& lat, const char* phase) {

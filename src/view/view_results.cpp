@@ -49,8 +49,7 @@ namespace {
 void npz_extras(const std::string& path, Loaded& l, const ViewOptions& o) {
   std::map<std::string, io::NpyArray> a;
   for (auto& x : io::read_npz(path)) a[x.name] = std::move(x);
-  if (const auto w = io::smpl_npz_wearer(a, path)) l.spec = *w;
-  if (o.height_m > 0) l.spec.height_m = o.height_m, l.spec.age = o.age, l.spec.sex = o.sex;
+  l.spec = body::choose_spec({"", o.height_m, o.age, o.sex}, io::smpl_npz_wearer(a, path), true);
   if (a.count("contact")) {
     const auto c = io::npy_doubles(a["contact"], path);
     for (size_t t = 0; t + 1 < c.size(); t += 2) l.contact.push_back({c[t], c[t + 1]});
@@ -119,8 +118,7 @@ std::vector<ViewResult> prepare_view(const std::vector<std::string>& files, cons
       continue;
     }
     Loaded l;
-    l.spec.height_m = o.height_m > 0 ? o.height_m : body::template_body().height;
-    l.spec.age = o.age, l.spec.sex = o.sex;
+    l.spec = body::choose_spec({"", o.height_m, o.age, o.sex}, std::nullopt, true);
     if (ext == ".npz") npz_extras(f, l, o);
     const ShownBody sb = shown_body(l.spec, assets.get());
     retarget::MotionLoadParams mp;
