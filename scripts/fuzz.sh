@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # libFuzzer (Debian's clang 14) on every reader of untrusted input: BVH, ASF/AMC, npz (archive,
-# IMU recording, SMPL / AMASS motion), the recording CSV, JSON joint maps and calibration files,
+# IMU recording, SMPL / AMASS motion), the recording CSV, JSON joint maps, calibration and body files,
 # the native UDP and SlimeVR packet parsers, the viewer's HTTP request line and the WebSocket
 # handshake and client frames.
 # Harnesses in tests/fuzz/, seed corpus from the samples and tests, built into build-fuzz/ with
@@ -17,7 +17,7 @@ B=build-fuzz
 mkdir -p $B/obj $B/corpus $B/findings
 CXX=${CXX_FUZZ:-clang++}
 FLAGS="-std=c++17 -O1 -g -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -I$REPO/src -I/usr/include/eigen3 -DPSP_SOURCE_DIR=\"$REPO\""
-SRC="core/rotation core/progress body/skeleton body/motion body/kinematics body/body_tables body/generated/body_tables_data body/imu_sites body/growth core/text_reader io/bvh io/asf_amc
+SRC="core/rotation core/progress body/skeleton body/motion body/kinematics body/body_tables body/generated/body_tables_data body/imu_sites body/growth body/user_body body/body_model body/mpfb2 body/skinning body/mass_properties core/text_reader io/bvh io/asf_amc
      io/source_skeleton io/npz io/smpl_npz io/imu_recording retarget/name_maps live/native_protocol live/slimevr net/udp live/websocket
      view/http_server pipeline/calibration"
 objs=()
@@ -33,7 +33,8 @@ seed() {  # TARGET: a few valid inputs to start from
     asf_amc) [ -f "$d/seed" ] || printf ':version 1.10\n:name x\n:units\n  mass 1.0\n  length 0.45\n  angle deg\n:root\n  order TX TY TZ RX RY RZ\n  axis XYZ\n  position 0 0 0\n  orientation 0 0 0\n:bonedata\n  begin\n    id 1\n    name lfemur\n    direction 0 -1 0\n    length 7\n    axis 0 0 0 XYZ\n    dof rx ry rz\n  end\n:hierarchy\n  begin\n    root lfemur\n  end\n#amc\n:FULLY-SPECIFIED\n:DEGREES\n1\nroot 0 0 0 0 0 0\nlfemur 10 0 0\n' > "$d/seed" ;;
     npz) cp samples/demo_child.npz "$d/" 2>/dev/null || true ;;
     recording_csv) [ -f "$d/seed" ] || printf 'time,sensor,qw,qx,qy,qz,ax,ay,az,gx,gy,gz\n0,left_forearm,1,0,0,0,0,0,0,0,0,0\n' > "$d/seed" ;;
-    json) [ -f "$d/seed" ] || printf '{"Pelvis": "Pelvis", "L_Hip": "L_Hip", "R_Hip": "R_Hip"}' > "$d/seed" ;;
+    json) [ -f "$d/seed" ] || printf '{"Pelvis": "Pelvis", "L_Hip": "L_Hip", "R_Hip": "R_Hip"}' > "$d/seed"
+          cp tests/fixtures/body_child.json "$d/" ;;
     packets) [ -f "$d/seed" ] || printf '\002GET /index.html HTTP/1.1\r\n\r\n' > "$d/seed" ;;
     websocket) [ -f "$d/seed" ] || printf 'GET / HTTP/1.1\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n\r\n\x89\x80abcd' > "$d/seed" ;;
   esac

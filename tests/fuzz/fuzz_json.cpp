@@ -1,5 +1,7 @@
-// JSON inputs: a joint map (against a fixed PSP-named skeleton) and a calibration file
+// JSON inputs: a joint map (against a fixed PSP-named skeleton), a calibration file and a body
+// file (psp body --json; tests/fixtures/body_child.json seeds it)
 #include "body/skeleton.h"
+#include "body/user_body.h"
 #include "core/error.h"
 #include "fuzz_common.h"
 #include "pipeline/calibration.h"
@@ -20,6 +22,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   try {
     psp::pipeline::load_calibration(path);
+  } catch (const psp::Error&) {
+  }
+  try {
+    psp::body::load_body_file(path);
   } catch (const psp::Error&) {
   }
   return 0;
