@@ -37,6 +37,37 @@ target_compile_definitions(psp_tests PRIVATE PSP_SOURCE_DIR="${PROJECT_SOURCE_DI
 target_include_directories(psp_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 gtest_discover_tests(psp_tests DISCOVERY_TIMEOUT 60)
 
+# The sanitizer pass of CI (scripts/sanitize.sh --ci; issue 16: keep CI well under 30 minutes):
+# the tests of the layers up to the runtime (core, body, io, retarget, synth, physics, viz, nn,
+# pipeline), readers of untrusted input and the numerics first. Built only on request.
+add_executable(psp_core_tests EXCLUDE_FROM_ALL
+  test_main.cpp
+  rotation_test.cpp
+  skeleton_test.cpp
+  kinematics_test.cpp
+  bvh_test.cpp
+  asf_amc_test.cpp
+  bad_input_test.cpp
+  name_map_test.cpp
+  retarget_test.cpp
+  render_test.cpp
+  body_model_test.cpp
+  mass_test.cpp
+  body_tables_test.cpp
+  eskf_test.cpp
+  synth_test.cpp
+  augment_test.cpp
+  qp_test.cpp
+  imu_recording_test.cpp
+  calibration_test.cpp
+  interchange_test.cpp
+)
+target_link_libraries(psp_core_tests PRIVATE psp_retarget psp_synth psp_viz psp_runtime GTest::gtest
+                      PkgConfig::CAIRO ${CMAKE_DL_LIBS})
+target_include_directories(psp_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(psp_core_tests PRIVATE PSP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           PSP_BINARY="$<TARGET_FILE:psp_cli>")
+
 # the layer order of src/ (docs/architecture.md, Layers): every include checked
 add_test(NAME layers.includes COMMAND ${PSP_LAYER_CHECK})
 set_tests_properties(layers.includes PROPERTIES LABELS "quick" PASS_REGULAR_EXPRESSION "every include follows the layer order")
