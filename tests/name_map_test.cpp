@@ -75,6 +75,25 @@ TEST(NameMaps, DetectsEachFamily) {
       "iclone");
 }
 
+// found by fuzzing (issue 16): a number beyond double's range made nlohmann throw out_of_range,
+// which nobody caught: psp terminated instead of naming the file
+TEST(NameMaps, AJointMapWithAnOverflowingNumberIsAnErrorNotACrash) {
+  const std::string path = ::testing::TempDir() + "/overflow_map.json";
+  std::ofstream(path) << "{\"Pelvis\": -2.19e34537958967}";
+  SourceSkeleton skel;
+  skel.names = {"Pelvis"};
+  skel.parents = {-1};
+  skel.offsets = {Vec3::Zero()};
+  skel.end_sites = {Vec3::Zero()};
+  try {
+    read_joint_map(path, skel);
+    FAIL() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("overflow_map.json: invalid JSON"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(NameMaps, NamespacesAndCaseAreIgnored) {
   std::vector<std::string> v;
   for (const auto& n : kCore) v.push_back("mixamorig:" + n);

@@ -300,7 +300,7 @@ JointMap read_joint_map(const std::string& path, const SourceSkeleton& skel) {
   nlohmann::json j;
   try {
     in >> j;
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse errors, and a number overflow (fuzzing)
     throw Error(path + ": invalid JSON: " + e.what());
   }
   if (!j.is_object()) throw Error(path + ": expected an object {\"Pelvis\": \"source name\", ...}");
