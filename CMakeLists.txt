@@ -110,6 +110,8 @@ psp_layer(psp_io
     src/io/imu_csv.cpp
     src/io/npz.cpp
     src/io/output_path.cpp
+    src/io/sensor_streams.cpp
+    src/io/column_map.cpp
     src/io/imu_recording.cpp
     src/io/gltf.cpp
     src/io/smpl_npz.cpp
@@ -248,6 +250,7 @@ add_executable(psp_cli
   apps/psp/cmd_make_recording.cpp
   apps/psp/cmd_demo.cpp
   apps/psp/cmd_calibrate.cpp
+  apps/psp/cmd_import.cpp
   apps/psp/cmd_live.cpp
   apps/psp/cmd_diff.cpp
   apps/psp/cmd_view.cpp

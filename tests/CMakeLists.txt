@@ -30,6 +30,8 @@ add_executable(psp_tests
   calibration_test.cpp
   live_test.cpp
   interchange_test.cpp
+  sensor_streams_test.cpp
+  import_test.cpp
 )
 target_link_libraries(psp_tests PRIVATE psp GTest::gtest PkgConfig::CAIRO ${CMAKE_DL_LIBS})
 target_compile_definitions(psp_tests PRIVATE PSP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -61,6 +63,7 @@ add_executable(psp_core_tests EXCLUDE_FROM_ALL
   imu_recording_test.cpp
   calibration_test.cpp
   interchange_test.cpp
+  sensor_streams_test.cpp
 )
 target_link_libraries(psp_core_tests PRIVATE psp_retarget psp_synth psp_viz psp_runtime GTest::gtest
                       PkgConfig::CAIRO ${CMAKE_DL_LIBS})

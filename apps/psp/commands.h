@@ -22,6 +22,7 @@ void add_track(CLI::App& app);
 void add_make_recording(CLI::App& app);
 void add_demo(CLI::App& app);
 void add_calibrate(CLI::App& app);
+void add_import(CLI::App& app);
 void add_live(CLI::App& app);
 void add_diff(CLI::App& app);
 void add_view(CLI::App& app);

@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   psp::apps::add_make_recording(app);
   psp::apps::add_demo(app);
   psp::apps::add_calibrate(app);
+  psp::apps::add_import(app);
   psp::apps::add_live(app);
   psp::apps::add_diff(app);
   psp::apps::add_view(app);

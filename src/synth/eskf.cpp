@@ -112,4 +112,19 @@ void eskf_step(const EskfParams& p, EskfState& s, const Vec3& gyro_s, const Vec3
   }
 }
 
+int fuse_orientations(const EskfParams& p, io::SensorStream& s) {
+  const bool mag = s.mag.size() == s.t_s.size() && !s.mag.empty();
+  s.q.assign(s.t_s.size(), Quat::Identity());
+  EskfState st;
+  for (size_t i = 0; i < s.t_s.size(); ++i) {
+    const bool ok = s.acc[i].allFinite() && s.gyro[i].allFinite() && (!mag || s.mag[i].allFinite());
+    if (ok && !st.initialized)
+      eskf_init(p, st, s.acc[i], mag ? s.mag[i] : Vec3::UnitX());
+    else if (ok)
+      eskf_step(p, st, s.gyro[i], s.acc[i], mag ? &s.mag[i] : nullptr, s.t_s[i] - s.t_s[i - 1]);
+    s.q[i] = st.q_ws;
+  }
+  return mag ? 9 : 6;
+}
+
 }  // namespace psp::synth

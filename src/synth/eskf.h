@@ -11,6 +11,7 @@
 #include <string>
 
 #include "core/rotation.h"
+#include "io/sensor_streams.h"
 
 namespace psp::synth {
 
@@ -52,5 +53,11 @@ void eskf_init(const EskfParams& p, EskfState& s, const Vec3& acc_s, const Vec3&
 /// from the current accelerometer/magnetometer and counts it.
 void eskf_step(const EskfParams& p, EskfState& s, const Vec3& gyro_s, const Vec3& acc_s,
                const Vec3* mag_s, double dt);
+
+/// Orientations for a stream that has none (issue 15: psp import): the filter over its samples at
+/// their own rate, 9-axis when the stream has a magnetometer, else 6-axis (heading from the
+/// sensor's x axis at start, drifting slowly). Needs SI units (io::to_si). A sample with a
+/// non-finite value keeps the last orientation. Fills s.q (R_WS); returns the axes used (6 or 9).
+int fuse_orientations(const EskfParams& p, io::SensorStream& s);
 
 }  // namespace psp::synth
