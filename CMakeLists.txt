@@ -116,14 +116,14 @@ psp_layer(psp_io
     src/io/gltf.cpp
     src/io/smpl_npz.cpp
   DEPS PUBLIC psp_body PRIVATE PkgConfig::LIBZIP ZLIB::ZLIB)
-psp_layer(psp_viz
-  OWN viz
+psp_layer(psp_render
+  OWN render
   SEES core body
   SOURCES
-    src/viz/stick_render.cpp
-    src/viz/mesh_render.cpp
-    src/viz/plot.cpp
-    src/viz/png.cpp
+    src/render/stick_render.cpp
+    src/render/mesh_render.cpp
+    src/render/plot.cpp
+    src/render/png.cpp
   DEPS PUBLIC psp_body PRIVATE PkgConfig::CAIRO)
 psp_layer(psp_retarget
   OWN retarget
@@ -191,7 +191,7 @@ psp_layer(psp_train_data
   DEPS PUBLIC psp_synth psp_runtime)
 psp_layer(psp_tools
   OWN eval view
-  SEES core net body io viz retarget synth physics nn pipeline train
+  SEES core net body io render retarget synth physics nn pipeline train
   SOURCES
     src/eval/physics_track.cpp
     src/eval/pose_metrics.cpp
@@ -204,7 +204,7 @@ psp_layer(psp_tools
     src/eval/motion_diff.cpp
     src/view/http_server.cpp
     src/view/view_results.cpp
-  DEPS PUBLIC psp_net psp_viz psp_retarget psp_train_data)
+  DEPS PUBLIC psp_net psp_render psp_retarget psp_train_data)
 # plain -lmujoco above: its CMake config is broken (deps_eval 2); libzip by pkg-config (deps_eval 4)
 
 # everything, for the CLI, the tests and the benchmarks
@@ -219,7 +219,7 @@ file(WRITE ${CMAKE_BINARY_DIR}/layers/table.txt "${PSP_LAYER_TABLE}")
 set(PSP_LAYER_CHECK ${CMAKE_COMMAND} -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/src -DTABLE=${CMAKE_BINARY_DIR}/layers/table.txt
     -P ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_layers.cmake)
 add_custom_target(layer_check ALL COMMAND ${PSP_LAYER_CHECK} COMMENT "layers: every include in src/ against the layer table")
-foreach(layer psp_core psp_net psp_body psp_io psp_viz psp_retarget psp_synth psp_physics psp_runtime psp_live
+foreach(layer psp_core psp_net psp_body psp_io psp_render psp_retarget psp_synth psp_physics psp_runtime psp_live
         psp_train_data psp_tools)
   add_dependencies(${layer} layer_check)
 endforeach()

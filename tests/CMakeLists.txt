@@ -40,7 +40,7 @@ target_include_directories(psp_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 gtest_discover_tests(psp_tests DISCOVERY_TIMEOUT 60)
 
 # The sanitizer pass of CI (scripts/sanitize.sh --ci; issue 16: keep CI well under 30 minutes):
-# the tests of the layers up to the runtime (core, body, io, retarget, synth, physics, viz, nn,
+# the tests of the layers up to the runtime (core, body, io, retarget, synth, physics, render, nn,
 # pipeline), readers of untrusted input and the numerics first. Built only on request.
 add_executable(psp_core_tests EXCLUDE_FROM_ALL
   test_main.cpp
@@ -65,7 +65,7 @@ add_executable(psp_core_tests EXCLUDE_FROM_ALL
   interchange_test.cpp
   sensor_streams_test.cpp
 )
-target_link_libraries(psp_core_tests PRIVATE psp_retarget psp_synth psp_viz psp_runtime GTest::gtest
+target_link_libraries(psp_core_tests PRIVATE psp_retarget psp_synth psp_render psp_runtime GTest::gtest
                       PkgConfig::CAIRO ${CMAKE_DL_LIBS})
 target_include_directories(psp_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(psp_core_tests PRIVATE PSP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

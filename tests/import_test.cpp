@@ -21,7 +21,8 @@ namespace {
 namespace fs = std::filesystem;
 const std::string kSource = PSP_SOURCE_DIR;
 constexpr double kG = 9.80665, kDeg = 3.14159265358979323846 / 180;
-const char* kVendor[kImus] = {"LeftForeArm", "RightForeArm", "LeftShank", "RightShank", "Head", "Sacrum"};
+const char* kVendor[kImus] = {"LeftForeArm", "RightForeArm", "LeftShank",
+                              "RightShank",  "Head",         "Sacrum"};
 
 fs::path scratch(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("psp-import-test-" + std::to_string(::getpid()));
@@ -66,7 +67,8 @@ void write_table(const fs::path& path, const std::array<io::SensorStream, kImus>
       const Vec3 a = x.acc[t] / kG, w = x.gyro[t] / kDeg;  // g and deg/s, as vendors write them
       f << '\t' << a.x() << '\t' << a.y() << '\t' << a.z() << '\t' << w.x() << '\t' << w.y() << '\t'
         << w.z() << '\t' << x.mag[t].x() << '\t' << x.mag[t].y() << '\t' << x.mag[t].z();
-      if (quats) f << '\t' << x.q[t].w() << '\t' << x.q[t].x() << '\t' << x.q[t].y() << '\t' << x.q[t].z();
+      if (quats)
+        f << '\t' << x.q[t].w() << '\t' << x.q[t].x() << '\t' << x.q[t].y() << '\t' << x.q[t].z();
     }
     f << '\n';
   }
@@ -82,8 +84,11 @@ void write_map(const fs::path& path, bool quats) {
       return "[\"" + v + "_" + ch + "_x\", \"" + v + "_" + ch + "_y\", \"" + v + "_" + ch + "_z\"]";
     };
     f << (i ? ", " : "") << '"' << kImuNames[size_t(i)] << "\": {\"name\": \"" << v
-      << "\", \"acc\": " << cols("acc") << ", \"gyro\": " << cols("gyro") << ", \"mag\": " << cols("mag");
-    if (quats) f << ", \"quat\": [\"" << v << "_qw\", \"" << v << "_qx\", \"" << v << "_qy\", \"" << v << "_qz\"]";
+      << "\", \"acc\": " << cols("acc") << ", \"gyro\": " << cols("gyro")
+      << ", \"mag\": " << cols("mag");
+    if (quats)
+      f << ", \"quat\": [\"" << v << "_qw\", \"" << v << "_qx\", \"" << v << "_qy\", \"" << v
+        << "_qz\"]";
     f << "}";
   }
   f << "}}\n";
@@ -110,34 +115,40 @@ struct Round {
 
 Round round_trip(bool quats) {
   const fs::path raw = scratch("raw60.npz"), table = scratch(quats ? "vendor_q.tsv" : "vendor.tsv"),
-                 map = scratch(quats ? "map_q.json" : "map.json"), back = scratch(quats ? "back_q.npz" : "back.npz");
-  const std::string make = std::string(PSP_BINARY) + " make-raw " + kSource + "/samples/demo_child.npz " +
-                           raw.string() + " --seed 5 > /dev/null";
+                 map = scratch(quats ? "map_q.json" : "map.json"),
+                 back = scratch(quats ? "back_q.npz" : "back.npz");
+  const std::string make = std::string(PSP_BINARY) + " make-raw " + kSource +
+                           "/samples/demo_child.npz " + raw.string() + " --seed 5 > /dev/null";
   EXPECT_EQ(std::system(make.c_str()), 0);
   const io::ImuRecording clean = io::read_imu_recording(raw.string());
   write_table(table, upsampled(clean, 200), quats);
   write_map(map, quats);
   fs::remove(back);
-  const std::string imp = std::string(PSP_BINARY) + " import " + table.string() + " --map " + map.string() +
-                          " --out " + back.string() + " > /dev/null 2> " + scratch("import.log").string();
+  const std::string imp = std::string(PSP_BINARY) + " import " + table.string() + " --map " +
+                          map.string() + " --out " + back.string() + " > /dev/null 2> " +
+                          scratch("import.log").string();
   EXPECT_EQ(std::system(imp.c_str()), 0);
   const io::ImuRecording got = io::read_imu_recording(back.string());
   EXPECT_FALSE(got.calibrated);
   EXPECT_NEAR(double(got.frames.size()), double(clean.frames.size()), 1.0);
   pipeline::TrackerParams tp;
-  tp.method = pipeline::Method::pnp;  // the estimator on the template: the comparison is the input's
+  tp.method =
+      pipeline::Method::pnp;  // the estimator on the template: the comparison is the input's
   const pipeline::TrackerModel model(kSource + "/models", body::make_body({1.14, -1, 'f'}), tp);
   const auto a = calibrate_and_track(clean, model), b = calibrate_and_track(got, model);
   const size_t n = std::min(a.size(), b.size());
-  const std::vector<eval::Pose> pa(a.begin() + 180, a.begin() + long(n)), pb(b.begin() + 180, b.begin() + long(n));
+  const std::vector<eval::Pose> pa(a.begin() + 180, a.begin() + long(n)),
+      pb(b.begin() + 180, b.begin() + long(n));
   const eval::PoseErrors e = eval::pose_errors(model.body().shape, pb, pa, 60);
   return {e.sip_deg, e.angle_deg, n};
 }
 
 TEST(Import, VendorTableAt200HzInGAndDegreesTracksLikeTheClean60HzRecording) {
   const Round r = round_trip(true);
-  std::printf("[ import ] vendor orientations, 200 Hz, g, deg/s: SIP %.2f deg, angle %.2f deg from the clean run (%zu frames)\n",
-              r.sip_deg, r.angle_deg, r.frames);
+  std::printf(
+      "[ import ] vendor orientations, 200 Hz, g, deg/s: SIP %.2f deg, angle %.2f deg from the "
+      "clean run (%zu frames)\n",
+      r.sip_deg, r.angle_deg, r.frames);
   EXPECT_LT(r.sip_deg, 2.0);
   EXPECT_LT(r.angle_deg, 2.0);
 }
@@ -158,12 +169,14 @@ TEST(Import, WithoutOrientationsTheFilterFusesThem) {
     const RawImuFrame r = pipeline::raw_from_calibrated(truth, clean.frames[t]);
     raw.frames[t] = ImuFrame{r.R_is, r.acc_s, r.gyro_s};
   }
-  const fs::path table = scratch("vendor.tsv"), map = scratch("map.json"), back = scratch("back.npz");
+  const fs::path table = scratch("vendor.tsv"), map = scratch("map.json"),
+                 back = scratch("back.npz");
   write_table(table, upsampled(raw, 200), false);
   write_map(map, false);
   fs::remove(back);
-  const std::string imp = std::string(PSP_BINARY) + " import " + table.string() + " --map " + map.string() +
-                          " --out " + back.string() + " > /dev/null 2> " + scratch("import9.log").string();
+  const std::string imp = std::string(PSP_BINARY) + " import " + table.string() + " --map " +
+                          map.string() + " --out " + back.string() + " > /dev/null 2> " +
+                          scratch("import9.log").string();
   ASSERT_EQ(std::system(imp.c_str()), 0);
   const io::ImuRecording got = io::read_imu_recording(back.string());
   ASSERT_NEAR(double(got.frames.size()), double(raw.frames.size()), 1.0);
@@ -175,20 +188,25 @@ TEST(Import, WithoutOrientationsTheFilterFusesThem) {
     const Mat3 R_iw = raw.frames[0].R_mb[size_t(i)] * got.frames[0].R_mb[size_t(i)].transpose();
     fused.R_mi[size_t(i)] = truth.R_mi[size_t(i)] * R_iw;
     for (size_t t = 0; t < std::min(got.frames.size(), raw.frames.size()); ++t) {
-      const double e = Quat(R_iw * got.frames[t].R_mb[size_t(i)]).angularDistance(Quat(raw.frames[t].R_mb[size_t(i)]));
+      const double e = Quat(R_iw * got.frames[t].R_mb[size_t(i)])
+                           .angularDistance(Quat(raw.frames[t].R_mb[size_t(i)]));
       worst = std::max(worst, e), sum += e, ++count;
     }
   }
   pipeline::TrackerParams tp;
   tp.method = pipeline::Method::pnp;
   const pipeline::TrackerModel model(kSource + "/models", body::make_body({1.14, -1, 'f'}), tp);
-  const auto a = calibrate_and_track(raw, model, &truth), b = calibrate_and_track(got, model, &fused);
+  const auto a = calibrate_and_track(raw, model, &truth),
+             b = calibrate_and_track(got, model, &fused);
   const size_t n = std::min(a.size(), b.size());
-  const eval::PoseErrors e = eval::pose_errors(model.body().shape, std::vector<eval::Pose>(b.begin(), b.begin() + long(n)),
-                                               std::vector<eval::Pose>(a.begin(), a.begin() + long(n)), 60);
-  std::printf("[ import ] fused (9-axis ESKF) from 200 Hz: orientation error mean %.2f deg, worst %.2f deg; "
-              "tracked: SIP %.2f deg, angle %.2f deg from the clean run\n",
-              sum / double(count) / kDeg, worst / kDeg, e.sip_deg, e.angle_deg);
+  const eval::PoseErrors e =
+      eval::pose_errors(model.body().shape, std::vector<eval::Pose>(b.begin(), b.begin() + long(n)),
+                        std::vector<eval::Pose>(a.begin(), a.begin() + long(n)), 60);
+  std::printf(
+      "[ import ] fused (9-axis ESKF) from 200 Hz: orientation error mean %.2f deg, worst %.2f "
+      "deg; "
+      "tracked: SIP %.2f deg, angle %.2f deg from the clean run\n",
+      sum / double(count) / kDeg, worst / kDeg, e.sip_deg, e.angle_deg);
   EXPECT_LT(sum / double(count) / kDeg, 3.0);
   EXPECT_LT(e.sip_deg, 5.0);
 }
@@ -206,12 +224,14 @@ TEST(Import, BrokenChannelsStopTheImportUnlessForced) {
   for (size_t k; (k = text.find("_gyro_")) != std::string::npos;) text.replace(k, 6, "_acc_");
   std::ofstream(map) << text;
   fs::remove(out);
-  const std::string cmd = std::string(PSP_BINARY) + " import " + table.string() + " --map " + map.string() +
-                          " --out " + out.string();
+  const std::string cmd = std::string(PSP_BINARY) + " import " + table.string() + " --map " +
+                          map.string() + " --out " + out.string();
   EXPECT_NE(std::system((cmd + " > /dev/null 2> " + log.string()).c_str()), 0);
   std::ifstream l(log);
   const std::string msg((std::istreambuf_iterator<char>(l)), std::istreambuf_iterator<char>());
-  EXPECT_NE(msg.find("psp import: LeftForeArm: gyro: an exact copy of the acc channel"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("psp import: LeftForeArm: gyro: an exact copy of the acc channel"),
+            std::string::npos)
+      << msg;
   EXPECT_NE(msg.find("--force to import anyway"), std::string::npos) << msg;
   EXPECT_FALSE(fs::exists(out));
   EXPECT_EQ(std::system((cmd + " --force > /dev/null 2>&1").c_str()), 0);

@@ -5,10 +5,10 @@
 #include <filesystem>
 
 #include "core/error.h"
+#include "render/stick_render.h"
 #include "test_util.h"
-#include "viz/stick_render.h"
 
-namespace psp::viz {
+namespace psp::render {
 namespace {
 
 TEST(StickRender, DrawsSomethingOnEveryPanel) {
@@ -65,4 +65,4 @@ TEST(StickRender, EmptyMotionIsAnError) {
 }
 
 }  // namespace
-}  // namespace psp::viz
+}  // namespace psp::render

@@ -71,7 +71,8 @@ TEST(SensorStreams, DetectsGAgainstMetresPerSecondSquared) {
   p.declared_acc = AccUnit::m_s2;  // the recording we got: labelled m/s^2, written in g
   const auto issues = check_stream(s, p);
   ASSERT_EQ(issues.size(), 1u);
-  EXPECT_EQ(issues[0].message(), "leftShank: acc: labelled m/s^2 but reads like g (median magnitude 1)");
+  EXPECT_EQ(issues[0].message(),
+            "leftShank: acc: labelled m/s^2 but reads like g (median magnitude 1)");
 }
 
 // a sensor swinging about a horizontal axis, as a shank does: gravity turns in the sensor frame
@@ -121,7 +122,8 @@ TEST(SensorStreams, FlatClippedAndLostChannelsAreRefused) {
   for (Vec3& w : flat.gyro) w = Vec3(0.5, 0.5, 0.5);
   auto issues = check_stream(flat);
   ASSERT_EQ(issues.size(), 1u);
-  EXPECT_EQ(issues[0].message(), "leftShank: gyro: flat: every sample is (0.5, 0.5, 0.5) (a dead channel?)");
+  EXPECT_EQ(issues[0].message(),
+            "leftShank: gyro: flat: every sample is (0.5, 0.5, 0.5) (a dead channel?)");
   SensorStream stuck = synthetic(100, 2);
   for (Vec3& w : stuck.gyro) w.z() = 0.25;
   issues = check_stream(stuck);
@@ -140,7 +142,8 @@ TEST(SensorStreams, FlatClippedAndLostChannelsAreRefused) {
   for (int i = 100; i < 180; ++i) lost.acc[size_t(i)] = Vec3::Constant(std::nan(""));
   issues = check_stream(lost);
   ASSERT_EQ(issues.size(), 1u);
-  EXPECT_EQ(issues[0].message(), "leftShank: acc: 80 NaN samples in a row (0.79 s from 1.25 s): a lost sensor?");
+  EXPECT_EQ(issues[0].message(),
+            "leftShank: acc: 80 NaN samples in a row (0.79 s from 1.25 s): a lost sensor?");
   for (int i = 120; i < 180; ++i) lost.acc[size_t(i)] = slow(lost.t_s[size_t(i)]);  // 0.2 s: held
   EXPECT_TRUE(check_stream(lost).empty());
 }
@@ -150,7 +153,8 @@ TEST(SensorStreams, TimeGoingBackIsRefused) {
   s.t_s[50] = s.t_s[48];
   const auto issues = check_stream(s);
   ASSERT_FALSE(issues.empty());
-  EXPECT_EQ(issues[0].message(), "leftShank: time: sample 51: time goes back from 0.74 s to 0.73 s");
+  EXPECT_EQ(issues[0].message(),
+            "leftShank: time: sample 51: time goes back from 0.74 s to 0.73 s");
 }
 
 TEST(SensorStreams, ToSiConvertsGAndDegrees) {

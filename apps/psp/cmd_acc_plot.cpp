@@ -8,10 +8,10 @@
 #include "apps/psp/commands.h"
 #include "body/body_tables.h"
 #include "core/error.h"
+#include "render/plot.h"
 #include "retarget/motion_file.h"
 #include "synth/contact_translation.h"
 #include "synth/imu_sim.h"
-#include "viz/plot.h"
 
 namespace psp::apps {
 
@@ -41,14 +41,14 @@ void run_acc_plot(const AccPlotArgs& a) {
   const body::Motion gt = retarget::load_motion(a.motion, lp);
   const auto& tables = body::embedded_tables();
   const double colours[][3] = {{0.1, 0.3, 0.8}, {0.85, 0.3, 0.1}, {0.1, 0.6, 0.2}, {0.5, 0.2, 0.6}};
-  std::vector<viz::Series> series;
+  std::vector<render::Series> series;
   for (size_t i = 0; i < a.heights.size(); ++i) {
     const double h = a.heights[i] / 100, k = h / tables.template_body.shape.height;
     const body::BodyShape shape = body::scale_to_height(tables.template_body.shape, h);
     std::array<Vec3, kImus> offs = tables.template_body.imu_offsets;
     for (auto& o : offs) o *= k;
     const synth::ImuFrames f = synth::simulate_clean(synth::replay_on_body(gt, shape), offs);
-    viz::Series s;
+    render::Series s;
     s.label = fmt::format("{:.0f} cm body", a.heights[i]);
     s.r = colours[i % 4][0];
     s.g = colours[i % 4][1];
@@ -60,12 +60,12 @@ void run_acc_plot(const AccPlotArgs& a) {
     }
     series.push_back(std::move(s));
   }
-  viz::PlotParams pp;
+  render::PlotParams pp;
   pp.title = fmt::format("{} IMU free acceleration ({}), {}", a.imu, a.axis,
                          std::filesystem::path(a.motion).filename().string());
   pp.x_label = "time (s)";
   pp.y_label = "m/s^2";
-  viz::plot_png(series, a.out, pp);
+  render::plot_png(series, a.out, pp);
   std::printf("%s\n", a.out.c_str());
 }
 }  // namespace

@@ -21,8 +21,8 @@
 #include "core/text_reader.h"
 #include "io/data_dir.h"
 #include "io/obj.h"
+#include "render/mesh_render.h"
 #include "retarget/motion_file.h"
-#include "viz/mesh_render.h"
 
 namespace psp::apps {
 
@@ -174,7 +174,8 @@ void run_body(BodyArgs& a) {
     }
   }
   if (!a.obj.empty()) io::write_obj(a.obj, verts, r.model->mesh.faces, r.shape.name);
-  if (!a.png.empty()) viz::render_meshes_png({{verts, &r.model->mesh.faces, r.shape.name}}, a.png);
+  if (!a.png.empty())
+    render::render_meshes_png({{verts, &r.model->mesh.faces, r.shape.name}}, a.png);
   if (!a.json.empty()) {
     write_text_file(a.json, to_json(r, a).dump(2) + "\n");
   }

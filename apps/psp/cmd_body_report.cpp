@@ -14,7 +14,7 @@
 #include "core/error.h"
 #include "core/text_reader.h"
 #include "io/data_dir.h"
-#include "viz/mesh_render.h"
+#include "render/mesh_render.h"
 
 namespace psp::apps {
 
@@ -132,14 +132,14 @@ void run_report(const ReportArgs& a) {
       p.height_cm = cdc.stature_cm('m', std::min(age, 20.0));
       models.push_back(body::build_body(*assets, p));
     }
-    std::vector<viz::MeshView> views;
+    std::vector<render::MeshView> views;
     for (size_t i = 0; i < models.size(); ++i)
       views.push_back(
           {models[i].mesh.rest, &models[i].mesh.faces,
            fmt::format("{:g} y, {:.0f} cm", a.lineup[i], 100 * models[i].shape.height)});
-    viz::MeshRenderParams rp;
+    render::MeshRenderParams rp;
     rp.px_per_m = 260;
-    viz::render_meshes_png(views, a.png, rp);
+    render::render_meshes_png(views, a.png, rp);
     std::printf("\nlineup: %s\n", a.png.c_str());
   }
 }

@@ -15,7 +15,7 @@
 #include "io/imu_recording.h"
 #include "io/smpl_npz.h"
 #include "pipeline/offline.h"
-#include "viz/stick_render.h"
+#include "render/stick_render.h"
 
 namespace psp::apps {
 
@@ -56,7 +56,7 @@ void run_demo(const DemoArgs& a) {
                        pipeline::result_extras(r));
     if (p.method == pipeline::Method::psp) {
       io::write_bvh_file((fs::path(a.out) / "demo_psp.bvh").string(), r.motion);
-      viz::render_stick_png(r.motion, (fs::path(a.out) / "demo_psp.png").string());
+      render::render_stick_png(r.motion, (fs::path(a.out) / "demo_psp.png").string());
     }
   }
   if (!rec.gt_pose.empty()) {  // the ground truth too, for psp view --gt

@@ -20,8 +20,8 @@
 #include "eval/track_eval.h"
 #include "io/data_dir.h"
 #include "nn/fast_net.h"
+#include "render/plot.h"
 #include "synth/synth_clip.h"
-#include "viz/plot.h"
 
 namespace psp::apps {
 
@@ -100,7 +100,7 @@ void plot_against_height(
                                {0.0, 0.62, 0.45}, {0.9, 0.6, 0.0},   {0.35, 0.7, 0.9},
                                {0.5, 0.5, 0.5},   {0.0, 0.0, 0.0}};
   for (int metric = 0; metric < 2; ++metric) {
-    std::vector<viz::Series> series;
+    std::vector<render::Series> series;
     size_t c = 0;
     for (const auto& [name, v] : data) {
       std::map<int, std::pair<double, int>> bins;  // 10 cm bin -> (sum, count)
@@ -109,7 +109,7 @@ void plot_against_height(
         b.first += metric ? e.sip_deg : e.joint_cm;
         ++b.second;
       }
-      viz::Series s;
+      render::Series s;
       s.label = name;
       for (const auto& [bin, sc] : bins) {
         s.x.push_back((bin + 0.5) * 10);
@@ -120,13 +120,13 @@ void plot_against_height(
       if (!s.x.empty()) series.push_back(s);
     }
     if (series.empty()) return;
-    viz::PlotParams p;
+    render::PlotParams p;
     p.title = metric ? "SIP error against stature" : "joint position error against stature";
     p.x_label = "stature (cm, 10 cm bins)";
     p.y_label = metric ? "SIP error (deg)" : "joint error (cm)";
-    viz::plot_png(series,
-                  (fs::path(dir) / (metric ? "sip_vs_height.png" : "joint_vs_height.png")).string(),
-                  p);
+    render::plot_png(
+        series, (fs::path(dir) / (metric ? "sip_vs_height.png" : "joint_vs_height.png")).string(),
+        p);
   }
 }
 

@@ -39,15 +39,16 @@ void settle_units(io::SensorStream& s, const io::ColumnMap& m, bool force, int& 
     acc = io::AccUnit::m_s2;
   }
   if (gyro == io::GyroUnit::unknown && !s.gyro.empty()) {
-    std::fprintf(stderr,
-                 "psp import: %s: gyro: the motion does not tell deg/s from rad/s; say gyro_unit in "
-                 "the map (taken as rad/s)\n",
-                 s.name.c_str());
+    std::fprintf(
+        stderr,
+        "psp import: %s: gyro: the motion does not tell deg/s from rad/s; say gyro_unit in "
+        "the map (taken as rad/s)\n",
+        s.name.c_str());
     problems += !force;  // a still recording: not an error once forced
     gyro = io::GyroUnit::rad_s;
   }
-  std::fprintf(stderr, "psp import: %s: acc in %s, gyro in %s\n", s.name.c_str(), io::unit_name(acc),
-               s.gyro.empty() ? "-" : io::unit_name(gyro));
+  std::fprintf(stderr, "psp import: %s: acc in %s, gyro in %s\n", s.name.c_str(),
+               io::unit_name(acc), s.gyro.empty() ? "-" : io::unit_name(gyro));
   io::to_si(s, acc, gyro);
 }
 
@@ -92,15 +93,17 @@ void run_import(const ImportArgs& a) {
   for (auto& s : streams)
     if (s) settle_units(*s, m, a.force, problems);
   if (problems > 0 && !a.force)
-    throw Error(fmt::format("{}: {} problem(s) above; fix the data or the map, or --force to import anyway",
-                            a.table, problems));
+    throw Error(
+        fmt::format("{}: {} problem(s) above; fix the data or the map, or --force to import anyway",
+                    a.table, problems));
   double rate = 0;
   for (auto& s : streams) {
     if (!s) continue;
     rate = io::median_rate(*s);
     if (s->q.empty()) {
       const int axes = synth::fuse_orientations(synth::EskfParams{}, *s);
-      std::fprintf(stderr, "psp import: %s: no orientation in the file: %d-axis ESKF (acc + gyro%s)\n",
+      std::fprintf(stderr,
+                   "psp import: %s: no orientation in the file: %d-axis ESKF (acc + gyro%s)\n",
                    s->name.c_str(), axes, axes == 9 ? " + mag" : "");
     }
     s = io::resample_stream(*s, 60);
@@ -111,12 +114,14 @@ void run_import(const ImportArgs& a) {
               rec.frames.size(), double(rec.frames.size()) / 60, rate, sensors);
   for (int i = 0; i < kImus; ++i)
     if (!streams[size_t(i)]) std::printf("%s missing %s", i ? "," : ";", kImuNames[size_t(i)]);
-  std::printf("\nraw sensors: run psp calibrate %s, then psp track with --calibration\n", a.out.c_str());
+  std::printf("\nraw sensors: run psp calibrate %s, then psp track with --calibration\n",
+              a.out.c_str());
 }
 
 void add_import(CLI::App& app) {
   auto a = std::make_shared<ImportArgs>();
-  CLI::App* cmd = app.add_subcommand("import", "a vendor's CSV / TSV export into a PSP raw recording (60 Hz)");
+  CLI::App* cmd =
+      app.add_subcommand("import", "a vendor's CSV / TSV export into a PSP raw recording (60 Hz)");
   cmd->add_option("table", a->table, "the CSV / TSV file")->required();
   cmd->add_option("--map", a->map, "the column map (JSON; docs/real-sensors.md)")->required();
   cmd->add_option("--out", a->out, "the raw recording to write (.npz)")->required();

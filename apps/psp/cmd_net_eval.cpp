@@ -19,8 +19,8 @@
 #include "io/data_dir.h"
 #include "nn/fast_net.h"
 #include "nn/pose_features.h"
+#include "render/plot.h"
 #include "synth/synth_clip.h"
-#include "viz/plot.h"
 
 namespace psp::apps {
 

@@ -3,14 +3,14 @@
 #include <memory>
 
 #include "apps/psp/motion_options.h"
-#include "viz/stick_render.h"
+#include "render/stick_render.h"
 
 namespace psp::apps {
 
 namespace {
 struct RenderArgs {
   std::string in, out;
-  viz::StickRenderParams render;
+  render::StickRenderParams render;
   MotionOptions motion;
 };
 }  // namespace
@@ -35,7 +35,7 @@ void add_render(CLI::App& app) {
     if (a->render.title.empty())
       a->render.title = std::filesystem::path(a->in).filename().string() + "  (" + rep.family +
                         ", " + std::to_string(m.n_frames()) + " frames)";
-    viz::render_stick_png(m, a->out, a->render);
+    render::render_stick_png(m, a->out, a->render);
     std::printf("%s\n", a->out.c_str());
   });
 }

@@ -24,7 +24,7 @@
 #include "pipeline/calibration.h"
 #include "pipeline/offline.h"
 #include "pipeline/tracker.h"
-#include "viz/stick_render.h"
+#include "render/stick_render.h"
 
 namespace psp::apps {
 
@@ -75,7 +75,7 @@ void run_track(const TrackArgs& a) {
   else
     throw Error("--out " + a.out + ": .bvh or .npz expected");
   const std::string& preview = preview_path;
-  viz::render_stick_png(r.motion, preview);
+  render::render_stick_png(r.motion, preview);
   std::fprintf(stderr,
                "psp track: %s on %s, %d frames; per frame median %.0f us, p99 %.0f us (1 thread); "
                "%ld NaN samples held, %ld physics fallbacks\n",

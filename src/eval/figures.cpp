@@ -3,8 +3,8 @@
 #include <cmath>
 #include <filesystem>
 
+#include "render/plot.h"
 #include "train/sequences.h"
-#include "viz/plot.h"
 
 namespace psp::eval {
 
@@ -15,15 +15,15 @@ void plot_fig3(const nn::FastNet& ra, const synth::SynthClip& c, const std::stri
   nn::FastState st = nn::make_state(ra);
   nn::fast_reset(ra, st);
   std::vector<float> y(18);
-  viz::Series in{
+  render::Series in{
       "target body (" + std::to_string(int(std::lround(c.tgt_height * 100))) + " cm), measured",
       {},
       {},
       0.85,
       0.37,
       0.0};
-  viz::Series out{"R_a: retargeted to the template", {}, {}, 0.0, 0.45, 0.70};
-  viz::Series gt{"template (177 cm), simulated", {}, {}, 0.0, 0.0, 0.0};
+  render::Series out{"R_a: retargeted to the template", {}, {}, 0.0, 0.45, 0.70};
+  render::Series gt{"template (177 cm), simulated", {}, {}, 0.0, 0.0, 0.0};
   const int k = 3 * kRootImu + 1;  // pelvis, y
   for (int t = 0; t < s.frames; ++t) {
     nn::fast_step(ra, st, &s.x[size_t(t) * 41], y.data());
@@ -33,11 +33,11 @@ void plot_fig3(const nn::FastNet& ra, const synth::SynthClip& c, const std::stri
     out.y.push_back(y[size_t(k)] * nn::kRaAccScale);
     gt.y.push_back(s.y[size_t(t) * 18 + size_t(k)] * nn::kRaAccScale);
   }
-  viz::PlotParams p;
+  render::PlotParams p;
   p.title = "pelvis vertical free acceleration (" + fs::path(c.path).stem().string() + ")";
   p.x_label = "time (s)";
   p.y_label = "m/s^2";
-  viz::plot_png({gt, in, out}, path, p);
+  render::plot_png({gt, in, out}, path, p);
 }
 
 }  // namespace psp::eval

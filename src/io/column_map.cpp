@@ -61,14 +61,18 @@ ColumnMap read_column_map(const std::string& path) {
   std::string field = "delimiter";
   try {
     const std::string d = j.value("delimiter", std::string("auto"));
-    if (d == "\\t" || d == "tab") m.delimiter = '\t';
-    else if (d.size() == 1) m.delimiter = d[0];
-    else if (d != "auto") throw Error(path + ": delimiter: one character, \"tab\" or \"auto\"");
+    if (d == "\\t" || d == "tab")
+      m.delimiter = '\t';
+    else if (d.size() == 1)
+      m.delimiter = d[0];
+    else if (d != "auto")
+      throw Error(path + ": delimiter: one character, \"tab\" or \"auto\"");
     field = "time";
     if (j.contains("time")) {
       m.time_column = j.at("time").at("column").get<std::string>();
       const std::string u = j.at("time").value("unit", std::string("s"));
-      const std::map<std::string, double> scale = {{"s", 1}, {"ms", 1e-3}, {"us", 1e-6}, {"ns", 1e-9}};
+      const std::map<std::string, double> scale = {
+          {"s", 1}, {"ms", 1e-3}, {"us", 1e-6}, {"ns", 1e-9}};
       if (!scale.count(u)) throw Error(path + ": time.unit: s, ms, us or ns, got '" + u + "'");
       m.time_scale = scale.at(u);
     }
@@ -78,14 +82,20 @@ ColumnMap read_column_map(const std::string& path) {
       throw Error(path + ": needs \"time\": {\"column\": ...} or \"rate_hz\" within 1..2000");
     field = "acc_unit";
     const std::string au = j.value("acc_unit", std::string("auto"));
-    if (au == "g") m.acc_unit = AccUnit::g;
-    else if (au == "m/s^2" || au == "m/s2") m.acc_unit = AccUnit::m_s2;
-    else if (au != "auto") throw Error(path + ": acc_unit: g, m/s^2 or auto, got '" + au + "'");
+    if (au == "g")
+      m.acc_unit = AccUnit::g;
+    else if (au == "m/s^2" || au == "m/s2")
+      m.acc_unit = AccUnit::m_s2;
+    else if (au != "auto")
+      throw Error(path + ": acc_unit: g, m/s^2 or auto, got '" + au + "'");
     field = "gyro_unit";
     const std::string gu = j.value("gyro_unit", std::string("auto"));
-    if (gu == "deg/s" || gu == "dps") m.gyro_unit = GyroUnit::deg_s;
-    else if (gu == "rad/s") m.gyro_unit = GyroUnit::rad_s;
-    else if (gu != "auto") throw Error(path + ": gyro_unit: deg/s, rad/s or auto, got '" + gu + "'");
+    if (gu == "deg/s" || gu == "dps")
+      m.gyro_unit = GyroUnit::deg_s;
+    else if (gu == "rad/s")
+      m.gyro_unit = GyroUnit::rad_s;
+    else if (gu != "auto")
+      throw Error(path + ": gyro_unit: deg/s, rad/s or auto, got '" + gu + "'");
     field = "sensors";
     for (const auto& [site, s] : j.at("sensors").items()) {
       const std::string where = path + ": sensors." + site;
@@ -110,8 +120,10 @@ std::array<std::optional<SensorStream>, kImus> read_mapped_table(const std::stri
   if (f.n_lines() < 2) throw ParseError(path, 1, "header", "a header line and data lines expected");
   const std::string_view header = f.line(0);
   char d = m.delimiter;
-  if (!d) d = header.find('\t') != std::string_view::npos ? '\t'
-              : header.find(';') != std::string_view::npos ? ';' : ',';
+  if (!d)
+    d = header.find('\t') != std::string_view::npos  ? '\t'
+        : header.find(';') != std::string_view::npos ? ';'
+                                                     : ',';
   const auto head = split(header, d);
   auto column = [&](const std::string& name) {
     for (size_t i = 0; i < head.size(); ++i)
@@ -148,12 +160,15 @@ std::array<std::optional<SensorStream>, kImus> read_mapped_table(const std::stri
       if (c.empty() || to_lower(c) == "nan") return std::nan("");
       double v;
       if (!parse_double(c, v))
-        throw ParseError(path, ln + 1, std::string(head[size_t(col)]), "not a number: '" + printable(c) + "'");
+        throw ParseError(path, ln + 1, std::string(head[size_t(col)]),
+                         "not a number: '" + printable(c) + "'");
       return v;
     };
     const double t = t_col >= 0 ? value(t_col) * m.time_scale : double(ln - 1) / m.rate_hz;
     if (!std::isfinite(t)) throw ParseError(path, ln + 1, m.time_column, "no time");
-    auto vec = [&](const std::vector<int>& k) { return Vec3(value(k[0]), value(k[1]), value(k[2])); };
+    auto vec = [&](const std::vector<int>& k) {
+      return Vec3(value(k[0]), value(k[1]), value(k[2]));
+    };
     for (int i = 0; i < kImus; ++i) {
       if (!cols[size_t(i)]) continue;
       const Cols& k = *cols[size_t(i)];

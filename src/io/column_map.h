@@ -25,12 +25,12 @@ struct SensorColumns {
 };
 
 struct ColumnMap {
-  char delimiter = 0;             // 0: detect (tab, comma or semicolon, from the header)
-  std::string time_column;        // empty: rate_hz
-  double time_scale = 1;          // to seconds (ms 1e-3, us 1e-6, ns 1e-9)
+  char delimiter = 0;       // 0: detect (tab, comma or semicolon, from the header)
+  std::string time_column;  // empty: rate_hz
+  double time_scale = 1;    // to seconds (ms 1e-3, us 1e-6, ns 1e-9)
   double rate_hz = 0;
-  AccUnit acc_unit = AccUnit::unknown;     // unknown: detect
-  GyroUnit gyro_unit = GyroUnit::unknown;  // unknown: detect
+  AccUnit acc_unit = AccUnit::unknown;                      // unknown: detect
+  GyroUnit gyro_unit = GyroUnit::unknown;                   // unknown: detect
   std::array<std::optional<SensorColumns>, kImus> sensors;  // by PSP site
 };
 

@@ -31,7 +31,9 @@ std::vector<Channel> channels(const SensorStream& s) {
   return c;
 }
 
-std::string vec_text(const Vec3& v) { return fmt::format("({:g}, {:g}, {:g})", v.x(), v.y(), v.z()); }
+std::string vec_text(const Vec3& v) {
+  return fmt::format("({:g}, {:g}, {:g})", v.x(), v.y(), v.z());
+}
 
 void check_time(const SensorStream& s, std::vector<StreamIssue>& out) {
   for (size_t i = 1; i < s.t_s.size(); ++i)
@@ -117,10 +119,11 @@ void check_copies(const SensorStream& s, std::vector<StreamIssue>& out) {
         same = (!x[i].allFinite() && !y[i].allFinite()) || x[i] == y[i];
       copy[b] = same;
       if (same)
-        out.push_back({s.name, c[b].name,
-                       fmt::format("an exact copy of the {} channel (a column map pointing twice at "
-                                   "the same columns?)",
-                                   c[a].name)});
+        out.push_back(
+            {s.name, c[b].name,
+             fmt::format("an exact copy of the {} channel (a column map pointing twice at "
+                         "the same columns?)",
+                         c[a].name)});
     }
 }
 
@@ -258,7 +261,8 @@ std::vector<StreamIssue> check_stream(const SensorStream& s, const StreamCheckPa
   check_time(s, out);
   for (const Channel& c : channels(s)) check_channel(s, c, p, out);
   if (!s.q.empty() && s.q.size() != s.t_s.size())
-    out.push_back({s.name, "quat", fmt::format("{} values for {} times", s.q.size(), s.t_s.size())});
+    out.push_back(
+        {s.name, "quat", fmt::format("{} values for {} times", s.q.size(), s.t_s.size())});
   check_copies(s, out);
   if (out.empty()) check_units(s, p, out);  // on channels known to be sound
   return out;
@@ -285,12 +289,14 @@ SensorStream resample_stream(const SensorStream& s, double fps) {
   if (s.t_s.size() < 2 || !(fps > 0)) return o;
   const double rate = median_rate(s), fc = 0.4 * fps, T = 4 / fc;  // ~4 lobes each side
   const bool filter = rate > 1.2 * fps;
-  for (double t = s.t_s.front(); t <= s.t_s.back() + 1e-9; t = s.t_s.front() + double(o.t_s.size()) / fps)
+  for (double t = s.t_s.front(); t <= s.t_s.back() + 1e-9;
+       t = s.t_s.front() + double(o.t_s.size()) / fps)
     o.t_s.push_back(t);
   auto channel = [&](const std::vector<Vec3>& in, std::vector<Vec3>& out) {
     if (in.size() != s.t_s.size()) return;
     out.reserve(o.t_s.size());
-    for (double t : o.t_s) out.push_back(filter ? filtered(s, in, t, fc, T) : interpolated(s, in, t));
+    for (double t : o.t_s)
+      out.push_back(filter ? filtered(s, in, t, fc, T) : interpolated(s, in, t));
   };
   channel(s.acc, o.acc);
   channel(s.gyro, o.gyro);

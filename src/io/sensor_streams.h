@@ -13,12 +13,12 @@ namespace psp::io {
 
 /// One physical sensor as recorded. Vector channels are empty or one value per time.
 struct SensorStream {
-  std::string name;              // the vendor's sensor name
-  std::vector<double> t_s;       // sample times, s
-  std::vector<Vec3> acc;         // accelerometer (specific force) in the sensor frame S
-  std::vector<Vec3> gyro;        // angular velocity in S
-  std::vector<Vec3> mag;         // magnetic field in S, any unit
-  std::vector<Quat> q;           // orientation R_IS (w, x, y, z), when the vendor fused one
+  std::string name;         // the vendor's sensor name
+  std::vector<double> t_s;  // sample times, s
+  std::vector<Vec3> acc;    // accelerometer (specific force) in the sensor frame S
+  std::vector<Vec3> gyro;   // angular velocity in S
+  std::vector<Vec3> mag;    // magnetic field in S, any unit
+  std::vector<Quat> q;      // orientation R_IS (w, x, y, z), when the vendor fused one
 };
 
 enum class AccUnit { unknown, g, m_s2 };
@@ -42,9 +42,9 @@ struct StreamIssue {
   std::string message() const;  // "SENSOR: CHANNEL: problem"
 };
 struct StreamCheckParams {
-  double max_nan_run_s = 0.5;     // longer runs of NaN samples are an issue (shorter: held)
-  double clip_fraction = 0.01;    // this share of samples at the channel's extreme = clipped
-  AccUnit declared_acc = AccUnit::unknown;    // what the file says (unknown: not said)
+  double max_nan_run_s = 0.5;   // longer runs of NaN samples are an issue (shorter: held)
+  double clip_fraction = 0.01;  // this share of samples at the channel's extreme = clipped
+  AccUnit declared_acc = AccUnit::unknown;  // what the file says (unknown: not said)
   GyroUnit declared_gyro = GyroUnit::unknown;
 };
 /// Time going back or standing still, channels that copy another, flat or clipped channels, long

@@ -5,7 +5,7 @@
 
 #include "body/motion.h"
 
-namespace psp::viz {
+namespace psp::render {
 
 struct StickRenderParams {
   int n_frames = 6;       // key frames, evenly spaced over the clip
@@ -18,4 +18,4 @@ struct StickRenderParams {
 void render_stick_png(const body::Motion& motion, const std::string& png_path,
                       const StickRenderParams& params = {});
 
-}  // namespace psp::viz
+}  // namespace psp::render

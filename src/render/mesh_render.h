@@ -8,7 +8,7 @@
 
 #include "core/rotation.h"
 
-namespace psp::viz {
+namespace psp::render {
 
 struct MeshView {
   std::vector<Vec3> vertices;  // metres, PSP frame, floor at y = 0
@@ -25,4 +25,4 @@ struct MeshRenderParams {
 void render_meshes_png(const std::vector<MeshView>& meshes, const std::string& png_path,
                        const MeshRenderParams& params = {});
 
-}  // namespace psp::viz
+}  // namespace psp::render

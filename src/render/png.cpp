@@ -1,4 +1,4 @@
-#include "viz/png.h"
+#include "render/png.h"
 
 #include <unistd.h>
 
@@ -6,7 +6,7 @@
 
 #include "core/error.h"
 
-namespace psp::viz {
+namespace psp::render {
 
 void write_png(cairo_surface_t* surface, const std::string& path) {
   const std::string tmp = path + ".part" + std::to_string(getpid());
@@ -20,4 +20,4 @@ void write_png(cairo_surface_t* surface, const std::string& path) {
   }
 }
 
-}  // namespace psp::viz
+}  // namespace psp::render

@@ -1,4 +1,4 @@
-#include "viz/mesh_render.h"
+#include "render/mesh_render.h"
 
 #include <cairo.h>
 #include <fmt/format.h>
@@ -8,9 +8,9 @@
 #include <numeric>
 
 #include "core/error.h"
-#include "viz/png.h"
+#include "render/png.h"
 
-namespace psp::viz {
+namespace psp::render {
 
 namespace {
 
@@ -133,4 +133,4 @@ void render_meshes_png(const std::vector<MeshView>& meshes, const std::string& p
   write_png(surf.get(), path);
 }
 
-}  // namespace psp::viz
+}  // namespace psp::render

@@ -1,4 +1,4 @@
-#include "viz/stick_render.h"
+#include "render/stick_render.h"
 
 #include <cairo.h>
 #include <fmt/format.h>
@@ -9,9 +9,9 @@
 
 #include "body/kinematics.h"
 #include "core/error.h"
-#include "viz/png.h"
+#include "render/png.h"
 
-namespace psp::viz {
+namespace psp::render {
 
 using namespace body;
 
@@ -112,4 +112,4 @@ void render_stick_png(const Motion& m, const std::string& path, const StickRende
   write_png(surf.get(), path);
 }
 
-}  // namespace psp::viz
+}  // namespace psp::render

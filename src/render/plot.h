@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-namespace psp::viz {
+namespace psp::render {
 
 struct Series {
   std::string label;
@@ -21,4 +21,4 @@ struct PlotParams {
 void plot_png(const std::vector<Series>& series, const std::string& path,
               const PlotParams& params = {});
 
-}  // namespace psp::viz
+}  // namespace psp::render

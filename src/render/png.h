@@ -6,9 +6,9 @@
 
 #include <string>
 
-namespace psp::viz {
+namespace psp::render {
 
 /// Writes the surface to `path` atomically; throws psp::Error naming the file.
 void write_png(cairo_surface_t* surface, const std::string& path);
 
-}  // namespace psp::viz
+}  // namespace psp::render

@@ -1,4 +1,4 @@
-#include "viz/plot.h"
+#include "render/plot.h"
 
 #include <cairo.h>
 #include <fmt/format.h>
@@ -8,9 +8,9 @@
 #include <memory>
 
 #include "core/error.h"
-#include "viz/png.h"
+#include "render/png.h"
 
-namespace psp::viz {
+namespace psp::render {
 
 namespace {
 double nice_step(double range) {
@@ -109,4 +109,4 @@ void plot_png(const std::vector<Series>& series, const std::string& path, const 
   write_png(surf.get(), path);
 }
 
-}  // namespace psp::viz
+}  // namespace psp::render
