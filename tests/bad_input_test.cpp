@@ -2,6 +2,7 @@
 // hang or throw anything else.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -10,6 +11,7 @@
 #include "core/text_reader.h"
 #include "io/asf_amc.h"
 #include "io/bvh.h"
+#include "io/npz.h"
 #include "pipeline/tracker.h"
 #include "retarget/motion_file.h"
 #include "retarget/retarget.h"
@@ -163,6 +165,30 @@ TEST(BadInput, MutatedAsfAmcNeverCrashes) {
 }  // namespace psp::io
 
 // ---- body files (psp track --body): issue 16's values no body can have
+
+namespace psp::io {
+namespace {
+
+// issue 16: temporaries of a failed write were left behind; a killed write's leftover is replaced
+// by the next write of the same output. Renaming onto a folder fails even for root.
+TEST(AtomicWrites, AFailedWriteLeavesNoTemporary) {
+  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) / "atomic_tmp";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir / "out.json");  // the output path is a folder
+  std::filesystem::create_directories(dir / "out.npz");
+  EXPECT_THROW(write_text_file((dir / "out.json").string(), "{}"), Error);
+  EXPECT_THROW(write_npz((dir / "out.npz").string(), {npy_f32("x", {1.f}, {1})}), Error);
+  EXPECT_FALSE(std::filesystem::exists(dir / "out.json.tmp"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "out.npz.tmp"));
+  // a leftover of a killed write: the next write replaces it and leaves only the output
+  std::ofstream(dir / "ok.json.tmp") << "half a fi";
+  write_text_file((dir / "ok.json").string(), "{\"a\": 1}\n");
+  EXPECT_FALSE(std::filesystem::exists(dir / "ok.json.tmp"));
+  EXPECT_EQ(TextFile::load((dir / "ok.json").string()).content(), "{\"a\": 1}\n");
+}
+
+}  // namespace
+}  // namespace psp::io
 
 namespace psp::pipeline {
 namespace {

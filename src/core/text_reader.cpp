@@ -46,14 +46,20 @@ void TextFile::split_lines() {
 }
 
 void write_text_file(const std::string& path, const std::string& text) {
+  // one temporary name per output: a write killed half-way leaves PATH.tmp, which the next write of
+  // PATH replaces; a write that fails removes it (issue 16: temporaries were never cleaned)
   const std::string tmp = path + ".tmp";
+  auto fail = [&](const char* what) {
+    std::remove(tmp.c_str());
+    throw Error(path + ": " + what);
+  };
   {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw Error(path + ": cannot write file");
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) fail("cannot write file");
     out << text;
-    if (!out) throw Error(path + ": write failed");
+    if (!out) fail("write failed");
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw Error(path + ": cannot replace file");
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) fail("cannot replace file");
 }
 
 void split_ws(std::string_view line, std::vector<std::string_view>& out) {

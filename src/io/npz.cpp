@@ -91,6 +91,7 @@ void write_npz(const std::string& path, const std::vector<NpyArray>& arrays, boo
     if (idx < 0) {
       if (src) zip_source_free(src);
       zip_discard(z);
+      std::remove(tmp.c_str());
       throw Error(path + ": cannot add " + a.name);
     }
     zip_set_file_compression(z, zip_uint64_t(idx), compress ? ZIP_CM_DEFLATE : ZIP_CM_STORE, 0);
@@ -98,9 +99,13 @@ void write_npz(const std::string& path, const std::vector<NpyArray>& arrays, boo
   if (zip_close(z) != 0) {
     const std::string msg = zip_strerror(z);
     zip_discard(z);
+    std::remove(tmp.c_str());
     throw Error(path + ": " + msg);
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw Error(path + ": cannot replace file");
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());  // the temporary never outlives a failed write
+    throw Error(path + ": cannot replace file");
+  }
 }
 
 namespace {

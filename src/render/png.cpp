@@ -1,7 +1,5 @@
 #include "render/png.h"
 
-#include <unistd.h>
-
 #include <cstdio>
 
 #include "core/error.h"
@@ -9,7 +7,9 @@
 namespace psp::render {
 
 void write_png(cairo_surface_t* surface, const std::string& path) {
-  const std::string tmp = path + ".part" + std::to_string(getpid());
+  // one temporary name per output (as write_text_file, write_npz): a killed write's leftover is
+  // replaced by the next write of the same PNG, a failed write removes its own
+  const std::string tmp = path + ".tmp";
   if (cairo_surface_write_to_png(surface, tmp.c_str()) != CAIRO_STATUS_SUCCESS) {
     std::remove(tmp.c_str());
     throw Error(path + ": cannot write PNG");
