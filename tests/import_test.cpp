@@ -9,7 +9,9 @@
 #include <filesystem>
 #include <fstream>
 
+#include "core/error.h"
 #include "eval/pose_metrics.h"
+#include "io/data_dir.h"
 #include "io/imu_recording.h"
 #include "io/sensor_streams.h"
 #include "pipeline/calibration.h"
@@ -236,6 +238,37 @@ TEST(Import, BrokenChannelsStopTheImportUnlessForced) {
   EXPECT_FALSE(fs::exists(out));
   EXPECT_EQ(std::system((cmd + " --force > /dev/null 2>&1").c_str()), 0);
   EXPECT_TRUE(fs::exists(out));
+}
+
+// the real x-IMU3 recording of ../shared/data (its lower-body folders: pelvis and both shanks
+// have PSP sites; the thighs and feet are ignored): 50 Hz, g and deg/s, vendor orientations
+TEST(Import, XImu3FolderGivesThePelvisAndShanksAt60Hz) {
+  std::string dir;
+  try {
+    dir = io::resolve_data_dir() + "/imu-real/xio-x-imu3-lower-body";
+  } catch (const Error&) {
+    GTEST_SKIP() << "shared data not found (../shared/data or PSP_DATA_DIR): skipped";
+  }
+  if (!fs::exists(dir)) GTEST_SKIP() << dir << " not found: skipped";
+  const fs::path out = scratch("ximu3.npz");
+  fs::remove(out);
+  const std::string cmd = std::string(PSP_BINARY) + " import " + dir + " --out " + out.string() +
+                          " > /dev/null 2> " + scratch("ximu3.log").string();
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  const io::ImuRecording r = io::read_imu_recording(out.string());
+  EXPECT_FALSE(r.calibrated);
+  EXPECT_GT(r.frames.size(), 1000u);  // 18.6 s
+  for (int i = 0; i < kImus; ++i) {
+    const bool present = i == 2 || i == 3 || i == kRootImu;
+    const ImuFrame& f = r.frames[r.frames.size() / 2];
+    EXPECT_EQ(f.acc_m[size_t(i)].allFinite(), present) << kImuNames[size_t(i)];
+    if (!present) continue;
+    std::vector<double> g;
+    for (const ImuFrame& x : r.frames) g.push_back(x.acc_m[size_t(i)].norm());
+    std::nth_element(g.begin(), g.begin() + long(g.size() / 2), g.end());
+    EXPECT_NEAR(g[g.size() / 2], 9.81, 0.6) << kImuNames[size_t(i)];  // in m/s^2 now
+    EXPECT_NEAR(f.R_mb[size_t(i)].determinant(), 1.0, 1e-6);
+  }
 }
 
 }  // namespace

@@ -1,4 +1,5 @@
-// psp import TABLE --map MAP.json --out RAW.npz [--force]: a vendor's CSV / TSV export (any rate,
+// psp import TABLE --map MAP.json | X-IMU3_FOLDER --out RAW.npz [--force]: a vendor's CSV / TSV
+// export or an x-IMU3 folder (any rate,
 // g or m/s^2, deg/s or rad/s) into a PSP raw recording at 60 Hz (docs/real-sensors.md, issue 15):
 // the column map picks each sensor's columns, every channel is checked (broken or mislabelled data
 // stops the import with a message naming the sensor and channel), units go to SI, orientations
@@ -7,11 +8,13 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <filesystem>
 #include <memory>
 
 #include "apps/psp/commands.h"
 #include "core/error.h"
 #include "io/column_map.h"
+#include "io/imu_csv.h"
 #include "io/imu_recording.h"
 #include "io/output_path.h"
 #include "io/sensor_streams.h"
@@ -72,12 +75,35 @@ io::ImuRecording to_recording(const std::array<std::optional<io::SensorStream>, 
   return r;
 }
 
+// An x-IMU3 export: one folder per sensor named by body part (Inertial.csv, Magnetometer.csv,
+// Quaternion.csv); the folders PSP has a site for are read, the others ignored
+std::array<std::optional<io::SensorStream>, kImus> read_ximu3_folders(const std::string& dir,
+                                                                      io::ColumnMap& m) {
+  static const std::pair<const char*, int> kFolders[] = {
+      {"left-forearm", 0},   {"left-lower-arm", 0},  {"right-forearm", 1}, {"right-lower-arm", 1},
+      {"left-lower-leg", 2}, {"right-lower-leg", 3}, {"head", 4},          {"pelvis", 5}};
+  std::array<std::optional<io::SensorStream>, kImus> out;
+  for (const auto& [folder, site] : kFolders) {
+    const std::filesystem::path p = std::filesystem::path(dir) / folder;
+    if (!std::filesystem::exists(p / "Inertial.csv") || out[size_t(site)]) continue;
+    out[size_t(site)] = io::ximu3_stream(io::read_ximu3(p.string()), folder);
+  }
+  m.acc_unit = io::AccUnit::g, m.gyro_unit = io::GyroUnit::deg_s;  // x-IMU3's units (x-io docs)
+  return out;
+}
+
 }  // namespace
 
 void run_import(const ImportArgs& a) {
-  io::check_output(a.out, {a.table, a.map}, "--out", {".npz"});
-  const io::ColumnMap m = io::read_column_map(a.map);
-  auto streams = io::read_mapped_table(a.table, m);
+  std::vector<std::string> inputs = {a.table};
+  if (!a.map.empty()) inputs.push_back(a.map);
+  io::check_output(a.out, inputs, "--out", {".npz"});
+  const bool ximu3 = std::filesystem::is_directory(a.table);
+  if (!ximu3 && a.map.empty())
+    throw Error("--map MAP.json: required for a table (docs/real-sensors.md)");
+  io::ColumnMap m;
+  if (!a.map.empty()) m = io::read_column_map(a.map);
+  auto streams = ximu3 ? read_ximu3_folders(a.table, m) : io::read_mapped_table(a.table, m);
   int problems = 0, sensors = 0;
   for (auto& s : streams) {
     if (!s) continue;
@@ -89,14 +115,20 @@ void run_import(const ImportArgs& a) {
       problems += i.fatal;
     }
   }
-  if (sensors == 0) throw Error(a.map + ": sensors: the map names no PSP site");
+  if (sensors == 0)
+    throw Error(ximu3 ? a.table +
+                            ": no sensor folder PSP has a site for (left-lower-leg, pelvis, ...)"
+                      : a.map + ": sensors: the map names no PSP site");
   for (auto& s : streams)
     if (s) settle_units(*s, m, a.force, problems);
   if (problems > 0 && !a.force)
     throw Error(
         fmt::format("{}: {} problem(s) above; fix the data or the map, or --force to import anyway",
                     a.table, problems));
-  double rate = 0;
+  double rate = 0, t0 = -1e300, t1 = 1e300;  // the span every sensor covers
+  for (auto& s : streams)
+    if (s) t0 = std::max(t0, s->t_s.front()), t1 = std::min(t1, s->t_s.back());
+  if (!(t1 > t0)) throw Error(a.table + ": the sensors' recordings do not overlap in time");
   for (auto& s : streams) {
     if (!s) continue;
     rate = io::median_rate(*s);
@@ -106,7 +138,7 @@ void run_import(const ImportArgs& a) {
                    "psp import: %s: no orientation in the file: %d-axis ESKF (acc + gyro%s)\n",
                    s->name.c_str(), axes, axes == 9 ? " + mag" : "");
     }
-    s = io::resample_stream(*s, 60);
+    s = io::resample_stream(*s, 60, t0, t1);
   }
   const io::ImuRecording rec = to_recording(streams);
   io::write_imu_recording_npz(a.out, rec);
@@ -122,8 +154,8 @@ void add_import(CLI::App& app) {
   auto a = std::make_shared<ImportArgs>();
   CLI::App* cmd =
       app.add_subcommand("import", "a vendor's CSV / TSV export into a PSP raw recording (60 Hz)");
-  cmd->add_option("table", a->table, "the CSV / TSV file")->required();
-  cmd->add_option("--map", a->map, "the column map (JSON; docs/real-sensors.md)")->required();
+  cmd->add_option("table", a->table, "the CSV / TSV file, or an x-IMU3 export folder")->required();
+  cmd->add_option("--map", a->map, "the column map (JSON; docs/real-sensors.md); not for x-IMU3");
   cmd->add_option("--out", a->out, "the raw recording to write (.npz)")->required();
   cmd->add_flag("--force", a->force, "import even after the checks found problems");
   cmd->callback([a] { run_import(*a); });

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+
 #include "core/error.h"
 #include "core/text_reader.h"
 
@@ -55,6 +57,37 @@ XImu3Recording read_ximu3(const std::string& dir) {
     r.quat.push_back(Quat(row[1], row[2], row[3], row[4]).normalized());
   }
   return r;
+}
+
+SensorStream ximu3_stream(const XImu3Recording& r, const std::string& name) {
+  SensorStream s;
+  s.name = name;
+  for (const ImuSample& x : r.inertial) {
+    s.t_s.push_back(x.t);
+    s.acc.push_back(x.acc_g);
+    s.gyro.push_back(x.gyro_dps);
+  }
+  // index of the last sample at or before t in times (0 if none), and the fraction to the next
+  auto locate = [](const std::vector<double>& times, double t, size_t& i) {
+    i = size_t(std::upper_bound(times.begin(), times.end(), t) - times.begin());
+    i = i == 0 ? 0 : i - 1;
+    if (i + 1 >= times.size()) return 0.0;
+    return std::clamp((t - times[i]) / (times[i + 1] - times[i]), 0.0, 1.0);
+  };
+  if (r.mag.size() >= 2)
+    for (double t : s.t_s) {
+      size_t i;
+      const double u = locate(r.mag_t, t, i);
+      s.mag.push_back(i + 1 < r.mag.size() ? Vec3((1 - u) * r.mag[i] + u * r.mag[i + 1])
+                                           : r.mag[i]);
+    }
+  if (r.quat.size() >= 2)
+    for (double t : s.t_s) {
+      size_t i;
+      const double u = locate(r.quat_t, t, i);
+      s.q.push_back(i + 1 < r.quat.size() ? r.quat[i].slerp(u, r.quat[i + 1]) : r.quat[i]);
+    }
+  return s;
 }
 
 }  // namespace psp::io

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/rotation.h"
+#include "io/sensor_streams.h"
 
 namespace psp::io {
 
@@ -27,5 +28,10 @@ struct XImu3Recording {
 
 /// Reads one sensor folder; throws psp::ParseError naming file, line and column.
 XImu3Recording read_ximu3(const std::string& dir);
+
+/// The folder as one stream on the inertial clock (acc in g, gyro in deg/s as recorded; the
+/// magnetometer interpolated and the vendor orientation slerped onto the inertial times), for
+/// psp import.
+SensorStream ximu3_stream(const XImu3Recording& r, const std::string& name);
 
 }  // namespace psp::io

@@ -284,13 +284,17 @@ double median_rate(const SensorStream& s) {
 }
 
 SensorStream resample_stream(const SensorStream& s, double fps) {
+  if (s.t_s.empty()) return resample_stream(s, fps, 0, -1);
+  return resample_stream(s, fps, s.t_s.front(), s.t_s.back());
+}
+
+SensorStream resample_stream(const SensorStream& s, double fps, double t_start, double t_end) {
   SensorStream o;
   o.name = s.name;
-  if (s.t_s.size() < 2 || !(fps > 0)) return o;
+  if (s.t_s.size() < 2 || !(fps > 0) || !(t_end >= t_start)) return o;
   const double rate = median_rate(s), fc = 0.4 * fps, T = 4 / fc;  // ~4 lobes each side
   const bool filter = rate > 1.2 * fps;
-  for (double t = s.t_s.front(); t <= s.t_s.back() + 1e-9;
-       t = s.t_s.front() + double(o.t_s.size()) / fps)
+  for (double t = t_start; t <= t_end + 1e-9; t = t_start + double(o.t_s.size()) / fps)
     o.t_s.push_back(t);
   auto channel = [&](const std::vector<Vec3>& in, std::vector<Vec3>& out) {
     if (in.size() != s.t_s.size()) return;

@@ -59,6 +59,8 @@ void to_si(SensorStream& s, AccUnit acc, GyroUnit gyro);
 /// faster than 1.2 fps, else Catmull-Rom interpolation; orientations by slerp. NaN samples are
 /// left out of the filter; an output time with no finite input near it is NaN.
 SensorStream resample_stream(const SensorStream& s, double fps);
+/// The same on a given grid start..end (several sensors on one clock: their common span).
+SensorStream resample_stream(const SensorStream& s, double fps, double t_start, double t_end);
 
 /// The median sample rate of a stream, Hz (0 with fewer than 2 samples).
 double median_rate(const SensorStream& s);
