@@ -17,7 +17,7 @@ target=psp_tests
 [ "${1:-}" = "--ci" ] && target=psp_core_tests && export PSP_DATA_DIR=none
 cmake --build build-asan -j"$(nproc)" --target $target
 # tests that run the psp binary (not built here) are left to the normal run
-SKIP='BodyFile.*:SmplNpz.ExportUsesTheWearerTheResultNames'
+SKIP='BodyFile.*:SmplNpz.ExportUsesTheWearerTheResultNames:Import.*:LiveEndToEnd.AKilledSessionIsRecoveredFromItsJournal'
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1:fast_unwind_on_malloc=0
 export LSAN_OPTIONS=suppressions=$(pwd)/tests/lsan.supp  # third-party process-lifetime caches only
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1

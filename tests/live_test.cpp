@@ -5,8 +5,11 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <csignal>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <random>
 #include <thread>
@@ -902,6 +905,47 @@ TEST(LiveEndToEnd, ReplayEqualsOfflineTracking) {
   EXPECT_EQ(d.frames, 200);
   EXPECT_LT(d.max_deg, 1e-3);  // float32 npz rounding only
   EXPECT_LT(d.root_max_cm, 1e-3);
+  EXPECT_FALSE(std::filesystem::exists(p.record_prefix + ".journal"));  // ended: files written
+}
+
+// issue 16: a killed psp live lost its whole --record session. Now the journal it appends to is
+// recovered by psp recover: a session killed with SIGKILL comes back as the offline tracking of
+// the frames it had tracked (to the journal's float32 rounding).
+TEST(LiveEndToEnd, AKilledSessionIsRecoveredFromItsJournal) {
+  const std::string prefix = ::testing::TempDir() + "/killed";
+  for (const char* ext : {".journal", ".npz", ".bvh", "_sensors.npz"})
+    std::filesystem::remove(prefix + ext);
+  const std::string pid_file = prefix + ".pid";
+  const std::string cmd = std::string(PSP_BINARY) + " live --source replay:" + kSample +
+                          " --record " + prefix + " > /dev/null 2>&1 & echo $! > " + pid_file;
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  // wait for 2 s of frames in the journal (flushed every 60 frames), then kill it hard
+  for (int k = 0; k < 300; ++k) {
+    std::error_code ec;
+    if (std::filesystem::file_size(prefix + ".journal", ec) > 60000 && !ec) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  long pid = 0;
+  std::ifstream(pid_file) >> pid;
+  ASSERT_GT(pid, 0);
+  ::kill(pid_t(pid), SIGKILL);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  const long n = recover_session(prefix);
+  EXPECT_GE(n, 60);
+  const Session got = read_session(prefix + ".npz");
+  ASSERT_EQ(got.motion.n_frames(), n);
+  io::ImuRecording rec = io::read_imu_recording(kSample);
+  rec.frames.resize(size_t(n)), rec.gt_pose.resize(size_t(n)), rec.gt_trans.resize(size_t(n));
+  pipeline::TrackerParams tp;  // what psp live runs by default: psp with physics on the wearer
+  const pipeline::TrackerModel model(kModels, body::choose_body({}, io::recorded_wearer(rec)).body,
+                                     tp);
+  const pipeline::TrackResult offline = pipeline::track_recording(model, rec, false, false);
+  const eval::MotionDiff d = eval::diff_motions(got.motion, got.time_s, offline.motion);
+  EXPECT_EQ(d.frames, n);
+  EXPECT_LT(d.max_deg, 0.01);  // float32 quaternions in the journal
+  EXPECT_LT(d.root_max_cm, 0.01);
+  EXPECT_TRUE(std::filesystem::exists(prefix + ".bvh"));
+  EXPECT_EQ(io::read_imu_recording(prefix + "_sensors.npz").frames.size(), size_t(n));
 }
 
 // a source that delivers its whole recording in one poll (a stalled receiver's backlog)

@@ -172,6 +172,19 @@ void run_send(const SendArgs& a) {
 
 }  // namespace
 
+void add_recover(CLI::App& app) {
+  auto prefix = std::make_shared<std::string>();
+  CLI::App* cmd = app.add_subcommand(
+      "recover",
+      "write a killed psp live session's --record files from its journal (PREFIX.journal)");
+  cmd->add_option("prefix", *prefix, "the --record PREFIX of the session")->required();
+  cmd->callback([prefix] {
+    const long n = live::recover_session(*prefix);
+    std::printf("recovered %ld frames (%.1f s) into %s.bvh, %s.npz, %s_sensors.npz\n", n,
+                double(n) / 60, prefix->c_str(), prefix->c_str(), prefix->c_str());
+  });
+}
+
 void add_live(CLI::App& app) {
   auto a = std::make_shared<LiveArgs>();
   CLI::App* cmd = app.add_subcommand("live", "real-time tracking from live sensors (docs/live.md)");
@@ -209,7 +222,7 @@ void add_live(CLI::App& app) {
   cmd->add_option("--ws", a->ws, "WebSocket port for the browser viewer");
   cmd->add_option("--record", a->record,
                   "record the session: PREFIX.bvh, PREFIX.npz, PREFIX_sensors.npz (+ _raw.npz, "
-                  "_calibration.json)");
+                  "_calibration.json); PREFIX.journal meanwhile, for psp recover after a kill");
   cmd->add_option("--out-unit", a->out_unit, "length unit of PREFIX.bvh: m (Blender), cm, mm, in")
       ->capture_default_str();
   cmd->add_option("--lag-ms", a->lag_ms, "wait this long for late samples before holding a sensor")

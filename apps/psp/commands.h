@@ -24,6 +24,7 @@ void add_demo(CLI::App& app);
 void add_calibrate(CLI::App& app);
 void add_import(CLI::App& app);
 void add_live(CLI::App& app);
+void add_recover(CLI::App& app);
 void add_diff(CLI::App& app);
 void add_view(CLI::App& app);
 

@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   psp::apps::add_calibrate(app);
   psp::apps::add_import(app);
   psp::apps::add_live(app);
+  psp::apps::add_recover(app);
   psp::apps::add_diff(app);
   psp::apps::add_view(app);
   // a first word that is no command: say so (CLI11 only says "a subcommand is required")

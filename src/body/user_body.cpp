@@ -70,6 +70,10 @@ UserBody load_body_file(const std::string& path) {
   } catch (const nlohmann::json::exception& e) {
     throw Error(path + ": not valid JSON: " + e.what());
   }
+  return body_from_json(j, path);
+}
+
+UserBody body_from_json(const nlohmann::json& j, const std::string& path) {
   UserBody b;
   std::string field = "offsets_m";
   try {

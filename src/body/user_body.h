@@ -67,6 +67,8 @@ nlohmann::json body_file_json(const BodyShape& shape,
                               const std::array<ImuSite, kImus>* sites = nullptr);
 /// Reads a body file; throws psp::Error naming the file and the field.
 UserBody load_body_file(const std::string& path);
+/// The same from its JSON (`where` names it in errors).
+UserBody body_from_json(const nlohmann::json& j, const std::string& where);
 
 /// The skinned mesh of a spec for display: the MPFB2 body at that age, sex and height, or in paper
 /// mode the template's mesh scaled like its bones.

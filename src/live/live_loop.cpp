@@ -4,7 +4,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <fstream>
 #include <memory>
+#include <nlohmann/json.hpp>
 
 #include "core/error.h"
 #include "core/field_check.h"
@@ -54,6 +56,48 @@ struct Recorder {
     input.frames.reserve(size_t(frames)), raw.reserve(size_t(frames));
   }
 };
+
+// The session journal (issue 16: a killed session lost its --record): every tracked frame is
+// appended to PREFIX.journal as one fixed-size record through a buffer sized at start (no
+// allocation per frame), flushed about once a second; a session that ends writes its files and
+// removes it; after a kill `psp recover PREFIX` writes the files from it.
+constexpr const char* kJournalMagic = "PSP-LIVE-JOURNAL 1";
+struct JournalRecord {
+  double t_s;
+  float root_w[3];
+  float q_local[body::kNumJoints][4];  // (w, x, y, z)
+  std::uint8_t flags[kImus];
+  std::uint8_t pad[2];
+  float input[kImus][10];  // R_MB as (w, x, y, z), acc_m, gyro_m
+};
+
+JournalRecord journal_record(double t, const pipeline::TrackerOutput& o,
+                             const std::array<std::uint8_t, kImus>& flags, const ImuFrame& in) {
+  JournalRecord r{};
+  r.t_s = t;
+  for (int k = 0; k < 3; ++k) r.root_w[k] = float(o.root_w[k]);
+  for (int j = 0; j < body::kNumJoints; ++j) {
+    const Quat q(o.R_local[size_t(j)]);
+    r.q_local[j][0] = float(q.w()), r.q_local[j][1] = float(q.x());
+    r.q_local[j][2] = float(q.y()), r.q_local[j][3] = float(q.z());
+  }
+  for (int i = 0; i < kImus; ++i) {
+    r.flags[i] = flags[size_t(i)];
+    const Quat q(in.R_mb[size_t(i)]);
+    const float v[10] = {float(q.w()),
+                         float(q.x()),
+                         float(q.y()),
+                         float(q.z()),
+                         float(in.acc_m[size_t(i)].x()),
+                         float(in.acc_m[size_t(i)].y()),
+                         float(in.acc_m[size_t(i)].z()),
+                         float(in.gyro_m[size_t(i)].x()),
+                         float(in.gyro_m[size_t(i)].y()),
+                         float(in.gyro_m[size_t(i)].z())};
+    std::copy(v, v + 10, r.input[i]);
+  }
+  return r;
+}
 
 struct LatencyRing {
   std::vector<float> us = std::vector<float>(1 << 16);
@@ -162,7 +206,32 @@ struct Session {
   double last_data = 0, last_status = 0, status_frames_t = 0;
   long status_frames = 0;
   bool prompted = false, rss_taken = false;
+  std::FILE* journal = nullptr;
+  std::vector<char> journal_buf;
+  ~Session() {
+    if (journal) std::fclose(journal);
+  }
 };
+
+void open_journal(Session& x) {
+  const std::string path = x.p.record_prefix + ".journal";
+  x.journal = std::fopen(path.c_str(), "wb");
+  if (!x.journal) throw Error(path + ": cannot write the session journal");
+  x.journal_buf.resize(1 << 20);
+  std::setvbuf(x.journal, x.journal_buf.data(), _IOFBF, x.journal_buf.size());
+  body::BodySpec spec = x.p.wearer;
+  spec.height_m = x.model.body().shape.height;
+  const nlohmann::json h = {
+      {"fps", x.p.assembler.fps},
+      {"bvh_unit", int(x.p.bvh_unit)},
+      {"wearer",
+       {{"height_m", spec.height_m}, {"age", spec.age}, {"sex", std::string(1, spec.sex)}}},
+      {"body",
+       body::body_file_json(x.model.body().shape, x.model.body().segments, "live session", {})}};
+  const std::string head = std::string(kJournalMagic) + "\n" + h.dump() + "\n";
+  std::fwrite(head.data(), 1, head.size(), x.journal);
+  std::fflush(x.journal);
+}
 
 // Start: outputs, the recorder, the assembler bound to the source, calibration and tracker states
 void open_session(Session& x) {
@@ -175,8 +244,8 @@ void open_session(Session& x) {
     x.ctl.ws_port = x.ws->port();
   }
   x.recording = !x.p.record_prefix.empty();
-  if (x.recording)
-    x.rec.reserve(long(x.p.assembler.fps * 600));  // 10 minutes before the first regrowth
+  if (x.recording) x.rec.reserve(long(x.p.assembler.fps * 600));  // 10 min before a regrowth
+  if (x.recording) open_journal(x);
   assembler_bind(x.as, x.map, x.src);
   x.bound_devices = x.src.device_count();
   pipeline::tracker_reset(x.model, x.ts);
@@ -219,6 +288,9 @@ void track_frame(Session& x, const ImuFrame& in) {
     x.rec.times.push_back(float(x.frame.t_s));
     x.rec.flags.insert(x.rec.flags.end(), x.frame.flag.begin(), x.frame.flag.end());
     x.rec.input.frames.push_back(in);
+    const JournalRecord r = journal_record(x.frame.t_s, x.out, x.frame.flag, in);
+    std::fwrite(&r, sizeof r, 1, x.journal);
+    if (x.s.frames % 60 == 59) std::fflush(x.journal);  // at most a second lost to a kill
   }
   ++x.s.frames;
   x.ctl.frames = x.s.frames;
@@ -315,29 +387,36 @@ void summarise(Session& x) {
   s.calibration = x.cal;
 }
 
+// The --record files of the output and the tracker's input (BVH, SMPL npz, _sensors.npz), from a
+// session or recovered from its journal
+void write_session_files(const std::string& prefix, double fps, io::LengthUnit unit,
+                         const body::UserBody& body, const body::BodySpec& spec, Recorder& rec) {
+  rec.motion.fps = fps;
+  rec.motion.shape = body.shape;
+  io::BvhWriteParams bw;
+  bw.unit = unit;
+  io::write_bvh_file(prefix + ".bvh", rec.motion, bw);
+  const std::int64_t n = std::int64_t(rec.times.size());
+  io::write_smpl_npz(
+      prefix + ".npz", rec.motion, body, spec,
+      {io::npy_f32("time", rec.times, {n}), io::npy_u8("site_flags", rec.flags, {n, kImus})});
+  rec.input.fps = fps;
+  rec.input.height_m = body.shape.height;
+  rec.input.age = spec.age, rec.input.sex = spec.sex;
+  io::write_imu_recording_npz(prefix + "_sensors.npz", rec.input);
+  std::fprintf(stderr, "wrote %s.bvh, %s.npz, %s_sensors.npz", prefix.c_str(), prefix.c_str(),
+               prefix.c_str());
+}
+
 // The --record files, whatever stopped the session: BVH and SMPL npz of the output, the tracker's
 // input, and the raw sensors with their calibration
 void write_recording(Session& x) {
   const LiveParams& p = x.p;
   const pipeline::TrackerModel& model = x.model;
   Recorder& rec = x.rec;
-  rec.motion.fps = p.assembler.fps;
-  rec.motion.shape = model.body().shape;
-  io::BvhWriteParams bw;
-  bw.unit = p.bvh_unit;
-  io::write_bvh_file(p.record_prefix + ".bvh", rec.motion, bw);
   body::BodySpec spec = p.wearer;  // the real wearer (was always written as a male of unknown age)
   spec.height_m = model.body().shape.height;
-  const std::int64_t n = x.s.frames;
-  io::write_smpl_npz(
-      p.record_prefix + ".npz", rec.motion, model.body(), spec,
-      {io::npy_f32("time", rec.times, {n}), io::npy_u8("site_flags", rec.flags, {n, kImus})});
-  rec.input.fps = p.assembler.fps;
-  rec.input.height_m = model.body().shape.height;
-  rec.input.age = spec.age, rec.input.sex = spec.sex;
-  io::write_imu_recording_npz(p.record_prefix + "_sensors.npz", rec.input);
-  std::fprintf(stderr, "wrote %s.bvh, %s.npz, %s_sensors.npz", p.record_prefix.c_str(),
-               p.record_prefix.c_str(), p.record_prefix.c_str());
+  write_session_files(p.record_prefix, p.assembler.fps, p.bvh_unit, model.body(), spec, rec);
   if (x.cal && !rec.raw.empty()) {  // raw sensors as read (calibration phase included), for psp
                                     // calibrate / track
     io::ImuRecording raw;
@@ -374,7 +453,60 @@ LiveSummary run_live(const pipeline::TrackerModel& model, SensorSource& src, con
   if (p.status_period_s > 0) std::fprintf(stderr, "\n");
   summarise(x);
   if (x.recording && x.s.frames > 0) write_recording(x);
+  if (x.journal) {  // the files are written (or there was nothing to record): the journal goes
+    std::fclose(x.journal);
+    x.journal = nullptr;
+    std::remove((p.record_prefix + ".journal").c_str());
+  }
   return x.s;
+}
+
+long recover_session(const std::string& prefix) {
+  const std::string path = prefix + ".journal";
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path + ": cannot open (a session that ended normally removes its journal)");
+  std::string magic, header;
+  std::getline(in, magic);
+  std::getline(in, header);
+  if (magic != kJournalMagic) throw Error(path + ": not a psp live journal");
+  nlohmann::json h;
+  body::BodySpec spec;
+  double fps = 60;
+  int unit = 0;
+  try {
+    h = nlohmann::json::parse(header);
+    spec.height_m = h.at("wearer").at("height_m").get<double>();
+    spec.age = h.at("wearer").at("age").get<double>();
+    spec.sex = h.at("wearer").at("sex").get<std::string>().at(0);
+    fps = h.at("fps").get<double>();
+    unit = h.at("bvh_unit").get<int>();
+  } catch (const std::exception& e) {
+    throw Error(path + ": header: " + e.what());
+  }
+  const body::UserBody body = body::body_from_json(h.at("body"), path + ": body");
+  Recorder rec;
+  JournalRecord r;
+  while (in.read(reinterpret_cast<char*>(&r), sizeof r)) {  // a torn last record is left out
+    for (int j = 0; j < body::kNumJoints; ++j) {
+      const float* q = r.q_local[j];
+      rec.motion.R_local.push_back(Quat(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix());
+    }
+    rec.motion.root_w.push_back(Vec3(r.root_w[0], r.root_w[1], r.root_w[2]));
+    rec.times.push_back(float(r.t_s));
+    rec.flags.insert(rec.flags.end(), r.flags, r.flags + kImus);
+    ImuFrame f;
+    for (int i = 0; i < kImus; ++i) {
+      const float* v = r.input[i];
+      f.R_mb[size_t(i)] = Quat(v[0], v[1], v[2], v[3]).normalized().toRotationMatrix();
+      f.acc_m[size_t(i)] = Vec3(v[4], v[5], v[6]);
+      f.gyro_m[size_t(i)] = Vec3(v[7], v[8], v[9]);
+    }
+    rec.input.frames.push_back(f);
+  }
+  if (rec.times.empty()) throw Error(path + ": no complete frame recorded");
+  write_session_files(prefix, fps, io::LengthUnit(unit), body, spec, rec);
+  std::fprintf(stderr, " (recovered from %s)\n", path.c_str());
+  return long(rec.times.size());
 }
 
 }  // namespace psp::live

@@ -64,4 +64,8 @@ LiveSummary run_live(const pipeline::TrackerModel& model, SensorSource& source,
 /// Resident set size of this process, kB (from /proc/self/statm).
 long resident_kb();
 
+/// Writes a killed session's --record files (PREFIX.bvh, .npz, _sensors.npz; not the raw sensors)
+/// from its journal PREFIX.journal; returns the frames recovered. psp::Error naming the file.
+long recover_session(const std::string& record_prefix);
+
 }  // namespace psp::live
