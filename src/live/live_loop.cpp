@@ -70,6 +70,7 @@ struct JournalRecord {
   std::uint8_t pad[2];
   float input[kImus][10];  // R_MB as (w, x, y, z), acc_m, gyro_m
 };
+static_assert(sizeof(JournalRecord) == 656, "the journal's record layout is a file format");
 
 JournalRecord journal_record(double t, const pipeline::TrackerOutput& o,
                              const std::array<std::uint8_t, kImus>& flags, const ImuFrame& in) {
