@@ -1,9 +1,9 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# one binary for the whole suite (start-up costs add up once torch joins; deps_eval section 1)
-add_executable(psp_tests
-  test_main.cpp
+# the tests of the layers up to the runtime (core, body, io, retarget, synth, physics, render, nn,
+# pipeline): in the suite, and alone for the sanitizer pass (psp_core_tests below)
+set(PSP_CORE_TEST_SOURCES
   rotation_test.cpp
   skeleton_test.cpp
   kinematics_test.cpp
@@ -13,24 +13,29 @@ add_executable(psp_tests
   name_map_test.cpp
   retarget_test.cpp
   render_test.cpp
-  shared_data_test.cpp
   body_model_test.cpp
   mass_test.cpp
   body_tables_test.cpp
   eskf_test.cpp
   synth_test.cpp
-  dataset_test.cpp
   augment_test.cpp
-  view_test.cpp
-  contact_timing_test.cpp
   qp_test.cpp
-  physics_test.cpp
-  pose_features_test.cpp
   imu_recording_test.cpp
   calibration_test.cpp
-  live_test.cpp
   interchange_test.cpp
   sensor_streams_test.cpp
+)
+# one binary for the whole suite (start-up costs add up once torch joins; deps_eval section 1)
+add_executable(psp_tests
+  test_main.cpp
+  ${PSP_CORE_TEST_SOURCES}
+  shared_data_test.cpp
+  dataset_test.cpp
+  view_test.cpp
+  contact_timing_test.cpp
+  physics_test.cpp
+  pose_features_test.cpp
+  live_test.cpp
   import_test.cpp
 )
 target_link_libraries(psp_tests PRIVATE psp GTest::gtest PkgConfig::CAIRO ${CMAKE_DL_LIBS})
@@ -40,31 +45,8 @@ target_include_directories(psp_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 gtest_discover_tests(psp_tests DISCOVERY_TIMEOUT 60)
 
 # The sanitizer pass of CI (scripts/sanitize.sh --ci; issue 16: keep CI well under 30 minutes):
-# the tests of the layers up to the runtime (core, body, io, retarget, synth, physics, render, nn,
-# pipeline), readers of untrusted input and the numerics first. Built only on request.
-add_executable(psp_core_tests EXCLUDE_FROM_ALL
-  test_main.cpp
-  rotation_test.cpp
-  skeleton_test.cpp
-  kinematics_test.cpp
-  bvh_test.cpp
-  asf_amc_test.cpp
-  bad_input_test.cpp
-  name_map_test.cpp
-  retarget_test.cpp
-  render_test.cpp
-  body_model_test.cpp
-  mass_test.cpp
-  body_tables_test.cpp
-  eskf_test.cpp
-  synth_test.cpp
-  augment_test.cpp
-  qp_test.cpp
-  imu_recording_test.cpp
-  calibration_test.cpp
-  interchange_test.cpp
-  sensor_streams_test.cpp
-)
+# PSP_CORE_TEST_SOURCES, readers of untrusted input and the numerics first. Built only on request.
+add_executable(psp_core_tests EXCLUDE_FROM_ALL test_main.cpp ${PSP_CORE_TEST_SOURCES})
 target_link_libraries(psp_core_tests PRIVATE psp_retarget psp_synth psp_render psp_runtime GTest::gtest
                       PkgConfig::CAIRO ${CMAKE_DL_LIBS})
 target_include_directories(psp_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
