@@ -112,6 +112,7 @@ psp_layer(psp_io
     src/io/output_path.cpp
     src/io/sensor_streams.cpp
     src/io/column_map.cpp
+    src/io/bids_motion.cpp
     src/io/imu_recording.cpp
     src/io/gltf.cpp
     src/io/smpl_npz.cpp
@@ -166,6 +167,7 @@ psp_layer(psp_runtime
     src/pipeline/tracker.cpp
     src/pipeline/offline.cpp
     src/pipeline/calibration.cpp
+    src/pipeline/standing_calibration.cpp
   DEPS PUBLIC psp_io psp_physics)
 psp_layer(psp_live
   OWN live

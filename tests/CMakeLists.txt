@@ -24,6 +24,8 @@ set(PSP_CORE_TEST_SOURCES
   calibration_test.cpp
   interchange_test.cpp
   sensor_streams_test.cpp
+  bids_motion_test.cpp
+  standing_calibration_test.cpp
 )
 # one binary for the whole suite (start-up costs add up once torch joins; deps_eval section 1)
 add_executable(psp_tests

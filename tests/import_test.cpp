@@ -96,6 +96,64 @@ void write_map(const fs::path& path, bool quats) {
   f << "}}\n";
 }
 
+// the BIDS-motion layout: channels.tsv + motion.json + a header-less motion.tsv, times in a
+// LATENCY channel, and a tracked point PSP has no site for (ignored)
+void write_bids(const fs::path& dir, const std::array<io::SensorStream, kImus>& s) {
+  fs::create_directories(dir);
+  const std::string stem = (dir / "sub-01_task-walk_tracksys-imu").string();
+  std::ofstream c(stem + "_channels.tsv"), m(stem + "_motion.tsv"), j(stem + "_motion.json");
+  c << "name\tcomponent\ttype\ttracked_point\tunits\n";
+  c << "t\tn/a\tLATENCY\tn/a\ts\n";
+  const char* kQ[] = {"quat_x", "quat_y", "quat_z", "quat_w"};
+  for (int i = 0; i < kImus + 1; ++i) {
+    const std::string v = i < kImus ? kVendor[i] : "LeftThigh";
+    for (const char* ax : {"x", "y", "z"}) {
+      c << v << "_acc_" << ax << '\t' << ax << "\tACCEL\t" << v << "\tg\n";
+      c << v << "_gyr_" << ax << '\t' << ax << "\tGYRO\t" << v << "\tdeg/s\n";
+    }
+    for (const char* q : kQ) c << v << '_' << q << '\t' << q << "\tORNT\t" << v << "\tn/a\n";
+  }
+  j << R"({"SamplingFrequency": 200, "TaskName": "walk", "TrackingSystemName": "IMU"})"
+    << "\n";
+  m.precision(9);
+  for (size_t t = 0; t < s[0].t_s.size(); ++t) {
+    m << s[0].t_s[t];
+    for (int i = 0; i < kImus + 1; ++i) {
+      const io::SensorStream& x = s[size_t(std::min(i, kImus - 1))];
+      const Vec3 a = x.acc[t] / kG, w = x.gyro[t] / kDeg;
+      for (int k = 0; k < 3; ++k) m << '\t' << a[k] << '\t' << w[k];
+      m << '\t' << x.q[t].x() << '\t' << x.q[t].y() << '\t' << x.q[t].z() << '\t' << x.q[t].w();
+    }
+    m << '\n';
+  }
+}
+
+// the x-IMU3 export: one folder per sensor named by body part (x-io's CSV headers and units)
+void write_ximu3(const fs::path& dir, const std::array<io::SensorStream, kImus>& s) {
+  const char* kFolder[kImus] = {"left-forearm",    "right-forearm", "left-lower-leg",
+                                "right-lower-leg", "head",          "pelvis"};
+  for (int i = 0; i < kImus; ++i) {
+    const fs::path d = dir / kFolder[i];
+    fs::create_directories(d);
+    std::ofstream in(d / "Inertial.csv"), q(d / "Quaternion.csv"), mg(d / "Magnetometer.csv");
+    in << "Timestamp (us),Gyroscope X (deg/s),Gyroscope Y (deg/s),Gyroscope Z (deg/s),"
+          "Accelerometer X (g),Accelerometer Y (g),Accelerometer Z (g)\n";
+    q << "Timestamp (us),W,X,Y,Z\n";
+    mg << "Timestamp (us),X (a.u.),Y (a.u.),Z (a.u.)\n";
+    in.precision(9), q.precision(9), mg.precision(9);
+    const io::SensorStream& x = s[size_t(i)];
+    for (size_t t = 0; t < x.t_s.size(); ++t) {
+      const long us = std::lround(x.t_s[t] * 1e6) + 917418209;  // a device clock
+      const Vec3 a = x.acc[t] / kG, w = x.gyro[t] / kDeg;
+      in << us << ',' << w.x() << ',' << w.y() << ',' << w.z() << ',' << a.x() << ',' << a.y()
+         << ',' << a.z() << '\n';
+      q << us << ',' << x.q[t].w() << ',' << x.q[t].x() << ',' << x.q[t].y() << ',' << x.q[t].z()
+        << '\n';
+      mg << us << ',' << x.mag[t].x() << ',' << x.mag[t].y() << ',' << x.mag[t].z() << '\n';
+    }
+  }
+}
+
 // tracks a raw recording after calibrating it on its first 3 s (psp make-raw's alignment + T-pose,
 // 0.1 s away from the step between them, which resampling spreads) or with a given calibration
 std::vector<eval::Pose> calibrate_and_track(io::ImuRecording rec, const pipeline::TrackerModel& m,
@@ -115,20 +173,31 @@ struct Round {
   size_t frames = 0;
 };
 
-Round round_trip(bool quats) {
-  const fs::path raw = scratch("raw60.npz"), table = scratch(quats ? "vendor_q.tsv" : "vendor.tsv"),
-                 map = scratch(quats ? "map_q.json" : "map.json"),
-                 back = scratch(quats ? "back_q.npz" : "back.npz");
+enum class Layout { table, bids, ximu3 };
+
+Round round_trip(Layout layout, bool quats = true) {
+  const std::string tag = layout == Layout::bids    ? "bids"
+                          : layout == Layout::ximu3 ? "ximu3"
+                                                    : (quats ? "table_q" : "table");
+  const fs::path raw = scratch("raw60.npz"), table = scratch(tag + ".tsv"),
+                 map = scratch(tag + "_map.json"), back = scratch(tag + "_back.npz");
   const std::string make = std::string(PSP_BINARY) + " make-raw " + kSource +
                            "/samples/demo_child.npz " + raw.string() + " --seed 5 > /dev/null";
   EXPECT_EQ(std::system(make.c_str()), 0);
   const io::ImuRecording clean = io::read_imu_recording(raw.string());
-  write_table(table, upsampled(clean, 200), quats);
-  write_map(map, quats);
+  std::string input = table.string(), map_opt = " --map " + map.string();
+  if (layout == Layout::table) {
+    write_table(table, upsampled(clean, 200), quats);
+    write_map(map, quats);
+  } else {
+    input = scratch(tag).string();
+    fs::remove_all(input);
+    (layout == Layout::bids ? write_bids : write_ximu3)(input, upsampled(clean, 200));
+    map_opt.clear();
+  }
   fs::remove(back);
-  const std::string imp = std::string(PSP_BINARY) + " import " + table.string() + " --map " +
-                          map.string() + " --out " + back.string() + " > /dev/null 2> " +
-                          scratch("import.log").string();
+  const std::string imp = std::string(PSP_BINARY) + " import " + input + map_opt + " --out " +
+                          back.string() + " > /dev/null 2> " + scratch(tag + ".log").string();
   EXPECT_EQ(std::system(imp.c_str()), 0);
   const io::ImuRecording got = io::read_imu_recording(back.string());
   EXPECT_FALSE(got.calibrated);
@@ -146,11 +215,27 @@ Round round_trip(bool quats) {
 }
 
 TEST(Import, VendorTableAt200HzInGAndDegreesTracksLikeTheClean60HzRecording) {
-  const Round r = round_trip(true);
+  const Round r = round_trip(Layout::table);
   std::printf(
       "[ import ] vendor orientations, 200 Hz, g, deg/s: SIP %.2f deg, angle %.2f deg from the "
       "clean run (%zu frames)\n",
       r.sip_deg, r.angle_deg, r.frames);
+  EXPECT_LT(r.sip_deg, 2.0);
+  EXPECT_LT(r.angle_deg, 2.0);
+}
+
+TEST(Import, BidsMotionAt200HzTracksLikeTheClean60HzRecording) {
+  const Round r = round_trip(Layout::bids);
+  std::printf("[ import ] BIDS motion, 200 Hz, g, deg/s: SIP %.2f deg, angle %.2f deg\n", r.sip_deg,
+              r.angle_deg);
+  EXPECT_LT(r.sip_deg, 2.0);
+  EXPECT_LT(r.angle_deg, 2.0);
+}
+
+TEST(Import, XImu3FoldersAt200HzTrackLikeTheClean60HzRecording) {
+  const Round r = round_trip(Layout::ximu3);
+  std::printf("[ import ] x-IMU3 folders, 200 Hz, g, deg/s: SIP %.2f deg, angle %.2f deg\n",
+              r.sip_deg, r.angle_deg);
   EXPECT_LT(r.sip_deg, 2.0);
   EXPECT_LT(r.angle_deg, 2.0);
 }

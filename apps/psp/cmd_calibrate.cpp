@@ -19,7 +19,7 @@ namespace {
 
 struct CalibrateArgs {
   std::string raw, out, apply, align = "0:1", tpose = "1:3", reference = "pelvis";
-  double max_motion = 4;
+  double max_motion = 8;
   bool npose = false;
 };
 

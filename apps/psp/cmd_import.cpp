@@ -1,5 +1,5 @@
-// psp import TABLE --map MAP.json | X-IMU3_FOLDER --out RAW.npz [--force]: a vendor's CSV / TSV
-// export or an x-IMU3 folder (any rate,
+// psp import TABLE --map MAP.json | BIDS_MOTION.tsv | X-IMU3_FOLDER --out RAW.npz [--site S=N]
+// [--force]: a vendor's CSV / TSV export, a BIDS-motion recording or an x-IMU3 folder (any rate,
 // g or m/s^2, deg/s or rad/s) into a PSP raw recording at 60 Hz (docs/real-sensors.md, issue 15):
 // the column map picks each sensor's columns, every channel is checked (broken or mislabelled data
 // stops the import with a message naming the sensor and channel), units go to SI, orientations
@@ -7,12 +7,15 @@
 // the streams are resampled to 60 Hz. Then `psp calibrate` and `psp track` as for any raw file.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <memory>
 
 #include "apps/psp/commands.h"
 #include "core/error.h"
+#include "io/bids_motion.h"
 #include "io/column_map.h"
 #include "io/imu_csv.h"
 #include "io/imu_recording.h"
@@ -26,6 +29,7 @@ namespace {
 
 struct ImportArgs {
   std::string table, map, out;
+  std::vector<std::string> sites;
   bool force = false;
 };
 
@@ -76,19 +80,44 @@ io::ImuRecording to_recording(const std::array<std::optional<io::SensorStream>, 
 }
 
 // An x-IMU3 export: one folder per sensor named by body part (Inertial.csv, Magnetometer.csv,
-// Quaternion.csv); the folders PSP has a site for are read, the others ignored
-std::array<std::optional<io::SensorStream>, kImus> read_ximu3_folders(const std::string& dir,
-                                                                      io::ColumnMap& m) {
-  static const std::pair<const char*, int> kFolders[] = {
-      {"left-forearm", 0},   {"left-lower-arm", 0},  {"right-forearm", 1}, {"right-lower-arm", 1},
-      {"left-lower-leg", 2}, {"right-lower-leg", 3}, {"head", 4},          {"pelvis", 5}};
+// Quaternion.csv); the folders PSP has a site for (io::site_from_vendor_name) are read
+std::array<std::optional<io::SensorStream>, kImus> read_ximu3_folders(
+    const std::string& dir, io::ColumnMap& m, const std::map<int, std::string>& sites) {
   std::array<std::optional<io::SensorStream>, kImus> out;
-  for (const auto& [folder, site] : kFolders) {
-    const std::filesystem::path p = std::filesystem::path(dir) / folder;
-    if (!std::filesystem::exists(p / "Inertial.csv") || out[size_t(site)]) continue;
-    out[size_t(site)] = io::ximu3_stream(io::read_ximu3(p.string()), folder);
+  std::vector<std::filesystem::path> folders;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    if (std::filesystem::exists(e.path() / "Inertial.csv")) folders.push_back(e.path());
+  std::sort(folders.begin(), folders.end());
+  for (const auto& p : folders) {
+    const std::string name = p.filename().string();
+    int site = io::site_from_vendor_name(name);
+    for (const auto& [s, n] : sites) {
+      if (n == name)
+        site = s;
+      else if (s == site)
+        site = -1;  // the site given to another folder
+    }
+    if (site < 0 || out[size_t(site)]) continue;
+    out[size_t(site)] = io::ximu3_stream(io::read_ximu3(p.string()), name);
   }
   m.acc_unit = io::AccUnit::g, m.gyro_unit = io::GyroUnit::deg_s;  // x-IMU3's units (x-io docs)
+  return out;
+}
+
+// --site left_lower_leg=LeftShank ...: site index -> the vendor's name
+std::map<int, std::string> parse_sites(const std::vector<std::string>& opts) {
+  std::map<int, std::string> out;
+  for (const std::string& o : opts) {
+    const size_t eq = o.find('=');
+    int site = -1;
+    for (int i = 0; i < kImus && eq != std::string::npos; ++i)
+      if (o.substr(0, eq) == kImuNames[size_t(i)]) site = i;
+    if (site < 0 || eq + 1 >= o.size())
+      throw Error("--site " + o +
+                  ": expected SITE=NAME with SITE one of left_forearm, right_forearm, "
+                  "left_lower_leg, right_lower_leg, head, pelvis");
+    out[site] = o.substr(eq + 1);
+  }
   return out;
 }
 
@@ -98,12 +127,30 @@ void run_import(const ImportArgs& a) {
   std::vector<std::string> inputs = {a.table};
   if (!a.map.empty()) inputs.push_back(a.map);
   io::check_output(a.out, inputs, "--out", {".npz"});
-  const bool ximu3 = std::filesystem::is_directory(a.table);
-  if (!ximu3 && a.map.empty())
+  const std::map<int, std::string> sites = parse_sites(a.sites);
+  const bool bids = a.map.empty() && io::is_bids_motion(a.table);
+  const bool ximu3 = !bids && std::filesystem::is_directory(a.table);
+  if (!ximu3 && !bids && a.map.empty())
     throw Error("--map MAP.json: required for a table (docs/real-sensors.md)");
+  if (!sites.empty() && !a.map.empty())
+    throw Error("--site: the column map names the sensors already (its \"sensors\")");
   io::ColumnMap m;
-  if (!a.map.empty()) m = io::read_column_map(a.map);
-  auto streams = ximu3 ? read_ximu3_folders(a.table, m) : io::read_mapped_table(a.table, m);
+  std::array<std::optional<io::SensorStream>, kImus> streams;
+  if (bids) {
+    const io::BidsMotion b = io::read_bids_motion(a.table, sites);
+    m = b.map;
+    std::fprintf(stderr, "psp import: BIDS motion %s (%s)\n", b.motion_tsv.c_str(),
+                 m.time_column.empty() ? fmt::format("{} Hz", m.rate_hz).c_str()
+                                       : ("times from " + m.time_column).c_str());
+    for (const std::string& p : b.ignored)
+      std::fprintf(stderr, "psp import: tracked point %s: no PSP site, ignored\n", p.c_str());
+    streams = io::read_bids_streams(b);
+  } else if (ximu3) {
+    streams = read_ximu3_folders(a.table, m, sites);
+  } else {
+    m = io::read_column_map(a.map);
+    streams = io::read_mapped_table(a.table, m);
+  }
   int problems = 0, sensors = 0;
   for (auto& s : streams) {
     if (!s) continue;
@@ -116,9 +163,10 @@ void run_import(const ImportArgs& a) {
     }
   }
   if (sensors == 0)
-    throw Error(ximu3 ? a.table +
-                            ": no sensor folder PSP has a site for (left-lower-leg, pelvis, ...)"
-                      : a.map + ": sensors: the map names no PSP site");
+    throw Error(!a.map.empty() ? a.map + ": sensors: the map names no PSP site"
+                               : a.table +
+                                     ": no sensor PSP has a site for (left-lower-leg, pelvis, "
+                                     "...; or say which with --site SITE=NAME)");
   for (auto& s : streams)
     if (s) settle_units(*s, m, a.force, problems);
   if (problems > 0 && !a.force)
@@ -153,9 +201,18 @@ void run_import(const ImportArgs& a) {
 void add_import(CLI::App& app) {
   auto a = std::make_shared<ImportArgs>();
   CLI::App* cmd =
-      app.add_subcommand("import", "a vendor's CSV / TSV export into a PSP raw recording (60 Hz)");
-  cmd->add_option("table", a->table, "the CSV / TSV file, or an x-IMU3 export folder")->required();
-  cmd->add_option("--map", a->map, "the column map (JSON; docs/real-sensors.md); not for x-IMU3");
+      app.add_subcommand("import",
+                         "a vendor's CSV / TSV, BIDS motion or x-IMU3 export into a PSP raw "
+                         "recording (60 Hz)");
+  cmd->add_option("table", a->table,
+                  "the CSV / TSV file (with --map), a BIDS *_motion.tsv (or its folder), or an "
+                  "x-IMU3 export folder")
+      ->required();
+  cmd->add_option("--map", a->map,
+                  "the column map (JSON; docs/real-sensors.md); not for BIDS or x-IMU3");
+  cmd->add_option("--site", a->sites,
+                  "SITE=NAME: the vendor's sensor (BIDS tracked_point, x-IMU3 folder) on a PSP "
+                  "site, where its name does not say it (e.g. left_lower_leg=LLeg)");
   cmd->add_option("--out", a->out, "the raw recording to write (.npz)")->required();
   cmd->add_flag("--force", a->force, "import even after the checks found problems");
   cmd->callback([a] { run_import(*a); });

@@ -30,7 +30,7 @@ struct LiveArgs {
   std::string allow;
   std::string source, map, calibration, vmc, record, models, method = "psp", body_file, sex = "m",
                                                              ref = "pelvis", out_unit = "cm";
-  double height_cm = 0, age = -1, status = 1, idle_stop = 0, lag_ms = 35, max_motion = 4;
+  double height_cm = 0, age = -1, status = 1, idle_stop = 0, lag_ms = 35, max_motion = 8;
   int ws = -1, max_hold = 6;
   long max_frames = 0;
   bool assign = false, no_physics = false, per_sensor = false, npose = false, json = false;

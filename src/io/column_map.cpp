@@ -1,5 +1,6 @@
 #include "io/column_map.h"
 
+#include <cctype>
 #include <cmath>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -49,6 +50,27 @@ std::vector<std::string_view> split(std::string_view line, char d) {
 }
 
 }  // namespace
+
+int site_from_vendor_name(std::string_view name) {
+  std::string n;
+  for (char c : name)
+    if (std::isalnum(static_cast<unsigned char>(c))) n += char(std::tolower(c));
+  static const char* kLimb[] = {"forearm", "lowerarm", "wrist", "lowerleg",
+                                "shank",   "shin",     "ankle"};
+  for (const std::string side : {"left", "right"}) {
+    const std::string s1(1, side[0]);
+    for (int k = 0; k < 7; ++k) {
+      const std::string limb = kLimb[k];
+      if (n == side + limb || n == s1 + limb || n == limb + side || n == limb + s1)
+        return (k < 3 ? 0 : 2) + (side == "right");
+    }
+  }
+  for (const char* h : {"head", "forehead", "headband"})
+    if (n == h) return 4;
+  for (const char* p : {"pelvis", "sacrum", "lowerback", "lumbar", "waist", "hips", "root"})
+    if (n == p) return kRootImu;
+  return -1;
+}
 
 ColumnMap read_column_map(const std::string& path) {
   nlohmann::json j;
@@ -116,15 +138,37 @@ ColumnMap read_column_map(const std::string& path) {
 
 std::array<std::optional<SensorStream>, kImus> read_mapped_table(const std::string& path,
                                                                  const ColumnMap& m) {
+  return read_mapped_table(path, m, {});
+}
+
+std::array<std::optional<SensorStream>, kImus> read_mapped_table(
+    const std::string& path, const ColumnMap& m, const std::vector<std::string>& column_names) {
   const TextFile f = TextFile::load(path);
-  if (f.n_lines() < 2) throw ParseError(path, 1, "header", "a header line and data lines expected");
+  const bool headless = !column_names.empty();
+  if (f.n_lines() < (headless ? 1 : 2))
+    throw ParseError(path, 1, "header", "a header line and data lines expected");
   const std::string_view header = f.line(0);
   char d = m.delimiter;
   if (!d)
     d = header.find('\t') != std::string_view::npos  ? '\t'
         : header.find(';') != std::string_view::npos ? ';'
                                                      : ',';
-  const auto head = split(header, d);
+  std::vector<std::string_view> head =
+      headless ? std::vector<std::string_view>(column_names.begin(), column_names.end())
+               : split(header, d);
+  int first = headless ? 0 : 1;
+  if (headless) {  // a header line anyway (BIDS says none): it must name the same columns
+    const auto cells = split(header, d);
+    double v;
+    if (!cells.empty() && !parse_double(cells[0], v) && to_lower(cells[0]) != "nan" &&
+        to_lower(cells[0]) != "n/a") {
+      if (cells.size() != head.size())
+        throw ParseError(path, 1, "header",
+                         std::to_string(cells.size()) + " columns, the channel list names " +
+                             std::to_string(head.size()));
+      first = 1;
+    }
+  }
   auto column = [&](const std::string& name) {
     for (size_t i = 0; i < head.size(); ++i)
       if (head[i] == name) return int(i);
@@ -148,7 +192,7 @@ std::array<std::optional<SensorStream>, kImus> read_mapped_table(const std::stri
     out[size_t(i)] = SensorStream{};
     out[size_t(i)]->name = c.vendor_name;
   }
-  for (int ln = 1; ln < f.n_lines(); ++ln) {
+  for (int ln = first; ln < f.n_lines(); ++ln) {
     const std::string_view line = f.line(ln);
     if (line.empty() || line == "\r") continue;
     const auto cells = split(line, d);
@@ -157,14 +201,14 @@ std::array<std::optional<SensorStream>, kImus> read_mapped_table(const std::stri
         throw ParseError(path, ln + 1, std::string(head[size_t(col)]),
                          "the line has " + std::to_string(cells.size()) + " cells");
       const std::string_view c = cells[size_t(col)];
-      if (c.empty() || to_lower(c) == "nan") return std::nan("");
+      if (c.empty() || to_lower(c) == "nan" || to_lower(c) == "n/a") return std::nan("");
       double v;
       if (!parse_double(c, v))
         throw ParseError(path, ln + 1, std::string(head[size_t(col)]),
                          "not a number: '" + printable(c) + "'");
       return v;
     };
-    const double t = t_col >= 0 ? value(t_col) * m.time_scale : double(ln - 1) / m.rate_hz;
+    const double t = t_col >= 0 ? value(t_col) * m.time_scale : double(ln - first) / m.rate_hz;
     if (!std::isfinite(t)) throw ParseError(path, ln + 1, m.time_column, "no time");
     auto vec = [&](const std::vector<int>& k) {
       return Vec3(value(k[0]), value(k[1]), value(k[2]));

@@ -12,6 +12,7 @@
 #include <array>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "core/imu_frame.h"
@@ -34,6 +35,12 @@ struct ColumnMap {
   std::array<std::optional<SensorColumns>, kImus> sensors;  // by PSP site
 };
 
+/// The PSP site a vendor's sensor name stands for (-1: none), by common names, case and
+/// punctuation ignored: LeftShank / left_lower_leg / LeftLowerLeg -> left_lower_leg,
+/// RightForeArm / right-lower-arm / RightWrist -> right_forearm, Sacrum / LowerBack / Pelvis ->
+/// pelvis, Head / Forehead -> head.
+int site_from_vendor_name(std::string_view name);
+
 /// Reads a column map; psp::Error naming the file and the field.
 ColumnMap read_column_map(const std::string& json_path);
 
@@ -42,5 +49,10 @@ ColumnMap read_column_map(const std::string& json_path);
 /// column.
 std::array<std::optional<SensorStream>, kImus> read_mapped_table(const std::string& table_path,
                                                                  const ColumnMap& map);
+/// The same for a file without a header line (BIDS motion): `column_names` names its columns in
+/// order (a header line that is there anyway is checked against their count and skipped).
+std::array<std::optional<SensorStream>, kImus> read_mapped_table(
+    const std::string& table_path, const ColumnMap& map,
+    const std::vector<std::string>& column_names);
 
 }  // namespace psp::io

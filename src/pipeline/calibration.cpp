@@ -2,10 +2,12 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
 #include "core/field_check.h"
+#include "core/percentile.h"
 #include "core/text_reader.h"
 #include "io/imu_recording.h"
 
@@ -16,14 +18,34 @@ namespace {
 const Vec3 kGravityUp_m(0, 9.81, 0);  // what a still accelerometer reads, expressed in M
 constexpr double kRadToDeg = 180.0 / M_PI;
 
-// chordal mean of a sensor's orientations over [b, e) and the largest deviation from it
-Mat3 mean_rotation(const std::vector<RawImuFrame>& f, int sensor, int b, int e, double* worst_deg) {
+}  // namespace
+
+Mat3 mean_orientation(const std::vector<RawImuFrame>& f, int sensor, int b, int e,
+                      Stillness* still) {
   Mat3 sum = Mat3::Zero();
   for (int t = b; t < e; ++t) sum += f[size_t(t)].R_is[size_t(sensor)];
   const Mat3 mean = nearest_rotation(sum);
+  std::vector<double> dev;
+  dev.reserve(size_t(std::max(0, e - b)));
   for (int t = b; t < e; ++t)
-    *worst_deg =
-        std::max(*worst_deg, geodesic_angle(mean, f[size_t(t)].R_is[size_t(sensor)]) * kRadToDeg);
+    dev.push_back(geodesic_angle(mean, f[size_t(t)].R_is[size_t(sensor)]) * kRadToDeg);
+  if (still && !dev.empty()) {
+    std::sort(dev.begin(), dev.end());
+    still->p95_deg = dev[percentile_index(dev.size(), 95)];
+    still->max_deg = dev.back();
+  }
+  return mean;
+}
+
+namespace {
+
+// the stillness of a segment is its 95th percentile (the limit) and its largest deviation (told)
+Mat3 mean_rotation(const std::vector<RawImuFrame>& f, int sensor, int b, int e, double* worst_deg,
+                   double* worst_max_deg = nullptr) {
+  Stillness st;
+  const Mat3 mean = mean_orientation(f, sensor, b, e, &st);
+  *worst_deg = std::max(*worst_deg, st.p95_deg);
+  if (worst_max_deg) *worst_max_deg = std::max(*worst_max_deg, st.max_deg);
   return mean;
 }
 

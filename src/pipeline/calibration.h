@@ -22,9 +22,12 @@ namespace psp::pipeline {
 struct CalibrationParams {
   int reference = kRootImu;         // the sensor held with known axes during the alignment
   Mat3 R_m_ref = Mat3::Identity();  // its orientation in M then (identity: x left, y up, z forward)
-  double max_motion_deg = 4;        // stillness: every sample within this of the segment's mean
-  bool npose = false;               // the second segment is an N-pose (arms down), not a T-pose
-  bool per_sensor = false;          // all sensors held together with R_m_ref during the alignment
+  // stillness: the 95th percentile of every sensor's deviation from its mean over a segment (issue
+  // 15: a real person standing moved a forearm by up to 7 deg; a sensor that turns during the
+  // segment is still refused: 17 deg for 2/3 of it reads 11 deg)
+  double max_motion_deg = 8;
+  bool npose = false;       // the second segment is an N-pose (arms down), not a T-pose
+  bool per_sensor = false;  // all sensors held together with R_m_ref during the alignment
   bool validate(std::string* error) const;
 };
 
@@ -34,8 +37,16 @@ struct Calibration {
   }                              // identity: already in M
   std::array<Mat3, kImus> R_mi;  // per sensor (all equal after a reference-sensor alignment)
   std::array<Mat3, kImus> R_sb;
-  double motion_deg = 0;  // largest deviation from the mean seen in the segments
+  double motion_deg = 0;  // the largest 95th-percentile deviation from the mean in the segments
 };
+
+/// How still one sensor was over a segment: deviations from its mean orientation, degrees.
+struct Stillness {
+  double p95_deg = 0, max_deg = 0;
+};
+/// The chordal mean of a sensor's R_IS over frames [b, e), and how still it was.
+Mat3 mean_orientation(const std::vector<RawImuFrame>& frames, int sensor, int b, int e,
+                      Stillness* still = nullptr);
 
 /// Frames [a0, a1) are the alignment (reference sensor held still with known axes), [t0, t1) the
 /// T-pose (every bone frame aligned with M). Throws psp::Error with a retry message if a segment is
