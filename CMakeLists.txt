@@ -97,6 +97,7 @@ psp_layer(psp_body
     src/body/body_tables.cpp
     src/body/generated/body_tables_data.cpp
     src/body/user_body.cpp
+    src/body/joint_angles.cpp
   DEPS PUBLIC psp_core nlohmann_json::nlohmann_json PRIVATE ZLIB::ZLIB)
 psp_layer(psp_io
   OWN io
@@ -113,6 +114,7 @@ psp_layer(psp_io
     src/io/sensor_streams.cpp
     src/io/column_map.cpp
     src/io/bids_motion.cpp
+    src/io/analysis_csv.cpp
     src/io/imu_recording.cpp
     src/io/gltf.cpp
     src/io/smpl_npz.cpp
@@ -166,6 +168,7 @@ psp_layer(psp_runtime
     src/nn/estimator.cpp
     src/pipeline/tracker.cpp
     src/pipeline/offline.cpp
+    src/pipeline/start_pose.cpp
     src/pipeline/calibration.cpp
     src/pipeline/standing_calibration.cpp
   DEPS PUBLIC psp_io psp_physics)

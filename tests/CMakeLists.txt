@@ -26,6 +26,7 @@ set(PSP_CORE_TEST_SOURCES
   sensor_streams_test.cpp
   bids_motion_test.cpp
   standing_calibration_test.cpp
+  joint_angles_test.cpp
 )
 # one binary for the whole suite (start-up costs add up once torch joins; deps_eval section 1)
 add_executable(psp_tests
@@ -39,6 +40,7 @@ add_executable(psp_tests
   pose_features_test.cpp
   live_test.cpp
   import_test.cpp
+  start_pose_test.cpp
 )
 target_link_libraries(psp_tests PRIVATE psp GTest::gtest PkgConfig::CAIRO ${CMAKE_DL_LIBS})
 target_compile_definitions(psp_tests PRIVATE PSP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -96,7 +98,7 @@ add_test(NAME cli.track_raw COMMAND psp_cli track ${RAW} --calibration ${CMAKE_C
 add_test(NAME cli.track_raw_needs_calibration COMMAND psp_cli track ${RAW} --out ${CMAKE_CURRENT_BINARY_DIR}/x2.bvh)
 set_tests_properties(cli.make_raw PROPERTIES FIXTURES_SETUP raw LABELS "cli")
 set_tests_properties(cli.calibrate PROPERTIES FIXTURES_REQUIRED raw FIXTURES_SETUP cal LABELS "cli"
-                     PASS_REGULAR_EXPRESSION "largest movement in the segments 0.[0-9]+ deg")
+                     PASS_REGULAR_EXPRESSION "stillness: 95th-percentile movement 0.[0-9]+ deg")
 set_tests_properties(cli.track_raw PROPERTIES FIXTURES_REQUIRED "raw;cal" LABELS "cli" PASS_REGULAR_EXPRESSION "SIP error [0-9.]+ deg")
 set_tests_properties(cli.track_raw_needs_calibration PROPERTIES FIXTURES_REQUIRED raw LABELS "cli"
                      PASS_REGULAR_EXPRESSION "run psp calibrate")

@@ -161,7 +161,8 @@ std::vector<eval::Pose> calibrate_and_track(io::ImuRecording rec, const pipeline
   const pipeline::Calibration c =
       given ? *given : pipeline::calibrate(pipeline::raw_frames(rec), 0, 54, 66, 174);
   pipeline::calibrate_recording(c, rec);
-  const pipeline::TrackResult r = pipeline::track_recording(m, rec, false, false);
+  const pipeline::TrackResult r =
+      pipeline::track_recording(m, rec, false, pipeline::StartPose::tpose);
   std::vector<eval::Pose> out(size_t(r.motion.n_frames()));
   for (size_t t = 0; t < out.size(); ++t)
     std::copy(r.motion.frame(int(t)), r.motion.frame(int(t)) + body::kNumJoints, out[t].begin());

@@ -841,7 +841,8 @@ Session read_session(const std::string& path) {
 TEST(LiveEndToEnd, LossyReorderedLoopbackMatchesOfflineOutsideTheGap) {
   const io::ImuRecording rec = io::read_imu_recording(kSample);
   const pipeline::TrackerModel model = demo_model(rec);
-  const pipeline::TrackResult offline = pipeline::track_recording(model, rec, false, false);
+  const pipeline::TrackResult offline =
+      pipeline::track_recording(model, rec, false, pipeline::StartPose::standing);
 
   NativeUdpSource src(0);
   const std::string dir = ::testing::TempDir();
@@ -890,7 +891,8 @@ TEST(LiveEndToEnd, ReplayEqualsOfflineTracking) {
   rec.frames.resize(200);
   rec.gt_pose.resize(200), rec.gt_trans.resize(200);
   const pipeline::TrackerModel model = demo_model(rec);
-  const pipeline::TrackResult offline = pipeline::track_recording(model, rec, false, false);
+  const pipeline::TrackResult offline =
+      pipeline::track_recording(model, rec, false, pipeline::StartPose::standing);
   ReplayParams rp;
   rp.speed = 0;
   ReplaySource src(rec, rp);
@@ -939,7 +941,8 @@ TEST(LiveEndToEnd, AKilledSessionIsRecoveredFromItsJournal) {
   pipeline::TrackerParams tp;  // what psp live runs by default: psp with physics on the wearer
   const pipeline::TrackerModel model(kModels, body::choose_body({}, io::recorded_wearer(rec)).body,
                                      tp);
-  const pipeline::TrackResult offline = pipeline::track_recording(model, rec, false, false);
+  const pipeline::TrackResult offline =
+      pipeline::track_recording(model, rec, false, pipeline::StartPose::standing);
   const eval::MotionDiff d = eval::diff_motions(got.motion, got.time_s, offline.motion);
   EXPECT_EQ(d.frames, n);
   EXPECT_LT(d.max_deg, 0.01);  // float32 quaternions in the journal
@@ -1115,7 +1118,8 @@ TEST(LiveEndToEnd, EmulatedSlimeVrTrackersAreTracked) {
   EXPECT_EQ(s.nonfinite_out, 0);
   EXPECT_EQ(s.malformed, 0);
   // arrival-time stamps, Q15 orientations and derived angular velocity: close to offline, not equal
-  const pipeline::TrackResult offline = pipeline::track_recording(model, rec, false, false);
+  const pipeline::TrackResult offline =
+      pipeline::track_recording(model, rec, false, pipeline::StartPose::standing);
   const Session live = read_session(p.record_prefix + ".npz");
   // arrival-time stamps: place frame k at k / 60 (no times)
   const eval::MotionDiff d = eval::diff_motions(live.motion, {}, offline.motion);

@@ -1,27 +1,38 @@
 // psp calibrate RAW.npz --align A0:A1 --tpose T0:T1 --out CAL.json [--apply OUT.npz]: the T-pose
 // calibration of digest 6.3 on a raw recording (docs/recording.md, `calibrated` = 0): the reference
 // sensor held with its axes along the body's (x left, y up, z forward) during the alignment, then
-// the T-pose. `psp track RAW.npz --calibration CAL.json` applies it.
+// the T-pose. Or --stand START:END|auto: from standing and walking alone (issue 15,
+// pipeline/standing_calibration.h), checked for plausibility. `psp track RAW.npz --calibration
+// CAL.json` applies it.
 #include <fmt/format.h>
 
 #include <memory>
 #include <random>
+#include <tuple>
 
 #include "apps/psp/commands.h"
 #include "core/error.h"
 #include "io/imu_recording.h"
 #include "io/output_path.h"
 #include "pipeline/calibration.h"
+#include "pipeline/standing_calibration.h"
 
 namespace psp::apps {
 
 namespace {
 
 struct CalibrateArgs {
-  std::string raw, out, apply, align = "0:1", tpose = "1:3", reference = "pelvis";
+  std::string raw, out, apply, align = "0:1", tpose = "1:3", reference = "pelvis", stand,
+                               heading = "walking", pelvis_forward = "-z";
   double max_motion = 8;
-  bool npose = false;
+  bool npose = false, tpose_stand = false, force = false;
 };
+
+Vec3 parse_axis(const std::string& s) {
+  if (s.size() == 2 && (s[0] == '+' || s[0] == '-') && s[1] >= 'x' && s[1] <= 'z')
+    return Vec3::Unit(s[1] - 'x') * (s[0] == '-' ? -1.0 : 1.0);
+  throw Error("--pelvis-forward " + s + ": expected +x, -x, +y, -y, +z or -z");
+}
 
 std::pair<int, int> seconds_range(const std::string& s, double fps, const char* opt) {
   const size_t c = s.find(':');
@@ -33,6 +44,41 @@ std::pair<int, int> seconds_range(const std::string& s, double fps, const char* 
   } catch (const std::exception&) {
     throw Error(std::string(opt) + " " + s + ": expected START:END in seconds, END > START >= 0");
   }
+}
+
+// --stand: the standing pose (N-pose, or T-pose with --tpose-stand) and the walk after it; the
+// report on stderr, a failed plausibility check refuses (unless --force)
+pipeline::Calibration calibrate_standing(const CalibrateArgs& a, double fps,
+                                         const std::vector<RawImuFrame>& raw) {
+  pipeline::StandingCalibrationParams sp;
+  sp.npose = !a.tpose_stand;
+  sp.max_motion_deg = a.max_motion;
+  if (a.heading != "walking" && a.heading != "pelvis")
+    throw Error("--heading " + a.heading + ": walking or pelvis");
+  sp.heading =
+      a.heading == "pelvis" ? pipeline::HeadingFrom::pelvis : pipeline::HeadingFrom::walking;
+  sp.pelvis_forward_s = parse_axis(a.pelvis_forward);
+  int s0, s1;
+  if (a.stand == "auto") {
+    std::tie(s0, s1) = pipeline::find_standing(raw, fps);
+    if (s0 < 0)
+      throw Error(a.raw +
+                  ": no still second found (every sensor turning slower than 0.5 rad/s): give "
+                  "--stand START:END");
+  } else {
+    std::tie(s0, s1) = seconds_range(a.stand, fps, "--stand");
+  }
+  pipeline::StandingCalibrationReport rep;
+  const pipeline::Calibration c = pipeline::calibrate_standing(raw, fps, s0, s1, sp, &rep);
+  for (const std::string& n : rep.notes) std::fprintf(stderr, "psp calibrate: %s\n", n.c_str());
+  for (const std::string& m : rep.problems)
+    std::fprintf(stderr, "psp calibrate: implausible: %s\n", m.c_str());
+  if (!rep.problems.empty() && !a.force)
+    throw Error(fmt::format(
+        "{}: the calibration is implausible ({} check(s) above); nothing written (--force writes "
+        "it anyway)",
+        a.raw, rep.problems.size()));
+  return c;
 }
 
 }  // namespace
@@ -53,12 +99,17 @@ void run_calibrate(const CalibrateArgs& a) {
     if (a.reference == kImuNames[size_t(i)]) p.reference = i;
   if (p.reference < 0)
     throw Error("--ref " + a.reference + ": not a sensor name (left_forearm, ..., pelvis)");
-  const auto [a0, a1] = seconds_range(a.align, rec.fps, "--align");
-  const auto [t0, t1] = seconds_range(a.tpose, rec.fps, "--tpose");
   const std::vector<RawImuFrame> raw = pipeline::raw_frames(rec);
-  const pipeline::Calibration c = pipeline::calibrate(raw, a0, a1, t0, t1, p);
+  pipeline::Calibration c;
+  if (!a.stand.empty()) {
+    c = calibrate_standing(a, rec.fps, raw);
+  } else {
+    const auto [a0, a1] = seconds_range(a.align, rec.fps, "--align");
+    const auto [t0, t1] = seconds_range(a.tpose, rec.fps, "--tpose");
+    c = pipeline::calibrate(raw, a0, a1, t0, t1, p);
+  }
   pipeline::save_calibration(a.out, c);
-  std::printf("wrote %s (largest movement in the segments %.2f deg)\n", a.out.c_str(),
+  std::printf("wrote %s (stillness: 95th-percentile movement %.2f deg)\n", a.out.c_str(),
               c.motion_deg);
   if (!a.apply.empty()) {
     pipeline::calibrate_recording(c, rec);
@@ -133,7 +184,9 @@ void add_calibrate(CLI::App& app) {
 
   auto a = std::make_shared<CalibrateArgs>();
   CLI::App* cmd =
-      app.add_subcommand("calibrate", "T-pose calibration of a raw recording (digest 6.3)");
+      app.add_subcommand("calibrate",
+                         "calibrate a raw recording: alignment + T-pose (digest 6.3) or standing + "
+                         "walking (--stand)");
   cmd->add_option("raw", a->raw, "raw recording (.npz with calibrated = 0)")->required();
   cmd->add_option("--align", a->align,
                   "seconds START:END: the reference sensor held along the body's axes")
@@ -141,6 +194,18 @@ void add_calibrate(CLI::App& app) {
   cmd->add_option("--tpose", a->tpose, "seconds START:END: standing still in the T-pose")
       ->capture_default_str();
   cmd->add_option("--ref", a->reference, "the reference sensor")->capture_default_str();
+  cmd->add_option("--stand", a->stand,
+                  "seconds START:END or auto: calibrate from standing (N-pose) and the walk after "
+                  "it, no alignment or T-pose needed (sensors in one world frame: 9-axis)");
+  cmd->add_flag("--tpose-stand", a->tpose_stand, "with --stand: the standing pose is a T-pose");
+  cmd->add_option("--heading", a->heading,
+                  "with --stand: the body's heading from the walking (the shanks' swing) or the "
+                  "pelvis sensor (--pelvis-forward)")
+      ->capture_default_str();
+  cmd->add_option("--pelvis-forward", a->pelvis_forward,
+                  "with --heading pelvis: the pelvis sensor's axis that points forward")
+      ->capture_default_str();
+  cmd->add_flag("--force", a->force, "with --stand: write a calibration that failed its checks");
   cmd->add_flag("--npose", a->npose, "the --tpose segment is an N-pose (arms down along the body)");
   cmd->add_option("--max-motion", a->max_motion, "stillness limit in degrees")
       ->capture_default_str();

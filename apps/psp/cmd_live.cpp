@@ -28,6 +28,7 @@ namespace {
 
 struct LiveArgs {
   std::string allow;
+  std::string start = "auto";
   std::string source, map, calibration, vmc, record, models, method = "psp", body_file, sex = "m",
                                                              ref = "pelvis", out_unit = "cm";
   double height_cm = 0, age = -1, status = 1, idle_stop = 0, lag_ms = 35, max_motion = 8;
@@ -119,6 +120,7 @@ void run_live_cmd(const LiveArgs& a) {
   p.assembler.max_hold_frames = a.max_hold;
   p.calibration.calib.per_sensor = a.per_sensor;
   p.calibration.calib.npose = a.npose;
+  p.start = pipeline::parse_start_pose(a.start);
   p.calibration.calib.max_motion_deg = a.max_motion;
   p.calibration.calib.reference = -1;
   for (int i = 0; i < kImus; ++i)
@@ -211,6 +213,11 @@ void add_live(CLI::App& app) {
       "--per-sensor", a->per_sensor,
       "6-axis sensors (SlimeVR): align each sensor (all held together) instead of one reference");
   cmd->add_flag("--npose", a->npose, "calibrate from an N-pose instead of a T-pose");
+  cmd->add_option("--start", a->start,
+                  "the pose tracking starts from: auto (the calibration pose after a live "
+                  "calibration, else standing), tpose, npose, standing (as the first frame's "
+                  "sensors show it)")
+      ->capture_default_str();
   cmd->add_option("--ref", a->ref, "the alignment's reference sensor")->capture_default_str();
   cmd->add_option("--max-motion", a->max_motion, "stillness limit of the calibration, degrees")
       ->capture_default_str();

@@ -9,12 +9,14 @@
 #include <memory>
 
 #include "apps/psp/commands.h"
+#include "body/joint_angles.h"
 #include "core/error.h"
 #include "core/progress.h"
 #include "core/text_reader.h"
 #include "eval/pose_metrics.h"
 #include "eval/track_eval.h"
 #include "eval/translation_metrics.h"
+#include "io/analysis_csv.h"
 #include "io/bvh.h"
 #include "io/data_dir.h"
 #include "io/imu_recording.h"
@@ -24,6 +26,7 @@
 #include "pipeline/calibration.h"
 #include "pipeline/offline.h"
 #include "pipeline/tracker.h"
+#include "render/plot.h"
 #include "render/stick_render.h"
 
 namespace psp::apps {
@@ -34,11 +37,46 @@ namespace {
 
 struct TrackArgs {
   std::string recording, out, preview, models, method = "psp", body_file, calibration,
-                                               out_unit = "cm";
+                                               out_unit = "cm", start = "auto", csv, plot;
   double height_cm = 0, age = -1;
   std::string sex = "m";
   bool no_physics = false, quiet = false, tpose_start = false;
 };
+
+// --csv / --plot: joint positions and clinical angles (body/joint_angles.h) as a table and a plot
+void write_analysis(const TrackArgs& a, const pipeline::TrackResult& r) {
+  const body::MotionAnalysis an = body::analyse_motion(r.motion);
+  if (!a.csv.empty()) {
+    io::write_analysis_csv(a.csv, an, r.contact, r.motion.fps);
+    std::printf("wrote %s (%zu frames: pelvis, hip and knee flexion, contacts, joint positions)\n",
+                a.csv.c_str(), an.joints_w.size());
+  }
+  if (a.plot.empty()) return;
+  std::vector<render::Series> s(6);
+  const char* names[6] = {"hip L", "hip R", "knee L", "knee R", "contact L", "contact R"};
+  const double colour[6][3] = {{0.1, 0.3, 0.9}, {0.9, 0.3, 0.1}, {0.2, 0.6, 1.0},
+                               {1.0, 0.6, 0.2}, {0.1, 0.3, 0.9}, {0.9, 0.3, 0.1}};
+  for (int k = 0; k < 6; ++k) {
+    s[size_t(k)].label = names[k];
+    s[size_t(k)].r = colour[k][0], s[size_t(k)].g = colour[k][1], s[size_t(k)].b = colour[k][2];
+  }
+  for (size_t t = 0; t < an.joints_w.size(); ++t) {
+    const double time = double(t) / r.motion.fps;
+    for (int k = 0; k < 6; ++k) s[size_t(k)].x.push_back(time);
+    for (int side = 0; side < 2; ++side) {
+      s[size_t(side)].y.push_back(an.hip_flexion_deg[t][size_t(side)]);
+      s[size_t(2 + side)].y.push_back(an.knee_flexion_deg[t][size_t(side)]);
+      // contacts as bars below the angles: -10 / -20 deg when the foot is down
+      const bool down = t < r.contact.size() && r.contact[t][size_t(side)] >= 0.5;
+      s[size_t(4 + side)].y.push_back(down ? -10.0 - 10 * side : std::nan(""));
+    }
+  }
+  render::PlotParams pp;
+  pp.title = "joint angles and foot contacts (bars: foot down)";
+  pp.x_label = "time (s)", pp.y_label = "flexion (deg)";
+  render::plot_png(s, a.plot, pp);
+  std::printf("wrote %s\n", a.plot.c_str());
+}
 
 void run_track(const TrackArgs& a) {
   // before any work: a bad --out must not cost a tracking run, and no output replaces an input
@@ -47,6 +85,8 @@ void run_track(const TrackArgs& a) {
   const std::string preview_path =
       a.preview.empty() ? fs::path(a.out).replace_extension(".png").string() : a.preview;
   io::check_output(preview_path, inputs, "--preview", {".png"});
+  if (!a.csv.empty()) io::check_output(a.csv, inputs, "--csv", {".csv"});
+  if (!a.plot.empty()) io::check_output(a.plot, inputs, "--plot", {".png"});
   io::BvhWriteParams bvh_unit;
   bvh_unit.unit = io::parse_length_unit(a.out_unit);
   if (bvh_unit.unit == io::LengthUnit::kAuto) throw Error("--out-unit must be m, cm, mm or in");
@@ -66,7 +106,9 @@ void run_track(const TrackArgs& a) {
   p.method = pipeline::parse_method(a.method);
   p.physics = !a.no_physics;
   const pipeline::TrackerModel model(io::resolve_model_dir(a.models), body, p);
-  const pipeline::TrackResult r = pipeline::track_recording(model, rec, true, !a.tpose_start);
+  const pipeline::StartPose start =
+      a.tpose_start ? pipeline::StartPose::tpose : pipeline::parse_start_pose(a.start);
+  const pipeline::TrackResult r = pipeline::track_recording(model, rec, true, start);
   const std::string ext = to_lower(fs::path(a.out).extension().string());
   if (ext == ".bvh")
     io::write_bvh_file(a.out, r.motion, bvh_unit);
@@ -76,6 +118,7 @@ void run_track(const TrackArgs& a) {
     throw Error("--out " + a.out + ": .bvh or .npz expected");
   const std::string& preview = preview_path;
   render::render_stick_png(r.motion, preview);
+  if (!a.csv.empty() || !a.plot.empty()) write_analysis(a, r);
   std::fprintf(stderr,
                "psp track: %s on %s, %d frames; per frame median %.0f us, p99 %.0f us (1 thread); "
                "%ld NaN samples held, %ld physics fallbacks\n",
@@ -114,14 +157,21 @@ void add_track(CLI::App& app) {
   cmd->add_option("--method", a->method, "pip, pnp, pnp+r or psp")->capture_default_str();
   cmd->add_flag("--no-physics", a->no_physics,
                 "the estimator's pose and integrated root velocity, no physics optimizer");
-  cmd->add_flag("--tpose-start", a->tpose_start,
-                "start from the T-pose at the origin even if the recording has ground truth (as "
-                "psp live does)");
+  cmd->add_option("--start", a->start,
+                  "the pose tracking starts from: auto (the ground truth's first frame, else "
+                  "standing), gt, tpose, npose (arms down), standing (as the first frame's "
+                  "sensors show it)")
+      ->capture_default_str();
+  cmd->add_flag("--tpose-start", a->tpose_start, "the same as --start tpose");
   cmd->add_option("--models", a->models, "network folder (default: the shipped models/)");
   cmd->add_option("--out", a->out,
                   "output: .bvh (24-joint skeleton at the body's size) or .npz (SMPL convention)")
       ->required();
   cmd->add_option("--preview", a->preview, "preview PNG (default: OUT with .png)");
+  cmd->add_option("--csv", a->csv,
+                  "also write the analysis table: pelvis height and heading, hip and knee "
+                  "flexion, foot contacts and joint positions per frame (.csv)");
+  cmd->add_option("--plot", a->plot, "also plot hip and knee flexion and foot contacts (.png)");
   cmd->add_option("--out-unit", a->out_unit, "length unit of a BVH output: m (Blender), cm, mm, in")
       ->capture_default_str();
   cmd->callback([a] { run_track(*a); });

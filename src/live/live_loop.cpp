@@ -196,6 +196,7 @@ struct Session {
   int bound_devices = 0;
   LiveCalibrationState lcs;
   pipeline::TrackerState ts;
+  bool start_pending = true;  // reset the tracker to the start pose at the next tracked frame
   pipeline::TrackerOutput out;
   std::vector<SensorSample> samples;
   std::vector<std::uint8_t> osc_buf = std::vector<std::uint8_t>(8192),
@@ -275,7 +276,21 @@ void send_outputs(Session& x) {
 }
 
 // Tracking one calibrated frame (the tracker, paper Fig. 1), its outputs and its recording
+// the start pose (LiveParams::start): automatic = the calibration pose after a live calibration,
+// else standing as the first frame shows it
+void start_stream(Session& x, const ImuFrame& first) {
+  pipeline::StartPose s = x.p.start;
+  if (s == pipeline::StartPose::automatic || s == pipeline::StartPose::ground_truth)
+    s = x.s.calibration_frames > 0 ? (x.p.calibration.calib.npose ? pipeline::StartPose::npose
+                                                                  : pipeline::StartPose::tpose)
+                                   : pipeline::StartPose::standing;
+  const pipeline::LocalPose R = pipeline::start_pose(s, first);
+  pipeline::tracker_reset(x.model, x.ts, R.data());
+  x.start_pending = false;
+}
+
 void track_frame(Session& x, const ImuFrame& in) {
+  if (x.start_pending) start_stream(x, in);
   pipeline::tracker_step(x.model, x.ts, in, x.out);
   bool finite = x.out.root_w.allFinite();
   for (const Mat3& R : x.out.R_local) finite &= R.allFinite();
@@ -309,7 +324,7 @@ bool calibrating(Session& x) {
       if (!x.calibration_out.empty())
         pipeline::save_calibration(x.calibration_out, *x.cal),
             std::fprintf(stderr, "wrote %s\n", x.calibration_out.c_str());
-      pipeline::tracker_reset(x.model, x.ts);  // the user stands in the calibration pose
+      x.start_pending = true;  // the user stands in the calibration pose
     }
   }
   return true;

@@ -13,6 +13,7 @@
 #include "live/frame_assembler.h"
 #include "live/live_calibration.h"
 #include "live/sensor_source.h"
+#include "pipeline/start_pose.h"
 #include "pipeline/tracker.h"
 
 namespace psp::live {
@@ -24,6 +25,9 @@ struct LiveParams {
   int ws_port = -1;                   // WebSocket port for the viewer; -1 off, 0 any free port
   std::string record_prefix;  // PREFIX.bvh, PREFIX.npz, PREFIX_sensors.npz [, PREFIX_raw.npz]
   body::BodySpec wearer;
+  // the pose tracking starts from; automatic: the calibration pose after a live calibration, else
+  // standing as the first frame shows it (ground_truth: as automatic, a stream has none)
+  pipeline::StartPose start = pipeline::StartPose::automatic;
   io::LengthUnit bvh_unit =
       io::LengthUnit::kCentimetre;  // of PREFIX.bvh           // who is tracked, written into the
                                     // recordings (age < 0: unknown)

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <tuple>
 
+#include "body/joint_angles.h"
 #include "core/error.h"
 #include "core/percentile.h"
 #include "core/progress.h"
@@ -11,13 +13,23 @@
 namespace psp::pipeline {
 
 TrackResult track_recording(const TrackerModel& model, const io::ImuRecording& rec, bool progress,
-                            bool from_gt) {
+                            StartPose start) {
   TrackerState st = make_state(model);
-  const Mat3* first = rec.gt_pose.empty() || !from_gt ? nullptr : rec.gt_pose[0].data();
-  const Vec3 xz = rec.gt_trans.empty() || !from_gt
-                      ? Vec3::Zero()
-                      : Vec3(rec.gt_trans[0].x(), 0, rec.gt_trans[0].z());
-  tracker_reset(model, st, first, xz);
+  if (start == StartPose::automatic)
+    start = rec.gt_pose.empty() ? StartPose::standing : StartPose::ground_truth;
+  if (start == StartPose::ground_truth && rec.gt_pose.empty())
+    throw Error("--start gt: the recording has no ground truth");
+  if (start == StartPose::ground_truth) {
+    const Vec3 xz =
+        rec.gt_trans.empty() ? Vec3::Zero() : Vec3(rec.gt_trans[0].x(), 0, rec.gt_trans[0].z());
+    tracker_reset(model, st, rec.gt_pose[0].data(), xz);
+  } else {
+    ImuFrame none;  // an empty recording: no sensor says anything (the N-pose's defaults)
+    none.R_mb.fill(Mat3::Constant(std::nan(""))), none.acc_m.fill(Vec3::Zero()),
+        none.gyro_m.fill(Vec3::Zero());
+    const LocalPose R = start_pose(start, rec.frames.empty() ? none : rec.frames[0]);
+    tracker_reset(model, st, R.data());
+  }
   TrackResult r;
   body::Motion& m = r.motion;
   m.fps = rec.fps;
@@ -46,12 +58,27 @@ TrackResult track_recording(const TrackerModel& model, const io::ImuRecording& r
 }
 
 std::vector<io::NpyArray> result_extras(const TrackResult& r) {
-  std::vector<float> c, g;
+  std::vector<float> c, g, joints, hip, knee, height, heading;
   for (const auto& x : r.contact) c.insert(c.end(), {float(x[0]), float(x[1])});
   for (const auto& x : r.grf_w)
     for (const Vec3& f : x) g.insert(g.end(), {float(f.x()), float(f.y()), float(f.z())});
-  const std::int64_t n = std::int64_t(r.contact.size());
-  return {io::npy_f32("contact", c, {n, 2}), io::npy_f32("grf", g, {n, 2, 3})};
+  const body::MotionAnalysis a = body::analyse_motion(r.motion);
+  for (size_t t = 0; t < a.joints_w.size(); ++t) {
+    for (const Vec3& p : a.joints_w[t])
+      joints.insert(joints.end(), {float(p.x()), float(p.y()), float(p.z())});
+    hip.insert(hip.end(), {float(a.hip_flexion_deg[t][0]), float(a.hip_flexion_deg[t][1])});
+    knee.insert(knee.end(), {float(a.knee_flexion_deg[t][0]), float(a.knee_flexion_deg[t][1])});
+    height.push_back(float(a.pelvis_height_m[t]));
+    heading.push_back(float(a.pelvis_heading_deg[t]));
+  }
+  const std::int64_t n = std::int64_t(r.contact.size()), m = std::int64_t(a.joints_w.size());
+  return {io::npy_f32("contact", c, {n, 2}),
+          io::npy_f32("grf", g, {n, 2, 3}),
+          io::npy_f32("joints_w", joints, {m, body::kNumJoints, 3}),
+          io::npy_f32("hip_flexion_deg", hip, {m, 2}),
+          io::npy_f32("knee_flexion_deg", knee, {m, 2}),
+          io::npy_f32("pelvis_height_m", height, {m}),
+          io::npy_f32("pelvis_heading_deg", heading, {m})};
 }
 
 }  // namespace psp::pipeline

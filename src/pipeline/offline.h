@@ -8,6 +8,7 @@
 #include "body/motion.h"
 #include "io/imu_recording.h"
 #include "io/npz.h"
+#include "pipeline/start_pose.h"
 #include "pipeline/tracker.h"
 
 namespace psp::pipeline {
@@ -20,12 +21,15 @@ struct TrackResult {
   long nonfinite = 0, physics_fallbacks = 0;
 };
 
-/// Runs from the ground truth's first frame when the recording has one and from_gt (digest 4.1),
-/// else from the T-pose at the origin.
+/// Runs from `start` (pipeline/start_pose.h): automatic = the ground truth's first frame when the
+/// recording has one (digest 4.1, at its position), else standing as the first frame shows it,
+/// at the origin.
 TrackResult track_recording(const TrackerModel& model, const io::ImuRecording& rec,
-                            bool progress = true, bool from_gt = true);
+                            bool progress = true, StartPose start = StartPose::automatic);
 
-/// The result's per-frame extras for io::write_smpl_npz: contact (N x 2), grf (N x 2 x 3).
+/// The result's per-frame extras for io::write_smpl_npz: contact (N x 2), grf (N x 2 x 3), and the
+/// analysis (body/joint_angles.h): joints_w (N x 24 x 3, m), hip_flexion_deg and
+/// knee_flexion_deg (N x 2, left / right), pelvis_height_m and pelvis_heading_deg (N).
 std::vector<io::NpyArray> result_extras(const TrackResult& r);
 
 }  // namespace psp::pipeline

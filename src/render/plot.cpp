@@ -27,6 +27,7 @@ void plot_png(const std::vector<Series>& series, const std::string& path, const 
     if (s.x.empty() || s.x.size() != s.y.size())
       throw Error(path + ": series '" + s.label + "' is empty or ragged");
     for (size_t i = 0; i < s.x.size(); ++i) {
+      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
       x0 = std::min(x0, s.x[i]);
       x1 = std::max(x1, s.x[i]);
       y0 = std::min(y0, s.y[i]);
@@ -91,11 +92,17 @@ void plot_png(const std::vector<Series>& series, const std::string& path, const 
     const Series& s = series[k];
     cairo_set_source_rgb(c, s.r, s.g, s.b);
     cairo_set_line_width(c, 1.6);
+    bool pen = false;  // a non-finite value is a gap
     for (size_t i = 0; i < s.x.size(); ++i) {
-      if (i == 0)
+      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) {
+        pen = false;
+        continue;
+      }
+      if (!pen)
         cairo_move_to(c, X(s.x[i]), Y(s.y[i]));
       else
         cairo_line_to(c, X(s.x[i]), Y(s.y[i]));
+      pen = true;
     }
     cairo_stroke(c);
     const double ly = T + 16 + 18 * double(k);

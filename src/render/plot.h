@@ -17,7 +17,8 @@ struct PlotParams {
   std::string title, x_label, y_label;
 };
 
-/// One panel of line series; throws psp::Error if the PNG cannot be written or a series is empty.
+/// One panel of line series (a non-finite point is a gap); throws psp::Error if the PNG cannot be
+/// written or a series is empty.
 void plot_png(const std::vector<Series>& series, const std::string& path,
               const PlotParams& params = {});
 
