@@ -71,8 +71,8 @@ TEST(StartPose, TrackWritesTheAnalysisCsvPlotAndNpzArrays) {
                     csv = (d / "walk.csv").string(), png = (d / "walk_angles.png").string();
   io::write_imu_recording_npz(rec, standing_recording());
   const std::string cmd = std::string(PSP_BINARY) + " track " + rec +
-                          " --height 120 --start npose --out " + out + " --csv " +
-                          csv + " --plot " + png + " > /dev/null 2>&1";
+                          " --height 120 --start npose --out " + out + " --csv " + csv +
+                          " --plot " + png + " > /dev/null 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   const TextFile t = TextFile::load(csv);
   ASSERT_EQ(t.n_lines(), 1 + 6 * 60);
@@ -88,7 +88,7 @@ TEST(StartPose, TrackWritesTheAnalysisCsvPlotAndNpzArrays) {
   double v;
   for (const auto& c : cells) EXPECT_TRUE(parse_double(c, v)) << c;
   ASSERT_TRUE(parse_double(cells[2], v));
-  EXPECT_GT(v, 0.5);  // the pelvis of a 120 cm body walking, m above the floor (psp: physics
+  EXPECT_GT(v, 0.5);   // the pelvis of a 120 cm body walking, m above the floor (psp: physics
   EXPECT_LT(v, 0.75);  // on the user's body; the baselines' runs on the template's)
   EXPECT_GT(fs::file_size(png), 1000u);
   bool found = false;
