@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "body/joint_angles.h"
 #include "body/kinematics.h"
 #include "body/user_body.h"
 #include "core/error.h"
@@ -62,6 +63,30 @@ TEST(StartPose, AStandingRecordingDoesNotBeginWithATPoseFrame) {
   body::forward_kinematics(model.body().shape, R.data(), Vec3::Zero(), fk);
   EXPECT_GT((fk.R_wj[body::kLElbow] * Vec3::UnitX()).z(), 0.99);
   EXPECT_THROW(parse_start_pose("sitting"), Error);
+}
+
+// pelvis and shanks only (x-IMU3's lower-body set; the forearms and head never report): the legs
+// are tracked (each sensor is held or, once gone, rides with the pelvis; the whole frame used to
+// be held, and the output stood still), the missing arms hang
+TEST(StartPose, APelvisAndShanksOnlyRecordingTracksTheLegs) {
+  io::ImuRecording rec = standing_recording();
+  for (ImuFrame& f : rec.frames)
+    for (int i : {0, 1, 4}) f.R_mb[size_t(i)] = Mat3::Constant(std::nan(""));
+  TrackerParams tp;
+  tp.method = Method::psp;
+  const TrackerModel model(kSource + "/models", body::make_body({1.2, -1, 'f'}), tp);
+  const TrackResult r = track_recording(model, rec, false, StartPose::npose);
+  const body::MotionAnalysis a = body::analyse_motion(r.motion);
+  double lo = 1e9, hi = -1e9;
+  for (size_t t = 3 * 60; t < 5 * 60; ++t)
+    lo = std::min(lo, a.knee_flexion_deg[t][0]), hi = std::max(hi, a.knee_flexion_deg[t][0]);
+  std::printf("[ partial ] pelvis + shanks: left knee flexion %.0f-%.0f deg while walking\n", lo,
+              hi);
+  EXPECT_GT(hi - lo, 20.0);  // the truth swings 5-60 deg
+  body::FkFrame fk;
+  body::forward_kinematics(r.motion.shape, r.motion.frame(200), r.motion.root_w[200], fk);
+  EXPECT_LT((fk.R_wj[body::kLElbow] * Vec3::UnitX()).y(), -0.7);  // hanging
+  EXPECT_EQ(r.nonfinite, long(rec.frames.size()));
 }
 
 TEST(StartPose, TrackWritesTheAnalysisCsvPlotAndNpzArrays) {

@@ -66,9 +66,9 @@ void write_analysis(const TrackArgs& a, const pipeline::TrackResult& r) {
     for (int side = 0; side < 2; ++side) {
       s[size_t(side)].y.push_back(an.hip_flexion_deg[t][size_t(side)]);
       s[size_t(2 + side)].y.push_back(an.knee_flexion_deg[t][size_t(side)]);
-      // contacts as bars below the angles: -10 / -20 deg when the foot is down
+      // contacts as bars below the angles: -6 / -12 deg when the foot is down
       const bool down = t < r.contact.size() && r.contact[t][size_t(side)] >= 0.5;
-      s[size_t(4 + side)].y.push_back(down ? -10.0 - 10 * side : std::nan(""));
+      s[size_t(4 + side)].y.push_back(down ? -6.0 - 6 * side : std::nan(""));
     }
   }
   render::PlotParams pp;

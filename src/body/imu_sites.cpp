@@ -84,4 +84,11 @@ std::array<ImuSite, kImus> imu_sites(const BodyModel& b, const std::array<int, k
   return s;
 }
 
+Mat3 npose_bone(int sensor) {
+  Mat3 R = Mat3::Identity();
+  if (sensor == 0) R << 0, 1, 0, -1, 0, 0, 0, 0, 1;  // left forearm
+  if (sensor == 1) R << 0, -1, 0, 1, 0, 0, 0, 0, 1;  // right forearm
+  return R;
+}
+
 }  // namespace psp::body

@@ -13,6 +13,11 @@ namespace psp::body {
 /// The joint whose global rotation is each sensor's orientation: elbows, knees, head, pelvis.
 extern const std::array<int, kImus> kImuJoints;
 
+/// Each sensor's bone orientation R_MB in the N-pose (arms down along the body, digest 6.3): the
+/// forearms turned 90 deg about z, left [[0,1,0],[-1,0,0],[0,0,1]], right its mirror; the others
+/// at rest (identity).
+Mat3 npose_bone(int sensor);
+
 /// One sensor on one body.
 struct ImuSite {
   int vertex = -1;  // base-mesh vertex index

@@ -24,7 +24,7 @@ void joints69(const body::FkFrame& fk, float* x69) {
   }
 }
 
-bool finite(const EstimatorOutput& o) {
+bool finite_output(const EstimatorOutput& o) {
   for (int j = 0; j < body::kNumJoints; ++j)
     if (!o.R_local[size_t(j)].allFinite() || !o.vel_w[size_t(j)].allFinite() ||
         !o.joints_r[size_t(j)].allFinite())
@@ -124,6 +124,7 @@ void estimator_reset(const EstimatorModel& m, EstimatorState& s, const Mat3* R_l
   for (size_t k = 0; k < m.nets.size(); ++k)
     fast_reset(m.nets[k], s.nets[k], m.nets[k].config.init == InitKind::output ? init : nullptr);
   s.w_rr_prev.setZero();
+  s.missing.fill(0);
   s.frames = 0;
   s.last.R_local = R;
   s.last.joints_r.fill(Vec3::Zero());
@@ -132,24 +133,44 @@ void estimator_reset(const EstimatorModel& m, EstimatorState& s, const Mat3* R_l
 }
 
 namespace {
-bool finite(const ImuFrame& f) {
-  for (int i = 0; i < kImus; ++i)
-    if (!f.R_mb[size_t(i)].allFinite() || !f.acc_m[size_t(i)].allFinite() ||
-        !f.gyro_m[size_t(i)].allFinite())
-      return false;
-  return true;
+
+bool finite(const ImuFrame& f, int i) {
+  return f.R_mb[size_t(i)].allFinite() && f.acc_m[size_t(i)].allFinite() &&
+         f.gyro_m[size_t(i)].allFinite();
+}
+
+// The networks' input from a frame with possibly non-finite samples (a NaN would poison the
+// recurrent states for good): a lost sample is held (the sensor's last good one); a sensor gone
+// for longer than kHoldFrames, or never there (a partial sensor set: x-IMU3's lower body), rides
+// with the pelvis in the N-pose, so arms hang and the head stays upright as the body moves.
+// Without a pelvis sample everything is held. Returns false if any sample was non-finite.
+bool condition_input(const ImuFrame& f, EstimatorState& s) {
+  bool all = true;
+  for (int i = 0; i < kImus; ++i) {
+    const bool ok = finite(f, i);
+    all &= ok;
+    s.missing[size_t(i)] = ok ? 0 : s.missing[size_t(i)] + 1;
+    if (!ok) continue;
+    s.last_input.R_mb[size_t(i)] = f.R_mb[size_t(i)];
+    s.last_input.acc_m[size_t(i)] = f.acc_m[size_t(i)];
+    s.last_input.gyro_m[size_t(i)] = f.gyro_m[size_t(i)];
+  }
+  if (s.missing[kRootImu] > 0) return all;
+  for (int i = 0; i < kImus; ++i) {
+    if (i == kRootImu || s.missing[size_t(i)] <= kHoldFrames) continue;
+    s.last_input.R_mb[size_t(i)] = f.R_mb[kRootImu] * body::npose_bone(i);
+    s.last_input.acc_m[size_t(i)] = f.acc_m[kRootImu];
+    s.last_input.gyro_m[size_t(i)] = f.gyro_m[kRootImu];
+  }
+  return all;
 }
 
 }  // namespace
 
 void estimator_step(const EstimatorModel& m, EstimatorState& s, const ImuFrame& f_in,
                     EstimatorOutput& out) {
-  // a non-finite sample would poison the recurrent states for good: hold the last good input
-  const bool good_input = finite(f_in);
-  if (good_input)
-    s.last_input = f_in;
-  else
-    ++s.nonfinite;
+  const bool good_input = condition_input(f_in, s);
+  if (!good_input) ++s.nonfinite;
   const ImuFrame& f = s.last_input;
   float* x = s.x.data();
   float* y = s.y.data();
@@ -196,7 +217,7 @@ void estimator_step(const EstimatorModel& m, EstimatorState& s, const ImuFrame& 
   for (int j = 1; j < body::kNumJoints; ++j)
     out.joints_r[size_t(j)] = Vec3(j69[3 * (j - 1)], j69[3 * (j - 1) + 1], j69[3 * (j - 1) + 2]);
   ++s.frames;
-  if (finite(out)) {
+  if (finite_output(out)) {
     s.last = out;
   } else {  // numerical trouble: the last good output, networks restarted from it (never emit NaN)
     if (good_input) ++s.nonfinite;

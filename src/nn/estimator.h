@@ -42,16 +42,21 @@ struct EstimatorOutput {
   std::array<double, 2> contact{};           // left / right foot contact probability
 };
 
+/// A lost input sample is held this long (0.5 s at 60 Hz); then the sensor rides with the pelvis.
+constexpr int kHoldFrames = 30;
+
 struct EstimatorState {
   std::vector<FastState> nets;
   std::vector<float> x, y;                    // scratch (max sizes)
   std::array<float, 15> p_rb{}, p_rb_prev{};  // PNP: leaf sites, root frame (now, previous)
   Vec3 w_rr_prev = Vec3::Zero();
   long frames = 0;
-  long nonfinite = 0;    // frames with non-finite input (held: the last good input is used)
+  long nonfinite = 0;    // frames with a non-finite input sample (per sensor: held, or riding
+                         // with the pelvis once missing for longer than kHoldFrames)
                          // or output (the last good output, networks restarted from it)
   EstimatorOutput last;  // the last finite output
-  ImuFrame last_input;   // the last finite input
+  ImuFrame last_input;   // the input the networks saw last (every sensor finite)
+  std::array<int, kImus> missing{};  // frames each sensor has been non-finite in a row
 };
 
 EstimatorState make_state(const EstimatorModel& m);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <nlohmann/json.hpp>
 
+#include "body/imu_sites.h"
 #include "core/error.h"
 #include "core/field_check.h"
 #include "core/percentile.h"
@@ -58,10 +59,7 @@ void check_segment(const char* what, int b, int e, int n) {
 }  // namespace
 
 Mat3 calibration_pose_bone(int sensor, bool npose) {
-  Mat3 R = Mat3::Identity();
-  if (npose && sensor == 0) R << 0, 1, 0, -1, 0, 0, 0, 0, 1;  // left forearm
-  if (npose && sensor == 1) R << 0, -1, 0, 1, 0, 0, 0, 0, 1;  // right forearm
-  return R;
+  return npose ? body::npose_bone(sensor) : Mat3::Identity();
 }
 
 bool CalibrationParams::validate(std::string* error) const {

@@ -39,6 +39,8 @@ void plot_png(const std::vector<Series>& series, const std::string& path, const 
     y0 -= 1;
     y1 += 1;
   }
+  const double pad = 0.04 * (y1 - y0);  // a series at the extreme stays off the frame
+  y0 -= pad, y1 += pad;
   if (x1 - x0 < 1e-9) x1 = x0 + 1;
   const double L = 70, R = 20, T = 36, B = 50, W = p.width - L - R, H = p.height - T - B;
   auto X = [&](double x) { return L + (x - x0) / (x1 - x0) * W; };
