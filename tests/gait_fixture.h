@@ -43,7 +43,13 @@ inline body::Motion npose_then_walk(const GaitParams& g) {
     Mat3* R = m.frame(t);
     const double h0 = std::isnan(g.stand_heading) ? g.heading : g.stand_heading;
     const double turn = std::clamp(w, 0.0, 1.0);
-    R[0] = axis_rotation(1, h0 + (g.heading - h0) * (0.5 - 0.5 * std::cos(M_PI * turn)));
+    // pelvic rotation and list in the walk, a slight sway while standing (no real segment is
+    // ever perfectly still: psp import refuses flat channels)
+    const double sway = 0.4 * kDeg * std::sin(2 * M_PI * 0.3 * time);
+    R[0] = axis_rotation(1, h0 + (g.heading - h0) * (0.5 - 0.5 * std::cos(M_PI * turn))) *
+           axis_rotation(1, a * 5 * kDeg * std::sin(2 * M_PI * p) + sway) *
+           axis_rotation(2, a * 3 * kDeg * std::cos(2 * M_PI * p) + sway);
+    R[body::kNeck] = axis_rotation(0, a * 3 * kDeg * std::sin(4 * M_PI * p) + sway);
     const double crouch = w < 0 ? g.stand_knee_deg * kDeg : 0;
     for (int leg = 0; leg < 2; ++leg) {
       const double u = std::fmod(p + 0.5 * leg, 1.0);

@@ -11,11 +11,13 @@
 
 #include "core/error.h"
 #include "eval/pose_metrics.h"
+#include "gait_fixture.h"
 #include "io/data_dir.h"
 #include "io/imu_recording.h"
 #include "io/sensor_streams.h"
 #include "pipeline/calibration.h"
 #include "pipeline/offline.h"
+#include "test_util.h"
 
 namespace psp {
 namespace {
@@ -98,7 +100,8 @@ void write_map(const fs::path& path, bool quats) {
 
 // the BIDS-motion layout: channels.tsv + motion.json + a header-less motion.tsv, times in a
 // LATENCY channel, and a tracked point PSP has no site for (ignored)
-void write_bids(const fs::path& dir, const std::array<io::SensorStream, kImus>& s) {
+void write_bids(const fs::path& dir, const std::array<io::SensorStream, kImus>& s,
+                bool quats = true) {
   fs::create_directories(dir);
   const std::string stem = (dir / "sub-01_task-walk_tracksys-imu").string();
   std::ofstream c(stem + "_channels.tsv"), m(stem + "_motion.tsv"), j(stem + "_motion.json");
@@ -111,7 +114,11 @@ void write_bids(const fs::path& dir, const std::array<io::SensorStream, kImus>& 
       c << v << "_acc_" << ax << '\t' << ax << "\tACCEL\t" << v << "\tg\n";
       c << v << "_gyr_" << ax << '\t' << ax << "\tGYRO\t" << v << "\tdeg/s\n";
     }
-    for (const char* q : kQ) c << v << '_' << q << '\t' << q << "\tORNT\t" << v << "\tn/a\n";
+    if (quats)
+      for (const char* q : kQ) c << v << '_' << q << '\t' << q << "\tORNT\t" << v << "\tn/a\n";
+    else
+      for (const char* ax : {"x", "y", "z"})
+        c << v << "_mag_" << ax << '\t' << ax << "\tMAGN\t" << v << "\tn/a\n";
   }
   j << R"({"SamplingFrequency": 200, "TaskName": "walk", "TrackingSystemName": "IMU"})"
     << "\n";
@@ -122,7 +129,10 @@ void write_bids(const fs::path& dir, const std::array<io::SensorStream, kImus>& 
       const io::SensorStream& x = s[size_t(std::min(i, kImus - 1))];
       const Vec3 a = x.acc[t] / kG, w = x.gyro[t] / kDeg;
       for (int k = 0; k < 3; ++k) m << '\t' << a[k] << '\t' << w[k];
-      m << '\t' << x.q[t].x() << '\t' << x.q[t].y() << '\t' << x.q[t].z() << '\t' << x.q[t].w();
+      if (quats)
+        m << '\t' << x.q[t].x() << '\t' << x.q[t].y() << '\t' << x.q[t].z() << '\t' << x.q[t].w();
+      else
+        m << '\t' << x.mag[t].x() << '\t' << x.mag[t].y() << '\t' << x.mag[t].z();
     }
     m << '\n';
   }
@@ -193,7 +203,10 @@ Round round_trip(Layout layout, bool quats = true) {
   } else {
     input = scratch(tag).string();
     fs::remove_all(input);
-    (layout == Layout::bids ? write_bids : write_ximu3)(input, upsampled(clean, 200));
+    if (layout == Layout::bids)
+      write_bids(input, upsampled(clean, 200));
+    else
+      write_ximu3(input, upsampled(clean, 200));
     map_opt.clear();
   }
   fs::remove(back);
@@ -355,6 +368,68 @@ TEST(Import, XImu3FolderGivesThePelvisAndShanksAt60Hz) {
     EXPECT_NEAR(g[g.size() / 2], 9.81, 0.6) << kImuNames[size_t(i)];  // in m/s^2 now
     EXPECT_NEAR(f.R_mb[size_t(i)].determinant(), 1.0, 1e-6);
   }
+}
+
+// The whole way of issue 15's done criterion: a known motion (standing in the N-pose, then a walk,
+// tests/gait_fixture.h) as raw 9-axis sensors without orientations under unknown mountings, in
+// the BIDS layout at 200 Hz in g and deg/s -> psp import (ESKF fusion) -> psp calibrate --stand
+// auto (no T-pose, no alignment) -> tracking from the N-pose, against tracking the clean 60 Hz
+// calibrated recording
+TEST(Import, BidsWithoutOrientationsFusedCalibratedFromStandingTracksWithin2Deg) {
+  test::GaitParams g;
+  g.stand_after_s = 1;
+  const synth::ImuFrames f = synth::simulate_clean(
+      test::npose_then_walk(g), body::embedded_tables().template_body.imu_offsets);
+  std::mt19937 rng(15);
+  pipeline::Calibration truth;
+  truth.R_mi.fill(test::z_up_world(0.8));
+  for (auto& R : truth.R_sb) R = test::random_rotation(rng);
+  io::ImuRecording clean, raw;
+  raw.calibrated = false;
+  for (int t = 0; t < f.n_frames(); ++t) {
+    const ImuFrame c{f.R_mb[size_t(t)], f.acc_m[size_t(t)], f.gyro_m[size_t(t)]};
+    clean.frames.push_back(c);
+    const RawImuFrame r = pipeline::raw_from_calibrated(truth, c);
+    raw.frames.push_back({r.R_is, r.acc_s, r.gyro_s});
+  }
+  const fs::path dir = scratch("bids_fused"), back = scratch("bids_fused.npz"),
+                 cal = scratch("bids_fused_cal.json");
+  fs::remove_all(dir), fs::remove(back), fs::remove(cal);
+  write_bids(dir, upsampled(raw, 200), false);
+  const std::string log = " > /dev/null 2>> " + scratch("bids_fused.log").string();
+  ASSERT_EQ(std::system((std::string(PSP_BINARY) + " import " + dir.string() + " --out " +
+                         back.string() + log)
+                            .c_str()),
+            0);
+  ASSERT_EQ(std::system((std::string(PSP_BINARY) + " calibrate " + back.string() +
+                         " --stand auto --out " + cal.string() + log)
+                            .c_str()),
+            0);
+  io::ImuRecording got = io::read_imu_recording(back.string());
+  pipeline::calibrate_recording(pipeline::load_calibration(cal.string()), got);
+  pipeline::TrackerParams tp;
+  tp.method = pipeline::Method::pnp;
+  const pipeline::TrackerModel model(kSource + "/models", body::make_body({1.77, -1, 'm'}), tp);
+  auto poses = [&](const io::ImuRecording& r) {
+    const pipeline::TrackResult x =
+        pipeline::track_recording(model, r, false, pipeline::StartPose::npose);
+    std::vector<eval::Pose> out(size_t(x.motion.n_frames()));
+    for (size_t t = 0; t < out.size(); ++t)
+      std::copy(x.motion.frame(int(t)), x.motion.frame(int(t)) + body::kNumJoints, out[t].begin());
+    return out;
+  };
+  const auto a = poses(clean), b = poses(got);
+  const size_t n = std::min(a.size(), b.size());
+  ASSERT_GT(n, 500u);
+  const eval::PoseErrors e =
+      eval::pose_errors(model.body().shape, std::vector<eval::Pose>(b.begin(), b.begin() + long(n)),
+                        std::vector<eval::Pose>(a.begin(), a.begin() + long(n)), 60);
+  std::printf(
+      "[ import ] BIDS without orientations -> 9-axis fusion -> standing calibration -> "
+      "tracking: SIP %.2f deg, angle %.2f deg from the clean run (%zu frames)\n",
+      e.sip_deg, e.angle_deg, n);
+  EXPECT_LT(e.sip_deg, 2.0);
+  EXPECT_LT(e.angle_deg, 2.0);
 }
 
 }  // namespace
