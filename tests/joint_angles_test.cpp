@@ -41,7 +41,7 @@ TEST(JointAngles, AWalkHasItsHipsKneesHeightAndHeading) {
   EXPECT_NEAR(knee_max, 60, 0.5);  // 5 + 55 deg in mid-swing
   EXPECT_NEAR(hip_min, -10, 0.5);
   EXPECT_NEAR(hip_max, 20, 0.5);
-  EXPECT_NEAR(a.knee_flexion_deg[30][0], 0, 1e-9);  // standing
+  EXPECT_NEAR(a.knee_flexion_deg[30][0], 0, 1e-9);         // standing
   EXPECT_NEAR(a.pelvis_heading_deg[30], 0.6 / kDeg, 0.5);  // standing (0.4 deg sway)
   EXPECT_NEAR(a.pelvis_height_m[30], m.shape.offsets[0].y(), 1e-9);
   EXPECT_LT((a.joints_w[100][kPelvis] - m.root_w[100]).norm(), 1e-12);

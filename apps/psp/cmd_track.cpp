@@ -119,11 +119,13 @@ void run_track(const TrackArgs& a) {
   const std::string& preview = preview_path;
   render::render_stick_png(r.motion, preview);
   if (!a.csv.empty() || !a.plot.empty()) write_analysis(a, r);
-  std::fprintf(stderr,
-               "psp track: %s on %s, %d frames; per frame median %.0f us, p99 %.0f us (1 thread); "
-               "%ld NaN samples held, %ld physics fallbacks\n",
-               pipeline::method_name(p.method), body.describe.c_str(), r.motion.n_frames(),
-               r.median_us, r.p99_us, r.nonfinite, r.physics_fallbacks);
+  std::fprintf(
+      stderr,
+      "psp track: %s on %s, %d frames; per frame median %.0f us, p99 %.0f us (1 thread); "
+      "%ld frames with missing samples (held; a sensor gone > 0.5 s rides with the pelvis), %ld "
+      "physics fallbacks\n",
+      pipeline::method_name(p.method), body.describe.c_str(), r.motion.n_frames(), r.median_us,
+      r.p99_us, r.nonfinite, r.physics_fallbacks);
   std::printf("wrote %s and %s\n", a.out.c_str(), preview.c_str());
   const eval::RecordingScore sc = eval::score_recording(r.motion, rec);
   if (sc.pose) {
