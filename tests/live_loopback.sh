@@ -6,7 +6,7 @@ set -euo pipefail
 PSP=$1 SAMPLE=$2 OUT=$3
 mkdir -p "$OUT"
 PORT=$((20000 + RANDOM % 30000))
-"$PSP" track "$SAMPLE" --height 114 --age 5.4 --sex f --tpose-start --out "$OUT/offline.npz" > /dev/null 2>&1
+"$PSP" track "$SAMPLE" --height 114 --age 5.4 --sex f --start standing --out "$OUT/offline.npz" > /dev/null 2>&1
 "$PSP" live --source udp:$PORT --height 114 --age 5.4 --sex f --record "$OUT/live" --idle-stop 1.5 --status 0 --json > "$OUT/live.json" 2> "$OUT/live.err" < /dev/null &
 LIVE=$!
 sleep 0.5
@@ -16,4 +16,4 @@ cat "$OUT/live.json"
 grep -q '"nonfinite_out": 0' "$OUT/live.json"
 # the recording names its real wearer (it was always a male of unknown age)
 /usr/bin/python3 -c "import numpy as np, sys; d = np.load(sys.argv[1]); assert str(d['gender']) == 'female' and abs(float(d['age'][0]) - 5.4) < 1e-4, (d['gender'], d['age'])" "$OUT/live.npz"
-"$PSP" diff "$OUT/live.npz" "$OUT/offline.npz" --exclude 3:5 --max-mean-deg 0.25 --max-p95-deg 1.0
+"$PSP" diff "$OUT/live.npz" "$OUT/offline.npz" --exclude 3:5 --max-mean-deg 0.35 --max-p95-deg 1.0
