@@ -41,6 +41,7 @@ add_executable(psp_tests
   live_test.cpp
   import_test.cpp
   start_pose_test.cpp
+  standing_test.cpp
 )
 target_link_libraries(psp_tests PRIVATE psp GTest::gtest PkgConfig::CAIRO ${CMAKE_DL_LIBS})
 target_compile_definitions(psp_tests PRIVATE PSP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

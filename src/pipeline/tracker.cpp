@@ -9,6 +9,7 @@
 
 #include "body/kinematics.h"
 #include "core/error.h"
+#include "core/field_check.h"
 #include "core/text_reader.h"
 #include "physics/physics_model.h"
 
@@ -80,6 +81,13 @@ TrackerModel::TrackerModel(std::shared_ptr<const TrackerNetworks> nets, const bo
     : params_(p), body_(body), nets_(std::move(nets)) {
   std::string err;
   if (!p.optimizer.validate(&err)) throw Error("physics parameters: " + err);
+  if (!FieldCheck(&err)
+           .need(p.still_gyro > 0, "still_gyro", p.still_gyro, "> 0 rad/s")
+           .need(p.still_acc > 0, "still_acc", p.still_acc, "> 0 m/s^2")
+           .need(p.still_delay_s >= 0, "still_delay_s", p.still_delay_s, ">= 0 s")
+           .need(p.ramp_s > 0, "ramp_s", p.ramp_s, "> 0 s")
+           .ok())
+    throw Error("tracker parameters: " + err);
   if (!nets_ || nets_->method != p.method)
     throw Error("tracker: the networks were loaded for another method");
   if (p.physics) {
@@ -121,6 +129,7 @@ void tracker_reset(const TrackerModel& m, TrackerState& s, const Mat3* R_local,
   if (s.opt) physics::optimizer_reset(*m.physics(), *s.opt, R.data(), root_xz);
   s.root_w = Vec3(root_xz.x(), standing_height(m.body().shape, R.data()), root_xz.z());
   s.frames = 0;
+  s.still_frames = 0;
 }
 
 namespace {
@@ -198,11 +207,38 @@ void integrate_root(const TrackerModel& m, TrackerState& s, const nn::EstimatorO
 }  // namespace
 
 // One frame of paper Fig. 1: R_a, the estimator (stage 2), R_v, physics
+namespace {
+
+// The standing prior (TrackerParams::standing_prior): the knee's rotation moves into the hip, so
+// the shank's global orientation (measured) is kept and the leg straightens
+void standing_prior(const TrackerModel& m, TrackerState& s, const ImuFrame& f,
+                    nn::EstimatorOutput& e) {
+  const TrackerParams& p = m.params();
+  bool still = e.contact[0] > 0.5 && e.contact[1] > 0.5;
+  for (int i = 0; i < kImus && still; ++i)
+    if (f.gyro_m[size_t(i)].allFinite() && f.acc_m[size_t(i)].allFinite())
+      still = f.gyro_m[size_t(i)].norm() < p.still_gyro && f.acc_m[size_t(i)].norm() < p.still_acc;
+  s.still_frames = still ? s.still_frames + 1 : 0;
+  const double fps = 60, w = std::clamp((s.still_frames - p.still_delay_s * fps) / (p.ramp_s * fps),
+                                        0.0, 1.0);
+  if (w <= 0) return;
+  for (int leg = 0; leg < 2; ++leg) {
+    Mat3& hip = e.R_local[size_t(body::kLHip + leg)];
+    Mat3& knee = e.R_local[size_t(body::kLKnee + leg)];
+    const Mat3 straight = Quat(knee).slerp(w, Quat::Identity()).toRotationMatrix();
+    hip = hip * knee * straight.transpose();
+    knee = straight;
+  }
+}
+
+}  // namespace
+
 void tracker_step(const TrackerModel& m, TrackerState& s, const ImuFrame& f, TrackerOutput& out) {
   s.frame = f;
   if (m.retargets()) retarget_accelerations(m, s, f);
   nn::EstimatorOutput e;
   nn::estimator_step(m.estimator(), s.est, s.frame, e);
+  if (m.params().standing_prior && m.params().method == Method::psp) standing_prior(m, s, f, e);
   out.contact = e.contact;
   out.vel_w = e.vel_w;
   if (m.retargets()) retarget_velocities(m, s, e.R_local[0], e, out);

@@ -33,6 +33,15 @@ struct TrackerParams {
   /// Without physics: a foot in contact (p > 0.5) is put on the floor (y = 0), so the integrated
   /// root velocity cannot lift the body away; no foot point ever goes below it.
   bool floor_contact = true;
+  /// psp only (the baselines stay as published): quiet standing straightens the knees. With only
+  /// the shanks and the pelvis measured the thighs are unobservable, and the estimator answers a
+  /// still wearer with the data's average (hips and knees bent 6-12 deg, issue 14); standing
+  /// people lock their knees, so once every sensor has been still for still_delay_s with both feet
+  /// down, the knee's rotation moves into the hip over ramp_s (the shank keeps its measured
+  /// orientation).
+  bool standing_prior = true;
+  double still_gyro = 0.3, still_acc = 0.8;  // rad/s, m/s^2 (free acceleration)
+  double still_delay_s = 0.25, ramp_s = 0.5;
   physics::OptimizerParams optimizer;
 };
 
@@ -92,6 +101,7 @@ struct TrackerState {
   std::array<float, 3 * body::kNumJoints> rv_out{};
   Vec3 root_w = Vec3::Zero();  // without physics: integrated root velocity
   long frames = 0;
+  int still_frames = 0;        // frames every sensor has been still (the standing prior)
   long physics_fallbacks = 0;  // frames whose physics output was not finite (estimator pose used)
   TrackerState();
   ~TrackerState();
