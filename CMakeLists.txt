@@ -231,7 +231,10 @@ endforeach()
 
 # the networks: the only target with LibTorch headers (deps_eval 1: ~15 s per TU)
 find_package(Torch REQUIRED)
-psp_layer(psp_nn SEES core body io nn SOURCES src/nn/rnn.cpp DEPS PUBLIC psp_runtime PRIVATE ${TORCH_LIBRARIES})
+# c10d's Gloo process group lives in libtorch_cpu; its headers include Gloo's (libgloo-dev)
+find_library(PSP_GLOO gloo REQUIRED)
+psp_layer(psp_nn SEES core body io nn SOURCES src/nn/rnn.cpp src/nn/distributed.cpp
+          DEPS PUBLIC psp_runtime PRIVATE ${TORCH_LIBRARIES} ${PSP_GLOO})
 set_target_properties(psp_nn PROPERTIES COMPILE_OPTIONS -Wall)  # -Wextra floods on torch's headers
 # OpenBLAS-OpenMP, not reference BLAS (20x slower training); DT_RPATH reaches libtorch's own lookup
 set(PSP_OPENBLAS_RPATH "-Wl,--disable-new-dtags,-rpath,/usr/lib/x86_64-linux-gnu/openblas-openmp")

@@ -7,6 +7,8 @@ packages=(
   build-essential cmake pkg-config
   # neural networks: libtorch needs OpenBLAS-OpenMP explicitly, else reference BLAS (20x slower)
   libtorch-dev libopenblas0-openmp
+  # data-parallel training: the Gloo headers c10d's process group includes (issue 19)
+  libgloo-dev
   # rigid-body dynamics (libqhull-dev fixes MuJoCo's CMake config)
   libmujoco-dev libqhull-dev
   # maths, CLI, JSON, formatting, logging

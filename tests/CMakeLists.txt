@@ -112,6 +112,7 @@ set_tests_properties(cli.track_rejects_bad_recording PROPERTIES LABELS "cli" PAS
 add_executable(psp_nn_tests test_main.cpp nn_test.cpp)
 target_link_libraries(psp_nn_tests PRIVATE psp psp_nn GTest::gtest ${PSP_OPENBLAS_RPATH})
 target_include_directories(psp_nn_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(psp_nn_tests PRIVATE PSP_NN_TESTS="$<TARGET_FILE:psp_nn_tests>")
 gtest_discover_tests(psp_nn_tests DISCOVERY_TIMEOUT 120)
 
 # psp train on the synthesized sample (a tiny network, two epochs): the command runs end to end

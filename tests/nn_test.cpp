@@ -1,15 +1,19 @@
 // The recurrent block: it learns, streams exactly like whole sequences, and survives save / load.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <new>
+#include <thread>
 
 #include "core/error.h"
 #include "eval/track_eval.h"
 #include "io/npz.h"
+#include "nn/distributed.h"
 #include "nn/estimator.h"
 #include "nn/fast_net.h"
 #include "nn/rnn.h"
@@ -60,6 +64,84 @@ TEST(Rnn, TinyNetworkOverfitsAShortClip) {
   p.lr = 1e-2;
   const TrainSummary s = net.train(data, p);
   EXPECT_LT(s.last_loss, s.first_loss / 100) << s.brief();
+}
+
+// Data parallel (issue 19). One rank of a job, started the way PyTorch jobs are (RANK,
+// WORLD_SIZE, MASTER_ADDR, MASTER_PORT): skipped unless PSP_DDP_OUT names where it writes its
+// network's outputs on a probe sequence (the test below starts it twice as separate processes).
+std::vector<Sequence> ddp_data() {
+  std::vector<Sequence> data;
+  for (int k = 0; k < 8; ++k) data.push_back(toy(40 + 5 * k, 4, 3, k));
+  return data;
+}
+RnnConfig ddp_config(const std::string& kind) {
+  RnnConfig c;
+  c.kind = kind == "mlp" ? NetKind::mlp : NetKind::lstm;
+  c.in = 4, c.out = 3, c.hidden = 16, c.layers = 2, c.dropout = 0;
+  return c;
+}
+TrainParams ddp_params(int batch) {
+  TrainParams p;
+  p.epochs = 3, p.window = 30, p.lr = 1e-2, p.progress = false, p.threads = 1, p.batch = batch;
+  return p;
+}
+
+TEST(DistributedRank, TrainsItsSliceAndWritesItsOutputs) {
+  const char* out = std::getenv("PSP_DDP_OUT");
+  if (!out) GTEST_SKIP() << "a rank of DistributedJob's test (PSP_DDP_OUT unset)";
+  const DistributedParams dp = distributed_from_env();
+  ProcessGroup g(dp);
+  Rnn net(ddp_config(std::getenv("PSP_DDP_KIND")), dp.rank == 0 ? 7 : 99);  // rank 1: elsewhere
+  TrainParams p = ddp_params(2);
+  p.group = &g;
+  net.train(ddp_data(), p);
+  const Sequence probe = toy(50, 4, 3, 11);
+  const std::vector<float> y = net.run(probe.x, probe.frames);
+  std::ofstream(out, std::ios::binary)
+      .write(reinterpret_cast<const char*>(y.data()), std::streamsize(y.size() * sizeof(float)));
+  g.barrier();
+}
+
+// 2 ranks on 127.0.0.1 (two processes) with batch 2 end with the same weights as 1 process with
+// batch 4, for an LSTM block and a small MLP; rank 1 starts from other weights (rank 0's are
+// broadcast). Dropout and input noise off (their random draws differ with the batch split).
+TEST(DistributedJob, TwoRanksWithBatchBEqualOneProcessWithBatch2B) {
+  const Sequence probe = toy(50, 4, 3, 11);
+  const std::string dir = ::testing::TempDir();
+  int port = 29500 + int(::getpid() % 3000);
+  for (const std::string kind : {"lstm", "mlp"}) {
+    Rnn single(ddp_config(kind), 7);
+    const TrainSummary s1 = single.train(ddp_data(), ddp_params(4));
+    const std::vector<float> ref = single.run(probe.x, probe.frames);
+    ++port;
+    std::vector<std::thread> ranks;
+    int rc[2] = {-1, -1};
+    for (int r = 0; r < 2; ++r)
+      ranks.emplace_back([&, r] {
+        const std::string cmd = "RANK=" + std::to_string(r) +
+                                " WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 " +
+                                "MASTER_PORT=" + std::to_string(port) + " PSP_DDP_KIND=" + kind +
+                                " PSP_DDP_OUT=" + dir + "/ddp_" + kind + std::to_string(r) + " " +
+                                PSP_NN_TESTS + " --gtest_filter=DistributedRank.* > " + dir +
+                                "/ddp_" + kind + std::to_string(r) + ".log 2>&1";
+        rc[r] = std::system(cmd.c_str());
+      });
+    for (auto& t : ranks) t.join();
+    ASSERT_EQ(rc[0], 0);
+    ASSERT_EQ(rc[1], 0);
+    double worst = 0;
+    for (int r = 0; r < 2; ++r) {
+      std::vector<float> y(ref.size());
+      std::ifstream(dir + "/ddp_" + kind + std::to_string(r), std::ios::binary)
+          .read(reinterpret_cast<char*>(y.data()), std::streamsize(y.size() * sizeof(float)));
+      for (size_t i = 0; i < ref.size(); ++i)
+        worst = std::max(worst, double(std::abs(y[i] - ref[i])));
+    }
+    std::printf(
+        "[ ddp ] %s 2 x 16, %d steps: 2 ranks x batch 2 vs 1 x batch 4: outputs within %.2g\n",
+        kind.c_str(), s1.steps, worst);
+    EXPECT_LT(worst, 1e-4);
+  }
 }
 
 TEST(Rnn, StreamingEqualsWholeSequence) {

@@ -15,6 +15,7 @@
 #include "core/text_reader.h"
 #include "eval/estimator_eval.h"
 #include "eval/retarget_eval.h"
+#include "nn/distributed.h"
 #include "nn/fast_net.h"
 #include "nn/pose_features.h"
 #include "nn/rnn.h"
@@ -135,6 +136,16 @@ void run_train(TrainArgs& a) {
        k += std::max<size_t>(1, val.size() / size_t(a.val_clips)))
     quick.push_back(val[k]);
   nn::set_threads(a.train.threads);
+  // a rank of a data-parallel job when WORLD_SIZE > 1 (nn/distributed.h, docs/distributed.md):
+  // every rank trains; rank 0 alone writes checkpoints, networks and records
+  const nn::DistributedParams job = nn::distributed_from_env();
+  std::unique_ptr<nn::ProcessGroup> group;
+  if (job.world > 1) {
+    group = std::make_unique<nn::ProcessGroup>(job);
+    std::fprintf(stderr, "psp train: rank %d of %d (%s:%d), %d sequences per rank and step\n",
+                 job.rank, job.world, job.master_addr.c_str(), job.master_port, a.train.batch);
+  }
+  const bool writer = job.rank == 0;
   nlohmann::json summary;
   summary["net"] = a.net;
   summary["train_clips"] = train.size();
@@ -160,6 +171,8 @@ void run_train(TrainArgs& a) {
     const std::vector<nn::Sequence> tr = sequences(n, train), vq = sequences(n, quick);
     nn::Rnn net(cfg, a.train.seed);
     nn::TrainParams p = a.train;
+    p.group = group.get();
+    p.progress = p.progress && writer;
     p.loss = spec.loss;
     p.noise_per_input = spec.noise;
     p.checkpoint = base + ".ckpt";
@@ -178,12 +191,14 @@ void run_train(TrainArgs& a) {
       return h.dump();
     };
     const nn::TrainSummary s = net.train(tr, p);
-    std::fprintf(stderr, "psp train: %s: %s\n", spec.name, s.brief().c_str());
+    if (writer) std::fprintf(stderr, "psp train: %s: %s\n", spec.name, s.brief().c_str());
     if (s.epochs_done < p.epochs) {  // --stop-after: the checkpoint holds it; --resume continues
-      std::fprintf(stderr, "psp train: %s stopped at epoch %d of %d; run again with --resume\n",
-                   spec.name, s.epochs_done, p.epochs);
+      if (writer)
+        std::fprintf(stderr, "psp train: %s stopped at epoch %d of %d; run again with --resume\n",
+                     spec.name, s.epochs_done, p.epochs);
       return;
     }
+    if (!writer) continue;  // rank 0 writes (the others have the same weights)
     net.save(base + ".pt");
     net.export_npz(base + ".npz");
     nlohmann::json j;
@@ -215,6 +230,8 @@ void run_train(TrainArgs& a) {
     write_text_file(base + ".json", j.dump(2) + "\n");
     summary["subnets"][spec.name] = j;
   }
+  if (group) group->barrier();  // every rank done before rank 0 reports
+  if (!writer) return;
   if (is_estimator(a.net)) {
     const auto model = nn::load_estimator(a.out, nn::estimator_kind(a.net));
     summary["validation"] = score_json(eval::score_estimator(model, val));

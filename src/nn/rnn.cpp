@@ -13,6 +13,7 @@
 #include "core/error.h"
 #include "core/progress.h"
 #include "io/npz.h"
+#include "nn/distributed_impl.h"
 #include "nn/fast_net.h"
 
 namespace psp::nn {
@@ -247,10 +248,14 @@ TrainSummary Rnn::train(const std::vector<Sequence>& data, const TrainParams& p)
     noise = torch::from_blob(const_cast<float*>(p.noise_per_input.data()), {c.in}, torch::kFloat32)
                 .clone();
   impl_->net->train();
+  const int world = p.group ? p.group->world() : 1, rank = p.group ? p.group->rank() : 0;
+  const int global_batch = p.batch * world;  // every rank draws all of it, trains on its slice
+  std::vector<torch::Tensor> params = impl_->net->parameters();
+  if (p.group) broadcast_parameters(*p.group, params);  // one start, whatever the seeds
   const auto t0 = std::chrono::steady_clock::now();
-  const int steps_per_epoch = std::max(1, int(data.size()) / p.batch);
+  const int steps_per_epoch = std::max(1, int(data.size()) / global_batch);
   std::unique_ptr<Progress> bar;
-  if (p.progress)
+  if (p.progress && rank == 0)
     bar = std::make_unique<Progress>("train", long(p.epochs - first_epoch) * steps_per_epoch);
   for (int e = first_epoch; e < p.epochs; ++e) {
     if (p.stop_after > 0 && e - first_epoch >= p.stop_after)
@@ -264,28 +269,35 @@ TrainSummary Rnn::train(const std::vector<Sequence>& data, const TrainParams& p)
         static_cast<torch::optim::AdamOptions&>(g.options()).lr(lr);
     }
     for (int k = 0; k < steps_per_epoch; ++k) {
-      // a batch of equal-length random windows
+      // a batch of equal-length random windows (the global one: the random streams stay in step)
       std::vector<const Sequence*> pick;
       int w = p.window;
-      for (int b = 0; b < p.batch; ++b) {
+      for (int b = 0; b < global_batch; ++b) {
         pick.push_back(&data[std::uniform_int_distribution<size_t>(0, data.size() - 1)(rng)]);
         w = std::min(w, pick.back()->frames);
       }
+      std::vector<int> start(static_cast<size_t>(global_batch));
+      for (int b = 0; b < global_batch; ++b)
+        start[size_t(b)] = std::uniform_int_distribution<int>(0, pick[size_t(b)]->frames - w)(rng);
       torch::Tensor X = torch::empty({p.batch, w, c.in}), Y = torch::empty({p.batch, w, c.out});
       for (int b = 0; b < p.batch; ++b) {
-        const int start = std::uniform_int_distribution<int>(0, pick[size_t(b)]->frames - w)(rng);
-        std::copy_n(pick[size_t(b)]->x.data() + size_t(start) * c.in, size_t(w) * c.in,
+        const int g = rank * p.batch + b;
+        std::copy_n(pick[size_t(g)]->x.data() + size_t(start[size_t(g)]) * c.in, size_t(w) * c.in,
                     X[b].data_ptr<float>());
-        std::copy_n(pick[size_t(b)]->y.data() + size_t(start) * c.out, size_t(w) * c.out,
+        std::copy_n(pick[size_t(g)]->y.data() + size_t(start[size_t(g)]) * c.out, size_t(w) * c.out,
                     Y[b].data_ptr<float>());
       }
-      if (!noise.defined() && p.input_noise > 0) X = X + p.input_noise * torch::randn_like(X);
-      if (noise.defined()) X = X + noise * torch::randn_like(X);
+      if (noise.defined() || p.input_noise > 0) {  // drawn for the global batch, this rank's slice
+        const torch::Tensor n =
+            torch::randn({global_batch, w, c.in}).narrow(0, int64_t(rank) * p.batch, p.batch);
+        X = X + (noise.defined() ? noise * n : p.input_noise * n);
+      }
       opt.zero_grad();
       const torch::Tensor pred =
           std::get<0>(impl_->net->forward(X, first_state(impl_->net, Y.select(1, 0))));
       const torch::Tensor loss = loss_of(p.loss, pred, Y);
       loss.backward();
+      if (p.group) average_gradients(*p.group, params);
       opt.step();
       const double l = loss.item<double>();
       if (sum.steps == 0) sum.first_loss = l;
@@ -293,13 +305,13 @@ TrainSummary Rnn::train(const std::vector<Sequence>& data, const TrainParams& p)
       ++sum.steps;
       if (bar) bar->tick(1, fmt::format("epoch {} loss {:.3g}", e + 1, l));
     }
-    if (p.on_epoch) {
+    if (p.on_epoch && rank == 0) {
       impl_->net->eval();
       const std::string line = p.on_epoch(e + 1);
       impl_->net->train();
       if (!line.empty()) std::fprintf(stderr, "\n  epoch %d: %s\n", e + 1, line.c_str());
     }
-    if (!p.checkpoint.empty()) {
+    if (!p.checkpoint.empty() && rank == 0) {
       try {
         torch::serialize::OutputArchive ar, net_ar, opt_ar;
         impl_->net->save(net_ar);

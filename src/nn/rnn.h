@@ -46,6 +46,8 @@ struct Sequence {
   std::vector<float> x, y;
 };
 
+class ProcessGroup;  // nn/distributed.h
+
 struct TrainParams {
   int epochs = 50;
   int batch = 16;       // sequences per step
@@ -61,6 +63,11 @@ struct TrainParams {
   bool resume = false;     // continue from `checkpoint` if it exists
   int stop_after = 0;      // > 0: stop after this many epochs of this run (resume later)
   bool progress = true;    // a progress bar on stderr
+  /// Data parallel (nn/distributed.h): every rank holds the same `data` and draws the same global
+  /// batch of batch x world windows, trains on its own slice of `batch`, and the gradients are
+  /// averaged before each step, so the weights equal one process's with batch x world (dropout
+  /// aside); rank 0 writes the checkpoint, reports and validates. Not owned.
+  ProcessGroup* group = nullptr;
   /// Called after every epoch (network in eval mode): validation; the text goes to the progress
   /// line.
   std::function<std::string(int epoch)> on_epoch;
