@@ -116,7 +116,7 @@ TEST(StandingCalibration, ImplausibleSessionsAreRefusedWithTheReason) {
       for (auto& f : raw) f.R_is[size_t(tamper)] = axis_rotation(0, 0.7) * f.R_is[size_t(tamper)];
     StandingCalibrationReport rep;
     calibrate_standing(raw, 60, 0, 120, {}, &rep);
-    std::printf("[ standing ] %s", joined(rep.problems).c_str());
+    if (!rep.problems.empty()) std::printf("[ standing ] %s", joined(rep.problems).c_str());
     return joined(rep.problems);
   };
   EXPECT_EQ(problems({}, truth), "");
