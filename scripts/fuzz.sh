@@ -2,7 +2,7 @@
 # libFuzzer (Debian's clang 14) on every reader of untrusted input: BVH, ASF/AMC, npz (archive,
 # IMU recording, SMPL / AMASS motion), the recording CSV, JSON joint maps, calibration and body files,
 # the native UDP and SlimeVR packet parsers, the viewer's HTTP request line and the WebSocket
-# handshake and client frames, and the vendor tables of psp import (x-IMU3 folders, column-map CSV).
+# handshake and client frames, and the vendor tables of psp import (x-IMU3 folders, column-map CSV, BIDS motion).
 # Harnesses in tests/fuzz/, seed corpus from the samples and tests, built into build-fuzz/ with
 # -fsanitize=fuzzer,address,undefined. Any crash, sanitizer report, leak or timeout fails.
 #   scripts/fuzz.sh [SECONDS per target (default 30)] [TARGET...]
@@ -17,7 +17,7 @@ B=build-fuzz
 mkdir -p $B/obj $B/corpus $B/findings
 CXX=${CXX_FUZZ:-clang++}
 FLAGS="-std=c++17 -O1 -g -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -I$REPO/src -I/usr/include/eigen3 -DPSP_SOURCE_DIR=\"$REPO\""
-SRC="core/rotation core/progress body/skeleton body/motion body/kinematics body/body_tables body/generated/body_tables_data body/imu_sites body/growth body/user_body body/body_model body/mpfb2 body/skinning body/mass_properties core/text_reader io/sensor_streams io/column_map io/imu_csv io/bvh io/asf_amc
+SRC="core/rotation core/progress body/skeleton body/motion body/kinematics body/body_tables body/generated/body_tables_data body/imu_sites body/growth body/user_body body/body_model body/mpfb2 body/skinning body/mass_properties core/text_reader io/sensor_streams io/column_map io/bids_motion io/imu_csv io/bvh io/asf_amc
      io/source_skeleton io/npz io/smpl_npz io/imu_recording retarget/name_maps live/native_protocol live/slimevr net/udp live/websocket
      view/http_server pipeline/calibration"
 objs=()
@@ -37,7 +37,9 @@ seed() {  # TARGET: a few valid inputs to start from
           cp tests/fixtures/body_child.json "$d/" ;;
     packets) [ -f "$d/seed" ] || printf '\002GET /index.html HTTP/1.1\r\n\r\n' > "$d/seed" ;;
     tables) [ -f "$d/seed" ] || printf '\001t,ax,ay,az,gx,gy,gz,qw,qx,qy,qz\n0,0,1,0,0.1,0,0,1,0,0,0\n0.01,0,1,0,0.1,0,0,1,0,0,0\n' > "$d/seed"
-          [ -f "$d/seed_ximu3" ] || printf '\000Timestamp (us),a,b,c,d,e,f\n0,1,0,0,0,1,0\n20000,1,0,0,0,1,0\n' > "$d/seed_ximu3" ;;
+          [ -f "$d/seed_ximu3" ] || printf '\000Timestamp (us),a,b,c,d,e,f\n0,1,0,0,0,1,0\n20000,1,0,0,0,1,0\n' > "$d/seed_ximu3"
+          [ -f "$d/seed_bids_channels" ] || printf '\002name\tcomponent\ttype\ttracked_point\tunits\nax\tx\tACCEL\tLeftShank\tg\nay\ty\tACCEL\tLeftShank\tg\naz\tz\tACCEL\tLeftShank\tg\ngx\tx\tGYRO\tLeftShank\tdeg/s\ngy\ty\tGYRO\tLeftShank\tdeg/s\ngz\tz\tGYRO\tLeftShank\tdeg/s\n' > "$d/seed_bids_channels"
+          [ -f "$d/seed_bids_motion" ] || printf '\x030\t1\t0\t0.1\t0.2\t0.3\n0\t1.01\tn/a\t0.1\t0.2\t0.3\n' > "$d/seed_bids_motion" ;;
     websocket) [ -f "$d/seed" ] || printf 'GET / HTTP/1.1\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n\r\n\x89\x80abcd' > "$d/seed" ;;
   esac
 }
