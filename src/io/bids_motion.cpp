@@ -88,24 +88,15 @@ void settle(U& unit, U u, const Channel& c, const std::string& path) {
 }
 
 void add_unit(ColumnMap& m, const Channel& c, const std::string& path) {
-  const std::string& u = c.units;
-  if (c.type == "accel") {
-    if (u == "g")
-      settle(m.acc_unit, AccUnit::g, c, path);
-    else if (u == "m/s^2" || u == "m/s2" || u == "m s-2" || u == "ms-2")
-      settle(m.acc_unit, AccUnit::m_s2, c, path);
-    else if (u != "n/a")
-      throw ParseError(path, c.line, "units",
-                       "ACCEL channel " + c.name + ": unit '" + u + "' (m/s^2 or g expected)");
-  } else if (c.type == "gyro") {
-    if (u == "rad/s" || u == "rad s-1")
-      settle(m.gyro_unit, GyroUnit::rad_s, c, path);
-    else if (u == "deg/s" || u == "deg s-1" || u == "dps" || u == "\xc2\xb0/s")
-      settle(m.gyro_unit, GyroUnit::deg_s, c, path);
-    else if (u != "n/a")
-      throw ParseError(path, c.line, "units",
-                       "GYRO channel " + c.name + ": unit '" + u + "' (rad/s or deg/s expected)");
-  }
+  if (c.units == "n/a" || (c.type != "accel" && c.type != "gyro")) return;
+  AccUnit acc;
+  GyroUnit gyro;
+  if (c.type == "accel" && parse_unit(c.units, &acc)) return settle(m.acc_unit, acc, c, path);
+  if (c.type == "gyro" && parse_unit(c.units, &gyro)) return settle(m.gyro_unit, gyro, c, path);
+  throw ParseError(
+      path, c.line, "units",
+      (c.type == "accel" ? "ACCEL channel " : "GYRO channel ") + c.name + ": unit '" + c.units +
+          (c.type == "accel" ? "' (m/s^2 or g expected)" : "' (rad/s or deg/s expected)"));
 }
 
 void read_sidecar(const std::string& path, ColumnMap& m) {

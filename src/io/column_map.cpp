@@ -104,19 +104,11 @@ ColumnMap read_column_map(const std::string& path) {
       throw Error(path + ": needs \"time\": {\"column\": ...} or \"rate_hz\" within 1..2000");
     field = "acc_unit";
     const std::string au = j.value("acc_unit", std::string("auto"));
-    if (au == "g")
-      m.acc_unit = AccUnit::g;
-    else if (au == "m/s^2" || au == "m/s2")
-      m.acc_unit = AccUnit::m_s2;
-    else if (au != "auto")
+    if (au != "auto" && !parse_unit(au, &m.acc_unit))
       throw Error(path + ": acc_unit: g, m/s^2 or auto, got '" + au + "'");
     field = "gyro_unit";
     const std::string gu = j.value("gyro_unit", std::string("auto"));
-    if (gu == "deg/s" || gu == "dps")
-      m.gyro_unit = GyroUnit::deg_s;
-    else if (gu == "rad/s")
-      m.gyro_unit = GyroUnit::rad_s;
-    else if (gu != "auto")
+    if (gu != "auto" && !parse_unit(gu, &m.gyro_unit))
       throw Error(path + ": gyro_unit: deg/s, rad/s or auto, got '" + gu + "'");
     field = "sensors";
     for (const auto& [site, s] : j.at("sensors").items()) {

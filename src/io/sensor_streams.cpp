@@ -207,6 +207,18 @@ const char* unit_name(GyroUnit u) {
   return u == GyroUnit::deg_s ? "deg/s" : u == GyroUnit::rad_s ? "rad/s" : "unknown";
 }
 
+bool parse_unit(std::string_view t, AccUnit* out) {
+  if (t == "g") return *out = AccUnit::g, true;
+  if (t == "m/s^2" || t == "m/s2" || t == "m s-2" || t == "ms-2") return *out = AccUnit::m_s2, true;
+  return false;
+}
+bool parse_unit(std::string_view t, GyroUnit* out) {
+  if (t == "deg/s" || t == "dps" || t == "deg s-1" || t == "\xc2\xb0/s")
+    return *out = GyroUnit::deg_s, true;
+  if (t == "rad/s" || t == "rad s-1") return *out = GyroUnit::rad_s, true;
+  return false;
+}
+
 std::string StreamIssue::message() const { return sensor + ": " + channel + ": " + problem; }
 
 AccUnit detect_acc_unit(const SensorStream& s) {

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "core/rotation.h"
@@ -25,6 +26,10 @@ enum class AccUnit { unknown, g, m_s2 };
 enum class GyroUnit { unknown, deg_s, rad_s };
 const char* unit_name(AccUnit u);
 const char* unit_name(GyroUnit u);
+/// A unit's spelling (column maps, BIDS channel lists): g, m/s^2 (m/s2, m s-2); deg/s (dps, deg
+/// s-1, °/s), rad/s (rad s-1). False for anything else (the caller says what it accepts).
+bool parse_unit(std::string_view text, AccUnit* out);
+bool parse_unit(std::string_view text, GyroUnit* out);
 
 /// The accelerometer's unit from its magnitude: a worn sensor reads gravity on average, so the
 /// median magnitude is ~1 in g and ~9.81 in m/s^2; unknown when it is neither (broken channel).
