@@ -44,8 +44,8 @@ struct TrackArgs {
 };
 
 // --csv / --plot: joint positions and clinical angles (body/joint_angles.h) as a table and a plot
-void write_analysis(const TrackArgs& a, const pipeline::TrackResult& r) {
-  const body::MotionAnalysis an = body::analyse_motion(r.motion);
+void write_analysis(const TrackArgs& a, const pipeline::TrackResult& r,
+                    const body::MotionAnalysis& an) {
   if (!a.csv.empty()) {
     io::write_analysis_csv(a.csv, an, r.contact, r.motion.fps);
     std::printf("wrote %s (%zu frames: pelvis, hip and knee flexion, contacts, joint positions)\n",
@@ -110,15 +110,18 @@ void run_track(const TrackArgs& a) {
       a.tpose_start ? pipeline::StartPose::tpose : pipeline::parse_start_pose(a.start);
   const pipeline::TrackResult r = pipeline::track_recording(model, rec, true, start);
   const std::string ext = to_lower(fs::path(a.out).extension().string());
+  const bool analysis = ext == ".npz" || !a.csv.empty() || !a.plot.empty();
+  const body::MotionAnalysis an =
+      analysis ? body::analyse_motion(r.motion) : body::MotionAnalysis{};
   if (ext == ".bvh")
     io::write_bvh_file(a.out, r.motion, bvh_unit);
   else if (ext == ".npz")
-    io::write_smpl_npz(a.out, r.motion, body, spec, pipeline::result_extras(r));
+    io::write_smpl_npz(a.out, r.motion, body, spec, pipeline::result_extras(r, an));
   else
     throw Error("--out " + a.out + ": .bvh or .npz expected");
   const std::string& preview = preview_path;
   render::render_stick_png(r.motion, preview);
-  if (!a.csv.empty() || !a.plot.empty()) write_analysis(a, r);
+  if (!a.csv.empty() || !a.plot.empty()) write_analysis(a, r, an);
   std::fprintf(
       stderr,
       "psp track: %s on %s, %d frames; per frame median %.0f us, p99 %.0f us (1 thread); "

@@ -58,11 +58,14 @@ TrackResult track_recording(const TrackerModel& model, const io::ImuRecording& r
 }
 
 std::vector<io::NpyArray> result_extras(const TrackResult& r) {
+  return result_extras(r, body::analyse_motion(r.motion));
+}
+
+std::vector<io::NpyArray> result_extras(const TrackResult& r, const body::MotionAnalysis& a) {
   std::vector<float> c, g, joints, hip, knee, height, heading;
   for (const auto& x : r.contact) c.insert(c.end(), {float(x[0]), float(x[1])});
   for (const auto& x : r.grf_w)
     for (const Vec3& f : x) g.insert(g.end(), {float(f.x()), float(f.y()), float(f.z())});
-  const body::MotionAnalysis a = body::analyse_motion(r.motion);
   for (size_t t = 0; t < a.joints_w.size(); ++t) {
     for (const Vec3& p : a.joints_w[t])
       joints.insert(joints.end(), {float(p.x()), float(p.y()), float(p.z())});

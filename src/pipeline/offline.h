@@ -5,6 +5,7 @@
 #include <optional>
 #include <vector>
 
+#include "body/joint_angles.h"
 #include "body/motion.h"
 #include "io/imu_recording.h"
 #include "io/npz.h"
@@ -31,5 +32,7 @@ TrackResult track_recording(const TrackerModel& model, const io::ImuRecording& r
 /// analysis (body/joint_angles.h): joints_w (N x 24 x 3, m), hip_flexion_deg and
 /// knee_flexion_deg (N x 2, left / right), pelvis_height_m and pelvis_heading_deg (N).
 std::vector<io::NpyArray> result_extras(const TrackResult& r);
+/// The same with the analysis already computed (body::analyse_motion(r.motion)).
+std::vector<io::NpyArray> result_extras(const TrackResult& r, const body::MotionAnalysis& a);
 
 }  // namespace psp::pipeline
