@@ -111,7 +111,7 @@ void broadcast_parameters(ProcessGroup& g, const std::vector<torch::Tensor>& par
   }
   int64_t at = 0;
   for (const torch::Tensor& p : params) {
-    const_cast<torch::Tensor&>(p).copy_(bucket[0].narrow(0, at, p.numel()).view_as(p));
+    p.copy_(bucket[0].narrow(0, at, p.numel()).view_as(p));  // in place: the module's tensor
     at += p.numel();
   }
 }
