@@ -70,23 +70,25 @@ void draw_mesh(cairo_t* cr, const MeshView& m, const View& v, double x_centre, d
 void render_meshes_png(const std::vector<MeshView>& meshes, const std::string& path,
                        const MeshRenderParams& p) {
   if (meshes.empty()) throw Error(path + ": no meshes to render");
-  double hmax = 0;
-  std::vector<double> widths;
+  struct Box {
+    double xl = 1e9, xh = -1e9, zl = 1e9, zh = -1e9;
+  };
+  double hmax = 0, width = 0;
+  std::vector<Box> boxes;  // each mesh's extent in x (front view) and z (side view)
   for (const auto& m : meshes) {
     if (!m.faces || m.vertices.empty()) throw Error(path + ": a mesh without faces or vertices");
-    double xl = 1e9, xh = -1e9, zl = 1e9, zh = -1e9;
+    Box b;
     for (const Vec3& v : m.vertices) {
       hmax = std::max(hmax, v.y());
-      xl = std::min(xl, v.x());
-      xh = std::max(xh, v.x());
-      zl = std::min(zl, v.z());
-      zh = std::max(zh, v.z());
+      b.xl = std::min(b.xl, v.x()), b.xh = std::max(b.xh, v.x());
+      b.zl = std::min(b.zl, v.z()), b.zh = std::max(b.zh, v.z());
     }
-    widths.push_back(xh - xl + (p.side_view ? zh - zl + 0.15 : 0) + 0.2);
+    boxes.push_back(b);
+    width += b.xh - b.xl + (p.side_view ? b.zh - b.zl + 0.15 : 0) + 0.2;
   }
   const double s = p.px_per_m;
   const int margin = 50;
-  const int W = int(margin + s * std::accumulate(widths.begin(), widths.end(), 0.0)) + margin;
+  const int W = int(margin + s * width) + margin;
   const int H = int(s * hmax) + 2 * margin + 20;
   std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_destroy)> surf(
       cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H), cairo_surface_destroy);
@@ -109,13 +111,7 @@ void render_meshes_png(const std::vector<MeshView>& meshes, const std::string& p
   double x = margin;
   for (size_t i = 0; i < meshes.size(); ++i) {
     const MeshView& m = meshes[i];
-    double xl = 1e9, xh = -1e9, zl = 1e9, zh = -1e9;
-    for (const Vec3& v : m.vertices) {
-      xl = std::min(xl, v.x());
-      xh = std::max(xh, v.x());
-      zl = std::min(zl, v.z());
-      zh = std::max(zh, v.z());
-    }
+    const auto [xl, xh, zl, zh] = boxes[i];
     // front: the subject faces the viewer (+z), its left (+x) on the picture's right
     draw_mesh(cr.get(), m, {0, 1.0, 2, 1.0}, x + 0.1 * s - xl * s, y_floor, s);
     double label_x = x;
