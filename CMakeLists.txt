@@ -163,6 +163,7 @@ psp_layer(psp_runtime
   SEES core body io physics
   SOURCES
     src/nn/rnn_params.cpp
+    src/nn/sequence_stream.cpp
     src/nn/fast_net.cpp
     src/nn/pose_features.cpp
     src/nn/estimator.cpp

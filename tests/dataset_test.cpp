@@ -213,6 +213,30 @@ TEST(SynthFolder, TrainingReadsTheManifestNotTheFolder) {
   fs::remove(root / "manifest.json");  // no manifest: the folder listing, as before
   EXPECT_EQ(names(synth::synth_files(root.string(), "train")),
             "a__b0.npz b__b0.npz stray__b0.npz ");
+  // psp synth --shard 0/2 and 1/2 into one folder: both manifests merged, frames and seeds kept
+  m["complete"] = true;
+  m["sequences"] = {{{"npz", "train/b__b0.npz"}, {"split", "train"}, {"frames", 7}, {"seed", 5}}};
+  write_text_file((root / "manifest-1-of-2.json").string(), m.dump());
+  EXPECT_THROW(
+      {
+        try {
+          synth::synth_entries(root.string(), "train");
+        } catch (const Error& e) {
+          EXPECT_NE(std::string(e.what()).find("manifest-0-of-2.json is missing"),
+                    std::string::npos)
+              << e.what();
+          throw;
+        }
+      },
+      Error);
+  m["sequences"] = {{{"npz", "train/a__b0.npz"}, {"split", "train"}, {"frames", 3}}};
+  write_text_file((root / "manifest-0-of-2.json").string(), m.dump());
+  const auto e = synth::synth_entries(root.string(), "train");
+  ASSERT_EQ(e.size(), 2u);
+  EXPECT_EQ(fs::path(e[0].path).filename(), "a__b0.npz");
+  EXPECT_EQ(e[0].frames, 3);
+  EXPECT_EQ(e[1].frames, 7);
+  EXPECT_EQ(e[1].seed, 5u);
 }
 
 }  // namespace

@@ -19,6 +19,7 @@
 #include "nn/fast_net.h"
 #include "nn/pose_features.h"
 #include "nn/rnn.h"
+#include "nn/sequence_stream.h"
 #include "synth/synth_clip.h"
 #include "train/sequences.h"
 
@@ -34,18 +35,25 @@ struct TrainArgs {
   int hidden = 128, layers = 2, contact_hidden = 64, val_clips = 40, val_frames = 600,
       max_clips = 0;
   nn::TrainParams train;
+  nn::StreamParams stream;
 };
 
-// npz files of FOLDER/train (or FOLDER itself) for each folder
-std::vector<std::string> files_of(const std::vector<std::string>& dirs, const char* split) {
-  std::vector<std::string> all;
+// the sequences of FOLDER/train (or FOLDER itself) for each folder, as their manifests list them
+std::vector<synth::SynthEntry> entries_of(const std::vector<std::string>& dirs, const char* split) {
+  std::vector<synth::SynthEntry> all;
   for (const std::string& d : dirs) {
-    auto f = synth::synth_files(d, split);  // the manifest's list: never stray files of another run
+    auto f =
+        synth::synth_entries(d, split);  // the manifest's list: never stray files of another run
     if (f.empty())
       throw Error(d + ": no npz files (in it or in " + split + "/; run psp synth first)");
     all.insert(all.end(), f.begin(), f.end());
   }
   return all;
+}
+std::vector<std::string> files_of(const std::vector<std::string>& dirs, const char* split) {
+  std::vector<std::string> f;
+  for (synth::SynthEntry& e : entries_of(dirs, split)) f.push_back(std::move(e.path));
+  return f;
 }
 
 std::vector<nn::Sequence> sequences(nn::SubNet net, const std::vector<synth::SynthClip>& clips) {
@@ -54,6 +62,29 @@ std::vector<nn::Sequence> sequences(nn::SubNet net, const std::vector<synth::Syn
   for (const auto& c : clips)
     if (c.frames >= 2) s.push_back(train::make_sequence(net, c));
   return s;
+}
+
+// one network's training data streamed from the files (nn/sequence_stream.h): resident when this
+// rank's shard fits in --memory-mb (exact sizes from the manifest's frame counts)
+std::unique_ptr<nn::SequenceStream> training_stream(nn::SubNet net,
+                                                    const std::vector<synth::SynthEntry>& files,
+                                                    const nn::StreamParams& params) {
+  const nn::RnnConfig& c = nn::subnet_spec(net).config;
+  std::vector<nn::StreamFile> f;
+  for (const synth::SynthEntry& e : files)
+    f.push_back({e.path, e.frames < 0 ? -1.0 : double(e.frames) * (c.in + c.out) * 4 / 1e6});
+  return std::make_unique<nn::SequenceStream>(
+      std::move(f),
+      [net](const std::string& path) {
+        const synth::SynthClip clip = synth::load_synth_clip(path);
+        return clip.frames >= 2 ? train::make_sequence(net, clip) : nn::Sequence{};
+      },
+      params);
+}
+
+nlohmann::json stream_json(const nn::StreamStats& s) {
+  return {{"resident", s.resident}, {"shard_files", s.shard_files}, {"reads", s.reads},
+          {"skipped", s.skipped},   {"peak_mb", s.peak_mb},         {"wait_s", s.wait_s}};
 }
 
 // validation of one network on its own inputs: its loss, and an error in physical units
@@ -124,10 +155,10 @@ void run_train(TrainArgs& a) {
   std::string err;
   if (!a.train.validate(&err)) throw Error("psp train: " + err);
   fs::create_directories(a.out);
-  std::vector<std::string> train_files = files_of(a.data, "train");
+  if (!a.stream.validate(&err)) throw Error("psp train: " + err);
+  std::vector<synth::SynthEntry> train_files = entries_of(a.data, "train");
   if (a.max_clips > 0 && int(train_files.size()) > a.max_clips)
     train_files.resize(size_t(a.max_clips));
-  const std::vector<synth::SynthClip> train = synth::load_synth_clips(train_files, "train");
   std::vector<synth::SynthClip> val = synth::load_synth_clips(
       files_of({a.val.empty() ? (fs::path(a.data[0]) / "val").string() : a.val}, "val"), "val");
   // a fixed, spread subset for per-epoch validation
@@ -148,11 +179,18 @@ void run_train(TrainArgs& a) {
   const bool writer = job.rank == 0;
   nlohmann::json summary;
   summary["net"] = a.net;
-  summary["train_clips"] = train.size();
+  summary["train_clips"] = train_files.size();
   summary["val_clips"] = val.size();
   long train_frames = 0;
-  for (const auto& c : train) train_frames += c.frames;
-  summary["train_minutes"] = double(train_frames) / 60.0 / 60.0;
+  for (const auto& e : train_files) train_frames += e.frames;
+  for (const auto& e : train_files)
+    if (e.frames < 0) train_frames = -1;  // a folder without manifest: unknown before reading
+  if (train_frames >= 0) summary["train_minutes"] = double(train_frames) / 60.0 / 60.0;
+  nn::StreamParams stream = a.stream;
+  stream.rank = job.rank;  // every rank streams its own shard of the files
+  stream.world = job.world;
+  stream.admit_per_step = a.train.batch;
+  stream.seed = a.train.seed;
   for (nn::SubNet n : nets) {
     const nn::SubNetSpec spec = nn::subnet_spec(n);
     const std::string base = (fs::path(a.out) / spec.name).string();
@@ -168,7 +206,8 @@ void run_train(TrainArgs& a) {
     cfg.layers = cfg.kind == nn::NetKind::mlp ? spec.config.layers : a.layers;
     std::fprintf(stderr, "psp train: %s (%d -> %d, %s %d x %d)\n", spec.name, cfg.in, cfg.out,
                  cfg.kind == nn::NetKind::mlp ? "MLP" : "LSTM", cfg.layers, cfg.hidden);
-    const std::vector<nn::Sequence> tr = sequences(n, train), vq = sequences(n, quick);
+    const std::unique_ptr<nn::SequenceStream> tr = training_stream(n, train_files, stream);
+    const std::vector<nn::Sequence> vq = sequences(n, quick);
     nn::Rnn net(cfg, a.train.seed);
     nn::TrainParams p = a.train;
     p.group = group.get();
@@ -190,8 +229,14 @@ void run_train(TrainArgs& a) {
       history.push_back(h);
       return h.dump();
     };
-    const nn::TrainSummary s = net.train(tr, p);
-    if (writer) std::fprintf(stderr, "psp train: %s: %s\n", spec.name, s.brief().c_str());
+    const nn::TrainSummary s = net.train(*tr, p);
+    const nn::StreamStats ts = tr->stats();
+    if (writer)
+      std::fprintf(stderr,
+                   "psp train: %s: %s; data %s: %ld files, %ld reads, at most %.0f MB resident, "
+                   "%.1f s waiting for the readers\n",
+                   spec.name, s.brief().c_str(), ts.resident ? "resident" : "streamed",
+                   ts.shard_files, ts.reads, ts.peak_mb, ts.wait_s);
     if (s.epochs_done < p.epochs) {  // --stop-after: the checkpoint holds it; --resume continues
       if (writer)
         std::fprintf(stderr, "psp train: %s stopped at epoch %d of %d; run again with --resume\n",
@@ -209,7 +254,8 @@ void run_train(TrainArgs& a) {
                    {"kind", cfg.kind == nn::NetKind::mlp ? "mlp" : "lstm"},
                    {"input_linear", cfg.input_linear},
                    {"dropout", cfg.dropout}};
-    j["training"] = {{"sequences", tr.size()},
+    j["training"] = {{"sequences", ts.shard_files},
+                     {"stream", stream_json(ts)},
                      {"epochs", p.epochs},
                      {"steps", s.steps},
                      {"seconds", s.seconds},
@@ -279,6 +325,14 @@ void add_train(CLI::App& app) {
                   "frames per clip for the per-epoch pose validation")
       ->capture_default_str();
   cmd->add_option("--max-clips", a->max_clips, "use only the first N training clips (0 = all)")
+      ->capture_default_str();
+  cmd->add_option("--memory-mb", a->stream.memory_mb,
+                  "training sequences held in memory at most; a larger set streams from its "
+                  "files (read ahead, the oldest leaving as new ones come)")
+      ->capture_default_str();
+  cmd->add_option("--read-threads", a->stream.threads, "threads decoding the training files")
+      ->capture_default_str();
+  cmd->add_option("--read-ahead", a->stream.read_ahead, "sequences decoded ahead of the trainer")
       ->capture_default_str();
   cmd->add_option("--stop-after", a->train.stop_after,
                   "stop after N epochs of this run (continue with --resume)");

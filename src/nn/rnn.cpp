@@ -15,6 +15,7 @@
 #include "io/npz.h"
 #include "nn/distributed_impl.h"
 #include "nn/fast_net.h"
+#include "nn/sequence_source.h"
 
 namespace psp::nn {
 
@@ -189,17 +190,30 @@ void Rnn::step(RnnStream& s, const float* x, float* y) const {
 
 // The training loop: epochs of shuffled mini-batches, validation, checkpoints and resume; ~130
 // lines because every piece shares the optimizer, the schedule and the history it records.
+namespace {
+bool fits(const Sequence& s, const RnnConfig& c) {
+  return s.frames >= 2 && s.x.size() == size_t(s.frames) * size_t(c.in) &&
+         s.y.size() == size_t(s.frames) * size_t(c.out);
+}
+constexpr const char* kBadSizes =
+    "training data: a sequence's sizes do not match its frames and the network";
+}  // namespace
+
 TrainSummary Rnn::train(const std::vector<Sequence>& data, const TrainParams& p) {
+  for (const Sequence& s : data)
+    if (!fits(s, config())) throw Error(kBadSizes);
+  if (data.empty()) throw Error("training data: no sequences");
+  SequencesInMemory source(data);
+  return train(source, p);
+}
+
+TrainSummary Rnn::train(SequenceSource& data, const TrainParams& p) {
   std::string err;
   if (!p.validate(&err)) throw Error("training: " + err);
   const RnnConfig& c = config();
   if (!p.noise_per_input.empty() && int(p.noise_per_input.size()) != c.in)
     throw Error("training: noise_per_input must have one value per input");
-  for (const Sequence& s : data)
-    if (s.frames < 2 || s.x.size() != size_t(s.frames) * size_t(c.in) ||
-        s.y.size() != size_t(s.frames) * size_t(c.out))
-      throw Error("training data: a sequence's sizes do not match its frames and the network");
-  if (data.empty()) throw Error("training data: no sequences");
+  if (data.epoch_sequences() < 1) throw Error("training data: no sequences");
   torch::set_num_threads(p.threads);
   torch::manual_seed(p.seed);
   std::mt19937_64 rng(p.seed);
@@ -253,7 +267,7 @@ TrainSummary Rnn::train(const std::vector<Sequence>& data, const TrainParams& p)
   std::vector<torch::Tensor> params = impl_->net->parameters();
   if (p.group) broadcast_parameters(*p.group, params);  // one start, whatever the seeds
   const auto t0 = std::chrono::steady_clock::now();
-  const int steps_per_epoch = std::max(1, int(data.size()) / global_batch);
+  const int steps_per_epoch = std::max(1, int(data.epoch_sequences() / global_batch));
   std::unique_ptr<Progress> bar;
   if (p.progress && rank == 0)
     bar = std::make_unique<Progress>("train", long(p.epochs - first_epoch) * steps_per_epoch);
@@ -268,12 +282,15 @@ TrainSummary Rnn::train(const std::vector<Sequence>& data, const TrainParams& p)
       for (auto& g : opt.param_groups())
         static_cast<torch::optim::AdamOptions&>(g.options()).lr(lr);
     }
+    data.begin_epoch(e);
     for (int k = 0; k < steps_per_epoch; ++k) {
       // a batch of equal-length random windows (the global one: the random streams stay in step)
+      data.begin_step();
       std::vector<const Sequence*> pick;
       int w = p.window;
       for (int b = 0; b < global_batch; ++b) {
-        pick.push_back(&data[std::uniform_int_distribution<size_t>(0, data.size() - 1)(rng)]);
+        pick.push_back(&data.pick(rng));
+        if (!fits(*pick.back(), c)) throw Error(kBadSizes);
         w = std::min(w, pick.back()->frames);
       }
       std::vector<int> start(static_cast<size_t>(global_batch));

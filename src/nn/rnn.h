@@ -46,7 +46,8 @@ struct Sequence {
   std::vector<float> x, y;
 };
 
-class ProcessGroup;  // nn/distributed.h
+class ProcessGroup;    // nn/distributed.h
+class SequenceSource;  // nn/sequence_source.h
 
 struct TrainParams {
   int epochs = 50;
@@ -105,8 +106,10 @@ class Rnn {
   void reset(RnnStream& stream, const float* init = nullptr) const;
   /// One frame through a stream's state (eval mode, 1 thread recommended): in -> out.
   void step(RnnStream& stream, const float* x, float* y) const;
-  /// Adam on the MSE of the outputs, over random windows of the sequences.
+  /// Adam on the loss of the outputs, over random windows of the sequences (all in memory).
   TrainSummary train(const std::vector<Sequence>& data, const TrainParams& params);
+  /// The same over windows of a source (nn/sequence_source.h: in memory or streamed).
+  TrainSummary train(SequenceSource& data, const TrainParams& params);
   /// Saves / loads the weights (TorchScript archive of named tensors); throws psp::Error.
   void save(const std::string& path) const;
   void load(const std::string& path);

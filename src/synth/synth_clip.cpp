@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <map>
@@ -142,41 +143,87 @@ std::vector<SynthClip> load_synth_clips(const std::vector<std::string>& files,
   return clips;
 }
 
-std::vector<std::string> synth_files(const std::string& folder, const char* split) {
+namespace {
+
+nlohmann::json read_manifest(const std::filesystem::path& manifest) {
+  try {
+    nlohmann::json j = nlohmann::json::parse(TextFile::load(manifest.string()).content());
+    if (!j.value("complete", true))
+      throw Error(manifest.string() +
+                  ": complete: false (the synthesis was interrupted); run psp synth again into a "
+                  "new folder");
+    return j;
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(manifest.string() + ": not valid JSON: " + e.what());
+  }
+}
+
+// manifest.json, or every manifest-i-of-n.json of a sharded synthesis (all n of them)
+std::vector<std::filesystem::path> manifests_of(const std::filesystem::path& root) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::exists(root / "manifest.json", ec)) return {root / "manifest.json"};
+  std::vector<fs::path> shards;
+  int n = 0;
+  if (fs::is_directory(root, ec))
+    for (const auto& e : fs::directory_iterator(root)) {
+      int i = 0, m = 0;
+      const std::string name = e.path().filename().string();
+      if (std::sscanf(name.c_str(), "manifest-%d-of-%d.json", &i, &m) == 2 && m > 0) {
+        shards.push_back(e.path());
+        n = std::max(n, m);
+      }
+    }
+  std::sort(shards.begin(), shards.end());
+  for (int i = 0; i < n; ++i)
+    if (!fs::exists(root / ("manifest-" + std::to_string(i) + "-of-" + std::to_string(n) + ".json"),
+                    ec))
+      throw Error(root.string() + ": shard manifest-" + std::to_string(i) + "-of-" +
+                  std::to_string(n) + ".json is missing (psp synth --shard " + std::to_string(i) +
+                  "/" + std::to_string(n) + " not run or not copied here)");
+  return shards;
+}
+
+bool has_manifest(const std::filesystem::path& root) { return !manifests_of(root).empty(); }
+
+}  // namespace
+
+std::vector<SynthEntry> synth_entries(const std::string& folder, const char* split) {
   namespace fs = std::filesystem;
   std::error_code ec;
   fs::path root = folder;
   std::string want = split;
-  if (!fs::exists(root / "manifest.json", ec) &&
-      fs::exists(root.parent_path() / "manifest.json", ec) &&
+  if (!has_manifest(root) && has_manifest(root.parent_path()) &&
       (root.filename() == "train" || root.filename() == "val" || root.filename() == "test")) {
     want = root.filename().string();
     root = root.parent_path();
   }
-  const fs::path manifest = root / "manifest.json";
-  if (!fs::exists(manifest, ec)) {
+  std::vector<SynthEntry> out;
+  const std::vector<fs::path> manifests = manifests_of(root);
+  if (manifests.empty()) {
     const fs::path sub = root / split;
-    return npz_files(fs::is_directory(sub, ec) ? sub.string() : folder);
+    for (std::string& p : npz_files(fs::is_directory(sub, ec) ? sub.string() : folder))
+      out.push_back({std::move(p), -1, 0});
+    return out;
   }
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(TextFile::load(manifest.string()).content());
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(manifest.string() + ": not valid JSON: " + e.what());
+  for (const fs::path& manifest : manifests) {
+    const nlohmann::json j = read_manifest(manifest);
+    for (const auto& e : j.value("sequences", nlohmann::json::array())) {
+      if (e.value("split", std::string()) != want) continue;
+      const fs::path p = root / e.value("npz", std::string());
+      if (!fs::exists(p, ec))
+        throw Error(manifest.string() + ": lists " + p.string() + ", which is missing");
+      out.push_back({p.string(), e.value("frames", -1), e.value("seed", std::uint64_t(0))});
+    }
   }
-  if (!j.value("complete", true))
-    throw Error(
-        manifest.string() +
-        ": complete: false (the synthesis was interrupted); run psp synth again into a new folder");
+  std::sort(out.begin(), out.end(),
+            [](const SynthEntry& a, const SynthEntry& b) { return a.path < b.path; });
+  return out;
+}
+
+std::vector<std::string> synth_files(const std::string& folder, const char* split) {
   std::vector<std::string> f;
-  for (const auto& e : j.value("sequences", nlohmann::json::array())) {
-    if (e.value("split", std::string()) != want) continue;
-    const fs::path p = root / e.value("npz", std::string());
-    if (!fs::exists(p, ec))
-      throw Error(manifest.string() + ": lists " + p.string() + ", which is missing");
-    f.push_back(p.string());
-  }
-  std::sort(f.begin(), f.end());
+  for (SynthEntry& e : synth_entries(folder, split)) f.push_back(std::move(e.path));
   return f;
 }
 

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -33,12 +34,24 @@ SynthClip load_synth_clip(const std::string& npz_path);
 std::vector<SynthClip> load_synth_clips(const std::vector<std::string>& npz_paths,
                                         const std::string& what);
 
+/// One sequence of a synthesized folder as its manifest lists it (frames < 0 when the folder has
+/// no manifest: hand-made sets).
+struct SynthEntry {
+  std::string path;
+  int frames = -1;
+  std::uint64_t seed = 0;
+};
+
 /// All npz files of a folder (sorted; none if it does not exist).
 std::vector<std::string> npz_files(const std::string& dir);
 /// The sequences of a `psp synth` folder's split: as its manifest.json lists them (FOLDER or, for
 /// FOLDER = OUT/<split>, its parent), so stray files of another run are never read; throws naming
 /// the folder if the manifest says the run did not finish or lists a missing file. Folders without
 /// a manifest (shards, hand-made sets): the npz files in FOLDER/<split>, else in FOLDER.
+/// The shards of `psp synth --shard i/n` (manifest-i-of-n.json, no manifest.json) are merged; a
+/// missing shard i of n is an error naming it.
+std::vector<SynthEntry> synth_entries(const std::string& folder, const char* split);
+/// synth_entries' paths.
 std::vector<std::string> synth_files(const std::string& folder, const char* split);
 
 }  // namespace psp::synth
