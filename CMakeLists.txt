@@ -236,6 +236,13 @@ find_package(Torch REQUIRED)
 find_library(PSP_GLOO gloo REQUIRED)
 psp_layer(psp_nn SEES core body io nn SOURCES src/nn/rnn.cpp src/nn/distributed.cpp
           DEPS PUBLIC psp_runtime PRIVATE ${TORCH_LIBRARIES} ${PSP_GLOO})
+# c10d's Reducer (reducer.hpp) includes a distributed-autograd header Debian's package lacks:
+# declarations of it, only when missing (third_party_shims/.../context.h says why that is safe)
+find_file(PSP_DIST_AUTOGRAD_CONTEXT torch/csrc/distributed/autograd/context/context.h
+          PATHS ${TORCH_INCLUDE_DIRS} NO_DEFAULT_PATH)
+if(NOT PSP_DIST_AUTOGRAD_CONTEXT)
+  target_include_directories(psp_nn PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/third_party_shims)
+endif()
 set_target_properties(psp_nn PROPERTIES COMPILE_OPTIONS -Wall)  # -Wextra floods on torch's headers
 # OpenBLAS-OpenMP, not reference BLAS (20x slower training); DT_RPATH reaches libtorch's own lookup
 set(PSP_OPENBLAS_RPATH "-Wl,--disable-new-dtags,-rpath,/usr/lib/x86_64-linux-gnu/openblas-openmp")

@@ -1,13 +1,16 @@
 // The recurrent block: it learns, streams exactly like whole sequences, and survives save / load.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <cmath>
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <new>
+#include <sstream>
 #include <thread>
 
 #include "core/error.h"
@@ -17,6 +20,7 @@
 #include "nn/estimator.h"
 #include "nn/fast_net.h"
 #include "nn/rnn.h"
+#include "nn/sequence_source.h"
 #include "pipeline/tracker.h"
 #include "synth/dataset.h"
 #include "synth/synth_clip.h"
@@ -142,6 +146,81 @@ TEST(DistributedJob, TwoRanksWithBatchBEqualOneProcessWithBatch2B) {
         kind.c_str(), s1.steps, worst);
     EXPECT_LT(worst, 1e-4);
   }
+}
+
+// A rank of DistributedJob.AKilledRankEndsTheOtherAndOneRankResumes: rank 1 kills itself
+// (SIGKILL, as a crashed or preempted node) at its 5th step, in epoch 3; rank 0 writes its error
+// to PSP_DDP_OUT and exits 3.
+class KillAtStep final : public SequenceSource {
+ public:
+  KillAtStep(const std::vector<Sequence>& d, int kill_at) : data_(d), kill_at_(kill_at) {}
+  long epoch_sequences() const override { return data_.epoch_sequences(); }
+  void begin_step() override {
+    if (++steps_ == kill_at_) std::raise(SIGKILL);
+  }
+  const Sequence& pick(std::mt19937_64& rng) override { return data_.pick(rng); }
+
+ private:
+  SequencesInMemory data_;
+  int steps_ = 0;
+  const int kill_at_;
+};
+
+TEST(DistributedRank, DiesOrReportsThePeersDeath) {
+  const char* out = std::getenv("PSP_DDP_OUT");
+  const char* ckpt = std::getenv("PSP_DDP_CKPT");
+  if (!out || !ckpt) GTEST_SKIP() << "a rank of DistributedJob's kill test (PSP_DDP_CKPT unset)";
+  const DistributedParams dp = distributed_from_env();
+  ProcessGroup g(dp);
+  Rnn net(ddp_config("lstm"), 7);
+  TrainParams p = ddp_params(2);
+  p.epochs = 10, p.group = &g, p.checkpoint = ckpt;
+  const std::vector<Sequence> data = ddp_data();  // 8 sequences: 2 steps per epoch
+  KillAtStep source(data, dp.rank == 1 ? 5 : -1);
+  try {
+    net.train(source, p);
+  } catch (const Error& e) {
+    std::ofstream(out) << e.what();
+    std::exit(3);
+  }
+}
+
+// Issue 19's failure test: one rank dies mid-run; the other stops with a message (rather than
+// hanging), the checkpoint of the last finished epoch is intact, and one rank resumes from it.
+TEST(DistributedJob, AKilledRankEndsTheOtherAndOneRankResumes) {
+  const std::string dir = ::testing::TempDir(), ckpt = dir + "/ddp_kill.ckpt",
+                    msg = dir + "/ddp_kill_msg";
+  std::remove(ckpt.c_str());
+  std::remove(msg.c_str());
+  const int port = 33500 + int(::getpid() % 3000);
+  int rc[2] = {-1, -1};
+  std::vector<std::thread> ranks;
+  for (int r = 0; r < 2; ++r)
+    ranks.emplace_back([&, r] {
+      const std::string cmd =
+          "RANK=" + std::to_string(r) +
+          " WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(port) +
+          " PSP_DDP_OUT=" + msg + " PSP_DDP_CKPT=" + ckpt + " " + PSP_NN_TESTS +
+          " --gtest_filter=DistributedRank.DiesOrReportsThePeersDeath > " + dir + "/ddp_kill" +
+          std::to_string(r) + ".log 2>&1";
+      rc[r] = std::system(cmd.c_str());
+    });
+  for (auto& t : ranks) t.join();
+  // rank 1: killed (the shell reports 128 + 9); rank 0: exit 3 with the message
+  EXPECT_EQ(WEXITSTATUS(rc[1]), 128 + SIGKILL) << rc[1];
+  ASSERT_EQ(WEXITSTATUS(rc[0]), 3) << "rank 0 did not stop with the error: " << rc[0];
+  std::stringstream text;
+  text << std::ifstream(msg).rdbuf();
+  std::printf("[ ddp ] rank 1 killed in epoch 3; rank 0: %s\n", text.str().c_str());
+  EXPECT_NE(text.str().find("rank 0: the gradient exchange failed"), std::string::npos);
+  // one process resumes the 2-rank job from its checkpoint (epochs 1 and 2 done)
+  Rnn resumed(ddp_config("lstm"), 99);
+  TrainParams p = ddp_params(4);
+  p.epochs = 4, p.checkpoint = ckpt, p.resume = true;
+  const TrainSummary s = resumed.train(ddp_data(), p);
+  EXPECT_EQ(s.first_epoch, 2);
+  EXPECT_EQ(s.epochs_done, 4);
+  EXPECT_TRUE(std::isfinite(s.last_loss));
 }
 
 TEST(Rnn, StreamingEqualsWholeSequence) {

@@ -1,5 +1,6 @@
 #include "nn/distributed.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 
@@ -78,23 +79,36 @@ void ProcessGroup::barrier() {
   }
 }
 
-void average_gradients(ProcessGroup& g, const std::vector<torch::Tensor>& params) {
-  std::vector<torch::Tensor> grads;
-  for (const torch::Tensor& p : params)
-    grads.push_back(p.grad().defined() ? p.grad().reshape({-1}) : torch::zeros({p.numel()}));
-  std::vector<torch::Tensor> bucket = {torch::cat(grads)};
+GradientAverage::GradientAverage(ProcessGroup& g, const std::vector<torch::Tensor>& params)
+    : group_(g) {
+  // bucket caps as PyTorch's DDP (reducer.hpp's defaults); buckets in reverse parameter order,
+  // the order in which the backward pass produces their gradients
+  const std::vector<size_t> caps = {size_t(c10d::kDefaultFirstBucketBytes),
+                                    size_t(c10d::kDefaultBucketBytesCap)};
+  auto [buckets, limits] = c10d::compute_bucket_assignment_by_size(params, caps);
+  std::reverse(buckets.begin(), buckets.end());
+  std::reverse(limits.begin(), limits.end());
+  reducer_ = std::make_unique<c10d::Reducer>(
+      params, std::move(buckets), std::move(limits), g.impl().group,
+      std::vector<bool>(params.size(), false), c10d::kDefaultBucketBytesCap,
+      /*find_unused_parameters=*/true, /*gradient_as_bucket_view=*/false,
+      std::unordered_map<size_t, std::string>{}, c10d::kDefaultFirstBucketBytes);
+}
+
+GradientAverage::~GradientAverage() = default;
+
+void GradientAverage::before_backward(const torch::Tensor& output) {
+  reducer_->prepare_for_forward();
+  reducer_->prepare_for_backward({output});
+}
+
+void GradientAverage::backward(const torch::Tensor& loss) {
   try {
-    g.impl().group->allreduce(bucket)->wait();
+    loss.backward();
   } catch (const std::exception& e) {
     throw Error(
-        "distributed training: rank " + std::to_string(g.rank()) +
+        "distributed training: rank " + std::to_string(group_.rank()) +
         ": the gradient exchange failed (a rank died or the connection was lost): " + e.what());
-  }
-  bucket[0].div_(double(g.world()));
-  int64_t at = 0;
-  for (const torch::Tensor& p : params) {
-    if (p.grad().defined()) p.mutable_grad().copy_(bucket[0].narrow(0, at, p.numel()).view_as(p));
-    at += p.numel();
   }
 }
 

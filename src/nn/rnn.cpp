@@ -265,7 +265,11 @@ TrainSummary Rnn::train(SequenceSource& data, const TrainParams& p) {
   const int world = p.group ? p.group->world() : 1, rank = p.group ? p.group->rank() : 0;
   const int global_batch = p.batch * world;  // every rank draws all of it, trains on its slice
   std::vector<torch::Tensor> params = impl_->net->parameters();
-  if (p.group) broadcast_parameters(*p.group, params);  // one start, whatever the seeds
+  std::unique_ptr<GradientAverage> average;
+  if (p.group) {
+    broadcast_parameters(*p.group, params);  // one start, whatever the seeds
+    average = std::make_unique<GradientAverage>(*p.group, params);
+  }
   const auto t0 = std::chrono::steady_clock::now();
   const int steps_per_epoch = std::max(1, int(data.epoch_sequences() / global_batch));
   std::unique_ptr<Progress> bar;
@@ -313,8 +317,12 @@ TrainSummary Rnn::train(SequenceSource& data, const TrainParams& p) {
       const torch::Tensor pred =
           std::get<0>(impl_->net->forward(X, first_state(impl_->net, Y.select(1, 0))));
       const torch::Tensor loss = loss_of(p.loss, pred, Y);
-      loss.backward();
-      if (p.group) average_gradients(*p.group, params);
+      if (average) {  // the gradients averaged over the ranks while backward runs
+        average->before_backward(pred);
+        average->backward(loss);
+      } else {
+        loss.backward();
+      }
       opt.step();
       const double l = loss.item<double>();
       if (sum.steps == 0) sum.first_loss = l;
