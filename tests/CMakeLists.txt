@@ -122,6 +122,13 @@ add_test(NAME cli.train_ra_sample
                  --val ${CMAKE_CURRENT_BINARY_DIR}/synth_out/train --out ${CMAKE_CURRENT_BINARY_DIR}/train_out
                  --hidden 8 --layers 1 --epochs 2 --batch 2 --window 60)
 set_tests_properties(cli.train_ra_sample PROPERTIES FIXTURES_REQUIRED synth_sample LABELS "cli")
+# the same with a memory limit below the data: psp train streams it from the files
+add_test(NAME cli.train_streams_above_its_memory_limit
+         COMMAND psp_cli train --net rv --data ${CMAKE_CURRENT_BINARY_DIR}/synth_out
+                 --val ${CMAKE_CURRENT_BINARY_DIR}/synth_out/train --out ${CMAKE_CURRENT_BINARY_DIR}/train_stream_out
+                 --hidden 8 --layers 1 --epochs 2 --batch 1 --window 60 --memory-mb 0.05)
+set_tests_properties(cli.train_streams_above_its_memory_limit PROPERTIES FIXTURES_REQUIRED synth_sample
+                     LABELS "cli" PASS_REGULAR_EXPRESSION "data streamed: [0-9]+ files, [0-9]+ reads, at most 0 MB resident")
 # live capture over loopback UDP: lossy, reordered, one sensor missing for 1 s (docs/live.md)
 add_test(NAME cli.live_loopback
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/live_loopback.sh $<TARGET_FILE:psp_cli> ${PROJECT_SOURCE_DIR}/samples/demo_child.npz
