@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "apps/psp/commands.h"
+#include "apps/psp/motion_options.h"
 #include "core/error.h"
 #include "core/progress.h"
 #include "core/text_reader.h"
@@ -43,28 +44,6 @@ struct SynthArgs {
   std::vector<double> speed_range;  // playback speed drawn per sequence
   bool random_heading = false;
 };
-
-std::vector<std::string> collect(const std::vector<std::string>& inputs) {
-  std::vector<std::string> files;
-  for (const auto& given : inputs) {
-    // a shared-data archive is unpacked into the cache once (docs/data.md)
-    const bool archive = given.size() > 7 && given.compare(given.size() - 7, 7, ".tar.xz") == 0;
-    const std::string in = archive && fs::exists(given) ? io::unpack_archive(given) : given;
-    if (fs::is_directory(in)) {
-      for (const auto& e : fs::recursive_directory_iterator(in)) {
-        const std::string ext = e.path().extension().string();
-        if (ext == ".bvh" || ext == ".amc" || io::is_amass_motion_name(e.path().string()))
-          files.push_back(e.path().string());
-      }
-    } else if (fs::exists(in)) {
-      files.push_back(in);
-    } else {
-      throw Error(in + ": no such file or folder");
-    }
-  }
-  std::sort(files.begin(), files.end());
-  return files;
-}
 
 std::pair<int, int> parse_shard(const std::string& s) {
   if (s.empty()) return {0, 1};
@@ -150,7 +129,7 @@ void run_synth(const SynthArgs& a) {
   const auto [shard_i, shard_n] = parse_shard(a.shard);
 
   std::vector<std::string> files;
-  for (const auto& f : collect(a.motions))
+  for (const auto& f : collect_motion_files(a.motions))
     if (!only || synth::split_of(f) == *only) files.push_back(f);
   std::vector<std::string> mine;
   for (size_t i = 0; i < files.size(); ++i)

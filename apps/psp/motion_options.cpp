@@ -1,9 +1,16 @@
 #include "apps/psp/motion_options.h"
 
+#include <algorithm>
+#include <filesystem>
+
 #include "body/skeleton.h"
 #include "core/error.h"
+#include "io/data_dir.h"
+#include "io/smpl_npz.h"
 
 namespace psp::apps {
+
+namespace fs = std::filesystem;
 
 void add_motion_options(CLI::App& cmd, MotionOptions& o) {
   cmd.add_option("--fps", o.load.fps, "output frame rate")
@@ -66,6 +73,28 @@ nlohmann::json report_json(const retarget::RetargetReport& r, const body::Motion
       tw[body::kJointNames[size_t(b)]] = r.twist_fix_deg[size_t(b)];
   j["twist_fix_deg"] = tw;
   return j;
+}
+
+std::vector<std::string> collect_motion_files(const std::vector<std::string>& inputs) {
+  std::vector<std::string> files;
+  for (const auto& given : inputs) {
+    // a shared-data archive is unpacked into the cache once (docs/data.md)
+    const bool archive = given.size() > 7 && given.compare(given.size() - 7, 7, ".tar.xz") == 0;
+    const std::string in = archive && fs::exists(given) ? io::unpack_archive(given) : given;
+    if (fs::is_directory(in)) {
+      for (const auto& e : fs::recursive_directory_iterator(in)) {
+        const std::string ext = e.path().extension().string();
+        if (ext == ".bvh" || ext == ".amc" || io::is_amass_motion_name(e.path().string()))
+          files.push_back(e.path().string());
+      }
+    } else if (fs::exists(in)) {
+      files.push_back(in);
+    } else {
+      throw Error(in + ": no such file or folder");
+    }
+  }
+  std::sort(files.begin(), files.end());
+  return files;
 }
 
 }  // namespace psp::apps
