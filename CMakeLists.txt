@@ -170,6 +170,7 @@ psp_layer(psp_runtime
     src/pipeline/tracker.cpp
     src/pipeline/offline.cpp
     src/pipeline/start_pose.cpp
+    src/pipeline/shape_estimate.cpp
     src/pipeline/calibration.cpp
     src/pipeline/standing_calibration.cpp
   DEPS PUBLIC psp_io psp_physics)
@@ -206,6 +207,7 @@ psp_layer(psp_tools
     src/eval/translation_metrics.cpp
     src/eval/track_eval.cpp
     src/eval/contact_timing.cpp
+    src/eval/shape_eval.cpp
     src/eval/figures.cpp
     src/eval/motion_diff.cpp
     src/view/http_server.cpp
@@ -263,6 +265,8 @@ add_executable(psp_cli
   apps/psp/cmd_net_eval.cpp
   apps/psp/cmd_eval.cpp
   apps/psp/cmd_track.cpp
+  apps/psp/cmd_shape.cpp
+  apps/psp/cmd_shape_eval.cpp
   apps/psp/cmd_make_recording.cpp
   apps/psp/cmd_demo.cpp
   apps/psp/cmd_calibrate.cpp

@@ -109,7 +109,8 @@ add_test(NAME cli.track_rejects_bad_recording
 set_tests_properties(cli.track_rejects_bad_recording PROPERTIES LABELS "cli" PASS_REGULAR_EXPRESSION "unknown recording type")
 
 # networks: a separate binary, so that the main suite does not pay torch's start-up
-add_executable(psp_nn_tests test_main.cpp nn_test.cpp sequence_stream_test.cpp)
+add_executable(psp_nn_tests test_main.cpp nn_test.cpp sequence_stream_test.cpp
+               shape_estimate_test.cpp)
 target_link_libraries(psp_nn_tests PRIVATE psp psp_nn GTest::gtest ${PSP_OPENBLAS_RPATH})
 target_include_directories(psp_nn_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(psp_nn_tests PRIVATE PSP_NN_TESTS="$<TARGET_FILE:psp_nn_tests>")

@@ -166,6 +166,11 @@ SubNetSpec subnet_spec(SubNet net) {
       s.loss = Loss::accumulated;
       s.noise = noise_for(144, {{75, 69, 0.025f}});
       break;
+    case SubNet::shape:  // PNP's static input (root-frame accelerations, orientations, root gyro)
+      set("shape", 75, 2);  // mean and log-variance of the normalised stature, every frame
+      c.hidden = 64;
+      s.loss = Loss::gaussian;
+      break;
     case SubNet::pnp_contact:
       set("pnp_contact", 144, 2);
       c.input_linear = false;
@@ -180,13 +185,14 @@ SubNetSpec subnet_spec(SubNet net) {
 std::vector<SubNet> subnets_of(const std::string& e) {
   if (e == "ra") return {SubNet::ra};
   if (e == "rv") return {SubNet::rv};
+  if (e == "shape") return {SubNet::shape};
   if (e == "pip")
     return {SubNet::pip_leaf, SubNet::pip_joint, SubNet::pip_rot, SubNet::pip_vel,
             SubNet::pip_contact};
   if (e == "pnp")
     return {SubNet::pnp_fict, SubNet::pnp_leaf, SubNet::pnp_joint,
             SubNet::pnp_rot,  SubNet::pnp_vel,  SubNet::pnp_contact};
-  throw Error("--net: '" + e + "' is not one of ra, rv, pip, pnp");
+  throw Error("--net: '" + e + "' is not one of ra, rv, pip, pnp, shape");
 }
 
 }  // namespace psp::nn

@@ -79,7 +79,8 @@ enum class SubNet {
   pnp_joint,
   pnp_rot,
   pnp_vel,
-  pnp_contact
+  pnp_contact,
+  shape  // the wearer's stature from the signals (issue 18, docs/shape.md)
 };
 
 /// Sizes, kind, loss and the augmentation noise (per input, scaled units) of one network.
@@ -91,7 +92,9 @@ struct SubNetSpec {
   std::vector<float> noise;  // per input
 };
 SubNetSpec subnet_spec(SubNet net);
-/// The sub-networks of an estimator, in training order ("pip", "pnp", "ra", "rv").
+/// Stature normalisation of the shape network: y = (height_m - kShapeMeanM) / kShapeScaleM.
+inline constexpr float kShapeMeanM = 1.40f, kShapeScaleM = 0.30f;
+/// The sub-networks of an estimator, in training order ("pip", "pnp", "ra", "rv", "shape").
 std::vector<SubNet> subnets_of(const std::string& estimator);
 
 // training sequences from synthesized clips: train/sequences.h

@@ -71,8 +71,12 @@ std::vector<std::array<Vec3, kNumJoints>> joints(const Arrays& a, const std::str
 }  // namespace
 
 SynthClip load_synth_clip(const std::string& path) {
+  return decode_synth_clip(io::read_npz(path), path);
+}
+
+SynthClip decode_synth_clip(std::vector<io::NpyArray> arrays, const std::string& path) {
   Arrays a;
-  for (auto& x : io::read_npz(path)) a[x.name] = std::move(x);
+  for (auto& x : arrays) a[x.name] = std::move(x);
   SynthClip c;
   c.path = path;
   int n = -1;

@@ -9,6 +9,7 @@
 
 #include "body/skeleton.h"
 #include "core/imu_frame.h"
+#include "io/npz.h"
 
 namespace psp::synth {
 
@@ -30,6 +31,8 @@ struct SynthClip {
 };
 /// Reads one sequence; throws psp::Error naming the file and the array.
 SynthClip load_synth_clip(const std::string& npz_path);
+/// The same from synth::make_sequence's arrays (`where` names them in errors).
+SynthClip decode_synth_clip(std::vector<io::NpyArray> arrays, const std::string& where);
 /// Reads many on two threads, in order, with a progress bar "load <what>".
 std::vector<SynthClip> load_synth_clips(const std::vector<std::string>& npz_paths,
                                         const std::string& what);
