@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -174,6 +175,33 @@ TEST(Dataset, SequenceHasEveryLabelWithConsistentShapes) {
   EXPECT_EQ(shapes.at("tmpl_imu_acc"), (std::vector<std::int64_t>{90, 6, 3}));
   EXPECT_EQ(shapes.at("contact"), (std::vector<std::int64_t>{90, 4}));
   EXPECT_EQ(shapes.at("tgt_bone_lengths"), (std::vector<std::int64_t>{23}));
+}
+
+// psp synth --series (issue 18): one body's sequences joined frame after frame; the body's
+// arrays kept once; sequences of another body refused
+TEST(Dataset, SeriesOfOneBodyJoinEveryPerFrameArray) {
+  std::mt19937 rng(3);
+  const body::Motion m1 = test::random_motion(rng, 40, 60, body::template_body(), 0.4);
+  const body::Motion m2 = test::random_motion(rng, 25, 60, body::template_body(), 0.4);
+  const synth::SampledBody b = synth::sample_body({}, 5, 0), other = synth::sample_body({}, 6, 0);
+  const auto a1 = synth::make_sequence(m1, b, {}), a2 = synth::make_sequence(m2, b, {});
+  const auto joined = synth::concat_sequences({a1, a2});
+  ASSERT_EQ(joined.size(), a1.size());
+  for (size_t i = 0; i < joined.size(); ++i) {
+    const io::NpyArray &j = joined[i], &x = a1[i], &y = a2[i];
+    if (j.name == "fps" || j.name == "tgt_bone_lengths" || j.name == "tmpl_bone_lengths" ||
+        j.name == "tgt_height") {
+      EXPECT_EQ(j.bytes, x.bytes) << j.name;
+      continue;
+    }
+    EXPECT_EQ(j.shape[0], 65) << j.name;
+    EXPECT_TRUE(std::equal(x.bytes.begin(), x.bytes.end(), j.bytes.begin())) << j.name;
+    EXPECT_TRUE(std::equal(y.bytes.begin(), y.bytes.end(), j.bytes.begin() + long(x.bytes.size())))
+        << j.name;
+  }
+  // read back as a clip: 65 frames of the body's signals
+  EXPECT_EQ(synth::decode_synth_clip(joined, "joined").frames, 65);
+  EXPECT_THROW(synth::concat_sequences({a1, synth::make_sequence(m2, other, {})}), Error);
 }
 
 }  // namespace

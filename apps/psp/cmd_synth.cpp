@@ -10,6 +10,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <random>
 #include <thread>
 
 #include "apps/psp/commands.h"
@@ -43,6 +44,7 @@ struct SynthArgs {
   bool mirror = false;              // add a mirrored copy of every sequence
   std::vector<double> speed_range;  // playback speed drawn per sequence
   bool random_heading = false;
+  double series = 0;  // > 0: --bodies series of one body each doing clips for this many seconds
 };
 
 std::pair<int, int> parse_shard(const std::string& s) {
@@ -146,7 +148,10 @@ void run_synth(const SynthArgs& a) {
                                {"motions", a.motions},
                                {"mirror", a.mirror},
                                {"speed_range", {draw.speed_min, draw.speed_max}},
-                               {"random_heading", a.random_heading}};
+                               {"random_heading", a.random_heading},
+                               {"series", a.series}};
+  if (a.series > 0 && (a.split.empty() || a.mirror))
+    throw Error("--series: needs --split (the series' clips are of one split) and no --mirror");
   const std::string mpath =
       (fs::path(a.out) / (a.shard.empty()
                               ? "manifest.json"
@@ -154,15 +159,86 @@ void run_synth(const SynthArgs& a) {
           .string();
   claim_folder(a.out, mpath, args);
 
-  std::vector<ItemResult> results(mine.size());
+  // an item: a clip (all its bodies), or with --series one body's series
+  const size_t items = a.series > 0 ? size_t(a.bodies) : mine.size();
+  std::vector<ItemResult> results(items);
   std::atomic<size_t> next{0};
   std::mutex mu;
-  const int per_clip = a.bodies * (a.mirror ? 2 : 1);
-  Progress bar("synth", long(mine.size() * size_t(per_clip)));
+  const int per_clip = a.series > 0 ? 1 : a.bodies * (a.mirror ? 2 : 1);
+  Progress bar("synth", long(items * size_t(per_clip)));
+  // series j: one body (seeded by j) does clips of a seeded order, each at most once, until
+  // --series seconds; the sequences joined (synth::concat_sequences)
+  auto synth_series = [&](size_t j, ItemResult& r) {
+    const std::uint64_t seed = a.seed * 7919 + 104729 * (j + 1);
+    const synth::SampledBody b = synth::sample_body(bp, seed, 0, cdc ? &*cdc : nullptr);
+    std::vector<size_t> order(mine.size());
+    for (size_t k = 0; k < order.size(); ++k) order[k] = k;
+    std::mt19937_64 rng(seed);
+    std::shuffle(order.begin(), order.end(), rng);
+    std::vector<std::vector<io::NpyArray>> parts;
+    nlohmann::json sources = nlohmann::json::array();
+    double seconds = 0;
+    long frames = 0;
+    for (size_t k = 0; k < order.size() && seconds < a.series; ++k) {
+      const std::string& file = mine[order[k]];
+      retarget::MotionLoadParams lp;
+      lp.source_fps = a.source_fps;
+      if (a.tpose_first || file.find("cmu-iclone") != std::string::npos)
+        retarget::use_tpose_first_frame(lp);
+      body::Motion gt;
+      try {
+        gt = retarget::load_motion(file, lp);
+      } catch (const std::exception& e) {
+        std::lock_guard<std::mutex> lock(mu);
+        std::fprintf(stderr, "psp synth: series %zu: %s skipped: %s\n", j, file.c_str(), e.what());
+        continue;
+      }
+      if (gt.n_frames() < 2) continue;
+      synth::SequenceParams sp;
+      sp.realistic_noise = a.noise == "realistic";
+      sp.seed = seed + std::uint64_t(k + 1) * 15485863;
+      const synth::AugmentParams aug = synth::draw_augment(draw, sp.seed, false);
+      const body::Motion motion = aug.identity() ? gt : synth::augment(gt, aug);
+      synth::SequenceInfo info;
+      parts.push_back(synth::make_sequence(motion, b, sp, &info));
+      seconds += motion.duration();
+      frames += info.frames;
+      sources.push_back(fs::path(file).filename().string());
+    }
+    if (parts.empty()) throw Error("series " + std::to_string(j) + ": no clip could be read");
+    const fs::path dir = fs::path(a.out) / a.split;
+    fs::create_directories(dir);
+    const fs::path npz = dir / fmt::format("series_{:05d}.npz", j);
+    io::write_npz(npz.string(), synth::concat_sequences(parts));
+    r.bytes += long(fs::file_size(npz));
+    r.seconds_of_motion += seconds;
+    r.entries.push_back({{"npz", fs::relative(npz, a.out).string()},
+                         {"sources", sources},
+                         {"split", a.split},
+                         {"body", b.describe()},
+                         {"height_m", b.shape.height},
+                         {"age", b.age},
+                         {"sex", std::string(1, b.sex)},
+                         {"scale", b.scale},
+                         {"frames", frames},
+                         {"seed", seed}});
+    std::lock_guard<std::mutex> lock(mu);
+    bar.tick(1, fmt::format("series {} ({:.0f} s, {} clips)", j, seconds, parts.size()));
+  };
   const auto t0 = std::chrono::steady_clock::now();
   auto worker = [&] {
-    for (size_t i; (i = next++) < mine.size();) {
+    for (size_t i; (i = next++) < items;) {
       ItemResult& r = results[i];
+      if (a.series > 0) {
+        try {
+          synth_series(i, r);
+        } catch (const std::exception& e) {
+          r.error = "series " + std::to_string(i) + ": " + e.what();
+          std::lock_guard<std::mutex> lock(mu);
+          bar.tick(1);
+        }
+        continue;
+      }
       const std::string& file = mine[i];
       try {
         retarget::MotionLoadParams lp;
@@ -288,6 +364,11 @@ void add_synth(CLI::App& app) {
                   "MIN MAX playback speed drawn per sequence (e.g. 0.8 1.25)")
       ->expected(2);
   cmd->add_flag("--random-heading", a->random_heading, "turn every sequence to a random heading");
+  cmd->add_option("--series", a->series,
+                  "SECONDS: instead, --bodies series, each one body doing clips of --split one "
+                  "after the other for this long (long windows of one wearer: psp train --net "
+                  "shape, docs/shape.md)")
+      ->check(CLI::NonNegativeNumber);
   cmd->callback([a] { run_synth(*a); });
 }
 

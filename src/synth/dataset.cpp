@@ -1,7 +1,10 @@
 #include "synth/dataset.h"
 
+#include <algorithm>
+
 #include "body/body_tables.h"
 #include "body/kinematics.h"
+#include "core/error.h"
 
 namespace psp::synth {
 
@@ -62,6 +65,44 @@ void imu_arrays(const std::string& prefix, const ImuFrames& f, std::vector<io::N
 }
 
 }  // namespace
+
+std::vector<io::NpyArray> concat_sequences(const std::vector<std::vector<io::NpyArray>>& parts) {
+  if (parts.empty()) throw Error("concat_sequences: nothing to join");
+  auto frames_of = [](const std::vector<io::NpyArray>& p) -> std::int64_t {
+    for (const auto& a : p)
+      if (a.name == "pose_r6d" && !a.shape.empty()) return a.shape[0];
+    throw Error("concat_sequences: a sequence without pose_r6d");
+  };
+  auto per_sequence = [](const std::string& name) {
+    return name == "fps" || name == "tgt_bone_lengths" || name == "tmpl_bone_lengths" ||
+           name == "tgt_height";
+  };
+  std::vector<io::NpyArray> out = parts[0];
+  for (size_t k = 1; k < parts.size(); ++k) {
+    const std::vector<io::NpyArray>& p = parts[k];
+    const std::int64_t n = frames_of(p);
+    if (p.size() != out.size()) throw Error("concat_sequences: the sequences have other arrays");
+    for (size_t i = 0; i < out.size(); ++i) {
+      io::NpyArray& o = out[i];
+      const io::NpyArray& a = p[i];
+      const bool same_kind = a.name == o.name && a.dtype == o.dtype &&
+                             a.shape.size() == o.shape.size() &&
+                             std::equal(a.shape.begin() + 1, a.shape.end(), o.shape.begin() + 1);
+      if (!same_kind) throw Error("concat_sequences: " + a.name + ": another kind of array");
+      if (per_sequence(a.name)) {
+        if (a.bytes != o.bytes)
+          throw Error("concat_sequences: " + a.name +
+                      ": the sequences are of other bodies or rates");
+        continue;
+      }
+      if (a.shape.empty() || a.shape[0] != n)
+        throw Error("concat_sequences: " + a.name + ": not one row per frame");
+      o.bytes.insert(o.bytes.end(), a.bytes.begin(), a.bytes.end());
+      o.shape[0] += n;
+    }
+  }
+  return out;
+}
 
 std::vector<io::NpyArray> make_sequence(const Motion& gt, const SampledBody& target,
                                         const SequenceParams& p, SequenceInfo* info) {

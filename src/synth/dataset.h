@@ -33,4 +33,10 @@ struct SequenceInfo {
 std::vector<io::NpyArray> make_sequence(const body::Motion& gt, const SampledBody& target,
                                         const SequenceParams& params, SequenceInfo* info = nullptr);
 
+/// Sequences of one body one after the other (psp synth --series: long windows of one wearer for
+/// the shape network, docs/shape.md): every per-frame array concatenated, the per-sequence ones
+/// (fps, bone lengths, stature) from the first, which the others must match. Translations and
+/// contacts jump at the seams: not for networks that integrate them. Throws psp::Error.
+std::vector<io::NpyArray> concat_sequences(const std::vector<std::vector<io::NpyArray>>& parts);
+
 }  // namespace psp::synth
