@@ -139,7 +139,7 @@ void run_synth(const SynthArgs& a) {
   if (mine.empty())
     throw Error("no motion files to synthesise (check --motions, --split and --shard)");
   fs::create_directories(a.out);
-  const nlohmann::json args = {{"mode", a.mode},
+  nlohmann::json args = {{"mode", a.mode},
                                {"noise", a.noise},
                                {"bodies", a.bodies},
                                {"seed", a.seed},
@@ -148,8 +148,8 @@ void run_synth(const SynthArgs& a) {
                                {"motions", a.motions},
                                {"mirror", a.mirror},
                                {"speed_range", {draw.speed_min, draw.speed_max}},
-                               {"random_heading", a.random_heading},
-                               {"series", a.series}};
+                               {"random_heading", a.random_heading}};
+  if (a.series > 0) args["series"] = a.series;  // absent otherwise: older folders stay valid
   if (a.series > 0 && (a.split.empty() || a.mirror))
     throw Error("--series: needs --split (the series' clips are of one split) and no --mirror");
   const std::string mpath =
