@@ -27,6 +27,7 @@ set(PSP_CORE_TEST_SOURCES
   bids_motion_test.cpp
   standing_calibration_test.cpp
   joint_angles_test.cpp
+  sequence_reader_test.cpp
 )
 # one binary for the whole suite (start-up costs add up once torch joins; deps_eval section 1)
 add_executable(psp_tests

@@ -1,6 +1,6 @@
-// Training data streamed from files (issue 19): a shard that fits trains exactly like in-memory
-// data; a larger one streams through a bounded pool, one pass per epoch, deterministically (a
-// resumed run equals an uninterrupted one), with flat memory however much it streams.
+// Training data streamed from files (issue 19), with a trainer: a shard that fits trains exactly
+// like in-memory data; a streamed one deterministically (a resumed run equals an uninterrupted
+// one), with flat memory however much it streams. The reader alone: sequence_reader_test.cpp.
 #include "nn/sequence_stream.h"
 
 #include <gtest/gtest.h>
@@ -14,38 +14,12 @@
 #include <set>
 
 #include "core/error.h"
+#include "toy_sequences.h"
 
 namespace psp::nn {
 namespace {
 
-constexpr int kIn = 4, kOut = 2;
-
-// file "f<k>" holds a toy sequence: y is a delayed copy of x (as nn_test's toy)
-Sequence toy_file(const std::string& name, int frames) {
-  const int seed = std::stoi(name.substr(1));
-  Sequence s;
-  s.frames = frames;
-  s.x.reserve(size_t(frames) * kIn);
-  s.y.reserve(size_t(frames) * kOut);
-  for (int t = 0; t < frames; ++t) {
-    for (int k = 0; k < kIn; ++k) s.x.push_back(float(std::sin(0.1 * t * (k + 1) + seed)));
-    for (int k = 0; k < kOut; ++k)
-      s.y.push_back(0.5f * s.x[size_t(std::max(t - 2, 0) * kIn + k % kIn)]);
-  }
-  return s;
-}
-int frames_of(int k) { return 40 + 5 * (k % 7); }
-
-std::vector<StreamFile> files(int n, bool sizes_known) {
-  std::vector<StreamFile> f;
-  for (int k = 0; k < n; ++k)
-    f.push_back({"f" + std::to_string(k),
-                 sizes_known ? double(frames_of(k)) * (kIn + kOut) * 4 / 1e6 : -1.0});
-  return f;
-}
-Sequence load_toy(const std::string& name) {
-  return toy_file(name, frames_of(std::stoi(name.substr(1))));
-}
+using namespace toy;
 
 RnnConfig config() {
   RnnConfig c;
@@ -77,63 +51,6 @@ TEST(SequenceStream, AShardThatFitsTrainsExactlyLikeInMemoryData) {
   EXPECT_EQ(in_memory.run(data[0].x, data[0].frames), streamed.run(data[0].x, data[0].frames));
 }
 
-TEST(SequenceStream, StreamsThroughABoundedPoolOnePassPerEpoch) {
-  const int n = 40;
-  std::mutex mu;
-  std::vector<std::string> read;
-  auto load = [&](const std::string& name) {
-    std::lock_guard<std::mutex> lock(mu);
-    read.push_back(name);
-    return load_toy(name);
-  };
-  const double budget = 10 * 45 * (kIn + kOut) * 4 / 1e6;  // ~10 of the 40 sequences
-  StreamParams sp = stream_params(budget);
-  sp.threads = 1;  // reads in claim order, for the check below
-  SequenceStream stream(files(n, true), load, sp);
-  EXPECT_FALSE(stream.stats().resident);
-  std::mt19937_64 rng(1);
-  std::set<std::string> epoch0;
-  stream.begin_epoch(0);
-  const long prefill = stream.stats().reads;
-  EXPECT_GE(prefill, 8);
-  EXPECT_LE(prefill, 13);
-  for (int step = 0; step < n / 2; ++step) {  // an epoch: 40 sequences / batch 2
-    stream.begin_step();
-    for (int b = 0; b < 2; ++b) EXPECT_GE(stream.pick(rng).frames, 40);
-    EXPECT_LE(stream.stats().resident_mb, budget + 1e-12);
-  }
-  // 2 sequences enter per step (the first is the one the fill read but had no room for)
-  EXPECT_EQ(stream.stats().reads, prefill - 1 + n);
-  std::lock_guard<std::mutex> lock(mu);
-  // in order of the epoch's shuffled list, cycling: the first 40 reads are every file once
-  epoch0.insert(read.begin(), read.begin() + n);
-  EXPECT_EQ(epoch0.size(), size_t(n));
-  EXPECT_NE(read[0], "f0");  // shuffled
-  EXPECT_LE(stream.stats().peak_mb, budget + 1e-12);
-}
-
-TEST(SequenceStream, RanksReadDisjointShardsCoveringTheFiles) {
-  std::set<std::string> seen[2];
-  for (int r = 0; r < 2; ++r) {
-    StreamParams sp = stream_params(100);
-    sp.rank = r, sp.world = 2;
-    std::mutex mu;
-    SequenceStream s(
-        files(9, true),
-        [&](const std::string& name) {
-          std::lock_guard<std::mutex> lock(mu);
-          seen[r].insert(name);
-          return load_toy(name);
-        },
-        sp);
-    EXPECT_EQ(s.epoch_sequences(), 9);  // steps per epoch agree on every rank
-    s.begin_epoch(0);
-    EXPECT_EQ(s.stats().shard_files, r == 0 ? 5 : 4);
-  }
-  EXPECT_EQ(seen[0].size() + seen[1].size(), 9u);
-  for (const std::string& f : seen[0]) EXPECT_FALSE(seen[1].count(f)) << f;
-}
-
 TEST(SequenceStream, ResumedStreamedTrainingEqualsUninterruptedOnAnyReaderTiming) {
   const double budget = 6 * 45 * (kIn + kOut) * 4 / 1e6;
   auto run = [&](int threads, int stop_after, bool resume, const std::string& ckpt,
@@ -157,16 +74,6 @@ TEST(SequenceStream, ResumedStreamedTrainingEqualsUninterruptedOnAnyReaderTiming
   run(2, 2, false, ckpt, 5);                       // 2 of 4 epochs
   const auto resumed = run(2, 0, true, ckpt, 99);  // the rest, weights from the checkpoint
   EXPECT_EQ(straight->run(probe.x, probe.frames), resumed->run(probe.x, probe.frames));
-}
-
-TEST(SequenceStream, UnknownSizesStreamUntilTheShardTurnsOutToFit) {
-  SequenceStream s(files(6, false), load_toy, stream_params(100));
-  EXPECT_FALSE(s.stats().resident);
-  s.begin_epoch(0);
-  EXPECT_TRUE(s.stats().resident);
-  s.begin_step();
-  s.begin_epoch(1);
-  EXPECT_EQ(s.stats().reads, 6);
 }
 
 TEST(SequenceStream, AReaderErrorReachesTheTrainerWithTheFileName) {
