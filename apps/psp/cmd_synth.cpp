@@ -140,15 +140,15 @@ void run_synth(const SynthArgs& a) {
     throw Error("no motion files to synthesise (check --motions, --split and --shard)");
   fs::create_directories(a.out);
   nlohmann::json args = {{"mode", a.mode},
-                               {"noise", a.noise},
-                               {"bodies", a.bodies},
-                               {"seed", a.seed},
-                               {"split", a.split},
-                               {"shard", a.shard},
-                               {"motions", a.motions},
-                               {"mirror", a.mirror},
-                               {"speed_range", {draw.speed_min, draw.speed_max}},
-                               {"random_heading", a.random_heading}};
+                         {"noise", a.noise},
+                         {"bodies", a.bodies},
+                         {"seed", a.seed},
+                         {"split", a.split},
+                         {"shard", a.shard},
+                         {"motions", a.motions},
+                         {"mirror", a.mirror},
+                         {"speed_range", {draw.speed_min, draw.speed_max}},
+                         {"random_heading", a.random_heading}};
   if (a.series > 0) args["series"] = a.series;  // absent otherwise: older folders stay valid
   if (a.series > 0 && (a.split.empty() || a.mirror))
     throw Error("--series: needs --split (the series' clips are of one split) and no --mirror");
