@@ -21,11 +21,17 @@ SRC="core/rotation core/progress body/skeleton body/motion body/kinematics body/
      io/source_skeleton io/npz io/smpl_npz io/imu_recording retarget/name_maps live/native_protocol live/slimevr net/udp live/websocket
      view/http_server pipeline/calibration"
 objs=()
-for s in $SRC; do  # the readers and what they need, compiled once
+jobs=0
+for s in $SRC; do  # the readers and what they need, compiled once, one per core at a time
   o=$B/obj/${s//\//_}.o
-  if [ ! -f "$o" ] || [ "src/$s.cpp" -nt "$o" ]; then $CXX $FLAGS -c "src/$s.cpp" -o "$o"; fi
+  if [ ! -f "$o" ] || [ "src/$s.cpp" -nt "$o" ]; then
+    if [ $jobs -ge "$(nproc)" ]; then wait -n; jobs=$((jobs - 1)); fi
+    $CXX $FLAGS -c "src/$s.cpp" -o "$o" &
+    jobs=$((jobs + 1))
+  fi
   objs+=("$o")
 done
+while [ $jobs -gt 0 ]; do wait -n; jobs=$((jobs - 1)); done  # set -e: a failed compile stops here
 seed() {  # TARGET: a few valid inputs to start from
   local d=$B/corpus/$1; mkdir -p "$d"
   case $1 in
