@@ -184,7 +184,8 @@ void run_train(TrainArgs& a) {
   std::string err;
   if (!a.train.validate(&err)) throw Error("psp train: " + err);
   fs::create_directories(a.out);
-  if (!a.stream.validate(&err)) throw Error("psp train: " + err);
+  if (!a.stream.validate(&err))
+    throw Error("psp train: --memory-mb / --read-threads / --read-ahead: " + err);
   std::vector<synth::SynthEntry> train_files = entries_of(a.data, "train");
   if (a.max_clips > 0 && int(train_files.size()) > a.max_clips)
     train_files.resize(size_t(a.max_clips));
