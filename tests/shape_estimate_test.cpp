@@ -58,6 +58,16 @@ TEST(ShapeEstimate, WalkingWindowsAreFusedAndLostSamplesHeld) {
   EXPECT_LT(e.moving_windows, e.windows + 1);
   EXPECT_TRUE(std::isfinite(e.height_m) && std::isfinite(e.sigma_m));
   EXPECT_GE(e.sigma_m, pipeline::ShapeParams{}.sigma_floor_m);
+  // by default the windows of one wearer are not independent evidence: counting them as such
+  // shrinks the stated sigma by about the square root of their number
+  pipeline::ShapeParams independent;
+  independent.independent_windows = 1e9;
+  independent.sigma_floor_m = 0;
+  pipeline::ShapeParams correlated = independent;
+  correlated.independent_windows = 1;
+  const double s_ind = pipeline::estimate_stature(net, frames, 60, independent).sigma_m,
+               s_cor = pipeline::estimate_stature(net, frames, 60, correlated).sigma_m;
+  EXPECT_NEAR(s_cor / s_ind, std::sqrt(double(e.moving_windows)), 1e-6 * s_cor / s_ind);
   for (size_t t = 300; t < 330; ++t) frames[t].acc_m[2] = Vec3::Constant(NAN);  // lost samples
   const pipeline::ShapeEstimate held = pipeline::estimate_stature(net, frames, 60);
   EXPECT_TRUE(std::isfinite(held.height_m) && std::isfinite(held.sigma_m));

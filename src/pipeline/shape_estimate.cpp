@@ -18,6 +18,7 @@ bool ShapeParams::validate(std::string* error) const {
       .need(prior_mean_m > 0.5 && prior_mean_m < 2.5, "prior_mean_m", prior_mean_m, "0.5 .. 2.5")
       .need(prior_sigma_m > 0, "prior_sigma_m", prior_sigma_m, "> 0")
       .need(sigma_floor_m >= 0, "sigma_floor_m", sigma_floor_m, ">= 0")
+      .need(independent_windows >= 1, "independent_windows", independent_windows, ">= 1")
       .need(confident_sigma_m > 0, "confident_sigma_m", confident_sigma_m, "> 0")
       .ok();
 }
@@ -118,9 +119,9 @@ ShapeEstimate estimate_stature(const nn::FastNet& net, const std::vector<ImuFram
     return e;
   }
   e.informative = true;
-  // overlapping windows (each frame in w / stride of them) are not independent evidence
-  const double overlap = double(w) / double(p.stride);
-  const double var = std::max(1.0, std::min(overlap, double(e.moving_windows))) / sum_w;
+  // n windows carry min(n, independent_windows) windows' worth of evidence
+  const double moving = double(e.moving_windows);
+  const double var = moving / std::min(moving, p.independent_windows) / sum_w;
   e.height_m = sum_wm / sum_w;
   e.sigma_m = std::sqrt(var + p.sigma_floor_m * p.sigma_floor_m);
   e.confident = e.sigma_m <= p.confident_sigma_m;

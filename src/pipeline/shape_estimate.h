@@ -17,10 +17,13 @@ struct ShapeParams {
   int window = 300;         // frames per window (5 s at 60 Hz); the network starts fresh on each
   int stride = 150;         // frames between window starts (half overlap)
   double still_gyro = 0.5;  // rad/s: a window whose fastest sensor's p90 is below is "still"
+  // windows of one recording counted as independent evidence: they share the wearer and much of
+  // the motion, so their errors are correlated; 1 = the fused variance is the windows' typical
+  // (harmonic-mean) variance, never shrunk by their number. Calibrate on val series (docs/shape.md:
+  // fusing 24 windows as independent stated 9.6 cm where the error was 23.5 cm).
+  double independent_windows = 1;
   double prior_mean_m = 1.45, prior_sigma_m = 0.30;  // ages 3-60 (docs/shape.md)
-  // added in quadrature to the fused sigma: the windows of one recording share the wearer and the
-  // motion, so their errors are not independent (calibrated on the val split, docs/shape.md)
-  double sigma_floor_m = 0.03;
+  double sigma_floor_m = 0.03;                       // added in quadrature to the fused sigma
   double confident_sigma_m = 0.06;  // below: the estimate is used (psp track / live --height auto)
   bool validate(std::string* error) const;
 };
