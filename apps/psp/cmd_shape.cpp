@@ -27,15 +27,7 @@ struct ShapeArgs {
 
 void run_shape(const ShapeArgs& a) {
   if (!a.json.empty()) io::check_output(a.json, {a.recording, a.calibration}, "--json", {".json"});
-  io::ImuRecording rec = io::read_imu_recording(a.recording);
-  if (!a.calibration.empty()) {
-    if (rec.calibrated)
-      throw Error(a.recording +
-                  ": calibrated: already calibrated; --calibration is for raw recordings");
-    pipeline::calibrate_recording(pipeline::load_calibration(a.calibration), rec);
-  }
-  if (!rec.calibrated)
-    throw Error(a.recording + ": raw sensors: run psp calibrate and pass --calibration CAL.json");
+  io::ImuRecording rec = pipeline::read_calibrated_recording(a.recording, a.calibration);
   if (a.seconds > 0 && rec.frames.size() > size_t(a.seconds * rec.fps))
     rec.frames.resize(size_t(a.seconds * rec.fps));
   const nn::FastNet net = pipeline::load_shape_net(io::resolve_model_dir(a.models));

@@ -90,15 +90,7 @@ void run_track(const TrackArgs& a) {
   io::BvhWriteParams bvh_unit;
   bvh_unit.unit = io::parse_length_unit(a.out_unit);
   if (bvh_unit.unit == io::LengthUnit::kAuto) throw Error("--out-unit must be m, cm, mm or in");
-  io::ImuRecording rec = io::read_imu_recording(a.recording);
-  if (!a.calibration.empty()) {  // raw sensors: into M first (digest 6.3)
-    if (rec.calibrated)
-      throw Error(a.recording +
-                  ": calibrated: already calibrated; --calibration is for raw recordings");
-    pipeline::calibrate_recording(pipeline::load_calibration(a.calibration), rec);
-  }
-  if (!rec.calibrated)
-    throw Error(a.recording + ": raw sensors: run psp calibrate and pass --calibration CAL.json");
+  io::ImuRecording rec = pipeline::read_calibrated_recording(a.recording, a.calibration);
   const auto [spec, body] =
       body::choose_body({a.body_file, a.height_cm / 100, a.age, a.sex.empty() ? 'm' : a.sex[0]},
                         io::recorded_wearer(rec));

@@ -180,6 +180,19 @@ void calibrate_recording(const Calibration& c, io::ImuRecording& rec) {
   rec.calibrated = true;
 }
 
+io::ImuRecording read_calibrated_recording(const std::string& path,
+                                           const std::string& calibration_path) {
+  io::ImuRecording rec = io::read_imu_recording(path);
+  if (!calibration_path.empty()) {  // raw sensors: into M first (digest 6.3)
+    if (rec.calibrated)
+      throw Error(path + ": calibrated: already calibrated; --calibration is for raw recordings");
+    calibrate_recording(load_calibration(calibration_path), rec);
+  }
+  if (!rec.calibrated)
+    throw Error(path + ": raw sensors: run psp calibrate and pass --calibration CAL.json");
+  return rec;
+}
+
 namespace {
 nlohmann::json mat_json(const Mat3& R) {
   return {{R(0, 0), R(0, 1), R(0, 2)}, {R(1, 0), R(1, 1), R(1, 2)}, {R(2, 0), R(2, 1), R(2, 2)}};

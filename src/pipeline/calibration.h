@@ -80,6 +80,12 @@ std::vector<RawImuFrame> raw_frames(const io::ImuRecording& raw);
 /// Maps a raw recording into M in place (calibrated = true afterwards); throws if it is calibrated.
 void calibrate_recording(const Calibration& c, io::ImuRecording& rec);
 
+/// What psp track and psp shape read: a recording, mapped into M with `calibration_path` when it
+/// holds raw sensors; psp::Error naming the file when a calibration is given for a calibrated one
+/// or missing for a raw one.
+io::ImuRecording read_calibrated_recording(const std::string& path,
+                                           const std::string& calibration_path);
+
 void save_calibration(const std::string& path, const Calibration& c);
 Calibration load_calibration(const std::string& path);
 
