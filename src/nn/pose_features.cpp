@@ -41,6 +41,14 @@ void pnp_static(const ImuFrame& f, PnpStatic& s) {
   s.w_rr = Rt * f.gyro_m[kRootImu];
 }
 
+void shape_input(const ImuFrame& f, float* x) {
+  PnpStatic s;
+  pnp_static(f, s);
+  std::copy(s.a_sta.begin(), s.a_sta.end(), x);
+  std::copy(s.R_sta.begin(), s.R_sta.end(), x + 18);
+  put(Vec3(s.w_rr / kPnpGyroScale), x + 72);
+}
+
 void pnp_fict_input(const PnpStatic& s, const Vec3& w_dot, const float* v_rb, const float* p_rb,
                     float* x) {
   std::copy(s.a_sta.begin(), s.a_sta.end(), x);

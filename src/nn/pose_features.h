@@ -48,6 +48,8 @@ struct PnpStatic {
   Vec3 w_rr = Vec3::Zero();
 };
 void pnp_static(const ImuFrame& f, PnpStatic& out);
+/// The shape network's input (75, issue 18): [a_sta/20, R_sta, w_rr/4], PNP's static input.
+void shape_input(const ImuFrame& f, float* x75);
 /// PL-A input (108): [a_sta/20, R_sta, w_rr/4, w_dot/400, v_rb/2 (15), p_rb (15)].
 void pnp_fict_input(const PnpStatic& s, const Vec3& w_dot, const float* v_rb15, const float* p_rb15,
                     float* x108);

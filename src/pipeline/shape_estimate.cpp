@@ -41,15 +41,6 @@ bool finite(const ImuFrame& f) {
   return true;
 }
 
-// the network's input for one frame (train/sequences.cpp, SubNet::shape)
-void shape_input(const ImuFrame& f, float* x75) {
-  nn::PnpStatic st;
-  nn::pnp_static(f, st);
-  std::copy(st.a_sta.begin(), st.a_sta.end(), x75);
-  std::copy(st.R_sta.begin(), st.R_sta.end(), x75 + 18);
-  for (int k = 0; k < 3; ++k) x75[72 + k] = float(st.w_rr[k] / nn::kPnpGyroScale);
-}
-
 struct Window {
   double mean_m, var_m2;
   bool moving;
@@ -65,7 +56,7 @@ Window run_window(const nn::FastNet& net, nn::FastState& st, const std::vector<I
   std::array<std::vector<double>, kImus> speed;
   for (size_t t = begin; t < end; ++t) {
     if (finite(frames[t])) {  // a frame with a lost sample: the last good input again
-      shape_input(frames[t], x);
+      nn::shape_input(frames[t], x);
       have = true;
       for (int i = 0; i < kImus; ++i)
         speed[size_t(i)].push_back(frames[t].gyro_m[size_t(i)].norm());

@@ -106,11 +106,8 @@ Sequence make_sequence(SubNet net, const SynthClip& c) {
         break;
       }
       case SubNet::shape: {
-        pnp_static(in, st);
-        append(s.x, st.a_sta.data(), 18);
-        append(s.x, st.R_sta.data(), 54);
-        put(Vec3(st.w_rr / kPnpGyroScale), buf);
-        append(s.x, buf, 3);
+        shape_input(in, buf);
+        append(s.x, buf, 75);
         s.y.push_back((float(c.tgt_height) - kShapeMeanM) / kShapeScaleM);
         s.y.push_back(0.f);  // the log-variance's slot (not a target)
         break;
