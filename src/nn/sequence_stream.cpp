@@ -100,27 +100,33 @@ class Reader {
 
 }  // namespace
 
+constexpr const char* kNoUsable =
+    "training data: no sequence of this rank's shard has 2 frames or more";
+
 struct SequenceStream::Impl {
-  std::vector<StreamFile> files;
+  long all_files = 0;              // over every rank
   std::vector<std::string> shard;  // this rank's files, in the given order
   Loader load;
   StreamParams p;
   StreamStats stats;
   std::unique_ptr<Reader> reader;
-  std::deque<Sequence> pool;  // oldest first
+  std::deque<Sequence> pool;  // oldest first (resident: every sequence, once read)
   std::optional<Sequence> pending;
-  bool loaded = false;  // resident: read
 
-  // the next sequence with 2 frames or more
+  // reads the reader's next sequence into s; false (counted as skipped) if it has < 2 frames
+  bool take(Sequence& s) {
+    s = reader->take(&stats.wait_s);
+    ++stats.reads;
+    if (s.frames >= 2) return true;
+    ++stats.skipped;
+    return false;
+  }
+  // the next sequence with 2 frames or more (the reader cycles: a shard of none would not end)
   Sequence next() {
-    for (long skipped_in_row = 0;; ++skipped_in_row) {
-      if (skipped_in_row > long(shard.size()))
-        throw Error("training data: no sequence of this rank's shard has 2 frames or more");
-      Sequence s = reader->take(&stats.wait_s);
-      ++stats.reads;
-      if (s.frames >= 2) return s;
-      ++stats.skipped;
-    }
+    Sequence s;
+    for (long k = 0; !take(s); ++k)
+      if (k >= long(shard.size())) throw Error(kNoUsable);
+    return s;
   }
   // enters the pool, the oldest leaving first while it would exceed the budget
   void admit(Sequence s) {
@@ -135,23 +141,15 @@ struct SequenceStream::Impl {
   }
   void load_resident() {
     reader = std::make_unique<Reader>(shard, false, load, p.read_ahead, p.threads);
-    long usable = 0;
     for (size_t k = 0; k < shard.size(); ++k) {
-      Sequence s = reader->take(&stats.wait_s);
-      ++stats.reads;
-      if (s.frames < 2) {
-        ++stats.skipped;
-        continue;
-      }
+      Sequence s;
+      if (!take(s)) continue;
       stats.resident_mb += sequence_mb(s);
       pool.push_back(std::move(s));
-      ++usable;
     }
     reader.reset();
     stats.peak_mb = stats.resident_mb;
-    if (!usable)
-      throw Error("training data: no sequence of this rank's shard has 2 frames or more");
-    loaded = true;
+    if (pool.empty()) throw Error(kNoUsable);
   }
   void start_streamed_epoch(int epoch) {
     reader.reset();
@@ -164,12 +162,8 @@ struct SequenceStream::Impl {
     reader = std::make_unique<Reader>(std::move(order), true, load, p.read_ahead, p.threads);
     // fill the pool up to the budget (never the same sequence twice)
     for (const long start = stats.reads; stats.reads - start < long(shard.size());) {
-      Sequence s = reader->take(&stats.wait_s);
-      ++stats.reads;
-      if (s.frames < 2) {
-        ++stats.skipped;
-        continue;
-      }
+      Sequence s;
+      if (!take(s)) continue;
       if (!pool.empty() && stats.resident_mb + sequence_mb(s) > p.memory_mb) {
         pending = std::move(s);
         return;
@@ -178,32 +172,31 @@ struct SequenceStream::Impl {
     }
     // the whole shard fitted (its size was not known): resident from now on
     reader.reset();
-    if (pool.empty())
-      throw Error("training data: no sequence of this rank's shard has 2 frames or more");
-    stats.resident = loaded = true;
+    if (pool.empty()) throw Error(kNoUsable);
+    stats.resident = true;
   }
 };
 
-SequenceStream::SequenceStream(std::vector<StreamFile> files, Loader load,
+SequenceStream::SequenceStream(const std::vector<StreamFile>& files, Loader load,
                                const StreamParams& params)
     : impl_(std::make_unique<Impl>()) {
   std::string err;
   if (!params.validate(&err)) throw Error("sequence stream: " + err);
   Impl& m = *impl_;
-  m.files = std::move(files);
+  m.all_files = long(files.size());
   m.load = std::move(load);
   m.p = params;
   double known_mb = 0;
   bool all_known = true;
-  for (size_t i = 0; i < m.files.size(); ++i)
+  for (size_t i = 0; i < files.size(); ++i)
     if (int(i % size_t(params.world)) == params.rank) {
-      m.shard.push_back(m.files[i].path);
-      all_known = all_known && m.files[i].mb >= 0;
-      known_mb += std::max(0.0, m.files[i].mb);
+      m.shard.push_back(files[i].path);
+      all_known = all_known && files[i].mb >= 0;
+      known_mb += std::max(0.0, files[i].mb);
     }
   if (m.shard.empty())
     throw Error("training data: rank " + std::to_string(params.rank) + " of " +
-                std::to_string(params.world) + " has no file (" + std::to_string(m.files.size()) +
+                std::to_string(params.world) + " has no file (" + std::to_string(files.size()) +
                 " files for " + std::to_string(params.world) + " ranks)");
   m.stats.shard_files = long(m.shard.size());
   m.stats.resident = all_known && known_mb <= params.memory_mb;
@@ -211,13 +204,13 @@ SequenceStream::SequenceStream(std::vector<StreamFile> files, Loader load,
 
 SequenceStream::~SequenceStream() = default;
 
-long SequenceStream::epoch_sequences() const { return long(impl_->files.size()); }
+long SequenceStream::epoch_sequences() const { return impl_->all_files; }
 
 void SequenceStream::begin_epoch(int epoch) {
   Impl& m = *impl_;
   if (!m.stats.resident)
     m.start_streamed_epoch(epoch);
-  else if (!m.loaded)
+  else if (m.pool.empty())  // resident: read once
     m.load_resident();
 }
 

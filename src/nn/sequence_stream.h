@@ -45,7 +45,7 @@ class SequenceStream final : public SequenceSource {
  public:
   /// Reads one file's sequence (on a reader thread); its exceptions reach the trainer.
   using Loader = std::function<Sequence(const std::string& path)>;
-  SequenceStream(std::vector<StreamFile> files, Loader load, const StreamParams& params);
+  SequenceStream(const std::vector<StreamFile>& files, Loader load, const StreamParams& params);
   ~SequenceStream() override;
   SequenceStream(const SequenceStream&) = delete;
   SequenceStream& operator=(const SequenceStream&) = delete;
