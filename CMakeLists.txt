@@ -267,6 +267,8 @@ add_executable(psp_cli
   apps/psp/cmd_track.cpp
   apps/psp/cmd_shape.cpp
   apps/psp/cmd_shape_eval.cpp
+  apps/psp/cmd_shape_fit.cpp
+  apps/psp/height_option.cpp
   apps/psp/cmd_make_recording.cpp
   apps/psp/cmd_demo.cpp
   apps/psp/cmd_calibrate.cpp

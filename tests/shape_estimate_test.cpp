@@ -1,13 +1,18 @@
-// The stature estimate (issue 18): honest when the motion says nothing (a still wearer: the
-// population prior and its large uncertainty, with a message), informative when the body moves,
-// on a network of the shipped layout (its weights do not matter for these checks).
+// The stature estimate (issue 18): its physics (the same motion on a body k times the size gives
+// every leaf ratio ln k larger, whatever the network says), honesty when the motion says nothing
+// (a still wearer: the population prior and its large uncertainty, with a message), lost samples,
+// the calibration fit and its file. A small kinematic network of the shipped layout; its weights
+// do not matter for these checks.
 #include "pipeline/shape_estimate.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <random>
 
 #include "body/body_tables.h"
+#include "core/error.h"
 #include "gait_fixture.h"
 #include "nn/pose_features.h"
 #include "nn/rnn.h"
@@ -15,66 +20,123 @@
 namespace psp {
 namespace {
 
-// a small shape network with its shipped layout (75 -> 2); its weights do not matter here
-nn::FastNet tiny_shape_net() {
-  nn::RnnConfig c = nn::subnet_spec(nn::SubNet::shape).config;
+pipeline::ShapeModel tiny_model(const pipeline::ShapeCalibration& cal = {}) {
+  nn::RnnConfig c = nn::subnet_spec(nn::SubNet::kin).config;
   c.hidden = 8;
   c.layers = 1;
   nn::Rnn net(c, 3);
-  const std::string path = ::testing::TempDir() + "/shape_tiny.npz";
+  const std::string path = ::testing::TempDir() + "/kin_tiny.npz";
   net.export_npz(path);
-  return nn::load_fast_net(path);
+  return pipeline::make_shape_model(nn::load_fast_net(path), cal, 60);
 }
 
-std::vector<ImuFrame> session(double stand_s, double walk_s) {
+// the gait fixture's session on the template scaled by k (sites scaled with it)
+std::vector<ImuFrame> session(double stand_s, double walk_s, double k = 1) {
   test::GaitParams g;
   g.stand_s = stand_s;
   g.walk_s = walk_s;
-  const synth::ImuFrames f = synth::simulate_clean(
-      test::npose_then_walk(g), body::embedded_tables().template_body.imu_offsets);
+  body::Motion m = test::npose_then_walk(g);
+  m.shape = body::scale_to_height(m.shape, m.shape.height * k);
+  std::array<Vec3, kImus> sites = body::embedded_tables().template_body.imu_offsets;
+  for (Vec3& s : sites) s *= k;
+  const synth::ImuFrames f = synth::simulate_clean(m, sites);
   std::vector<ImuFrame> frames;
   for (int t = 0; t < f.n_frames(); ++t)
     frames.push_back({f.R_mb[size_t(t)], f.acc_m[size_t(t)], f.gyro_m[size_t(t)]});
   return frames;
 }
 
+TEST(ShapeEstimate, ABodyKTimesTheSizeHasEveryRatioLnKLarger) {
+  const std::vector<ImuFrame> frames = session(2, 18);
+  pipeline::ShapeCalibration
+      cal;  // the adult at 1.7 m (an untrained network's ratios are arbitrary)
+  cal.c0 = std::log(1.7);
+  for (int i = 0; i < 5; ++i)
+    cal.c0 -=
+        cal.w[size_t(i)] * pipeline::estimate_stature(tiny_model(), frames).log_ratio[size_t(i)];
+  const pipeline::ShapeModel m = tiny_model(cal);
+  const pipeline::ShapeEstimate adult = pipeline::estimate_stature(m, frames);
+  const pipeline::ShapeEstimate child = pipeline::estimate_stature(m, session(2, 18, 0.6));
+  EXPECT_NEAR(adult.height_m, 1.7, 1e-9);
+  ASSERT_TRUE(adult.informative && child.informative);
+  for (int i = 0; i < pipeline::kLeafImus; ++i)
+    EXPECT_NEAR(child.log_ratio[size_t(i)] - adult.log_ratio[size_t(i)], std::log(0.6), 1e-3)
+        << kImuNames[size_t(i)];
+  double sum_w = 0;
+  for (double w : m.cal.w) sum_w += w;  // the calibration maps ln k to sum(w) ln k
+  EXPECT_NEAR(child.height_m / adult.height_m, std::pow(0.6, sum_w), 1e-3);
+  EXPECT_GT(adult.moving_seconds, 15);
+  EXPECT_GE(adult.sigma_m, pipeline::ShapeParams{}.sigma_floor_m);
+}
+
 TEST(ShapeEstimate, AStillWearerGetsThePriorWithALargeUncertaintyAndAMessage) {
-  const nn::FastNet net = tiny_shape_net();
-  const pipeline::ShapeEstimate e = pipeline::estimate_stature(net, session(20, 0), 60);
-  EXPECT_GE(e.windows, 7);
-  EXPECT_EQ(e.moving_windows, 0);
+  const pipeline::ShapeModel m = tiny_model();
+  const pipeline::ShapeEstimate e = pipeline::estimate_stature(m, session(20, 0));
+  EXPECT_NEAR(e.seconds, 20, 0.1);
+  EXPECT_EQ(e.moving_seconds, 0);
   EXPECT_FALSE(e.informative);
   EXPECT_FALSE(e.confident);
   EXPECT_GT(e.sigma_m, 0.10);
   EXPECT_NE(e.message.find("hardly moved"), std::string::npos) << e.message;
+  std::vector<ImuFrame> brief = session(2, 18);
+  brief.resize(20);
+  EXPECT_FALSE(pipeline::estimate_stature(m, brief).informative);
 }
 
-TEST(ShapeEstimate, WalkingWindowsAreFusedAndLostSamplesHeld) {
-  const nn::FastNet net = tiny_shape_net();
+TEST(ShapeEstimate, LostSamplesAreHeldAndCounted) {
+  const pipeline::ShapeModel m = tiny_model();
   std::vector<ImuFrame> frames = session(2, 18);
-  const pipeline::ShapeEstimate e = pipeline::estimate_stature(net, frames, 60);
-  EXPECT_TRUE(e.informative);
-  EXPECT_GE(e.moving_windows, 6);
-  EXPECT_LT(e.moving_windows, e.windows + 1);
-  EXPECT_TRUE(std::isfinite(e.height_m) && std::isfinite(e.sigma_m));
-  EXPECT_GE(e.sigma_m, pipeline::ShapeParams{}.sigma_floor_m);
-  // by default the windows of one wearer are not independent evidence: counting them as such
-  // shrinks the stated sigma by about the square root of their number
-  pipeline::ShapeParams independent;
-  independent.independent_windows = 1e9;
-  independent.sigma_floor_m = 0;
-  pipeline::ShapeParams correlated = independent;
-  correlated.independent_windows = 1;
-  const double s_ind = pipeline::estimate_stature(net, frames, 60, independent).sigma_m,
-               s_cor = pipeline::estimate_stature(net, frames, 60, correlated).sigma_m;
-  EXPECT_NEAR(s_cor / s_ind, std::sqrt(double(e.moving_windows)), 1e-6 * s_cor / s_ind);
-  for (size_t t = 300; t < 330; ++t) frames[t].acc_m[2] = Vec3::Constant(NAN);  // lost samples
-  const pipeline::ShapeEstimate held = pipeline::estimate_stature(net, frames, 60);
+  const pipeline::ShapeEstimate e = pipeline::estimate_stature(m, frames);
+  for (size_t t = 300; t < 330; ++t) frames[t].acc_m[2] = Vec3::Constant(NAN);
+  pipeline::ShapeState st = pipeline::make_shape_state(m);
+  for (const ImuFrame& f : frames) pipeline::shape_step(m, st, f);
+  EXPECT_EQ(st.held_frames, 30);
+  const pipeline::ShapeEstimate held = pipeline::shape_current(m, st);
   EXPECT_TRUE(std::isfinite(held.height_m) && std::isfinite(held.sigma_m));
   EXPECT_NEAR(held.height_m, e.height_m, 0.05);
-  // too short to say anything
-  frames.resize(20);
-  EXPECT_FALSE(pipeline::estimate_stature(net, frames, 60).informative);
+}
+
+TEST(ShapeEstimate, TheFitRecoversAKnownCalibrationAndItsFileRoundTrips) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n01(0, 1);
+  std::uniform_real_distribution<double> secs(2, 60);
+  const double c0 = 0.55, a = 0.02, b = 0.15;
+  const std::array<double, 5> w{0.3, 0.1, 0.25, 0.25, 0.1};
+  std::vector<pipeline::ShapeSample> samples;
+  for (int k = 0; k < 4000; ++k) {
+    pipeline::ShapeSample s;
+    double log_h = c0;
+    for (int i = 0; i < 5; ++i) log_h += w[size_t(i)] * (s.log_ratio[size_t(i)] = 0.3 * n01(rng));
+    s.moving_seconds = secs(rng);
+    s.height_m = std::exp(log_h + std::sqrt(a * a + b * b / s.moving_seconds) * n01(rng));
+    samples.push_back(s);
+  }
+  const pipeline::ShapeCalibration c = pipeline::fit_shape_calibration(samples, {});
+  EXPECT_NEAR(c.c0, c0, 0.005);
+  for (int i = 0; i < 5; ++i) EXPECT_NEAR(c.w[size_t(i)], w[size_t(i)], 0.02) << i;
+  EXPECT_NEAR(c.sigma_a, a, 0.006);
+  EXPECT_NEAR(c.sigma_b, b, 0.02);
+  const std::string path = ::testing::TempDir() + "/shape_calibration.json";
+  pipeline::write_shape_calibration(c, path);
+  const pipeline::ShapeCalibration back = pipeline::read_shape_calibration(path);
+  EXPECT_DOUBLE_EQ(back.c0, c.c0);
+  EXPECT_DOUBLE_EQ(back.w[3], c.w[3]);
+  EXPECT_DOUBLE_EQ(back.sigma_b, c.sigma_b);
+  EXPECT_THROW(pipeline::fit_shape_calibration({samples.begin(), samples.begin() + 5}, {}), Error);
+}
+
+TEST(ShapeEstimate, ABadCalibrationFileNamesTheFileAndTheField) {
+  const std::string path = ::testing::TempDir() + "/bad_shape_calibration.json";
+  std::ofstream(path) << R"({"format": "psp-shape-calibration-1", "band_low_hz": 0.3,
+    "band_high_hz": 2, "warmup_s": 1, "still_gyro": 0.5, "c0": 0.5, "sigma_a": "x"})";
+  try {
+    pipeline::read_shape_calibration(path);
+    FAIL() << "accepted";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(path), std::string::npos) << what;
+    EXPECT_NE(what.find("sigma_a"), std::string::npos) << what;
+  }
 }
 
 }  // namespace

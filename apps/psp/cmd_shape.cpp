@@ -30,24 +30,20 @@ void run_shape(const ShapeArgs& a) {
   io::ImuRecording rec = pipeline::read_calibrated_recording(a.recording, a.calibration);
   if (a.seconds > 0 && rec.frames.size() > size_t(a.seconds * rec.fps))
     rec.frames.resize(size_t(a.seconds * rec.fps));
-  const nn::FastNet net = pipeline::load_shape_net(io::resolve_model_dir(a.models));
-  const pipeline::ShapeEstimate e = pipeline::estimate_stature(net, rec.frames, rec.fps, a.params);
+  const pipeline::ShapeModel model =
+      pipeline::load_shape_model(io::resolve_model_dir(a.models), rec.fps);
+  const pipeline::ShapeEstimate e = pipeline::estimate_stature(model, rec.frames, a.params);
   const body::UserBody body = body::make_body({e.height_m, -1, 'm'});
-  std::printf("stature %.1f cm +- %.1f cm (1 sigma) from %.1f s, %d of %d windows moving: %s\n",
-              e.height_m * 100, e.sigma_m * 100, e.seconds, e.moving_windows, e.windows,
-              e.message.c_str());
+  std::printf("stature %.1f cm +- %.1f cm (1 sigma) from %.1f s, %.1f s of it moving: %s\n",
+              e.height_m * 100, e.sigma_m * 100, e.seconds, e.moving_seconds, e.message.c_str());
   if (rec.height_m > 0)
     std::printf("the recording names the wearer's stature: %.1f cm (error %+.1f cm)\n",
                 rec.height_m * 100, (e.height_m - rec.height_m) * 100);
   if (a.json.empty()) return;
-  const nlohmann::json estimate = {{"height_m", e.height_m},
-                                   {"sigma_m", e.sigma_m},
-                                   {"seconds", e.seconds},
-                                   {"windows", e.windows},
-                                   {"moving_windows", e.moving_windows},
-                                   {"informative", e.informative},
-                                   {"confident", e.confident},
-                                   {"message", e.message},
+  const nlohmann::json estimate = {{"height_m", e.height_m},   {"sigma_m", e.sigma_m},
+                                   {"seconds", e.seconds},     {"moving_seconds", e.moving_seconds},
+                                   {"log_ratio", e.log_ratio}, {"informative", e.informative},
+                                   {"confident", e.confident}, {"message", e.message},
                                    {"recording", a.recording}};
   nlohmann::json j =
       body::body_file_json(body.shape, body.segments, "psp shape " + a.recording, estimate);

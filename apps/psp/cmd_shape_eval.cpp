@@ -58,9 +58,11 @@ void run_shape_eval(ShapeEvalArgs& a) {
       std::fprintf(stderr, "psp shape-eval: %s skipped: %s\n", f.c_str(), e.what());
     }
   }
-  const nn::FastNet net = pipeline::load_shape_net(io::resolve_model_dir(a.models));
+  if (clips.empty()) throw Error("shape-eval: no clip could be read");
+  const pipeline::ShapeModel model =
+      pipeline::load_shape_model(io::resolve_model_dir(a.models), clips[0].fps);
   const eval::ShapeEvalSummary s =
-      eval::evaluate_shape(net, clips, a.params, cdc ? &*cdc : nullptr);
+      eval::evaluate_shape(model, clips, a.params, cdc ? &*cdc : nullptr);
   std::printf("%s split, %zu clips, %d bodies (%s mode), realistic noise:\n", a.split.c_str(),
               clips.size(), a.params.bodies, a.mode.c_str());
   std::printf("| seconds | stature MAE (cm) | under 130 cm | mean sigma (cm) | within 1 sigma |\n");

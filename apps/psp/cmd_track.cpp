@@ -9,6 +9,7 @@
 #include <memory>
 
 #include "apps/psp/commands.h"
+#include "apps/psp/height_option.h"
 #include "body/joint_angles.h"
 #include "core/error.h"
 #include "core/progress.h"
@@ -25,6 +26,7 @@
 #include "io/smpl_npz.h"
 #include "pipeline/calibration.h"
 #include "pipeline/offline.h"
+#include "pipeline/shape_estimate.h"
 #include "pipeline/tracker.h"
 #include "render/plot.h"
 #include "render/stick_render.h"
@@ -38,7 +40,8 @@ namespace {
 struct TrackArgs {
   std::string recording, out, preview, models, method = "psp", body_file, calibration,
                                                out_unit = "cm", start = "auto", csv, plot;
-  double height_cm = 0, age = -1;
+  HeightOption height;
+  double age = -1;
   std::string sex = "m";
   bool no_physics = false, quiet = false, tpose_start = false;
 };
@@ -78,6 +81,21 @@ void write_analysis(const TrackArgs& a, const pipeline::TrackResult& r,
   std::printf("wrote %s\n", a.plot.c_str());
 }
 
+// --height auto (or no body at all): the stature the recording itself shows, read whole before
+// tracking (offline, the whole recording is the best evidence; docs/shape.md)
+body::BodySpec estimated_wearer(const TrackArgs& a, const io::ImuRecording& rec, char sex) {
+  const pipeline::ShapeModel m =
+      pipeline::load_shape_model(io::resolve_model_dir(a.models), rec.fps);
+  const pipeline::ShapeEstimate e = pipeline::estimate_stature(m, rec.frames);
+  std::fprintf(stderr,
+               "psp track: stature from the sensors %.1f cm +- %.1f cm (%.0f s moving): %s\n",
+               e.height_m * 100, e.sigma_m * 100, e.moving_seconds, e.message.c_str());
+  body::BodySpec spec;
+  spec.height_m = e.height_m;
+  spec.sex = sex;
+  return spec;
+}
+
 void run_track(const TrackArgs& a) {
   // before any work: a bad --out must not cost a tracking run, and no output replaces an input
   const std::vector<std::string> inputs = {a.recording, a.calibration, a.body_file};
@@ -91,9 +109,12 @@ void run_track(const TrackArgs& a) {
   bvh_unit.unit = io::parse_length_unit(a.out_unit);
   if (bvh_unit.unit == io::LengthUnit::kAuto) throw Error("--out-unit must be m, cm, mm or in");
   io::ImuRecording rec = pipeline::read_calibrated_recording(a.recording, a.calibration);
-  const auto [spec, body] =
-      body::choose_body({a.body_file, a.height_cm / 100, a.age, a.sex.empty() ? 'm' : a.sex[0]},
-                        io::recorded_wearer(rec));
+  const char sex = a.sex.empty() ? 'm' : a.sex[0];
+  std::optional<body::BodySpec> wearer = io::recorded_wearer(rec);
+  if (a.height.automatic || (a.body_file.empty() && a.height.cm <= 0 && !wearer))
+    wearer = estimated_wearer(a, rec, sex);
+  const auto [spec, body] = body::choose_body(
+      {a.body_file, a.height.automatic ? 0 : a.height.cm / 100, a.age, sex}, wearer);
   pipeline::TrackerParams p;
   p.method = pipeline::parse_method(a.method);
   p.physics = !a.no_physics;
@@ -142,8 +163,9 @@ void add_track(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "track", "track a calibrated IMU recording (docs/recording.md) on a body of any size");
   cmd->add_option("recording", a->recording, "recording (.npz or .csv)")->required();
-  cmd->add_option("--height", a->height_cm, "stature in cm (default: the recording's wearer)")
-      ->check(CLI::Range(50.0, 250.0));
+  add_height_option(*cmd, a->height,
+                    "stature in cm, or auto: estimated from the sensors (default: the recording's "
+                    "wearer, else auto)");
   cmd->add_option("--age", a->age,
                   "age in years: the MPFB2 body of that age (realistic), else the template scaled "
                   "(paper Eq. 1)");

@@ -89,36 +89,9 @@ nlohmann::json stream_json(const nn::StreamStats& s) {
           {"skipped", s.skipped},   {"peak_mb", s.peak_mb},         {"wait_s", s.wait_s}};
 }
 
-// the shape network (issue 18): stature error of the last frame's estimate (the whole clip seen)
-// and of every frame's, and whether the stated uncertainty fits the errors (mean z^2 ~ 1)
-nlohmann::json shape_validation(const nn::Rnn& net, const std::vector<nn::Sequence>& val) {
-  double last_abs = 0, all_abs = 0, z2 = 0, sigma = 0;
-  long frames = 0;
-  for (const nn::Sequence& s : val) {
-    const std::vector<float> p = net.run(s.x, s.frames);
-    for (int t = 0; t < s.frames; ++t) {
-      const double e = std::abs(p[size_t(2 * t)] - s.y[size_t(2 * t)]) * nn::kShapeScaleM * 100;
-      const double var = std::exp(std::clamp(double(p[size_t(2 * t + 1)]), -10.0, 6.0));
-      all_abs += e;
-      z2 += (e / (nn::kShapeScaleM * 100)) * (e / (nn::kShapeScaleM * 100)) / var;
-      if (t + 1 == s.frames) {
-        last_abs += e;
-        sigma += std::sqrt(var) * nn::kShapeScaleM * 100;
-      }
-    }
-    frames += s.frames;
-  }
-  if (val.empty() || !frames) return {};
-  return {{"stature_mae_cm_last_frame", last_abs / double(val.size())},
-          {"stature_sigma_cm_last_frame", sigma / double(val.size())},
-          {"stature_mae_cm_every_frame", all_abs / double(frames)},
-          {"mean_z2", z2 / double(frames)}};
-}
-
 // validation of one network on its own inputs: its loss, and an error in physical units
 nlohmann::json own_validation(const nn::Rnn& net, const nn::SubNetSpec& spec,
                               const std::vector<nn::Sequence>& val) {
-  if (spec.loss == nn::Loss::gaussian) return shape_validation(net, val);
   const int out = spec.config.out;
   double sq = 0, base_sq = 0, bce = 0, correct = 0;
   long n = 0;
@@ -328,7 +301,8 @@ void add_train(CLI::App& app) {
   auto a = std::make_shared<TrainArgs>();
   CLI::App* cmd = app.add_subcommand(
       "train", "train R_a, R_v or an estimator (PIP-style, PNP-style) on psp synth output");
-  cmd->add_option("--net", a->net, "ra | rv | pip | pnp | shape (the stature, docs/shape.md)")
+  cmd->add_option("--net", a->net,
+                  "ra | rv | pip | pnp | kin (for the stature estimate, docs/shape.md)")
       ->capture_default_str();
   cmd->add_option("--data", a->data,
                   "psp synth output folders (their train/ subfolder, or the npz in them)")

@@ -21,6 +21,7 @@ void add_eval(CLI::App& app);
 void add_track(CLI::App& app);
 void add_shape(CLI::App& app);
 void add_shape_eval(CLI::App& app);
+void add_shape_fit(CLI::App& app);
 void add_make_recording(CLI::App& app);
 void add_demo(CLI::App& app);
 void add_calibrate(CLI::App& app);

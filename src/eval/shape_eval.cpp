@@ -48,8 +48,9 @@ std::vector<ImuFrame> series(const std::vector<body::Motion>& clips, const synth
 
 }  // namespace
 
-ShapeEvalSummary evaluate_shape(const nn::FastNet& net, const std::vector<body::Motion>& clips,
-                                const ShapeEvalParams& p, const body::GrowthTables* cdc) {
+ShapeEvalSummary evaluate_shape(const pipeline::ShapeModel& model,
+                                const std::vector<body::Motion>& clips, const ShapeEvalParams& p,
+                                const body::GrowthTables* cdc) {
   std::string err;
   if (!p.validate(&err)) throw Error("shape evaluation: " + err);
   if (clips.empty()) throw Error("shape evaluation: no clips");
@@ -74,11 +75,12 @@ ShapeEvalSummary evaluate_shape(const nn::FastNet& net, const std::vector<body::
     row.sex = b.sex;
     const bool child = row.true_m < 1.30;
     children += child;
-    for (size_t w = 0; w < L; ++w) {
+    pipeline::ShapeState st = pipeline::make_shape_state(model);
+    size_t t = 0;
+    for (size_t w = 0; w < L; ++w) {  // one pass; the estimate read at each window length
       const size_t n = std::min(frames.size(), size_t(p.seconds[w] * clips[0].fps));
-      const std::vector<ImuFrame> part(frames.begin(), frames.begin() + long(n));
-      const pipeline::ShapeEstimate e =
-          pipeline::estimate_stature(net, part, clips[0].fps, p.shape);
+      for (; t < n; ++t) pipeline::shape_step(model, st, frames[t]);
+      const pipeline::ShapeEstimate e = pipeline::shape_current(model, st, p.shape);
       row.est_m.push_back(e.height_m);
       row.sigma_m.push_back(e.sigma_m);
       const double err_cm = std::abs(e.height_m - row.true_m) * 100;

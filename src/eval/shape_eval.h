@@ -8,7 +8,6 @@
 
 #include "body/growth.h"
 #include "body/motion.h"
-#include "nn/fast_net.h"
 #include "pipeline/shape_estimate.h"
 #include "synth/body_sampling.h"
 
@@ -38,7 +37,8 @@ struct ShapeEvalSummary {
 };
 
 /// `clips` must be held out from the shape network's training (the test split).
-ShapeEvalSummary evaluate_shape(const nn::FastNet& net, const std::vector<body::Motion>& clips,
+ShapeEvalSummary evaluate_shape(const pipeline::ShapeModel& model,
+                                const std::vector<body::Motion>& clips,
                                 const ShapeEvalParams& params,
                                 const body::GrowthTables* cdc = nullptr);
 

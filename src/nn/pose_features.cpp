@@ -41,12 +41,18 @@ void pnp_static(const ImuFrame& f, PnpStatic& s) {
   s.w_rr = Rt * f.gyro_m[kRootImu];
 }
 
-void shape_input(const ImuFrame& f, float* x) {
-  PnpStatic s;
-  pnp_static(f, s);
-  std::copy(s.a_sta.begin(), s.a_sta.end(), x);
-  std::copy(s.R_sta.begin(), s.R_sta.end(), x + 18);
-  put(Vec3(s.w_rr / kPnpGyroScale), x + 72);
+void kin_input(const ImuFrame& f, float* x) {
+  const Mat3 Rt = f.R_mb[kRootImu].transpose();
+  for (int i = 0; i < kImus; ++i) {
+    put(Mat3(Rt * f.R_mb[size_t(i)]), x + 9 * i);
+    put(Vec3(Rt * f.gyro_m[size_t(i)] / kPnpGyroScale), x + 54 + 3 * i);
+  }
+}
+
+void relative_acc(const ImuFrame& f, float* a15) {
+  const Mat3 Rt = f.R_mb[kRootImu].transpose();
+  for (int i = 0; i < 5; ++i)
+    put(Vec3(Rt * (f.acc_m[size_t(i)] - f.acc_m[kRootImu]) / kPnpAccScale), a15 + 3 * i);
 }
 
 void pnp_fict_input(const PnpStatic& s, const Vec3& w_dot, const float* v_rb, const float* p_rb,
@@ -174,10 +180,8 @@ SubNetSpec subnet_spec(SubNet net) {
       s.loss = Loss::accumulated;
       s.noise = noise_for(144, {{75, 69, 0.025f}});
       break;
-    case SubNet::shape:  // PNP's static input (root-frame accelerations, orientations, root gyro)
-      set("shape", 75, 2);  // mean and log-variance of the normalised stature, every frame
-      c.hidden = 64;
-      s.loss = Loss::gaussian;
+    case SubNet::kin:  // orientations and gyros in, the template's relative accelerations out
+      set("kin", 72, 15);
       break;
     case SubNet::pnp_contact:
       set("pnp_contact", 144, 2);
@@ -193,14 +197,14 @@ SubNetSpec subnet_spec(SubNet net) {
 std::vector<SubNet> subnets_of(const std::string& e) {
   if (e == "ra") return {SubNet::ra};
   if (e == "rv") return {SubNet::rv};
-  if (e == "shape") return {SubNet::shape};
+  if (e == "kin") return {SubNet::kin};
   if (e == "pip")
     return {SubNet::pip_leaf, SubNet::pip_joint, SubNet::pip_rot, SubNet::pip_vel,
             SubNet::pip_contact};
   if (e == "pnp")
     return {SubNet::pnp_fict, SubNet::pnp_leaf, SubNet::pnp_joint,
             SubNet::pnp_rot,  SubNet::pnp_vel,  SubNet::pnp_contact};
-  throw Error("--net: '" + e + "' is not one of ra, rv, pip, pnp, shape");
+  throw Error("--net: '" + e + "' is not one of ra, rv, pip, pnp, kin");
 }
 
 }  // namespace psp::nn

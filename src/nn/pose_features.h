@@ -48,8 +48,12 @@ struct PnpStatic {
   Vec3 w_rr = Vec3::Zero();
 };
 void pnp_static(const ImuFrame& f, PnpStatic& out);
-/// The shape network's input (75, issue 18): [a_sta/20, R_sta, w_rr/4], PNP's static input.
-void shape_input(const ImuFrame& f, float* x75);
+/// The kinematic network's input (72, issue 18): only what does not scale with the body at equal
+/// timing, R_sta (54) and every sensor's angular velocity in the root frame / 4 (18).
+void kin_input(const ImuFrame& f, float* x72);
+/// Leaf-minus-root accelerations in the root frame / 20 (15): the kinematic network's target on
+/// the template, and what the wearer's sensors measure of the same quantity.
+void relative_acc(const ImuFrame& f, float* a15);
 /// PL-A input (108): [a_sta/20, R_sta, w_rr/4, w_dot/400, v_rb/2 (15), p_rb (15)].
 void pnp_fict_input(const PnpStatic& s, const Vec3& w_dot, const float* v_rb15, const float* p_rb15,
                     float* x108);
@@ -82,7 +86,7 @@ enum class SubNet {
   pnp_rot,
   pnp_vel,
   pnp_contact,
-  shape  // the wearer's stature from the signals (issue 18, docs/shape.md)
+  kin  // the template's relative accelerations from size-free signals (issue 18, docs/shape.md)
 };
 
 /// Sizes, kind, loss and the augmentation noise (per input, scaled units) of one network.
@@ -94,9 +98,7 @@ struct SubNetSpec {
   std::vector<float> noise;  // per input
 };
 SubNetSpec subnet_spec(SubNet net);
-/// Stature normalisation of the shape network: y = (height_m - kShapeMeanM) / kShapeScaleM.
-inline constexpr float kShapeMeanM = 1.40f, kShapeScaleM = 0.30f;
-/// The sub-networks of an estimator, in training order ("pip", "pnp", "ra", "rv", "shape").
+/// The sub-networks of an estimator, in training order ("pip", "pnp", "ra", "rv", "kin").
 std::vector<SubNet> subnets_of(const std::string& estimator);
 
 // training sequences from synthesized clips: train/sequences.h

@@ -89,10 +89,6 @@ torch::optional<std::tuple<torch::Tensor, torch::Tensor>> first_state(Net& net,
 torch::Tensor loss_of(Loss kind, const torch::Tensor& pred, const torch::Tensor& y) {
   if (kind == Loss::bce) return torch::binary_cross_entropy_with_logits(pred, y);
   if (kind == Loss::mse) return torch::mse_loss(pred, y);
-  if (kind == Loss::gaussian) {  // -log N(y0; mu, exp(s)) up to a constant; s clamped for safety
-    const torch::Tensor mu = pred.select(2, 0), s = pred.select(2, 1).clamp(-10, 6);
-    return (0.5 * (s + (y.select(2, 0) - mu).pow(2) * torch::exp(-s))).mean();
-  }
   // accumulated (TransPose Eq. 8): errors of n-frame sums, n = 1, 3, 9, 27
   const torch::Tensor d = pred - y;
   torch::Tensor total = torch::zeros({}, pred.options());

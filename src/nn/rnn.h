@@ -38,9 +38,7 @@ struct RnnConfig {
 
 /// Training losses (digest 1.3/1.4): L2, binary cross-entropy on logits (contacts), and the
 /// accumulated velocity loss: sum over n in {1, 3, 9, 27} of the squared error of n-frame sums.
-/// gaussian: the output is (mean, log-variance) of the target's first channel, the loss its
-/// negative log-likelihood (an estimate with its own uncertainty, issue 18).
-enum class Loss { mse, bce, accumulated, gaussian };
+enum class Loss { mse, bce, accumulated };
 
 /// One training sequence: inputs (T x in) and targets (T x out), row-major floats.
 struct Sequence {

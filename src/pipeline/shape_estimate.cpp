@@ -1,34 +1,129 @@
 #include "pipeline/shape_estimate.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 
 #include "core/error.h"
 #include "core/field_check.h"
+#include "core/text_reader.h"
 #include "nn/pose_features.h"
 
 namespace psp::pipeline {
 
+bool ShapeCalibration::validate(std::string* error) const {
+  bool finite = std::isfinite(c0);
+  for (double x : w) finite = finite && std::isfinite(x);
+  return FieldCheck(error)
+      .need(band_low_hz > 0, "band_low_hz", band_low_hz, "> 0 Hz")
+      .need(band_high_hz > band_low_hz && band_high_hz < 15, "band_high_hz", band_high_hz,
+            "above band_low_hz, < 15 Hz")
+      .need(warmup_s >= 0, "warmup_s", warmup_s, ">= 0 s")
+      .need(still_gyro >= 0, "still_gyro", still_gyro, ">= 0 rad/s")
+      .need(finite, "c0 / w", c0, "finite")
+      .need(sigma_a > 0, "sigma_a", sigma_a, "> 0")
+      .need(sigma_b >= 0, "sigma_b", sigma_b, ">= 0")
+      .ok();
+}
+
 bool ShapeParams::validate(std::string* error) const {
   return FieldCheck(error)
-      .need(window >= 30, "window", window, ">= 30 frames")
-      .need(stride >= 1, "stride", stride, ">= 1 frame")
-      .need(still_gyro >= 0, "still_gyro", still_gyro, ">= 0 rad/s")
+      .need(min_moving_s > 0, "min_moving_s", min_moving_s, "> 0 s")
       .need(prior_mean_m > 0.5 && prior_mean_m < 2.5, "prior_mean_m", prior_mean_m, "0.5 .. 2.5")
       .need(prior_sigma_m > 0, "prior_sigma_m", prior_sigma_m, "> 0")
       .need(sigma_floor_m >= 0, "sigma_floor_m", sigma_floor_m, ">= 0")
-      .need(independent_windows >= 1, "independent_windows", independent_windows, ">= 1")
       .need(confident_sigma_m > 0, "confident_sigma_m", confident_sigma_m, "> 0")
       .ok();
 }
 
-nn::FastNet load_shape_net(const std::string& model_dir) {
-  const std::string path = (std::filesystem::path(model_dir) / "shape.npz").string();
-  nn::FastNet net = nn::load_fast_net(path);
-  if (net.config.in != 75 || net.config.out != 2)
-    throw Error(path + ": not a shape network (75 inputs, 2 outputs expected)");
-  return net;
+ShapeModel make_shape_model(nn::FastNet kin, const ShapeCalibration& cal, double fps) {
+  std::string err;
+  if (!cal.validate(&err)) throw Error("shape calibration: " + err);
+  if (kin.config.in != 72 || kin.config.out != 15)
+    throw Error("not a kinematic network (72 inputs, 15 outputs expected; psp train --net kin)");
+  if (!(fps > 4 * cal.band_high_hz)) throw Error("shape estimate: the sample rate is too low");
+  ShapeModel m;
+  m.kin = std::move(kin);
+  m.cal = cal;
+  m.fps = fps;
+  m.high_pass = butterworth(cal.band_low_hz, fps, true);
+  m.low_pass = butterworth(cal.band_high_hz, fps, false);
+  return m;
+}
+
+ShapeCalibration read_shape_calibration(const std::string& path) {
+  ShapeCalibration c;
+  std::string field = "format";
+  try {
+    const nlohmann::json j = nlohmann::json::parse(TextFile::load(path).content());
+    if (j.at("format").get<std::string>() != "psp-shape-calibration-1")
+      throw Error(path + ": format: psp-shape-calibration-1 expected");
+    for (auto [name, v] : {std::pair{"band_low_hz", &c.band_low_hz},
+                           {"band_high_hz", &c.band_high_hz},
+                           {"warmup_s", &c.warmup_s},
+                           {"still_gyro", &c.still_gyro},
+                           {"c0", &c.c0},
+                           {"sigma_a", &c.sigma_a},
+                           {"sigma_b", &c.sigma_b}}) {
+      field = name;
+      *v = j.at(name).get<double>();
+    }
+    field = "w";
+    const auto w = j.at("w").get<std::vector<double>>();
+    if (w.size() != size_t(kLeafImus)) throw Error(path + ": w: 5 weights expected");
+    std::copy(w.begin(), w.end(), c.w.begin());
+    c.fitted_on = j.value("fitted_on", "");
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(path + ": " + field + ": " + e.what());
+  }
+  std::string err;
+  if (!c.validate(&err)) throw Error(path + ": " + err);
+  return c;
+}
+
+void write_shape_calibration(const ShapeCalibration& c, const std::string& path) {
+  const nlohmann::json j = {{"format", "psp-shape-calibration-1"},
+                            {"band_low_hz", c.band_low_hz},
+                            {"band_high_hz", c.band_high_hz},
+                            {"warmup_s", c.warmup_s},
+                            {"still_gyro", c.still_gyro},
+                            {"c0", c.c0},
+                            {"w", c.w},
+                            {"sigma_a", c.sigma_a},
+                            {"sigma_b", c.sigma_b},
+                            {"fitted_on", c.fitted_on}};
+  write_text_file(path, j.dump(2) + "\n");
+}
+
+ShapeModel load_shape_model(const std::string& dir, double fps) {
+  const std::filesystem::path d(dir);
+  const std::string net = (d / "kin.npz").string(), cal = (d / "shape_calibration.json").string();
+  try {
+    return make_shape_model(nn::load_fast_net(net), read_shape_calibration(cal), fps);
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    if (what.rfind(net, 0) == 0 || what.rfind(cal, 0) == 0) throw;
+    throw Error(net + ": " + what);
+  }
+}
+
+ShapeState make_shape_state(const ShapeModel& m) {
+  ShapeState s;
+  s.net = nn::make_state(m.kin);
+  shape_reset(m, s);
+  return s;
+}
+
+void shape_reset(const ShapeModel& m, ShapeState& s) {
+  nn::fast_reset(m.kin, s.net);
+  s.measured = {};
+  s.predicted = {};
+  s.e_mm = {};
+  s.e_pp = {};
+  s.have = false;
+  s.frames = s.moving_frames = s.held_frames = 0;
 }
 
 namespace {
@@ -41,83 +136,110 @@ bool finite(const ImuFrame& f) {
   return true;
 }
 
-struct Window {
-  double mean_m, var_m2;
-  bool moving;
-};
-
-// one window through a fresh network state: its last frame's (mean, variance), and whether the
-// fastest sensor turned faster than still_gyro (p90) in it
-Window run_window(const nn::FastNet& net, nn::FastState& st, const std::vector<ImuFrame>& frames,
-                  size_t begin, size_t end, const ShapeParams& p) {
-  nn::fast_reset(net, st);
-  float x[75] = {}, y[2] = {};
-  bool have = false;
-  std::array<std::vector<double>, kImus> speed;
-  for (size_t t = begin; t < end; ++t) {
-    if (finite(frames[t])) {  // a frame with a lost sample: the last good input again
-      nn::shape_input(frames[t], x);
-      have = true;
-      for (int i = 0; i < kImus; ++i)
-        speed[size_t(i)].push_back(frames[t].gyro_m[size_t(i)].norm());
-    }
-    if (have) nn::fast_step(net, st, x, y);
-  }
-  double fastest = 0;
-  for (auto& s : speed) {
-    if (s.empty()) continue;
-    const size_t k = s.size() * 9 / 10;
-    std::nth_element(s.begin(), s.begin() + long(k), s.end());
-    fastest = std::max(fastest, s[k]);
-  }
-  const double lv = std::clamp(double(y[1]), -10.0, 6.0);
-  return {nn::kShapeMeanM + nn::kShapeScaleM * double(y[0]),
-          nn::kShapeScaleM * nn::kShapeScaleM * std::exp(lv), have && fastest >= p.still_gyro};
+double band(const ShapeModel& m, BiquadState* st, double x) {
+  return biquad_step(m.low_pass, st[1], biquad_step(m.high_pass, st[0], x));
 }
 
 }  // namespace
 
-ShapeEstimate estimate_stature(const nn::FastNet& net, const std::vector<ImuFrame>& frames,
-                               double fps, const ShapeParams& p) {
+void shape_step(const ShapeModel& m, ShapeState& s, const ImuFrame& frame) {
+  if (finite(frame)) {
+    s.last = frame;
+    s.have = true;
+  } else {
+    ++s.held_frames;
+  }
+  ++s.frames;
+  if (!s.have) return;
+  const ImuFrame& f = s.last;
+  float x[72], y[15], a[15];
+  nn::kin_input(f, x);
+  nn::fast_step(m.kin, s.net, x, y);
+  nn::relative_acc(f, a);
+  const bool counts = double(s.frames) > m.cal.warmup_s * m.fps;
+  double fastest = 0;
+  for (int i = 0; i < kImus; ++i) fastest = std::max(fastest, f.gyro_m[size_t(i)].norm());
+  if (counts && fastest >= m.cal.still_gyro) ++s.moving_frames;
+  for (int k = 0; k < 15; ++k) {
+    const double mm = band(m, &s.measured[size_t(2 * k)], double(a[k]));
+    const double pp = band(m, &s.predicted[size_t(2 * k)], double(y[k]));
+    if (!counts) continue;
+    s.e_mm[size_t(k / 3)] += mm * mm;
+    s.e_pp[size_t(k / 3)] += pp * pp;
+  }
+}
+
+ShapeEstimate shape_current(const ShapeModel& m, const ShapeState& s, const ShapeParams& p) {
   std::string err;
   if (!p.validate(&err)) throw Error("shape estimate: " + err);
   ShapeEstimate e;
-  e.seconds = double(frames.size()) / fps;
-  nn::FastState st = nn::make_state(net);
-  const size_t n = frames.size(), w = size_t(p.window);
-  std::vector<std::pair<size_t, size_t>> spans;
-  if (n <= w) {
-    if (n >= 30) spans.emplace_back(0, n);
-  } else {
-    for (size_t b = 0; b + w <= n; b += size_t(p.stride)) spans.emplace_back(b, b + w);
-    if (spans.back().second < n) spans.emplace_back(n - w, n);  // the tail too
+  e.seconds = double(s.frames) / m.fps;
+  e.moving_seconds = double(s.moving_frames) / m.fps;
+  bool ratios = true;
+  for (int i = 0; i < kLeafImus; ++i) {
+    const double mm = s.e_mm[size_t(i)], pp = s.e_pp[size_t(i)];
+    ratios = ratios && mm > 0 && pp > 0 && std::isfinite(mm) && std::isfinite(pp);
+    e.log_ratio[size_t(i)] = ratios ? 0.5 * std::log(mm / pp) : 0;
   }
-  double sum_w = 0, sum_wm = 0;
-  for (const auto& [b, end] : spans) {
-    const Window win = run_window(net, st, frames, b, end, p);
-    ++e.windows;
-    if (!win.moving || !std::isfinite(win.mean_m) || !(win.var_m2 > 0)) continue;
-    ++e.moving_windows;
-    sum_w += 1 / win.var_m2;
-    sum_wm += win.mean_m / win.var_m2;
-  }
-  if (!e.moving_windows) {
+  if (!ratios || e.moving_seconds < p.min_moving_s) {
     e.height_m = p.prior_mean_m;
     e.sigma_m = p.prior_sigma_m;
-    e.message = e.windows ? "the wearer hardly moved: the signals say nothing about size (walk, "
-                            "swing the arms, a few seconds more)"
-                          : "too short: half a second of signal at least";
+    e.message = e.seconds < p.min_moving_s
+                    ? "too short: a few seconds of motion at least"
+                    : "the wearer hardly moved: the signals say nothing about size (walk, swing "
+                      "the arms, a few seconds more)";
     return e;
   }
+  double log_h = m.cal.c0;
+  for (int i = 0; i < kLeafImus; ++i) log_h += m.cal.w[size_t(i)] * e.log_ratio[size_t(i)];
+  const double sl =
+      std::sqrt(m.cal.sigma_a * m.cal.sigma_a + m.cal.sigma_b * m.cal.sigma_b / e.moving_seconds);
+  e.height_m = std::clamp(std::exp(log_h), 0.5, 2.5);
+  e.sigma_m = std::hypot(e.height_m * sl, p.sigma_floor_m);
   e.informative = true;
-  // n windows carry min(n, independent_windows) windows' worth of evidence
-  const double moving = double(e.moving_windows);
-  const double var = moving / std::min(moving, p.independent_windows) / sum_w;
-  e.height_m = sum_wm / sum_w;
-  e.sigma_m = std::sqrt(var + p.sigma_floor_m * p.sigma_floor_m);
   e.confident = e.sigma_m <= p.confident_sigma_m;
   e.message = e.confident ? "confident" : "uncertain: more (and livelier) motion narrows it";
   return e;
+}
+
+ShapeEstimate estimate_stature(const ShapeModel& m, const std::vector<ImuFrame>& frames,
+                               const ShapeParams& p) {
+  ShapeState s = make_shape_state(m);
+  for (const ImuFrame& f : frames) shape_step(m, s, f);
+  return shape_current(m, s, p);
+}
+
+ShapeCalibration fit_shape_calibration(const std::vector<ShapeSample>& samples,
+                                       const ShapeCalibration& base) {
+  const long n = long(samples.size());
+  if (n < 10) throw Error("shape fit: 10 samples at least (got " + std::to_string(n) + ")");
+  Eigen::MatrixXd A(n, kLeafImus + 1);
+  Eigen::VectorXd y(n);
+  for (long k = 0; k < n; ++k) {
+    A(k, 0) = 1;
+    for (int i = 0; i < kLeafImus; ++i) A(k, i + 1) = samples[size_t(k)].log_ratio[size_t(i)];
+    y(k) = std::log(samples[size_t(k)].height_m);
+  }
+  const Eigen::VectorXd x = A.colPivHouseholderQr().solve(y);
+  ShapeCalibration c = base;
+  c.c0 = x(0);
+  for (int i = 0; i < kLeafImus; ++i) c.w[size_t(i)] = x(i + 1);
+  // sigma^2 = a^2 + b^2 / T: the squared residuals against [1, 1/T], both kept >= 0
+  // residuals of a least-squares fit understate the error by n / (n - p)
+  const Eigen::VectorXd r2 =
+      (A * x - y).cwiseAbs2() * (double(n) / double(std::max(n - A.cols(), 1L)));
+  Eigen::MatrixXd B(n, 2);
+  for (long k = 0; k < n; ++k) {
+    B(k, 0) = 1;
+    B(k, 1) = 1 / std::max(samples[size_t(k)].moving_seconds, 1.0);
+  }
+  const Eigen::VectorXd s = B.colPivHouseholderQr().solve(r2);
+  double a2 = s(0), b2 = s(1);
+  if (b2 < 0) a2 = r2.mean(), b2 = 0;  // one of the two terms alone, when both do not fit >= 0
+  if (a2 < 0) a2 = 0, b2 = B.col(1).dot(r2) / B.col(1).squaredNorm();
+  c.sigma_a = std::sqrt(std::max(a2, 1e-6));
+  c.sigma_b = std::sqrt(std::max(b2, 0.0));
+  return c;
 }
 
 }  // namespace psp::pipeline

@@ -1,47 +1,104 @@
-// The wearer's stature from the six calibrated sensors alone (issue 18, docs/shape.md): the shape
-// network (nn SubNet::shape, trained on `psp synth` bodies 88-212 cm) reads windows of the
-// signals and states a mean and a variance for each; the windows in which the body moves are
-// fused by inverse variance. A still wearer carries no size information: the estimate then falls
-// back to the population prior with its large uncertainty, and says so.
+// The wearer's stature from the six calibrated sensors alone (issue 18, docs/shape.md), by
+// kinematic consistency. At equal timing, orientations and angular velocities do not depend on the
+// body's size and accelerations scale with it. The kinematic network (nn SubNet::kin) predicts,
+// from the size-free signals, the leaf-minus-root accelerations the template body would measure;
+// the ratio of the measured ones to them (band-passed energies, one per leaf sensor) is the
+// wearer's scale along each chain. A log-linear calibration fitted on synthesized series of the
+// train split (`psp shape-fit`) maps the five ratios to a stature, with an uncertainty that
+// shrinks with the seconds of motion. A still wearer gives no ratio: the estimate is then the
+// population prior with its large uncertainty, and says so.
+//
+// Streaming: ShapeModel is constant (network + calibration + filters); ShapeState is one stream's
+// state (network state, filter states, energy sums); shape_step allocates nothing.
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
+#include "core/biquad.h"
 #include "core/imu_frame.h"
 #include "nn/fast_net.h"
 
 namespace psp::pipeline {
 
+constexpr int kLeafImus = kImus - 1;  // the ratios: every sensor against the pelvis
+
+/// Fitted by `psp shape-fit` (models/shape_calibration.json).
+struct ShapeCalibration {
+  double band_low_hz = 0.3, band_high_hz = 2.0;  // the band both accelerations are compared in
+  double warmup_s = 1.0;                         // the filters settle before energies count
+  double still_gyro = 0.5;  // rad/s: a frame whose fastest sensor turns slower is still
+  // log(height_m) = c0 + sum_i w_i log(ratio_i)
+  double c0 = 0.5699;  // ln(1.768 m): the template's stature, before any fit
+  std::array<double, kLeafImus> w{0.2, 0.2, 0.2, 0.2, 0.2};
+  // the residual of log(height) (1 sigma): sigma^2 = a^2 + b^2 / (seconds of motion)
+  double sigma_a = 0.05, sigma_b = 0.3;
+  std::string fitted_on;  // what the fit read, for the record
+  bool validate(std::string* error) const;
+};
+
 struct ShapeParams {
-  int window = 300;         // frames per window (5 s at 60 Hz); the network starts fresh on each
-  int stride = 150;         // frames between window starts (half overlap)
-  double still_gyro = 0.5;  // rad/s: a window whose fastest sensor's p90 is below is "still"
-  // windows of one recording counted as independent evidence: they share the wearer and much of
-  // the motion, so their errors are correlated; 1 = the fused variance is the windows' typical
-  // (harmonic-mean) variance, never shrunk by their number. Calibrate on val series (docs/shape.md:
-  // fusing 24 windows as independent stated 9.6 cm where the error was 23.5 cm).
-  double independent_windows = 1;
+  double min_moving_s = 2;                           // seconds of motion before the ratios are used
   double prior_mean_m = 1.45, prior_sigma_m = 0.30;  // ages 3-60 (docs/shape.md)
-  double sigma_floor_m = 0.03;                       // added in quadrature to the fused sigma
+  double sigma_floor_m = 0.01;                       // added in quadrature to the stated sigma
   double confident_sigma_m = 0.06;  // below: the estimate is used (psp track / live --height auto)
   bool validate(std::string* error) const;
 };
 
-struct ShapeEstimate {
-  double height_m = 0, sigma_m = 0;
-  int windows = 0, moving_windows = 0;
-  double seconds = 0;        // of signal read
-  bool informative = false;  // some window moved enough to say something about size
-  bool confident = false;    // sigma_m <= confident_sigma_m
-  std::string message;       // why the estimate is (not) to be trusted
+struct ShapeModel {
+  nn::FastNet kin;  // SubNet::kin: 72 size-free inputs -> 15 template accelerations / 20
+  ShapeCalibration cal;
+  double fps = 60;
+  Biquad high_pass, low_pass;
 };
 
-/// Reads models/shape.npz (nn/fast_net.h); throws psp::Error naming the file.
-nn::FastNet load_shape_net(const std::string& model_dir);
+/// From a network and a calibration (checks both; throws psp::Error).
+ShapeModel make_shape_model(nn::FastNet kin, const ShapeCalibration& cal, double fps);
+/// Reads DIR/kin.npz and DIR/shape_calibration.json; throws psp::Error naming the file.
+ShapeModel load_shape_model(const std::string& model_dir, double fps);
+ShapeCalibration read_shape_calibration(const std::string& json_path);
+void write_shape_calibration(const ShapeCalibration& cal, const std::string& json_path);
 
-/// The estimate from a calibrated recording's frames (all of them; non-finite samples are held).
-ShapeEstimate estimate_stature(const nn::FastNet& net, const std::vector<ImuFrame>& frames,
-                               double fps, const ShapeParams& params = {});
+struct ShapeState {
+  nn::FastState net;
+  // 15 channels (5 sensors x 3 axes), each through a high-pass then a low-pass section
+  std::array<BiquadState, 30> measured, predicted;
+  std::array<double, kLeafImus> e_mm{}, e_pp{};  // band-passed energies: measured, predicted
+  ImuFrame last;                                 // the last frame with every sample finite
+  bool have = false;
+  long frames = 0, moving_frames = 0, held_frames = 0;
+};
+
+ShapeState make_shape_state(const ShapeModel& model);
+void shape_reset(const ShapeModel& model, ShapeState& state);
+/// One frame (non-finite samples: the last good frame again, counted). No allocation.
+void shape_step(const ShapeModel& model, ShapeState& state, const ImuFrame& frame);
+
+struct ShapeEstimate {
+  double height_m = 0, sigma_m = 0;
+  double seconds = 0, moving_seconds = 0;
+  std::array<double, kLeafImus> log_ratio{};  // ln(measured / template), per leaf sensor
+  bool informative = false;                   // enough motion to say something about size
+  bool confident = false;                     // sigma_m <= confident_sigma_m
+  std::string message;                        // why the estimate is (not) to be trusted
+};
+
+/// The estimate after the frames stepped so far.
+ShapeEstimate shape_current(const ShapeModel& model, const ShapeState& state,
+                            const ShapeParams& params = {});
+/// The estimate from a whole recording.
+ShapeEstimate estimate_stature(const ShapeModel& model, const std::vector<ImuFrame>& frames,
+                               const ShapeParams& params = {});
+
+/// One fitting example: a stream's log ratios after some seconds of motion, and the truth.
+struct ShapeSample {
+  std::array<double, kLeafImus> log_ratio{};
+  double moving_seconds = 0, height_m = 0;
+};
+/// Least squares of log(height) on the log ratios, then of the squared residuals on
+/// [1, 1 / seconds] for the sigma; `base` gives the band and the record. Throws with < 10 samples.
+ShapeCalibration fit_shape_calibration(const std::vector<ShapeSample>& samples,
+                                       const ShapeCalibration& base);
 
 }  // namespace psp::pipeline

@@ -105,13 +105,12 @@ Sequence make_sequence(SubNet net, const SynthClip& c) {
         }
         break;
       }
-      case SubNet::shape: {
-        shape_input(in, buf);
-        append(s.x, buf, 75);
-        s.y.push_back((float(c.tgt_height) - kShapeMeanM) / kShapeScaleM);
-        s.y.push_back(0.f);  // the log-variance's slot (not a target)
+      case SubNet::kin:  // the same pose on the template: its relative accelerations
+        kin_input(in, buf);
+        append(s.x, buf, 72);
+        relative_acc(c.tmpl_imu[size_t(t)], buf);
+        append(s.y, buf, 15);
         break;
-      }
       default: {  // PNP
         pnp_static(in, st);
         const float* leafR = &st.R_sta[0];  // the five leaf orientations, R_sta[0..44]

@@ -1,0 +1,129 @@
+// psp shape-fit --data SERIES... --models DIR [--val SERIES] [--seconds ...]: fits the stature
+// calibration of the shape estimate (pipeline/shape_estimate.h) on synthesized series of one body
+// each (psp synth --series), reading each series' first S seconds for every S; writes
+// DIR/shape_calibration.json (or --out) and scores the fit on --val series (docs/shape.md).
+#include <fmt/format.h>
+
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "apps/psp/commands.h"
+#include "core/error.h"
+#include "core/progress.h"
+#include "core/text_reader.h"
+#include "io/data_dir.h"
+#include "pipeline/shape_estimate.h"
+#include "synth/synth_clip.h"
+
+namespace psp::apps {
+
+namespace {
+
+struct ShapeFitArgs {
+  std::vector<std::string> data, val;
+  std::string models, out, split = "train";
+  std::vector<double> seconds = {5, 10, 20, 40};
+  int max_files = 0;
+  pipeline::ShapeCalibration base;
+};
+
+// every series' estimate state read at each window length, as fitting samples
+std::vector<pipeline::ShapeSample> samples_of(const std::vector<std::string>& folders,
+                                              const char* split, const ShapeFitArgs& a,
+                                              const pipeline::ShapeModel& m) {
+  std::vector<std::string> files;
+  for (const std::string& d : folders) {
+    std::vector<std::string> f = synth::synth_files(d, split);
+    if (a.max_files > 0 && int(f.size()) > a.max_files) f.resize(size_t(a.max_files));
+    files.insert(files.end(), f.begin(), f.end());
+  }
+  if (files.empty()) throw Error("shape-fit: no series in " + folders[0] + " (" + split + ")");
+  std::vector<pipeline::ShapeSample> out;
+  pipeline::ShapeState st = pipeline::make_shape_state(m);
+  Progress bar(std::string("series ") + split, long(files.size()));
+  for (const std::string& f : files) {
+    const synth::SynthClip c = synth::load_synth_clip(f);
+    pipeline::shape_reset(m, st);
+    size_t t = 0;
+    for (double s : a.seconds) {
+      const size_t n = std::min(c.tgt_imu.size(), size_t(s * c.fps));
+      for (; t < n; ++t) pipeline::shape_step(m, st, c.tgt_imu[t]);
+      const pipeline::ShapeEstimate e = pipeline::shape_current(m, st);
+      if (!e.informative) continue;
+      out.push_back({e.log_ratio, e.moving_seconds, c.tgt_height});
+    }
+    bar.tick();
+  }
+  bar.done();
+  return out;
+}
+
+void report(const char* what, const std::vector<pipeline::ShapeSample>& samples,
+            const pipeline::ShapeModel& m, const std::vector<double>& seconds) {
+  std::printf(
+      "%s: | seconds (moving) | samples | stature MAE (cm) | under 130 cm | mean sigma (cm) "
+      "| within 1 sigma |\n|---|---|---|---|---|---|\n",
+      what);
+  for (size_t w = 0; w < seconds.size(); ++w) {
+    const double lo = w ? seconds[w - 1] : 0, hi = seconds[w];
+    double mae = 0, child = 0, sig = 0, within = 0;
+    int n = 0, nc = 0;
+    for (const auto& s : samples) {
+      if (!(s.moving_seconds > lo && s.moving_seconds <= hi)) continue;
+      double log_h = m.cal.c0;
+      for (int i = 0; i < pipeline::kLeafImus; ++i)
+        log_h += m.cal.w[size_t(i)] * s.log_ratio[size_t(i)];
+      const double h = std::exp(log_h), err = std::abs(h - s.height_m) * 100;
+      const double sigma = 100 * h *
+                           std::sqrt(m.cal.sigma_a * m.cal.sigma_a +
+                                     m.cal.sigma_b * m.cal.sigma_b / s.moving_seconds);
+      mae += err, sig += sigma, within += err <= sigma, ++n;
+      if (s.height_m < 1.30) child += err, ++nc;
+    }
+    if (!n) continue;
+    std::printf("| %g-%g | %d | %.1f | %.1f | %.1f | %.0f %% |\n", lo, hi, n, mae / n,
+                nc ? child / nc : NAN, sig / n, 100 * within / n);
+  }
+}
+
+void run_shape_fit(const ShapeFitArgs& a) {
+  const std::string dir = io::resolve_model_dir(a.models);
+  const std::string out =
+      a.out.empty() ? (std::filesystem::path(dir) / "shape_calibration.json").string() : a.out;
+  nn::FastNet kin = nn::load_fast_net((std::filesystem::path(dir) / "kin.npz").string());
+  pipeline::ShapeModel m = pipeline::make_shape_model(std::move(kin), a.base, 60);
+  const auto train = samples_of(a.data, a.split.c_str(), a, m);
+  pipeline::ShapeCalibration c = pipeline::fit_shape_calibration(train, a.base);
+  c.fitted_on = fmt::format("psp shape-fit: {} samples of {} ({} split), windows {}", train.size(),
+                            fmt::join(a.data, " "), a.split, fmt::join(a.seconds, " "));
+  m.cal = c;
+  std::printf("fit: log(h) = %.4f + [%s] . log(ratio); sigma(log h)^2 = %.4f^2 + %.4f^2 / s\n",
+              c.c0, fmt::format("{:.4f}", fmt::join(c.w, ", ")).c_str(), c.sigma_a, c.sigma_b);
+  report("train", train, m, a.seconds);
+  if (!a.val.empty()) report("val", samples_of(a.val, "val", a, m), m, a.seconds);
+  pipeline::write_shape_calibration(c, out);
+  std::printf("wrote %s\n", out.c_str());
+}
+
+}  // namespace
+
+void add_shape_fit(CLI::App& app) {
+  auto a = std::make_shared<ShapeFitArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "shape-fit", "fit the stature calibration on psp synth --series data (docs/shape.md)");
+  cmd->add_option("--data", a->data, "psp synth --series folders (the train split)")->required();
+  cmd->add_option("--val", a->val, "series folders of the val split, to score the fit");
+  cmd->add_option("--models", a->models, "folder with kin.npz (default: the shipped models/)");
+  cmd->add_option("--out", a->out, "calibration file (default: MODELS/shape_calibration.json)");
+  cmd->add_option("--seconds", a->seconds, "window lengths read from every series (ascending)")
+      ->capture_default_str();
+  cmd->add_option("--max-files", a->max_files, "series per folder at most (0 = all)")
+      ->capture_default_str();
+  cmd->add_option("--band", a->base.band_high_hz, "upper edge of the compared band, Hz")
+      ->capture_default_str();
+  cmd->add_option("--band-low", a->base.band_low_hz, "lower edge, Hz")->capture_default_str();
+  cmd->callback([a] { run_shape_fit(*a); });
+}
+
+}  // namespace psp::apps
