@@ -77,7 +77,7 @@ TEST(ShapeEstimate, AStillWearerGetsThePriorWithALargeUncertaintyAndAMessage) {
   EXPECT_FALSE(e.informative);
   EXPECT_FALSE(e.confident);
   EXPECT_GT(e.sigma_m, 0.10);
-  EXPECT_NE(e.message.find("hardly moved"), std::string::npos) << e.message;
+  EXPECT_NE(std::string(e.message).find("hardly moved"), std::string::npos) << e.message;
   std::vector<ImuFrame> brief = session(2, 18);
   brief.resize(20);
   EXPECT_FALSE(pipeline::estimate_stature(m, brief).informative);

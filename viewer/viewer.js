@@ -219,7 +219,9 @@ function connectLive(url) {
   scene.add(figure);
   ws.onmessage = (ev) => {
     const msg = JSON.parse(ev.data);
-    if (msg.type === 'skeleton') {
+    if (msg.type === 'skeleton') {  // again when psp live switches to the estimated body
+      figure.clear();
+      joints.length = 0;
       const mat = new THREE.MeshStandardMaterial({ color: palette[0] });
       msg.offsets.forEach((o, j) => {
         const node = new THREE.Group();

@@ -9,6 +9,7 @@
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
 #include "apps/psp/commands.h"
@@ -20,6 +21,7 @@
 #include "eval/track_eval.h"
 #include "io/data_dir.h"
 #include "nn/fast_net.h"
+#include "pipeline/shape_estimate.h"
 #include "render/plot.h"
 #include "synth/synth_clip.h"
 
@@ -35,6 +37,8 @@ struct EvalArgs {
   bool no_physics = false, with_no_physics = false, no_vertex = false;
   std::string data_dir;
   int max_clips = 0;
+  std::string track_body = "true";  // true | sensors: what the tracker is told of the wearer
+  double stature_error_cm = 0;      // added to the stature the tracker is told
 };
 
 struct Group {
@@ -67,6 +71,30 @@ Group load_group(const std::string& dir, int max_clips) {
   g.clips = synth::load_synth_clips(paths, g.name);
   if (g.clips.empty()) throw Error(dir + ": no sequences in its manifest");
   return g;
+}
+
+// --track-body sensors: each clip's stature estimated from its own signals (a short clip: the
+// pessimistic case, docs/shape.md), the template scaled to it; --stature-error: a wrong stature
+std::vector<body::BodySpec> told_bodies(const EvalArgs& a, const Group& g) {
+  if (a.track_body != "true" && a.track_body != "sensors")
+    throw Error("--track-body: true or sensors expected, got '" + a.track_body + "'");
+  std::vector<body::BodySpec> told = g.bodies;
+  if (a.track_body == "true" && a.stature_error_cm == 0) return told;
+  std::optional<pipeline::ShapeModel> shape;
+  if (a.track_body == "sensors")
+    shape = pipeline::load_shape_model(io::resolve_model_dir(a.models), g.clips[0].fps);
+  double abs_err = 0;
+  for (size_t i = 0; i < told.size(); ++i) {
+    const double h =
+        shape ? pipeline::estimate_stature(*shape, g.clips[i].tgt_imu).height_m : told[i].height_m;
+    abs_err += std::abs(h - g.bodies[i].height_m);
+    told[i] = {h + a.stature_error_cm / 100, -1, g.bodies[i].sex};  // the template scaled
+  }
+  std::fprintf(stderr,
+               "psp eval: %s: tracked on the template scaled to %s (mean |error| %.1f cm)\n",
+               g.name.c_str(), shape ? "the stature from the sensors" : "the true stature",
+               abs_err / double(told.size()) * 100 + (shape ? 0 : std::abs(a.stature_error_cm)));
+  return told;
 }
 
 nlohmann::json score_json(const eval::TrackScore& s) {
@@ -169,9 +197,10 @@ void run_eval(const EvalArgs& a) {
        << "| method | SIP err (deg) | angular err (deg) | joint err (cm) | vertex err (cm) | "
           "jitter (km/s^3) | translation (cm/m) | contact lag (ms) |\n"
        << "|---|---|---|---|---|---|---|---|\n";
+    const std::vector<body::BodySpec> told = told_bodies(a, g);
     for (const auto& [name, p] : methods) {
       const eval::TrackScore s =
-          eval::score_tracker(models, p, g.clips, g.bodies, true, 2, assets.get());
+          eval::score_tracker(models, p, g.clips, g.bodies, true, 2, assets.get(), &told);
       md << fmt::format(
           "| {} | {:.2f} | {:.2f} | {:.2f} | {} | {:.3f} | {:.1f} | {:.0f} ({}/{}) |\n", name,
           s.pose.sip_deg, s.pose.angle_deg, s.pose.joint_cm,
@@ -226,6 +255,13 @@ void add_eval(CLI::App& app) {
   cmd->add_option("--json", a->json,
                   "write the scores (keyed by method; by folder then method for several)");
   cmd->add_option("--csv", a->csv, "write the scores as CSV");
+  cmd->add_option("--track-body", a->track_body,
+                  "what the tracker is told of each wearer: true (the body), or sensors (the "
+                  "stature estimated from the clip's own signals, docs/shape.md); scores stay on "
+                  "the true body")
+      ->capture_default_str();
+  cmd->add_option("--stature-error", a->stature_error_cm,
+                  "cm added to the stature the tracker is told (the template scaled to it)");
   cmd->add_option("--plots", a->plots,
                   "write joint / SIP error against stature (PNG) into this folder");
   cmd->callback([a] { run_eval(*a); });

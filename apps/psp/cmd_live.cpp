@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "apps/psp/commands.h"
+#include "apps/psp/height_option.h"
 #include "core/error.h"
 #include "io/data_dir.h"
 #include "live/live_loop.h"
@@ -31,7 +32,8 @@ struct LiveArgs {
   std::string start = "auto";
   std::string source, map, calibration, vmc, record, models, method = "psp", body_file, sex = "m",
                                                              ref = "pelvis", out_unit = "cm";
-  double height_cm = 0, age = -1, status = 1, idle_stop = 0, lag_ms = 35, max_motion = 8;
+  HeightOption height;
+  double age = -1, status = 1, idle_stop = 0, lag_ms = 35, max_motion = 8;
   int ws = -1, max_hold = 6;
   long max_frames = 0;
   bool assign = false, no_physics = false, per_sensor = false, npose = false, json = false;
@@ -53,10 +55,11 @@ void print_summary(const live::LiveSummary& s, bool json) {
         "%ld, \"malformed\": %ld, "
         "\"datagrams\": %ld, \"nonfinite_out\": %ld, \"physics_fallbacks\": %ld, \"vmc_sent\": "
         "%ld, "
-        "\"median_us\": %.1f, \"p99_us\": %.1f, \"rss_kb_start\": %ld, \"rss_kb_end\": %ld}\n",
+        "\"median_us\": %.1f, \"p99_us\": %.1f, \"rss_kb_start\": %ld, \"rss_kb_end\": %ld, "
+        "\"estimated_height_m\": %.4f, \"estimated_sigma_m\": %.4f, \"body_switch_s\": %.2f}\n",
         s.frames, s.calibration_frames, s.held, s.lost, s.late, s.malformed, s.datagrams,
         s.nonfinite_out, s.physics_fallbacks, s.vmc_sent, s.median_us, s.p99_us, s.rss_kb_start,
-        s.rss_kb_end);
+        s.rss_kb_end, s.estimated_height_m, s.estimated_sigma_m, s.body_switch_s);
     return;
   }
   std::printf(
@@ -71,6 +74,12 @@ void print_summary(const live::LiveSummary& s, bool json) {
       s.vmc_sent,
       s.rss_kb_start > 0 ? fmt::format("{} -> {} kB", s.rss_kb_start, s.rss_kb_end).c_str()
                          : fmt::format("{} kB (measured from frame 600)", s.rss_kb_end).c_str());
+  if (s.estimated_height_m > 0)
+    std::printf("  stature from the sensors %.1f cm +- %.1f cm; %s\n", s.estimated_height_m * 100,
+                s.estimated_sigma_m * 100,
+                s.body_switch_s >= 0
+                    ? fmt::format("tracked on it from {:.0f} s", s.body_switch_s).c_str()
+                    : "not confident: the body was not switched");
   for (int i = 0; i < kImus; ++i)
     std::printf("  %-16s samples %ld, held %ld, lost %ld, late %ld\n", kImuNames[size_t(i)],
                 s.site[size_t(i)].samples, s.site[size_t(i)].held, s.site[size_t(i)].lost,
@@ -86,9 +95,21 @@ void run_live_cmd(const LiveArgs& a) {
       a.allow.empty() ? net::AllowList{} : net::AllowList::parse(a.allow, "--allow");
   std::unique_ptr<live::SensorSource> src = live::open_source(a.source);
   src->set_allow(allow);
-  const auto [spec, body] =
-      body::choose_body({a.body_file, a.height_cm / 100, a.age, a.sex[0]},
-                        src->recording() ? io::recorded_wearer(*src->recording()) : std::nullopt);
+  // --height auto, or no body at all: start on the population's middle, switch once the sensors
+  // show the stature (pipeline/shape_estimate.h)
+  std::optional<body::BodySpec> wearer =
+      src->recording() ? io::recorded_wearer(*src->recording()) : std::nullopt;
+  const bool auto_height =
+      a.height.automatic || (a.body_file.empty() && a.height.cm <= 0 && !wearer);
+  std::optional<pipeline::ShapeModel> shape;
+  live::LiveParams p;
+  if (auto_height) {
+    shape = pipeline::load_shape_model(io::resolve_model_dir(a.models), p.assembler.fps);
+    wearer = body::BodySpec{p.shape_params.prior_mean_m, -1, a.sex[0]};
+    p.shape = &*shape;
+  }
+  const auto [spec, body] = body::choose_body(
+      {a.body_file, auto_height ? 0 : a.height.cm / 100, a.age, a.sex[0]}, wearer);
   pipeline::TrackerParams tp;
   tp.method = pipeline::parse_method(a.method);
   tp.physics = !a.no_physics;
@@ -115,7 +136,6 @@ void run_live_cmd(const LiveArgs& a) {
   else
     cal_out = a.calibration;
 
-  live::LiveParams p;
   p.assembler.lag_s = a.lag_ms / 1000;
   p.assembler.max_hold_frames = a.max_hold;
   p.calibration.calib.per_sensor = a.per_sensor;
@@ -200,7 +220,9 @@ void add_live(CLI::App& app) {
   cmd->add_option("--map", a->map, "sensor-to-site map (JSON); with --assign, where to save it");
   cmd->add_flag("--assign", a->assign,
                 "assign sensors to sites interactively (turn each when asked)");
-  cmd->add_option("--height", a->height_cm, "stature in cm")->check(CLI::Range(50.0, 250.0));
+  add_height_option(*cmd, a->height,
+                    "stature in cm, or auto: start on 145 cm and switch to the stature the sensors "
+                    "show once confident (the default without --body / --height)");
   cmd->add_option("--age", a->age, "age in years (realistic MPFB2 body)");
   cmd->add_option("--sex", a->sex, "m or f")->check(CLI::IsMember({"m", "f"}));
   cmd->add_option("--body", a->body_file, "a body file from psp body --json");

@@ -35,7 +35,7 @@ void run_shape(const ShapeArgs& a) {
   const pipeline::ShapeEstimate e = pipeline::estimate_stature(model, rec.frames, a.params);
   const body::UserBody body = body::make_body({e.height_m, -1, 'm'});
   std::printf("stature %.1f cm +- %.1f cm (1 sigma) from %.1f s, %.1f s of it moving: %s\n",
-              e.height_m * 100, e.sigma_m * 100, e.seconds, e.moving_seconds, e.message.c_str());
+              e.height_m * 100, e.sigma_m * 100, e.seconds, e.moving_seconds, e.message);
   if (rec.height_m > 0)
     std::printf("the recording names the wearer's stature: %.1f cm (error %+.1f cm)\n",
                 rec.height_m * 100, (e.height_m - rec.height_m) * 100);

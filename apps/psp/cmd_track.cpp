@@ -89,7 +89,7 @@ body::BodySpec estimated_wearer(const TrackArgs& a, const io::ImuRecording& rec,
   const pipeline::ShapeEstimate e = pipeline::estimate_stature(m, rec.frames);
   std::fprintf(stderr,
                "psp track: stature from the sensors %.1f cm +- %.1f cm (%.0f s moving): %s\n",
-               e.height_m * 100, e.sigma_m * 100, e.moving_seconds, e.message.c_str());
+               e.height_m * 100, e.sigma_m * 100, e.moving_seconds, e.message);
   body::BodySpec spec;
   spec.height_m = e.height_m;
   spec.sex = sex;

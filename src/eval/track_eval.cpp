@@ -57,8 +57,10 @@ RecordingScore score_recording(const body::Motion& m, const io::ImuRecording& re
 TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerParams& params,
                          const std::vector<synth::SynthClip>& clips,
                          const std::vector<body::BodySpec>& bodies, bool progress, int threads,
-                         const body::Mpfb2Assets* assets) {
-  if (clips.size() != bodies.size()) throw Error("score_tracker: one body per clip");
+                         const body::Mpfb2Assets* assets,
+                         const std::vector<body::BodySpec>* track_bodies) {
+  if (clips.size() != bodies.size() || (track_bodies && track_bodies->size() != clips.size()))
+    throw Error("score_tracker: one body per clip");
   const size_t n = clips.size();
   std::vector<PoseErrors> pose(n);
   std::vector<TranslationErrors> trans(n);
@@ -77,7 +79,8 @@ TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerPa
       try {
         const synth::SynthClip& c = clips[i];
         const body::UserBody body = body::make_body(bodies[i]);
-        const pipeline::TrackerModel model(nets, body, params);
+        const pipeline::TrackerModel model(
+            nets, track_bodies ? body::make_body((*track_bodies)[i]) : body, params);
         pipeline::TrackerState st = pipeline::make_state(model);
         pipeline::tracker_reset(model, st, c.R_local[0].data(),
                                 Vec3(c.tgt_trans[0].x(), 0, c.tgt_trans[0].z()));

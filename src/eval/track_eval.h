@@ -42,10 +42,12 @@ struct TrackScore {
 /// Scores one method on the clips (bodies[i] is clips[i]'s body), started from the first
 /// ground-truth frame (digest 4.1). The clips' target-body signals are the input. Clips run on
 /// `threads` threads (results do not depend on it; us_per_frame is per thread). With MPFB2 assets
-/// the vertex error is computed on each sequence's skinned body.
+/// the vertex error is computed on each sequence's skinned body. `track_bodies` (one per clip):
+/// the bodies the tracker is told (an estimate, a wrong stature); the scores stay on `bodies`.
 TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerParams& params,
                          const std::vector<synth::SynthClip>& clips,
                          const std::vector<body::BodySpec>& bodies, bool progress = true,
-                         int threads = 2, const body::Mpfb2Assets* mesh_assets = nullptr);
+                         int threads = 2, const body::Mpfb2Assets* mesh_assets = nullptr,
+                         const std::vector<body::BodySpec>* track_bodies = nullptr);
 
 }  // namespace psp::eval

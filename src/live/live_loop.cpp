@@ -4,7 +4,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <fstream>
+#include <future>
 #include <memory>
 #include <nlohmann/json.hpp>
 
@@ -145,7 +147,8 @@ std::string skeleton_json(const body::UserBody& b) {
   return s + "]}";
 }
 
-void status_line(const LiveSummary& s, double fps, const LatencyRing& lat, const char* phase) {
+void status_line(const LiveSummary& s, double fps, const LatencyRing& lat, const char* phase,
+                 const char* body) {
   const long k = std::min<long>(lat.n, 120);
   std::array<float, 120> last{};
   for (long i = 0; i < k; ++i)
@@ -156,12 +159,18 @@ void status_line(const LiveSummary& s, double fps, const LatencyRing& lat, const
   for (const auto& st : s.site) std::fprintf(stderr, " %ld", st.held);
   std::fprintf(stderr, " | lost");
   for (const auto& st : s.site) std::fprintf(stderr, " %ld", st.lost);
-  std::fprintf(stderr, " | bad %ld | %ld MB  ", s.malformed, resident_kb() / 1024);
+  std::fprintf(stderr, " | bad %ld | %ld MB%s  ", s.malformed, resident_kb() / 1024, body);
 }
 
 }  // namespace
 
 namespace {
+
+// A body to switch to, made off the real-time thread (the physics model and its state allocate)
+struct Handover {
+  std::unique_ptr<pipeline::TrackerModel> model;
+  pipeline::TrackerState state;
+};
 
 // One live session: the constant inputs, the outputs opened at start, and every per-stream state.
 // run_live's stages below are functions on it.
@@ -169,7 +178,7 @@ struct Session {
   Session(const pipeline::TrackerModel& m, SensorSource& source, const SensorMap& sensor_map,
           const LiveParams& params, LiveControl& control, const std::string& cal_out,
           std::optional<pipeline::Calibration> calibration)
-      : model(m),
+      : model(&m),
         src(source),
         map(sensor_map),
         p(params),
@@ -178,7 +187,7 @@ struct Session {
         cal(std::move(calibration)),
         lcs(make_live_calibration(params.calibration)),
         ts(pipeline::make_state(m)) {}
-  const pipeline::TrackerModel& model;
+  const pipeline::TrackerModel* model;  // the body tracked: the caller's, or the one switched to
   SensorSource& src;
   const SensorMap& map;
   const LiveParams& p;
@@ -210,6 +219,11 @@ struct Session {
   bool prompted = false, rss_taken = false;
   std::FILE* journal = nullptr;
   std::vector<char> journal_buf;
+  // --height auto (LiveParams::shape): the estimate, and the body it switches to once confident
+  std::optional<pipeline::ShapeState> shape;
+  pipeline::ShapeEstimate shape_est;
+  std::future<Handover> pending;
+  std::unique_ptr<pipeline::TrackerModel> switched;
   ~Session() {
     if (journal) std::fclose(journal);
   }
@@ -222,14 +236,14 @@ void open_journal(Session& x) {
   x.journal_buf.resize(1 << 20);
   std::setvbuf(x.journal, x.journal_buf.data(), _IOFBF, x.journal_buf.size());
   body::BodySpec spec = x.p.wearer;
-  spec.height_m = x.model.body().shape.height;
+  spec.height_m = x.model->body().shape.height;
   const nlohmann::json h = {
       {"fps", x.p.assembler.fps},
       {"bvh_unit", int(x.p.bvh_unit)},
       {"wearer",
        {{"height_m", spec.height_m}, {"age", spec.age}, {"sex", std::string(1, spec.sex)}}},
       {"body",
-       body::body_file_json(x.model.body().shape, x.model.body().segments, "live session", {})}};
+       body::body_file_json(x.model->body().shape, x.model->body().segments, "live session", {})}};
   const std::string head = std::string(kJournalMagic) + "\n" + h.dump() + "\n";
   std::fwrite(head.data(), 1, head.size(), x.journal);
   std::fflush(x.journal);
@@ -242,7 +256,7 @@ void open_session(Session& x) {
     x.vmc_socket = std::make_unique<net::UdpSocket>();
   if (x.p.ws_port >= 0) {
     x.ws = std::make_unique<WebSocketServer>(x.p.ws_port);
-    x.ws->set_greeting(skeleton_json(x.model.body()));
+    x.ws->set_greeting(skeleton_json(x.model->body()));
     x.ctl.ws_port = x.ws->port();
   }
   x.recording = !x.p.record_prefix.empty();
@@ -250,7 +264,8 @@ void open_session(Session& x) {
   if (x.recording) open_journal(x);
   assembler_bind(x.as, x.map, x.src);
   x.bound_devices = x.src.device_count();
-  pipeline::tracker_reset(x.model, x.ts);
+  pipeline::tracker_reset(*x.model, x.ts);
+  if (x.p.shape) x.shape = pipeline::make_shape_state(*x.p.shape);
   x.samples.reserve(1 << 14);
   x.last_data = x.last_status = x.status_frames_t = steady_seconds();
 }
@@ -262,7 +277,7 @@ void send_outputs(Session& x) {
     for (auto fl : x.frame.flag) tracking &= fl != kLost;
     bool sent = true;
     for (int part = 0; part < kVmcBundles; ++part) {
-      encode_vmc(x.model.body().shape,
+      encode_vmc(x.model->body().shape,
                  VmcFrame{x.frame.t_s, &x.out.R_local, x.out.root_w, tracking}, part, x.osc);
       sent &= !x.osc.overflow() && x.vmc_socket->send(x.osc.data(), x.osc.size(), x.vmc_to);
     }
@@ -285,13 +300,67 @@ void start_stream(Session& x, const ImuFrame& first) {
                                                                   : pipeline::StartPose::tpose)
                                    : pipeline::StartPose::standing;
   const pipeline::LocalPose R = pipeline::start_pose(s, first);
-  pipeline::tracker_reset(x.model, x.ts, R.data());
+  pipeline::tracker_reset(*x.model, x.ts, R.data());
   x.start_pending = false;
+}
+
+// --height auto: the stature from the motion so far (once a second); once it is confident, the
+// body is made on another thread and the tracker goes on with it between two frames
+// (tracker_handover: pose and position continue)
+void start_switch(Session& x) {
+  x.pending =
+      std::async(std::launch::async, [nets = x.model->networks(), params = x.model->params(),
+                                      sex = x.p.wearer.sex, h = x.shape_est.height_m] {
+        body::BodySpec spec;
+        spec.height_m = h;
+        spec.sex = sex;
+        auto model = std::make_unique<pipeline::TrackerModel>(nets, body::make_body(spec), params);
+        pipeline::TrackerState state = pipeline::make_state(*model);
+        return Handover{std::move(model), std::move(state)};
+      });
+}
+
+void finish_switch(Session& x) {
+  try {
+    Handover h = x.pending.get();
+    pipeline::tracker_handover(*h.model, x.ts, h.state, x.out);
+    x.switched = std::move(h.model);
+    x.model = x.switched.get();
+    x.s.body_switch_s = double(x.s.frames) / x.p.assembler.fps;
+    if (x.ws) {
+      const std::string skeleton = skeleton_json(x.model->body());
+      x.ws->set_greeting(skeleton);
+      x.ws->broadcast(skeleton.data(), skeleton.size());
+    }
+    std::fprintf(stderr,
+                 "\npsp live: %.0f s: now on the body the sensors show: %s (%.1f +- %.1f cm)\n",
+                 x.s.body_switch_s, x.model->body().describe.c_str(), x.shape_est.height_m * 100,
+                 x.shape_est.sigma_m * 100);
+  } catch (const std::exception& e) {  // the body stays; tracking goes on
+    x.shape.reset();
+    std::fprintf(stderr, "\npsp live: the estimated body could not be made (%s); staying on %s\n",
+                 e.what(), x.model->body().describe.c_str());
+  }
+}
+
+void follow_shape(Session& x, const ImuFrame& in) {
+  if (!x.shape || x.switched) return;
+  pipeline::shape_step(*x.p.shape, *x.shape, in);
+  if (x.pending.valid()) {
+    if (x.pending.wait_for(std::chrono::seconds(0)) == std::future_status::ready) finish_switch(x);
+    return;
+  }
+  if (x.shape->frames % long(x.p.assembler.fps)) return;
+  x.shape_est = pipeline::shape_current(*x.p.shape, *x.shape, x.p.shape_params);
+  x.s.estimated_height_m = x.shape_est.height_m;
+  x.s.estimated_sigma_m = x.shape_est.sigma_m;
+  if (x.shape_est.confident) start_switch(x);
 }
 
 void track_frame(Session& x, const ImuFrame& in) {
   if (x.start_pending) start_stream(x, in);
-  pipeline::tracker_step(x.model, x.ts, in, x.out);
+  pipeline::tracker_step(*x.model, x.ts, in, x.out);
+  follow_shape(x, in);
   bool finite = x.out.root_w.allFinite();
   for (const Mat3& R : x.out.R_local) finite &= R.allFinite();
   x.s.nonfinite_out += !finite;
@@ -376,7 +445,14 @@ bool poll_once(Session& x) {
     s.malformed = x.src.stats().malformed;
     const double fps =
         double(s.frames + s.calibration_frames - x.status_frames) / (now - x.status_frames_t);
-    status_line(s, fps, x.lat, x.cal || x.frame.calibrated ? "tracking" : "calibrating");
+    char body[96] = "";  // --height auto: what the body is (no allocation)
+    if (x.switched)
+      std::snprintf(body, sizeof body, " | body %.0f cm (from the sensors)",
+                    x.model->body().shape.height * 100);
+    else if (x.shape)
+      std::snprintf(body, sizeof body, " | body: estimating, %.0f +- %.0f cm",
+                    x.shape_est.height_m * 100, x.shape_est.sigma_m * 100);
+    status_line(s, fps, x.lat, x.cal || x.frame.calibrated ? "tracking" : "calibrating", body);
     x.last_status = x.status_frames_t = now;
     x.status_frames = s.frames + s.calibration_frames;
   }
@@ -428,7 +504,7 @@ void write_session_files(const std::string& prefix, double fps, io::LengthUnit u
 // input, and the raw sensors with their calibration
 void write_recording(Session& x) {
   const LiveParams& p = x.p;
-  const pipeline::TrackerModel& model = x.model;
+  const pipeline::TrackerModel& model = *x.model;
   Recorder& rec = x.rec;
   body::BodySpec spec = p.wearer;  // the real wearer (was always written as a male of unknown age)
   spec.height_m = model.body().shape.height;

@@ -13,6 +13,7 @@
 #include "live/frame_assembler.h"
 #include "live/live_calibration.h"
 #include "live/sensor_source.h"
+#include "pipeline/shape_estimate.h"
 #include "pipeline/start_pose.h"
 #include "pipeline/tracker.h"
 
@@ -34,6 +35,10 @@ struct LiveParams {
   double status_period_s = 1;       // status line period; <= 0: none
   double idle_stop_s = 0;           // stop after this long without any sample; 0: never
   long max_frames = 0;              // stop after this many tracked frames; 0: no limit
+  // --height auto: the stature estimated as motion arrives (pipeline/shape_estimate.h); once it is
+  // confident, tracking goes on with that body (the template scaled to it). Null: the body stays.
+  const pipeline::ShapeModel* shape = nullptr;
+  pipeline::ShapeParams shape_params;
   bool validate(std::string* error) const;
 };
 
@@ -57,6 +62,8 @@ struct LiveSummary {
   long rss_kb_start = 0, rss_kb_end = 0;  // resident memory once running / at the end
   std::array<SiteStats, kImus> site{};
   std::optional<pipeline::Calibration> calibration;  // the one used
+  // --height auto: the last estimate, and when (seconds of tracking) the body switched; -1: never
+  double estimated_height_m = 0, estimated_sigma_m = 0, body_switch_s = -1;
 };
 
 /// `calibration`: for raw streams (empty: calibrate live, then write it to calibration_out if set).

@@ -81,10 +81,10 @@ struct ShapeEstimate {
   std::array<double, kLeafImus> log_ratio{};  // ln(measured / template), per leaf sensor
   bool informative = false;                   // enough motion to say something about size
   bool confident = false;                     // sigma_m <= confident_sigma_m
-  std::string message;                        // why the estimate is (not) to be trusted
+  const char* message = "";  // why the estimate is (not) to be trusted (static text)
 };
 
-/// The estimate after the frames stepped so far.
+/// The estimate after the frames stepped so far (no allocation: the live loop asks every second).
 ShapeEstimate shape_current(const ShapeModel& model, const ShapeState& state,
                             const ShapeParams& params = {});
 /// The estimate from a whole recording.

@@ -132,6 +132,14 @@ void tracker_reset(const TrackerModel& m, TrackerState& s, const Mat3* R_local,
   s.still_frames = 0;
 }
 
+void tracker_handover(const TrackerModel& to, TrackerState& s, TrackerState& fresh,
+                      const TrackerOutput& last) {
+  const Vec3 root_xz(last.root_w.x(), 0, last.root_w.z());
+  std::swap(s.opt, fresh.opt);
+  if (s.opt) physics::optimizer_reset(*to.physics(), *s.opt, last.R_local.data(), root_xz);
+  s.root_w = Vec3(root_xz.x(), standing_height(to.body().shape, last.R_local.data()), root_xz.z());
+}
+
 namespace {
 
 // Stage 1, R_a (paper Sec. 3.1): the accelerations the template would measure, into s.frame; a

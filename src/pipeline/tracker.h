@@ -72,6 +72,7 @@ class TrackerModel {
     return params_.method == Method::pnp_r || params_.method == Method::psp;
   }
   const physics::PhysicsModel* physics() const { return phys_.get(); }  // null without physics
+  std::shared_ptr<const TrackerNetworks> networks() const { return nets_; }
 
  private:
   TrackerParams params_;
@@ -113,5 +114,11 @@ TrackerState make_state(const TrackerModel& m);
 void tracker_reset(const TrackerModel& m, TrackerState& s, const Mat3* R_local24 = nullptr,
                    const Vec3& root_xz = Vec3::Zero());
 void tracker_step(const TrackerModel& m, TrackerState& s, const ImuFrame& f, TrackerOutput& out);
+/// Goes on with a stream on another body of the same networks (psp live --height auto): the
+/// networks' states continue, the physics restarts on `to` at the last output's pose and
+/// horizontal position, so neither pose nor position jumps. `fresh` = make_state(to), made off the
+/// real-time thread (its physics state is taken; nothing is allocated here).
+void tracker_handover(const TrackerModel& to, TrackerState& s, TrackerState& fresh,
+                      const TrackerOutput& last);
 
 }  // namespace psp::pipeline
