@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Reproduces the shipped model set (models/, docs/model-card.md): synthesizes the training and
 # validation data from ../shared/data, then trains R_a, R_v, the PNP-style and the PIP-style
-# estimator on 2 CPU cores. Resumable: run it again after an interruption (finished data folders
-# and networks are kept, the current network continues from its last epoch checkpoint).
+# estimator, and the stature estimate (kinematic network + calibration) on 2 CPU cores.
+# Resumable: run it again after an interruption (finished data folders and networks are kept, the
+# current network continues from its last epoch checkpoint).
 #   scripts/train_models.sh [WORK_DIR (default ~/.cache/psp/train-v2)] [MODEL_DIR (default models)]
 # v2 (issue 14): the relabelled retargeting, the three converted sets (CMU-prediction, DeepMimic,
 # Reallusion) and 12 CMU dance trials in training, mirrored copies and playback speed 0.8-1.25x
@@ -40,4 +41,13 @@ synth val_adult --motions "$B1" "$H" "$CMU" "${NEW[@]}" "$B2" --split val --bodi
 "$P" train --net pip --data est --val val_adult --out "$M" --epochs "$E" --lr 2e-3 --resume
 for v in val_child_paper val_child_real; do "$P" net-eval --models "$M" --data $v --nets ra,rv --json "$M/eval_$v.json" > /dev/null; done
 "$P" net-eval --models "$M" --data val_adult --nets pnp,pip --json "$M/eval_val_adult.json" > /dev/null
+# the stature from the sensors (issue 18, docs/shape.md): the kinematic network, then its
+# calibration on series of one body (40 s of train-split clips each; val series score the fit)
+"$P" train --net kin --data est ra_real ra_paper --val val_child_real --out "$M" --epochs 25 --lr 2e-3 --lr-final 1e-4 --threads 1 --resume
+ALL=("$B1" "$H" "$CMU" "${NEW[@]}" "$B2")
+synth series_train_paper --motions "${ALL[@]}" --split train --series 40 --bodies 800 --mode paper --noise realistic --speed-range 0.8 1.25 --seed 81 --threads 1
+synth series_train_real --motions "${ALL[@]}" --split train --series 40 --bodies 800 --mode realistic --noise realistic --speed-range 0.8 1.25 --seed 82 --threads 1
+synth series_val_paper --motions "${ALL[@]}" --split val --series 40 --bodies 100 --mode paper --noise realistic --seed 83 --threads 1
+synth series_val_real --motions "${ALL[@]}" --split val --series 40 --bodies 100 --mode realistic --noise realistic --seed 84 --threads 1
+"$P" shape-fit --models "$M" --data series_train_paper series_train_real --val series_val_paper series_val_real > "$M/shape_fit.txt"
 echo "models in $M"

@@ -161,6 +161,11 @@ add_test(NAME cli.live_loopback
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/live_loopback.sh $<TARGET_FILE:psp_cli> ${PROJECT_SOURCE_DIR}/samples/demo_child.npz
                  ${CMAKE_CURRENT_BINARY_DIR}/live_loopback)
 set_tests_properties(cli.live_loopback PROPERTIES LABELS "cli" PASS_REGULAR_EXPRESSION "frames compared")
+# issue 18: psp live --height auto converges on the streamed demo and switches without a jump
+add_test(NAME cli.live_auto_height
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/live_auto_height.sh $<TARGET_FILE:psp_cli> ${PROJECT_SOURCE_DIR}/samples/demo_child.npz
+                 ${CMAKE_CURRENT_BINARY_DIR}/live_auto_height)
+set_tests_properties(cli.live_auto_height PROPERTIES LABELS "cli" PASS_REGULAR_EXPRESSION "switched without a jump")
 # live: bad options are refused with the option and field named
 add_test(NAME cli.live_rejects_bad_source COMMAND psp_cli live --source tcp:9750 --height 110)
 add_test(NAME cli.live_rejects_bad_vmc

@@ -56,10 +56,11 @@ void print_summary(const live::LiveSummary& s, bool json) {
         "\"datagrams\": %ld, \"nonfinite_out\": %ld, \"physics_fallbacks\": %ld, \"vmc_sent\": "
         "%ld, "
         "\"median_us\": %.1f, \"p99_us\": %.1f, \"rss_kb_start\": %ld, \"rss_kb_end\": %ld, "
-        "\"estimated_height_m\": %.4f, \"estimated_sigma_m\": %.4f, \"body_switch_s\": %.2f}\n",
+        "\"estimated_height_m\": %.4f, \"estimated_sigma_m\": %.4f, \"body_switch_s\": %.2f, "
+        "\"body_switches\": %ld}\n",
         s.frames, s.calibration_frames, s.held, s.lost, s.late, s.malformed, s.datagrams,
         s.nonfinite_out, s.physics_fallbacks, s.vmc_sent, s.median_us, s.p99_us, s.rss_kb_start,
-        s.rss_kb_end, s.estimated_height_m, s.estimated_sigma_m, s.body_switch_s);
+        s.rss_kb_end, s.estimated_height_m, s.estimated_sigma_m, s.body_switch_s, s.body_switches);
     return;
   }
   std::printf(
@@ -77,9 +78,10 @@ void print_summary(const live::LiveSummary& s, bool json) {
   if (s.estimated_height_m > 0)
     std::printf("  stature from the sensors %.1f cm +- %.1f cm; %s\n", s.estimated_height_m * 100,
                 s.estimated_sigma_m * 100,
-                s.body_switch_s >= 0
-                    ? fmt::format("tracked on it from {:.0f} s", s.body_switch_s).c_str()
-                    : "not confident: the body was not switched");
+                s.body_switch_s >= 0 ? fmt::format("tracked on it from {:.0f} s ({} switches)",
+                                                   s.body_switch_s, s.body_switches)
+                                           .c_str()
+                                     : "not usable yet: the body was not switched");
   for (int i = 0; i < kImus; ++i)
     std::printf("  %-16s samples %ld, held %ld, lost %ld, late %ld\n", kImuNames[size_t(i)],
                 s.site[size_t(i)].samples, s.site[size_t(i)].held, s.site[size_t(i)].lost,

@@ -3,6 +3,9 @@
 // clips (the test split by default) for S seconds (eval/shape_eval.h, docs/shape.md).
 #include <fmt/format.h>
 
+#include <cmath>
+#include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <random>
@@ -13,6 +16,7 @@
 #include "core/text_reader.h"
 #include "eval/shape_eval.h"
 #include "io/data_dir.h"
+#include "render/plot.h"
 #include "retarget/motion_file.h"
 #include "synth/split.h"
 
@@ -22,11 +26,48 @@ namespace {
 
 struct ShapeEvalArgs {
   std::vector<std::string> motions;
-  std::string split = "test", mode = "paper", models, data, json;
+  std::string split = "test", mode = "paper", models, data, json, plots;
   std::vector<double> height_range, age_range;
   int max_clips = 150;
   eval::ShapeEvalParams params;
 };
+
+// the error against true stature (10 cm bins, one line per window length) and against the
+// window length (all bodies, and those under 130 cm)
+void plot_shape(const eval::ShapeEvalSummary& s, const std::vector<double>& seconds,
+                const std::string& dir, const std::string& what) {
+  std::filesystem::create_directories(dir);
+  const double colours[][3] = {{0.85, 0.37, 0.0}, {0.0, 0.45, 0.70}, {0.0, 0.62, 0.45},
+                               {0.8, 0.6, 0.7},   {0.9, 0.6, 0.0},   {0.35, 0.7, 0.9}};
+  std::vector<render::Series> by_height;
+  for (size_t w = 0; w < seconds.size(); ++w) {
+    std::map<int, std::pair<double, int>> bins;  // 10 cm bin -> (sum of |error|, count)
+    for (const auto& r : s.rows) {
+      auto& b = bins[int(std::floor(r.true_m * 10))];
+      b.first += std::abs(r.est_m[w] - r.true_m) * 100, ++b.second;
+    }
+    render::Series line{fmt::format("{:g} s", seconds[w]),
+                        {},
+                        {},
+                        colours[w % 6][0],
+                        colours[w % 6][1],
+                        colours[w % 6][2]};
+    for (const auto& [bin, v] : bins)
+      line.x.push_back(bin * 10 + 5), line.y.push_back(v.first / v.second);
+    by_height.push_back(line);
+  }
+  render::PlotParams pp;
+  pp.title = "stature from the sensors: error against true stature (" + what + ")";
+  pp.x_label = "true stature (cm, 10 cm bins)";
+  pp.y_label = "mean |error| (cm)";
+  render::plot_png(by_height, dir + "/shape_error_vs_stature.png", pp);
+  render::Series all{"all bodies", seconds, s.mae_cm, 0.0, 0.45, 0.70},
+      kids{"under 130 cm", seconds, s.mae_children_cm, 0.85, 0.37, 0.0},
+      sig{"stated sigma", seconds, s.mean_sigma_cm, 0.5, 0.5, 0.5};
+  pp.title = "stature from the sensors: error against seconds of motion (" + what + ")";
+  pp.x_label = "seconds of signal";
+  render::plot_png({all, kids, sig}, dir + "/shape_error_vs_seconds.png", pp);
+}
 
 void run_shape_eval(ShapeEvalArgs& a) {
   synth::BodySamplingParams& bp = a.params.sampling;
@@ -87,6 +128,10 @@ void run_shape_eval(ShapeEvalArgs& a) {
   j["mode"] = a.mode;
   j["clips"] = clips.size();
   if (!a.json.empty()) write_text_file(a.json, j.dump(1) + "\n");
+  if (!a.plots.empty())
+    plot_shape(s, a.params.seconds, a.plots, a.split + " split, " + a.mode + " mode"),
+        std::printf("wrote %s/shape_error_vs_stature.png and shape_error_vs_seconds.png\n",
+                    a.plots.c_str());
 }
 
 }  // namespace
@@ -112,6 +157,7 @@ void add_shape_eval(CLI::App& app) {
   cmd->add_option("--models", a->models, "network folder (default: the shipped models/)");
   cmd->add_option("--data", a->data, "data folder (realistic mode: CDC tables)");
   cmd->add_option("--json", a->json, "write every body's estimates");
+  cmd->add_option("--plots", a->plots, "write the error plots (against stature, seconds) here");
   cmd->callback([a] { run_shape_eval(*a); });
 }
 

@@ -324,9 +324,12 @@ void finish_switch(Session& x) {
   try {
     Handover h = x.pending.get();
     pipeline::tracker_handover(*h.model, x.ts, h.state, x.out);
+    h.state.opt.reset();  // the previous body's physics state, before its model goes
     x.switched = std::move(h.model);
     x.model = x.switched.get();
-    x.s.body_switch_s = double(x.s.frames) / x.p.assembler.fps;
+    const double now_s = double(x.s.frames) / x.p.assembler.fps;
+    if (x.s.body_switch_s < 0) x.s.body_switch_s = now_s;
+    ++x.s.body_switches;
     if (x.ws) {
       const std::string skeleton = skeleton_json(x.model->body());
       x.ws->set_greeting(skeleton);
@@ -334,7 +337,7 @@ void finish_switch(Session& x) {
     }
     std::fprintf(stderr,
                  "\npsp live: %.0f s: now on the body the sensors show: %s (%.1f +- %.1f cm)\n",
-                 x.s.body_switch_s, x.model->body().describe.c_str(), x.shape_est.height_m * 100,
+                 now_s, x.model->body().describe.c_str(), x.shape_est.height_m * 100,
                  x.shape_est.sigma_m * 100);
   } catch (const std::exception& e) {  // the body stays; tracking goes on
     x.shape.reset();
@@ -344,7 +347,7 @@ void finish_switch(Session& x) {
 }
 
 void follow_shape(Session& x, const ImuFrame& in) {
-  if (!x.shape || x.switched) return;
+  if (!x.shape) return;
   pipeline::shape_step(*x.p.shape, *x.shape, in);
   if (x.pending.valid()) {
     if (x.pending.wait_for(std::chrono::seconds(0)) == std::future_status::ready) finish_switch(x);
@@ -354,7 +357,10 @@ void follow_shape(Session& x, const ImuFrame& in) {
   x.shape_est = pipeline::shape_current(*x.p.shape, *x.shape, x.p.shape_params);
   x.s.estimated_height_m = x.shape_est.height_m;
   x.s.estimated_sigma_m = x.shape_est.sigma_m;
-  if (x.shape_est.confident) start_switch(x);
+  // the first usable estimate; later ones when they moved by more than their sigma (and 3 cm)
+  const double moved = std::abs(x.shape_est.height_m - x.model->body().shape.height);
+  if (x.shape_est.usable && (!x.switched || moved > std::max(0.03, x.shape_est.sigma_m)))
+    start_switch(x);
 }
 
 void track_frame(Session& x, const ImuFrame& in) {

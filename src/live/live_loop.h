@@ -36,7 +36,8 @@ struct LiveParams {
   double idle_stop_s = 0;           // stop after this long without any sample; 0: never
   long max_frames = 0;              // stop after this many tracked frames; 0: no limit
   // --height auto: the stature estimated as motion arrives (pipeline/shape_estimate.h); once it is
-  // confident, tracking goes on with that body (the template scaled to it). Null: the body stays.
+  // usable (better than the prior), tracking goes on with that body (the template scaled to it),
+  // and again whenever the estimate moves by more than its sigma. Null: the body stays.
   const pipeline::ShapeModel* shape = nullptr;
   pipeline::ShapeParams shape_params;
   bool validate(std::string* error) const;
@@ -62,8 +63,10 @@ struct LiveSummary {
   long rss_kb_start = 0, rss_kb_end = 0;  // resident memory once running / at the end
   std::array<SiteStats, kImus> site{};
   std::optional<pipeline::Calibration> calibration;  // the one used
-  // --height auto: the last estimate, and when (seconds of tracking) the body switched; -1: never
+  // --height auto: the last estimate, when (seconds of tracking) the body first switched (-1:
+  // never), and how many times (a later estimate that moved by more than its sigma)
   double estimated_height_m = 0, estimated_sigma_m = 0, body_switch_s = -1;
+  long body_switches = 0;
 };
 
 /// `calibration`: for raw streams (empty: calibrate live, then write it to calibration_out if set).

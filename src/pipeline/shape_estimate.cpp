@@ -35,6 +35,8 @@ bool ShapeParams::validate(std::string* error) const {
       .need(prior_sigma_m > 0, "prior_sigma_m", prior_sigma_m, "> 0")
       .need(sigma_floor_m >= 0, "sigma_floor_m", sigma_floor_m, ">= 0")
       .need(confident_sigma_m > 0, "confident_sigma_m", confident_sigma_m, "> 0")
+      .need(usable_sigma_m >= confident_sigma_m, "usable_sigma_m", usable_sigma_m,
+            ">= confident_sigma_m")
       .ok();
 }
 
@@ -198,7 +200,10 @@ ShapeEstimate shape_current(const ShapeModel& m, const ShapeState& s, const Shap
   e.sigma_m = std::hypot(e.height_m * sl, p.sigma_floor_m);
   e.informative = true;
   e.confident = e.sigma_m <= p.confident_sigma_m;
-  e.message = e.confident ? "confident" : "uncertain: more (and livelier) motion narrows it";
+  e.usable = e.sigma_m <= p.usable_sigma_m;
+  e.message = e.confident ? "confident"
+              : e.usable  ? "usable (better than the prior); more motion narrows it"
+                          : "uncertain: more (and livelier) motion narrows it";
   return e;
 }
 

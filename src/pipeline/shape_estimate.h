@@ -26,7 +26,7 @@ constexpr int kLeafImus = kImus - 1;  // the ratios: every sensor against the pe
 
 /// Fitted by `psp shape-fit` (models/shape_calibration.json).
 struct ShapeCalibration {
-  double band_low_hz = 0.3, band_high_hz = 2.0;  // the band both accelerations are compared in
+  double band_low_hz = 0.3, band_high_hz = 1.0;  // the band both accelerations are compared in
   double warmup_s = 1.0;                         // the filters settle before energies count
   double still_gyro = 0.5;  // rad/s: a frame whose fastest sensor turns slower is still
   // log(height_m) = c0 + sum_i w_i log(ratio_i)
@@ -42,7 +42,9 @@ struct ShapeParams {
   double min_moving_s = 2;                           // seconds of motion before the ratios are used
   double prior_mean_m = 1.45, prior_sigma_m = 0.30;  // ages 3-60 (docs/shape.md)
   double sigma_floor_m = 0.01;                       // added in quadrature to the stated sigma
-  double confident_sigma_m = 0.06;  // below: the estimate is used (psp track / live --height auto)
+  double confident_sigma_m = 0.06;                   // below: "confident" (the goal of issue 18)
+  // below: better than the prior by half; psp live --height auto switches to the estimate
+  double usable_sigma_m = 0.15;
   bool validate(std::string* error) const;
 };
 
@@ -80,6 +82,7 @@ struct ShapeEstimate {
   double seconds = 0, moving_seconds = 0;
   std::array<double, kLeafImus> log_ratio{};  // ln(measured / template), per leaf sensor
   bool informative = false;                   // enough motion to say something about size
+  bool usable = false;                        // informative and sigma_m <= usable_sigma_m
   bool confident = false;                     // sigma_m <= confident_sigma_m
   const char* message = "";  // why the estimate is (not) to be trusted (static text)
 };
