@@ -3,6 +3,7 @@
 #include <benchmark/benchmark.h>
 #include <fmt/format.h>
 
+#include <optional>
 #include <random>
 #include <thread>
 
@@ -23,6 +24,7 @@
 #include "physics/physics_model.h"
 #include "physics/qp.h"
 #include "pipeline/offline.h"
+#include "pipeline/shape_estimate.h"
 #include "pipeline/tracker.h"
 #include "retarget/name_maps.h"
 #include "retarget/retarget.h"
@@ -353,6 +355,31 @@ BENCHMARK(BM_TrackerStep)
     ->Args({3, 1})
     ->Args({3, 0})
     ->Unit(benchmark::kMicrosecond);
+
+// the stature estimate's per-frame cost (issue 18): the kinematic network and the band-pass
+// filters with the shipped models/kin.npz + shape_calibration.json, 1 thread
+void BM_ShapeStep(benchmark::State& state) {
+  std::optional<pipeline::ShapeModel> m;
+  try {
+    m = pipeline::load_shape_model(io::resolve_model_dir(), 60);
+  } catch (const Error& e) {
+    return state.SkipWithError(e.what());
+  }
+  pipeline::ShapeState s = pipeline::make_shape_state(*m);
+  ImuFrame f;
+  int t = 0;
+  for (auto _ : state) {
+    for (int i = 0; i < kImus; ++i) {
+      f.R_mb[size_t(i)] = so3_exp(Vec3(0.5 * std::sin(0.05 * t), 0, 0));
+      f.acc_m[size_t(i)] = Vec3(2 * std::sin(0.05 * t), 0, 0);
+      f.gyro_m[size_t(i)] = Vec3(1.5 * std::cos(0.05 * t), 0, 0);
+    }
+    ++t;
+    pipeline::shape_step(*m, s, f);
+    benchmark::DoNotOptimize(s.e_mm.data());
+  }
+}
+BENCHMARK(BM_ShapeStep)->Unit(benchmark::kMicrosecond);
 
 // issue 8's latency goal: from the arrival of the datagram that completes a frame to the VMC
 // bundle sent, median and p99 over 10 s of the demo recording streamed over loopback UDP at real

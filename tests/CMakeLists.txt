@@ -128,10 +128,10 @@ set_tests_properties(cli.train_ra_sample PROPERTIES FIXTURES_REQUIRED synth_samp
 # --series), the stature calibration fitted on them, psp shape with it on the demo recording (the
 # numbers mean nothing here)
 add_test(NAME cli.synth_series_sample
-         COMMAND psp_cli synth --motions ${SAMPLE} --split train --series 6 --bodies 4 --noise realistic
-                 --out ${CMAKE_CURRENT_BINARY_DIR}/series6_out)
+         COMMAND psp_cli synth --motions ${SAMPLE} --split train --series 6 --bodies 12 --noise realistic
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/series12_out)
 set_tests_properties(cli.synth_series_sample PROPERTIES FIXTURES_SETUP series_sample LABELS "cli"
-                     PASS_REGULAR_EXPRESSION "synthesised 4 sequences")
+                     PASS_REGULAR_EXPRESSION "synthesised 12 sequences")
 add_test(NAME cli.train_kin_sample
          COMMAND psp_cli train --net kin --data ${CMAKE_CURRENT_BINARY_DIR}/synth_out
                  --val ${CMAKE_CURRENT_BINARY_DIR}/synth_out/train --out ${CMAKE_CURRENT_BINARY_DIR}/shape_out
@@ -139,11 +139,11 @@ add_test(NAME cli.train_kin_sample
 set_tests_properties(cli.train_kin_sample PROPERTIES FIXTURES_REQUIRED synth_sample
                      FIXTURES_SETUP kin_net LABELS "cli")
 add_test(NAME cli.shape_fit_sample
-         COMMAND psp_cli shape-fit --data ${CMAKE_CURRENT_BINARY_DIR}/series6_out
-                 --models ${CMAKE_CURRENT_BINARY_DIR}/shape_out --seconds 3 4 5 6)
+         COMMAND psp_cli shape-fit --data ${CMAKE_CURRENT_BINARY_DIR}/series12_out
+                 --models ${CMAKE_CURRENT_BINARY_DIR}/shape_out --seconds 4 6)
 set_tests_properties(cli.shape_fit_sample PROPERTIES FIXTURES_REQUIRED "series_sample;kin_net"
                      FIXTURES_SETUP shape_net LABELS "cli"
-                     PASS_REGULAR_EXPRESSION "fit: log\\(h\\) = .*wrote .*shape_calibration.json")
+                     PASS_REGULAR_EXPRESSION "fit after .* s of motion: ln h = .*wrote .*shape_calibration.json")
 add_test(NAME cli.shape_demo
          COMMAND psp_cli shape ${PROJECT_SOURCE_DIR}/samples/demo_child.npz --models ${CMAKE_CURRENT_BINARY_DIR}/shape_out
                  --json ${CMAKE_CURRENT_BINARY_DIR}/shape_out/demo_body.json)

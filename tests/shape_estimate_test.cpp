@@ -50,10 +50,11 @@ TEST(ShapeEstimate, ABodyKTimesTheSizeHasEveryRatioLnKLarger) {
   const std::vector<ImuFrame> frames = session(2, 18);
   pipeline::ShapeCalibration
       cal;  // the adult at 1.7 m (an untrained network's ratios are arbitrary)
-  cal.c0 = std::log(1.7);
+  pipeline::ShapeCalibration::Row& row = cal.rows[0];
+  row.c0 = std::log(1.7);
   for (int i = 0; i < 5; ++i)
-    cal.c0 -=
-        cal.w[size_t(i)] * pipeline::estimate_stature(tiny_model(), frames).log_ratio[size_t(i)];
+    row.c0 -=
+        row.w[size_t(i)] * pipeline::estimate_stature(tiny_model(), frames).log_ratio[size_t(i)];
   const pipeline::ShapeModel m = tiny_model(cal);
   const pipeline::ShapeEstimate adult = pipeline::estimate_stature(m, frames);
   const pipeline::ShapeEstimate child = pipeline::estimate_stature(m, session(2, 18, 0.6));
@@ -63,7 +64,7 @@ TEST(ShapeEstimate, ABodyKTimesTheSizeHasEveryRatioLnKLarger) {
     EXPECT_NEAR(child.log_ratio[size_t(i)] - adult.log_ratio[size_t(i)], std::log(0.6), 1e-3)
         << kImuNames[size_t(i)];
   double sum_w = 0;
-  for (double w : m.cal.w) sum_w += w;  // the calibration maps ln k to sum(w) ln k
+  for (double w : m.cal.rows[0].w) sum_w += w;  // the calibration maps ln k to sum(w) ln k
   EXPECT_NEAR(child.height_m / adult.height_m, std::pow(0.6, sum_w), 1e-3);
   EXPECT_GT(adult.moving_seconds, 15);
   EXPECT_GE(adult.sigma_m, pipeline::ShapeParams{}.sigma_floor_m);
@@ -96,46 +97,68 @@ TEST(ShapeEstimate, LostSamplesAreHeldAndCounted) {
   EXPECT_NEAR(held.height_m, e.height_m, 0.05);
 }
 
-TEST(ShapeEstimate, TheFitRecoversAKnownCalibrationAndItsFileRoundTrips) {
+TEST(ShapeEstimate, TheFitRecoversAKnownCalibrationPerWindowAndItsFileRoundTrips) {
   std::mt19937 rng(7);
   std::normal_distribution<double> n01(0, 1);
-  std::uniform_real_distribution<double> secs(2, 60);
-  const double c0 = 0.55, a = 0.02, b = 0.15;
-  const std::array<double, 5> w{0.3, 0.1, 0.25, 0.25, 0.1};
+  struct Truth {
+    double window_s, moving_s, c0, sigma;
+    std::array<double, 5> w;
+  };
+  const std::array<Truth, 2> truth{Truth{5, 4, 0.40, 0.10, {0.2, 0.1, 0.1, 0.1, 0.0}},
+                                   Truth{40, 36, 0.55, 0.02, {0.3, 0.3, 0.2, 0.2, 0.1}}};
   std::vector<pipeline::ShapeSample> samples;
-  for (int k = 0; k < 4000; ++k) {
-    pipeline::ShapeSample s;
-    double log_h = c0;
-    for (int i = 0; i < 5; ++i) log_h += w[size_t(i)] * (s.log_ratio[size_t(i)] = 0.3 * n01(rng));
-    s.moving_seconds = secs(rng);
-    s.height_m = std::exp(log_h + std::sqrt(a * a + b * b / s.moving_seconds) * n01(rng));
-    samples.push_back(s);
-  }
+  for (const Truth& t : truth)
+    for (int k = 0; k < 2000; ++k) {
+      pipeline::ShapeSample s;
+      double log_h = t.c0;
+      for (int i = 0; i < 5; ++i)
+        log_h += t.w[size_t(i)] * (s.log_ratio[size_t(i)] = 0.3 * n01(rng));
+      s.window_s = t.window_s;
+      s.moving_seconds = t.moving_s;
+      s.height_m = std::exp(log_h + t.sigma * n01(rng));
+      samples.push_back(s);
+    }
   const pipeline::ShapeCalibration c = pipeline::fit_shape_calibration(samples, {});
-  EXPECT_NEAR(c.c0, c0, 0.005);
-  for (int i = 0; i < 5; ++i) EXPECT_NEAR(c.w[size_t(i)], w[size_t(i)], 0.02) << i;
-  EXPECT_NEAR(c.sigma_a, a, 0.006);
-  EXPECT_NEAR(c.sigma_b, b, 0.02);
+  ASSERT_EQ(c.rows.size(), 2u);
+  for (size_t r = 0; r < 2; ++r) {
+    EXPECT_NEAR(c.rows[r].moving_s, truth[r].moving_s, 1e-9);
+    EXPECT_NEAR(c.rows[r].c0, truth[r].c0, 0.01);
+    EXPECT_NEAR(c.rows[r].sigma_log, truth[r].sigma, 0.1 * truth[r].sigma);
+    for (int i = 0; i < 5; ++i) EXPECT_NEAR(c.rows[r].w[size_t(i)], truth[r].w[size_t(i)], 0.03);
+  }
+  // at a row's seconds that row; between rows interpolated in ln(seconds); beyond them the ends
+  const std::array<double, 5> x{0.1, -0.2, 0.3, 0.0, 0.1};
+  double s4 = 0, s12 = 0, s100 = 0;
+  const double y4 = pipeline::log_stature(c, x, 4, &s4),
+               y100 = pipeline::log_stature(c, x, 100, &s100);
+  const double y12 = pipeline::log_stature(c, x, 12, &s12);  // ln 12 halfway between ln 4, ln 36
+  EXPECT_NEAR(s4, c.rows[0].sigma_log, 1e-12);
+  EXPECT_NEAR(s100, c.rows[1].sigma_log, 1e-12);
+  EXPECT_NEAR(y12, (y4 + y100) / 2, 1e-9);
+  EXPECT_NEAR(s12, (s4 + s100) / 2, 1e-9);
+  EXPECT_NEAR(pipeline::log_stature(c, x, 1, nullptr), y4, 1e-12);
   const std::string path = ::testing::TempDir() + "/shape_calibration.json";
   pipeline::write_shape_calibration(c, path);
   const pipeline::ShapeCalibration back = pipeline::read_shape_calibration(path);
-  EXPECT_DOUBLE_EQ(back.c0, c.c0);
-  EXPECT_DOUBLE_EQ(back.w[3], c.w[3]);
-  EXPECT_DOUBLE_EQ(back.sigma_b, c.sigma_b);
+  ASSERT_EQ(back.rows.size(), 2u);
+  EXPECT_DOUBLE_EQ(back.rows[1].c0, c.rows[1].c0);
+  EXPECT_DOUBLE_EQ(back.rows[0].w[3], c.rows[0].w[3]);
+  EXPECT_DOUBLE_EQ(back.rows[1].sigma_log, c.rows[1].sigma_log);
   EXPECT_THROW(pipeline::fit_shape_calibration({samples.begin(), samples.begin() + 5}, {}), Error);
 }
 
 TEST(ShapeEstimate, ABadCalibrationFileNamesTheFileAndTheField) {
   const std::string path = ::testing::TempDir() + "/bad_shape_calibration.json";
-  std::ofstream(path) << R"({"format": "psp-shape-calibration-1", "band_low_hz": 0.3,
-    "band_high_hz": 2, "warmup_s": 1, "still_gyro": 0.5, "c0": 0.5, "sigma_a": "x"})";
+  std::ofstream(path) << R"({"format": "psp-shape-calibration-2", "band_low_hz": 0.3,
+    "band_high_hz": 1, "warmup_s": 1, "still_gyro": 0.5,
+    "rows": [{"moving_s": 5, "c0": 0.5, "w": [0, 0, 0, 0, 0], "sigma_log": "x"}]})";
   try {
     pipeline::read_shape_calibration(path);
     FAIL() << "accepted";
   } catch (const Error& e) {
     const std::string what = e.what();
     EXPECT_NE(what.find(path), std::string::npos) << what;
-    EXPECT_NE(what.find("sigma_a"), std::string::npos) << what;
+    EXPECT_NE(what.find("rows[0]"), std::string::npos) << what;
   }
 }
 

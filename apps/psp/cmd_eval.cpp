@@ -76,9 +76,13 @@ Group load_group(const std::string& dir, int max_clips) {
 // --track-body sensors: each clip's stature estimated from its own signals (a short clip: the
 // pessimistic case, docs/shape.md), the template scaled to it; --stature-error: a wrong stature
 std::vector<body::BodySpec> told_bodies(const EvalArgs& a, const Group& g) {
-  if (a.track_body != "true" && a.track_body != "sensors")
-    throw Error("--track-body: true or sensors expected, got '" + a.track_body + "'");
+  if (a.track_body != "true" && a.track_body != "sensors" && a.track_body != "template")
+    throw Error("--track-body: true, sensors or template expected, got '" + a.track_body + "'");
   std::vector<body::BodySpec> told = g.bodies;
+  if (a.track_body == "template") {  // every wearer tracked as the adult template (PNP's view)
+    for (body::BodySpec& b : told) b = body::BodySpec{};
+    return told;
+  }
   if (a.track_body == "true" && a.stature_error_cm == 0) return told;
   std::optional<pipeline::ShapeModel> shape;
   if (a.track_body == "sensors")
@@ -256,9 +260,9 @@ void add_eval(CLI::App& app) {
                   "write the scores (keyed by method; by folder then method for several)");
   cmd->add_option("--csv", a->csv, "write the scores as CSV");
   cmd->add_option("--track-body", a->track_body,
-                  "what the tracker is told of each wearer: true (the body), or sensors (the "
-                  "stature estimated from the clip's own signals, docs/shape.md); scores stay on "
-                  "the true body")
+                  "what the tracker is told of each wearer: true (the body), sensors (the "
+                  "stature estimated from the clip's own signals, docs/shape.md) or template (the "
+                  "adult template for everyone); scores stay on the true body")
       ->capture_default_str();
   cmd->add_option("--stature-error", a->stature_error_cm,
                   "cm added to the stature the tracker is told (the template scaled to it)");

@@ -51,7 +51,7 @@ std::vector<pipeline::ShapeSample> samples_of(const std::vector<std::string>& fo
       for (; t < n; ++t) pipeline::shape_step(m, st, c.tgt_imu[t]);
       const pipeline::ShapeEstimate e = pipeline::shape_current(m, st);
       if (!e.informative) continue;
-      out.push_back({e.log_ratio, e.moving_seconds, c.tgt_height});
+      out.push_back({e.log_ratio, s, e.moving_seconds, c.tgt_height});
     }
     bar.tick();
   }
@@ -62,28 +62,23 @@ std::vector<pipeline::ShapeSample> samples_of(const std::vector<std::string>& fo
 void report(const char* what, const std::vector<pipeline::ShapeSample>& samples,
             const pipeline::ShapeModel& m, const std::vector<double>& seconds) {
   std::printf(
-      "%s: | seconds (moving) | samples | stature MAE (cm) | under 130 cm | mean sigma (cm) "
-      "| within 1 sigma |\n|---|---|---|---|---|---|\n",
+      "%s: | seconds read | moving (mean) | samples | stature MAE (cm) | under 130 cm | "
+      "mean sigma (cm) | within 1 sigma |\n|---|---|---|---|---|---|---|\n",
       what);
-  for (size_t w = 0; w < seconds.size(); ++w) {
-    const double lo = w ? seconds[w - 1] : 0, hi = seconds[w];
-    double mae = 0, child = 0, sig = 0, within = 0;
+  for (double window : seconds) {
+    double mae = 0, child = 0, sig = 0, within = 0, moving = 0;
     int n = 0, nc = 0;
     for (const auto& s : samples) {
-      if (!(s.moving_seconds > lo && s.moving_seconds <= hi)) continue;
-      double log_h = m.cal.c0;
-      for (int i = 0; i < pipeline::kLeafImus; ++i)
-        log_h += m.cal.w[size_t(i)] * s.log_ratio[size_t(i)];
-      const double h = std::exp(log_h), err = std::abs(h - s.height_m) * 100;
-      const double sigma = 100 * h *
-                           std::sqrt(m.cal.sigma_a * m.cal.sigma_a +
-                                     m.cal.sigma_b * m.cal.sigma_b / s.moving_seconds);
-      mae += err, sig += sigma, within += err <= sigma, ++n;
+      if (s.window_s != window) continue;
+      double sl = 0;
+      const double h = std::exp(pipeline::log_stature(m.cal, s.log_ratio, s.moving_seconds, &sl));
+      const double err = std::abs(h - s.height_m) * 100, sigma = 100 * h * sl;
+      mae += err, sig += sigma, within += err <= sigma, moving += s.moving_seconds, ++n;
       if (s.height_m < 1.30) child += err, ++nc;
     }
     if (!n) continue;
-    std::printf("| %g-%g | %d | %.1f | %.1f | %.1f | %.0f %% |\n", lo, hi, n, mae / n,
-                nc ? child / nc : NAN, sig / n, 100 * within / n);
+    std::printf("| %g | %.1f | %d | %.1f | %.1f | %.1f | %.0f %% |\n", window, moving / n, n,
+                mae / n, nc ? child / nc : NAN, sig / n, 100 * within / n);
   }
 }
 
@@ -98,8 +93,9 @@ void run_shape_fit(const ShapeFitArgs& a) {
   c.fitted_on = fmt::format("psp shape-fit: {} samples of {} ({} split), windows {}", train.size(),
                             fmt::join(a.data, " "), a.split, fmt::join(a.seconds, " "));
   m.cal = c;
-  std::printf("fit: log(h) = %.4f + [%s] . log(ratio); sigma(log h)^2 = %.4f^2 + %.4f^2 / s\n",
-              c.c0, fmt::format("{:.4f}", fmt::join(c.w, ", ")).c_str(), c.sigma_a, c.sigma_b);
+  for (const auto& r : c.rows)
+    std::printf("fit after %.1f s of motion: ln h = %.4f + [%s] . ln ratio, sigma(ln h) %.4f\n",
+                r.moving_s, r.c0, fmt::format("{:.4f}", fmt::join(r.w, ", ")).c_str(), r.sigma_log);
   report("train", train, m, a.seconds);
   if (!a.val.empty()) report("val", samples_of(a.val, "val", a, m), m, a.seconds);
   pipeline::write_shape_calibration(c, out);

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
@@ -14,17 +15,22 @@
 namespace psp::pipeline {
 
 bool ShapeCalibration::validate(std::string* error) const {
-  bool finite = std::isfinite(c0);
-  for (double x : w) finite = finite && std::isfinite(x);
+  bool rows_ok = !rows.empty();
+  for (size_t k = 0; k < rows.size(); ++k) {
+    const Row& r = rows[k];
+    bool finite = std::isfinite(r.c0);
+    for (double x : r.w) finite = finite && std::isfinite(x);
+    rows_ok = rows_ok && finite && r.sigma_log > 0 && r.moving_s > 0 &&
+              (k == 0 || r.moving_s > rows[k - 1].moving_s);
+  }
   return FieldCheck(error)
       .need(band_low_hz > 0, "band_low_hz", band_low_hz, "> 0 Hz")
       .need(band_high_hz > band_low_hz && band_high_hz < 15, "band_high_hz", band_high_hz,
             "above band_low_hz, < 15 Hz")
       .need(warmup_s >= 0, "warmup_s", warmup_s, ">= 0 s")
       .need(still_gyro >= 0, "still_gyro", still_gyro, ">= 0 rad/s")
-      .need(finite, "c0 / w", c0, "finite")
-      .need(sigma_a > 0, "sigma_a", sigma_a, "> 0")
-      .need(sigma_b >= 0, "sigma_b", sigma_b, ">= 0")
+      .need(rows_ok, "rows", double(rows.size()),
+            "at least one; finite, sigma_log > 0, moving_s > 0 and ascending")
       .ok();
 }
 
@@ -60,22 +66,29 @@ ShapeCalibration read_shape_calibration(const std::string& path) {
   std::string field = "format";
   try {
     const nlohmann::json j = nlohmann::json::parse(TextFile::load(path).content());
-    if (j.at("format").get<std::string>() != "psp-shape-calibration-1")
-      throw Error(path + ": format: psp-shape-calibration-1 expected");
+    if (j.at("format").get<std::string>() != "psp-shape-calibration-2")
+      throw Error(path + ": format: psp-shape-calibration-2 expected");
     for (auto [name, v] : {std::pair{"band_low_hz", &c.band_low_hz},
                            {"band_high_hz", &c.band_high_hz},
                            {"warmup_s", &c.warmup_s},
-                           {"still_gyro", &c.still_gyro},
-                           {"c0", &c.c0},
-                           {"sigma_a", &c.sigma_a},
-                           {"sigma_b", &c.sigma_b}}) {
+                           {"still_gyro", &c.still_gyro}}) {
       field = name;
       *v = j.at(name).get<double>();
     }
-    field = "w";
-    const auto w = j.at("w").get<std::vector<double>>();
-    if (w.size() != size_t(kLeafImus)) throw Error(path + ": w: 5 weights expected");
-    std::copy(w.begin(), w.end(), c.w.begin());
+    c.rows.clear();
+    for (size_t k = 0; k < j.at("rows").size(); ++k) {
+      const nlohmann::json& r = j.at("rows")[k];
+      ShapeCalibration::Row row;
+      field = "rows[" + std::to_string(k) + "]";
+      row.moving_s = r.at("moving_s").get<double>();
+      row.c0 = r.at("c0").get<double>();
+      row.sigma_log = r.at("sigma_log").get<double>();
+      const auto w = r.at("w").get<std::vector<double>>();
+      if (w.size() != size_t(kLeafImus))
+        throw Error(path + ": " + field + ".w: 5 weights expected");
+      std::copy(w.begin(), w.end(), row.w.begin());
+      c.rows.push_back(row);
+    }
     c.fitted_on = j.value("fitted_on", "");
   } catch (const nlohmann::json::exception& e) {
     throw Error(path + ": " + field + ": " + e.what());
@@ -86,17 +99,35 @@ ShapeCalibration read_shape_calibration(const std::string& path) {
 }
 
 void write_shape_calibration(const ShapeCalibration& c, const std::string& path) {
-  const nlohmann::json j = {{"format", "psp-shape-calibration-1"},
+  nlohmann::json rows = nlohmann::json::array();
+  for (const auto& r : c.rows)
+    rows.push_back(
+        {{"moving_s", r.moving_s}, {"c0", r.c0}, {"w", r.w}, {"sigma_log", r.sigma_log}});
+  const nlohmann::json j = {{"format", "psp-shape-calibration-2"},
                             {"band_low_hz", c.band_low_hz},
                             {"band_high_hz", c.band_high_hz},
                             {"warmup_s", c.warmup_s},
                             {"still_gyro", c.still_gyro},
-                            {"c0", c.c0},
-                            {"w", c.w},
-                            {"sigma_a", c.sigma_a},
-                            {"sigma_b", c.sigma_b},
+                            {"rows", rows},
                             {"fitted_on", c.fitted_on}};
   write_text_file(path, j.dump(2) + "\n");
+}
+
+double log_stature(const ShapeCalibration& cal, const std::array<double, kLeafImus>& x,
+                   double moving_s, double* sigma_log) {
+  const auto& R = cal.rows;
+  size_t k = 0;  // rows k and k + 1 bracket the seconds (or k = the nearest end)
+  while (k + 1 < R.size() && R[k + 1].moving_s < moving_s) ++k;
+  double f = 0;  // weight of row k + 1
+  if (k + 1 < R.size() && moving_s > R[k].moving_s)
+    f = std::log(moving_s / R[k].moving_s) / std::log(R[k + 1].moving_s / R[k].moving_s);
+  const ShapeCalibration::Row& a = R[k];
+  const ShapeCalibration::Row& b = R[std::min(k + 1, R.size() - 1)];
+  double y = (1 - f) * a.c0 + f * b.c0;
+  for (int i = 0; i < kLeafImus; ++i)
+    y += ((1 - f) * a.w[size_t(i)] + f * b.w[size_t(i)]) * x[size_t(i)];
+  if (sigma_log) *sigma_log = (1 - f) * a.sigma_log + f * b.sigma_log;
+  return y;
 }
 
 ShapeModel load_shape_model(const std::string& dir, double fps) {
@@ -192,10 +223,8 @@ ShapeEstimate shape_current(const ShapeModel& m, const ShapeState& s, const Shap
                       "the arms, a few seconds more)";
     return e;
   }
-  double log_h = m.cal.c0;
-  for (int i = 0; i < kLeafImus; ++i) log_h += m.cal.w[size_t(i)] * e.log_ratio[size_t(i)];
-  const double sl =
-      std::sqrt(m.cal.sigma_a * m.cal.sigma_a + m.cal.sigma_b * m.cal.sigma_b / e.moving_seconds);
+  double sl = 0;
+  const double log_h = log_stature(m.cal, e.log_ratio, e.moving_seconds, &sl);
   e.height_m = std::clamp(std::exp(log_h), 0.5, 2.5);
   e.sigma_m = std::hypot(e.height_m * sl, p.sigma_floor_m);
   e.informative = true;
@@ -214,36 +243,48 @@ ShapeEstimate estimate_stature(const ShapeModel& m, const std::vector<ImuFrame>&
   return shape_current(m, s, p);
 }
 
-ShapeCalibration fit_shape_calibration(const std::vector<ShapeSample>& samples,
-                                       const ShapeCalibration& base) {
+namespace {
+
+ShapeCalibration::Row fit_row(const std::vector<const ShapeSample*>& samples) {
   const long n = long(samples.size());
-  if (n < 10) throw Error("shape fit: 10 samples at least (got " + std::to_string(n) + ")");
   Eigen::MatrixXd A(n, kLeafImus + 1);
   Eigen::VectorXd y(n);
+  ShapeCalibration::Row row;
+  row.moving_s = 0;
   for (long k = 0; k < n; ++k) {
     A(k, 0) = 1;
-    for (int i = 0; i < kLeafImus; ++i) A(k, i + 1) = samples[size_t(k)].log_ratio[size_t(i)];
-    y(k) = std::log(samples[size_t(k)].height_m);
+    for (int i = 0; i < kLeafImus; ++i) A(k, i + 1) = samples[size_t(k)]->log_ratio[size_t(i)];
+    y(k) = std::log(samples[size_t(k)]->height_m);
+    row.moving_s += samples[size_t(k)]->moving_seconds / double(n);
   }
   const Eigen::VectorXd x = A.colPivHouseholderQr().solve(y);
-  ShapeCalibration c = base;
-  c.c0 = x(0);
-  for (int i = 0; i < kLeafImus; ++i) c.w[size_t(i)] = x(i + 1);
-  // sigma^2 = a^2 + b^2 / T: the squared residuals against [1, 1/T], both kept >= 0
+  row.c0 = x(0);
+  for (int i = 0; i < kLeafImus; ++i) row.w[size_t(i)] = x(i + 1);
   // residuals of a least-squares fit understate the error by n / (n - p)
-  const Eigen::VectorXd r2 =
-      (A * x - y).cwiseAbs2() * (double(n) / double(std::max(n - A.cols(), 1L)));
-  Eigen::MatrixXd B(n, 2);
-  for (long k = 0; k < n; ++k) {
-    B(k, 0) = 1;
-    B(k, 1) = 1 / std::max(samples[size_t(k)].moving_seconds, 1.0);
+  row.sigma_log = std::sqrt((A * x - y).squaredNorm() / double(std::max(n - A.cols(), 1L)));
+  row.sigma_log = std::max(row.sigma_log, 1e-4);
+  return row;
+}
+
+}  // namespace
+
+ShapeCalibration fit_shape_calibration(const std::vector<ShapeSample>& samples,
+                                       const ShapeCalibration& base) {
+  std::map<double, std::vector<const ShapeSample*>> by_window;
+  for (const ShapeSample& s : samples) by_window[s.window_s].push_back(&s);
+  ShapeCalibration c = base;
+  c.rows.clear();
+  for (const auto& [window, group] : by_window) {
+    if (group.size() < 10)
+      throw Error("shape fit: 10 samples at least per window (" + std::to_string(window) +
+                  " s: " + std::to_string(group.size()) + ")");
+    c.rows.push_back(fit_row(group));
   }
-  const Eigen::VectorXd s = B.colPivHouseholderQr().solve(r2);
-  double a2 = s(0), b2 = s(1);
-  if (b2 < 0) a2 = r2.mean(), b2 = 0;  // one of the two terms alone, when both do not fit >= 0
-  if (a2 < 0) a2 = 0, b2 = B.col(1).dot(r2) / B.col(1).squaredNorm();
-  c.sigma_a = std::sqrt(std::max(a2, 1e-6));
-  c.sigma_b = std::sqrt(std::max(b2, 0.0));
+  if (c.rows.empty()) throw Error("shape fit: no samples");
+  std::sort(c.rows.begin(), c.rows.end(),
+            [](const auto& a, const auto& b) { return a.moving_s < b.moving_s; });
+  for (size_t k = 1; k < c.rows.size(); ++k)  // equal seconds of motion: keep them ascending
+    c.rows[k].moving_s = std::max(c.rows[k].moving_s, c.rows[k - 1].moving_s * 1.001);
   return c;
 }
 

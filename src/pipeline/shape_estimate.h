@@ -4,8 +4,9 @@
 // from the size-free signals, the leaf-minus-root accelerations the template body would measure;
 // the ratio of the measured ones to them (band-passed energies, one per leaf sensor) is the
 // wearer's scale along each chain. A log-linear calibration fitted on synthesized series of the
-// train split (`psp shape-fit`) maps the five ratios to a stature, with an uncertainty that
-// shrinks with the seconds of motion. A still wearer gives no ratio: the estimate is then the
+// train split (`psp shape-fit`), one per length of motion read (the ratios of a short window are
+// noisier, so they are trusted less: shrunk more towards the population), maps the five ratios to
+// a stature with an uncertainty. A still wearer gives no ratio: the estimate is then the
 // population prior with its large uncertainty, and says so.
 //
 // Streaming: ShapeModel is constant (network + calibration + filters); ShapeState is one stream's
@@ -29,12 +30,17 @@ struct ShapeCalibration {
   double band_low_hz = 0.3, band_high_hz = 1.0;  // the band both accelerations are compared in
   double warmup_s = 1.0;                         // the filters settle before energies count
   double still_gyro = 0.5;  // rad/s: a frame whose fastest sensor turns slower is still
-  // log(height_m) = c0 + sum_i w_i log(ratio_i)
-  double c0 = 0.5699;  // ln(1.768 m): the template's stature, before any fit
-  std::array<double, kLeafImus> w{0.2, 0.2, 0.2, 0.2, 0.2};
-  // the residual of log(height) (1 sigma): sigma^2 = a^2 + b^2 / (seconds of motion)
-  double sigma_a = 0.05, sigma_b = 0.3;
-  std::string fitted_on;  // what the fit read, for the record
+  // after `moving_s` seconds of motion: ln(height_m) = c0 + sum_i w_i ln(ratio_i), with the
+  // residual sigma_log (1 sigma of ln height); between rows the coefficients are interpolated in
+  // ln(seconds), outside them the nearest row holds
+  struct Row {
+    double moving_s = 10;
+    double c0 = 0.5699;  // ln(1.768 m): the template's stature, before any fit
+    std::array<double, kLeafImus> w{0.2, 0.2, 0.2, 0.2, 0.2};
+    double sigma_log = 0.3;
+  };
+  std::vector<Row> rows{Row{}};  // ascending moving_s
+  std::string fitted_on;         // what the fit read, for the record
   bool validate(std::string* error) const;
 };
 
@@ -94,13 +100,19 @@ ShapeEstimate shape_current(const ShapeModel& model, const ShapeState& state,
 ShapeEstimate estimate_stature(const ShapeModel& model, const std::vector<ImuFrame>& frames,
                                const ShapeParams& params = {});
 
-/// One fitting example: a stream's log ratios after some seconds of motion, and the truth.
+/// ln(height) and its sigma from the log ratios after `moving_s` seconds of motion.
+double log_stature(const ShapeCalibration& cal, const std::array<double, kLeafImus>& log_ratio,
+                   double moving_s, double* sigma_log);
+
+/// One fitting example: a stream's log ratios after reading `window_s` seconds (of which
+/// moving_seconds moved), and the truth.
 struct ShapeSample {
   std::array<double, kLeafImus> log_ratio{};
-  double moving_seconds = 0, height_m = 0;
+  double window_s = 0, moving_seconds = 0, height_m = 0;
 };
-/// Least squares of log(height) on the log ratios, then of the squared residuals on
-/// [1, 1 / seconds] for the sigma; `base` gives the band and the record. Throws with < 10 samples.
+/// One row per window length: least squares of ln(height) on the log ratios, the residuals' RMS
+/// (corrected for the fit's degrees of freedom) its sigma, at the samples' mean seconds of motion.
+/// `base` gives the band and the record. Throws with < 10 samples in a window.
 ShapeCalibration fit_shape_calibration(const std::vector<ShapeSample>& samples,
                                        const ShapeCalibration& base);
 
