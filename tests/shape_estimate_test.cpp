@@ -30,13 +30,14 @@ pipeline::ShapeModel tiny_model(const pipeline::ShapeCalibration& cal = {}) {
   return pipeline::make_shape_model(nn::load_fast_net(path), cal, 60);
 }
 
-// the gait fixture's session on the template scaled by k (sites scaled with it)
+// the gait fixture's session on the template scaled by k (sites and path scaled with it)
 std::vector<ImuFrame> session(double stand_s, double walk_s, double k = 1) {
   test::GaitParams g;
   g.stand_s = stand_s;
   g.walk_s = walk_s;
   body::Motion m = test::npose_then_walk(g);
   m.shape = body::scale_to_height(m.shape, m.shape.height * k);
+  for (Vec3& r : m.root_w) r *= k;  // the whole motion scaled: every acceleration k times
   std::array<Vec3, kImus> sites = body::embedded_tables().template_body.imu_offsets;
   for (Vec3& s : sites) s *= k;
   const synth::ImuFrames f = synth::simulate_clean(m, sites);
@@ -95,6 +96,12 @@ TEST(ShapeEstimate, LostSamplesAreHeldAndCounted) {
   const pipeline::ShapeEstimate held = pipeline::shape_current(m, st);
   EXPECT_TRUE(std::isfinite(held.height_m) && std::isfinite(held.sigma_m));
   EXPECT_NEAR(held.height_m, e.height_m, 0.05);
+  // a sensor that never delivers (a lower-body set): no estimate, and it says why
+  for (ImuFrame& f : frames) f.acc_m[0] = Vec3::Constant(NAN);
+  const pipeline::ShapeEstimate none = pipeline::estimate_stature(m, frames);
+  EXPECT_FALSE(none.informative);
+  EXPECT_GT(none.sigma_m, 0.10);
+  EXPECT_NE(std::string(none.message).find("all six"), std::string::npos) << none.message;
 }
 
 TEST(ShapeEstimate, TheFitRecoversAKnownCalibrationPerWindowAndItsFileRoundTrips) {

@@ -1,6 +1,7 @@
 #include "nn/pose_features.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 
 #include "core/error.h"
@@ -41,12 +42,21 @@ void pnp_static(const ImuFrame& f, PnpStatic& s) {
   s.w_rr = Rt * f.gyro_m[kRootImu];
 }
 
-void kin_input(const ImuFrame& f, float* x) {
+void kin_input(const ImuFrame& f, double fps, KinInputState& st, float* x) {
   const Mat3 Rt = f.R_mb[kRootImu].transpose();
+  const double alpha = 1 - std::exp(-1 / (kKinRmsSeconds * fps));  // EMA of |a|^2
   for (int i = 0; i < kImus; ++i) {
     put(Mat3(Rt * f.R_mb[size_t(i)]), x + 9 * i);
     put(Vec3(Rt * f.gyro_m[size_t(i)] / kPnpGyroScale), x + 54 + 3 * i);
+    const Vec3 a = i == kRootImu ? Vec3(Rt * f.acc_m[size_t(i)])
+                                 : Vec3(Rt * (f.acc_m[size_t(i)] - f.acc_m[kRootImu]));
+    double& ms = st.mean_sq[size_t(i)];
+    ms = st.started ? ms + alpha * (a.squaredNorm() - ms) : a.squaredNorm();
+    // a scale-free shape: a body k times the size gives the same. 1e-10 m^2/s^4 only guards
+    // 0 / 0 (a sensor's noise alone is ~1e-4); larger, it would leak size in stillness (tested)
+    put(Vec3(a / std::sqrt(ms + 1e-10)), x + 72 + 3 * i);
   }
+  st.started = true;
 }
 
 void relative_acc(const ImuFrame& f, float* a15) {
@@ -181,7 +191,7 @@ SubNetSpec subnet_spec(SubNet net) {
       s.noise = noise_for(144, {{75, 69, 0.025f}});
       break;
     case SubNet::kin:  // orientations and gyros in, the template's relative accelerations out
-      set("kin", 72, 15);
+      set("kin", 90, 15);
       break;
     case SubNet::pnp_contact:
       set("pnp_contact", 144, 2);

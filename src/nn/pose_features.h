@@ -48,9 +48,17 @@ struct PnpStatic {
   Vec3 w_rr = Vec3::Zero();
 };
 void pnp_static(const ImuFrame& f, PnpStatic& out);
-/// The kinematic network's input (72, issue 18): only what does not scale with the body at equal
-/// timing, R_sta (54) and every sensor's angular velocity in the root frame / 4 (18).
-void kin_input(const ImuFrame& f, float* x72);
+/// The kinematic network's input (90, issue 18): only what does not scale with the body at equal
+/// timing: R_sta (54), every sensor's angular velocity in the root frame / 4 (18), and the
+/// accelerations' shapes without their sizes: the five leaf-minus-root ones and the root's, in
+/// the root frame, each divided by its own running RMS (18). The running mean squares are the
+/// stream's state (time constant kKinRmsSeconds), the same in training and at run time.
+inline constexpr double kKinRmsSeconds = 2.0;
+struct KinInputState {
+  std::array<double, kImus> mean_sq{};
+  bool started = false;
+};
+void kin_input(const ImuFrame& f, double fps, KinInputState& state, float* x90);
 /// Leaf-minus-root accelerations in the root frame / 20 (15): the kinematic network's target on
 /// the template, and what the wearer's sensors measure of the same quantity.
 void relative_acc(const ImuFrame& f, float* a15);

@@ -49,8 +49,8 @@ bool ShapeParams::validate(std::string* error) const {
 ShapeModel make_shape_model(nn::FastNet kin, const ShapeCalibration& cal, double fps) {
   std::string err;
   if (!cal.validate(&err)) throw Error("shape calibration: " + err);
-  if (kin.config.in != 72 || kin.config.out != 15)
-    throw Error("not a kinematic network (72 inputs, 15 outputs expected; psp train --net kin)");
+  if (kin.config.in != 90 || kin.config.out != 15)
+    throw Error("not a kinematic network (90 inputs, 15 outputs expected; psp train --net kin)");
   if (!(fps > 4 * cal.band_high_hz)) throw Error("shape estimate: the sample rate is too low");
   ShapeModel m;
   m.kin = std::move(kin);
@@ -151,6 +151,7 @@ ShapeState make_shape_state(const ShapeModel& m) {
 
 void shape_reset(const ShapeModel& m, ShapeState& s) {
   nn::fast_reset(m.kin, s.net);
+  s.kin_input = {};
   s.measured = {};
   s.predicted = {};
   s.e_mm = {};
@@ -185,8 +186,8 @@ void shape_step(const ShapeModel& m, ShapeState& s, const ImuFrame& frame) {
   ++s.frames;
   if (!s.have) return;
   const ImuFrame& f = s.last;
-  float x[72], y[15], a[15];
-  nn::kin_input(f, x);
+  float x[90], y[15], a[15];
+  nn::kin_input(f, m.fps, s.kin_input, x);
   nn::fast_step(m.kin, s.net, x, y);
   nn::relative_acc(f, a);
   const bool counts = double(s.frames) > m.cal.warmup_s * m.fps;
@@ -217,7 +218,8 @@ ShapeEstimate shape_current(const ShapeModel& m, const ShapeState& s, const Shap
   if (!ratios || e.moving_seconds < p.min_moving_s) {
     e.height_m = p.prior_mean_m;
     e.sigma_m = p.prior_sigma_m;
-    e.message = e.seconds < p.min_moving_s
+    e.message = !s.have ? "no frame with all six sensors: the estimate needs every one"
+                : e.seconds < p.min_moving_s
                     ? "too short: a few seconds of motion at least"
                     : "the wearer hardly moved: the signals say nothing about size (walk, swing "
                       "the arms, a few seconds more)";

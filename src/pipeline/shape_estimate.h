@@ -20,6 +20,7 @@
 #include "core/biquad.h"
 #include "core/imu_frame.h"
 #include "nn/fast_net.h"
+#include "nn/pose_features.h"
 
 namespace psp::pipeline {
 
@@ -55,7 +56,7 @@ struct ShapeParams {
 };
 
 struct ShapeModel {
-  nn::FastNet kin;  // SubNet::kin: 72 size-free inputs -> 15 template accelerations / 20
+  nn::FastNet kin;  // SubNet::kin: 90 size-free inputs -> 15 template accelerations / 20
   ShapeCalibration cal;
   double fps = 60;
   Biquad high_pass, low_pass;
@@ -70,6 +71,7 @@ void write_shape_calibration(const ShapeCalibration& cal, const std::string& jso
 
 struct ShapeState {
   nn::FastState net;
+  nn::KinInputState kin_input;
   // 15 channels (5 sensors x 3 axes), each through a high-pass then a low-pass section
   std::array<BiquadState, 30> measured, predicted;
   std::array<double, kLeafImus> e_mm{}, e_pp{};  // band-passed energies: measured, predicted

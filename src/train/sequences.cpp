@@ -55,6 +55,7 @@ Sequence make_sequence(SubNet net, const SynthClip& c) {
     pnp_leaf_kinematics(c, p_rb, fict);
   float imu72[72], j69[69], r90[90], v72[72], buf[108];
   PnpStatic st, prev;
+  KinInputState kin_state;
   for (int t = 0; t < c.frames; ++t) {
     const ImuFrame& in = c.tgt_imu[size_t(t)];
     const auto& jr = c.tmpl_joints_r[size_t(t)];
@@ -106,8 +107,8 @@ Sequence make_sequence(SubNet net, const SynthClip& c) {
         break;
       }
       case SubNet::kin:  // the same pose on the template: its relative accelerations
-        kin_input(in, buf);
-        append(s.x, buf, 72);
+        kin_input(in, c.fps, kin_state, buf);
+        append(s.x, buf, 90);
         relative_acc(c.tmpl_imu[size_t(t)], buf);
         append(s.y, buf, 15);
         break;
