@@ -31,6 +31,18 @@ struct ImuFrame {
   std::array<Vec3, kImus> gyro_m;  // angular velocity, rad/s
 };
 
+/// Whether sensor i's sample (orientation, acceleration, angular velocity) is finite.
+inline bool sample_finite(const ImuFrame& f, int i) {
+  return f.R_mb[size_t(i)].allFinite() && f.acc_m[size_t(i)].allFinite() &&
+         f.gyro_m[size_t(i)].allFinite();
+}
+/// Whether every sensor's sample is.
+inline bool frame_finite(const ImuFrame& f) {
+  for (int i = 0; i < kImus; ++i)
+    if (!sample_finite(f, i)) return false;
+  return true;
+}
+
 /// What raw sensors deliver: orientation in the sensor's own inertial frame I (shared by all
 /// sensors, as with a magnetometer), acceleration (as acc_kind says) and angular velocity in the
 /// sensor frame S. pipeline/calibration.h maps it to an ImuFrame.

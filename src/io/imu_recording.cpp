@@ -35,11 +35,6 @@ Mat3 from_quat(double w, double x, double y, double z, const std::string& where)
   return Quat(w / n, x / n, y / n, z / n).toRotationMatrix();
 }
 
-bool sample_finite(const ImuFrame& f, int i) {
-  return f.R_mb[size_t(i)].allFinite() && f.acc_m[size_t(i)].allFinite() &&
-         f.gyro_m[size_t(i)].allFinite();
-}
-
 // ground truth and the wearer are not sensor samples: a non-finite or absurd value there is a
 // corrupt file (a NaN gt_pose seeded the tracker with NaN), refused naming field and frame
 void require_finite(const std::vector<double>& v, size_t per_frame, double limit,

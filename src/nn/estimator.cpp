@@ -134,11 +134,6 @@ void estimator_reset(const EstimatorModel& m, EstimatorState& s, const Mat3* R_l
 
 namespace {
 
-bool finite(const ImuFrame& f, int i) {
-  return f.R_mb[size_t(i)].allFinite() && f.acc_m[size_t(i)].allFinite() &&
-         f.gyro_m[size_t(i)].allFinite();
-}
-
 // The networks' input from a frame with possibly non-finite samples (a NaN would poison the
 // recurrent states for good): a lost sample is held (the sensor's last good one); a sensor gone
 // for longer than kHoldFrames, or never there (a partial sensor set: x-IMU3's lower body), rides
@@ -147,7 +142,7 @@ bool finite(const ImuFrame& f, int i) {
 bool condition_input(const ImuFrame& f, EstimatorState& s) {
   bool all = true;
   for (int i = 0; i < kImus; ++i) {
-    const bool ok = finite(f, i);
+    const bool ok = sample_finite(f, i);
     all &= ok;
     s.missing[size_t(i)] = ok ? 0 : s.missing[size_t(i)] + 1;
     if (!ok) continue;

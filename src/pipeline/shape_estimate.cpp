@@ -162,14 +162,6 @@ void shape_reset(const ShapeModel& m, ShapeState& s) {
 
 namespace {
 
-bool finite(const ImuFrame& f) {
-  for (int i = 0; i < kImus; ++i)
-    if (!f.acc_m[size_t(i)].allFinite() || !f.R_mb[size_t(i)].allFinite() ||
-        !f.gyro_m[size_t(i)].allFinite())
-      return false;
-  return true;
-}
-
 double band(const ShapeModel& m, BiquadState* st, double x) {
   return biquad_step(m.low_pass, st[1], biquad_step(m.high_pass, st[0], x));
 }
@@ -177,7 +169,7 @@ double band(const ShapeModel& m, BiquadState* st, double x) {
 }  // namespace
 
 void shape_step(const ShapeModel& m, ShapeState& s, const ImuFrame& frame) {
-  if (finite(frame)) {
+  if (frame_finite(frame)) {
     s.last = frame;
     s.have = true;
   } else {
