@@ -40,19 +40,13 @@ std::vector<pipeline::ShapeSample> samples_of(const std::vector<std::string>& fo
   }
   if (files.empty()) throw Error("shape-fit: no series in " + folders[0] + " (" + split + ")");
   std::vector<pipeline::ShapeSample> out;
-  pipeline::ShapeState st = pipeline::make_shape_state(m);
   Progress bar(std::string("series ") + split, long(files.size()));
   for (const std::string& f : files) {
     const synth::SynthClip c = synth::load_synth_clip(f);
-    pipeline::shape_reset(m, st);
-    size_t t = 0;
-    for (double s : a.seconds) {
-      const size_t n = std::min(c.tgt_imu.size(), size_t(s * c.fps));
-      for (; t < n; ++t) pipeline::shape_step(m, st, c.tgt_imu[t]);
-      const pipeline::ShapeEstimate e = pipeline::shape_current(m, st);
-      if (!e.informative) continue;
-      out.push_back({e.log_ratio, s, e.moving_seconds, c.tgt_height});
-    }
+    const auto est = pipeline::estimates_after(m, c.tgt_imu, a.seconds);
+    for (size_t w = 0; w < est.size(); ++w)
+      if (est[w].informative)
+        out.push_back({est[w].log_ratio, a.seconds[w], est[w].moving_seconds, c.tgt_height});
     bar.tick();
   }
   bar.done();

@@ -75,12 +75,10 @@ ShapeEvalSummary evaluate_shape(const pipeline::ShapeModel& model,
     row.sex = b.sex;
     const bool child = row.true_m < 1.30;
     children += child;
-    pipeline::ShapeState st = pipeline::make_shape_state(model);
-    size_t t = 0;
-    for (size_t w = 0; w < L; ++w) {  // one pass; the estimate read at each window length
-      const size_t n = std::min(frames.size(), size_t(p.seconds[w] * clips[0].fps));
-      for (; t < n; ++t) pipeline::shape_step(model, st, frames[t]);
-      const pipeline::ShapeEstimate e = pipeline::shape_current(model, st, p.shape);
+    const std::vector<pipeline::ShapeEstimate> est =
+        pipeline::estimates_after(model, frames, p.seconds, p.shape);
+    for (size_t w = 0; w < L; ++w) {
+      const pipeline::ShapeEstimate& e = est[w];
       row.est_m.push_back(e.height_m);
       row.sigma_m.push_back(e.sigma_m);
       const double err_cm = std::abs(e.height_m - row.true_m) * 100;

@@ -230,6 +230,20 @@ ShapeEstimate shape_current(const ShapeModel& m, const ShapeState& s, const Shap
   return e;
 }
 
+std::vector<ShapeEstimate> estimates_after(const ShapeModel& m, const std::vector<ImuFrame>& frames,
+                                           const std::vector<double>& seconds,
+                                           const ShapeParams& p) {
+  ShapeState s = make_shape_state(m);
+  std::vector<ShapeEstimate> out;
+  size_t t = 0;
+  for (double sec : seconds) {
+    const size_t n = std::min(frames.size(), size_t(sec * m.fps));
+    for (; t < n; ++t) shape_step(m, s, frames[t]);
+    out.push_back(shape_current(m, s, p));
+  }
+  return out;
+}
+
 ShapeEstimate estimate_stature(const ShapeModel& m, const std::vector<ImuFrame>& frames,
                                const ShapeParams& p) {
   ShapeState s = make_shape_state(m);

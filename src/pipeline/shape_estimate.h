@@ -101,6 +101,12 @@ ShapeEstimate shape_current(const ShapeModel& model, const ShapeState& state,
 /// The estimate from a whole recording.
 ShapeEstimate estimate_stature(const ShapeModel& model, const std::vector<ImuFrame>& frames,
                                const ShapeParams& params = {});
+/// One pass over a recording, the estimate read after each of `seconds` (ascending; a recording
+/// shorter than one gives the estimate at its end).
+std::vector<ShapeEstimate> estimates_after(const ShapeModel& model,
+                                           const std::vector<ImuFrame>& frames,
+                                           const std::vector<double>& seconds,
+                                           const ShapeParams& params = {});
 
 /// ln(height) and its sigma from the log ratios after `moving_s` seconds of motion.
 double log_stature(const ShapeCalibration& cal, const std::array<double, kLeafImus>& log_ratio,
