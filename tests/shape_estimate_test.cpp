@@ -53,17 +53,17 @@ TEST(ShapeEstimate, ABodyKTimesTheSizeHasEveryRatioLnKLarger) {
       cal;  // the adult at 1.7 m (an untrained network's ratios are arbitrary)
   pipeline::ShapeCalibration::Row& row = cal.rows[0];
   row.c0 = std::log(1.7);
-  for (int i = 0; i < 5; ++i)
+  for (int i = 0; i < pipeline::kShapeFeatures; ++i)
     row.c0 -=
-        row.w[size_t(i)] * pipeline::estimate_stature(tiny_model(), frames).log_ratio[size_t(i)];
+        row.w[size_t(i)] * pipeline::estimate_stature(tiny_model(), frames).features[size_t(i)];
   const pipeline::ShapeModel m = tiny_model(cal);
   const pipeline::ShapeEstimate adult = pipeline::estimate_stature(m, frames);
   const pipeline::ShapeEstimate child = pipeline::estimate_stature(m, session(2, 18, 0.6));
   EXPECT_NEAR(adult.height_m, 1.7, 1e-9);
   ASSERT_TRUE(adult.informative && child.informative);
-  for (int i = 0; i < pipeline::kLeafImus; ++i)
-    EXPECT_NEAR(child.log_ratio[size_t(i)] - adult.log_ratio[size_t(i)], std::log(0.6), 1e-3)
-        << kImuNames[size_t(i)];
+  for (int i = 0; i < pipeline::kShapeFeatures; ++i)  // both estimates of every leaf sensor
+    EXPECT_NEAR(child.features[size_t(i)] - adult.features[size_t(i)], std::log(0.6), 1e-3)
+        << kImuNames[size_t(i % pipeline::kLeafImus)] << " feature " << i;
   double sum_w = 0;
   for (double w : m.cal.rows[0].w) sum_w += w;  // the calibration maps ln k to sum(w) ln k
   EXPECT_NEAR(child.height_m / adult.height_m, std::pow(0.6, sum_w), 1e-3);
@@ -109,17 +109,18 @@ TEST(ShapeEstimate, TheFitRecoversAKnownCalibrationPerWindowAndItsFileRoundTrips
   std::normal_distribution<double> n01(0, 1);
   struct Truth {
     double window_s, moving_s, c0, sigma;
-    std::array<double, 5> w;
+    std::array<double, pipeline::kShapeFeatures> w;
   };
-  const std::array<Truth, 2> truth{Truth{5, 4, 0.40, 0.10, {0.2, 0.1, 0.1, 0.1, 0.0}},
-                                   Truth{40, 36, 0.55, 0.02, {0.3, 0.3, 0.2, 0.2, 0.1}}};
+  const std::array<Truth, 2> truth{
+      Truth{5, 4, 0.40, 0.10, {0.2, 0.1, 0.1, 0.1, 0.0, 0.1, 0.0, -0.1, 0.0, 0.05}},
+      Truth{40, 36, 0.55, 0.02, {0.3, 0.3, 0.2, 0.2, 0.1, 0.0, 0.1, 0.0, 0.2, 0.0}}};
   std::vector<pipeline::ShapeSample> samples;
   for (const Truth& t : truth)
     for (int k = 0; k < 2000; ++k) {
       pipeline::ShapeSample s;
       double log_h = t.c0;
-      for (int i = 0; i < 5; ++i)
-        log_h += t.w[size_t(i)] * (s.log_ratio[size_t(i)] = 0.3 * n01(rng));
+      for (int i = 0; i < pipeline::kShapeFeatures; ++i)
+        log_h += t.w[size_t(i)] * (s.features[size_t(i)] = 0.3 * n01(rng));
       s.window_s = t.window_s;
       s.moving_seconds = t.moving_s;
       s.height_m = std::exp(log_h + t.sigma * n01(rng));
@@ -131,10 +132,12 @@ TEST(ShapeEstimate, TheFitRecoversAKnownCalibrationPerWindowAndItsFileRoundTrips
     EXPECT_NEAR(c.rows[r].moving_s, truth[r].moving_s, 1e-9);
     EXPECT_NEAR(c.rows[r].c0, truth[r].c0, 0.01);
     EXPECT_NEAR(c.rows[r].sigma_log, truth[r].sigma, 0.1 * truth[r].sigma);
-    for (int i = 0; i < 5; ++i) EXPECT_NEAR(c.rows[r].w[size_t(i)], truth[r].w[size_t(i)], 0.03);
+    for (int i = 0; i < pipeline::kShapeFeatures; ++i)
+      EXPECT_NEAR(c.rows[r].w[size_t(i)], truth[r].w[size_t(i)], 0.03) << i;
   }
   // at a row's seconds that row; between rows interpolated in ln(seconds); beyond them the ends
-  const std::array<double, 5> x{0.1, -0.2, 0.3, 0.0, 0.1};
+  const std::array<double, pipeline::kShapeFeatures> x{0.1, -0.2, 0.3,  0.0, 0.1,
+                                                       0.2, 0.0,  -0.1, 0.1, 0.0};
   double s4 = 0, s12 = 0, s100 = 0;
   const double y4 = pipeline::log_stature(c, x, 4, &s4),
                y100 = pipeline::log_stature(c, x, 100, &s100);
@@ -150,15 +153,16 @@ TEST(ShapeEstimate, TheFitRecoversAKnownCalibrationPerWindowAndItsFileRoundTrips
   ASSERT_EQ(back.rows.size(), 2u);
   EXPECT_DOUBLE_EQ(back.rows[1].c0, c.rows[1].c0);
   EXPECT_DOUBLE_EQ(back.rows[0].w[3], c.rows[0].w[3]);
+  EXPECT_DOUBLE_EQ(back.rows[0].w[8], c.rows[0].w[8]);
   EXPECT_DOUBLE_EQ(back.rows[1].sigma_log, c.rows[1].sigma_log);
   EXPECT_THROW(pipeline::fit_shape_calibration({samples.begin(), samples.begin() + 5}, {}), Error);
 }
 
 TEST(ShapeEstimate, ABadCalibrationFileNamesTheFileAndTheField) {
   const std::string path = ::testing::TempDir() + "/bad_shape_calibration.json";
-  std::ofstream(path) << R"({"format": "psp-shape-calibration-2", "band_low_hz": 0.3,
+  std::ofstream(path) << R"({"format": "psp-shape-calibration-3", "band_low_hz": 0.3,
     "band_high_hz": 1, "warmup_s": 1, "still_gyro": 0.5,
-    "rows": [{"moving_s": 5, "c0": 0.5, "w": [0, 0, 0, 0, 0], "sigma_log": "x"}]})";
+    "rows": [{"moving_s": 5, "c0": 0.5, "w": [0, 0, 0, 0, 0, 0, 0, 0, 0, 0], "sigma_log": "x"}]})";
   try {
     pipeline::read_shape_calibration(path);
     FAIL() << "accepted";

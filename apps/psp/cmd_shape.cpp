@@ -42,7 +42,7 @@ void run_shape(const ShapeArgs& a) {
   if (a.json.empty()) return;
   const nlohmann::json estimate = {{"height_m", e.height_m},   {"sigma_m", e.sigma_m},
                                    {"seconds", e.seconds},     {"moving_seconds", e.moving_seconds},
-                                   {"log_ratio", e.log_ratio}, {"informative", e.informative},
+                                   {"features", e.features},   {"informative", e.informative},
                                    {"confident", e.confident}, {"message", e.message},
                                    {"recording", a.recording}};
   nlohmann::json j =

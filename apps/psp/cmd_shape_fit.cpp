@@ -46,7 +46,7 @@ std::vector<pipeline::ShapeSample> samples_of(const std::vector<std::string>& fo
     const auto est = pipeline::estimates_after(m, c.tgt_imu, a.seconds);
     for (size_t w = 0; w < est.size(); ++w)
       if (est[w].informative)
-        out.push_back({est[w].log_ratio, a.seconds[w], est[w].moving_seconds, c.tgt_height});
+        out.push_back({est[w].features, a.seconds[w], est[w].moving_seconds, c.tgt_height});
     bar.tick();
   }
   bar.done();
@@ -65,7 +65,7 @@ void report(const char* what, const std::vector<pipeline::ShapeSample>& samples,
     for (const auto& s : samples) {
       if (s.window_s != window) continue;
       double sl = 0;
-      const double h = std::exp(pipeline::log_stature(m.cal, s.log_ratio, s.moving_seconds, &sl));
+      const double h = std::exp(pipeline::log_stature(m.cal, s.features, s.moving_seconds, &sl));
       const double err = std::abs(h - s.height_m) * 100, sigma = 100 * h * sl;
       mae += err, sig += sigma, within += err <= sigma, moving += s.moving_seconds, ++n;
       if (s.height_m < 1.30) child += err, ++nc;
@@ -88,7 +88,7 @@ void run_shape_fit(const ShapeFitArgs& a) {
                             fmt::join(a.data, " "), a.split, fmt::join(a.seconds, " "));
   m.cal = c;
   for (const auto& r : c.rows)
-    std::printf("fit after %.1f s of motion: ln h = %.4f + [%s] . ln ratio, sigma(ln h) %.4f\n",
+    std::printf("fit after %.1f s of motion: ln h = %.4f + [%s]  . features, sigma(ln h) %.4f\n",
                 r.moving_s, r.c0, fmt::format("{:.4f}", fmt::join(r.w, ", ")).c_str(), r.sigma_log);
   report("train", train, m, a.seconds);
   if (!a.val.empty()) report("val", samples_of(a.val, "val", a, m), m, a.seconds);

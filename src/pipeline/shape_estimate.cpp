@@ -66,8 +66,8 @@ ShapeCalibration read_shape_calibration(const std::string& path) {
   std::string field = "format";
   try {
     const nlohmann::json j = nlohmann::json::parse(TextFile::load(path).content());
-    if (j.at("format").get<std::string>() != "psp-shape-calibration-2")
-      throw Error(path + ": format: psp-shape-calibration-2 expected");
+    if (j.at("format").get<std::string>() != "psp-shape-calibration-3")
+      throw Error(path + ": format: psp-shape-calibration-3 expected (psp shape-fit writes it)");
     for (auto [name, v] : {std::pair{"band_low_hz", &c.band_low_hz},
                            {"band_high_hz", &c.band_high_hz},
                            {"warmup_s", &c.warmup_s},
@@ -84,8 +84,9 @@ ShapeCalibration read_shape_calibration(const std::string& path) {
       row.c0 = r.at("c0").get<double>();
       row.sigma_log = r.at("sigma_log").get<double>();
       const auto w = r.at("w").get<std::vector<double>>();
-      if (w.size() != size_t(kLeafImus))
-        throw Error(path + ": " + field + ".w: 5 weights expected");
+      if (w.size() != size_t(kShapeFeatures))
+        throw Error(path + ": " + field + ".w: " + std::to_string(kShapeFeatures) +
+                    " weights expected");
       std::copy(w.begin(), w.end(), row.w.begin());
       c.rows.push_back(row);
     }
@@ -103,7 +104,7 @@ void write_shape_calibration(const ShapeCalibration& c, const std::string& path)
   for (const auto& r : c.rows)
     rows.push_back(
         {{"moving_s", r.moving_s}, {"c0", r.c0}, {"w", r.w}, {"sigma_log", r.sigma_log}});
-  const nlohmann::json j = {{"format", "psp-shape-calibration-2"},
+  const nlohmann::json j = {{"format", "psp-shape-calibration-3"},
                             {"band_low_hz", c.band_low_hz},
                             {"band_high_hz", c.band_high_hz},
                             {"warmup_s", c.warmup_s},
@@ -113,7 +114,7 @@ void write_shape_calibration(const ShapeCalibration& c, const std::string& path)
   write_text_file(path, j.dump(2) + "\n");
 }
 
-double log_stature(const ShapeCalibration& cal, const std::array<double, kLeafImus>& x,
+double log_stature(const ShapeCalibration& cal, const std::array<double, kShapeFeatures>& x,
                    double moving_s, double* sigma_log) {
   const auto& R = cal.rows;
   size_t k = 0;  // rows k and k + 1 bracket the seconds (or k = the nearest end)
@@ -124,7 +125,7 @@ double log_stature(const ShapeCalibration& cal, const std::array<double, kLeafIm
   const ShapeCalibration::Row& a = R[k];
   const ShapeCalibration::Row& b = R[std::min(k + 1, R.size() - 1)];
   double y = (1 - f) * a.c0 + f * b.c0;
-  for (int i = 0; i < kLeafImus; ++i)
+  for (int i = 0; i < kShapeFeatures; ++i)
     y += ((1 - f) * a.w[size_t(i)] + f * b.w[size_t(i)]) * x[size_t(i)];
   if (sigma_log) *sigma_log = (1 - f) * a.sigma_log + f * b.sigma_log;
   return y;
@@ -156,11 +157,14 @@ void shape_reset(const ShapeModel& m, ShapeState& s) {
   s.predicted = {};
   s.e_mm = {};
   s.e_pp = {};
+  s.e_mp = {};
   s.have = false;
   s.frames = s.moving_frames = s.held_frames = 0;
 }
 
 namespace {
+
+constexpr double kMinCorrelation = 0.1;
 
 double band(const ShapeModel& m, BiquadState* st, double x) {
   return biquad_step(m.low_pass, st[1], biquad_step(m.high_pass, st[0], x));
@@ -192,6 +196,7 @@ void shape_step(const ShapeModel& m, ShapeState& s, const ImuFrame& frame) {
     if (!counts) continue;
     s.e_mm[size_t(k / 3)] += mm * mm;
     s.e_pp[size_t(k / 3)] += pp * pp;
+    s.e_mp[size_t(k / 3)] += mm * pp;
   }
 }
 
@@ -205,8 +210,14 @@ ShapeEstimate shape_current(const ShapeModel& m, const ShapeState& s, const Shap
   for (int i = 0; i < kLeafImus; ++i) {
     const double mm = s.e_mm[size_t(i)], pp = s.e_pp[size_t(i)];
     ratios = ratios && mm > 0 && pp > 0 && std::isfinite(mm) && std::isfinite(pp);
-    e.log_ratio[size_t(i)] = ratios ? 0.5 * std::log(mm / pp) : 0;
+    if (!ratios) break;
+    // a prediction hardly correlated with the measurement (correlation < kMinCorrelation) gives
+    // no cross-energy estimate: bounded there instead of the logarithm of a tiny (or negative) mp
+    const double mp = std::max(s.e_mp[size_t(i)], kMinCorrelation * std::sqrt(mm * pp));
+    e.features[size_t(i)] = 0.5 * std::log(mm / pp);
+    e.features[size_t(kLeafImus + i)] = std::log(mm / mp);
   }
+  if (!ratios) e.features = {};
   if (!ratios || e.moving_seconds < p.min_moving_s) {
     e.height_m = p.prior_mean_m;
     e.sigma_m = p.prior_sigma_m;
@@ -218,7 +229,7 @@ ShapeEstimate shape_current(const ShapeModel& m, const ShapeState& s, const Shap
     return e;
   }
   double sl = 0;
-  const double log_h = log_stature(m.cal, e.log_ratio, e.moving_seconds, &sl);
+  const double log_h = log_stature(m.cal, e.features, e.moving_seconds, &sl);
   e.height_m = std::clamp(std::exp(log_h), 0.5, 2.5);
   e.sigma_m = std::hypot(e.height_m * sl, p.sigma_floor_m);
   e.informative = true;
@@ -255,19 +266,19 @@ namespace {
 
 ShapeCalibration::Row fit_row(const std::vector<const ShapeSample*>& samples) {
   const long n = long(samples.size());
-  Eigen::MatrixXd A(n, kLeafImus + 1);
+  Eigen::MatrixXd A(n, kShapeFeatures + 1);
   Eigen::VectorXd y(n);
   ShapeCalibration::Row row;
   row.moving_s = 0;
   for (long k = 0; k < n; ++k) {
     A(k, 0) = 1;
-    for (int i = 0; i < kLeafImus; ++i) A(k, i + 1) = samples[size_t(k)]->log_ratio[size_t(i)];
+    for (int i = 0; i < kShapeFeatures; ++i) A(k, i + 1) = samples[size_t(k)]->features[size_t(i)];
     y(k) = std::log(samples[size_t(k)]->height_m);
     row.moving_s += samples[size_t(k)]->moving_seconds / double(n);
   }
   const Eigen::VectorXd x = A.colPivHouseholderQr().solve(y);
   row.c0 = x(0);
-  for (int i = 0; i < kLeafImus; ++i) row.w[size_t(i)] = x(i + 1);
+  for (int i = 0; i < kShapeFeatures; ++i) row.w[size_t(i)] = x(i + 1);
   // residuals of a least-squares fit understate the error by n / (n - p)
   row.sigma_log = std::sqrt((A * x - y).squaredNorm() / double(std::max(n - A.cols(), 1L)));
   row.sigma_log = std::max(row.sigma_log, 1e-4);

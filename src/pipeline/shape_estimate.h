@@ -25,19 +25,23 @@
 namespace psp::pipeline {
 
 constexpr int kLeafImus = kImus - 1;  // the ratios: every sensor against the pelvis
+// per leaf sensor two estimates of ln(measured / template): [0, 5) from the band energies,
+// 0.5 ln(mm / pp); [5, 10) from the cross energy, ln(mm / mp), which a prediction error
+// uncorrelated with the truth does not bias (it inflates pp, not mp)
+constexpr int kShapeFeatures = 2 * kLeafImus;
 
 /// Fitted by `psp shape-fit` (models/shape_calibration.json).
 struct ShapeCalibration {
   double band_low_hz = 0.3, band_high_hz = 1.0;  // the band both accelerations are compared in
   double warmup_s = 1.0;                         // the filters settle before energies count
   double still_gyro = 0.5;  // rad/s: a frame whose fastest sensor turns slower is still
-  // after `moving_s` seconds of motion: ln(height_m) = c0 + sum_i w_i ln(ratio_i), with the
+  // after `moving_s` seconds of motion: ln(height_m) = c0 + sum_i w_i feature_i, with the
   // residual sigma_log (1 sigma of ln height); between rows the coefficients are interpolated in
   // ln(seconds), outside them the nearest row holds
   struct Row {
     double moving_s = 10;
     double c0 = 0.5699;  // ln(1.768 m): the template's stature, before any fit
-    std::array<double, kLeafImus> w{0.2, 0.2, 0.2, 0.2, 0.2};
+    std::array<double, kShapeFeatures> w{0.2, 0.2, 0.2, 0.2, 0.2};  // energies only
     double sigma_log = 0.3;
   };
   std::vector<Row> rows{Row{}};  // ascending moving_s
@@ -74,8 +78,9 @@ struct ShapeState {
   nn::KinInputState kin_input;
   // 15 channels (5 sensors x 3 axes), each through a high-pass then a low-pass section
   std::array<BiquadState, 30> measured, predicted;
-  std::array<double, kLeafImus> e_mm{}, e_pp{};  // band-passed energies: measured, predicted
-  ImuFrame last;                                 // the last frame with every sample finite
+  // band-passed energies: measured, predicted, and their cross energy
+  std::array<double, kLeafImus> e_mm{}, e_pp{}, e_mp{};
+  ImuFrame last;  // the last frame with every sample finite
   bool have = false;
   long frames = 0, moving_frames = 0, held_frames = 0;
 };
@@ -88,10 +93,10 @@ void shape_step(const ShapeModel& model, ShapeState& state, const ImuFrame& fram
 struct ShapeEstimate {
   double height_m = 0, sigma_m = 0;
   double seconds = 0, moving_seconds = 0;
-  std::array<double, kLeafImus> log_ratio{};  // ln(measured / template), per leaf sensor
-  bool informative = false;                   // enough motion to say something about size
-  bool usable = false;                        // informative and sigma_m <= usable_sigma_m
-  bool confident = false;                     // sigma_m <= confident_sigma_m
+  std::array<double, kShapeFeatures> features{};  // two ln(measured / template) per leaf sensor
+  bool informative = false;                       // enough motion to say something about size
+  bool usable = false;                            // informative and sigma_m <= usable_sigma_m
+  bool confident = false;                         // sigma_m <= confident_sigma_m
   const char* message = "";  // why the estimate is (not) to be trusted (static text)
 };
 
@@ -108,17 +113,17 @@ std::vector<ShapeEstimate> estimates_after(const ShapeModel& model,
                                            const std::vector<double>& seconds,
                                            const ShapeParams& params = {});
 
-/// ln(height) and its sigma from the log ratios after `moving_s` seconds of motion.
-double log_stature(const ShapeCalibration& cal, const std::array<double, kLeafImus>& log_ratio,
+/// ln(height) and its sigma from the features after `moving_s` seconds of motion.
+double log_stature(const ShapeCalibration& cal, const std::array<double, kShapeFeatures>& features,
                    double moving_s, double* sigma_log);
 
-/// One fitting example: a stream's log ratios after reading `window_s` seconds (of which
+/// One fitting example: a stream's features after reading `window_s` seconds (of which
 /// moving_seconds moved), and the truth.
 struct ShapeSample {
-  std::array<double, kLeafImus> log_ratio{};
+  std::array<double, kShapeFeatures> features{};
   double window_s = 0, moving_seconds = 0, height_m = 0;
 };
-/// One row per window length: least squares of ln(height) on the log ratios, the residuals' RMS
+/// One row per window length: least squares of ln(height) on the features, the residuals' RMS
 /// (corrected for the fit's degrees of freedom) its sigma, at the samples' mean seconds of motion.
 /// `base` gives the band and the record. Throws with < 10 samples in a window.
 ShapeCalibration fit_shape_calibration(const std::vector<ShapeSample>& samples,
