@@ -514,12 +514,9 @@ TEST(Tracker, EveryMethodStreamsFinitePoses) {
   EXPECT_THROW(body::make_body(bad), Error);
 }
 
-// scoring over clips: the same numbers on 1 and 2 threads, finite, one entry per clip
-TEST(Tracker, ScoringDoesNotDependOnThreads) {
-  const std::string dir = untrained_models();
+// three short random clips on sampled bodies, as psp synth writes them
+void scoring_clips(std::vector<synth::SynthClip>& clips, std::vector<body::BodySpec>& bodies) {
   std::mt19937 rng(21);
-  std::vector<synth::SynthClip> clips;
-  std::vector<body::BodySpec> bodies;
   for (int k = 0; k < 3; ++k) {
     const body::Motion gt = test::random_motion(rng, 50, 60, body::template_body(), 0.3);
     const synth::SampledBody b = synth::sample_body({}, 7, k);
@@ -530,14 +527,47 @@ TEST(Tracker, ScoringDoesNotDependOnThreads) {
     spec.height_m = b.shape.height;
     bodies.push_back(spec);
   }
+}
+
+// scoring over clips: the same numbers on 1 and 2 threads, finite, one entry per clip
+TEST(Tracker, ScoringDoesNotDependOnThreads) {
+  const std::string dir = untrained_models();
+  std::vector<synth::SynthClip> clips;
+  std::vector<body::BodySpec> bodies;
+  scoring_clips(clips, bodies);
   pipeline::TrackerParams p;
-  const eval::TrackScore one = eval::score_tracker(dir, p, clips, bodies, false, 1);
-  const eval::TrackScore two = eval::score_tracker(dir, p, clips, bodies, false, 2);
+  const eval::TrackScore one = eval::score_tracker(dir, p, clips, bodies, {false, 1});
+  const eval::TrackScore two = eval::score_tracker(dir, p, clips, bodies, {false, 2});
   ASSERT_EQ(one.per_sequence.size(), 3u);
   for (size_t i = 0; i < 3; ++i)
     EXPECT_EQ(one.per_sequence[i].joint_cm, two.per_sequence[i].joint_cm);
   EXPECT_TRUE(std::isfinite(one.pose.sip_deg));
   EXPECT_EQ(one.pose.frames, 150);
+}
+
+// psp eval --oracle: the true pose through an untrained estimator is the truth exactly without
+// physics, and physics on the true pose, velocities and contacts is far better than on the
+// untrained networks' output
+TEST(Tracker, TheOracleGivesTheNamedStagesTheTruth) {
+  const std::string dir = untrained_models();
+  std::vector<synth::SynthClip> clips;
+  std::vector<body::BodySpec> bodies;
+  scoring_clips(clips, bodies);
+  pipeline::TrackerParams p;
+  eval::ScoreOptions o{false, 1};
+  const eval::TrackScore own = eval::score_tracker(dir, p, clips, bodies, o);
+  o.oracle = eval::parse_oracle("pose,velocity,contact");
+  const eval::TrackScore told = eval::score_tracker(dir, p, clips, bodies, o);
+  EXPECT_LT(told.pose.sip_deg, 0.5 * own.pose.sip_deg);
+  EXPECT_LT(told.pose.joint_cm, 0.5 * own.pose.joint_cm);
+  p.physics = false;
+  o.oracle = eval::parse_oracle("pose");
+  const eval::TrackScore exact = eval::score_tracker(dir, p, clips, bodies, o);
+  EXPECT_NEAR(exact.pose.sip_deg, 0, 1e-6);
+  EXPECT_NEAR(exact.pose.joint_cm, 0, 1e-6);
+  EXPECT_FALSE(eval::parse_oracle("").any());
+  EXPECT_TRUE(eval::parse_oracle("contact").contact);
+  EXPECT_THROW(eval::parse_oracle("pose,speed"), Error);
 }
 
 }  // namespace

@@ -39,6 +39,7 @@ struct EvalArgs {
   int max_clips = 0;
   std::string track_body = "true";  // true | sensors: what the tracker is told of the wearer
   double stature_error_cm = 0;      // added to the stature the tracker is told
+  std::string oracle;               // stages given the truth (diagnosis): pose,velocity,contact
 };
 
 struct Group {
@@ -164,6 +165,7 @@ void plot_against_height(
 
 void run_eval(const EvalArgs& a) {
   const std::string models = io::resolve_model_dir(a.models);
+  const eval::OracleStages oracle = eval::parse_oracle(a.oracle);  // before any work: bad words
   std::vector<std::pair<std::string, pipeline::TrackerParams>> methods;
   std::stringstream ms(a.methods);
   for (std::string m; std::getline(ms, m, ',');) {
@@ -176,6 +178,8 @@ void run_eval(const EvalArgs& a) {
       methods.push_back({m + " (no physics)", p});
     }
   }
+  if (oracle.any())
+    for (auto& m : methods) m.first += " [true " + a.oracle + "]";
   // the vertex error needs the MPFB2 mesh (../shared/data); without it that column stays empty
   std::shared_ptr<const body::Mpfb2Assets> assets;
   if (!a.no_vertex) {
@@ -204,7 +208,7 @@ void run_eval(const EvalArgs& a) {
     const std::vector<body::BodySpec> told = told_bodies(a, g);
     for (const auto& [name, p] : methods) {
       const eval::TrackScore s =
-          eval::score_tracker(models, p, g.clips, g.bodies, true, 2, assets.get(), &told);
+          eval::score_tracker(models, p, g.clips, g.bodies, {true, 2, assets.get(), &told, oracle});
       md << fmt::format(
           "| {} | {:.2f} | {:.2f} | {:.2f} | {} | {:.3f} | {:.1f} | {:.0f} ({}/{}) |\n", name,
           s.pose.sip_deg, s.pose.angle_deg, s.pose.joint_cm,
@@ -266,6 +270,9 @@ void add_eval(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--stature-error", a->stature_error_cm,
                   "cm added to the stature the tracker is told (the template scaled to it)");
+  cmd->add_option("--oracle", a->oracle,
+                  "diagnosis: the truth in place of these stages' output, comma list of pose, "
+                  "velocity, contact (how much of the error each causes; docs/tracker.md)");
   cmd->add_option("--plots", a->plots,
                   "write joint / SIP error against stature (PNG) into this folder");
   cmd->callback([a] { run_eval(*a); });

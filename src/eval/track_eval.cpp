@@ -6,6 +6,7 @@
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <thread>
 
 #include "core/error.h"
@@ -54,11 +55,55 @@ RecordingScore score_recording(const body::Motion& m, const io::ImuRecording& re
   return r;
 }
 
+OracleStages parse_oracle(const std::string& list) {
+  OracleStages o;
+  std::string word;
+  std::istringstream in(list);
+  while (std::getline(in, word, ','))
+    if (word == "pose")
+      o.pose = true;
+    else if (word == "velocity")
+      o.velocity = true;
+    else if (word == "contact")
+      o.contact = true;
+    else if (!word.empty())
+      throw Error("--oracle: pose, velocity or contact expected, got '" + word + "'");
+  return o;
+}
+
+namespace {
+
+// clip c's frame t as the truth a TrackerOracle points to
+struct OracleFrame {
+  std::array<Vec3, body::kNumJoints> vel_w;
+  std::array<double, 2> contact{};
+  pipeline::TrackerOracle ptr;
+};
+const pipeline::TrackerOracle* oracle_frame(const OracleStages& o, const synth::SynthClip& c, int t,
+                                            OracleFrame& f) {
+  if (!o.any()) return nullptr;
+  const auto T = size_t(t);
+  f.ptr = {};
+  if (o.pose) f.ptr.R_local = &c.R_local[T];
+  if (o.velocity) {
+    for (int j = 0; j < body::kNumJoints; ++j)  // root frame -> world by the true root
+      f.vel_w[size_t(j)] = c.R_local[T][0] * c.tgt_vel_r[T][size_t(j)];
+    f.ptr.vel_w = &f.vel_w;
+  }
+  if (o.contact) {
+    for (int k = 0; k < 2; ++k) f.contact[size_t(k)] = c.foot_contact[T][size_t(k)] > 0.5;
+    f.ptr.contact = &f.contact;
+  }
+  return &f.ptr;
+}
+
+}  // namespace
+
 TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerParams& params,
                          const std::vector<synth::SynthClip>& clips,
-                         const std::vector<body::BodySpec>& bodies, bool progress, int threads,
-                         const body::Mpfb2Assets* assets,
-                         const std::vector<body::BodySpec>* track_bodies) {
+                         const std::vector<body::BodySpec>& bodies, const ScoreOptions& opt) {
+  const body::Mpfb2Assets* assets = opt.mesh_assets;
+  const std::vector<body::BodySpec>* track_bodies = opt.track_bodies;
   if (clips.size() != bodies.size() || (track_bodies && track_bodies->size() != clips.size()))
     throw Error("score_tracker: one body per clip");
   const size_t n = clips.size();
@@ -68,13 +113,14 @@ TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerPa
   std::vector<double> seconds(n, 0.0);
   std::vector<long> nonfinite(n, 0), fallbacks(n, 0);
   std::unique_ptr<Progress> bar;
-  if (progress) bar = std::make_unique<Progress>(pipeline::method_name(params.method), long(n));
+  if (opt.progress) bar = std::make_unique<Progress>(pipeline::method_name(params.method), long(n));
   const auto nets = pipeline::load_networks(model_dir, params.method);  // once, not per clip
   std::atomic<size_t> next{0};
   std::mutex mutex;
   std::exception_ptr failure;
   auto work = [&] {
     pipeline::TrackerOutput out;
+    OracleFrame truth;
     for (size_t i; (i = next++) < n;) {
       try {
         const synth::SynthClip& c = clips[i];
@@ -89,7 +135,8 @@ TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerPa
         std::vector<std::array<double, 2>> contact(static_cast<size_t>(c.frames));
         const auto t0 = std::chrono::steady_clock::now();
         for (int t = 0; t < c.frames; ++t) {
-          pipeline::tracker_step(model, st, c.tgt_imu[size_t(t)], out);
+          pipeline::tracker_step(model, st, c.tgt_imu[size_t(t)], out,
+                                 oracle_frame(opt.oracle, c, t, truth));
           pred[size_t(t)] = out.R_local;
           root[size_t(t)] = out.root_w;
           contact[size_t(t)] = out.contact;
@@ -112,7 +159,7 @@ TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerPa
     }
   };
   std::vector<std::thread> pool;
-  for (int k = 0; k < std::max(1, threads); ++k) pool.emplace_back(work);
+  for (int k = 0; k < std::max(1, opt.threads); ++k) pool.emplace_back(work);
   for (auto& t : pool) t.join();
   if (bar) bar->done();
   if (failure) std::rethrow_exception(failure);

@@ -39,15 +39,30 @@ struct TrackScore {
   std::vector<PoseErrors> per_sequence;  // in clip order
 };
 
+/// Diagnosis (psp eval --oracle): which stages get the truth instead of the networks' output
+/// (pipeline::TrackerOracle): the pose, the joint velocities (user's body), the foot contacts.
+struct OracleStages {
+  bool pose = false, velocity = false, contact = false;
+  bool any() const { return pose || velocity || contact; }
+};
+/// "pose,velocity,contact" (any subset, "" = none); else psp::Error naming the word.
+OracleStages parse_oracle(const std::string& list);
+
+struct ScoreOptions {
+  bool progress = true;
+  int threads = 2;  // clips run on this many threads (results do not depend on it)
+  const body::Mpfb2Assets* mesh_assets = nullptr;  // with them: the vertex error
+  // one per clip: the bodies the tracker is told (an estimate, a wrong stature); the scores stay
+  // on the true bodies
+  const std::vector<body::BodySpec>* track_bodies = nullptr;
+  OracleStages oracle;
+};
+
 /// Scores one method on the clips (bodies[i] is clips[i]'s body), started from the first
-/// ground-truth frame (digest 4.1). The clips' target-body signals are the input. Clips run on
-/// `threads` threads (results do not depend on it; us_per_frame is per thread). With MPFB2 assets
-/// the vertex error is computed on each sequence's skinned body. `track_bodies` (one per clip):
-/// the bodies the tracker is told (an estimate, a wrong stature); the scores stay on `bodies`.
+/// ground-truth frame (digest 4.1). The clips' target-body signals are the input.
+/// us_per_frame is per thread.
 TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerParams& params,
                          const std::vector<synth::SynthClip>& clips,
-                         const std::vector<body::BodySpec>& bodies, bool progress = true,
-                         int threads = 2, const body::Mpfb2Assets* mesh_assets = nullptr,
-                         const std::vector<body::BodySpec>* track_bodies = nullptr);
+                         const std::vector<body::BodySpec>& bodies, const ScoreOptions& opt = {});
 
 }  // namespace psp::eval

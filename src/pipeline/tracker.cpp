@@ -241,7 +241,8 @@ void standing_prior(const TrackerModel& m, TrackerState& s, const ImuFrame& f,
 
 }  // namespace
 
-void tracker_step(const TrackerModel& m, TrackerState& s, const ImuFrame& f, TrackerOutput& out) {
+void tracker_step(const TrackerModel& m, TrackerState& s, const ImuFrame& f, TrackerOutput& out,
+                  const TrackerOracle* oracle) {
   s.frame = f;
   if (m.retargets()) retarget_accelerations(m, s, f);
   nn::EstimatorOutput e;
@@ -250,6 +251,9 @@ void tracker_step(const TrackerModel& m, TrackerState& s, const ImuFrame& f, Tra
   out.contact = e.contact;
   out.vel_w = e.vel_w;
   if (m.retargets()) retarget_velocities(m, s, e.R_local[0], e, out);
+  if (oracle && oracle->R_local) e.R_local = *oracle->R_local;
+  if (oracle && oracle->vel_w) out.vel_w = *oracle->vel_w;
+  if (oracle && oracle->contact) out.contact = e.contact = *oracle->contact;
   ++s.frames;
   if (s.opt && physics_stage(m, s, e, out)) return;
   if (!s.opt) integrate_root(m, s, e, out);

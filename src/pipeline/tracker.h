@@ -113,7 +113,16 @@ TrackerState make_state(const TrackerModel& m);
 /// Starts a stream at a pose (default T-pose) standing at root_xz.
 void tracker_reset(const TrackerModel& m, TrackerState& s, const Mat3* R_local24 = nullptr,
                    const Vec3& root_xz = Vec3::Zero());
-void tracker_step(const TrackerModel& m, TrackerState& s, const ImuFrame& f, TrackerOutput& out);
+/// Diagnosis only (psp eval --oracle): the truth in place of a stage's output, to measure how much
+/// of the error each stage causes (docs/tracker.md). A null member: the networks' own.
+struct TrackerOracle {
+  const std::array<Mat3, body::kNumJoints>* R_local = nullptr;  // the pose into physics
+  const std::array<Vec3, body::kNumJoints>* vel_w = nullptr;    // joint velocities, world, m/s
+  const std::array<double, 2>* contact = nullptr;               // left / right, 0 or 1
+};
+
+void tracker_step(const TrackerModel& m, TrackerState& s, const ImuFrame& f, TrackerOutput& out,
+                  const TrackerOracle* oracle = nullptr);
 /// Goes on with a stream on another body of the same networks (psp live --height auto): the
 /// networks' states continue, the physics restarts on `to` at the last output's pose and
 /// horizontal position, so neither pose nor position jumps. `fresh` = make_state(to), made off the
