@@ -13,6 +13,7 @@ namespace psp {
 /// head, pelvis. The pelvis sensor is the root.
 constexpr int kImus = 6;
 constexpr int kRootImu = 5;
+constexpr int kLeftLowerLegImu = 2;  // the right one follows it
 inline constexpr std::array<const char*, kImus> kImuNames = {
     "left_forearm", "right_forearm", "left_lower_leg", "right_lower_leg", "head", "pelvis"};
 

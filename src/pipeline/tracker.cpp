@@ -233,8 +233,14 @@ void standing_prior(const TrackerModel& m, TrackerState& s, const ImuFrame& f,
   for (int leg = 0; leg < 2; ++leg) {
     Mat3& hip = e.R_local[size_t(body::kLHip + leg)];
     Mat3& knee = e.R_local[size_t(body::kLKnee + leg)];
+    // the shank relative to the pelvis: the estimator's, moved to the measured one (its sensor,
+    // calibrated: the bone's orientation) so that a still leg stands as the sensor says
+    const Mat3& R_shank = f.R_mb[size_t(kLeftLowerLegImu + leg)];
+    Quat shank(hip * knee);
+    if (R_shank.allFinite())
+      shank = shank.slerp(w, Quat(e.R_local[0].transpose() * R_shank).normalized());
     const Mat3 straight = Quat(knee).slerp(w, Quat::Identity()).toRotationMatrix();
-    hip = hip * knee * straight.transpose();
+    hip = shank.toRotationMatrix() * straight.transpose();
     knee = straight;
   }
 }
