@@ -268,6 +268,7 @@ add_executable(psp_cli
   apps/psp/cmd_shape.cpp
   apps/psp/cmd_shape_eval.cpp
   apps/psp/cmd_shape_fit.cpp
+  apps/psp/cmd_shrink_models.cpp
   apps/psp/height_option.cpp
   apps/psp/cmd_make_recording.cpp
   apps/psp/cmd_demo.cpp

@@ -5,6 +5,7 @@ include(GoogleTest)
 # pipeline): in the suite, and alone for the sanitizer pass (psp_core_tests below)
 set(PSP_CORE_TEST_SOURCES
   rotation_test.cpp
+  half_test.cpp
   skeleton_test.cpp
   kinematics_test.cpp
   bvh_test.cpp

@@ -292,7 +292,7 @@ TEST(Rnn, ResumedTrainingEqualsUninterruptedTraining) {
 }
 
 // the Eigen inference of an exported network equals LibTorch's whole-sequence output
-double fast_vs_torch(const RnnConfig& c, std::uint64_t seed) {
+double fast_vs_torch(const RnnConfig& c, std::uint64_t seed, bool half = false) {
   Rnn net(c, seed);
   const Sequence s = toy(40, c.in, c.out, int(seed));
   std::vector<float> init(size_t(c.out));
@@ -300,6 +300,10 @@ double fast_vs_torch(const RnnConfig& c, std::uint64_t seed) {
   const std::vector<float> whole = net.run(s.x, s.frames, init.data());
   const std::string path = ::testing::TempDir() + "/fast.npz";
   net.export_npz(path);
+  if (half) {
+    EXPECT_GT(halve_network_file(path), 0);
+    EXPECT_EQ(halve_network_file(path), 0);  // already half
+  }
   const FastNet fast = load_fast_net(path);
   FastState st = make_state(fast);
   fast_reset(fast, st, init.data());
@@ -331,6 +335,21 @@ TEST(FastNet, EqualsTorchForEveryBlock) {
   c.init = InitKind::none;
   c.kind = NetKind::mlp;
   EXPECT_LT(fast_vs_torch(c, 5), 1e-5) << "MLP";
+}
+
+// psp shrink-models: float16 weights change the outputs by their rounding only (and not 0)
+TEST(FastNet, HalfWeightsGiveNearlyTheSameOutputs) {
+  RnnConfig c;
+  c.in = 7;
+  c.out = 5;
+  c.hidden = 24;
+  c.layers = 2;
+  const double err = fast_vs_torch(c, 1, true);
+  EXPECT_LT(err, 5e-3);
+  EXPECT_GT(err, 1e-7);
+  c.input_linear = false;
+  c.kind = NetKind::mlp;
+  EXPECT_LT(fast_vs_torch(c, 5, true), 5e-3);
 }
 
 TEST(FastNet, InitialisationChangesTheOutput) {

@@ -30,6 +30,7 @@ void add_live(CLI::App& app);
 void add_recover(CLI::App& app);
 void add_diff(CLI::App& app);
 void add_view(CLI::App& app);
+void add_shrink_models(CLI::App& app);
 
 /// Exit codes: 0 ok, 1 bad input or failure, 2 usage (CLI11 uses its own codes for parse errors).
 constexpr int kExitFailure = 1;  // the work failed (bad input file, ...): the message says why

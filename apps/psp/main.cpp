@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   psp::apps::add_shape(app);
   psp::apps::add_shape_eval(app);
   psp::apps::add_shape_fit(app);
+  psp::apps::add_shrink_models(app);
   psp::apps::add_make_recording(app);
   psp::apps::add_demo(app);
   psp::apps::add_calibrate(app);

@@ -5,6 +5,7 @@
 #include <map>
 
 #include "core/error.h"
+#include "core/half.h"
 #include "io/npz.h"
 
 namespace psp::nn {
@@ -17,23 +18,35 @@ const io::NpyArray& need(const Arrays& a, const std::string& name, const std::st
                          std::vector<std::int64_t> shape) {
   const auto it = a.find(name);
   if (it == a.end()) throw Error(file + ": " + name + ": missing (not a network exported by psp?)");
-  if (it->second.dtype != "<f4") throw Error(file + ": " + name + ": not float32");
+  if (it->second.dtype != "<f4" && it->second.dtype != "<f2")
+    throw Error(file + ": " + name + ": not float32 or float16");
   if (it->second.shape != shape) throw Error(file + ": " + name + ": unexpected shape");
   return it->second;
 }
 
+// n floats of a float32 or float16 (psp shrink-models) array
+void floats(const io::NpyArray& x, size_t n, float* out) {
+  if (x.dtype == "<f4") {
+    std::memcpy(out, x.bytes.data(), n * 4);
+    return;
+  }
+  for (size_t i = 0; i < n; ++i) {
+    std::uint16_t h;
+    std::memcpy(&h, x.bytes.data() + 2 * i, 2);
+    out[i] = half_to_float(h);
+  }
+}
+
 RowMatF matrix(const Arrays& a, const std::string& name, const std::string& file, int rows,
                int cols) {
-  const io::NpyArray& x = need(a, name, file, {rows, cols});
   RowMatF m(rows, cols);
-  std::memcpy(m.data(), x.bytes.data(), size_t(rows) * size_t(cols) * 4);
+  floats(need(a, name, file, {rows, cols}), size_t(rows) * size_t(cols), m.data());
   return m;
 }
 
 Eigen::VectorXf vector(const Arrays& a, const std::string& name, const std::string& file, int n) {
-  const io::NpyArray& x = need(a, name, file, {n});
   Eigen::VectorXf v(n);
-  std::memcpy(v.data(), x.bytes.data(), size_t(n) * 4);
+  floats(need(a, name, file, {n}), size_t(n), v.data());
   return v;
 }
 
@@ -116,6 +129,27 @@ FastNet load_fast_net(const std::string& path) {
     }
   }
   return n;
+}
+
+int halve_network_file(const std::string& path) {
+  load_fast_net(path);  // a network psp can read, before anything is rewritten
+  std::vector<io::NpyArray> arrays = io::read_npz(path);
+  int converted = 0;
+  for (io::NpyArray& x : arrays) {
+    if (x.dtype != "<f4") continue;
+    std::vector<unsigned char> half(x.bytes.size() / 2);
+    for (size_t i = 0; i < half.size() / 2; ++i) {
+      float f;
+      std::memcpy(&f, x.bytes.data() + 4 * i, 4);
+      const std::uint16_t h = float_to_half(f);
+      std::memcpy(half.data() + 2 * i, &h, 2);
+    }
+    x.dtype = "<f2";
+    x.bytes = std::move(half);
+    ++converted;
+  }
+  if (converted) io::write_npz(path, arrays);
+  return converted;
 }
 
 FastState make_state(const FastNet& n) {

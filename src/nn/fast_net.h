@@ -38,6 +38,10 @@ struct FastState {
 
 /// Reads an exported network; throws psp::Error naming the file and the array that is wrong.
 FastNet load_fast_net(const std::string& npz_path);
+/// Rewrites an exported network with its float32 arrays as float16 (half the size; outputs change
+/// by the rounding, ~1e-3 relative: docs/model-card.md). Already half: unchanged. Returns the
+/// number of arrays converted; throws psp::Error naming the file.
+int halve_network_file(const std::string& npz_path);
 /// A state with every buffer allocated for `net`.
 FastState make_state(const FastNet& net);
 /// Starts a stream: zeros, or the init net on `init` (size out; InitKind::output needs it).
