@@ -9,7 +9,7 @@ cd "$(dirname "$0")/.."
 REPO=$(pwd)
 W=${1:-${PSP_CACHE_DIR:-$HOME/.cache/psp}/eval}
 M=$(realpath -m "${2:-models}")
-P=$REPO/build/bin/psp
+P=$(realpath "${PSP_BIN:-$REPO/build/bin/psp}")  # PSP_BIN: a copy, so a rebuild cannot race a run
 DATA=${PSP_DATA_DIR:-$(realpath -m "$REPO/../shared/data")}
 A=$DATA/mocap
 mkdir -p "$W"

@@ -37,7 +37,9 @@ synth val_child_real --motions "$B1" "$H" "$CMU" "${NEW[@]}" "$B2" --split val -
 synth val_adult --motions "$B1" "$H" "$CMU" "${NEW[@]}" "$B2" --split val --bodies 1 --mode paper --height-range 176.8 176.8 --noise realistic --seed 33
 "$P" train --net ra --data ra_paper ra_real ra_b2 --val val_child_paper --out "$M" --hidden 256 --epochs 24 --lr 2e-3 --lr-final 1e-4 --threads 1 --resume
 "$P" train --net rv --data ra_paper ra_real ra_b2 --val val_child_paper --out "$M" --epochs 20 --lr 2e-3 --resume
-"$P" train --net pnp --data est --val val_adult --out "$M" --epochs "$E" --lr 2e-3 --resume
+# the PNP-style estimator at 3 x 256 (the size study, docs/tracker.md: better tracking on val than
+# 2 x 128, 0.95 ms per psp frame); one thread per job: the other core is free for a second one
+"$P" train --net pnp --data est --val val_adult --out "$M" --epochs "$E" --lr 2e-3 --hidden 256 --layers 3 --threads 1 --resume
 "$P" train --net pip --data est --val val_adult --out "$M" --epochs "$E" --lr 2e-3 --resume
 for v in val_child_paper val_child_real; do "$P" net-eval --models "$M" --data $v --nets ra,rv --json "$M/eval_$v.json" > /dev/null; done
 "$P" net-eval --models "$M" --data val_adult --nets pnp,pip --json "$M/eval_val_adult.json" > /dev/null
@@ -50,4 +52,5 @@ synth series_train_real --motions "${ALL[@]}" --split train --series 40 --bodies
 synth series_val_paper --motions "${ALL[@]}" --split val --series 40 --bodies 100 --mode paper --noise realistic --seed 83 --threads 1
 synth series_val_real --motions "${ALL[@]}" --split val --series 40 --bodies 100 --mode realistic --noise realistic --seed 84 --threads 1
 "$P" shape-fit --models "$M" --data series_train_paper series_train_real --val series_val_paper series_val_real > "$M/shape_fit.txt"
+"$P" shrink-models "$M"  # float16 weights: half the size, the same scores (docs/model-card.md)
 echo "models in $M"

@@ -1,11 +1,11 @@
 // core/half.h: float16 conversion, exact where binary16 is exact, nearest-even otherwise
+#include "core/half.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
 #include <random>
-
-#include "core/half.h"
 
 namespace psp {
 namespace {
@@ -13,9 +13,9 @@ namespace {
 TEST(Half, ExactValuesRoundTripAndBitPatternsAreIeee) {
   EXPECT_EQ(float_to_half(1.0f), 0x3c00);
   EXPECT_EQ(float_to_half(-2.0f), 0xc000);
-  EXPECT_EQ(float_to_half(65504.0f), 0x7bff);                // the largest finite
-  EXPECT_EQ(float_to_half(std::ldexp(1.0f, -14)), 0x0400);   // the least normal
-  EXPECT_EQ(float_to_half(std::ldexp(1.0f, -24)), 0x0001);   // the least subnormal
+  EXPECT_EQ(float_to_half(65504.0f), 0x7bff);               // the largest finite
+  EXPECT_EQ(float_to_half(std::ldexp(1.0f, -14)), 0x0400);  // the least normal
+  EXPECT_EQ(float_to_half(std::ldexp(1.0f, -24)), 0x0001);  // the least subnormal
   EXPECT_EQ(float_to_half(std::ldexp(3.0f, -24)), 0x0003);
   EXPECT_EQ(float_to_half(0.0f), 0x0000);
   EXPECT_EQ(float_to_half(-0.0f), 0x8000);
@@ -25,9 +25,9 @@ TEST(Half, ExactValuesRoundTripAndBitPatternsAreIeee) {
 }
 
 TEST(Half, RoundsToNearestEvenAndSaturatesToInfinity) {
-  EXPECT_EQ(float_to_half(1.0f + std::ldexp(1.0f, -11)), 0x3c00);        // tie: down to even
-  EXPECT_EQ(float_to_half(1.0f + 3 * std::ldexp(1.0f, -11)), 0x3c02);    // tie: up to even
-  EXPECT_EQ(float_to_half(1.0f + std::ldexp(1.1f, -11)), 0x3c01);        // above the tie
+  EXPECT_EQ(float_to_half(1.0f + std::ldexp(1.0f, -11)), 0x3c00);      // tie: down to even
+  EXPECT_EQ(float_to_half(1.0f + 3 * std::ldexp(1.0f, -11)), 0x3c02);  // tie: up to even
+  EXPECT_EQ(float_to_half(1.0f + std::ldexp(1.1f, -11)), 0x3c01);      // above the tie
   EXPECT_EQ(float_to_half(65520.0f), 0x7c00);  // halfway past the largest finite: infinity
   EXPECT_EQ(float_to_half(65519.0f), 0x7bff);
   EXPECT_EQ(float_to_half(1e6f), 0x7c00);

@@ -41,7 +41,8 @@ inline std::uint16_t float_to_half(float f) {
   std::uint32_t man = (abs & 0x7fffffu) | 0x800000u;  // with the implicit bit
   // the half's mantissa: shift so that the implicit bit lands at bit 10 (normal) or below it
   const int shift = exp >= -14 ? 13 : 13 + (-14 - exp);
-  const std::uint32_t kept = man >> shift, rest = man & ((1u << shift) - 1), half = 1u << (shift - 1);
+  const std::uint32_t kept = man >> shift, rest = man & ((1u << shift) - 1),
+                      half = 1u << (shift - 1);
   std::uint32_t h = kept + (rest > half || (rest == half && (kept & 1u)));  // nearest, ties even
   if (exp >= -14)
     h = (std::uint32_t(exp + 15) << 10) + (h - 0x400u);  // a carry into the exponent is right
