@@ -51,6 +51,8 @@ synth series_train_paper --motions "${ALL[@]}" --split train --series 40 --bodie
 synth series_train_real --motions "${ALL[@]}" --split train --series 40 --bodies 800 --mode realistic --noise realistic --speed-range 0.8 1.25 --seed 82 --threads 1
 synth series_val_paper --motions "${ALL[@]}" --split val --series 40 --bodies 100 --mode paper --noise realistic --seed 83 --threads 1
 synth series_val_real --motions "${ALL[@]}" --split val --series 40 --bodies 100 --mode realistic --noise realistic --seed 84 --threads 1
+# float16 weights: half the size, the same scores (docs/model-card.md); before the fit, so the
+# calibration is fitted on the kinematic network as shipped
+"$P" shrink-models "$M"
 "$P" shape-fit --models "$M" --data series_train_paper series_train_real --val series_val_paper series_val_real > "$M/shape_fit.txt"
-"$P" shrink-models "$M"  # float16 weights: half the size, the same scores (docs/model-card.md)
 echo "models in $M"
