@@ -317,12 +317,18 @@ double fast_vs_torch(const RnnConfig& c, std::uint64_t seed, bool half = false) 
   return worst;
 }
 
-TEST(FastNet, EqualsTorchForEveryBlock) {
+// the block the FastNet tests vary: 7 -> 5, 2 x 24
+RnnConfig small_block() {
   RnnConfig c;
   c.in = 7;
   c.out = 5;
   c.hidden = 24;
   c.layers = 2;
+  return c;
+}
+
+TEST(FastNet, EqualsTorchForEveryBlock) {
+  RnnConfig c = small_block();
   EXPECT_LT(fast_vs_torch(c, 1), 1e-5) << "RNN block";
   c.input_linear = false;
   c.layers = 3;
@@ -339,11 +345,7 @@ TEST(FastNet, EqualsTorchForEveryBlock) {
 
 // psp shrink-models: float16 weights change the outputs by their rounding only (and not 0)
 TEST(FastNet, HalfWeightsGiveNearlyTheSameOutputs) {
-  RnnConfig c;
-  c.in = 7;
-  c.out = 5;
-  c.hidden = 24;
-  c.layers = 2;
+  RnnConfig c = small_block();
   const double err = fast_vs_torch(c, 1, true);
   EXPECT_LT(err, 5e-3);
   EXPECT_GT(err, 1e-7);
