@@ -535,30 +535,35 @@ TEST(Tracker, EveryMethodStreamsFinitePoses) {
   EXPECT_THROW(body::make_body(bad), Error);
 }
 
-// three short random clips on sampled bodies, as psp synth writes them
-void scoring_clips(std::vector<synth::SynthClip>& clips, std::vector<body::BodySpec>& bodies) {
-  std::mt19937 rng(21);
-  for (int k = 0; k < 3; ++k) {
-    const body::Motion gt = test::random_motion(rng, 50, 60, body::template_body(), 0.3);
-    const synth::SampledBody b = synth::sample_body({}, 7, k);
-    const std::string path = ::testing::TempDir() + "/clip" + std::to_string(k) + ".npz";
-    io::write_npz(path, synth::make_sequence(gt, b, {}, nullptr));
-    clips.push_back(synth::load_synth_clip(path));
-    body::BodySpec spec;
-    spec.height_m = b.shape.height;
-    bodies.push_back(spec);
+// three short random clips on sampled bodies, as psp synth writes them, and untrained networks
+struct ScoringSet {
+  std::string models = untrained_models();
+  std::vector<synth::SynthClip> clips;
+  std::vector<body::BodySpec> bodies;
+  ScoringSet() {
+    std::mt19937 rng(21);
+    for (int k = 0; k < 3; ++k) {
+      const body::Motion gt = test::random_motion(rng, 50, 60, body::template_body(), 0.3);
+      const synth::SampledBody b = synth::sample_body({}, 7, k);
+      const std::string path = ::testing::TempDir() + "/clip" + std::to_string(k) + ".npz";
+      io::write_npz(path, synth::make_sequence(gt, b, {}, nullptr));
+      clips.push_back(synth::load_synth_clip(path));
+      body::BodySpec spec;
+      spec.height_m = b.shape.height;
+      bodies.push_back(spec);
+    }
   }
-}
+  eval::TrackScore score(const pipeline::TrackerParams& p, const eval::ScoreOptions& o) const {
+    return eval::score_tracker(models, p, clips, bodies, o);
+  }
+};
 
 // scoring over clips: the same numbers on 1 and 2 threads, finite, one entry per clip
 TEST(Tracker, ScoringDoesNotDependOnThreads) {
-  const std::string dir = untrained_models();
-  std::vector<synth::SynthClip> clips;
-  std::vector<body::BodySpec> bodies;
-  scoring_clips(clips, bodies);
-  pipeline::TrackerParams p;
-  const eval::TrackScore one = eval::score_tracker(dir, p, clips, bodies, {false, 1});
-  const eval::TrackScore two = eval::score_tracker(dir, p, clips, bodies, {false, 2});
+  const ScoringSet set;
+  const pipeline::TrackerParams p;
+  const eval::TrackScore one = set.score(p, {false, 1});
+  const eval::TrackScore two = set.score(p, {false, 2});
   ASSERT_EQ(one.per_sequence.size(), 3u);
   for (size_t i = 0; i < 3; ++i)
     EXPECT_EQ(one.per_sequence[i].joint_cm, two.per_sequence[i].joint_cm);
@@ -570,20 +575,17 @@ TEST(Tracker, ScoringDoesNotDependOnThreads) {
 // physics, and physics on the true pose, velocities and contacts is far better than on the
 // untrained networks' output
 TEST(Tracker, TheOracleGivesTheNamedStagesTheTruth) {
-  const std::string dir = untrained_models();
-  std::vector<synth::SynthClip> clips;
-  std::vector<body::BodySpec> bodies;
-  scoring_clips(clips, bodies);
+  const ScoringSet set;
   pipeline::TrackerParams p;
   eval::ScoreOptions o{false, 1};
-  const eval::TrackScore own = eval::score_tracker(dir, p, clips, bodies, o);
+  const eval::TrackScore own = set.score(p, o);
   o.oracle = eval::parse_oracle("pose,velocity,contact");
-  const eval::TrackScore told = eval::score_tracker(dir, p, clips, bodies, o);
+  const eval::TrackScore told = set.score(p, o);
   EXPECT_LT(told.pose.sip_deg, 0.5 * own.pose.sip_deg);
   EXPECT_LT(told.pose.joint_cm, 0.5 * own.pose.joint_cm);
   p.physics = false;
   o.oracle = eval::parse_oracle("pose");
-  const eval::TrackScore exact = eval::score_tracker(dir, p, clips, bodies, o);
+  const eval::TrackScore exact = set.score(p, o);
   EXPECT_NEAR(exact.pose.sip_deg, 0, 1e-6);
   EXPECT_NEAR(exact.pose.joint_cm, 0, 1e-6);
   EXPECT_FALSE(eval::parse_oracle("").any());

@@ -88,7 +88,7 @@ void run_shape_fit(const ShapeFitArgs& a) {
                             fmt::join(a.data, " "), a.split, fmt::join(a.seconds, " "));
   m.cal = c;
   for (const auto& r : c.rows)
-    std::printf("fit after %.1f s of motion: ln h = %.4f + [%s]  . features, sigma(ln h) %.4f\n",
+    std::printf("fit after %.1f s of motion: ln h = %.4f + [%s] . features, sigma(ln h) %.4f\n",
                 r.moving_s, r.c0, fmt::format("{:.4f}", fmt::join(r.w, ", ")).c_str(), r.sigma_log);
   report("train", train, m, a.seconds);
   if (!a.val.empty()) report("val", samples_of(a.val, "val", a, m), m, a.seconds);

@@ -1,8 +1,6 @@
 // psp shrink-models DIR: every network file of a model folder rewritten with float16 weights
 // (nn::halve_network_file), half the size; the shipped models/ are stored so
 // (scripts/train_models.sh's last step; docs/model-card.md).
-#include <fmt/format.h>
-
 #include <algorithm>
 #include <filesystem>
 
