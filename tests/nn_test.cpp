@@ -590,7 +590,35 @@ TEST(Tracker, TheOracleGivesTheNamedStagesTheTruth) {
   EXPECT_NEAR(exact.pose.joint_cm, 0, 1e-6);
   EXPECT_FALSE(eval::parse_oracle("").any());
   EXPECT_TRUE(eval::parse_oracle("contact").contact);
+  EXPECT_TRUE(eval::parse_oracle("acc").acc);
   EXPECT_THROW(eval::parse_oracle("pose,speed"), Error);
+}
+
+// --oracle acc: the estimator reads the template's accelerations in place of R_a's output
+TEST(Tracker, TheAccelerationOracleReplacesRetargeting) {
+  body::BodySpec child;
+  child.height_m = 1.1;
+  pipeline::TrackerParams p;
+  p.method = pipeline::Method::psp;
+  const pipeline::TrackerModel m(untrained_models(), body::make_body(child), p);
+  pipeline::TrackerState s = pipeline::make_state(m), own = pipeline::make_state(m);
+  pipeline::TrackerOutput out;
+  ImuFrame f;
+  std::array<Vec3, kImus> tmpl;
+  for (int i = 0; i < kImus; ++i) {
+    f.R_mb[size_t(i)] = so3_exp(Vec3(0.1, 0.2 * i, 0));
+    f.acc_m[size_t(i)] = Vec3(0.5, 9.8, 0.1 * i);
+    f.gyro_m[size_t(i)] = Vec3(0, 0.3, 0);
+    tmpl[size_t(i)] = Vec3(1.0 + i, 9.0, -0.5);
+  }
+  pipeline::TrackerOracle truth;
+  truth.acc_m = &tmpl;
+  pipeline::tracker_step(m, s, f, out, &truth);
+  pipeline::tracker_step(m, own, f, out);
+  for (int i = 0; i < kImus; ++i) {
+    EXPECT_EQ(s.frame.acc_m[size_t(i)], tmpl[size_t(i)]) << i;
+    EXPECT_GT((own.frame.acc_m[size_t(i)] - tmpl[size_t(i)]).norm(), 0.1) << i;  // R_a's own
+  }
 }
 
 }  // namespace

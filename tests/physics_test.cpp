@@ -269,5 +269,29 @@ TEST(Params, ValidationNamesTheOffendingField) {
   EXPECT_EQ(err, "max_iterations = 0: must be > 0");
 }
 
+// psp eval --physics-set: members by name; a wrong name, number or value is named
+TEST(Params, SetByNameNamesWhatIsWrong) {
+  OptimizerParams p;
+  set_optimizer_params(p, "kp_angular=4800,coeff_jvel=0.5");
+  EXPECT_EQ(p.kp_angular, 4800);
+  EXPECT_EQ(p.coeff_jvel, 0.5);
+  EXPECT_EQ(p.kd_angular, OptimizerParams{}.kd_angular);
+  set_optimizer_params(p, "");  // nothing to set
+  EXPECT_EQ(p.kp_angular, 4800);
+  auto message = [](const std::string& list) {
+    OptimizerParams q;
+    try {
+      set_optimizer_params(q, list);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(message("kp_angle=1").find("'kp_angle': no such parameter"), std::string::npos);
+  EXPECT_NE(message("mu=0.5x").find("'0.5x' is not a number"), std::string::npos);
+  EXPECT_NE(message("mu").find("'mu': '' is not a number"), std::string::npos);
+  EXPECT_NE(message("mu=-1").find("mu = -1: must be > 0"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace psp::physics

@@ -21,6 +21,7 @@
 #include "eval/track_eval.h"
 #include "io/data_dir.h"
 #include "nn/fast_net.h"
+#include "physics/optimizer.h"
 #include "pipeline/shape_estimate.h"
 #include "render/plot.h"
 #include "synth/synth_clip.h"
@@ -40,6 +41,7 @@ struct EvalArgs {
   std::string track_body = "true";  // true | sensors: what the tracker is told of the wearer
   double stature_error_cm = 0;      // added to the stature the tracker is told
   std::string oracle;               // stages given the truth (diagnosis): pose,velocity,contact
+  std::string physics_set;          // optimizer parameters name=value,... (tuning studies)
 };
 
 struct Group {
@@ -172,6 +174,7 @@ void run_eval(const EvalArgs& a) {
     pipeline::TrackerParams p;
     p.method = pipeline::parse_method(m);
     p.physics = !a.no_physics;
+    physics::set_optimizer_params(p.optimizer, a.physics_set);
     methods.push_back({m + (a.no_physics ? " (no physics)" : ""), p});
     if (a.with_no_physics && !a.no_physics) {
       p.physics = false;
@@ -180,6 +183,8 @@ void run_eval(const EvalArgs& a) {
   }
   if (oracle.any())
     for (auto& m : methods) m.first += " [true " + a.oracle + "]";
+  if (!a.physics_set.empty())
+    for (auto& m : methods) m.first += " [" + a.physics_set + "]";
   // the vertex error needs the MPFB2 mesh (../shared/data); without it that column stays empty
   std::shared_ptr<const body::Mpfb2Assets> assets;
   if (!a.no_vertex) {
@@ -270,9 +275,13 @@ void add_eval(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--stature-error", a->stature_error_cm,
                   "cm added to the stature the tracker is told (the template scaled to it)");
-  cmd->add_option("--oracle", a->oracle,
-                  "diagnosis: the truth in place of these stages' output, comma list of pose, "
-                  "velocity, contact (how much of the error each causes; docs/tracker.md)");
+  cmd->add_option("--physics-set", a->physics_set,
+                  "physics optimizer parameters for every method, name=value,... (tuning "
+                  "studies; the names of physics/optimizer.h OptimizerParams)");
+  cmd->add_option(
+      "--oracle", a->oracle,
+      "diagnosis: the truth in place of these stages' output, comma list of acc (R_a's), pose, "
+      "velocity, contact (how much of the error each causes; docs/tracker.md)");
   cmd->add_option("--plots", a->plots,
                   "write joint / SIP error against stature (PNG) into this folder");
   cmd->callback([a] { run_eval(*a); });

@@ -60,14 +60,16 @@ OracleStages parse_oracle(const std::string& list) {
   std::string word;
   std::istringstream in(list);
   while (std::getline(in, word, ','))
-    if (word == "pose")
+    if (word == "acc")
+      o.acc = true;
+    else if (word == "pose")
       o.pose = true;
     else if (word == "velocity")
       o.velocity = true;
     else if (word == "contact")
       o.contact = true;
     else if (!word.empty())
-      throw Error("--oracle: pose, velocity or contact expected, got '" + word + "'");
+      throw Error("--oracle: acc, pose, velocity or contact expected, got '" + word + "'");
   return o;
 }
 
@@ -84,6 +86,7 @@ const pipeline::TrackerOracle* oracle_frame(const OracleStages& o, const synth::
   if (!o.any()) return nullptr;
   const auto T = size_t(t);
   f.ptr = {};
+  if (o.acc) f.ptr.acc_m = &c.tmpl_imu[T].acc_m;  // what R_a should output
   if (o.pose) f.ptr.R_local = &c.R_local[T];
   if (o.velocity) {
     for (int j = 0; j < body::kNumJoints; ++j)  // root frame -> world by the true root

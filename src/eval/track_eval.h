@@ -42,10 +42,10 @@ struct TrackScore {
 /// Diagnosis (psp eval --oracle): which stages get the truth instead of the networks' output
 /// (pipeline::TrackerOracle): the pose, the joint velocities (user's body), the foot contacts.
 struct OracleStages {
-  bool pose = false, velocity = false, contact = false;
-  bool any() const { return pose || velocity || contact; }
+  bool acc = false, pose = false, velocity = false, contact = false;
+  bool any() const { return acc || pose || velocity || contact; }
 };
-/// "pose,velocity,contact" (any subset, "" = none); else psp::Error naming the word.
+/// "acc,pose,velocity,contact" (any subset, "" = none); else psp::Error naming the word.
 OracleStages parse_oracle(const std::string& list);
 
 struct ScoreOptions {

@@ -3,6 +3,7 @@
 #include <mujoco/mujoco.h>
 
 #include <cmath>
+#include <sstream>
 
 #include "core/error.h"
 #include "core/field_check.h"
@@ -29,6 +30,47 @@ bool OptimizerParams::validate(std::string* error) const {
       .need(support_half > 0, "support_half", support_half, "> 0")
       .need(dt > 0 && dt < 0.1, "dt", dt, "in (0, 0.1) s")
       .ok();
+}
+
+void set_optimizer_params(OptimizerParams& p, const std::string& list) {
+  const std::pair<const char*, double*> members[] = {{"kp_angular", &p.kp_angular},
+                                                     {"kd_angular", &p.kd_angular},
+                                                     {"kp_linear", &p.kp_linear},
+                                                     {"kd_linear", &p.kd_linear},
+                                                     {"coeff_jvel", &p.coeff_jvel},
+                                                     {"coeff_lambda", &p.coeff_lambda},
+                                                     {"signorini_floor", &p.signorini_floor},
+                                                     {"coeff_virtual", &p.coeff_virtual},
+                                                     {"coeff_tau", &p.coeff_tau},
+                                                     {"mu", &p.mu},
+                                                     {"support_half", &p.support_half},
+                                                     {"foot_margin", &p.foot_margin},
+                                                     {"contact_threshold", &p.contact_threshold},
+                                                     {"coeff_floor", &p.coeff_floor},
+                                                     {"kp_floor", &p.kp_floor},
+                                                     {"kd_floor", &p.kd_floor},
+                                                     {"th_saturation", &p.th_saturation}};
+  std::istringstream in(list);
+  for (std::string item; std::getline(in, item, ',');) {
+    if (item.empty()) continue;
+    const size_t eq = item.find('=');
+    const std::string name = item.substr(0, eq);
+    double* target = nullptr;
+    for (const auto& [n, m] : members)
+      if (name == n) target = m;
+    if (!target) throw Error("physics parameter '" + name + "': no such parameter");
+    size_t used = 0;
+    const std::string value = eq == std::string::npos ? "" : item.substr(eq + 1);
+    try {
+      *target = std::stod(value, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (value.empty() || used != value.size())
+      throw Error("physics parameter '" + name + "': '" + value + "' is not a number");
+  }
+  std::string err;
+  if (!p.validate(&err)) throw Error("physics parameters: " + err);
 }
 
 namespace {

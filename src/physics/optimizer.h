@@ -39,6 +39,10 @@ struct OptimizerParams {
   bool validate(std::string* error) const;
 };
 
+/// Sets members by name from "name=value,name=value" (psp eval --physics-set: tuning studies) and
+/// validates the result; an unknown name, a bad number or an invalid value: psp::Error naming it.
+void set_optimizer_params(OptimizerParams& p, const std::string& assignments);
+
 /// One frame of references.
 struct FrameInput {
   const Mat3* R_local_ref = nullptr;  // 24 reference local rotations (R_local[0] = root global)

@@ -251,6 +251,7 @@ void tracker_step(const TrackerModel& m, TrackerState& s, const ImuFrame& f, Tra
                   const TrackerOracle* oracle) {
   s.frame = f;
   if (m.retargets()) retarget_accelerations(m, s, f);
+  if (oracle && oracle->acc_m) s.frame.acc_m = *oracle->acc_m;
   nn::EstimatorOutput e;
   nn::estimator_step(m.estimator(), s.est, s.frame, e);
   if (m.params().standing_prior && m.params().method == Method::psp) standing_prior(m, s, f, e);

@@ -116,6 +116,7 @@ void tracker_reset(const TrackerModel& m, TrackerState& s, const Mat3* R_local24
 /// Diagnosis only (psp eval --oracle): the truth in place of a stage's output, to measure how much
 /// of the error each stage causes (docs/tracker.md). A null member: the networks' own.
 struct TrackerOracle {
+  const std::array<Vec3, kImus>* acc_m = nullptr;  // the template's accelerations, for R_a's
   const std::array<Mat3, body::kNumJoints>* R_local = nullptr;  // the pose into physics
   const std::array<Vec3, body::kNumJoints>* vel_w = nullptr;    // joint velocities, world, m/s
   const std::array<double, 2>* contact = nullptr;               // left / right, 0 or 1
