@@ -594,6 +594,24 @@ TEST(Tracker, TheOracleGivesTheNamedStagesTheTruth) {
   EXPECT_THROW(eval::parse_oracle("pose,speed"), Error);
 }
 
+// psp's own physics gains; the baselines keep the published ones; given parameters are used as is
+TEST(Tracker, EachMethodHasItsPhysicsParameters) {
+  const physics::OptimizerParams published;
+  EXPECT_EQ(pipeline::optimizer_params(pipeline::Method::pnp).kp_angular, published.kp_angular);
+  EXPECT_EQ(pipeline::optimizer_params(pipeline::Method::pip).kd_angular, published.kd_angular);
+  const physics::OptimizerParams ours = pipeline::optimizer_params(pipeline::Method::psp);
+  EXPECT_GT(ours.kp_angular, published.kp_angular);
+  const std::string dir = untrained_models();
+  const body::UserBody body = body::make_body({});
+  pipeline::TrackerParams p;
+  p.method = pipeline::Method::psp;
+  EXPECT_EQ(pipeline::TrackerModel(dir, body, p).optimizer().kp_angular, ours.kp_angular);
+  p.optimizer = published;
+  EXPECT_EQ(pipeline::TrackerModel(dir, body, p).optimizer().kp_angular, published.kp_angular);
+  p.optimizer->mu = -1;
+  EXPECT_THROW(pipeline::TrackerModel(dir, body, p), Error);
+}
+
 // --oracle acc: the estimator reads the template's accelerations in place of R_a's output
 TEST(Tracker, TheAccelerationOracleReplacesRetargeting) {
   body::BodySpec child;

@@ -174,7 +174,10 @@ void run_eval(const EvalArgs& a) {
     pipeline::TrackerParams p;
     p.method = pipeline::parse_method(m);
     p.physics = !a.no_physics;
-    physics::set_optimizer_params(p.optimizer, a.physics_set);
+    if (!a.physics_set.empty()) {  // on top of the method's own
+      p.optimizer = pipeline::optimizer_params(p.method);
+      physics::set_optimizer_params(*p.optimizer, a.physics_set);
+    }
     methods.push_back({m + (a.no_physics ? " (no physics)" : ""), p});
     if (a.with_no_physics && !a.no_physics) {
       p.physics = false;
@@ -276,8 +279,9 @@ void add_eval(CLI::App& app) {
   cmd->add_option("--stature-error", a->stature_error_cm,
                   "cm added to the stature the tracker is told (the template scaled to it)");
   cmd->add_option("--physics-set", a->physics_set,
-                  "physics optimizer parameters for every method, name=value,... (tuning "
-                  "studies; the names of physics/optimizer.h OptimizerParams)");
+                  "physics optimizer parameters for every method, name=value,... on top of "
+                  "the method's own (tuning studies; the names of physics/optimizer.h "
+                  "OptimizerParams)");
   cmd->add_option(
       "--oracle", a->oracle,
       "diagnosis: the truth in place of these stages' output, comma list of acc (R_a's), pose, "

@@ -72,15 +72,27 @@ std::shared_ptr<const TrackerNetworks> load_networks(const std::string& dir, Met
   return n;
 }
 
+physics::OptimizerParams optimizer_params(Method method) {
+  physics::OptimizerParams p;
+  if (method == Method::psp) {
+    p.kp_angular = 3000;
+    p.kd_angular = 50;
+  }
+  return p;
+}
+
 TrackerModel::TrackerModel(const std::string& dir, const body::UserBody& body,
                            const TrackerParams& p)
     : TrackerModel(load_networks(dir, p.method), body, p) {}
 
 TrackerModel::TrackerModel(std::shared_ptr<const TrackerNetworks> nets, const body::UserBody& body,
                            const TrackerParams& p)
-    : params_(p), body_(body), nets_(std::move(nets)) {
+    : params_(p),
+      optimizer_(p.optimizer ? *p.optimizer : optimizer_params(p.method)),
+      body_(body),
+      nets_(std::move(nets)) {
   std::string err;
-  if (!p.optimizer.validate(&err)) throw Error("physics parameters: " + err);
+  if (!optimizer_.validate(&err)) throw Error("physics parameters: " + err);
   if (!FieldCheck(&err)
            .need(p.still_gyro > 0, "still_gyro", p.still_gyro, "> 0 rad/s")
            .need(p.still_acc > 0, "still_acc", p.still_acc, "> 0 m/s^2")
@@ -184,7 +196,7 @@ bool physics_stage(const TrackerModel& m, TrackerState& s, const nn::EstimatorOu
   in.contact[0] = e.contact[0];
   in.contact[1] = e.contact[1];
   physics::FrameOutput po;
-  physics::optimizer_step(*m.physics(), m.params().optimizer, *s.opt, in, po);
+  physics::optimizer_step(*m.physics(), m.optimizer(), *s.opt, in, po);
   if (finite(po) && (po.root_w - s.root_w).norm() < kMaxStep) {
     out.R_local = po.R_local;
     out.root_w = po.root_w;

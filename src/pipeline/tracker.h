@@ -12,6 +12,7 @@
 
 #include <array>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "body/user_body.h"
@@ -42,8 +43,14 @@ struct TrackerParams {
   bool standing_prior = true;
   double still_gyro = 0.3, still_acc = 0.8;  // rad/s, m/s^2 (free acceleration)
   double still_delay_s = 0.25, ramp_s = 0.5;
-  physics::OptimizerParams optimizer;
+  /// The physics optimizer's parameters; empty: the method's own (optimizer_params(method)).
+  std::optional<physics::OptimizerParams> optimizer;
 };
+
+/// A method's physics parameters: the baselines keep the published gains (digest 2.5); psp tracks
+/// the estimated pose more stiffly (kp 3000, kd 50 against 2400, 60), which its child-sized
+/// simulation affords: chosen on the val split's children (docs/tracker.md, "Physics gains").
+physics::OptimizerParams optimizer_params(Method method);
 
 /// The networks a method needs (its estimator; R_a and R_v for pnp+r and psp), loaded once and
 /// shared by every TrackerModel of that method (bodies differ, weights do not).
@@ -64,6 +71,7 @@ class TrackerModel {
                const TrackerParams& params);
   ~TrackerModel();
   const TrackerParams& params() const { return params_; }
+  const physics::OptimizerParams& optimizer() const { return optimizer_; }  // resolved
   const body::UserBody& body() const { return body_; }
   const nn::EstimatorModel& estimator() const { return nets_->estimator; }
   const nn::FastNet& ra() const { return nets_->ra; }
@@ -76,6 +84,7 @@ class TrackerModel {
 
  private:
   TrackerParams params_;
+  physics::OptimizerParams optimizer_;
   body::UserBody body_;
   std::shared_ptr<const TrackerNetworks> nets_;
   std::unique_ptr<physics::PhysicsModel> phys_;
