@@ -7,6 +7,7 @@
 
 #include "body/body_tables.h"
 #include "body/kinematics.h"
+#include "core/biquad.h"
 #include "eval/pose_metrics.h"
 #include "eval/translation_metrics.h"
 #include "io/npz.h"
@@ -93,6 +94,44 @@ TEST(PoseFeatures, FictitiousTargetOfASpinIsCentripetal) {
     EXPECT_NEAR(s.x[size_t(t) * 108 + 73], w / nn::kPnpGyroScale, 1e-3);  // w_rr (y) / 4
   }
   EXPECT_LT(worst, 0.01);
+}
+
+// psp train --net kin --kin-band: the same inputs; every target channel is the full-band target
+// through the shape estimate's band (causal, from the clip's start), with no rescaling.
+TEST(PoseFeatures, BandPassedKinTargetsAreTheFullBandOnesFiltered) {
+  body::Motion m;
+  m.fps = 60;
+  m.resize(240);
+  for (int t = 0; t < 240; ++t) {  // a body swaying about the vertical at 0.6 Hz, arms bending
+    const double s = std::sin(2 * M_PI * 0.6 * t / 60.0);
+    m.frame(t)[0] = axis_rotation(1, 0.8 * s);
+    m.frame(t)[18] = axis_rotation(1, 0.5 + 0.4 * s);  // L_Elbow
+    m.root_w[size_t(t)] = Vec3(0.1 * s, 1.0, 0);
+  }
+  synth::SampledBody b;
+  b.shape = body::template_body();
+  b.imu_offsets = body::embedded_tables().template_imu_offsets;
+  const std::string path = ::testing::TempDir() + "/sway.npz";
+  io::write_npz(path, synth::make_sequence(m, b, {}, nullptr));
+  const synth::SynthClip clip = synth::load_synth_clip(path);
+  train::SequenceOptions o;
+  o.kin_band_hz = {0.3, 1.0};
+  const nn::Sequence full = train::make_sequence(nn::SubNet::kin, clip);
+  const nn::Sequence band = train::make_sequence(nn::SubNet::kin, clip, o);
+  ASSERT_EQ(band.frames, 240);
+  EXPECT_EQ(band.x, full.x);
+  ASSERT_EQ(band.y.size(), full.y.size());
+  const BandPass q = band_pass(0.3, 1.0, 60);
+  std::array<BandPassState, 15> st{};
+  double energy = 0;
+  for (int t = 0; t < 240; ++t)
+    for (int k = 0; k < 15; ++k) {
+      const size_t i = size_t(t) * 15 + size_t(k);
+      const double want = band_step(q, st[size_t(k)], double(full.y[i]));
+      EXPECT_NEAR(band.y[i], want, 1e-6) << "frame " << t << " channel " << k;
+      energy += want * want;
+    }
+  EXPECT_GT(energy, 1e-3);  // the sway is in the band: the check compares a real signal
 }
 
 TEST(PoseMetrics, ZeroForIdenticalAndExactForAKnownHipError) {

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <random>
 
@@ -20,14 +21,18 @@
 namespace psp {
 namespace {
 
-pipeline::ShapeModel tiny_model(const pipeline::ShapeCalibration& cal = {}) {
+// kin_band: the network is taken as trained on band-passed targets (it is compared unfiltered)
+pipeline::ShapeModel tiny_model(const pipeline::ShapeCalibration& cal = {}, bool kin_band = false) {
   nn::RnnConfig c = nn::subnet_spec(nn::SubNet::kin).config;
   c.hidden = 8;
   c.layers = 1;
   nn::Rnn net(c, 3);
   const std::string path = ::testing::TempDir() + "/kin_tiny.npz";
   net.export_npz(path);
-  return pipeline::make_shape_model(nn::load_fast_net(path), cal, 60);
+  const std::array<double, 2> band = kin_band
+                                         ? std::array<double, 2>{cal.band_low_hz, cal.band_high_hz}
+                                         : std::array<double, 2>{0, 0};
+  return pipeline::make_shape_model(nn::load_fast_net(path), cal, 60, band);
 }
 
 // the gait fixture's session on the template scaled by k (sites and path scaled with it)
@@ -47,16 +52,21 @@ std::vector<ImuFrame> session(double stand_s, double walk_s, double k = 1) {
   return frames;
 }
 
-TEST(ShapeEstimate, ABodyKTimesTheSizeHasEveryRatioLnKLarger) {
+// with a full-band network (its prediction band-passed like the measurement) and with one
+// trained on band-passed targets (compared as it is)
+class ShapeScale : public ::testing::TestWithParam<bool> {};
+
+TEST_P(ShapeScale, ABodyKTimesTheSizeHasEveryRatioLnKLarger) {
+  const bool kin_band = GetParam();
   const std::vector<ImuFrame> frames = session(2, 18);
   pipeline::ShapeCalibration
       cal;  // the adult at 1.7 m (an untrained network's ratios are arbitrary)
   pipeline::ShapeCalibration::Row& row = cal.rows[0];
   row.c0 = std::log(1.7);
+  const pipeline::ShapeEstimate raw = pipeline::estimate_stature(tiny_model({}, kin_band), frames);
   for (int i = 0; i < pipeline::kShapeFeatures; ++i)
-    row.c0 -=
-        row.w[size_t(i)] * pipeline::estimate_stature(tiny_model(), frames).features[size_t(i)];
-  const pipeline::ShapeModel m = tiny_model(cal);
+    row.c0 -= row.w[size_t(i)] * raw.features[size_t(i)];
+  const pipeline::ShapeModel m = tiny_model(cal, kin_band);
   const pipeline::ShapeEstimate adult = pipeline::estimate_stature(m, frames);
   const pipeline::ShapeEstimate child = pipeline::estimate_stature(m, session(2, 18, 0.6));
   EXPECT_NEAR(adult.height_m, 1.7, 1e-9);
@@ -69,6 +79,69 @@ TEST(ShapeEstimate, ABodyKTimesTheSizeHasEveryRatioLnKLarger) {
   EXPECT_NEAR(child.height_m / adult.height_m, std::pow(0.6, sum_w), 1e-3);
   EXPECT_GT(adult.moving_seconds, 15);
   EXPECT_GE(adult.sigma_m, pipeline::ShapeParams{}.sigma_floor_m);
+}
+
+INSTANTIATE_TEST_SUITE_P(KinTarget, ShapeScale, ::testing::Values(false, true),
+                         [](const auto& i) { return i.param ? "BandPassed" : "FullBand"; });
+
+// A network trained on band-passed targets is compared as it is: the predicted energy is the sum
+// of its squared outputs; a full-band one's outputs pass through the band first.
+TEST(ShapeEstimate, ABandPassedNetworkIsComparedUnfiltered) {
+  const std::vector<ImuFrame> frames = session(2, 8);
+  const pipeline::ShapeModel banded = tiny_model({}, true), full = tiny_model({}, false);
+  pipeline::ShapeState sb = pipeline::make_shape_state(banded),
+                       sf = pipeline::make_shape_state(full);
+  nn::FastState net = nn::make_state(banded.kin);
+  nn::KinInputState in;
+  std::array<double, pipeline::kLeafImus> want{}, want_full{};
+  const BandPass q = band_pass(full.cal.band_low_hz, full.cal.band_high_hz, 60);
+  std::array<BandPassState, 15> st{};
+  for (size_t t = 0; t < frames.size(); ++t) {
+    pipeline::shape_step(banded, sb, frames[t]);
+    pipeline::shape_step(full, sf, frames[t]);
+    float x[90], y[15];
+    nn::kin_input(frames[t], 60, in, x);
+    nn::fast_step(banded.kin, net, x, y);
+    for (int k = 0; k < 15; ++k) {
+      const double b = band_step(q, st[size_t(k)], double(y[k]));
+      if (double(t + 1) <= banded.cal.warmup_s * 60) continue;
+      want[size_t(k / 3)] += double(y[k]) * double(y[k]);
+      want_full[size_t(k / 3)] += b * b;
+    }
+  }
+  for (int i = 0; i < pipeline::kLeafImus; ++i) {
+    EXPECT_NEAR(sb.e_pp[size_t(i)], want[size_t(i)], 1e-6 * want[size_t(i)]) << i;
+    EXPECT_NEAR(sf.e_pp[size_t(i)], want_full[size_t(i)], 1e-6 * want_full[size_t(i)]) << i;
+    EXPECT_GT(std::abs(want[size_t(i)] - want_full[size_t(i)]), 1e-3 * want[size_t(i)]) << i;
+    EXPECT_DOUBLE_EQ(sb.e_mm[size_t(i)], sf.e_mm[size_t(i)]) << i;  // the measurement alike
+  }
+}
+
+// The network's band is read from kin.json and must be the calibration's.
+TEST(ShapeEstimate, TheNetworksBandIsReadAndMustBeTheCalibrations) {
+  const std::string dir = ::testing::TempDir() + "/kin_band_models";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir + "/kin.json") << R"({"config": {}, "target_band_hz": [0.3, 1.0]})";
+  EXPECT_EQ(pipeline::kin_target_band(dir), (std::array<double, 2>{0.3, 1.0}));
+  std::ofstream(dir + "/kin.json") << R"({"config": {}})";  // an older, full-band network
+  EXPECT_EQ(pipeline::kin_target_band(dir), (std::array<double, 2>{0, 0}));
+  std::ofstream(dir + "/kin.json") << R"({"target_band_hz": [1.0]})";
+  try {
+    pipeline::kin_target_band(dir);
+    FAIL() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("kin.json: target_band_hz"), std::string::npos)
+        << e.what();
+  }
+  pipeline::ShapeCalibration cal;
+  cal.band_high_hz = 2.0;  // the network predicts 0.3-1 Hz: not comparable
+  try {
+    tiny_model(cal, false);  // a full-band network goes with any band
+    pipeline::make_shape_model(tiny_model().kin, cal, 60, {0.3, 1.0});
+    FAIL() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("0.3-1 Hz"), std::string::npos) << e.what();
+  }
 }
 
 TEST(ShapeEstimate, AStillWearerGetsThePriorWithALargeUncertaintyAndAMessage) {

@@ -81,9 +81,18 @@ void run_shape_fit(const ShapeFitArgs& a) {
   const std::string out =
       a.out.empty() ? (std::filesystem::path(dir) / "shape_calibration.json").string() : a.out;
   nn::FastNet kin = nn::load_fast_net((std::filesystem::path(dir) / "kin.npz").string());
-  pipeline::ShapeModel m = pipeline::make_shape_model(std::move(kin), a.base, 60);
+  // a network trained on band-passed targets fixes the band (kin.json): compared in it
+  const std::array<double, 2> kin_band = pipeline::kin_target_band(dir);
+  pipeline::ShapeCalibration base = a.base;
+  if (kin_band[0] > 0) {
+    base.band_low_hz = kin_band[0];
+    base.band_high_hz = kin_band[1];
+    std::fprintf(stderr, "shape-fit: the network predicts the band %g-%g Hz: compared there\n",
+                 kin_band[0], kin_band[1]);
+  }
+  pipeline::ShapeModel m = pipeline::make_shape_model(std::move(kin), base, 60, kin_band);
   const auto train = samples_of(a.data, a.split.c_str(), a, m);
-  pipeline::ShapeCalibration c = pipeline::fit_shape_calibration(train, a.base);
+  pipeline::ShapeCalibration c = pipeline::fit_shape_calibration(train, base);
   c.fitted_on = fmt::format("psp shape-fit: {} samples of {} ({} split), windows {}", train.size(),
                             fmt::join(a.data, " "), a.split, fmt::join(a.seconds, " "));
   m.cal = c;

@@ -38,6 +38,8 @@ struct TrainArgs {
       max_clips = 0;
   nn::TrainParams train;
   nn::StreamParams stream;
+  std::vector<double> kin_band;  // --kin-band LOW HIGH
+  train::SequenceOptions seq;    // from kin_band
 };
 
 // the sequences of FOLDER/train (or FOLDER itself) for each folder, as their manifests list them
@@ -58,11 +60,12 @@ std::vector<std::string> files_of(const std::vector<std::string>& dirs, const ch
   return f;
 }
 
-std::vector<nn::Sequence> sequences(nn::SubNet net, const std::vector<synth::SynthClip>& clips) {
+std::vector<nn::Sequence> sequences(nn::SubNet net, const std::vector<synth::SynthClip>& clips,
+                                    const train::SequenceOptions& o) {
   std::vector<nn::Sequence> s;
   s.reserve(clips.size());
   for (const auto& c : clips)
-    if (c.frames >= 2) s.push_back(train::make_sequence(net, c));
+    if (c.frames >= 2) s.push_back(train::make_sequence(net, c, o));
   return s;
 }
 
@@ -70,16 +73,17 @@ std::vector<nn::Sequence> sequences(nn::SubNet net, const std::vector<synth::Syn
 // rank's shard fits in --memory-mb (exact sizes from the manifest's frame counts)
 std::unique_ptr<nn::SequenceStream> training_stream(nn::SubNet net,
                                                     const std::vector<synth::SynthEntry>& files,
-                                                    const nn::StreamParams& params) {
+                                                    const nn::StreamParams& params,
+                                                    const train::SequenceOptions& o) {
   const nn::RnnConfig& c = nn::subnet_spec(net).config;
   std::vector<nn::StreamFile> f;
   for (const synth::SynthEntry& e : files)
     f.push_back({e.path, e.frames < 0 ? -1.0 : double(e.frames) * (c.in + c.out) * 4 / 1e6});
   return std::make_unique<nn::SequenceStream>(
       std::move(f),
-      [net](const std::string& path) {
+      [net, o](const std::string& path) {
         const synth::SynthClip clip = synth::load_synth_clip(path);
-        return clip.frames >= 2 ? train::make_sequence(net, clip) : nn::Sequence{};
+        return clip.frames >= 2 ? train::make_sequence(net, clip, o) : nn::Sequence{};
       },
       params);
 }
@@ -156,6 +160,13 @@ void run_train(TrainArgs& a) {
   const std::vector<nn::SubNet> nets = nn::subnets_of(a.net);  // validates --net
   std::string err;
   if (!a.train.validate(&err)) throw Error("psp train: " + err);
+  if (a.kin_band.size() == 2) a.seq.kin_band_hz = {a.kin_band[0], a.kin_band[1]};
+  const auto& band = a.seq.kin_band_hz;
+  const bool banded = band[0] > 0 || band[1] > 0;
+  if (banded && a.net != "kin") throw Error("psp train: --kin-band is for --net kin only");
+  if (banded && !(band[0] > 0 && band[1] > band[0] && band[1] < 15))
+    throw Error(fmt::format("psp train: --kin-band: {} {}: 0 < LOW < HIGH < 15 Hz expected",
+                            band[0], band[1]));
   fs::create_directories(a.out);
   if (!a.stream.validate(&err))
     throw Error("psp train: --memory-mb / --read-threads / --read-ahead: " + err);
@@ -209,8 +220,8 @@ void run_train(TrainArgs& a) {
     cfg.layers = cfg.kind == nn::NetKind::mlp ? spec.config.layers : a.layers;
     std::fprintf(stderr, "psp train: %s (%d -> %d, %s %d x %d)\n", spec.name, cfg.in, cfg.out,
                  cfg.kind == nn::NetKind::mlp ? "MLP" : "LSTM", cfg.layers, cfg.hidden);
-    const std::unique_ptr<nn::SequenceStream> tr = training_stream(n, train_files, stream);
-    const std::vector<nn::Sequence> vq = sequences(n, quick);
+    const std::unique_ptr<nn::SequenceStream> tr = training_stream(n, train_files, stream, a.seq);
+    const std::vector<nn::Sequence> vq = sequences(n, quick, a.seq);
     nn::Rnn net(cfg, a.train.seed);
     nn::TrainParams p = a.train;
     p.group = group.get();
@@ -271,8 +282,10 @@ void run_train(TrainArgs& a) {
                      {"window", p.window},
                      {"threads", p.threads},
                      {"resumed_at_epoch", s.first_epoch}};
+    if (n == nn::SubNet::kin && banded)  // the shape estimate compares it unfiltered
+      j["target_band_hz"] = a.seq.kin_band_hz;
     j["history"] = history;
-    const std::vector<nn::Sequence> vall = sequences(n, val);
+    const std::vector<nn::Sequence> vall = sequences(n, val, a.seq);
     j["validation"] = own_validation(net, spec, vall);
     if (n == nn::SubNet::ra || n == nn::SubNet::rv)  // streamed through the run-time inference
       j["validation"]["streamed"] = eval::retarget_score(nn::load_fast_net(base + ".npz"), n, val);
@@ -317,6 +330,10 @@ void add_train(CLI::App& app) {
   cmd->add_option("--contact-hidden", a->contact_hidden, "width of the contact networks")
       ->capture_default_str();
   cmd->add_option("--epochs", a->train.epochs, "epochs")->capture_default_str();
+  cmd->add_option("--kin-band", a->kin_band,
+                  "kin: train on the relative accelerations band-passed to LOW HIGH Hz (the "
+                  "band the stature estimate compares; default: the full band)")
+      ->expected(2);
   cmd->add_option("--batch", a->train.batch, "sequences per step")->capture_default_str();
   cmd->add_option("--window", a->train.window, "frames per window")->capture_default_str();
   cmd->add_option("--lr", a->train.lr, "Adam learning rate")->capture_default_str();

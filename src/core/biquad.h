@@ -35,4 +35,20 @@ inline double biquad_step(const Biquad& q, BiquadState& s, double x) {
   return y;
 }
 
+/// A band: a high-pass at `low_hz`, then a low-pass at `high_hz` (two sections).
+struct BandPass {
+  Biquad high_pass, low_pass;
+};
+struct BandPassState {
+  BiquadState high, low;
+};
+
+inline BandPass band_pass(double low_hz, double high_hz, double fps) {
+  return {butterworth(low_hz, fps, true), butterworth(high_hz, fps, false)};
+}
+
+inline double band_step(const BandPass& q, BandPassState& s, double x) {
+  return biquad_step(q.low_pass, s.low, biquad_step(q.high_pass, s.high, x));
+}
+
 }  // namespace psp

@@ -1,5 +1,7 @@
 #include "pipeline/shape_estimate.h"
 
+#include <fmt/format.h>
+
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
@@ -46,9 +48,17 @@ bool ShapeParams::validate(std::string* error) const {
       .ok();
 }
 
-ShapeModel make_shape_model(nn::FastNet kin, const ShapeCalibration& cal, double fps) {
+ShapeModel make_shape_model(nn::FastNet kin, const ShapeCalibration& cal, double fps,
+                            std::array<double, 2> kin_band_hz) {
   std::string err;
   if (!cal.validate(&err)) throw Error("shape calibration: " + err);
+  const bool banded = kin_band_hz[0] > 0 || kin_band_hz[1] > 0;
+  if (banded && (std::abs(kin_band_hz[0] - cal.band_low_hz) > 1e-9 ||
+                 std::abs(kin_band_hz[1] - cal.band_high_hz) > 1e-9))
+    throw Error(fmt::format(
+        "the kinematic network predicts the band {}-{} Hz, the calibration compares {}-{} Hz "
+        "(psp shape-fit takes the network's band)",
+        kin_band_hz[0], kin_band_hz[1], cal.band_low_hz, cal.band_high_hz));
   if (kin.config.in != 90 || kin.config.out != 15)
     throw Error("not a kinematic network (90 inputs, 15 outputs expected; psp train --net kin)");
   if (!(fps > 4 * cal.band_high_hz)) throw Error("shape estimate: the sample rate is too low");
@@ -56,8 +66,8 @@ ShapeModel make_shape_model(nn::FastNet kin, const ShapeCalibration& cal, double
   m.kin = std::move(kin);
   m.cal = cal;
   m.fps = fps;
-  m.high_pass = butterworth(cal.band_low_hz, fps, true);
-  m.low_pass = butterworth(cal.band_high_hz, fps, false);
+  m.band = band_pass(cal.band_low_hz, cal.band_high_hz, fps);
+  m.kin_band_passed = banded;
   return m;
 }
 
@@ -131,11 +141,27 @@ double log_stature(const ShapeCalibration& cal, const std::array<double, kShapeF
   return y;
 }
 
+std::array<double, 2> kin_target_band(const std::string& dir) {
+  const std::string path = (std::filesystem::path(dir) / "kin.json").string();
+  if (!std::filesystem::exists(path)) return {0, 0};
+  try {
+    const nlohmann::json j = nlohmann::json::parse(TextFile::load(path).content());
+    if (!j.contains("target_band_hz")) return {0, 0};
+    const auto b = j.at("target_band_hz").get<std::vector<double>>();
+    if (b.size() != 2 || !(b[0] > 0 && b[1] > b[0]))
+      throw Error(path + ": target_band_hz: [low, high] Hz with 0 < low < high expected");
+    return {b[0], b[1]};
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(path + ": target_band_hz: " + e.what());
+  }
+}
+
 ShapeModel load_shape_model(const std::string& dir, double fps) {
   const std::filesystem::path d(dir);
   const std::string net = (d / "kin.npz").string(), cal = (d / "shape_calibration.json").string();
   try {
-    return make_shape_model(nn::load_fast_net(net), read_shape_calibration(cal), fps);
+    return make_shape_model(nn::load_fast_net(net), read_shape_calibration(cal), fps,
+                            kin_target_band(dir));
   } catch (const Error& e) {
     const std::string what = e.what();
     if (what.rfind(net, 0) == 0 || what.rfind(cal, 0) == 0) throw;
@@ -166,10 +192,6 @@ namespace {
 
 constexpr double kMinCorrelation = 0.1;
 
-double band(const ShapeModel& m, BiquadState* st, double x) {
-  return biquad_step(m.low_pass, st[1], biquad_step(m.high_pass, st[0], x));
-}
-
 }  // namespace
 
 void shape_step(const ShapeModel& m, ShapeState& s, const ImuFrame& frame) {
@@ -191,8 +213,9 @@ void shape_step(const ShapeModel& m, ShapeState& s, const ImuFrame& frame) {
   for (int i = 0; i < kImus; ++i) fastest = std::max(fastest, f.gyro_m[size_t(i)].norm());
   if (counts && fastest >= m.cal.still_gyro) ++s.moving_frames;
   for (int k = 0; k < 15; ++k) {
-    const double mm = band(m, &s.measured[size_t(2 * k)], double(a[k]));
-    const double pp = band(m, &s.predicted[size_t(2 * k)], double(y[k]));
+    const double mm = band_step(m.band, s.measured[size_t(k)], double(a[k]));
+    const double pp =
+        m.kin_band_passed ? double(y[k]) : band_step(m.band, s.predicted[size_t(k)], double(y[k]));
     if (!counts) continue;
     s.e_mm[size_t(k / 3)] += mm * mm;
     s.e_pp[size_t(k / 3)] += pp * pp;

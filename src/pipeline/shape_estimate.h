@@ -63,12 +63,22 @@ struct ShapeModel {
   nn::FastNet kin;  // SubNet::kin: 90 size-free inputs -> 15 template accelerations / 20
   ShapeCalibration cal;
   double fps = 60;
-  Biquad high_pass, low_pass;
+  BandPass band;  // the calibration's band
+  // the network was trained on band-passed targets (psp train --net kin --kin-band, the
+  // calibration's band): its outputs are compared as they are, unfiltered
+  bool kin_band_passed = false;
 };
 
-/// From a network and a calibration (checks both; throws psp::Error).
-ShapeModel make_shape_model(nn::FastNet kin, const ShapeCalibration& cal, double fps);
-/// Reads DIR/kin.npz and DIR/shape_calibration.json; throws psp::Error naming the file.
+/// From a network and a calibration (checks both; throws psp::Error). `kin_band_hz` (low, high):
+/// the band the network's targets were filtered to, {0, 0} for the full band; it must be the
+/// calibration's.
+ShapeModel make_shape_model(nn::FastNet kin, const ShapeCalibration& cal, double fps,
+                            std::array<double, 2> kin_band_hz = {0, 0});
+/// The band DIR/kin.json says the network's targets were filtered to ({0, 0}: the full band, also
+/// when there is no kin.json).
+std::array<double, 2> kin_target_band(const std::string& model_dir);
+/// Reads DIR/kin.npz (and kin.json's target band) and DIR/shape_calibration.json; throws
+/// psp::Error naming the file.
 ShapeModel load_shape_model(const std::string& model_dir, double fps);
 ShapeCalibration read_shape_calibration(const std::string& json_path);
 void write_shape_calibration(const ShapeCalibration& cal, const std::string& json_path);
@@ -77,7 +87,7 @@ struct ShapeState {
   nn::FastState net;
   nn::KinInputState kin_input;
   // 15 channels (5 sensors x 3 axes), each through a high-pass then a low-pass section
-  std::array<BiquadState, 30> measured, predicted;
+  std::array<BandPassState, 15> measured, predicted;
   // band-passed energies: measured, predicted, and their cross energy
   std::array<double, kLeafImus> e_mm{}, e_pp{}, e_mp{};
   ImuFrame last;  // the last frame with every sample finite

@@ -1,5 +1,6 @@
 #include "train/sequences.h"
 
+#include "core/biquad.h"
 #include "core/flat.h"
 #include "synth/imu_sim.h"
 
@@ -42,9 +43,21 @@ void joints_flat(const std::array<Vec3, body::kNumJoints>& j, float* x69) {
   for (int k = 1; k < body::kNumJoints; ++k) put(j[size_t(k)], x69 + 3 * (k - 1));
 }
 
+// the band-passed kinematic targets, appended to y: every channel filtered from the clip's start
+void kin_band_targets(const SynthClip& c, const std::array<double, 2>& band_hz,
+                      std::vector<float>& y) {
+  const BandPass q = band_pass(band_hz[0], band_hz[1], c.fps);
+  std::array<BandPassState, 15> st{};
+  float a[15];
+  for (int t = 0; t < c.frames; ++t) {
+    relative_acc(c.tmpl_imu[size_t(t)], a);
+    for (int k = 0; k < 15; ++k) y.push_back(float(band_step(q, st[size_t(k)], double(a[k]))));
+  }
+}
+
 }  // namespace
 
-Sequence make_sequence(SubNet net, const SynthClip& c) {
+Sequence make_sequence(SubNet net, const SynthClip& c, const SequenceOptions& o) {
   Sequence s;
   s.frames = c.frames;
   const SubNetSpec spec = subnet_spec(net);
@@ -157,6 +170,10 @@ Sequence make_sequence(SubNet net, const SynthClip& c) {
         break;
       }
     }
+  }
+  if (net == SubNet::kin && (o.kin_band_hz[0] > 0 || o.kin_band_hz[1] > 0)) {
+    s.y.clear();
+    kin_band_targets(c, o.kin_band_hz, s.y);
   }
   return s;
 }
