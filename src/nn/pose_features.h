@@ -62,7 +62,6 @@ void kin_input(const ImuFrame& f, double fps, KinInputState& state, float* x90);
 /// Leaf-minus-root accelerations in the root frame / 20 (15): the kinematic network's target on
 /// the template, and what the wearer's sensors measure of the same quantity.
 void relative_acc(const ImuFrame& f, float* a15);
-
 /// PL-A input (108): [a_sta/20, R_sta, w_rr/4, w_dot/400, v_rb/2 (15), p_rb (15)].
 void pnp_fict_input(const PnpStatic& s, const Vec3& w_dot, const float* v_rb15, const float* p_rb15,
                     float* x108);
