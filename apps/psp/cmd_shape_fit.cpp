@@ -22,7 +22,7 @@ namespace {
 
 struct ShapeFitArgs {
   std::vector<std::string> data, val;
-  std::string models, out, split = "train";
+  std::string models, out, split = "train", dump;
   std::vector<double> seconds = {5, 10, 20, 40};
   int max_files = 0;
   pipeline::ShapeCalibration base;
@@ -100,9 +100,23 @@ void run_shape_fit(const ShapeFitArgs& a) {
     std::printf("fit after %.1f s of motion: ln h = %.4f + [%s] . features, sigma(ln h) %.4f\n",
                 r.moving_s, r.c0, fmt::format("{:.4f}", fmt::join(r.w, ", ")).c_str(), r.sigma_log);
   report("train", train, m, a.seconds);
-  if (!a.val.empty()) report("val", samples_of(a.val, "val", a, m), m, a.seconds);
+  std::vector<pipeline::ShapeSample> val;
+  if (!a.val.empty()) report("val", val = samples_of(a.val, "val", a, m), m, a.seconds);
   pipeline::write_shape_calibration(c, out);
   std::printf("wrote %s\n", out.c_str());
+  if (!a.dump.empty()) {  // every sample's features, for studies of other fits
+    std::string csv = "set,window_s,moving_s,height_m";
+    for (int i = 0; i < pipeline::kShapeFeatures; ++i) csv += fmt::format(",f{}", i);
+    csv += "\n";
+    auto rows = [&](const char* set, const std::vector<pipeline::ShapeSample>& v) {
+      for (const auto& s : v)
+        csv += fmt::format("{},{},{},{},{}\n", set, s.window_s, s.moving_seconds, s.height_m,
+                           fmt::join(s.features, ","));
+    };
+    rows("train", train);
+    if (!a.val.empty()) rows("val", val);
+    write_text_file(a.dump, csv);
+  }
 }
 
 }  // namespace
@@ -117,6 +131,7 @@ void add_shape_fit(CLI::App& app) {
   cmd->add_option("--out", a->out, "calibration file (default: MODELS/shape_calibration.json)");
   cmd->add_option("--seconds", a->seconds, "window lengths read from every series (ascending)")
       ->capture_default_str();
+  cmd->add_option("--dump", a->dump, "write every sample's features (train and val) as CSV");
   cmd->add_option("--max-files", a->max_files, "series per folder at most (0 = all)")
       ->capture_default_str();
   cmd->add_option("--band", a->base.band_high_hz, "upper edge of the compared band, Hz")
