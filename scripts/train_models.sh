@@ -39,7 +39,18 @@ synth val_adult --motions "$B1" "$H" "$CMU" "${NEW[@]}" "$B2" --split val --bodi
 "$P" train --net rv --data ra_paper ra_real ra_b2 --val val_child_paper --out "$M" --epochs 20 --lr 2e-3 --resume
 # the PNP-style estimator at 3 x 256 (the size study, docs/tracker.md: better tracking on val than
 # 2 x 128, 0.95 ms per psp frame); one thread per job: the other core is free for a second one
-"$P" train --net pnp --data est --val val_adult --out "$M" --epochs "$E" --lr 2e-3 --hidden 256 --layers 3 --threads 1 --resume
+PNP=(--net pnp --data est --val val_adult --hidden 256 --layers 3 --threads 1 --resume)
+S1=$W/pnp_stage1
+"$P" train "${PNP[@]}" --out "$S1" --epochs "$E" --lr 2e-3
+# then ten more epochs from those checkpoints at a decaying learning rate (the schedule 5e-4 ->
+# 1e-4 over 25 epochs, so 1.8e-4 -> 1e-4 from epoch 16; the constant 2e-3 leaves the val error
+# noisy: joint MSE 3.5e-4 -> 1.8e-4, docs/model-card.md) for
+# joint, rot and vel (the others as stage 1 left them); a network already (being) fine-tuned is kept
+for n in fict leaf contact; do [ -f "$M/pnp_$n.json" ] || cp "$S1/pnp_$n".{npz,json} "$M/"; done
+for n in joint rot vel; do
+  [ -f "$M/pnp_$n.json" ] || [ -f "$M/pnp_$n.ckpt" ] || cp "$S1/pnp_$n.ckpt" "$M/"
+done
+"$P" train "${PNP[@]}" --out "$M" --epochs $((E + 10)) --lr 5e-4 --lr-final 1e-4
 "$P" train --net pip --data est --val val_adult --out "$M" --epochs "$E" --lr 2e-3 --resume
 for v in val_child_paper val_child_real; do "$P" net-eval --models "$M" --data $v --nets ra,rv --json "$M/eval_$v.json" > /dev/null; done
 "$P" net-eval --models "$M" --data val_adult --nets pnp,pip --json "$M/eval_val_adult.json" > /dev/null

@@ -875,16 +875,16 @@ TEST(LiveEndToEnd, LossyReorderedLoopbackMatchesOfflineOutsideTheGap) {
   for (const Mat3& R : live.motion.R_local) ASSERT_TRUE(R.allFinite());
   const body::Motion& ref = offline.motion;
   // the stated tolerance (docs/live.md): outside the gap and the second after it, the mean joint
-  // rotation difference is below 0.35 deg and 95 % of frames are within 1 deg (0.25 with the v1
-  // networks; the v2 ones answer the held samples a little more)
+  // rotation difference is below 0.6 deg and 95 % of frames are within 2.5 deg (v1: 0.25 / -,
+  // v2: 0.35 / 1; the fine-tuned v2 estimator answers the held accelerations more: 0.46 / 2.0)
   const eval::MotionDiff d = eval::diff_motions(live.motion, live.time_s, ref, {{3.0, 5.0}});
   std::printf(
       "[ live ] lossy loopback vs offline outside the gap: mean %.3f deg, p95 %.3f deg "
       "(%ld frames)\n",
       d.mean_deg, d.p95_deg, d.frames);
   EXPECT_GT(d.frames, 400);
-  EXPECT_LT(d.mean_deg, 0.35);
-  EXPECT_LT(d.p95_deg, 1.0);
+  EXPECT_LT(d.mean_deg, 0.6);
+  EXPECT_LT(d.p95_deg, 2.5);
   const eval::MotionDiff gap = eval::diff_motions(
       live.motion, live.time_s, ref, {{0, 3.0}, {4.0, 1e9}});  // inside: it differs, but sanely
   EXPECT_GT(gap.mean_deg, d.mean_deg);
