@@ -57,6 +57,12 @@ for v in val_child_paper val_child_real; do "$P" net-eval --models "$M" --data $
 # the stature from the sensors (issue 18, docs/shape.md): the kinematic network, then its
 # calibration on series of one body (40 s of train-split clips each; val series score the fit)
 "$P" train --net kin --data est ra_real ra_paper --val val_child_real --out "$M" --epochs 25 --lr 2e-3 --lr-final 1e-4 --threads 1 --resume
+# a second one trained on the compared band (its errors partly independent of the first's: the
+# estimate averages the two networks' features); psp train names it kin, so it trains apart
+if [ ! -f "$M/kin_band.json" ]; then
+  "$P" train --net kin --kin-band 0.3 1.0 --data est ra_real ra_paper --val val_child_real --out kin_band --epochs 25 --lr 2e-3 --lr-final 1e-4 --threads 1 --resume
+  cp kin_band/kin.npz "$M/kin_band.npz"; cp kin_band/kin.json "$M/kin_band.json"
+fi
 ALL=("$B1" "$H" "$CMU" "${NEW[@]}" "$B2")
 synth series_train_paper --motions "${ALL[@]}" --split train --series 40 --bodies 800 --mode paper --noise realistic --speed-range 0.8 1.25 --seed 81 --threads 1
 synth series_train_real --motions "${ALL[@]}" --split train --series 40 --bodies 800 --mode realistic --noise realistic --speed-range 0.8 1.25 --seed 82 --threads 1
@@ -65,5 +71,5 @@ synth series_val_real --motions "${ALL[@]}" --split val --series 40 --bodies 100
 # float16 weights: half the size, the same scores (docs/model-card.md); before the fit, so the
 # calibration is fitted on the kinematic network as shipped
 "$P" shrink-models "$M"
-"$P" shape-fit --models "$M" --data series_train_paper series_train_real --val series_val_paper series_val_real > "$M/shape_fit.txt"
+"$P" shape-fit --models "$M" --nets kin,kin_band --data series_train_paper series_train_real --val series_val_paper series_val_real > "$M/shape_fit.txt"
 echo "models in $M"

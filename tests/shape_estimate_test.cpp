@@ -91,7 +91,7 @@ TEST(ShapeEstimate, ABandPassedNetworkIsComparedUnfiltered) {
   const pipeline::ShapeModel banded = tiny_model({}, true), full = tiny_model({}, false);
   pipeline::ShapeState sb = pipeline::make_shape_state(banded),
                        sf = pipeline::make_shape_state(full);
-  nn::FastState net = nn::make_state(banded.kin);
+  nn::FastState net = nn::make_state(banded.kin[0].net);
   nn::KinInputState in;
   std::array<double, pipeline::kLeafImus> want{}, want_full{};
   const BandPass q = band_pass(full.cal.band_low_hz, full.cal.band_high_hz, 60);
@@ -101,7 +101,7 @@ TEST(ShapeEstimate, ABandPassedNetworkIsComparedUnfiltered) {
     pipeline::shape_step(full, sf, frames[t]);
     float x[90], y[15];
     nn::kin_input(frames[t], 60, in, x);
-    nn::fast_step(banded.kin, net, x, y);
+    nn::fast_step(banded.kin[0].net, net, x, y);
     for (int k = 0; k < 15; ++k) {
       const double b = band_step(q, st[size_t(k)], double(y[k]));
       if (double(t + 1) <= banded.cal.warmup_s * 60) continue;
@@ -110,10 +110,50 @@ TEST(ShapeEstimate, ABandPassedNetworkIsComparedUnfiltered) {
     }
   }
   for (int i = 0; i < pipeline::kLeafImus; ++i) {
-    EXPECT_NEAR(sb.e_pp[size_t(i)], want[size_t(i)], 1e-6 * want[size_t(i)]) << i;
-    EXPECT_NEAR(sf.e_pp[size_t(i)], want_full[size_t(i)], 1e-6 * want_full[size_t(i)]) << i;
+    EXPECT_NEAR(sb.kin[0].e_pp[size_t(i)], want[size_t(i)], 1e-6 * want[size_t(i)]) << i;
+    EXPECT_NEAR(sf.kin[0].e_pp[size_t(i)], want_full[size_t(i)], 1e-6 * want_full[size_t(i)]) << i;
     EXPECT_GT(std::abs(want[size_t(i)] - want_full[size_t(i)]), 1e-3 * want[size_t(i)]) << i;
     EXPECT_DOUBLE_EQ(sb.e_mm[size_t(i)], sf.e_mm[size_t(i)]) << i;  // the measurement alike
+  }
+}
+
+// Two networks: each gives the ten features and the estimate averages them; a model folder with
+// both loads them as its calibration names them, and a missing one is named.
+TEST(ShapeEstimate, TwoNetworksAverageTheirFeatures) {
+  const std::string dir = ::testing::TempDir() + "/two_kin_models";
+  std::filesystem::create_directories(dir);
+  nn::RnnConfig c = nn::subnet_spec(nn::SubNet::kin).config;
+  c.hidden = 8;
+  c.layers = 1;
+  nn::Rnn(c, 3).export_npz(dir + "/kin.npz");
+  nn::Rnn(c, 4).export_npz(dir + "/kin_band.npz");
+  std::ofstream(dir + "/kin_band.json") << R"({"target_band_hz": [0.3, 1.0]})";
+  pipeline::ShapeCalibration cal;
+  cal.networks = {"kin", "kin_band"};
+  pipeline::write_shape_calibration(cal, dir + "/shape_calibration.json");
+  const pipeline::ShapeModel both = pipeline::load_shape_model(dir, 60);
+  ASSERT_EQ(both.kin.size(), 2u);
+  EXPECT_FALSE(both.kin[0].band_passed);
+  EXPECT_TRUE(both.kin[1].band_passed);
+  const pipeline::ShapeModel a =
+      pipeline::make_shape_model(nn::load_fast_net(dir + "/kin.npz"), {}, 60);
+  const pipeline::ShapeModel b =
+      pipeline::make_shape_model(nn::load_fast_net(dir + "/kin_band.npz"), {}, 60, {0.3, 1.0});
+  const std::vector<ImuFrame> frames = session(2, 8);
+  const auto ea = pipeline::estimate_stature(a, frames), eb = pipeline::estimate_stature(b, frames),
+             e2 = pipeline::estimate_stature(both, frames);
+  ASSERT_TRUE(ea.informative && eb.informative && e2.informative);
+  for (int i = 0; i < pipeline::kShapeFeatures; ++i) {
+    EXPECT_NEAR(e2.features[size_t(i)], (ea.features[size_t(i)] + eb.features[size_t(i)]) / 2, 1e-9)
+        << i;
+    EXPECT_GT(std::abs(ea.features[size_t(i)] - eb.features[size_t(i)]), 1e-6) << i;
+  }
+  std::filesystem::remove(dir + "/kin_band.npz");
+  try {
+    pipeline::load_shape_model(dir, 60);
+    FAIL() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("kin_band.npz"), std::string::npos) << e.what();
   }
 }
 
@@ -137,7 +177,7 @@ TEST(ShapeEstimate, TheNetworksBandIsReadAndMustBeTheCalibrations) {
   cal.band_high_hz = 2.0;  // the network predicts 0.3-1 Hz: not comparable
   try {
     tiny_model(cal, false);  // a full-band network goes with any band
-    pipeline::make_shape_model(tiny_model().kin, cal, 60, {0.3, 1.0});
+    pipeline::make_shape_model(tiny_model().kin[0].net, cal, 60, {0.3, 1.0});
     FAIL() << "accepted";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("0.3-1 Hz"), std::string::npos) << e.what();

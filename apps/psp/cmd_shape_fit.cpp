@@ -80,17 +80,21 @@ void run_shape_fit(const ShapeFitArgs& a) {
   const std::string dir = io::resolve_model_dir(a.models);
   const std::string out =
       a.out.empty() ? (std::filesystem::path(dir) / "shape_calibration.json").string() : a.out;
-  nn::FastNet kin = nn::load_fast_net((std::filesystem::path(dir) / "kin.npz").string());
-  // a network trained on band-passed targets fixes the band (kin.json): compared in it
-  const std::array<double, 2> kin_band = pipeline::kin_target_band(dir);
   pipeline::ShapeCalibration base = a.base;
-  if (kin_band[0] > 0) {
-    base.band_low_hz = kin_band[0];
-    base.band_high_hz = kin_band[1];
-    std::fprintf(stderr, "shape-fit: the network predicts the band %g-%g Hz: compared there\n",
-                 kin_band[0], kin_band[1]);
+  std::vector<nn::FastNet> kin;
+  std::vector<std::array<double, 2>> bands;
+  for (const std::string& name : base.networks) {
+    kin.push_back(nn::load_fast_net((std::filesystem::path(dir) / (name + ".npz")).string()));
+    bands.push_back(pipeline::kin_target_band(dir, name));
+    // a network trained on band-passed targets fixes the band (NAME.json): compared in it
+    if (bands.back()[0] > 0 && base.band_low_hz != bands.back()[0]) {
+      base.band_low_hz = bands.back()[0];
+      base.band_high_hz = bands.back()[1];
+      std::fprintf(stderr, "shape-fit: %s predicts the band %g-%g Hz: compared there\n",
+                   name.c_str(), base.band_low_hz, base.band_high_hz);
+    }
   }
-  pipeline::ShapeModel m = pipeline::make_shape_model(std::move(kin), base, 60, kin_band);
+  pipeline::ShapeModel m = pipeline::make_shape_model(std::move(kin), bands, base, 60);
   const auto train = samples_of(a.data, a.split.c_str(), a, m);
   pipeline::ShapeCalibration c = pipeline::fit_shape_calibration(train, base);
   c.fitted_on = fmt::format("psp shape-fit: {} samples of {} ({} split), windows {}", train.size(),
@@ -130,6 +134,10 @@ void add_shape_fit(CLI::App& app) {
   cmd->add_option("--models", a->models, "folder with kin.npz (default: the shipped models/)");
   cmd->add_option("--out", a->out, "calibration file (default: MODELS/shape_calibration.json)");
   cmd->add_option("--seconds", a->seconds, "window lengths read from every series (ascending)")
+      ->capture_default_str();
+  cmd->add_option("--nets", a->base.networks,
+                  "the kinematic networks (MODELS/NAME.npz) whose features are averaged")
+      ->delimiter(',')
       ->capture_default_str();
   cmd->add_option("--dump", a->dump, "write every sample's features (train and val) as CSV");
   cmd->add_option("--max-files", a->max_files, "series per folder at most (0 = all)")

@@ -33,6 +33,8 @@ bool ShapeCalibration::validate(std::string* error) const {
       .need(still_gyro >= 0, "still_gyro", still_gyro, ">= 0 rad/s")
       .need(rows_ok, "rows", double(rows.size()),
             "at least one; finite, sigma_log > 0, moving_s > 0 and ascending")
+      .need(!networks.empty() && networks.size() <= 4, "networks", double(networks.size()),
+            "1 to 4 kinematic networks")
       .ok();
 }
 
@@ -48,27 +50,42 @@ bool ShapeParams::validate(std::string* error) const {
       .ok();
 }
 
-ShapeModel make_shape_model(nn::FastNet kin, const ShapeCalibration& cal, double fps,
-                            std::array<double, 2> kin_band_hz) {
+ShapeModel make_shape_model(std::vector<nn::FastNet> kin,
+                            const std::vector<std::array<double, 2>>& kin_band_hz,
+                            const ShapeCalibration& cal, double fps) {
   std::string err;
   if (!cal.validate(&err)) throw Error("shape calibration: " + err);
-  const bool banded = kin_band_hz[0] > 0 || kin_band_hz[1] > 0;
-  if (banded && (std::abs(kin_band_hz[0] - cal.band_low_hz) > 1e-9 ||
-                 std::abs(kin_band_hz[1] - cal.band_high_hz) > 1e-9))
-    throw Error(fmt::format(
-        "the kinematic network predicts the band {}-{} Hz, the calibration compares {}-{} Hz "
-        "(psp shape-fit takes the network's band)",
-        kin_band_hz[0], kin_band_hz[1], cal.band_low_hz, cal.band_high_hz));
-  if (kin.config.in != 90 || kin.config.out != 15)
-    throw Error("not a kinematic network (90 inputs, 15 outputs expected; psp train --net kin)");
+  if (kin.empty() || kin.size() != kin_band_hz.size() || kin.size() != cal.networks.size())
+    throw Error(fmt::format("shape estimate: {} kinematic networks for a calibration of {}",
+                            kin.size(), cal.networks.size()));
   if (!(fps > 4 * cal.band_high_hz)) throw Error("shape estimate: the sample rate is too low");
   ShapeModel m;
-  m.kin = std::move(kin);
+  for (size_t k = 0; k < kin.size(); ++k) {
+    const auto& b = kin_band_hz[k];
+    const bool banded = b[0] > 0 || b[1] > 0;
+    if (banded &&
+        (std::abs(b[0] - cal.band_low_hz) > 1e-9 || std::abs(b[1] - cal.band_high_hz) > 1e-9))
+      throw Error(fmt::format(
+          "the kinematic network {} predicts the band {}-{} Hz, the calibration compares {}-{} "
+          "Hz (psp shape-fit takes the network's band)",
+          cal.networks[k], b[0], b[1], cal.band_low_hz, cal.band_high_hz));
+    if (kin[k].config.in != 90 || kin[k].config.out != 15)
+      throw Error("not a kinematic network (90 inputs, 15 outputs expected; psp train --net kin)");
+    m.kin.push_back({std::move(kin[k]), banded});
+  }
   m.cal = cal;
   m.fps = fps;
   m.band = band_pass(cal.band_low_hz, cal.band_high_hz, fps);
-  m.kin_band_passed = banded;
   return m;
+}
+
+ShapeModel make_shape_model(nn::FastNet kin, const ShapeCalibration& cal, double fps,
+                            std::array<double, 2> kin_band_hz) {
+  std::vector<nn::FastNet> nets;
+  nets.push_back(std::move(kin));
+  ShapeCalibration one = cal;
+  one.networks.resize(1);
+  return make_shape_model(std::move(nets), {kin_band_hz}, one, fps);
 }
 
 ShapeCalibration read_shape_calibration(const std::string& path) {
@@ -100,6 +117,8 @@ ShapeCalibration read_shape_calibration(const std::string& path) {
       std::copy(w.begin(), w.end(), row.w.begin());
       c.rows.push_back(row);
     }
+    field = "networks";  // older files: the one network, kin
+    c.networks = j.value("networks", std::vector<std::string>{"kin"});
     c.fitted_on = j.value("fitted_on", "");
   } catch (const nlohmann::json::exception& e) {
     throw Error(path + ": " + field + ": " + e.what());
@@ -120,6 +139,7 @@ void write_shape_calibration(const ShapeCalibration& c, const std::string& path)
                             {"warmup_s", c.warmup_s},
                             {"still_gyro", c.still_gyro},
                             {"rows", rows},
+                            {"networks", c.networks},
                             {"fitted_on", c.fitted_on}};
   write_text_file(path, j.dump(2) + "\n");
 }
@@ -141,8 +161,8 @@ double log_stature(const ShapeCalibration& cal, const std::array<double, kShapeF
   return y;
 }
 
-std::array<double, 2> kin_target_band(const std::string& dir) {
-  const std::string path = (std::filesystem::path(dir) / "kin.json").string();
+std::array<double, 2> kin_target_band(const std::string& dir, const std::string& name) {
+  const std::string path = (std::filesystem::path(dir) / (name + ".json")).string();
   if (!std::filesystem::exists(path)) return {0, 0};
   try {
     const nlohmann::json j = nlohmann::json::parse(TextFile::load(path).content());
@@ -158,32 +178,42 @@ std::array<double, 2> kin_target_band(const std::string& dir) {
 
 ShapeModel load_shape_model(const std::string& dir, double fps) {
   const std::filesystem::path d(dir);
-  const std::string net = (d / "kin.npz").string(), cal = (d / "shape_calibration.json").string();
+  const std::string cal_path = (d / "shape_calibration.json").string();
+  const ShapeCalibration cal = read_shape_calibration(cal_path);
+  std::vector<nn::FastNet> nets;
+  std::vector<std::array<double, 2>> bands;
+  std::string net = cal_path;
   try {
-    return make_shape_model(nn::load_fast_net(net), read_shape_calibration(cal), fps,
-                            kin_target_band(dir));
+    for (const std::string& name : cal.networks) {
+      net = (d / (name + ".npz")).string();
+      nets.push_back(nn::load_fast_net(net));
+      bands.push_back(kin_target_band(dir, name));
+    }
+    return make_shape_model(std::move(nets), bands, cal, fps);
   } catch (const Error& e) {
     const std::string what = e.what();
-    if (what.rfind(net, 0) == 0 || what.rfind(cal, 0) == 0) throw;
+    if (what.rfind(d.string(), 0) == 0) throw;  // names its file already
     throw Error(net + ": " + what);
   }
 }
 
 ShapeState make_shape_state(const ShapeModel& m) {
   ShapeState s;
-  s.net = nn::make_state(m.kin);
+  for (const KinNetwork& k : m.kin) s.kin.push_back({nn::make_state(k.net), {}, {}, {}});
   shape_reset(m, s);
   return s;
 }
 
 void shape_reset(const ShapeModel& m, ShapeState& s) {
-  nn::fast_reset(m.kin, s.net);
+  for (size_t k = 0; k < m.kin.size(); ++k) {
+    nn::fast_reset(m.kin[k].net, s.kin[k].net);
+    s.kin[k].predicted = {};
+    s.kin[k].e_pp = {};
+    s.kin[k].e_mp = {};
+  }
   s.kin_input = {};
   s.measured = {};
-  s.predicted = {};
   s.e_mm = {};
-  s.e_pp = {};
-  s.e_mp = {};
   s.have = false;
   s.frames = s.moving_frames = s.held_frames = 0;
 }
@@ -205,21 +235,28 @@ void shape_step(const ShapeModel& m, ShapeState& s, const ImuFrame& frame) {
   if (!s.have) return;
   const ImuFrame& f = s.last;
   float x[90], y[15], a[15];
+  double mm[15];
   nn::kin_input(f, m.fps, s.kin_input, x);
-  nn::fast_step(m.kin, s.net, x, y);
   nn::relative_acc(f, a);
   const bool counts = double(s.frames) > m.cal.warmup_s * m.fps;
   double fastest = 0;
   for (int i = 0; i < kImus; ++i) fastest = std::max(fastest, f.gyro_m[size_t(i)].norm());
   if (counts && fastest >= m.cal.still_gyro) ++s.moving_frames;
   for (int k = 0; k < 15; ++k) {
-    const double mm = band_step(m.band, s.measured[size_t(k)], double(a[k]));
-    const double pp =
-        m.kin_band_passed ? double(y[k]) : band_step(m.band, s.predicted[size_t(k)], double(y[k]));
-    if (!counts) continue;
-    s.e_mm[size_t(k / 3)] += mm * mm;
-    s.e_pp[size_t(k / 3)] += pp * pp;
-    s.e_mp[size_t(k / 3)] += mm * pp;
+    mm[k] = band_step(m.band, s.measured[size_t(k)], double(a[k]));
+    if (counts) s.e_mm[size_t(k / 3)] += mm[k] * mm[k];
+  }
+  for (size_t n = 0; n < m.kin.size(); ++n) {
+    ShapeState::Kin& st = s.kin[n];
+    nn::fast_step(m.kin[n].net, st.net, x, y);
+    for (int k = 0; k < 15; ++k) {
+      const double pp = m.kin[n].band_passed
+                            ? double(y[k])
+                            : band_step(m.band, st.predicted[size_t(k)], double(y[k]));
+      if (!counts) continue;
+      st.e_pp[size_t(k / 3)] += pp * pp;
+      st.e_mp[size_t(k / 3)] += mm[k] * pp;
+    }
   }
 }
 
@@ -230,16 +267,19 @@ ShapeEstimate shape_current(const ShapeModel& m, const ShapeState& s, const Shap
   e.seconds = double(s.frames) / m.fps;
   e.moving_seconds = double(s.moving_frames) / m.fps;
   bool ratios = true;
-  for (int i = 0; i < kLeafImus; ++i) {
-    const double mm = s.e_mm[size_t(i)], pp = s.e_pp[size_t(i)];
-    ratios = ratios && mm > 0 && pp > 0 && std::isfinite(mm) && std::isfinite(pp);
-    if (!ratios) break;
-    // a prediction hardly correlated with the measurement (correlation < kMinCorrelation) gives
-    // no cross-energy estimate: bounded there instead of the logarithm of a tiny (or negative) mp
-    const double mp = std::max(s.e_mp[size_t(i)], kMinCorrelation * std::sqrt(mm * pp));
-    e.features[size_t(i)] = 0.5 * std::log(mm / pp);
-    e.features[size_t(kLeafImus + i)] = std::log(mm / mp);
-  }
+  const double share = 1.0 / double(m.kin.size());  // the networks' features averaged
+  for (size_t n = 0; n < m.kin.size() && ratios; ++n)
+    for (int i = 0; i < kLeafImus; ++i) {
+      const double mm = s.e_mm[size_t(i)], pp = s.kin[n].e_pp[size_t(i)];
+      ratios = ratios && mm > 0 && pp > 0 && std::isfinite(mm) && std::isfinite(pp);
+      if (!ratios) break;
+      // a prediction hardly correlated with the measurement (correlation < kMinCorrelation)
+      // gives no cross-energy estimate: bounded there instead of the logarithm of a tiny (or
+      // negative) mp
+      const double mp = std::max(s.kin[n].e_mp[size_t(i)], kMinCorrelation * std::sqrt(mm * pp));
+      e.features[size_t(i)] += share * 0.5 * std::log(mm / pp);
+      e.features[size_t(kLeafImus + i)] += share * std::log(mm / mp);
+    }
   if (!ratios) e.features = {};
   if (!ratios || e.moving_seconds < p.min_moving_s) {
     e.height_m = p.prior_mean_m;

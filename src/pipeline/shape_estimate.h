@@ -45,7 +45,9 @@ struct ShapeCalibration {
     double sigma_log = 0.3;
   };
   std::vector<Row> rows{Row{}};  // ascending moving_s
-  std::string fitted_on;         // what the fit read, for the record
+  // the kinematic networks of the model folder the fit averaged the features of (NAME.npz)
+  std::vector<std::string> networks{"kin"};
+  std::string fitted_on;  // what the fit read, for the record
   bool validate(std::string* error) const;
 };
 
@@ -59,14 +61,21 @@ struct ShapeParams {
   bool validate(std::string* error) const;
 };
 
+/// One kinematic network (SubNet::kin: 90 size-free inputs -> 15 template accelerations / 20).
+struct KinNetwork {
+  nn::FastNet net;
+  // trained on band-passed targets (psp train --net kin --kin-band, the calibration's band): its
+  // outputs are compared as they are, unfiltered
+  bool band_passed = false;
+};
+
 struct ShapeModel {
-  nn::FastNet kin;  // SubNet::kin: 90 size-free inputs -> 15 template accelerations / 20
+  // one or more (the calibration's networks): each gives the ten features, which are averaged
+  // (their errors are partly independent: docs/shape.md)
+  std::vector<KinNetwork> kin;
   ShapeCalibration cal;
   double fps = 60;
   BandPass band;  // the calibration's band
-  // the network was trained on band-passed targets (psp train --net kin --kin-band, the
-  // calibration's band): its outputs are compared as they are, unfiltered
-  bool kin_band_passed = false;
 };
 
 /// From a network and a calibration (checks both; throws psp::Error). `kin_band_hz` (low, high):
@@ -74,22 +83,31 @@ struct ShapeModel {
 /// calibration's.
 ShapeModel make_shape_model(nn::FastNet kin, const ShapeCalibration& cal, double fps,
                             std::array<double, 2> kin_band_hz = {0, 0});
-/// The band DIR/kin.json says the network's targets were filtered to ({0, 0}: the full band, also
-/// when there is no kin.json).
-std::array<double, 2> kin_target_band(const std::string& model_dir);
-/// Reads DIR/kin.npz (and kin.json's target band) and DIR/shape_calibration.json; throws
-/// psp::Error naming the file.
+/// The same for several networks (one band each), as many as cal.networks names.
+ShapeModel make_shape_model(std::vector<nn::FastNet> kin,
+                            const std::vector<std::array<double, 2>>& kin_band_hz,
+                            const ShapeCalibration& cal, double fps);
+/// The band DIR/NAME.json says the network's targets were filtered to ({0, 0}: the full band, also
+/// when there is no such file).
+std::array<double, 2> kin_target_band(const std::string& model_dir,
+                                      const std::string& name = "kin");
+/// Reads DIR/shape_calibration.json and the networks it names (DIR/NAME.npz, NAME.json's target
+/// band); throws psp::Error naming the file.
 ShapeModel load_shape_model(const std::string& model_dir, double fps);
 ShapeCalibration read_shape_calibration(const std::string& json_path);
 void write_shape_calibration(const ShapeCalibration& cal, const std::string& json_path);
 
 struct ShapeState {
-  nn::FastState net;
   nn::KinInputState kin_input;
   // 15 channels (5 sensors x 3 axes), each through a high-pass then a low-pass section
-  std::array<BandPassState, 15> measured, predicted;
-  // band-passed energies: measured, predicted, and their cross energy
-  std::array<double, kLeafImus> e_mm{}, e_pp{}, e_mp{};
+  std::array<BandPassState, 15> measured;
+  std::array<double, kLeafImus> e_mm{};  // band-passed energy of the measurement
+  struct Kin {                           // one per network
+    nn::FastState net;
+    std::array<BandPassState, 15> predicted;
+    std::array<double, kLeafImus> e_pp{}, e_mp{};  // predicted, and cross energy with measured
+  };
+  std::vector<Kin> kin;
   ImuFrame last;  // the last frame with every sample finite
   bool have = false;
   long frames = 0, moving_frames = 0, held_frames = 0;
