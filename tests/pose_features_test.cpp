@@ -27,6 +27,16 @@ std::array<Mat3, kNumJoints> random_pose(std::mt19937& rng, double amp) {
   return R;
 }
 
+// a motion on the template body, synthesized as psp synth writes it
+synth::SynthClip template_clip(const body::Motion& m, const std::string& name) {
+  synth::SampledBody b;
+  b.shape = body::template_body();
+  b.imu_offsets = body::embedded_tables().template_imu_offsets;
+  const std::string path = ::testing::TempDir() + "/" + name + ".npz";
+  io::write_npz(path, synth::make_sequence(m, b, {}, nullptr));
+  return synth::load_synth_clip(path);
+}
+
 TEST(PoseFeatures, AssemblyInvertsTheReducedRotations) {
   std::mt19937 rng(3);
   std::array<Mat3, kNumJoints> R = random_pose(rng, 0.5);
@@ -73,12 +83,7 @@ TEST(PoseFeatures, FictitiousTargetOfASpinIsCentripetal) {
     m.frame(t)[0] = axis_rotation(1, w * t / 60.0);
     m.root_w[size_t(t)] = Vec3(0, 1.5, 0);
   }
-  synth::SampledBody b;
-  b.shape = body::template_body();
-  b.imu_offsets = body::embedded_tables().template_imu_offsets;
-  const std::string path = ::testing::TempDir() + "/spin.npz";
-  io::write_npz(path, synth::make_sequence(m, b, {}, nullptr));
-  const synth::SynthClip clip = synth::load_synth_clip(path);
+  const synth::SynthClip clip = template_clip(m, "spin");
   const nn::Sequence s = train::make_sequence(nn::SubNet::pnp_fict, clip);
   ASSERT_EQ(s.frames, 120);
   double worst = 0;
@@ -108,12 +113,7 @@ TEST(PoseFeatures, BandPassedKinTargetsAreTheFullBandOnesFiltered) {
     m.frame(t)[18] = axis_rotation(1, 0.5 + 0.4 * s);  // L_Elbow
     m.root_w[size_t(t)] = Vec3(0.1 * s, 1.0, 0);
   }
-  synth::SampledBody b;
-  b.shape = body::template_body();
-  b.imu_offsets = body::embedded_tables().template_imu_offsets;
-  const std::string path = ::testing::TempDir() + "/sway.npz";
-  io::write_npz(path, synth::make_sequence(m, b, {}, nullptr));
-  const synth::SynthClip clip = synth::load_synth_clip(path);
+  const synth::SynthClip clip = template_clip(m, "sway");
   train::SequenceOptions o;
   o.kin_band_hz = {0.3, 1.0};
   const nn::Sequence full = train::make_sequence(nn::SubNet::kin, clip);
