@@ -81,20 +81,17 @@ void run_shape_fit(const ShapeFitArgs& a) {
   const std::string out =
       a.out.empty() ? (std::filesystem::path(dir) / "shape_calibration.json").string() : a.out;
   pipeline::ShapeCalibration base = a.base;
-  std::vector<nn::FastNet> kin;
-  std::vector<std::array<double, 2>> bands;
   for (const std::string& name : base.networks) {
-    kin.push_back(nn::load_fast_net((std::filesystem::path(dir) / (name + ".npz")).string()));
-    bands.push_back(pipeline::kin_target_band(dir, name));
     // a network trained on band-passed targets fixes the band (NAME.json): compared in it
-    if (bands.back()[0] > 0 && base.band_low_hz != bands.back()[0]) {
-      base.band_low_hz = bands.back()[0];
-      base.band_high_hz = bands.back()[1];
+    const std::array<double, 2> b = pipeline::kin_target_band(dir, name);
+    if (b[0] > 0 && (b[0] != base.band_low_hz || b[1] != base.band_high_hz)) {
+      base.band_low_hz = b[0];
+      base.band_high_hz = b[1];
       std::fprintf(stderr, "shape-fit: %s predicts the band %g-%g Hz: compared there\n",
-                   name.c_str(), base.band_low_hz, base.band_high_hz);
+                   name.c_str(), b[0], b[1]);
     }
   }
-  pipeline::ShapeModel m = pipeline::make_shape_model(std::move(kin), bands, base, 60);
+  pipeline::ShapeModel m = pipeline::load_shape_model(dir, base, 60);
   const auto train = samples_of(a.data, a.split.c_str(), a, m);
   pipeline::ShapeCalibration c = pipeline::fit_shape_calibration(train, base);
   c.fitted_on = fmt::format("psp shape-fit: {} samples of {} ({} split), windows {}", train.size(),

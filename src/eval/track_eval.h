@@ -40,7 +40,8 @@ struct TrackScore {
 };
 
 /// Diagnosis (psp eval --oracle): which stages get the truth instead of the networks' output
-/// (pipeline::TrackerOracle): the pose, the joint velocities (user's body), the foot contacts.
+/// (pipeline::TrackerOracle): the template's accelerations (R_a's output), the pose, the joint
+/// velocities (user's body), the foot contacts.
 struct OracleStages {
   bool acc = false, pose = false, velocity = false, contact = false;
   bool any() const { return acc || pose || velocity || contact; }

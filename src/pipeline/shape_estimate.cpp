@@ -177,12 +177,16 @@ std::array<double, 2> kin_target_band(const std::string& dir, const std::string&
 }
 
 ShapeModel load_shape_model(const std::string& dir, double fps) {
+  return load_shape_model(
+      dir, read_shape_calibration((std::filesystem::path(dir) / "shape_calibration.json").string()),
+      fps);
+}
+
+ShapeModel load_shape_model(const std::string& dir, const ShapeCalibration& cal, double fps) {
   const std::filesystem::path d(dir);
-  const std::string cal_path = (d / "shape_calibration.json").string();
-  const ShapeCalibration cal = read_shape_calibration(cal_path);
   std::vector<nn::FastNet> nets;
   std::vector<std::array<double, 2>> bands;
-  std::string net = cal_path;
+  std::string net = d.string();
   try {
     for (const std::string& name : cal.networks) {
       net = (d / (name + ".npz")).string();

@@ -94,6 +94,8 @@ std::array<double, 2> kin_target_band(const std::string& model_dir,
 /// Reads DIR/shape_calibration.json and the networks it names (DIR/NAME.npz, NAME.json's target
 /// band); throws psp::Error naming the file.
 ShapeModel load_shape_model(const std::string& model_dir, double fps);
+/// The same with a calibration given (psp shape-fit: the one it is about to fit).
+ShapeModel load_shape_model(const std::string& model_dir, const ShapeCalibration& cal, double fps);
 ShapeCalibration read_shape_calibration(const std::string& json_path);
 void write_shape_calibration(const ShapeCalibration& cal, const std::string& json_path);
 
