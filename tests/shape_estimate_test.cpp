@@ -217,36 +217,56 @@ TEST(ShapeEstimate, LostSamplesAreHeldAndCounted) {
   EXPECT_NE(std::string(none.message).find("all six"), std::string::npos) << none.message;
 }
 
-TEST(ShapeEstimate, TheFitRecoversAKnownCalibrationPerWindowAndItsFileRoundTrips) {
+// Samples from a known calibration: per window, ln h linear in the features plus the pairs' terms,
+// its noise growing with the features' decorrelation by a known slope.
+struct ShapeTruth {
+  double window_s, moving_s, c0, sigma, slope;
+  std::array<double, pipeline::kShapeFeatures> w;
+  std::array<double, pipeline::kShapePairs> q;
+};
+
+std::vector<pipeline::ShapeSample> samples_of_truth(const std::vector<ShapeTruth>& truth, int n) {
   std::mt19937 rng(7);
   std::normal_distribution<double> n01(0, 1);
-  struct Truth {
-    double window_s, moving_s, c0, sigma;
-    std::array<double, pipeline::kShapeFeatures> w;
-  };
-  const std::array<Truth, 2> truth{
-      Truth{5, 4, 0.40, 0.10, {0.2, 0.1, 0.1, 0.1, 0.0, 0.1, 0.0, -0.1, 0.0, 0.05}},
-      Truth{40, 36, 0.55, 0.02, {0.3, 0.3, 0.2, 0.2, 0.1, 0.0, 0.1, 0.0, 0.2, 0.0}}};
   std::vector<pipeline::ShapeSample> samples;
-  for (const Truth& t : truth)
-    for (int k = 0; k < 2000; ++k) {
+  for (const ShapeTruth& t : truth)
+    for (int k = 0; k < n; ++k) {
       pipeline::ShapeSample s;
+      for (double& x : s.features) x = 0.3 * n01(rng);
+      const auto pairs = pipeline::shape_pairs(s.features);
       double log_h = t.c0;
-      for (int i = 0; i < pipeline::kShapeFeatures; ++i)
-        log_h += t.w[size_t(i)] * (s.features[size_t(i)] = 0.3 * n01(rng));
+      for (size_t i = 0; i < s.features.size(); ++i) log_h += t.w[i] * s.features[i];
+      for (size_t i = 0; i < pairs.size(); ++i) log_h += t.q[i] * pairs[i];
+      const double d = pipeline::shape_decorrelation(s.features);  // mean 0 here
       s.window_s = t.window_s;
       s.moving_seconds = t.moving_s;
-      s.height_m = std::exp(log_h + t.sigma * n01(rng));
+      s.height_m = std::exp(log_h + (t.sigma + t.slope * d) * n01(rng));
       samples.push_back(s);
     }
+  return samples;
+}
+
+TEST(ShapeEstimate, TheFitRecoversAKnownCalibrationPerWindowAndItsFileRoundTrips) {
+  std::array<double, pipeline::kShapePairs> q{};
+  q[0] = 0.5;   // arms x arms
+  q[7] = -0.4;  // legs x legs-cross
+  const std::vector<ShapeTruth> truth{
+      ShapeTruth{5, 4, 0.40, 0.10, 0.0, {0.2, 0.1, 0.1, 0.1, 0.0, 0.1, 0.0, -0.1, 0.0, 0.05}, {}},
+      ShapeTruth{40, 36, 0.55, 0.02, 0.02, {0.3, 0.3, 0.2, 0.2, 0.1, 0.0, 0.1, 0.0, 0.2, 0.0}, q}};
+  const std::vector<pipeline::ShapeSample> samples = samples_of_truth(truth, 4000);
   const pipeline::ShapeCalibration c = pipeline::fit_shape_calibration(samples, {});
   ASSERT_EQ(c.rows.size(), 2u);
   for (size_t r = 0; r < 2; ++r) {
     EXPECT_NEAR(c.rows[r].moving_s, truth[r].moving_s, 1e-9);
     EXPECT_NEAR(c.rows[r].c0, truth[r].c0, 0.01);
     EXPECT_NEAR(c.rows[r].sigma_log, truth[r].sigma, 0.1 * truth[r].sigma);
+    EXPECT_NEAR(c.rows[r].sigma_slope, truth[r].slope, 0.2 * truth[r].sigma + 0.005);
     for (int i = 0; i < pipeline::kShapeFeatures; ++i)
       EXPECT_NEAR(c.rows[r].w[size_t(i)], truth[r].w[size_t(i)], 0.03) << i;
+    for (int i = 0; i < pipeline::kShapePairs; ++i)
+      EXPECT_NEAR(c.rows[r].q[size_t(i)], truth[r].q[size_t(i)], 0.1) << "pair " << i;
+    EXPECT_LT(c.rows[r].lo[2], -0.8);  // the range seen: +-3.5 sigma of 0.3 at 4,000 samples
+    EXPECT_GT(c.rows[r].hi[2], 0.8);
   }
   // at a row's seconds that row; between rows interpolated in ln(seconds); beyond them the ends
   const std::array<double, pipeline::kShapeFeatures> x{0.1, -0.2, 0.3,  0.0, 0.1,
@@ -255,11 +275,24 @@ TEST(ShapeEstimate, TheFitRecoversAKnownCalibrationPerWindowAndItsFileRoundTrips
   const double y4 = pipeline::log_stature(c, x, 4, &s4),
                y100 = pipeline::log_stature(c, x, 100, &s100);
   const double y12 = pipeline::log_stature(c, x, 12, &s12);  // ln 12 halfway between ln 4, ln 36
-  EXPECT_NEAR(s4, c.rows[0].sigma_log, 1e-12);
-  EXPECT_NEAR(s100, c.rows[1].sigma_log, 1e-12);
+  const double d = pipeline::shape_decorrelation(x);
+  EXPECT_NEAR(d, (0.2 + 0.2 - 0.4 - 0.0 - 0.1) / 5, 1e-12);
+  EXPECT_NEAR(s4, c.rows[0].sigma_log + c.rows[0].sigma_slope * (d - c.rows[0].d_mean), 1e-12);
+  EXPECT_NEAR(s100, c.rows[1].sigma_log + c.rows[1].sigma_slope * (d - c.rows[1].d_mean), 1e-12);
   EXPECT_NEAR(y12, (y4 + y100) / 2, 1e-9);
   EXPECT_NEAR(s12, (s4 + s100) / 2, 1e-9);
   EXPECT_NEAR(pipeline::log_stature(c, x, 1, nullptr), y4, 1e-12);
+  // features beyond the fit's range are clamped to it: no quadratic extrapolation
+  std::array<double, pipeline::kShapeFeatures> far = x, edge = x;
+  far[0] = 50, edge[0] = c.rows[1].hi[0];
+  EXPECT_NEAR(pipeline::log_stature(c, far, 36, nullptr),
+              pipeline::log_stature(c, edge, 36, nullptr), 1e-12);
+  // a worse match between prediction and measurement is never more confident
+  std::array<double, pipeline::kShapeFeatures> poor = x;
+  for (int i = 0; i < pipeline::kLeafImus; ++i) poor[size_t(pipeline::kLeafImus + i)] += 1;
+  double s_poor = 0;
+  pipeline::log_stature(c, poor, 36, &s_poor);
+  EXPECT_GT(s_poor, s100 + 0.9 * c.rows[1].sigma_slope);
   const std::string path = ::testing::TempDir() + "/shape_calibration.json";
   pipeline::write_shape_calibration(c, path);
   const pipeline::ShapeCalibration back = pipeline::read_shape_calibration(path);
@@ -267,8 +300,27 @@ TEST(ShapeEstimate, TheFitRecoversAKnownCalibrationPerWindowAndItsFileRoundTrips
   EXPECT_DOUBLE_EQ(back.rows[1].c0, c.rows[1].c0);
   EXPECT_DOUBLE_EQ(back.rows[0].w[3], c.rows[0].w[3]);
   EXPECT_DOUBLE_EQ(back.rows[0].w[8], c.rows[0].w[8]);
+  EXPECT_DOUBLE_EQ(back.rows[1].q[7], c.rows[1].q[7]);
+  EXPECT_DOUBLE_EQ(back.rows[1].hi[0], c.rows[1].hi[0]);
   EXPECT_DOUBLE_EQ(back.rows[1].sigma_log, c.rows[1].sigma_log);
+  EXPECT_DOUBLE_EQ(back.rows[1].sigma_slope, c.rows[1].sigma_slope);
+  EXPECT_DOUBLE_EQ(back.rows[1].d_mean, c.rows[1].d_mean);
   EXPECT_THROW(pipeline::fit_shape_calibration({samples.begin(), samples.begin() + 5}, {}), Error);
+}
+
+// A calibration of the previous format (linear rows, constant sigma) still reads, and means that.
+TEST(ShapeEstimate, ALinearCalibrationOfTheOlderFormatReadsAsLinear) {
+  const std::string path = ::testing::TempDir() + "/shape_calibration_3.json";
+  std::ofstream(path) << R"({"format": "psp-shape-calibration-3", "band_low_hz": 0.3,
+    "band_high_hz": 1, "warmup_s": 1, "still_gyro": 0.5, "rows": [{"moving_s": 5, "c0": 0.5,
+    "w": [0.1, 0, 0, 0, 0, 0, 0, 0, 0, 0], "sigma_log": 0.05}]})";
+  const pipeline::ShapeCalibration c = pipeline::read_shape_calibration(path);
+  std::array<double, pipeline::kShapeFeatures> x{};
+  x[0] = 30, x[5] = 10;  // far out and poorly matched: neither clamped nor less trusted
+  double sigma = 0;
+  EXPECT_NEAR(pipeline::log_stature(c, x, 5, &sigma), 0.5 + 0.1 * 30, 1e-12);
+  EXPECT_NEAR(sigma, 0.05, 1e-12);
+  EXPECT_EQ(c.networks, std::vector<std::string>{"kin"});
 }
 
 TEST(ShapeEstimate, ABadCalibrationFileNamesTheFileAndTheField) {

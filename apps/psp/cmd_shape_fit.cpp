@@ -28,25 +28,34 @@ struct ShapeFitArgs {
   pipeline::ShapeCalibration base;
 };
 
+// where a sample came from, for --dump (studies of other fits)
+struct SampleSource {
+  std::string folder;
+  std::array<float, body::kNumBones> b{};  // the series' body, m
+};
+
 // every series' estimate state read at each window length, as fitting samples
 std::vector<pipeline::ShapeSample> samples_of(const std::vector<std::string>& folders,
                                               const char* split, const ShapeFitArgs& a,
-                                              const pipeline::ShapeModel& m) {
-  std::vector<std::string> files;
+                                              const pipeline::ShapeModel& m,
+                                              std::vector<SampleSource>* sources = nullptr) {
+  std::vector<std::pair<std::string, std::string>> files;  // folder, file
   for (const std::string& d : folders) {
     std::vector<std::string> f = synth::synth_files(d, split);
     if (a.max_files > 0 && int(f.size()) > a.max_files) f.resize(size_t(a.max_files));
-    files.insert(files.end(), f.begin(), f.end());
+    for (std::string& x : f) files.emplace_back(d, std::move(x));
   }
   if (files.empty()) throw Error("shape-fit: no series in " + folders[0] + " (" + split + ")");
   std::vector<pipeline::ShapeSample> out;
   Progress bar(std::string("series ") + split, long(files.size()));
-  for (const std::string& f : files) {
+  for (const auto& [folder, f] : files) {
     const synth::SynthClip c = synth::load_synth_clip(f);
     const auto est = pipeline::estimates_after(m, c.tgt_imu, a.seconds);
-    for (size_t w = 0; w < est.size(); ++w)
-      if (est[w].informative)
-        out.push_back({est[w].features, a.seconds[w], est[w].moving_seconds, c.tgt_height});
+    for (size_t w = 0; w < est.size(); ++w) {
+      if (!est[w].informative) continue;
+      out.push_back({est[w].features, a.seconds[w], est[w].moving_seconds, c.tgt_height});
+      if (sources) sources->push_back({folder, c.tgt_b});
+    }
     bar.tick();
   }
   bar.done();
@@ -92,7 +101,8 @@ void run_shape_fit(const ShapeFitArgs& a) {
     }
   }
   pipeline::ShapeModel m = pipeline::load_shape_model(dir, base, 60);
-  const auto train = samples_of(a.data, a.split.c_str(), a, m);
+  std::vector<SampleSource> train_src, val_src;
+  const auto train = samples_of(a.data, a.split.c_str(), a, m, &train_src);
   pipeline::ShapeCalibration c = pipeline::fit_shape_calibration(train, base);
   c.fitted_on = fmt::format("psp shape-fit: {} samples of {} ({} split), windows {}", train.size(),
                             fmt::join(a.data, " "), a.split, fmt::join(a.seconds, " "));
@@ -102,20 +112,23 @@ void run_shape_fit(const ShapeFitArgs& a) {
                 r.moving_s, r.c0, fmt::format("{:.4f}", fmt::join(r.w, ", ")).c_str(), r.sigma_log);
   report("train", train, m, a.seconds);
   std::vector<pipeline::ShapeSample> val;
-  if (!a.val.empty()) report("val", val = samples_of(a.val, "val", a, m), m, a.seconds);
+  if (!a.val.empty()) report("val", val = samples_of(a.val, "val", a, m, &val_src), m, a.seconds);
   pipeline::write_shape_calibration(c, out);
   std::printf("wrote %s\n", out.c_str());
   if (!a.dump.empty()) {  // every sample's features, for studies of other fits
-    std::string csv = "set,window_s,moving_s,height_m";
+    std::string csv = "set,folder,window_s,moving_s,height_m";
     for (int i = 0; i < pipeline::kShapeFeatures; ++i) csv += fmt::format(",f{}", i);
+    for (int i = 0; i < body::kNumBones; ++i) csv += fmt::format(",b{}", i);
     csv += "\n";
-    auto rows = [&](const char* set, const std::vector<pipeline::ShapeSample>& v) {
-      for (const auto& s : v)
-        csv += fmt::format("{},{},{},{},{}\n", set, s.window_s, s.moving_seconds, s.height_m,
-                           fmt::join(s.features, ","));
+    auto rows = [&](const char* set, const std::vector<pipeline::ShapeSample>& v,
+                    const std::vector<SampleSource>& src) {
+      for (size_t i = 0; i < v.size(); ++i)
+        csv += fmt::format("{},{},{},{},{},{},{}\n", set, src[i].folder, v[i].window_s,
+                           v[i].moving_seconds, v[i].height_m, fmt::join(v[i].features, ","),
+                           fmt::join(src[i].b, ","));
     };
-    rows("train", train);
-    if (!a.val.empty()) rows("val", val);
+    rows("train", train, train_src);
+    if (!a.val.empty()) rows("val", val, val_src);
     write_text_file(a.dump, csv);
   }
 }

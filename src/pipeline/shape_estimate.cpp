@@ -20,8 +20,10 @@ bool ShapeCalibration::validate(std::string* error) const {
   bool rows_ok = !rows.empty();
   for (size_t k = 0; k < rows.size(); ++k) {
     const Row& r = rows[k];
-    bool finite = std::isfinite(r.c0);
+    bool finite = std::isfinite(r.c0) && std::isfinite(r.sigma_slope) && std::isfinite(r.d_mean);
     for (double x : r.w) finite = finite && std::isfinite(x);
+    for (double x : r.q) finite = finite && std::isfinite(x);
+    for (int i = 0; i < kShapeFeatures; ++i) finite = finite && r.lo[size_t(i)] <= r.hi[size_t(i)];
     rows_ok = rows_ok && finite && r.sigma_log > 0 && r.moving_s > 0 &&
               (k == 0 || r.moving_s > rows[k - 1].moving_s);
   }
@@ -32,7 +34,7 @@ bool ShapeCalibration::validate(std::string* error) const {
       .need(warmup_s >= 0, "warmup_s", warmup_s, ">= 0 s")
       .need(still_gyro >= 0, "still_gyro", still_gyro, ">= 0 rad/s")
       .need(rows_ok, "rows", double(rows.size()),
-            "at least one; finite, sigma_log > 0, moving_s > 0 and ascending")
+            "at least one; finite, lo <= hi, sigma_log > 0, moving_s > 0 and ascending")
       .need(!networks.empty() && networks.size() <= 4, "networks", double(networks.size()),
             "1 to 4 kinematic networks")
       .ok();
@@ -93,8 +95,10 @@ ShapeCalibration read_shape_calibration(const std::string& path) {
   std::string field = "format";
   try {
     const nlohmann::json j = nlohmann::json::parse(TextFile::load(path).content());
-    if (j.at("format").get<std::string>() != "psp-shape-calibration-3")
-      throw Error(path + ": format: psp-shape-calibration-3 expected (psp shape-fit writes it)");
+    // format 3: linear rows with a constant sigma (what the defaults of q, lo, hi, slope give)
+    const std::string format = j.at("format").get<std::string>();
+    if (format != "psp-shape-calibration-4" && format != "psp-shape-calibration-3")
+      throw Error(path + ": format: psp-shape-calibration-4 expected (psp shape-fit writes it)");
     for (auto [name, v] : {std::pair{"band_low_hz", &c.band_low_hz},
                            {"band_high_hz", &c.band_high_hz},
                            {"warmup_s", &c.warmup_s},
@@ -115,6 +119,18 @@ ShapeCalibration read_shape_calibration(const std::string& path) {
         throw Error(path + ": " + field + ".w: " + std::to_string(kShapeFeatures) +
                     " weights expected");
       std::copy(w.begin(), w.end(), row.w.begin());
+      auto read_array = [&](const char* name, auto& out) {
+        if (!r.contains(name)) return;
+        const auto v = r.at(name).get<std::vector<double>>();
+        if (v.size() != out.size())
+          throw Error(fmt::format("{}: {}.{}: {} values expected", path, field, name, out.size()));
+        std::copy(v.begin(), v.end(), out.begin());
+      };
+      read_array("q", row.q);
+      read_array("lo", row.lo);
+      read_array("hi", row.hi);
+      row.sigma_slope = r.value("sigma_slope", 0.0);
+      row.d_mean = r.value("d_mean", 0.0);
       c.rows.push_back(row);
     }
     field = "networks";  // older files: the one network, kin
@@ -130,10 +146,22 @@ ShapeCalibration read_shape_calibration(const std::string& path) {
 
 void write_shape_calibration(const ShapeCalibration& c, const std::string& path) {
   nlohmann::json rows = nlohmann::json::array();
-  for (const auto& r : c.rows)
-    rows.push_back(
-        {{"moving_s", r.moving_s}, {"c0", r.c0}, {"w", r.w}, {"sigma_log", r.sigma_log}});
-  const nlohmann::json j = {{"format", "psp-shape-calibration-3"},
+  for (const auto& r : c.rows) {
+    nlohmann::json row = {{"moving_s", r.moving_s},
+                          {"c0", r.c0},
+                          {"w", r.w},
+                          {"q", r.q},
+                          {"sigma_log", r.sigma_log},
+                          {"sigma_slope", r.sigma_slope},
+                          {"d_mean", r.d_mean}};
+    // an unbounded range (no fit: JSON has no infinity) is left out, which reads back as it
+    if (std::all_of(r.lo.begin(), r.lo.end(), [](double v) { return std::isfinite(v); }))
+      row["lo"] = r.lo;
+    if (std::all_of(r.hi.begin(), r.hi.end(), [](double v) { return std::isfinite(v); }))
+      row["hi"] = r.hi;
+    rows.push_back(row);
+  }
+  const nlohmann::json j = {{"format", "psp-shape-calibration-4"},
                             {"band_low_hz", c.band_low_hz},
                             {"band_high_hz", c.band_high_hz},
                             {"warmup_s", c.warmup_s},
@@ -144,7 +172,24 @@ void write_shape_calibration(const ShapeCalibration& c, const std::string& path)
   write_text_file(path, j.dump(2) + "\n");
 }
 
-double log_stature(const ShapeCalibration& cal, const std::array<double, kShapeFeatures>& x,
+std::array<double, kShapePairs> shape_pairs(const std::array<double, kShapeFeatures>& x) {
+  const std::array<double, kShapeGroups> g{(x[0] + x[1]) / 2, (x[2] + x[3]) / 2, x[4],
+                                           (x[5] + x[6]) / 2, (x[7] + x[8]) / 2, x[9]};
+  static_assert(kLeafImus == 5 && kShapeGroups == 6, "groups: arms, legs, head; twice");
+  std::array<double, kShapePairs> p{};
+  size_t k = 0;
+  for (int a = 0; a < kShapeGroups; ++a)
+    for (int b = a; b < kShapeGroups; ++b) p[k++] = g[size_t(a)] * g[size_t(b)];
+  return p;
+}
+
+double shape_decorrelation(const std::array<double, kShapeFeatures>& x) {
+  double d = 0;
+  for (int i = 0; i < kLeafImus; ++i) d += x[size_t(kLeafImus + i)] - x[size_t(i)];
+  return d / kLeafImus;
+}
+
+double log_stature(const ShapeCalibration& cal, const std::array<double, kShapeFeatures>& raw,
                    double moving_s, double* sigma_log) {
   const auto& R = cal.rows;
   size_t k = 0;  // rows k and k + 1 bracket the seconds (or k = the nearest end)
@@ -154,10 +199,20 @@ double log_stature(const ShapeCalibration& cal, const std::array<double, kShapeF
     f = std::log(moving_s / R[k].moving_s) / std::log(R[k + 1].moving_s / R[k].moving_s);
   const ShapeCalibration::Row& a = R[k];
   const ShapeCalibration::Row& b = R[std::min(k + 1, R.size() - 1)];
+  std::array<double, kShapeFeatures> x = raw;
+  for (size_t i = 0; i < x.size(); ++i)  // within what both rows' fits saw
+    x[i] = std::clamp(x[i], std::min(a.lo[i], b.lo[i]), std::max(a.hi[i], b.hi[i]));
+  const std::array<double, kShapePairs> pairs = shape_pairs(x);
   double y = (1 - f) * a.c0 + f * b.c0;
-  for (int i = 0; i < kShapeFeatures; ++i)
-    y += ((1 - f) * a.w[size_t(i)] + f * b.w[size_t(i)]) * x[size_t(i)];
-  if (sigma_log) *sigma_log = (1 - f) * a.sigma_log + f * b.sigma_log;
+  for (size_t i = 0; i < x.size(); ++i) y += ((1 - f) * a.w[i] + f * b.w[i]) * x[i];
+  for (size_t i = 0; i < pairs.size(); ++i) y += ((1 - f) * a.q[i] + f * b.q[i]) * pairs[i];
+  if (sigma_log) {
+    const double d = shape_decorrelation(raw);
+    auto row_sigma = [d](const ShapeCalibration::Row& r) {
+      return std::max(r.sigma_log + r.sigma_slope * (d - r.d_mean), 0.5 * r.sigma_log);
+    };
+    *sigma_log = (1 - f) * row_sigma(a) + f * row_sigma(b);
+  }
   return y;
 }
 
@@ -333,22 +388,38 @@ namespace {
 
 ShapeCalibration::Row fit_row(const std::vector<const ShapeSample*>& samples) {
   const long n = long(samples.size());
-  Eigen::MatrixXd A(n, kShapeFeatures + 1);
-  Eigen::VectorXd y(n);
+  Eigen::MatrixXd A(n, 1 + kShapeFeatures + kShapePairs);
+  Eigen::VectorXd y(n), d(n);
   ShapeCalibration::Row row;
   row.moving_s = 0;
+  row.lo.fill(HUGE_VAL);
+  row.hi.fill(-HUGE_VAL);
   for (long k = 0; k < n; ++k) {
+    const auto& x = samples[size_t(k)]->features;
+    const std::array<double, kShapePairs> pairs = shape_pairs(x);
     A(k, 0) = 1;
-    for (int i = 0; i < kShapeFeatures; ++i) A(k, i + 1) = samples[size_t(k)]->features[size_t(i)];
+    for (int i = 0; i < kShapeFeatures; ++i) A(k, 1 + i) = x[size_t(i)];
+    for (int i = 0; i < kShapePairs; ++i) A(k, 1 + kShapeFeatures + i) = pairs[size_t(i)];
+    for (size_t i = 0; i < x.size(); ++i)
+      row.lo[i] = std::min(row.lo[i], x[i]), row.hi[i] = std::max(row.hi[i], x[i]);
     y(k) = std::log(samples[size_t(k)]->height_m);
+    d(k) = shape_decorrelation(x);
     row.moving_s += samples[size_t(k)]->moving_seconds / double(n);
   }
-  const Eigen::VectorXd x = A.colPivHouseholderQr().solve(y);
-  row.c0 = x(0);
-  for (int i = 0; i < kShapeFeatures; ++i) row.w[size_t(i)] = x(i + 1);
+  const Eigen::VectorXd c = A.colPivHouseholderQr().solve(y);
+  row.c0 = c(0);
+  for (int i = 0; i < kShapeFeatures; ++i) row.w[size_t(i)] = c(1 + i);
+  for (int i = 0; i < kShapePairs; ++i) row.q[size_t(i)] = c(1 + kShapeFeatures + i);
   // residuals of a least-squares fit understate the error by n / (n - p)
-  row.sigma_log = std::sqrt((A * x - y).squaredNorm() / double(std::max(n - A.cols(), 1L)));
+  const Eigen::VectorXd res = A * c - y;
+  row.sigma_log = std::sqrt(res.squaredNorm() / double(std::max(n - A.cols(), 1L)));
   row.sigma_log = std::max(row.sigma_log, 1e-4);
+  // E|res| = sqrt(2 / pi) sigma for a normal error: |res| regressed on d gives sigma's slope
+  row.d_mean = d.mean();
+  const Eigen::VectorXd dc = d.array() - row.d_mean;
+  if (dc.squaredNorm() > 0)
+    row.sigma_slope =  // never more confident for a worse match
+        std::max(0.0, std::sqrt(M_PI / 2) * dc.dot(res.cwiseAbs()) / dc.squaredNorm());
   return row;
 }
 

@@ -14,6 +14,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -29,20 +30,35 @@ constexpr int kLeafImus = kImus - 1;  // the ratios: every sensor against the pe
 // 0.5 ln(mm / pp); [5, 10) from the cross energy, ln(mm / mp), which a prediction error
 // uncorrelated with the truth does not bias (it inflates pp, not mp)
 constexpr int kShapeFeatures = 2 * kLeafImus;
+// the calibration's second-order terms: products of six group means of the features (both arms,
+// both legs, the head; each for the energy and the cross estimate), which let the fit tell a
+// body's proportions (a short-armed adult, a child) from its size; 6 * 7 / 2 products
+constexpr int kShapeGroups = 6;
+constexpr int kShapePairs = kShapeGroups * (kShapeGroups + 1) / 2;
 
 /// Fitted by `psp shape-fit` (models/shape_calibration.json).
 struct ShapeCalibration {
   double band_low_hz = 0.3, band_high_hz = 1.0;  // the band both accelerations are compared in
   double warmup_s = 1.0;                         // the filters settle before energies count
   double still_gyro = 0.5;  // rad/s: a frame whose fastest sensor turns slower is still
-  // after `moving_s` seconds of motion: ln(height_m) = c0 + sum_i w_i feature_i, with the
-  // residual sigma_log (1 sigma of ln height); between rows the coefficients are interpolated in
-  // ln(seconds), outside them the nearest row holds
+  // after `moving_s` seconds of motion: ln(height_m) = c0 + sum_i w_i feature_i + sum_k q_k
+  // pair_k (shape_pairs), the features first clamped to the range the fit saw (no quadratic
+  // extrapolation); 1 sigma of ln height: sigma_log + sigma_slope (d - d_mean), at least half
+  // sigma_log, d the mean decorrelation of the leaf sensors (shape_decorrelation: a prediction
+  // that matches the measurement poorly is trusted less). Between rows the coefficients are
+  // interpolated in ln(seconds), outside them the nearest row holds.
   struct Row {
     double moving_s = 10;
     double c0 = 0.5699;  // ln(1.768 m): the template's stature, before any fit
     std::array<double, kShapeFeatures> w{0.2, 0.2, 0.2, 0.2, 0.2};  // energies only
+    std::array<double, kShapePairs> q{};
+    std::array<double, kShapeFeatures> lo, hi;  // the fit's feature range (default: unbounded)
     double sigma_log = 0.3;
+    double sigma_slope = 0, d_mean = 0;
+    Row() {
+      lo.fill(-HUGE_VAL);
+      hi.fill(HUGE_VAL);
+    }
   };
   std::vector<Row> rows{Row{}};  // ascending moving_s
   // the kinematic networks of the model folder the fit averaged the features of (NAME.npz)
@@ -143,6 +159,12 @@ std::vector<ShapeEstimate> estimates_after(const ShapeModel& model,
                                            const std::vector<double>& seconds,
                                            const ShapeParams& params = {});
 
+/// The calibration's second-order terms of a feature vector (kShapeGroups group means, their
+/// products in upper-triangle order).
+std::array<double, kShapePairs> shape_pairs(const std::array<double, kShapeFeatures>& features);
+/// The leaf sensors' mean decorrelation, -mean ln(correlation of prediction and measurement) =
+/// mean(cross estimate - energy estimate), >= 0 (0: the prediction matches up to scale).
+double shape_decorrelation(const std::array<double, kShapeFeatures>& features);
 /// ln(height) and its sigma from the features after `moving_s` seconds of motion.
 double log_stature(const ShapeCalibration& cal, const std::array<double, kShapeFeatures>& features,
                    double moving_s, double* sigma_log);
@@ -153,8 +175,9 @@ struct ShapeSample {
   std::array<double, kShapeFeatures> features{};
   double window_s = 0, moving_seconds = 0, height_m = 0;
 };
-/// One row per window length: least squares of ln(height) on the features, the residuals' RMS
-/// (corrected for the fit's degrees of freedom) its sigma, at the samples' mean seconds of motion.
+/// One row per window length: least squares of ln(height) on the features and their pairs, the
+/// residuals' RMS (corrected for the fit's degrees of freedom) its sigma and their absolute value
+/// regressed on the decorrelation its slope, at the samples' mean seconds of motion.
 /// `base` gives the band and the record. Throws with < 10 samples in a window.
 ShapeCalibration fit_shape_calibration(const std::vector<ShapeSample>& samples,
                                        const ShapeCalibration& base);
