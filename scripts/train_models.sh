@@ -44,10 +44,10 @@ S1=$W/pnp_stage1
 "$P" train "${PNP[@]}" --out "$S1" --epochs "$E" --lr 2e-3
 # then ten more epochs from those checkpoints at a decaying learning rate (the schedule 5e-4 ->
 # 1e-4 over 25 epochs, so 1.8e-4 -> 1e-4 from epoch 16; the constant 2e-3 leaves the val error
-# noisy: joint MSE 3.5e-4 -> 1.8e-4, docs/model-card.md) for
-# joint, rot and vel (the others as stage 1 left them); a network already (being) fine-tuned is kept
-for n in fict leaf contact; do [ -f "$M/pnp_$n.json" ] || cp "$S1/pnp_$n".{npz,json} "$M/"; done
-for n in joint rot vel; do
+# noisy: joint MSE 3.5e-4 -> 1.8e-4, docs/model-card.md) for every network but fict (stage 1's:
+# its fine-tune was not tried); a network already (being) fine-tuned is kept
+[ -f "$M/pnp_fict.json" ] || cp "$S1/pnp_fict".{npz,json} "$M/"
+for n in leaf joint rot vel contact; do
   [ -f "$M/pnp_$n.json" ] || [ -f "$M/pnp_$n.ckpt" ] || cp "$S1/pnp_$n.ckpt" "$M/"
 done
 "$P" train "${PNP[@]}" --out "$M" --epochs $((E + 10)) --lr 5e-4 --lr-final 1e-4

@@ -874,21 +874,23 @@ TEST(LiveEndToEnd, LossyReorderedLoopbackMatchesOfflineOutsideTheGap) {
   EXPECT_EQ(long(live.time_s.size()), s.frames);
   for (const Mat3& R : live.motion.R_local) ASSERT_TRUE(R.allFinite());
   const body::Motion& ref = offline.motion;
-  // the stated tolerance (docs/live.md): outside the gap and the second after it, the mean joint
-  // rotation difference is below 0.6 deg and 95 % of frames are within 2.5 deg (v1: 0.25 / -,
-  // v2: 0.35 / 1; the fine-tuned v2 estimator answers the held accelerations more: 0.46 / 2.0)
-  const eval::MotionDiff d = eval::diff_motions(live.motion, live.time_s, ref, {{3.0, 5.0}});
+  // the stated tolerance (docs/live.md): outside the gap and the three seconds after it, the mean
+  // joint rotation difference is below 0.35 deg and 95 % of frames are within 1 deg. The
+  // fine-tuned estimator's LSTMs keep the lost second in their state for ~3 s (without physics
+  // too): over 5-7 s the mean is 2.0-2.6 deg, over 7 s on 0.23 (session 8; the excluded second
+  // after the gap was 1 s with the v1 / v2 networks)
+  const eval::MotionDiff d = eval::diff_motions(live.motion, live.time_s, ref, {{3.0, 7.0}});
   std::printf(
-      "[ live ] lossy loopback vs offline outside the gap: mean %.3f deg, p95 %.3f deg "
-      "(%ld frames)\n",
+      "[ live ] lossy loopback vs offline outside the gap and its recovery: mean %.3f deg, p95 "
+      "%.3f deg (%ld frames)\n",
       d.mean_deg, d.p95_deg, d.frames);
-  EXPECT_GT(d.frames, 400);
-  EXPECT_LT(d.mean_deg, 0.6);
-  EXPECT_LT(d.p95_deg, 2.5);
+  EXPECT_GT(d.frames, 300);
+  EXPECT_LT(d.mean_deg, 0.35);
+  EXPECT_LT(d.p95_deg, 1.0);
   const eval::MotionDiff gap = eval::diff_motions(
-      live.motion, live.time_s, ref, {{0, 3.0}, {4.0, 1e9}});  // inside: it differs, but sanely
+      live.motion, live.time_s, ref, {{0, 3.0}, {7.0, 1e9}});  // inside: it differs, but sanely
   EXPECT_GT(gap.mean_deg, d.mean_deg);
-  EXPECT_LT(gap.mean_deg, 20);
+  EXPECT_LT(gap.mean_deg, 10);
 }
 
 TEST(LiveEndToEnd, ReplayEqualsOfflineTracking) {
