@@ -63,6 +63,10 @@ target_compile_definitions(psp_core_tests PRIVATE PSP_SOURCE_DIR="${PROJECT_SOUR
 # ctest's PASS_REGULAR_EXPRESSION ignores the exit status: tests that look for a line in the
 # output run through this instead, which also needs the status expected (ok: 0, fail: not 0)
 set(PSP_EXPECT ${CMAKE_CURRENT_SOURCE_DIR}/expect_output.sh)
+# ... and none is added back: no uncommented PASS_REGULAR_EXPRESSION in this file
+add_test(NAME tests.exit_status_checked
+         COMMAND sh -c "! grep -n -v '^ *#' ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt | grep 'PASS_REGULAR_EXPRESSIO[N]'")
+set_tests_properties(tests.exit_status_checked PROPERTIES LABELS "quick")
 
 # the layer order of src/ (docs/architecture.md, Layers): every include checked
 add_test(NAME layers.includes COMMAND ${PSP_EXPECT} ok "every include follows the layer order"
