@@ -54,16 +54,25 @@ done
 "$P" train --net pip --data est --val val_adult --out "$M" --epochs "$E" --lr 2e-3 --resume
 for v in val_child_paper val_child_real; do "$P" net-eval --models "$M" --data $v --nets ra,rv --json "$M/eval_$v.json" > /dev/null; done
 "$P" net-eval --models "$M" --data val_adult --nets pnp,pip --json "$M/eval_val_adult.json" > /dev/null
-# the stature from the sensors (issue 18, docs/shape.md): the kinematic network, then its
-# calibration on series of one body (40 s of train-split clips each; val series score the fit)
-"$P" train --net kin --data est ra_real ra_paper --val val_child_real --out "$M" --epochs 25 --lr 2e-3 --lr-final 1e-4 --threads 1 --resume
+# the stature from the sensors (issue 18, docs/shape.md): the kinematic networks (25 epochs on the
+# estimators' data, then six more with every train clip once more at 0.5-1.7x tempo: a slow
+# wearer was taken for a small one, docs/shape.md "Tempo"), then their calibration on series of
+# one body (40 s of train-split clips each; val series score the fit)
+ALL=("$B1" "$H" "$CMU" "${NEW[@]}" "$B2")
+synth kin_speed --motions "${ALL[@]}" --split train --bodies 1 --mode realistic --age-range 3 60 --noise realistic --speed-range 0.5 1.7 --seed 89
+KIN=(--val val_child_real --lr 2e-3 --lr-final 1e-4 --threads 1 --resume)
+"$P" train --net kin --data est ra_real ra_paper --out kin_stage1 --epochs 25 "${KIN[@]}"
+[ -f "$M/kin.json" ] || [ -f "$M/kin.ckpt" ] || cp kin_stage1/kin.ckpt "$M/"
+"$P" train --net kin --data est ra_real ra_paper kin_speed --out "$M" --epochs 31 "${KIN[@]}"
 # a second one trained on the compared band (its errors partly independent of the first's: the
 # estimate averages the two networks' features); psp train names it kin, so it trains apart
 if [ ! -f "$M/kin_band.json" ]; then
-  "$P" train --net kin --kin-band 0.3 1.0 --data est ra_real ra_paper --val val_child_real --out kin_band --epochs 25 --lr 2e-3 --lr-final 1e-4 --threads 1 --resume
+  "$P" train --net kin --kin-band 0.3 1.0 --data est ra_real ra_paper --out kin_band_stage1 --epochs 25 "${KIN[@]}"
+  mkdir -p kin_band
+  [ -f kin_band/kin.json ] || [ -f kin_band/kin.ckpt ] || cp kin_band_stage1/kin.ckpt kin_band/
+  "$P" train --net kin --kin-band 0.3 1.0 --data est ra_real ra_paper kin_speed --out kin_band --epochs 31 "${KIN[@]}"
   cp kin_band/kin.npz "$M/kin_band.npz"; cp kin_band/kin.json "$M/kin_band.json"
 fi
-ALL=("$B1" "$H" "$CMU" "${NEW[@]}" "$B2")
 synth series_train_paper --motions "${ALL[@]}" --split train --series 40 --bodies 800 --mode paper --noise realistic --speed-range 0.8 1.25 --seed 81 --threads 1
 synth series_train_real --motions "${ALL[@]}" --split train --series 40 --bodies 800 --mode realistic --noise realistic --speed-range 0.8 1.25 --seed 82 --threads 1
 synth series_val_paper --motions "${ALL[@]}" --split val --series 40 --bodies 100 --mode paper --noise realistic --seed 83 --threads 1
