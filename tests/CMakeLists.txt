@@ -137,6 +137,15 @@ add_test(NAME cli.train_ra_sample
                  --val ${CMAKE_CURRENT_BINARY_DIR}/synth_out/train --out ${CMAKE_CURRENT_BINARY_DIR}/train_out
                  --hidden 8 --layers 1 --epochs 2 --batch 2 --window 60)
 set_tests_properties(cli.train_ra_sample PROPERTIES FIXTURES_REQUIRED synth_sample LABELS "cli")
+# fine-tuning the shipped estimator: psp train --init models --only vel starts pnp_vel from the
+# shipped (float16) weights and copies the other sub-networks, so the estimator is whole
+add_test(NAME cli.train_fine_tunes_the_shipped_estimator
+         COMMAND ${PSP_EXPECT} ok "pnp_fict taken from .*pnp_vel starts from .*models/pnp_vel.npz.*pnp validation: "
+                 $<TARGET_FILE:psp_cli> train --net pnp --init ${PROJECT_SOURCE_DIR}/models --only vel
+                 --data ${CMAKE_CURRENT_BINARY_DIR}/synth_out --val ${CMAKE_CURRENT_BINARY_DIR}/synth_out/train
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/fine_tune_out --hidden 256 --layers 3 --epochs 1
+                 --batch 2 --window 60 --lr 1e-5)
+set_tests_properties(cli.train_fine_tunes_the_shipped_estimator PROPERTIES FIXTURES_REQUIRED synth_sample LABELS "cli")
 # issue 18 end to end on the sample: a tiny kinematic network, series of one body (psp synth
 # --series), the stature calibration fitted on them, psp shape with it on the demo recording (the
 # numbers mean nothing here)

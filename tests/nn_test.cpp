@@ -354,6 +354,42 @@ TEST(FastNet, HalfWeightsGiveNearlyTheSameOutputs) {
   EXPECT_LT(fast_vs_torch(c, 5, true), 5e-3);
 }
 
+// psp train --init: a shipped network (float32, or float16 from shrink-models) is the start of a
+// fine-tune; a network of other sizes is refused, naming the file
+TEST(RnnImport, TakesTheExportedWeightsExactlyOrHalved) {
+  RnnConfig c = small_block();
+  c.init = InitKind::output;
+  const Sequence s = toy(30, c.in, c.out, 7);
+  std::vector<float> init(size_t(c.out), 0.1f);
+  Rnn trained(c, 11);
+  const std::string path = ::testing::TempDir() + "/import.npz";
+  trained.export_npz(path);
+  Rnn fresh(c, 12);
+  const std::vector<float> want = trained.run(s.x, s.frames, init.data());
+  ASSERT_NE(fresh.run(s.x, s.frames, init.data()), want);  // other seed, other weights
+  fresh.import_npz(path);
+  EXPECT_EQ(fresh.run(s.x, s.frames, init.data()), want);
+  ASSERT_GT(halve_network_file(path), 0);
+  Rnn halved(c, 13);
+  halved.import_npz(path);
+  const std::vector<float> got = halved.run(s.x, s.frames, init.data());
+  double worst = 0;
+  for (size_t k = 0; k < got.size(); ++k)
+    worst = std::max(worst, double(std::abs(got[k] - want[k])));
+  EXPECT_LT(worst, 5e-3);
+  EXPECT_GT(worst, 0.0);
+  RnnConfig other = c;
+  other.hidden = 16;
+  Rnn wrong(other, 1);
+  try {
+    wrong.import_npz(path);
+    FAIL() << "a network of other sizes was taken";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("sizes"), std::string::npos) << e.what();
+  }
+}
+
 TEST(FastNet, InitialisationChangesTheOutput) {
   RnnConfig c;
   c.in = 3;

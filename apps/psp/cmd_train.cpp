@@ -38,8 +38,10 @@ struct TrainArgs {
       max_clips = 0;
   nn::TrainParams train;
   nn::StreamParams stream;
-  std::vector<double> kin_band;  // --kin-band LOW HIGH
-  train::SequenceOptions seq;    // from kin_band
+  std::vector<double> kin_band;   // --kin-band LOW HIGH
+  std::string init;               // --init DIR: start from DIR/<subnet>.npz (fine-tune)
+  std::vector<std::string> only;  // --only: train these sub-networks, take the others from --init
+  train::SequenceOptions seq;     // from kin_band
 };
 
 // the sequences of FOLDER/train (or FOLDER itself) for each folder, as their manifests list them
@@ -156,6 +158,36 @@ nlohmann::json score_json(const eval::EstimatorScore& s) {
 
 bool is_estimator(const std::string& net) { return net == "pip" || net == "pnp"; }
 
+bool is_only(const TrainArgs& a, const std::string& name) {
+  return std::find(a.only.begin(), a.only.end(), name) != a.only.end();
+}
+
+// --only names sub-networks of --net (pnp_vel or vel) and needs --init for the rest
+void check_only(TrainArgs& a, const std::vector<nn::SubNet>& nets) {
+  if (a.only.empty()) return;
+  if (a.init.empty()) throw Error("psp train: --only needs --init (where the others come from)");
+  for (std::string& o : a.only) {
+    bool found = false;
+    for (nn::SubNet n : nets) {
+      const std::string name = nn::subnet_spec(n).name;
+      if (name == o || name == a.net + "_" + o) o = name, found = true;
+    }
+    if (!found) throw Error("psp train: --only: " + o + ": not a sub-network of " + a.net);
+  }
+}
+
+// a sub-network --only leaves out: --init's weights and record, unless --out has them already
+void copy_from_init(const TrainArgs& a, const std::string& name, const std::string& base) {
+  for (const char* ext : {".npz", ".json"}) {
+    const fs::path from = fs::path(a.init) / (name + ext), to = base + ext;
+    if (fs::exists(to)) continue;
+    if (!fs::exists(from)) throw Error("psp train: --init: " + from.string() + ": not found");
+    fs::copy_file(from, to);
+  }
+  std::fprintf(stderr, "psp train: %s taken from %s (not in --only)\n", name.c_str(),
+               a.init.c_str());
+}
+
 void run_train(TrainArgs& a) {
   const std::vector<nn::SubNet> nets = nn::subnets_of(a.net);  // validates --net
   std::string err;
@@ -205,9 +237,15 @@ void run_train(TrainArgs& a) {
   stream.world = job.world;
   stream.admit_per_step = a.train.batch;
   stream.seed = a.train.seed;
+  check_only(a, nets);
   for (nn::SubNet n : nets) {
     const nn::SubNetSpec spec = nn::subnet_spec(n);
     const std::string base = (fs::path(a.out) / spec.name).string();
+    if (!a.only.empty() && !is_only(a, spec.name)) {  // kept as --init has it
+      if (writer) copy_from_init(a, spec.name, base);
+      summary["subnets"][spec.name] = {{"copied_from", (fs::path(a.init) / spec.name).string()}};
+      continue;
+    }
     if (a.train.resume && fs::exists(base + ".json") && fs::exists(base + ".npz")) {
       std::fprintf(stderr, "psp train: %s already trained (%s.json), skipped\n", spec.name,
                    base.c_str());
@@ -223,6 +261,12 @@ void run_train(TrainArgs& a) {
     const std::unique_ptr<nn::SequenceStream> tr = training_stream(n, train_files, stream, a.seq);
     const std::vector<nn::Sequence> vq = sequences(n, quick, a.seq);
     nn::Rnn net(cfg, a.train.seed);
+    const std::string init = a.init.empty() ? "" : (fs::path(a.init) / spec.name).string() + ".npz";
+    if (!init.empty()) {  // a checkpoint in --out (--resume) still wins: Rnn::train loads it after
+      if (!fs::exists(init)) throw Error("psp train: --init: " + init + ": not found");
+      net.import_npz(init);
+      std::fprintf(stderr, "psp train: %s starts from %s\n", spec.name, init.c_str());
+    }
     nn::TrainParams p = a.train;
     p.group = group.get();
     p.progress = p.progress && writer;
@@ -282,6 +326,7 @@ void run_train(TrainArgs& a) {
                      {"window", p.window},
                      {"threads", p.threads},
                      {"resumed_at_epoch", s.first_epoch}};
+    if (!init.empty()) j["training"]["init"] = init;
     if (n == nn::SubNet::kin && banded)  // the shape estimate compares it unfiltered
       j["target_band_hz"] = a.seq.kin_band_hz;
     j["history"] = history;
@@ -358,6 +403,13 @@ void add_train(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--stop-after", a->train.stop_after,
                   "stop after N epochs of this run (continue with --resume)");
+  cmd->add_option("--init", a->init,
+                  "start every sub-network trained from DIR/<subnet>.npz (a shipped model set, "
+                  "float16 or float32: fine-tune it; with --resume a checkpoint in --out wins)");
+  cmd->add_option("--only", a->only,
+                  "train only these sub-networks (e.g. vel contact); the others are copied from "
+                  "--init")
+      ->delimiter(',');
   cmd->add_flag("--resume", a->train.resume,
                 "skip finished sub-networks, continue the current one from its checkpoint");
   cmd->callback([a] { run_train(*a); });

@@ -10,6 +10,7 @@
 #include <numeric>
 
 #include "core/error.h"
+#include "core/half.h"
 
 namespace psp::io {
 
@@ -238,8 +239,16 @@ std::vector<double> npy_doubles(const NpyArray& a, const std::string& path) {
   } else if (a.dtype == "<f8") {
     v.resize(a.bytes.size() / 8);
     if (!v.empty()) std::memcpy(v.data(), a.bytes.data(), v.size() * 8);
+  } else if (a.dtype == "<f2") {  // psp shrink-models' weights
+    v.resize(a.bytes.size() / 2);
+    for (size_t i = 0; i < v.size(); ++i) {
+      std::uint16_t h;
+      std::memcpy(&h, a.bytes.data() + 2 * i, 2);
+      v[i] = half_to_float(h);
+    }
   } else {
-    throw Error(path + ": " + a.name + ": dtype " + a.dtype + " (float32 or float64 expected)");
+    throw Error(path + ": " + a.name + ": dtype " + a.dtype +
+                " (float16, float32 or float64 expected)");
   }
   return v;
 }

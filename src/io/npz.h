@@ -31,7 +31,8 @@ std::string npy_bytes(const NpyArray& a);
 /// Writes an .npz (deflate-compressed when `compress`); replaced only when complete.
 void write_npz(const std::string& path, const std::vector<NpyArray>& arrays, bool compress = true);
 
-/// The values of a float32 / float64 array as doubles; psp::Error naming path and key otherwise.
+/// The values of a float16 / float32 / float64 array as doubles; psp::Error naming path and key
+/// otherwise.
 std::vector<double> npy_doubles(const NpyArray& a, const std::string& path);
 
 /// Reads back the names and shapes of an .npz written by write_npz (for tests and checks).

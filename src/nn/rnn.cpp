@@ -6,7 +6,9 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
+#include <map>
 #include <random>
 #include <sstream>
 
@@ -421,6 +423,38 @@ void Rnn::export_npz(const std::string& path) const {
         kv.key(), std::vector<float>(t.data_ptr<float>(), t.data_ptr<float>() + t.numel()), shape));
   }
   io::write_npz(path, arrays);
+}
+
+void Rnn::import_npz(const std::string& path) {
+  const RnnConfig& c = config();
+  std::map<std::string, io::NpyArray> arrays;
+  for (io::NpyArray& a : io::read_npz(path)) arrays[a.name] = std::move(a);
+  const auto cfg = arrays.find("psp_net_config");
+  const std::vector<double> want = {double(kNetFormat),  double(c.in),       double(c.out),
+                                    double(c.hidden),    double(c.layers),   double(c.input_linear),
+                                    double(int(c.kind)), double(int(c.init))};
+  std::vector<double> got;
+  if (cfg != arrays.end() && cfg->second.dtype == "<i4") {
+    got.resize(cfg->second.bytes.size() / 4);
+    for (size_t i = 0; i < got.size(); ++i) {
+      std::int32_t v;
+      std::memcpy(&v, cfg->second.bytes.data() + 4 * i, 4);
+      got[i] = v;
+    }
+  }
+  if (got != want)
+    throw Error(path +
+                ": psp_net_config: the network in the file has other sizes (in, out, hidden, "
+                "layers, input_linear, kind, init) than this one, or is not a psp export");
+  torch::NoGradGuard no_grad;
+  for (auto& kv : impl_->net->named_parameters()) {
+    const auto it = arrays.find(kv.key());
+    if (it == arrays.end()) throw Error(path + ": " + kv.key() + ": missing");
+    const std::vector<std::int64_t> shape(kv.value().sizes().begin(), kv.value().sizes().end());
+    if (it->second.shape != shape) throw Error(path + ": " + kv.key() + ": unexpected shape");
+    const std::vector<double> v = io::npy_doubles(it->second, path);
+    kv.value().copy_(torch::tensor(v, torch::kFloat64).reshape(shape).to(torch::kFloat32));
+  }
 }
 
 }  // namespace psp::nn

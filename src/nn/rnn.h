@@ -116,6 +116,9 @@ class Rnn {
   /// Writes the weights as an .npz of float32 arrays plus `psp_net_config` (int32), the format
   /// nn/fast_net.h reads without LibTorch.
   void export_npz(const std::string& path) const;
+  /// Takes the weights of an export_npz file (float32, or float16 from `psp shrink-models`): a
+  /// shipped network to fine-tune. psp::Error naming the file if its sizes or arrays differ.
+  void import_npz(const std::string& path);
 
  private:
   struct Impl;
