@@ -134,6 +134,70 @@ TEST(PoseFeatures, BandPassedKinTargetsAreTheFullBandOnesFiltered) {
   EXPECT_GT(energy, 1e-3);  // the sway is in the band: the check compares a real signal
 }
 
+// psp train --gaps: a lost sensor as psp live feeds it, inside its gap only; targets untouched
+TEST(SensorGaps, ALostSiteIsStillAndSilentInsideItsGapOnly) {
+  body::Motion m;
+  m.fps = 60;
+  m.resize(240);
+  for (int t = 0; t < 240; ++t) {  // arms and legs swinging: every site moves
+    const double s = std::sin(2 * M_PI * 1.0 * t / 60.0);
+    for (int j : {1, 2, 4, 5, 16, 17, 18, 19}) m.frame(t)[size_t(j)] = axis_rotation(0, 0.4 * s);
+    m.root_w[size_t(t)] = Vec3(0, 1.0, 0.5 * t / 60.0);
+  }
+  const synth::SynthClip clip = template_clip(m, "swing");
+  train::SequenceOptions o;
+  o.gap_fraction = 1;
+  const train::SensorGap g = train::sensor_gap(clip, o);
+  ASSERT_GT(g.frames, 0);
+  EXPECT_NE(g.site, kRootImu);
+  EXPECT_EQ(train::sensor_gap(clip, o).first, g.first);  // the same every epoch
+  const nn::Sequence clean = train::make_sequence(nn::SubNet::ra, clip);
+  const nn::Sequence gapped = train::make_sequence(nn::SubNet::ra, clip, o);
+  EXPECT_EQ(gapped.y, clean.y);
+  const int in = int(clean.x.size()) / clean.frames;
+  int zero = 0, changed_outside = 0;
+  for (int t = 0; t < clean.frames; ++t)
+    for (int k = 0; k < in; ++k) {
+      const size_t i = size_t(t * in + k);
+      const bool inside = t >= g.first && t < g.first + g.frames && k / 3 == g.site && k < 18;
+      if (inside)
+        zero += gapped.x[i] == 0.0f && clean.x[i] != 0.0f;
+      else
+        changed_outside += gapped.x[i] != clean.x[i];
+    }
+  EXPECT_GT(zero, g.frames);      // the site's acceleration is gone ...
+  EXPECT_EQ(changed_outside, 0);  // ... and nothing else changed
+  const nn::Sequence vel = train::make_sequence(nn::SubNet::pnp_vel, clip, o);
+  EXPECT_EQ(vel.y, train::make_sequence(nn::SubNet::pnp_vel, clip).y);
+  o.gap_fraction = 0;
+  EXPECT_EQ(train::sensor_gap(clip, o).frames, 0);
+  EXPECT_EQ(train::make_sequence(nn::SubNet::ra, clip, o).x, clean.x);
+}
+
+TEST(SensorGaps, TheFractionLengthsAndSitesAreAsAsked) {
+  train::SequenceOptions o;
+  o.gap_fraction = 0.3;
+  synth::SynthClip c;
+  c.frames = 600;
+  c.fps = 60;
+  int with = 0;
+  std::array<int, kImus> sites{};
+  for (int k = 0; k < 2000; ++k) {
+    c.path = "clip_" + std::to_string(k) + ".npz";
+    const train::SensorGap g = train::sensor_gap(c, o);
+    if (!g.frames) continue;
+    ++with;
+    ++sites[size_t(g.site)];
+    EXPECT_GE(g.frames, 18);
+    EXPECT_LE(g.frames, 90);
+    EXPECT_GE(g.first, 1);
+    EXPECT_LE(g.first + g.frames, c.frames - 1);
+  }
+  EXPECT_NEAR(with / 2000.0, 0.3, 0.04);
+  EXPECT_EQ(sites[kRootImu], 0);
+  for (int i = 0; i < 5; ++i) EXPECT_GT(sites[size_t(i)], with / 10) << "site " << i;
+}
+
 TEST(PoseMetrics, ZeroForIdenticalAndExactForAKnownHipError) {
   std::mt19937 rng(5);
   std::vector<eval::Pose> gt;

@@ -259,7 +259,9 @@ void run_train(TrainArgs& a) {
     std::fprintf(stderr, "psp train: %s (%d -> %d, %s %d x %d)\n", spec.name, cfg.in, cfg.out,
                  cfg.kind == nn::NetKind::mlp ? "MLP" : "LSTM", cfg.layers, cfg.hidden);
     const std::unique_ptr<nn::SequenceStream> tr = training_stream(n, train_files, stream, a.seq);
-    const std::vector<nn::Sequence> vq = sequences(n, quick, a.seq);
+    train::SequenceOptions val_seq = a.seq;  // validation without simulated gaps
+    val_seq.gap_fraction = 0;
+    const std::vector<nn::Sequence> vq = sequences(n, quick, val_seq);
     nn::Rnn net(cfg, a.train.seed);
     const std::string init = a.init.empty() ? "" : (fs::path(a.init) / spec.name).string() + ".npz";
     if (!init.empty()) {  // a checkpoint in --out (--resume) still wins: Rnn::train loads it after
@@ -327,10 +329,12 @@ void run_train(TrainArgs& a) {
                      {"threads", p.threads},
                      {"resumed_at_epoch", s.first_epoch}};
     if (!init.empty()) j["training"]["init"] = init;
+    if (a.seq.gap_fraction > 0)
+      j["training"]["gaps"] = {{"fraction", a.seq.gap_fraction}, {"seconds", a.seq.gap_s}};
     if (n == nn::SubNet::kin && banded)  // the shape estimate compares it unfiltered
       j["target_band_hz"] = a.seq.kin_band_hz;
     j["history"] = history;
-    const std::vector<nn::Sequence> vall = sequences(n, val, a.seq);
+    const std::vector<nn::Sequence> vall = sequences(n, val, val_seq);
     j["validation"] = own_validation(net, spec, vall);
     if (n == nn::SubNet::ra || n == nn::SubNet::rv)  // streamed through the run-time inference
       j["validation"]["streamed"] = eval::retarget_score(nn::load_fast_net(base + ".npz"), n, val);
@@ -403,6 +407,10 @@ void add_train(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--stop-after", a->train.stop_after,
                   "stop after N epochs of this run (continue with --resume)");
+  cmd->add_option("--gaps", a->seq.gap_fraction,
+                  "simulate a lost sensor (0.3-1.5 s, as psp live feeds it) in this fraction of "
+                  "the training clips")
+      ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--init", a->init,
                   "start every sub-network trained from DIR/<subnet>.npz (a shipped model set, "
                   "float16 or float32: fine-tune it; with --resume a checkpoint in --out wins)");

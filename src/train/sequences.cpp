@@ -1,5 +1,9 @@
 #include "train/sequences.h"
 
+#include <algorithm>
+#include <cmath>
+#include <random>
+
 #include "core/biquad.h"
 #include "core/flat.h"
 #include "synth/imu_sim.h"
@@ -57,6 +61,21 @@ void kin_band_targets(const SynthClip& c, const std::array<double, 2>& band_hz,
 
 }  // namespace
 
+SensorGap sensor_gap(const SynthClip& c, const SequenceOptions& o) {
+  SensorGap g;
+  if (o.gap_fraction <= 0 || c.frames < 4) return g;
+  std::uint64_t h = o.gap_seed * 0x9E3779B97F4A7C15ull;  // FNV-1a over the path, seeded
+  for (unsigned char ch : c.path) h = (h ^ ch) * 0x100000001B3ull;
+  std::mt19937_64 rng(h);
+  if (std::uniform_real_distribution<double>(0, 1)(rng) >= o.gap_fraction) return g;
+  static constexpr int kSites[5] = {0, 1, 2, 3, 4};  // every site but the pelvis (kRootImu 5)
+  g.site = kSites[std::uniform_int_distribution<int>(0, 4)(rng)];
+  const double len_s = std::uniform_real_distribution<double>(o.gap_s[0], o.gap_s[1])(rng);
+  g.frames = std::clamp(int(std::lround(len_s * c.fps)), 1, c.frames - 2);
+  g.first = std::uniform_int_distribution<int>(1, c.frames - 1 - g.frames)(rng);
+  return g;
+}
+
 Sequence make_sequence(SubNet net, const SynthClip& c, const SequenceOptions& o) {
   Sequence s;
   s.frames = c.frames;
@@ -69,8 +88,17 @@ Sequence make_sequence(SubNet net, const SynthClip& c, const SequenceOptions& o)
   float imu72[72], j69[69], r90[90], v72[72], buf[108];
   PnpStatic st, prev;
   KinInputState kin_state;
+  const SensorGap gap = sensor_gap(c, o);
+  ImuFrame lost;  // a frame of the gap: the site's last orientation, no motion
   for (int t = 0; t < c.frames; ++t) {
-    const ImuFrame& in = c.tgt_imu[size_t(t)];
+    const bool in_gap = gap.frames > 0 && t >= gap.first && t < gap.first + gap.frames;
+    if (in_gap) {
+      lost = c.tgt_imu[size_t(t)];
+      lost.R_mb[size_t(gap.site)] = c.tgt_imu[size_t(gap.first - 1)].R_mb[size_t(gap.site)];
+      lost.acc_m[size_t(gap.site)].setZero();
+      lost.gyro_m[size_t(gap.site)].setZero();
+    }
+    const ImuFrame& in = in_gap ? lost : c.tgt_imu[size_t(t)];
     const auto& jr = c.tmpl_joints_r[size_t(t)];
     joints_flat(jr, j69);
     switch (net) {

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 
 #include "nn/pose_features.h"
 #include "synth/synth_clip.h"
@@ -14,7 +15,21 @@ struct SequenceOptions {
   // shape estimate filters the measurement; RMS ~0.17 against the full band's 0.23, so no
   // rescaling); {0, 0}: the full band
   std::array<double, 2> kin_band_hz{0, 0};
+  // Simulated sensor drop-outs (psp train --gaps F): in a fraction F of the clips (chosen by a
+  // hash of the clip's path and gap_seed, so the same every epoch) one sensor other than the
+  // pelvis is lost for gap_s seconds at a random time, as psp live feeds a lost site (last
+  // orientation, zero acceleration and angular velocity; live/frame_assembler.h); the targets stay
+  // the truth, so the estimators learn to ride out a gap and forget it when the sensor returns.
+  double gap_fraction = 0;
+  std::array<double, 2> gap_s{0.3, 1.5};
+  std::uint64_t gap_seed = 1;
 };
+
+/// The simulated gap of a clip under `options` ({site, first frame, frames}; frames 0: none).
+struct SensorGap {
+  int site = 0, first = 0, frames = 0;
+};
+SensorGap sensor_gap(const synth::SynthClip& clip, const SequenceOptions& options);
 
 /// The (input, target) sequence of one network for one clip. Estimators learn the template body
 /// (targets tmpl_*, inputs the target body's signals: train them on template-sized data);
