@@ -72,23 +72,31 @@ long FastNet::parameters() const {
   return n;
 }
 
-FastNet load_fast_net(const std::string& path) {
-  Arrays a;
-  for (auto& x : io::read_npz(path)) a[x.name] = std::move(x);
-  const auto it = a.find("psp_net_config");
-  if (it == a.end() || it->second.dtype != "<i4" || it->second.bytes.size() != 8 * 4)
+RnnConfig decode_net_config(const io::NpyArray& x, const std::string& path) {
+  if (x.dtype != "<i4" || x.bytes.size() != 8 * 4)
     throw Error(path + ": psp_net_config: missing or malformed (not a network exported by psp?)");
   std::int32_t v[8];
-  std::memcpy(v, it->second.bytes.data(), sizeof v);
+  std::memcpy(v, x.bytes.data(), sizeof v);
   if (v[0] != kNetFormat)
     throw Error(path + ": psp_net_config: format " + std::to_string(v[0]) + " is not supported");
-  FastNet n;
-  RnnConfig& c = n.config;
+  RnnConfig c;
   c.in = v[1], c.out = v[2], c.hidden = v[3], c.layers = v[4], c.input_linear = v[5] != 0;
   c.kind = NetKind(v[6]), c.init = InitKind(v[7]);
   std::string err;
   if (!c.validate(&err) || v[6] < 0 || v[6] > 1 || v[7] < 0 || v[7] > 2)
     throw Error(path + ": psp_net_config: " + err);
+  return c;
+}
+
+FastNet load_fast_net(const std::string& path) {
+  Arrays a;
+  for (auto& x : io::read_npz(path)) a[x.name] = std::move(x);
+  const auto it = a.find("psp_net_config");
+  if (it == a.end())
+    throw Error(path + ": psp_net_config: missing or malformed (not a network exported by psp?)");
+  FastNet n;
+  n.config = decode_net_config(it->second, path);
+  const RnnConfig& c = n.config;
   const int H = c.hidden;
   if (c.kind == NetKind::mlp) {
     int w = c.in;

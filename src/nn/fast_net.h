@@ -11,6 +11,10 @@
 
 #include "nn/rnn.h"
 
+namespace psp::io {
+struct NpyArray;
+}
+
 namespace psp::nn {
 
 constexpr int kNetFormat = 1;  // psp_net_config[0]
@@ -38,6 +42,9 @@ struct FastState {
 
 /// Reads an exported network; throws psp::Error naming the file and the array that is wrong.
 FastNet load_fast_net(const std::string& npz_path);
+/// The sizes an exported network's `psp_net_config` array holds (load_fast_net, Rnn::import_npz);
+/// psp::Error naming the file when it is malformed or of another format.
+RnnConfig decode_net_config(const io::NpyArray& psp_net_config, const std::string& npz_path);
 /// Rewrites an exported network with its float32 arrays as float16 (half the size; outputs change
 /// by the rounding, ~1e-3 relative: docs/model-card.md). Already half: unchanged. Returns the
 /// number of arrays converted; throws psp::Error naming the file.

@@ -6,7 +6,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstring>
 #include <filesystem>
 #include <map>
 #include <random>
@@ -430,22 +429,14 @@ void Rnn::import_npz(const std::string& path) {
   std::map<std::string, io::NpyArray> arrays;
   for (io::NpyArray& a : io::read_npz(path)) arrays[a.name] = std::move(a);
   const auto cfg = arrays.find("psp_net_config");
-  const std::vector<double> want = {double(kNetFormat),  double(c.in),       double(c.out),
-                                    double(c.hidden),    double(c.layers),   double(c.input_linear),
-                                    double(int(c.kind)), double(int(c.init))};
-  std::vector<double> got;
-  if (cfg != arrays.end() && cfg->second.dtype == "<i4") {
-    got.resize(cfg->second.bytes.size() / 4);
-    for (size_t i = 0; i < got.size(); ++i) {
-      std::int32_t v;
-      std::memcpy(&v, cfg->second.bytes.data() + 4 * i, 4);
-      got[i] = v;
-    }
-  }
-  if (got != want)
+  if (cfg == arrays.end())
+    throw Error(path + ": psp_net_config: missing (not a network exported by psp?)");
+  const RnnConfig f = decode_net_config(cfg->second, path);
+  if (f.in != c.in || f.out != c.out || f.hidden != c.hidden || f.layers != c.layers ||
+      f.input_linear != c.input_linear || f.kind != c.kind || f.init != c.init)
     throw Error(path +
                 ": psp_net_config: the network in the file has other sizes (in, out, hidden, "
-                "layers, input_linear, kind, init) than this one, or is not a psp export");
+                "layers, input_linear, kind, init) than this one");
   torch::NoGradGuard no_grad;
   for (auto& kv : impl_->net->named_parameters()) {
     const auto it = arrays.find(kv.key());

@@ -68,8 +68,8 @@ SensorGap sensor_gap(const SynthClip& c, const SequenceOptions& o) {
   for (unsigned char ch : c.path) h = (h ^ ch) * 0x100000001B3ull;
   std::mt19937_64 rng(h);
   if (std::uniform_real_distribution<double>(0, 1)(rng) >= o.gap_fraction) return g;
-  static constexpr int kSites[5] = {0, 1, 2, 3, 4};  // every site but the pelvis (kRootImu 5)
-  g.site = kSites[std::uniform_int_distribution<int>(0, 4)(rng)];
+  static_assert(kRootImu == kImus - 1, "the sites drawn are those before the pelvis");
+  g.site = std::uniform_int_distribution<int>(0, kImus - 2)(rng);
   const double len_s = std::uniform_real_distribution<double>(o.gap_s[0], o.gap_s[1])(rng);
   g.frames = std::clamp(int(std::lround(len_s * c.fps)), 1, c.frames - 2);
   g.first = std::uniform_int_distribution<int>(1, c.frames - 1 - g.frames)(rng);
