@@ -118,5 +118,32 @@ TEST(Augment, HeadingTurnsTheRootOnly) {
   EXPECT_NE(draw_augment(d, 6, false).yaw, p.yaw);
 }
 
+// the template scaled by k about the floor (every offset and foot point)
+BodyShape scaled_template(double k) {
+  BodyShape b = template_body();
+  for (auto& o : b.offsets) o *= k;
+  for (auto& f : b.feet) f.heel_j *= k, f.toe_j *= k;
+  b.head_top *= k;
+  b.height *= k;
+  return b;
+}
+
+TEST(Augment, FroudeTempoIsTheSquareRootOfTheLegRatioOnTopOfTheDrawnSpeed) {
+  EXPECT_NEAR(froude_speed(template_body()), 1.0, 1e-12);
+  EXPECT_NEAR(froude_speed(scaled_template(0.64)), 1.25, 1e-12);  // a child steps faster
+  EXPECT_NEAR(froude_speed(scaled_template(1.21)), 1 / 1.1, 1e-12);
+  AugmentDraw d;
+  d.speed_min = 0.8;
+  d.speed_max = 1.25;
+  const double drawn = draw_augment(d, 9, false).speed;
+  d.froude = true;
+  EXPECT_EQ(draw_augment(d, 9, false).speed, drawn);  // the template keeps the drawn speed
+  EXPECT_NEAR(draw_augment(d, 9, false, scaled_template(0.64)).speed, drawn * 1.25, 1e-12);
+  EXPECT_EQ(draw_augment(d, 9, false, scaled_template(0.01)).speed, 4.0);  // clamped
+  BodyShape flat = template_body();
+  flat.offsets[0].y() = 0;
+  EXPECT_THROW(froude_speed(flat), Error);
+}
+
 }  // namespace
 }  // namespace psp::synth

@@ -27,7 +27,7 @@ namespace {
 struct ShapeEvalArgs {
   std::vector<std::string> motions;
   std::string split = "test", mode = "paper", models, data, json, plots;
-  std::vector<double> height_range, age_range;
+  std::vector<double> height_range, age_range, speed_range;
   int max_clips = 150;
   eval::ShapeEvalParams params;
 };
@@ -78,6 +78,8 @@ void run_shape_eval(ShapeEvalArgs& a) {
   if (a.height_range.size() == 2)
     bp.height_min = a.height_range[0], bp.height_max = a.height_range[1];
   if (a.age_range.size() == 2) bp.age_min = a.age_range[0], bp.age_max = a.age_range[1];
+  if (a.speed_range.size() == 2)
+    a.params.tempo.speed_min = a.speed_range[0], a.params.tempo.speed_max = a.speed_range[1];
   std::optional<body::GrowthTables> cdc;
   if (bp.mode == synth::BodySamplingParams::Mode::kRealistic)
     cdc = body::GrowthTables::load(io::resolve_data_dir(a.data) + "/anthropometry/cdc-growth-2000");
@@ -104,17 +106,21 @@ void run_shape_eval(ShapeEvalArgs& a) {
       pipeline::load_shape_model(io::resolve_model_dir(a.models), clips[0].fps);
   const eval::ShapeEvalSummary s =
       eval::evaluate_shape(model, clips, a.params, cdc ? &*cdc : nullptr);
-  std::printf("%s split, %zu clips, %d bodies (%s mode), realistic noise:\n", a.split.c_str(),
-              clips.size(), a.params.bodies, a.mode.c_str());
-  std::printf("| seconds | stature MAE (cm) | under 130 cm | mean sigma (cm) | within 1 sigma |\n");
-  std::printf("|---|---|---|---|---|\n");
+  std::printf("%s split, %zu clips, %d bodies (%s mode), realistic noise%s:\n", a.split.c_str(),
+              clips.size(), a.params.bodies, a.mode.c_str(),
+              a.params.tempo.froude ? ", each body at its natural (Froude) tempo" : "");
+  std::printf(
+      "| seconds | stature MAE (cm) | under 130 cm | bias (cm) | mean sigma (cm) | within 1 sigma "
+      "|\n");
+  std::printf("|---|---|---|---|---|---|\n");
   nlohmann::json j;
   for (size_t w = 0; w < a.params.seconds.size(); ++w) {
-    std::printf("| %g | %.1f | %.1f | %.1f | %.0f %% |\n", a.params.seconds[w], s.mae_cm[w],
-                s.mae_children_cm[w], s.mean_sigma_cm[w], 100 * s.within_1sigma[w]);
+    std::printf("| %g | %.1f | %.1f | %+.1f | %.1f | %.0f %% |\n", a.params.seconds[w], s.mae_cm[w],
+                s.mae_children_cm[w], s.bias_cm[w], s.mean_sigma_cm[w], 100 * s.within_1sigma[w]);
     j["windows"].push_back({{"seconds", a.params.seconds[w]},
                             {"mae_cm", s.mae_cm[w]},
                             {"mae_children_cm", s.mae_children_cm[w]},
+                            {"bias_cm", s.bias_cm[w]},
                             {"mean_sigma_cm", s.mean_sigma_cm[w]},
                             {"within_1sigma", s.within_1sigma[w]}});
   }
@@ -149,6 +155,12 @@ void add_shape_eval(CLI::App& app) {
       ->expected(2);
   cmd->add_option("--age-range", a->age_range, "realistic mode: MIN MAX age")->expected(2);
   cmd->add_option("--bodies", a->params.bodies, "bodies")->capture_default_str();
+  cmd->add_option("--speed-range", a->speed_range,
+                  "MIN MAX playback speed drawn per clip (default: the clips' own)")
+      ->expected(2);
+  cmd->add_flag("--froude", a->params.tempo.froude,
+                "every body at its natural tempo (x sqrt(template / body hip height): a child "
+                "steps faster; on top of --speed-range)");
   cmd->add_option("--seconds", a->params.seconds, "window lengths (ascending)")
       ->capture_default_str();
   cmd->add_option("--seed", a->params.seed, "seed")->capture_default_str();

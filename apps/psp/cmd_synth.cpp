@@ -44,7 +44,8 @@ struct SynthArgs {
   bool mirror = false;              // add a mirrored copy of every sequence
   std::vector<double> speed_range;  // playback speed drawn per sequence
   bool random_heading = false;
-  double series = 0;  // > 0: --bodies series of one body each doing clips for this many seconds
+  bool froude = false;  // tempo scaled to the body (synth::froude_speed)
+  double series = 0;    // > 0: --bodies series of one body each doing clips for this many seconds
 };
 
 std::pair<int, int> parse_shard(const std::string& s) {
@@ -122,6 +123,7 @@ void run_synth(const SynthArgs& a) {
     draw.speed_max = a.speed_range[1];
   }
   draw.random_heading = a.random_heading;
+  draw.froude = a.froude;
   if (!draw.validate(&err)) throw Error("--speed-range: " + err);
   std::optional<body::GrowthTables> cdc;
   if (bp.mode == synth::BodySamplingParams::Mode::kRealistic)
@@ -149,6 +151,7 @@ void run_synth(const SynthArgs& a) {
                          {"mirror", a.mirror},
                          {"speed_range", {draw.speed_min, draw.speed_max}},
                          {"random_heading", a.random_heading}};
+  if (a.froude) args["froude"] = true;          // absent otherwise: older folders stay valid
   if (a.series > 0) args["series"] = a.series;  // absent otherwise: older folders stay valid
   if (a.series > 0 && (a.split.empty() || a.mirror))
     throw Error("--series: needs --split (the series' clips are of one split) and no --mirror");
@@ -197,7 +200,7 @@ void run_synth(const SynthArgs& a) {
       synth::SequenceParams sp;
       sp.realistic_noise = a.noise == "realistic";
       sp.seed = seed + std::uint64_t(k + 1) * 15485863;
-      const synth::AugmentParams aug = synth::draw_augment(draw, sp.seed, false);
+      const synth::AugmentParams aug = synth::draw_augment(draw, sp.seed, false, b.shape);
       const body::Motion motion = aug.identity() ? gt : synth::augment(gt, aug);
       synth::SequenceInfo info;
       parts.push_back(synth::make_sequence(motion, b, sp, &info));
@@ -259,7 +262,7 @@ void run_synth(const SynthArgs& a) {
             sp_params.seed =
                 file_seed + std::uint64_t(k) * 104729 + std::uint64_t(mirrored) * 15485863;
             const synth::AugmentParams aug =
-                synth::draw_augment(draw, sp_params.seed, mirrored != 0);
+                synth::draw_augment(draw, sp_params.seed, mirrored != 0, b.shape);
             const body::Motion motion = aug.identity() ? gt : synth::augment(gt, aug);
             synth::SequenceInfo info;
             const auto arrays = synth::make_sequence(motion, b, sp_params, &info);
@@ -364,6 +367,9 @@ void add_synth(CLI::App& app) {
                   "MIN MAX playback speed drawn per sequence (e.g. 0.8 1.25)")
       ->expected(2);
   cmd->add_flag("--random-heading", a->random_heading, "turn every sequence to a random heading");
+  cmd->add_flag("--froude", a->froude,
+                "play every sequence at the body's natural tempo: x sqrt(template / body hip "
+                "height), a child's faster cadence (on top of --speed-range)");
   cmd->add_option("--series", a->series,
                   "SECONDS: instead, --bodies series, each one body doing clips of --split one "
                   "after the other for this long (long windows of one wearer: psp train --net "

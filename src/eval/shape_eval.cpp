@@ -19,14 +19,16 @@ bool ShapeEvalParams::validate(std::string* error) const {
   if (seconds.empty() || !std::is_sorted(seconds.begin(), seconds.end()) || seconds[0] <= 0)
     return fail("seconds: ascending window lengths > 0 expected");
   if (bodies < 1) return fail("bodies must be >= 1");
-  return sampling.validate(error) && shape.validate(error);
+  return sampling.validate(error) && tempo.validate(error) && shape.validate(error);
 }
 
 namespace {
 
-// the body's signals over a seeded series of the clips, at least `seconds` long
+// the body's signals over a seeded series of the clips (each at the drawn tempo), at least
+// `seconds` long
 std::vector<ImuFrame> series(const std::vector<body::Motion>& clips, const synth::SampledBody& b,
-                             double seconds, bool noise, std::uint64_t seed) {
+                             double seconds, bool noise, const synth::AugmentDraw& tempo,
+                             std::uint64_t seed) {
   std::vector<size_t> order(clips.size());
   for (size_t i = 0; i < order.size(); ++i) order[i] = i;
   std::mt19937_64 rng(seed);
@@ -39,8 +41,10 @@ std::vector<ImuFrame> series(const std::vector<body::Motion>& clips, const synth
     synth::SequenceParams sp;
     sp.realistic_noise = noise;
     sp.seed = seed * 1000003 + k;
-    const synth::SynthClip c =
-        synth::decode_synth_clip(synth::make_sequence(m, b, sp), "shape evaluation clip");
+    const synth::AugmentParams aug = synth::draw_augment(tempo, sp.seed, false, b.shape);
+    const synth::SynthClip c = synth::decode_synth_clip(
+        synth::make_sequence(aug.identity() ? m : synth::augment(m, aug), b, sp),
+        "shape evaluation clip");
     frames.insert(frames.end(), c.tgt_imu.begin(), c.tgt_imu.end());
   }
   return frames;
@@ -61,14 +65,15 @@ ShapeEvalSummary evaluate_shape(const pipeline::ShapeModel& model,
   const size_t L = p.seconds.size();
   s.mae_cm.assign(L, 0);
   s.mae_children_cm.assign(L, 0);
+  s.bias_cm.assign(L, 0);
   s.within_1sigma.assign(L, 0);
   s.mean_sigma_cm.assign(L, 0);
   Progress bar("shape eval", p.bodies);
   int children = 0;
   for (int k = 0; k < p.bodies; ++k) {
     const synth::SampledBody b = synth::sample_body(p.sampling, p.seed, k, cdc);
-    const std::vector<ImuFrame> frames =
-        series(clips, b, p.seconds.back(), p.realistic_noise, p.seed * 7919 + std::uint64_t(k));
+    const std::vector<ImuFrame> frames = series(clips, b, p.seconds.back(), p.realistic_noise,
+                                                p.tempo, p.seed * 7919 + std::uint64_t(k));
     ShapeEvalRow row;
     row.true_m = b.shape.height;
     row.age = b.age;
@@ -83,6 +88,7 @@ ShapeEvalSummary evaluate_shape(const pipeline::ShapeModel& model,
       row.sigma_m.push_back(e.sigma_m);
       const double err_cm = std::abs(e.height_m - row.true_m) * 100;
       s.mae_cm[w] += err_cm;
+      s.bias_cm[w] += (e.height_m - row.true_m) * 100;
       if (child) s.mae_children_cm[w] += err_cm;
       s.within_1sigma[w] += err_cm <= e.sigma_m * 100;
       s.mean_sigma_cm[w] += e.sigma_m * 100;
@@ -93,6 +99,7 @@ ShapeEvalSummary evaluate_shape(const pipeline::ShapeModel& model,
   bar.done();
   for (size_t w = 0; w < L; ++w) {
     s.mae_cm[w] /= p.bodies;
+    s.bias_cm[w] /= p.bodies;
     s.mae_children_cm[w] = children ? s.mae_children_cm[w] / children : NAN;
     s.within_1sigma[w] /= p.bodies;
     s.mean_sigma_cm[w] /= p.bodies;

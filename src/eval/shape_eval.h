@@ -9,6 +9,7 @@
 #include "body/growth.h"
 #include "body/motion.h"
 #include "pipeline/shape_estimate.h"
+#include "synth/augment.h"
 #include "synth/body_sampling.h"
 
 namespace psp::eval {
@@ -19,6 +20,7 @@ struct ShapeEvalParams {
   std::uint64_t seed = 1;
   synth::BodySamplingParams sampling;
   bool realistic_noise = true;
+  synth::AugmentDraw tempo;  // playback speed of every clip (--speed-range, --froude)
   pipeline::ShapeParams shape;
   bool validate(std::string* error) const;
 };
@@ -32,6 +34,7 @@ struct ShapeEvalRow {
 struct ShapeEvalSummary {
   std::vector<ShapeEvalRow> rows;
   std::vector<double> mae_cm, mae_children_cm;  // per window length; children: under 130 cm
+  std::vector<double> bias_cm;                  // mean signed error (estimate - truth)
   std::vector<double> within_1sigma;            // fraction of errors inside the stated sigma
   std::vector<double> mean_sigma_cm;
 };

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -59,7 +60,14 @@ bool AugmentDraw::validate(std::string* error) const {
   return true;
 }
 
-AugmentParams draw_augment(const AugmentDraw& d, std::uint64_t seed, bool mirror) {
+double froude_speed(const body::BodyShape& body) {
+  const double l_body = body.offsets[0].y(), l_tmpl = body::template_body().offsets[0].y();
+  if (!(l_body > 0)) throw Error("froude_speed: the body's rest hip height is not positive");
+  return std::sqrt(l_tmpl / l_body);
+}
+
+AugmentParams draw_augment(const AugmentDraw& d, std::uint64_t seed, bool mirror,
+                           const body::BodyShape& body) {
   std::mt19937_64 rng(seed ^ 0x6a09e667f3bcc909ull);
   AugmentParams p;
   p.mirror = mirror;
@@ -67,6 +75,7 @@ AugmentParams draw_augment(const AugmentDraw& d, std::uint64_t seed, bool mirror
     p.speed = std::uniform_real_distribution<double>(d.speed_min, d.speed_max)(rng);
   else
     p.speed = d.speed_min;
+  if (d.froude) p.speed = std::clamp(p.speed * froude_speed(body), 0.25, 4.0);
   if (d.random_heading) p.yaw = std::uniform_real_distribution<double>(-M_PI, M_PI)(rng);
   return p;
 }

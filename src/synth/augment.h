@@ -8,6 +8,7 @@
 #include <string>
 
 #include "body/motion.h"
+#include "body/skeleton.h"
 
 namespace psp::synth {
 
@@ -30,14 +31,23 @@ struct AugmentParams {
   bool identity() const { return !mirror && speed == 1.0 && yaw == 0.0; }
 };
 
-/// What synthesis draws per sequence: speed uniform in [speed_min, speed_max] and a uniform
-/// heading when `random_heading`, from the sequence seed (deterministic).
+/// The playback factor at which `body` moves like the template under dynamic similarity (equal
+/// Froude number v^2 / (g l), l the rest hip height): sqrt(l_template / l_body). Children step
+/// faster than adults (a 110 cm child about 1.3x an adult's cadence); source motion replayed at
+/// the adult's timing on a child's body gives it an adult's tempo.
+double froude_speed(const body::BodyShape& body);
+
+/// What synthesis draws per sequence: speed uniform in [speed_min, speed_max] (times
+/// froude_speed(body) when `froude`, clamped to 0.25..4) and a uniform heading when
+/// `random_heading`, from the sequence seed (deterministic).
 struct AugmentDraw {
   double speed_min = 1.0, speed_max = 1.0;
   bool random_heading = false;
+  bool froude = false;
   bool validate(std::string* error) const;
 };
-AugmentParams draw_augment(const AugmentDraw& d, std::uint64_t seed, bool mirror);
+AugmentParams draw_augment(const AugmentDraw& d, std::uint64_t seed, bool mirror,
+                           const body::BodyShape& body = body::template_body());
 
 body::Motion augment(const body::Motion& m, const AugmentParams& p);
 
