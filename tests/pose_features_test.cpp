@@ -198,6 +198,47 @@ TEST(SensorGaps, TheFractionLengthsAndSitesAreAsAsked) {
   for (int i = 0; i < 5; ++i) EXPECT_GT(sites[size_t(i)], with / 10) << "site " << i;
 }
 
+TEST(SensorHolds, AMissingSampleIsHeldAsTheLiveAssemblerHoldsIt) {
+  body::Motion m;
+  m.fps = 60;
+  m.resize(600);
+  for (int t = 0; t < 600; ++t) {  // every site turning
+    const double s = std::sin(2 * M_PI * 0.7 * t / 60.0);
+    for (int j : {1, 2, 4, 5, 15, 16, 17, 18, 19})
+      m.frame(t)[size_t(j)] = axis_rotation(0, 0.5 * s);
+    m.root_w[size_t(t)] = Vec3(0, 1.0, 0.5 * t / 60.0);
+  }
+  const synth::SynthClip clip = template_clip(m, "turning");
+  train::SequenceOptions o;
+  o.hold_rate = 0.05;
+  const std::vector<ImuFrame> in = train::live_inputs(clip, o);
+  ASSERT_EQ(in.size(), clip.tgt_imu.size());
+  EXPECT_EQ(train::live_inputs(clip, o)[300].acc_m[2], in[300].acc_m[2]);  // the same every epoch
+  long held = 0, fresh = 0;
+  for (size_t t = 1; t < in.size(); ++t)
+    for (size_t i = 0; i < size_t(kRootImu); ++i) {  // the pelvis glides: a hold looks fresh
+      const ImuFrame &f = in[t], &truth = clip.tgt_imu[t], &last = in[t - 1];
+      if (f.acc_m[i] == truth.acc_m[i] && f.R_mb[i] == truth.R_mb[i]) {
+        ++fresh;
+        continue;
+      }
+      ++held;  // the last acceleration and angular velocity, the orientation turned on with it
+      EXPECT_EQ(f.acc_m[i], last.acc_m[i]);
+      EXPECT_EQ(f.gyro_m[i], last.gyro_m[i]);
+      EXPECT_LT((f.R_mb[i] - so3_exp(last.gyro_m[i] / 60.0) * last.R_mb[i]).norm(), 1e-12);
+    }
+  EXPECT_NEAR(double(held) / double(held + fresh), 0.05, 0.01);
+  o.hold_rate = 0;
+  const std::vector<ImuFrame> none = train::live_inputs(clip, o);
+  for (size_t t = 0; t < in.size(); ++t) EXPECT_EQ(none[t].acc_m[3], clip.tgt_imu[t].acc_m[3]);
+  // the held inputs reach the sequence; the targets stay the truth
+  o.hold_rate = 0.05;
+  const nn::Sequence a = train::make_sequence(nn::SubNet::pnp_leaf, clip),
+                     b = train::make_sequence(nn::SubNet::pnp_leaf, clip, o);
+  EXPECT_EQ(a.y, b.y);
+  EXPECT_NE(a.x, b.x);
+}
+
 TEST(PoseMetrics, ZeroForIdenticalAndExactForAKnownHipError) {
   std::mt19937 rng(5);
   std::vector<eval::Pose> gt;

@@ -259,8 +259,9 @@ void run_train(TrainArgs& a) {
     std::fprintf(stderr, "psp train: %s (%d -> %d, %s %d x %d)\n", spec.name, cfg.in, cfg.out,
                  cfg.kind == nn::NetKind::mlp ? "MLP" : "LSTM", cfg.layers, cfg.hidden);
     const std::unique_ptr<nn::SequenceStream> tr = training_stream(n, train_files, stream, a.seq);
-    train::SequenceOptions val_seq = a.seq;  // validation without simulated gaps
+    train::SequenceOptions val_seq = a.seq;  // validation without simulated gaps or holds
     val_seq.gap_fraction = 0;
+    val_seq.hold_rate = 0;
     const std::vector<nn::Sequence> vq = sequences(n, quick, val_seq);
     nn::Rnn net(cfg, a.train.seed);
     const std::string init = a.init.empty() ? "" : (fs::path(a.init) / spec.name).string() + ".npz";
@@ -331,6 +332,7 @@ void run_train(TrainArgs& a) {
     if (!init.empty()) j["training"]["init"] = init;
     if (a.seq.gap_fraction > 0)
       j["training"]["gaps"] = {{"fraction", a.seq.gap_fraction}, {"seconds", a.seq.gap_s}};
+    if (a.seq.hold_rate > 0) j["training"]["hold_rate"] = a.seq.hold_rate;
     if (n == nn::SubNet::kin && banded)  // the shape estimate compares it unfiltered
       j["target_band_hz"] = a.seq.kin_band_hz;
     j["history"] = history;
@@ -411,6 +413,10 @@ void add_train(CLI::App& app) {
                   "simulate a lost sensor (0.3-1.5 s, as psp live feeds it) in this fraction of "
                   "the training clips")
       ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--holds", a->seq.hold_rate,
+                  "simulate lost samples: each site's sample of a frame is missing with this "
+                  "probability and held as psp live holds it (e.g. 0.05)")
+      ->check(CLI::Range(0.0, 0.5));
   cmd->add_option("--init", a->init,
                   "start every sub-network trained from DIR/<subnet>.npz (a shipped model set, "
                   "float16 or float32: fine-tune it; with --resume a checkpoint in --out wins)");

@@ -76,6 +76,40 @@ SensorGap sensor_gap(const SynthClip& c, const SequenceOptions& o) {
   return g;
 }
 
+std::vector<ImuFrame> live_inputs(const SynthClip& c, const SequenceOptions& o) {
+  std::vector<ImuFrame> in = c.tgt_imu;
+  const SensorGap gap = sensor_gap(c, o);
+  if (o.hold_rate > 0) {
+    constexpr int kMaxHold = 6;  // AssemblerParams::max_hold_frames
+    std::uint64_t h = (o.gap_seed + 0x5851F42D4C957F2Dull) * 0x9E3779B97F4A7C15ull;
+    for (unsigned char ch : c.path) h = (h ^ ch) * 0x100000001B3ull;
+    std::mt19937_64 rng(h);
+    std::bernoulli_distribution missing(std::min(o.hold_rate, 1.0));
+    std::array<int, kImus> held{};
+    for (int t = 1; t < c.frames; ++t)
+      for (int i = 0; i < kImus; ++i) {
+        const size_t u = size_t(t), k = size_t(i);
+        if (!missing(rng) || held[k] >= kMaxHold) {
+          held[k] = 0;
+          continue;
+        }
+        const ImuFrame& last = in[u - 1];  // the fresh sample, or the hold before this frame
+        const Vec3 w = last.gyro_m[k];
+        in[u].R_mb[k] = so3_exp(w / c.fps) * last.R_mb[k];
+        in[u].acc_m[k] = last.acc_m[k];
+        in[u].gyro_m[k] = w;
+        ++held[k];
+      }
+  }
+  for (int t = gap.first; t < gap.first + gap.frames; ++t) {  // lost: last orientation, no motion
+    const size_t k = size_t(gap.site);
+    in[size_t(t)].R_mb[k] = in[size_t(gap.first - 1)].R_mb[k];
+    in[size_t(t)].acc_m[k].setZero();
+    in[size_t(t)].gyro_m[k].setZero();
+  }
+  return in;
+}
+
 Sequence make_sequence(SubNet net, const SynthClip& c, const SequenceOptions& o) {
   Sequence s;
   s.frames = c.frames;
@@ -88,17 +122,10 @@ Sequence make_sequence(SubNet net, const SynthClip& c, const SequenceOptions& o)
   float imu72[72], j69[69], r90[90], v72[72], buf[108];
   PnpStatic st, prev;
   KinInputState kin_state;
-  const SensorGap gap = sensor_gap(c, o);
-  ImuFrame lost;  // a frame of the gap: the site's last orientation, no motion
+  const bool as_live = o.hold_rate > 0 || sensor_gap(c, o).frames > 0;
+  const std::vector<ImuFrame> live = as_live ? live_inputs(c, o) : std::vector<ImuFrame>{};
   for (int t = 0; t < c.frames; ++t) {
-    const bool in_gap = gap.frames > 0 && t >= gap.first && t < gap.first + gap.frames;
-    if (in_gap) {
-      lost = c.tgt_imu[size_t(t)];
-      lost.R_mb[size_t(gap.site)] = c.tgt_imu[size_t(gap.first - 1)].R_mb[size_t(gap.site)];
-      lost.acc_m[size_t(gap.site)].setZero();
-      lost.gyro_m[size_t(gap.site)].setZero();
-    }
-    const ImuFrame& in = in_gap ? lost : c.tgt_imu[size_t(t)];
+    const ImuFrame& in = as_live ? live[size_t(t)] : c.tgt_imu[size_t(t)];
     const auto& jr = c.tmpl_joints_r[size_t(t)];
     joints_flat(jr, j69);
     switch (net) {

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdint>
+#include <vector>
 
 #include "nn/pose_features.h"
 #include "synth/synth_clip.h"
@@ -23,6 +24,11 @@ struct SequenceOptions {
   double gap_fraction = 0;
   std::array<double, 2> gap_s{0.3, 1.5};
   std::uint64_t gap_seed = 1;
+  // Simulated held samples (psp train --holds R): every site's sample of every frame is missing
+  // with probability R (a lost datagram, psp send --loss) and held as psp live's assembler holds
+  // it (orientation extrapolated with the last fresh angular velocity, acceleration and angular
+  // velocity kept; at most 6 frames in a row), seeded like the gap.
+  double hold_rate = 0;
 };
 
 /// The simulated gap of a clip under `options` ({site, first frame, frames}; frames 0: none).
@@ -30,6 +36,10 @@ struct SensorGap {
   int site = 0, first = 0, frames = 0;
 };
 SensorGap sensor_gap(const synth::SynthClip& clip, const SequenceOptions& options);
+
+/// The target body's signals as psp live would feed the networks under `options`: the clip's
+/// gap (a lost site) and its held samples; the clip's own signals when there are neither.
+std::vector<ImuFrame> live_inputs(const synth::SynthClip& clip, const SequenceOptions& options);
 
 /// The (input, target) sequence of one network for one clip. Estimators learn the template body
 /// (targets tmpl_*, inputs the target body's signals: train them on template-sized data);
