@@ -60,25 +60,35 @@ for v in val_child_paper val_child_real; do "$P" net-eval --models "$M" --data $
 # one body (40 s of train-split clips each; val series score the fit)
 ALL=("$B1" "$H" "$CMU" "${NEW[@]}" "$B2")
 synth kin_speed --motions "${ALL[@]}" --split train --bodies 1 --mode realistic --age-range 3 60 --noise realistic --speed-range 0.5 1.7 --seed 89
+# and (session 10) four more with every train clip once more at its body's natural tempo (a child
+# steps faster: psp synth --froude, docs/synth.md), from the stage-2 weights at a low rate
+synth kin_froude --motions "${ALL[@]}" --split train --bodies 1 --mode realistic --age-range 3 60 --noise realistic --speed-range 0.8 1.25 --froude --seed 90
 KIN=(--val val_child_real --lr 2e-3 --lr-final 1e-4 --threads 1 --resume)
+KIN3=(--net kin --data est ra_real ra_paper kin_speed kin_froude --val val_child_real --lr 2e-4 --lr-final 1e-4 --epochs 4 --threads 1 --resume)
 "$P" train --net kin --data est ra_real ra_paper --out kin_stage1 --epochs 25 "${KIN[@]}"
-[ -f "$M/kin.json" ] || [ -f "$M/kin.ckpt" ] || cp kin_stage1/kin.ckpt "$M/"
-"$P" train --net kin --data est ra_real ra_paper kin_speed --out "$M" --epochs 31 "${KIN[@]}"
+mkdir -p kin_stage2
+[ -f kin_stage2/kin.json ] || [ -f kin_stage2/kin.ckpt ] || cp kin_stage1/kin.ckpt kin_stage2/
+"$P" train --net kin --data est ra_real ra_paper kin_speed --out kin_stage2 --epochs 31 "${KIN[@]}"
+"$P" train "${KIN3[@]}" --init kin_stage2 --out "$M"
 # a second one trained on the compared band (its errors partly independent of the first's: the
 # estimate averages the two networks' features); psp train names it kin, so it trains apart
 if [ ! -f "$M/kin_band.json" ]; then
   "$P" train --net kin --kin-band 0.3 1.0 --data est ra_real ra_paper --out kin_band_stage1 --epochs 25 "${KIN[@]}"
-  mkdir -p kin_band
-  [ -f kin_band/kin.json ] || [ -f kin_band/kin.ckpt ] || cp kin_band_stage1/kin.ckpt kin_band/
-  "$P" train --net kin --kin-band 0.3 1.0 --data est ra_real ra_paper kin_speed --out kin_band --epochs 31 "${KIN[@]}"
+  mkdir -p kin_band_stage2
+  [ -f kin_band_stage2/kin.json ] || [ -f kin_band_stage2/kin.ckpt ] || cp kin_band_stage1/kin.ckpt kin_band_stage2/
+  "$P" train --net kin --kin-band 0.3 1.0 --data est ra_real ra_paper kin_speed --out kin_band_stage2 --epochs 31 "${KIN[@]}"
+  "$P" train "${KIN3[@]}" --kin-band 0.3 1.0 --init kin_band_stage2 --out kin_band
   cp kin_band/kin.npz "$M/kin_band.npz"; cp kin_band/kin.json "$M/kin_band.json"
 fi
+# the calibration's series: the clips' own timing and (session 10) each body at its natural tempo
 synth series_train_paper --motions "${ALL[@]}" --split train --series 40 --bodies 800 --mode paper --noise realistic --speed-range 0.8 1.25 --seed 81 --threads 1
 synth series_train_real --motions "${ALL[@]}" --split train --series 40 --bodies 800 --mode realistic --noise realistic --speed-range 0.8 1.25 --seed 82 --threads 1
+synth fseries_train_paper --motions "${ALL[@]}" --split train --series 40 --bodies 800 --mode paper --noise realistic --speed-range 0.8 1.25 --froude --seed 181 --threads 1
+synth fseries_train_real --motions "${ALL[@]}" --split train --series 40 --bodies 800 --mode realistic --noise realistic --speed-range 0.8 1.25 --froude --seed 182 --threads 1
 synth series_val_paper --motions "${ALL[@]}" --split val --series 40 --bodies 100 --mode paper --noise realistic --seed 83 --threads 1
 synth series_val_real --motions "${ALL[@]}" --split val --series 40 --bodies 100 --mode realistic --noise realistic --seed 84 --threads 1
 # float16 weights: half the size, the same scores (docs/model-card.md); before the fit, so the
 # calibration is fitted on the kinematic network as shipped
 "$P" shrink-models "$M"
-"$P" shape-fit --models "$M" --nets kin,kin_band --data series_train_paper series_train_real --val series_val_paper series_val_real > "$M/shape_fit.txt"
+"$P" shape-fit --models "$M" --nets kin,kin_band --data series_train_paper series_train_real fseries_train_paper fseries_train_real --val series_val_paper series_val_real > "$M/shape_fit.txt"
 echo "models in $M"
