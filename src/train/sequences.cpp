@@ -61,12 +61,19 @@ void kin_band_targets(const SynthClip& c, const std::array<double, 2>& band_hz,
 
 }  // namespace
 
+namespace {
+// a generator seeded by the clip's path and `seed` (FNV-1a over the path): the same every epoch
+std::mt19937_64 clip_rng(const SynthClip& c, std::uint64_t seed) {
+  std::uint64_t h = seed * 0x9E3779B97F4A7C15ull;
+  for (unsigned char ch : c.path) h = (h ^ ch) * 0x100000001B3ull;
+  return std::mt19937_64(h);
+}
+}  // namespace
+
 SensorGap sensor_gap(const SynthClip& c, const SequenceOptions& o) {
   SensorGap g;
   if (o.gap_fraction <= 0 || c.frames < 4) return g;
-  std::uint64_t h = o.gap_seed * 0x9E3779B97F4A7C15ull;  // FNV-1a over the path, seeded
-  for (unsigned char ch : c.path) h = (h ^ ch) * 0x100000001B3ull;
-  std::mt19937_64 rng(h);
+  std::mt19937_64 rng = clip_rng(c, o.gap_seed);
   if (std::uniform_real_distribution<double>(0, 1)(rng) >= o.gap_fraction) return g;
   static_assert(kRootImu == kImus - 1, "the sites drawn are those before the pelvis");
   g.site = std::uniform_int_distribution<int>(0, kImus - 2)(rng);
@@ -81,9 +88,7 @@ std::vector<ImuFrame> live_inputs(const SynthClip& c, const SequenceOptions& o) 
   const SensorGap gap = sensor_gap(c, o);
   if (o.hold_rate > 0) {
     constexpr int kMaxHold = 6;  // AssemblerParams::max_hold_frames
-    std::uint64_t h = (o.gap_seed + 0x5851F42D4C957F2Dull) * 0x9E3779B97F4A7C15ull;
-    for (unsigned char ch : c.path) h = (h ^ ch) * 0x100000001B3ull;
-    std::mt19937_64 rng(h);
+    std::mt19937_64 rng = clip_rng(c, o.gap_seed + 0x5851F42D4C957F2Dull);  // apart from the gap's
     std::bernoulli_distribution missing(std::min(o.hold_rate, 1.0));
     std::array<int, kImus> held{};
     for (int t = 1; t < c.frames; ++t)
