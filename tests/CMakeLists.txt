@@ -149,6 +149,11 @@ set_tests_properties(cli.train_fine_tunes_the_shipped_estimator PROPERTIES FIXTU
 # issue 18 end to end on the sample: a tiny kinematic network, series of one body (psp synth
 # --series), the stature calibration fitted on them, psp shape with it on the demo recording (the
 # numbers mean nothing here)
+# --froude: a 110 cm body replays the motion at its natural tempo, sqrt(176.8 / 110) = 1.268x
+add_test(NAME cli.synth_froude_tempo
+         COMMAND ${PSP_EXPECT} ok "\"augment\": *\"speed 1\\.268\""
+                 sh -c "$<TARGET_FILE:psp_cli> synth --motions ${SAMPLE} --bodies 1 --mode paper --height-range 110 110 --froude --out ${CMAKE_CURRENT_BINARY_DIR}/synth_froude_out > /dev/null && cat ${CMAKE_CURRENT_BINARY_DIR}/synth_froude_out/manifest.json")
+set_tests_properties(cli.synth_froude_tempo PROPERTIES LABELS "cli;quick")
 add_test(NAME cli.synth_series_sample
          COMMAND ${PSP_EXPECT} ok "synthesised 12 sequences"
                  $<TARGET_FILE:psp_cli> synth --motions ${SAMPLE} --split train --series 6 --bodies 12 --noise realistic
