@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cstdlib>
 
 #include "core/error.h"
@@ -50,6 +51,11 @@ ProcessGroup::ProcessGroup(const DistributedParams& p)
     : params_(p), impl_(std::make_unique<Impl>()) {
   std::string err;
   if (!p.validate(&err)) throw Error("distributed job: " + err);
+  // The store and Gloo write to the peers' sockets without MSG_NOSIGNAL: a peer that died would
+  // kill this rank with SIGPIPE before it could report the failure (a rare race in
+  // DistributedJob.AKilledRankEndsTheOtherAndOneRankResumes: exit 141 instead of 3). Ignored, the
+  // write fails with EPIPE and the exchange throws, which train() reports.
+  if (p.world > 1) std::signal(SIGPIPE, SIG_IGN);
   try {
     c10d::TCPStoreOptions o;
     o.port = std::uint16_t(p.master_port);
