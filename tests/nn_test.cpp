@@ -13,6 +13,7 @@
 #include <sstream>
 #include <thread>
 
+#include "body/kinematics.h"
 #include "core/error.h"
 #include "eval/track_eval.h"
 #include "io/npz.h"
@@ -24,7 +25,9 @@
 #include "pipeline/tracker.h"
 #include "synth/dataset.h"
 #include "synth/synth_clip.h"
+#include "template_clip.h"
 #include "test_util.h"
+#include "train/sequences.h"
 
 // counts heap allocations while armed (the per-frame path must make none)
 static std::atomic<bool> g_count_allocs{false};
@@ -673,6 +676,72 @@ TEST(Tracker, TheAccelerationOracleReplacesRetargeting) {
     EXPECT_EQ(s.frame.acc_m[size_t(i)], tmpl[size_t(i)]) << i;
     EXPECT_GT((own.frame.acc_m[size_t(i)] - tmpl[size_t(i)]).norm(), 0.1) << i;  // R_a's own
   }
+}
+
+// psp train --upstream: the velocity and contact networks read truth + K (estimate - truth), the
+// estimate being the joint positions of the pose the estimator predicts from the clip's inputs
+TEST(UpstreamEstimates, VelocityAndContactReadTheEstimatorsOwnPose) {
+  const std::string dir = ::testing::TempDir() + "/upstream_models";
+  std::filesystem::create_directories(dir);
+  for (SubNet n : subnets_of("pnp")) {  // small untrained networks: an estimate far off
+    SubNetSpec spec = subnet_spec(n);
+    spec.config.hidden = 16;
+    if (spec.config.kind == NetKind::lstm) spec.config.layers = 1;
+    Rnn(spec.config, 7).export_npz(dir + "/" + spec.name + ".npz");
+  }
+  const EstimatorModel est = load_estimator(dir, EstimatorKind::pnp);
+  body::Motion m;
+  m.fps = 60;
+  m.resize(120);
+  for (int t = 0; t < 120; ++t) {
+    const double s = std::sin(2 * M_PI * 0.8 * t / 60.0);
+    for (int j : {1, 2, 4, 5, 16, 17}) m.frame(t)[size_t(j)] = axis_rotation(0, 0.4 * s);
+    m.root_w[size_t(t)] = Vec3(0, 1.0, 0.4 * t / 60.0);
+  }
+  const synth::SynthClip clip = test::template_clip(m, "upstream");
+  const auto up = train::upstream_joints(est, clip, clip.tgt_imu);
+  ASSERT_EQ(up.size(), size_t(clip.frames));
+  double off = 0;
+  for (int t = 0; t < clip.frames; ++t)
+    for (int k = 0; k < 69; ++k) {
+      ASSERT_TRUE(std::isfinite(up[size_t(t)][size_t(k)]));
+      off += std::abs(up[size_t(t)][size_t(k)] -
+                      clip.tmpl_joints_r[size_t(t)][size_t(k / 3 + 1)][k % 3]);
+    }
+  EXPECT_GT(off / (69.0 * clip.frames), 0.01);  // an untrained estimate: cm away from the truth
+  // its first frame's pose is the estimator's from the clip's first true pose, as in psp eval
+  EstimatorState st = make_state(est);
+  estimator_reset(est, st, clip.R_local[0].data());
+  EstimatorOutput out;
+  estimator_step(est, st, clip.tgt_imu[0], out);
+  out.R_local[0] = Mat3::Identity();
+  body::FkFrame fk;
+  body::forward_kinematics(est.body, out.R_local.data(), Vec3::Zero(), fk);
+  EXPECT_NEAR(up[0][3 * 14 + 1], fk.p_wj[15].y(), 1e-6);  // joint 15 (head), y
+  train::SequenceOptions o;
+  o.upstream = &est;
+  constexpr int kJ69 = 75;  // a_sta 18, R_sta 54, w_rr 3, then the 69 joint coordinates
+  for (SubNet n : {SubNet::pnp_vel, SubNet::pnp_contact}) {
+    const Sequence truth = train::make_sequence(n, clip);
+    const int in = subnet_spec(n).config.in;
+    for (double gain : {0.0, 1.0, 2.0}) {
+      o.upstream_gain = gain;
+      const Sequence s = train::make_sequence(n, clip, o);
+      EXPECT_EQ(s.y, truth.y);  // the targets stay the truth
+      for (int t : {0, 50, 119})
+        for (int k = 0; k < in; ++k) {
+          const size_t i = size_t(t * in + k);
+          const float tr = truth.x[i];
+          const float want =
+              k < kJ69 ? tr : float(tr + gain * (up[size_t(t)][size_t(k - kJ69)] - tr));
+          ASSERT_NEAR(s.x[i], want, 1e-5)
+              << "net " << int(n) << " gain " << gain << " t " << t << " k " << k;
+        }
+    }
+  }
+  o.upstream_gain = 1;  // the pose networks read what they always read
+  EXPECT_EQ(train::make_sequence(SubNet::pnp_rot, clip, o).x,
+            train::make_sequence(SubNet::pnp_rot, clip).x);
 }
 
 }  // namespace

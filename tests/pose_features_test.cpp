@@ -12,6 +12,7 @@
 #include "eval/translation_metrics.h"
 #include "io/npz.h"
 #include "synth/dataset.h"
+#include "template_clip.h"
 #include "test_util.h"
 #include "train/sequences.h"
 
@@ -27,15 +28,7 @@ std::array<Mat3, kNumJoints> random_pose(std::mt19937& rng, double amp) {
   return R;
 }
 
-// a motion on the template body, synthesized as psp synth writes it
-synth::SynthClip template_clip(const body::Motion& m, const std::string& name) {
-  synth::SampledBody b;
-  b.shape = body::template_body();
-  b.imu_offsets = body::embedded_tables().template_imu_offsets;
-  const std::string path = ::testing::TempDir() + "/" + name + ".npz";
-  io::write_npz(path, synth::make_sequence(m, b, {}, nullptr));
-  return synth::load_synth_clip(path);
-}
+using test::template_clip;
 
 TEST(PoseFeatures, AssemblyInvertsTheReducedRotations) {
   std::mt19937 rng(3);

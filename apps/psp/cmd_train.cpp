@@ -42,6 +42,7 @@ struct TrainArgs {
   std::string init;               // --init DIR: start from DIR/<subnet>.npz (fine-tune)
   std::vector<std::string> only;  // --only: train these sub-networks, take the others from --init
   train::SequenceOptions seq;     // from kin_band
+  std::string upstream;  // --upstream DIR: the estimator whose estimates vel / contact read
 };
 
 // the sequences of FOLDER/train (or FOLDER itself) for each folder, as their manifests list them
@@ -199,6 +200,15 @@ void run_train(TrainArgs& a) {
   if (banded && !(band[0] > 0 && band[1] > band[0] && band[1] < 15))
     throw Error(fmt::format("psp train: --kin-band: {} {}: 0 < LOW < HIGH < 15 Hz expected",
                             band[0], band[1]));
+  if (!a.upstream.empty() && a.net != "pnp")
+    throw Error("psp train: --upstream is for --net pnp (its velocity and contact networks)");
+  if (!(a.seq.upstream_gain >= 0 && a.seq.upstream_gain <= 10))
+    throw Error(fmt::format("psp train: --upstream-gain: {}: 0..10 expected", a.seq.upstream_gain));
+  nn::EstimatorModel upstream;  // outlives the streams that read it
+  if (!a.upstream.empty()) {
+    upstream = nn::load_estimator(a.upstream, nn::EstimatorKind::pnp);
+    a.seq.upstream = &upstream;
+  }
   fs::create_directories(a.out);
   if (!a.stream.validate(&err))
     throw Error("psp train: --memory-mb / --read-threads / --read-ahead: " + err);
@@ -333,6 +343,8 @@ void run_train(TrainArgs& a) {
     if (a.seq.gap_fraction > 0)
       j["training"]["gaps"] = {{"fraction", a.seq.gap_fraction}, {"seconds", a.seq.gap_s}};
     if (a.seq.hold_rate > 0) j["training"]["hold_rate"] = a.seq.hold_rate;
+    if (a.seq.upstream && (n == nn::SubNet::pnp_vel || n == nn::SubNet::pnp_contact))
+      j["training"]["upstream"] = {{"models", a.upstream}, {"gain", a.seq.upstream_gain}};
     if (n == nn::SubNet::kin && banded)  // the shape estimate compares it unfiltered
       j["target_band_hz"] = a.seq.kin_band_hz;
     j["history"] = history;
@@ -417,6 +429,14 @@ void add_train(CLI::App& app) {
                   "simulate lost samples: each site's sample of a frame is missing with this "
                   "probability and held as psp live holds it (e.g. 0.05)")
       ->check(CLI::Range(0.0, 0.5));
+  cmd->add_option("--upstream", a->upstream,
+                  "pnp: the velocity and contact networks read the joint positions of the pose "
+                  "this model folder's estimator predicts from each clip, as at run time, instead "
+                  "of the truth (docs/nn.md)");
+  cmd->add_option("--upstream-gain", a->seq.upstream_gain,
+                  "with --upstream: read truth + K (estimate - truth), K > 1 amplifying the "
+                  "estimator's own error")
+      ->capture_default_str();
   cmd->add_option("--init", a->init,
                   "start every sub-network trained from DIR/<subnet>.npz (a shipped model set, "
                   "float16 or float32: fine-tune it; with --resume a checkpoint in --out wins)");

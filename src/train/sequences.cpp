@@ -4,8 +4,11 @@
 #include <cmath>
 #include <random>
 
+#include "body/kinematics.h"
 #include "core/biquad.h"
+#include "core/error.h"
 #include "core/flat.h"
+#include "nn/estimator.h"
 #include "synth/imu_sim.h"
 
 namespace psp::train {
@@ -115,6 +118,25 @@ std::vector<ImuFrame> live_inputs(const SynthClip& c, const SequenceOptions& o) 
   return in;
 }
 
+std::vector<std::array<float, 69>> upstream_joints(const EstimatorModel& m, const SynthClip& c,
+                                                   const std::vector<ImuFrame>& in) {
+  if (m.kind != EstimatorKind::pnp)
+    throw Error("upstream estimates: a PNP-style estimator expected");
+  if (in.size() != size_t(c.frames)) throw Error("upstream estimates: " + c.path + ": frame count");
+  EstimatorState s = make_state(m);
+  if (c.frames) estimator_reset(m, s, c.R_local[0].data());
+  EstimatorOutput out;
+  body::FkFrame fk;
+  std::vector<std::array<float, 69>> j(size_t(c.frames));
+  for (int t = 0; t < c.frames; ++t) {
+    estimator_step(m, s, in[size_t(t)], out);
+    out.R_local[0] = Mat3::Identity();  // root-relative, root frame: as joints69 at run time
+    body::forward_kinematics(m.body, out.R_local.data(), Vec3::Zero(), fk);
+    joints_flat(fk.p_wj, j[size_t(t)].data());
+  }
+  return j;
+}
+
 Sequence make_sequence(SubNet net, const SynthClip& c, const SequenceOptions& o) {
   Sequence s;
   s.frames = c.frames;
@@ -129,10 +151,17 @@ Sequence make_sequence(SubNet net, const SynthClip& c, const SequenceOptions& o)
   KinInputState kin_state;
   const bool as_live = o.hold_rate > 0 || sensor_gap(c, o).frames > 0;
   const std::vector<ImuFrame> live = as_live ? live_inputs(c, o) : std::vector<ImuFrame>{};
+  const bool upstream = o.upstream && (net == SubNet::pnp_vel || net == SubNet::pnp_contact);
+  const std::vector<std::array<float, 69>> up =
+      upstream ? upstream_joints(*o.upstream, c, as_live ? live : c.tgt_imu)
+               : std::vector<std::array<float, 69>>{};
   for (int t = 0; t < c.frames; ++t) {
     const ImuFrame& in = as_live ? live[size_t(t)] : c.tgt_imu[size_t(t)];
     const auto& jr = c.tmpl_joints_r[size_t(t)];
     joints_flat(jr, j69);
+    if (upstream)
+      for (int k = 0; k < 69; ++k)
+        j69[k] += float(o.upstream_gain) * (up[size_t(t)][size_t(k)] - j69[k]);
     switch (net) {
       case SubNet::ra:
         for (int i = 0; i < kImus; ++i)

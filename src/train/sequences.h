@@ -9,6 +9,10 @@
 #include "nn/pose_features.h"
 #include "synth/synth_clip.h"
 
+namespace psp::nn {
+struct EstimatorModel;
+}
+
 namespace psp::train {
 
 struct SequenceOptions {
@@ -29,7 +33,22 @@ struct SequenceOptions {
   // it (orientation extrapolated with the last fresh angular velocity, acceleration and angular
   // velocity kept; at most 6 frames in a row), seeded like the gap.
   double hold_rate = 0;
+  // Upstream estimates (psp train --upstream DIR --upstream-gain K): at run time the PNP velocity
+  // and contact networks read the joint positions of the pose the estimator itself predicted (FK
+  // of its rotations, nn/estimator.h), not the truth plus white noise. With `upstream` set, that
+  // estimator runs over the clip's inputs and these two networks read truth + K (estimate -
+  // truth): the estimator's own, time-correlated error, amplified by K > 1 towards what motion
+  // unlike the training clips gives it (on train clips the error is smaller than on any other).
+  const nn::EstimatorModel* upstream = nullptr;
+  double upstream_gain = 1;
 };
+
+/// The joint positions (root frame, root-relative, joints 1..23 flat) of the pose `upstream`
+/// predicts from the clip's inputs `in`, from the clip's first true pose on: what the PNP
+/// velocity and contact networks read at run time.
+std::vector<std::array<float, 69>> upstream_joints(const nn::EstimatorModel& upstream,
+                                                   const synth::SynthClip& clip,
+                                                   const std::vector<ImuFrame>& in);
 
 /// The simulated gap of a clip under `options` ({site, first frame, frames}; frames 0: none).
 struct SensorGap {
