@@ -51,6 +51,11 @@ for n in leaf joint rot vel contact; do
   [ -f "$M/pnp_$n.json" ] || [ -f "$M/pnp_$n.ckpt" ] || cp "$S1/pnp_$n.ckpt" "$M/"
 done
 "$P" train "${PNP[@]}" --out "$M" --epochs $((E + 10)) --lr 5e-4 --lr-final 1e-4
+# (session 11) the velocity network six more epochs reading the estimator's own pose estimates in
+# place of the truth (psp train --upstream, docs/nn.md; val translation 12.5 -> 12.2 cm/m over the
+# four val sets, docs/tracker.md); the contact network stays (its fine-tune so was worse on val)
+"$P" train "${PNP[@]}" --init "$M" --only vel --upstream "$M" --upstream-gain 1 --out vel_upstream --epochs 6 --lr 1e-4 --lr-final 3e-5
+cp vel_upstream/pnp_vel.{npz,json} "$M/"
 "$P" train --net pip --data est --val val_adult --out "$M" --epochs "$E" --lr 2e-3 --resume
 for v in val_child_paper val_child_real; do "$P" net-eval --models "$M" --data $v --nets ra,rv --json "$M/eval_$v.json" > /dev/null; done
 "$P" net-eval --models "$M" --data val_adult --nets pnp,pip --json "$M/eval_val_adult.json" > /dev/null
