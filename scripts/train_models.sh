@@ -35,6 +35,8 @@ synth est --motions "$B1" "$H" "$CMU" "${NEW[@]}" "$B2" --split train --bodies 1
 synth val_child_paper --motions "$B1" "$H" "$CMU" "${NEW[@]}" "$B2" --split val --bodies 2 --mode paper --height-range 88 124 --noise realistic --seed 31
 synth val_child_real --motions "$B1" "$H" "$CMU" "${NEW[@]}" "$B2" --split val --bodies 2 --mode realistic --age-range 3 8 --noise realistic --seed 32
 synth val_adult --motions "$B1" "$H" "$CMU" "${NEW[@]}" "$B2" --split val --bodies 1 --mode paper --height-range 176.8 176.8 --noise realistic --seed 33
+# (session 11) the val clips that are not Bandai, on children: harder motion, for choices about translation (docs/tracker.md)
+synth val_wide --motions "$H" "$CMU" "${NEW[@]}" --split val --bodies 4 --mode paper --height-range 100 120 --noise realistic --seed 41
 "$P" train --net ra --data ra_paper ra_real ra_b2 --val val_child_paper --out "$M" --hidden 256 --epochs 24 --lr 2e-3 --lr-final 1e-4 --threads 1 --resume
 "$P" train --net rv --data ra_paper ra_real ra_b2 --val val_child_paper --out "$M" --epochs 20 --lr 2e-3 --resume
 # the PNP-style estimator at 3 x 256 (the size study, docs/tracker.md: better tracking on val than
