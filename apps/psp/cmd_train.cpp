@@ -398,7 +398,9 @@ void add_train(CLI::App& app) {
                   "band the stature estimate compares; default: the full band)")
       ->expected(2);
   cmd->add_option("--batch", a->train.batch, "sequences per step")->capture_default_str();
-  cmd->add_option("--window", a->train.window, "frames per window")->capture_default_str();
+  cmd->add_option("--window", a->train.window,
+                  "frames per window (at most the batch's shortest clip, docs/nn.md)")
+      ->capture_default_str();
   cmd->add_option("--lr", a->train.lr, "Adam learning rate")->capture_default_str();
   cmd->add_option("--lr-final", a->train.lr_final,
                   "decay the learning rate exponentially to this by the last epoch (0 = constant)");

@@ -52,7 +52,8 @@ class SequenceSource;  // nn/sequence_source.h
 struct TrainParams {
   int epochs = 50;
   int batch = 16;       // sequences per step
-  int window = 200;     // frames per training window (random crops)
+  int window = 200;     // frames per training window (random crops), at most the batch's
+                        // shortest sequence (one length per batch: docs/nn.md)
   double lr = 1e-3;     // Adam
   double lr_final = 0;  // > 0: the learning rate decays exponentially to this by the last epoch
   double input_noise = 0.0;            // Gaussian augmentation on the inputs (std)
