@@ -742,6 +742,11 @@ TEST(UpstreamEstimates, VelocityAndContactReadTheEstimatorsOwnPose) {
   o.upstream_gain = 1;  // the pose networks read what they always read
   EXPECT_EQ(train::make_sequence(SubNet::pnp_rot, clip, o).x,
             train::make_sequence(SubNet::pnp_rot, clip).x);
+  EstimatorModel pip = est;  // only a PNP-style estimator gives what these networks read
+  pip.kind = EstimatorKind::pip;
+  EXPECT_THROW(train::upstream_joints(pip, clip, clip.tgt_imu), Error);
+  const std::vector<ImuFrame> short_in(clip.tgt_imu.begin(), clip.tgt_imu.end() - 1);
+  EXPECT_THROW(train::upstream_joints(est, clip, short_in), Error);
 }
 
 }  // namespace

@@ -16,14 +16,6 @@ constexpr double kFps = 60;  // the networks' rate (digest 0)
 
 float sigmoid(float x) { return 1.0f / (1.0f + std::exp(-x)); }
 
-void joints69(const body::FkFrame& fk, float* x69) {
-  const Mat3 Rt = fk.R_wj[0].transpose();
-  for (int j = 1; j < body::kNumJoints; ++j) {
-    const Vec3 p = Rt * (fk.p_wj[size_t(j)] - fk.p_wj[0]);
-    for (int k = 0; k < 3; ++k) x69[3 * (j - 1) + k] = float(p[k]);
-  }
-}
-
 bool finite_output(const EstimatorOutput& o) {
   for (int j = 0; j < body::kNumJoints; ++j)
     if (!o.R_local[size_t(j)].allFinite() || !o.vel_w[size_t(j)].allFinite() ||
@@ -49,6 +41,16 @@ void velocities_and_contacts(const EstimatorModel& m, EstimatorState& s, size_t 
 }
 
 }  // namespace
+
+void pose_joints69(const EstimatorModel& m, const Mat3* R_local, float* x69) {
+  body::FkFrame fk;
+  body::forward_kinematics(m.body, R_local, Vec3::Zero(), fk);
+  const Mat3 Rt = fk.R_wj[0].transpose();
+  for (int j = 1; j < body::kNumJoints; ++j) {
+    const Vec3 p = Rt * (fk.p_wj[size_t(j)] - fk.p_wj[0]);
+    for (int k = 0; k < 3; ++k) x69[3 * (j - 1) + k] = float(p[k]);
+  }
+}
 
 EstimatorKind estimator_kind(const std::string& name) {
   if (name == "pip") return EstimatorKind::pip;
@@ -199,12 +201,10 @@ void estimator_step(const EstimatorModel& m, EstimatorState& s, const ImuFrame& 
     std::copy(j69, j69 + 69, x + 45);
     fast_step(m.nets[3], s.nets[3], x, r90);
     assemble_pose(r90, R_root, out.R_local.data());
-    body::FkFrame fk;
-    body::forward_kinematics(m.body, out.R_local.data(), Vec3::Zero(), fk);
     std::copy(st.a_sta.begin(), st.a_sta.end(), x);
     std::copy(st.R_sta.begin(), st.R_sta.end(), x + 18);
     for (int k = 0; k < 3; ++k) x[72 + k] = float(st.w_rr[k] / kPnpGyroScale);
-    joints69(fk, x + 75);
+    pose_joints69(m, out.R_local.data(), x + 75);
     velocities_and_contacts(m, s, 4, x, kPnpVelScale, R_root, y, out);
     s.w_rr_prev = st.w_rr;
   }

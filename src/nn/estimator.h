@@ -42,6 +42,11 @@ struct EstimatorOutput {
   std::array<double, 2> contact{};           // left / right foot contact probability
 };
 
+/// The joint positions (joints 1..23, root frame, root-relative, flat) of the template in the pose
+/// R_local (24 local rotations; the root's cancels): what PNP's velocity and contact networks read
+/// (digest 1.5), at run time of the estimated pose, in training (psp train --upstream) likewise.
+void pose_joints69(const EstimatorModel& m, const Mat3* R_local, float* x69);
+
 /// A lost input sample is held this long (0.5 s at 60 Hz); then the sensor rides with the pelvis.
 constexpr int kHoldFrames = 30;
 

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <random>
 
-#include "body/kinematics.h"
 #include "core/biquad.h"
 #include "core/error.h"
 #include "core/flat.h"
@@ -126,13 +125,10 @@ std::vector<std::array<float, 69>> upstream_joints(const EstimatorModel& m, cons
   EstimatorState s = make_state(m);
   if (c.frames) estimator_reset(m, s, c.R_local[0].data());
   EstimatorOutput out;
-  body::FkFrame fk;
   std::vector<std::array<float, 69>> j(size_t(c.frames));
   for (int t = 0; t < c.frames; ++t) {
     estimator_step(m, s, in[size_t(t)], out);
-    out.R_local[0] = Mat3::Identity();  // root-relative, root frame: as joints69 at run time
-    body::forward_kinematics(m.body, out.R_local.data(), Vec3::Zero(), fk);
-    joints_flat(fk.p_wj, j[size_t(t)].data());
+    pose_joints69(m, out.R_local.data(), j[size_t(t)].data());
   }
   return j;
 }
