@@ -477,6 +477,72 @@ TEST(Rnn, AccumulatedVelocityLossAndEpochCallback) {
   EXPECT_THROW(net.train(data, p), Error);
 }
 
+// Padded windows with every clip at least a window long draw the same windows as the cropped ones,
+// and their masked losses equal the plain ones: the same run, to rounding, for every loss
+TEST(Rnn, PaddedWindowsEqualCroppedOnesWhenNoClipIsShort) {
+  RnnConfig c;
+  c.in = 4;
+  c.out = 3;
+  c.hidden = 16;
+  c.layers = 1;
+  c.dropout = 0;
+  std::vector<Sequence> data;
+  for (int k = 0; k < 4; ++k) data.push_back(toy(50 + 10 * k, 4, 3, k));
+  for (Sequence& s : data)  // a target in [0, 1] for the cross-entropy
+    for (float& v : s.y) v = v > 0 ? 1.0f : 0.0f;
+  for (Loss loss : {Loss::mse, Loss::bce, Loss::accumulated}) {
+    TrainSummary sum[2];
+    std::vector<float> y[2];
+    for (int padded = 0; padded < 2; ++padded) {
+      Rnn net(c, 5);
+      TrainParams p;
+      p.epochs = 5, p.batch = 2, p.window = 40, p.lr = 1e-2, p.progress = false, p.threads = 1;
+      p.loss = loss;
+      p.padded = padded == 1;
+      sum[padded] = net.train(data, p);
+      y[padded] = net.run(data[0].x, data[0].frames);
+    }
+    EXPECT_NEAR(sum[1].first_loss, sum[0].first_loss, 1e-6 * sum[0].first_loss);
+    EXPECT_NEAR(sum[1].last_loss, sum[0].last_loss, 1e-3 * sum[0].last_loss);
+    EXPECT_GT(sum[0].first_loss - sum[0].last_loss, 0.05 * sum[0].first_loss);  // it trained
+    for (size_t i = 0; i < y[0].size(); ++i) ASSERT_NEAR(y[1][i], y[0][i], 1e-3) << i;
+  }
+}
+
+// A clock: zero input, target t / 40 from the clip's first frame. Half the clips are 10 frames:
+// cropped windows never go past frame 10, so the clock stops there; padded windows of 40 learn it
+// to the end, and their padding (zero input, zero target, like a real frame of a short clip) must
+// stay out of the loss or it would drag the late frames towards zero.
+TEST(Rnn, PaddedWindowsTeachFramesBeyondTheShortestClip) {
+  RnnConfig c;
+  c.in = 1;
+  c.out = 1;
+  c.hidden = 16;
+  c.layers = 1;
+  c.dropout = 0;
+  auto clock = [](int frames) {
+    Sequence s;
+    s.frames = frames;
+    s.x.assign(size_t(frames), 0.0f);
+    for (int t = 0; t < frames; ++t) s.y.push_back(float(t) / 40);
+    return s;
+  };
+  const std::vector<Sequence> data = {clock(10), clock(40)};
+  double late_error[2] = {0, 0};  // mean |error| over frames 20..39
+  for (int padded = 0; padded < 2; ++padded) {
+    Rnn net(c, 7);
+    TrainParams p;
+    p.epochs = 400, p.batch = 2, p.window = 40, p.lr = 1e-2, p.progress = false, p.threads = 1;
+    p.padded = padded == 1;
+    net.train(data, p);
+    const std::vector<float> y = net.run(data[1].x, 40);
+    for (int t = 20; t < 40; ++t)
+      late_error[padded] += std::abs(y[size_t(t)] - data[1].y[size_t(t)]) / 20;
+  }
+  EXPECT_LT(late_error[1], 0.1);  // unmasked padding: 0.35; cropped: 0.44
+  EXPECT_GT(late_error[0], 3 * late_error[1]);
+}
+
 // untrained estimators of both kinds, exported and streamed: finite, proper rotations, the measured
 // root orientation, no allocation per frame, and a NaN frame held and counted
 TEST(Estimator, StreamsBothKindsWithoutAllocatingOrNaN) {

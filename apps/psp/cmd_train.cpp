@@ -337,6 +337,7 @@ void run_train(TrainArgs& a) {
                      {"seed", p.seed},
                      {"batch", p.batch},
                      {"window", p.window},
+                     {"padded_windows", p.padded},
                      {"threads", p.threads},
                      {"resumed_at_epoch", s.first_epoch}};
     if (!init.empty()) j["training"]["init"] = init;
@@ -399,8 +400,12 @@ void add_train(CLI::App& app) {
       ->expected(2);
   cmd->add_option("--batch", a->train.batch, "sequences per step")->capture_default_str();
   cmd->add_option("--window", a->train.window,
-                  "frames per window (at most the batch's shortest clip, docs/nn.md)")
+                  "frames per window (at most the batch's shortest clip unless "
+                  "--padded-windows, docs/nn.md)")
       ->capture_default_str();
+  cmd->add_flag("--padded-windows", a->train.padded,
+                "windows of up to --window frames from every clip, shorter ones padded and masked "
+                "out of the loss (default: every window of a batch cropped to its shortest clip)");
   cmd->add_option("--lr", a->train.lr, "Adam learning rate")->capture_default_str();
   cmd->add_option("--lr-final", a->train.lr_final,
                   "decay the learning rate exponentially to this by the last epoch (0 = constant)");

@@ -103,6 +103,31 @@ torch::Tensor loss_of(Loss kind, const torch::Tensor& pred, const torch::Tensor&
   return total;
 }
 
+// The same over the frames where mask [B, T, 1] is 1 (padded windows); an accumulated n-frame sum
+// counts only when all its frames are real. With a mask of ones it equals loss_of.
+torch::Tensor masked_loss_of(Loss kind, const torch::Tensor& pred, const torch::Tensor& y,
+                             const torch::Tensor& mask) {
+  const double out = double(pred.size(2));
+  auto mean_over = [out](const torch::Tensor& e, const torch::Tensor& m) {
+    return (e * m).sum() / (m.sum() * out).clamp_min(1.0);
+  };
+  if (kind == Loss::bce)
+    return mean_over(torch::binary_cross_entropy_with_logits(pred, y, {}, {}, at::Reduction::None),
+                     mask);
+  if (kind == Loss::mse) return mean_over((pred - y).pow(2), mask);
+  const torch::Tensor d = (pred - y) * mask;
+  torch::Tensor total = torch::zeros({}, pred.options());
+  const int64_t T = d.size(1);
+  for (int64_t n : {1, 3, 9, 27}) {
+    if (T < n) break;
+    const int64_t m = T / n;
+    const torch::Tensor w = d.narrow(1, 0, m * n).reshape({d.size(0), m, n, d.size(2)}).sum(2);
+    const torch::Tensor whole =
+        std::get<0>(mask.narrow(1, 0, m * n).reshape({d.size(0), m, n, 1}).min(2));
+    total = total + mean_over(w.pow(2), whole);
+  }
+  return total;
+}
 }  // namespace
 
 struct Rnn::Impl {
@@ -292,22 +317,28 @@ TrainSummary Rnn::train(SequenceSource& data, const TrainParams& p) {
       // a batch of equal-length random windows (the global one: the random streams stay in step)
       data.begin_step();
       std::vector<const Sequence*> pick;
-      int w = p.window;
+      int w = p.padded ? 0 : p.window;
       for (int b = 0; b < global_batch; ++b) {
         pick.push_back(&data.pick(rng));
         if (!fits(*pick.back(), c)) throw Error(kBadSizes);
-        w = std::min(w, pick.back()->frames);
+        w = p.padded ? std::max(w, pick.back()->frames) : std::min(w, pick.back()->frames);
       }
-      std::vector<int> start(static_cast<size_t>(global_batch));
-      for (int b = 0; b < global_batch; ++b)
-        start[size_t(b)] = std::uniform_int_distribution<int>(0, pick[size_t(b)]->frames - w)(rng);
-      torch::Tensor X = torch::empty({p.batch, w, c.in}), Y = torch::empty({p.batch, w, c.out});
+      w = std::min(w, p.window);
+      std::vector<int> start(static_cast<size_t>(global_batch)), len(start.size());
+      for (size_t b = 0; b < start.size(); ++b) {
+        len[b] = std::min(w, pick[b]->frames);
+        start[b] = std::uniform_int_distribution<int>(0, pick[b]->frames - len[b])(rng);
+      }
+      torch::Tensor X = torch::zeros({p.batch, w, c.in}), Y = torch::zeros({p.batch, w, c.out});
+      torch::Tensor mask;  // [batch, w, 1]: 1 on real frames (padded windows only)
+      if (p.padded) mask = torch::zeros({p.batch, w, 1});
       for (int b = 0; b < p.batch; ++b) {
-        const int g = rank * p.batch + b;
-        std::copy_n(pick[size_t(g)]->x.data() + size_t(start[size_t(g)]) * c.in, size_t(w) * c.in,
+        const size_t g = size_t(rank * p.batch + b);
+        std::copy_n(pick[g]->x.data() + size_t(start[g]) * c.in, size_t(len[g]) * c.in,
                     X[b].data_ptr<float>());
-        std::copy_n(pick[size_t(g)]->y.data() + size_t(start[size_t(g)]) * c.out, size_t(w) * c.out,
+        std::copy_n(pick[g]->y.data() + size_t(start[g]) * c.out, size_t(len[g]) * c.out,
                     Y[b].data_ptr<float>());
+        if (mask.defined()) mask[b].narrow(0, 0, len[g]).fill_(1.0f);
       }
       if (noise.defined() || p.input_noise > 0) {  // drawn for the global batch, this rank's slice
         const torch::Tensor n =
@@ -317,7 +348,8 @@ TrainSummary Rnn::train(SequenceSource& data, const TrainParams& p) {
       opt.zero_grad();
       const torch::Tensor pred =
           std::get<0>(impl_->net->forward(X, first_state(impl_->net, Y.select(1, 0))));
-      const torch::Tensor loss = loss_of(p.loss, pred, Y);
+      const torch::Tensor loss =
+          mask.defined() ? masked_loss_of(p.loss, pred, Y, mask) : loss_of(p.loss, pred, Y);
       if (average) {  // the gradients averaged over the ranks while backward runs
         average->before_backward(pred);
         average->backward(loss);

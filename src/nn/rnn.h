@@ -51,9 +51,14 @@ class SequenceSource;  // nn/sequence_source.h
 
 struct TrainParams {
   int epochs = 50;
-  int batch = 16;       // sequences per step
-  int window = 200;     // frames per training window (random crops), at most the batch's
-                        // shortest sequence (one length per batch: docs/nn.md)
+  int batch = 16;    // sequences per step
+  int window = 200;  // frames per training window (random crops), at most the batch's
+                     // shortest sequence (one length per batch: docs/nn.md) unless `padded`
+  /// Windows of up to `window` frames from every clip whatever the batch's shortest: a clip
+  /// shorter than the batch's window is padded at its end and masked out of the loss (the LSTM is
+  /// causal, so the padding never reaches a real frame). false: the cropping above, kept so that
+  /// the shipped networks' runs reproduce.
+  bool padded = false;
   double lr = 1e-3;     // Adam
   double lr_final = 0;  // > 0: the learning rate decays exponentially to this by the last epoch
   double input_noise = 0.0;            // Gaussian augmentation on the inputs (std)
