@@ -509,6 +509,34 @@ TEST(Rnn, PaddedWindowsEqualCroppedOnesWhenNoClipIsShort) {
   }
 }
 
+// --accumulate-to adds the n = 81, 243 sums: a larger first loss on the same windows when they are
+// that long, the same loss when they are shorter
+TEST(Rnn, AccumulatedLossReachesTheLongerSumsItIsGiven) {
+  RnnConfig c;
+  c.in = 4;
+  c.out = 3;
+  c.hidden = 8;
+  c.layers = 1;
+  c.dropout = 0;
+  const std::vector<Sequence> data = {toy(100, 4, 3, 0), toy(100, 4, 3, 1)};
+  auto first_loss = [&](int window, int longest) {
+    Rnn net(c, 4);
+    TrainParams p;
+    p.epochs = 1, p.batch = 2, p.window = window, p.progress = false, p.threads = 1;
+    p.loss = Loss::accumulated;
+    p.padded = true;
+    p.accumulate_to = longest;
+    return net.train(data, p).first_loss;
+  };
+  EXPECT_GT(first_loss(100, 81), 1.01 * first_loss(100, 27));
+  EXPECT_DOUBLE_EQ(first_loss(60, 81), first_loss(60, 27));
+  TrainParams bad;
+  bad.accumulate_to = 0;
+  std::string why;
+  EXPECT_FALSE(bad.validate(&why));
+  EXPECT_NE(why.find("accumulate_to"), std::string::npos) << why;
+}
+
 // A clock: zero input, target t / 40 from the clip's first frame. Half the clips are 10 frames:
 // cropped windows never go past frame 10, so the clock stops there; padded windows of 40 learn it
 // to the end, and their padding (zero input, zero target, like a real frame of a short clip) must

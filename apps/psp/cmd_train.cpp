@@ -338,6 +338,7 @@ void run_train(TrainArgs& a) {
                      {"batch", p.batch},
                      {"window", p.window},
                      {"padded_windows", p.padded},
+                     {"accumulate_to", p.accumulate_to},
                      {"threads", p.threads},
                      {"resumed_at_epoch", s.first_epoch}};
     if (!init.empty()) j["training"]["init"] = init;
@@ -402,6 +403,10 @@ void add_train(CLI::App& app) {
   cmd->add_option("--window", a->train.window,
                   "frames per window (at most the batch's shortest clip unless "
                   "--padded-windows, docs/nn.md)")
+      ->capture_default_str();
+  cmd->add_option("--accumulate-to", a->train.accumulate_to,
+                  "the accumulated velocity loss sums n = 1, 3, 9, ... frames up to this "
+                  "(TransPose: 27; longer needs --padded-windows and a --window that long)")
       ->capture_default_str();
   cmd->add_flag("--padded-windows", a->train.padded,
                 "windows of up to --window frames from every clip, shorter ones padded and masked "

@@ -87,14 +87,21 @@ torch::optional<std::tuple<torch::Tensor, torch::Tensor>> first_state(Net& net,
   return net->initial_state(net->cfg.init == InitKind::zero ? torch::zeros_like(y0) : y0);
 }
 
-torch::Tensor loss_of(Loss kind, const torch::Tensor& pred, const torch::Tensor& y) {
+// the accumulated loss's sums: n = 1, 3, 9, ... up to `longest` (TransPose Eq. 8: 27)
+std::vector<int64_t> horizons(int longest) {
+  std::vector<int64_t> n;
+  for (int64_t k = 1; k <= longest; k *= 3) n.push_back(k);
+  return n;
+}
+
+torch::Tensor loss_of(Loss kind, const torch::Tensor& pred, const torch::Tensor& y, int longest) {
   if (kind == Loss::bce) return torch::binary_cross_entropy_with_logits(pred, y);
   if (kind == Loss::mse) return torch::mse_loss(pred, y);
   // accumulated (TransPose Eq. 8): errors of n-frame sums, n = 1, 3, 9, 27
   const torch::Tensor d = pred - y;
   torch::Tensor total = torch::zeros({}, pred.options());
   const int64_t T = d.size(1);
-  for (int64_t n : {1, 3, 9, 27}) {
+  for (int64_t n : horizons(longest)) {
     if (T < n) break;
     const int64_t m = T / n;
     const torch::Tensor w = d.narrow(1, 0, m * n).reshape({d.size(0), m, n, d.size(2)}).sum(2);
@@ -106,7 +113,7 @@ torch::Tensor loss_of(Loss kind, const torch::Tensor& pred, const torch::Tensor&
 // The same over the frames where mask [B, T, 1] is 1 (padded windows); an accumulated n-frame sum
 // counts only when all its frames are real. With a mask of ones it equals loss_of.
 torch::Tensor masked_loss_of(Loss kind, const torch::Tensor& pred, const torch::Tensor& y,
-                             const torch::Tensor& mask) {
+                             const torch::Tensor& mask, int longest) {
   const double out = double(pred.size(2));
   auto mean_over = [out](const torch::Tensor& e, const torch::Tensor& m) {
     return (e * m).sum() / (m.sum() * out).clamp_min(1.0);
@@ -118,7 +125,7 @@ torch::Tensor masked_loss_of(Loss kind, const torch::Tensor& pred, const torch::
   const torch::Tensor d = (pred - y) * mask;
   torch::Tensor total = torch::zeros({}, pred.options());
   const int64_t T = d.size(1);
-  for (int64_t n : {1, 3, 9, 27}) {
+  for (int64_t n : horizons(longest)) {
     if (T < n) break;
     const int64_t m = T / n;
     const torch::Tensor w = d.narrow(1, 0, m * n).reshape({d.size(0), m, n, d.size(2)}).sum(2);
@@ -348,8 +355,9 @@ TrainSummary Rnn::train(SequenceSource& data, const TrainParams& p) {
       opt.zero_grad();
       const torch::Tensor pred =
           std::get<0>(impl_->net->forward(X, first_state(impl_->net, Y.select(1, 0))));
-      const torch::Tensor loss =
-          mask.defined() ? masked_loss_of(p.loss, pred, Y, mask) : loss_of(p.loss, pred, Y);
+      const torch::Tensor loss = mask.defined()
+                                     ? masked_loss_of(p.loss, pred, Y, mask, p.accumulate_to)
+                                     : loss_of(p.loss, pred, Y, p.accumulate_to);
       if (average) {  // the gradients averaged over the ranks while backward runs
         average->before_backward(pred);
         average->backward(loss);

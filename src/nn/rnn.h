@@ -59,6 +59,9 @@ struct TrainParams {
   /// causal, so the padding never reaches a real frame). false: the cropping above, kept so that
   /// the shipped networks' runs reproduce.
   bool padded = false;
+  /// Loss::accumulated sums over n = 1, 3, 9, ... frames up to this (TransPose Eq. 8: 27); 81 or
+  /// 243 penalise the drift of 1.35 or 4 s, which needs windows that long (`padded`).
+  int accumulate_to = 27;
   double lr = 1e-3;     // Adam
   double lr_final = 0;  // > 0: the learning rate decays exponentially to this by the last epoch
   double input_noise = 0.0;            // Gaussian augmentation on the inputs (std)

@@ -25,6 +25,7 @@ bool TrainParams::validate(std::string* error) const {
   c.need(batch > 0, "batch", batch, "> 0").need(threads > 0, "threads", threads, "> 0");
   c.need(window > 1, "window", window, "> 1").need(lr > 0, "lr", lr, "> 0");
   c.need(input_noise >= 0, "input_noise", input_noise, ">= 0");
+  c.need(accumulate_to >= 1 && accumulate_to <= 2187, "accumulate_to", accumulate_to, "1..2187");
   return c.ok();
 }
 
