@@ -55,13 +55,15 @@ Sequence toy(int frames, int in, int out, int seed) {
   return s;
 }
 
-TEST(Rnn, TinyNetworkOverfitsAShortClip) {
+// a one-layer LSTM without dropout: small enough to train in a test
+RnnConfig small_lstm(int in, int out, int hidden) {
   RnnConfig c;
-  c.in = 4;
-  c.out = 3;
-  c.hidden = 32;
-  c.layers = 1;
-  c.dropout = 0;
+  c.in = in, c.out = out, c.hidden = hidden, c.layers = 1, c.dropout = 0;
+  return c;
+}
+
+TEST(Rnn, TinyNetworkOverfitsAShortClip) {
+  RnnConfig c = small_lstm(4, 3, 32);
   Rnn net(c, 3);
   const std::vector<Sequence> data = {toy(60, 4, 3, 0), toy(60, 4, 3, 1)};
   TrainParams p;
@@ -419,12 +421,7 @@ TEST(FastNet, RejectsBadFiles) {
 }
 
 TEST(Rnn, ContactLossLearnsABinaryTarget) {
-  RnnConfig c;
-  c.in = 2;
-  c.out = 1;
-  c.hidden = 16;
-  c.layers = 1;
-  c.dropout = 0;
+  RnnConfig c = small_lstm(2, 1, 16);
   Sequence s;  // target: is the first input positive?
   s.frames = 80;
   for (int t = 0; t < s.frames; ++t) {
@@ -449,12 +446,7 @@ TEST(Rnn, ContactLossLearnsABinaryTarget) {
 }
 
 TEST(Rnn, AccumulatedVelocityLossAndEpochCallback) {
-  RnnConfig c;
-  c.in = 4;
-  c.out = 3;
-  c.hidden = 16;
-  c.layers = 1;
-  c.dropout = 0;
+  RnnConfig c = small_lstm(4, 3, 16);
   const std::vector<Sequence> data = {toy(60, 4, 3, 0)};
   Rnn net(c, 3);
   TrainParams p;
@@ -480,12 +472,7 @@ TEST(Rnn, AccumulatedVelocityLossAndEpochCallback) {
 // Padded windows with every clip at least a window long draw the same windows as the cropped ones,
 // and their masked losses equal the plain ones: the same run, to rounding, for every loss
 TEST(Rnn, PaddedWindowsEqualCroppedOnesWhenNoClipIsShort) {
-  RnnConfig c;
-  c.in = 4;
-  c.out = 3;
-  c.hidden = 16;
-  c.layers = 1;
-  c.dropout = 0;
+  RnnConfig c = small_lstm(4, 3, 16);
   std::vector<Sequence> data;
   for (int k = 0; k < 4; ++k) data.push_back(toy(50 + 10 * k, 4, 3, k));
   for (Sequence& s : data)  // a target in [0, 1] for the cross-entropy
@@ -512,12 +499,7 @@ TEST(Rnn, PaddedWindowsEqualCroppedOnesWhenNoClipIsShort) {
 // --accumulate-to adds the n = 81, 243 sums: a larger first loss on the same windows when they are
 // that long, the same loss when they are shorter
 TEST(Rnn, AccumulatedLossReachesTheLongerSumsItIsGiven) {
-  RnnConfig c;
-  c.in = 4;
-  c.out = 3;
-  c.hidden = 8;
-  c.layers = 1;
-  c.dropout = 0;
+  RnnConfig c = small_lstm(4, 3, 8);
   const std::vector<Sequence> data = {toy(100, 4, 3, 0), toy(100, 4, 3, 1)};
   auto first_loss = [&](int window, int longest) {
     Rnn net(c, 4);
@@ -542,12 +524,7 @@ TEST(Rnn, AccumulatedLossReachesTheLongerSumsItIsGiven) {
 // to the end, and their padding (zero input, zero target, like a real frame of a short clip) must
 // stay out of the loss or it would drag the late frames towards zero.
 TEST(Rnn, PaddedWindowsTeachFramesBeyondTheShortestClip) {
-  RnnConfig c;
-  c.in = 1;
-  c.out = 1;
-  c.hidden = 16;
-  c.layers = 1;
-  c.dropout = 0;
+  RnnConfig c = small_lstm(1, 1, 16);
   auto clock = [](int frames) {
     Sequence s;
     s.frames = frames;

@@ -94,6 +94,12 @@ std::vector<int64_t> horizons(int longest) {
   return n;
 }
 
+// [B, T, k] -> [B, T / n, k]: the sums of consecutive n-frame blocks (the remainder left out)
+torch::Tensor block_sums(const torch::Tensor& d, int64_t n) {
+  const int64_t m = d.size(1) / n;
+  return d.narrow(1, 0, m * n).reshape({d.size(0), m, n, d.size(2)}).sum(2);
+}
+
 torch::Tensor loss_of(Loss kind, const torch::Tensor& pred, const torch::Tensor& y, int longest) {
   if (kind == Loss::bce) return torch::binary_cross_entropy_with_logits(pred, y);
   if (kind == Loss::mse) return torch::mse_loss(pred, y);
@@ -103,9 +109,7 @@ torch::Tensor loss_of(Loss kind, const torch::Tensor& pred, const torch::Tensor&
   const int64_t T = d.size(1);
   for (int64_t n : horizons(longest)) {
     if (T < n) break;
-    const int64_t m = T / n;
-    const torch::Tensor w = d.narrow(1, 0, m * n).reshape({d.size(0), m, n, d.size(2)}).sum(2);
-    total = total + w.pow(2).mean();
+    total = total + block_sums(d, n).pow(2).mean();
   }
   return total;
 }
@@ -127,11 +131,8 @@ torch::Tensor masked_loss_of(Loss kind, const torch::Tensor& pred, const torch::
   const int64_t T = d.size(1);
   for (int64_t n : horizons(longest)) {
     if (T < n) break;
-    const int64_t m = T / n;
-    const torch::Tensor w = d.narrow(1, 0, m * n).reshape({d.size(0), m, n, d.size(2)}).sum(2);
-    const torch::Tensor whole =
-        std::get<0>(mask.narrow(1, 0, m * n).reshape({d.size(0), m, n, 1}).min(2));
-    total = total + mean_over(w.pow(2), whole);
+    const torch::Tensor whole = (block_sums(mask, n) > n - 0.5).to(mask.dtype());  // all real
+    total = total + mean_over(block_sums(d, n).pow(2), whole);
   }
   return total;
 }
