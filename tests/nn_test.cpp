@@ -675,8 +675,13 @@ TEST(Tracker, ScoringDoesNotDependOnThreads) {
   const eval::TrackScore one = set.score(p, {false, 1});
   const eval::TrackScore two = set.score(p, {false, 2});
   ASSERT_EQ(one.per_sequence.size(), 3u);
-  for (size_t i = 0; i < 3; ++i)
+  ASSERT_EQ(one.per_sequence_translation.size(), 3u);
+  for (size_t i = 0; i < 3; ++i) {
     EXPECT_EQ(one.per_sequence[i].joint_cm, two.per_sequence[i].joint_cm);
+    EXPECT_EQ(one.per_sequence_translation[i].per_metre, two.per_sequence_translation[i].per_metre);
+  }
+  EXPECT_EQ(eval::mean_translation(one.per_sequence_translation).per_metre,
+            one.translation.per_metre);  // the total is the clips' mean
   EXPECT_TRUE(std::isfinite(one.pose.sip_deg));
   EXPECT_EQ(one.pose.frames, 150);
 }

@@ -34,7 +34,7 @@ namespace {
 
 struct EvalArgs {
   std::vector<std::string> data;
-  std::string models, methods = "pip,pnp,pnp+r,psp", json, csv, plots;
+  std::string models, methods = "pip,pnp,pnp+r,psp", json, csv, plots, per_clip;
   bool no_physics = false, with_no_physics = false, no_vertex = false;
   std::string data_dir;
   int max_clips = 0;
@@ -200,7 +200,9 @@ void run_eval(const EvalArgs& a) {
   nlohmann::json all;
   std::map<std::string, std::vector<std::pair<double, eval::PoseErrors>>>
       by_height;  // method -> (height, errors)
-  std::ostringstream md, csv;
+  std::ostringstream md, csv, clip_csv;
+  clip_csv << "group,method,clip,height_m,frames,travelled_m,translation_cm_per_m,sip_deg,"
+              "joint_cm\n";
   csv << "group,method,sip_deg,angle_deg,joint_cm,jitter_kms3,translation_cm_per_m,sequences,"
          "frames,us_per_frame\n";
   synth::SynthClip fig3;  // the smallest body's clip, for paper Fig. 3
@@ -226,8 +228,16 @@ void run_eval(const EvalArgs& a) {
       csv << fmt::format("{},{},{:.4f},{:.4f},{:.4f},{:.5f},{:.3f},{},{},{:.1f}\n", g.name, name,
                          s.pose.sip_deg, s.pose.angle_deg, s.pose.joint_cm, s.pose.jitter_kms3,
                          s.translation.per_metre * 100, s.sequences, s.pose.frames, s.us_per_frame);
-      for (size_t i = 0; i < s.per_sequence.size(); ++i)
+      for (size_t i = 0; i < s.per_sequence.size(); ++i) {
         by_height[name].push_back({g.bodies[i].height_m, s.per_sequence[i]});
+        const eval::TranslationErrors& t = s.per_sequence_translation[i];
+        const bool has_pairs = t.pairs[0] > 0;  // under 1 m travelled: no translation error
+        clip_csv << fmt::format("{},{},{},{:.3f},{},{:.2f},{},{:.3f},{:.3f}\n", g.name, name,
+                                fs::path(g.clips[i].path).filename().string(), g.bodies[i].height_m,
+                                s.per_sequence[i].frames, t.travelled_m,
+                                has_pairs ? fmt::format("{:.2f}", t.per_metre * 100) : "",
+                                s.per_sequence[i].sip_deg, s.per_sequence[i].joint_cm);
+      }
       nlohmann::json j = score_json(s);
       if (a.data.size() == 1)
         all[name] = j;
@@ -238,6 +248,7 @@ void run_eval(const EvalArgs& a) {
   std::printf("%s\n", md.str().c_str());
   if (!a.json.empty()) write_text_file(a.json, all.dump(2) + "\n");
   if (!a.csv.empty()) write_text_file(a.csv, csv.str());
+  if (!a.per_clip.empty()) write_text_file(a.per_clip, clip_csv.str());
   if (!a.plots.empty()) {
     plot_against_height(by_height, a.plots);
     if (!fig3.path.empty()) {
@@ -271,6 +282,8 @@ void add_eval(CLI::App& app) {
   cmd->add_option("--json", a->json,
                   "write the scores (keyed by method; by folder then method for several)");
   cmd->add_option("--csv", a->csv, "write the scores as CSV");
+  cmd->add_option("--per-clip", a->per_clip,
+                  "write every clip's scores as CSV (translation empty under 1 m travelled)");
   cmd->add_option("--track-body", a->track_body,
                   "what the tracker is told of each wearer: true (the body), sensors (the "
                   "stature estimated from the clip's own signals, docs/shape.md) or template (the "

@@ -172,6 +172,7 @@ TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerPa
   sc.contact = pool_contact_timing(timing);
   sc.sequences = long(n);
   sc.per_sequence = pose;
+  sc.per_sequence_translation = trans;
   double sec = 0;
   long frames = 0;
   for (size_t i = 0; i < n; ++i) {

@@ -36,7 +36,9 @@ struct TrackScore {
   ContactTiming contact;  // foot-contact onsets, predicted against labelled
   long sequences = 0, nonfinite = 0, physics_fallbacks = 0;
   double us_per_frame = 0;
-  std::vector<PoseErrors> per_sequence;  // in clip order
+  std::vector<PoseErrors> per_sequence;                     // in clip order
+  std::vector<TranslationErrors> per_sequence_translation;  // in clip order; `translation` is
+                                                            // their mean_translation
 };
 
 /// Diagnosis (psp eval --oracle): which stages get the truth instead of the networks' output
