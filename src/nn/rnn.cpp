@@ -103,7 +103,7 @@ torch::Tensor block_sums(const torch::Tensor& d, int64_t n) {
 torch::Tensor loss_of(Loss kind, const torch::Tensor& pred, const torch::Tensor& y, int longest) {
   if (kind == Loss::bce) return torch::binary_cross_entropy_with_logits(pred, y);
   if (kind == Loss::mse) return torch::mse_loss(pred, y);
-  // accumulated (TransPose Eq. 8): errors of n-frame sums, n = 1, 3, 9, 27
+  // accumulated (TransPose Eq. 8): errors of n-frame sums, n = 1, 3, 9, 27 (or to `longest`)
   const torch::Tensor d = pred - y;
   torch::Tensor total = torch::zeros({}, pred.options());
   const int64_t T = d.size(1);
@@ -126,7 +126,7 @@ torch::Tensor masked_loss_of(Loss kind, const torch::Tensor& pred, const torch::
     return mean_over(torch::binary_cross_entropy_with_logits(pred, y, {}, {}, at::Reduction::None),
                      mask);
   if (kind == Loss::mse) return mean_over((pred - y).pow(2), mask);
-  const torch::Tensor d = (pred - y) * mask;
+  const torch::Tensor d = pred - y;  // a sum with a padded frame is left out whole, below
   torch::Tensor total = torch::zeros({}, pred.options());
   const int64_t T = d.size(1);
   for (int64_t n : horizons(longest)) {
