@@ -132,9 +132,10 @@ TEST(SensorGaps, ALostSiteIsStillAndSilentInsideItsGapOnly) {
   body::Motion m;
   m.fps = 60;
   m.resize(240);
-  for (int t = 0; t < 240; ++t) {  // arms and legs swinging: every site moves
+  for (int t = 0; t < 240; ++t) {  // arms, legs and head swinging: every site moves
     const double s = std::sin(2 * M_PI * 1.0 * t / 60.0);
-    for (int j : {1, 2, 4, 5, 16, 17, 18, 19}) m.frame(t)[size_t(j)] = axis_rotation(0, 0.4 * s);
+    for (int j : {1, 2, 4, 5, 15, 16, 17, 18, 19})
+      m.frame(t)[size_t(j)] = axis_rotation(0, 0.4 * s);
     m.root_w[size_t(t)] = Vec3(0, 1.0, 0.5 * t / 60.0);
   }
   const synth::SynthClip clip = template_clip(m, "swing");
@@ -181,6 +182,9 @@ TEST(SensorGaps, TheFractionLengthsAndSitesAreAsAsked) {
     if (!g.frames) continue;
     ++with;
     ++sites[size_t(g.site)];
+    synth::SynthClip moved = c;  // the same clip in another folder: the same gap
+    moved.path = "/elsewhere/train/" + c.path;
+    EXPECT_EQ(train::sensor_gap(moved, o).first, g.first);
     EXPECT_GE(g.frames, 18);
     EXPECT_LE(g.frames, 90);
     EXPECT_GE(g.first, 1);

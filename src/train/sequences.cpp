@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <random>
 
 #include "core/biquad.h"
@@ -65,9 +66,11 @@ void kin_band_targets(const SynthClip& c, const std::array<double, 2>& band_hz,
 
 namespace {
 // a generator seeded by the clip's path and `seed` (FNV-1a over the path): the same every epoch
+// seeded by the clip's file name, not its whole path: the same draws wherever the folder lives
 std::mt19937_64 clip_rng(const SynthClip& c, std::uint64_t seed) {
   std::uint64_t h = seed * 0x9E3779B97F4A7C15ull;
-  for (unsigned char ch : c.path) h = (h ^ ch) * 0x100000001B3ull;
+  for (unsigned char ch : std::filesystem::path(c.path).filename().string())
+    h = (h ^ ch) * 0x100000001B3ull;
   return std::mt19937_64(h);
 }
 }  // namespace

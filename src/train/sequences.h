@@ -21,7 +21,8 @@ struct SequenceOptions {
   // rescaling); {0, 0}: the full band
   std::array<double, 2> kin_band_hz{0, 0};
   // Simulated sensor drop-outs (psp train --gaps F): in a fraction F of the clips (chosen by a
-  // hash of the clip's path and gap_seed, so the same every epoch) one sensor other than the
+  // hash of the clip's file name and gap_seed, so the same every epoch and wherever the data
+  // folder lives) one sensor other than the
   // pelvis is lost for gap_s seconds at a random time, as psp live feeds a lost site (last
   // orientation, zero acceleration and angular velocity; live/frame_assembler.h); the targets stay
   // the truth, so the estimators learn to ride out a gap and forget it when the sensor returns.
