@@ -95,7 +95,8 @@ TEST(PoseFeatures, FictitiousTargetOfASpinIsCentripetal) {
 }
 
 // psp train --net kin --kin-band: the same inputs; every target channel is the full-band target
-// through the shape estimate's band (causal, from the clip's start), with no rescaling.
+// through the shape estimate's band (causal, from the clip's start), with no rescaling. And
+// --kin-ratios: the same inputs with the six relative sizes after them, the same targets.
 TEST(PoseFeatures, BandPassedKinTargetsAreTheFullBandOnesFiltered) {
   body::Motion m;
   m.fps = 60;
@@ -125,6 +126,22 @@ TEST(PoseFeatures, BandPassedKinTargetsAreTheFullBandOnesFiltered) {
       energy += want * want;
     }
   EXPECT_GT(energy, 1e-3);  // the sway is in the band: the check compares a real signal
+
+  // psp train --kin-ratios: every frame's 90 inputs and then the six relative sizes, which vary
+  train::SequenceOptions r;
+  r.kin_inputs = nn::kKinInputsRatios;
+  const nn::Sequence wide = train::make_sequence(nn::SubNet::kin, clip, r);
+  ASSERT_EQ(wide.x.size(), size_t(240 * nn::kKinInputsRatios));
+  EXPECT_EQ(wide.y, full.y);
+  double spread = 0;
+  for (int t = 0; t < 240; ++t) {
+    const float* w = &wide.x[size_t(t * nn::kKinInputsRatios)];
+    for (int k = 0; k < nn::kKinInputs; ++k)
+      ASSERT_EQ(w[k], full.x[size_t(t * nn::kKinInputs + k)]) << "frame " << t << " input " << k;
+    for (int i = 0; i < kImus; ++i)
+      spread = std::max(spread, std::abs(double(w[nn::kKinInputs + i])));
+  }
+  EXPECT_GT(spread, 0.3);
 }
 
 // psp train --gaps: a lost sensor as psp live feeds it, inside its gap only; targets untouched

@@ -21,9 +21,12 @@
 namespace psp {
 namespace {
 
-// kin_band: the network is taken as trained on band-passed targets (it is compared unfiltered)
-pipeline::ShapeModel tiny_model(const pipeline::ShapeCalibration& cal = {}, bool kin_band = false) {
+// kin_band: the network is taken as trained on band-passed targets (it is compared unfiltered);
+// n_in: its inputs (nn::kKinInputsRatios: the sensors' relative sizes too)
+pipeline::ShapeModel tiny_model(const pipeline::ShapeCalibration& cal = {}, bool kin_band = false,
+                                int n_in = nn::kKinInputs) {
   nn::RnnConfig c = nn::subnet_spec(nn::SubNet::kin).config;
+  c.in = n_in;
   c.hidden = 8;
   c.layers = 1;
   nn::Rnn net(c, 3);
@@ -52,21 +55,25 @@ std::vector<ImuFrame> session(double stand_s, double walk_s, double k = 1) {
   return frames;
 }
 
-// with a full-band network (its prediction band-passed like the measurement) and with one
-// trained on band-passed targets (compared as it is)
-class ShapeScale : public ::testing::TestWithParam<bool> {};
+// with a full-band network (its prediction band-passed like the measurement), with one
+// trained on band-passed targets (compared as it is), and with one that reads the sensors'
+// relative sizes too (96 inputs)
+enum class KinVariant { full_band, band_passed, ratios };
+class ShapeScale : public ::testing::TestWithParam<KinVariant> {};
 
 TEST_P(ShapeScale, ABodyKTimesTheSizeHasEveryRatioLnKLarger) {
-  const bool kin_band = GetParam();
+  const bool kin_band = GetParam() == KinVariant::band_passed;
+  const int n_in = GetParam() == KinVariant::ratios ? nn::kKinInputsRatios : nn::kKinInputs;
   const std::vector<ImuFrame> frames = session(2, 18);
   pipeline::ShapeCalibration
       cal;  // the adult at 1.7 m (an untrained network's ratios are arbitrary)
   pipeline::ShapeCalibration::Row& row = cal.rows[0];
   row.c0 = std::log(1.7);
-  const pipeline::ShapeEstimate raw = pipeline::estimate_stature(tiny_model({}, kin_band), frames);
+  const pipeline::ShapeEstimate raw =
+      pipeline::estimate_stature(tiny_model({}, kin_band, n_in), frames);
   for (int i = 0; i < pipeline::kShapeFeatures; ++i)
     row.c0 -= row.w[size_t(i)] * raw.features[size_t(i)];
-  const pipeline::ShapeModel m = tiny_model(cal, kin_band);
+  const pipeline::ShapeModel m = tiny_model(cal, kin_band, n_in);
   const pipeline::ShapeEstimate adult = pipeline::estimate_stature(m, frames);
   const pipeline::ShapeEstimate child = pipeline::estimate_stature(m, session(2, 18, 0.6));
   EXPECT_NEAR(adult.height_m, 1.7, 1e-9);
@@ -81,8 +88,39 @@ TEST_P(ShapeScale, ABodyKTimesTheSizeHasEveryRatioLnKLarger) {
   EXPECT_GE(adult.sigma_m, pipeline::ShapeParams{}.sigma_floor_m);
 }
 
-INSTANTIATE_TEST_SUITE_P(KinTarget, ShapeScale, ::testing::Values(false, true),
-                         [](const auto& i) { return i.param ? "BandPassed" : "FullBand"; });
+INSTANTIATE_TEST_SUITE_P(KinTarget, ShapeScale,
+                         ::testing::Values(KinVariant::full_band, KinVariant::band_passed,
+                                           KinVariant::ratios),
+                         [](const auto& i) {
+                           return i.param == KinVariant::full_band     ? "FullBand"
+                                  : i.param == KinVariant::band_passed ? "BandPassed"
+                                                                       : "WithRatios";
+                         });
+
+// The kinematic input carries no size: the same walk on a body 0.6 times the size gives the same
+// 96 numbers once it moves (the shapes and the relative sizes), and the relative sizes do tell the
+// sensors apart (a forearm swings more than the pelvis moves); the plain 90 are the first 90 of
+// them.
+TEST(ShapeEstimate, TheKinematicInputIsTheSameOnASmallerBody) {
+  const std::vector<ImuFrame> adult = session(2, 10), child = session(2, 10, 0.6);
+  nn::KinInputState sa, sc, s90;
+  float xa[nn::kKinInputsRatios], xc[nn::kKinInputsRatios], x90[nn::kKinInputs];
+  double spread = 0;
+  for (size_t t = 0; t < adult.size(); ++t) {
+    nn::kin_input(adult[t], 60, sa, xa, nn::kKinInputsRatios);
+    nn::kin_input(child[t], 60, sc, xc, nn::kKinInputsRatios);
+    nn::kin_input(adult[t], 60, s90, x90);
+    // once walking (in the clean N-pose every acceleration is 0 and only the guard is left)
+    for (int k = 0; k < nn::kKinInputsRatios && t >= 150; ++k)
+      ASSERT_NEAR(xa[k], xc[k], 1e-4) << "frame " << t << " input " << k;
+    for (int k = 0; k < nn::kKinInputs; ++k) ASSERT_EQ(xa[k], x90[k]) << k;
+    if (t + 1 == adult.size())
+      for (int i = 0; i < kImus; ++i) spread = std::max(spread, std::abs(double(xa[90 + i])));
+  }
+  EXPECT_GT(spread, 0.3);  // at least a factor 1.35 between a sensor's RMS and the mean
+  float x[100];
+  EXPECT_THROW(nn::kin_input(adult[0], 60, sa, x, 100), Error);
+}
 
 // A network trained on band-passed targets is compared as it is: the predicted energy is the sum
 // of its squared outputs; a full-band one's outputs pass through the band first.

@@ -42,7 +42,9 @@ void pnp_static(const ImuFrame& f, PnpStatic& s) {
   s.w_rr = Rt * f.gyro_m[kRootImu];
 }
 
-void kin_input(const ImuFrame& f, double fps, KinInputState& st, float* x) {
+void kin_input(const ImuFrame& f, double fps, KinInputState& st, float* x, int n_in) {
+  if (n_in != kKinInputs && n_in != kKinInputsRatios)
+    throw Error("kin_input: " + std::to_string(n_in) + " inputs (90 or 96 expected)");
   const Mat3 Rt = f.R_mb[kRootImu].transpose();
   const double alpha = 1 - std::exp(-1 / (kKinRmsSeconds * fps));  // EMA of |a|^2
   for (int i = 0; i < kImus; ++i) {
@@ -57,6 +59,11 @@ void kin_input(const ImuFrame& f, double fps, KinInputState& st, float* x) {
     put(Vec3(a / std::sqrt(ms + 1e-10)), x + 72 + 3 * i);
   }
   st.started = true;
+  if (n_in == kKinInputs) return;
+  double mean = 0;
+  for (double ms : st.mean_sq) mean += ms / kImus;
+  for (int i = 0; i < kImus; ++i)
+    x[kKinInputs + i] = float(0.5 * std::log((st.mean_sq[size_t(i)] + 1e-10) / (mean + 1e-10)));
 }
 
 void relative_acc(const ImuFrame& f, float* a15) {

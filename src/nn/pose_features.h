@@ -53,12 +53,18 @@ void pnp_static(const ImuFrame& f, PnpStatic& out);
 /// accelerations' shapes without their sizes: the five leaf-minus-root ones and the root's, in
 /// the root frame, each divided by its own running RMS (18). The running mean squares are the
 /// stream's state (time constant kKinRmsSeconds), the same in training and at run time.
+/// With kKinInputsRatios (96, `psp train --kin-ratios`) six more: every one of those six running
+/// RMS against their mean, 0.5 ln(ms_i / mean ms): the sensors' relative sizes, which the shapes
+/// drop and a body k times the size also leaves unchanged (all six scale by k).
 inline constexpr double kKinRmsSeconds = 2.0;
+inline constexpr int kKinInputs = 90, kKinInputsRatios = 96;
 struct KinInputState {
   std::array<double, kImus> mean_sq{};
   bool started = false;
 };
-void kin_input(const ImuFrame& f, double fps, KinInputState& state, float* x90);
+/// `n_in`: kKinInputs or kKinInputsRatios (the network's input count); x has n_in floats.
+void kin_input(const ImuFrame& f, double fps, KinInputState& state, float* x,
+               int n_in = kKinInputs);
 /// Leaf-minus-root accelerations in the root frame / 20 (15): the kinematic network's target on
 /// the template, and what the wearer's sensors measure of the same quantity.
 void relative_acc(const ImuFrame& f, float* a15);

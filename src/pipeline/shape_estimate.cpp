@@ -71,8 +71,15 @@ ShapeModel make_shape_model(std::vector<nn::FastNet> kin,
           "the kinematic network {} predicts the band {}-{} Hz, the calibration compares {}-{} "
           "Hz (psp shape-fit takes the network's band)",
           cal.networks[k], b[0], b[1], cal.band_low_hz, cal.band_high_hz));
-    if (kin[k].config.in != 90 || kin[k].config.out != 15)
-      throw Error("not a kinematic network (90 inputs, 15 outputs expected; psp train --net kin)");
+    const int in = kin[k].config.in;
+    if ((in != nn::kKinInputs && in != nn::kKinInputsRatios) || kin[k].config.out != 15)
+      throw Error(
+          fmt::format("the kinematic network {}: {} inputs, {} outputs (90 or 96 inputs "
+                      "and 15 outputs expected; psp train --net kin)",
+                      cal.networks[k], in, kin[k].config.out));
+    // the input with the sensors' relative sizes holds the plain one as its first 90, so the
+    // networks share one: the widest any of them reads
+    m.kin_inputs = std::max(m.kin_inputs, in);
     m.kin.push_back({std::move(kin[k]), banded});
   }
   m.cal = cal;
@@ -293,9 +300,9 @@ void shape_step(const ShapeModel& m, ShapeState& s, const ImuFrame& frame) {
   ++s.frames;
   if (!s.have) return;
   const ImuFrame& f = s.last;
-  float x[90], y[15], a[15];
+  float x[nn::kKinInputsRatios], y[15], a[15];
   double mm[15];
-  nn::kin_input(f, m.fps, s.kin_input, x);
+  nn::kin_input(f, m.fps, s.kin_input, x, m.kin_inputs);
   nn::relative_acc(f, a);
   const bool counts = double(s.frames) > m.cal.warmup_s * m.fps;
   double fastest = 0;

@@ -77,7 +77,8 @@ struct ShapeParams {
   bool validate(std::string* error) const;
 };
 
-/// One kinematic network (SubNet::kin: 90 size-free inputs -> 15 template accelerations / 20).
+/// One kinematic network (SubNet::kin: 90 or 96 size-free inputs -> 15 template accelerations
+/// / 20).
 struct KinNetwork {
   nn::FastNet net;
   // trained on band-passed targets (psp train --net kin --kin-band, the calibration's band): its
@@ -91,7 +92,8 @@ struct ShapeModel {
   std::vector<KinNetwork> kin;
   ShapeCalibration cal;
   double fps = 60;
-  BandPass band;  // the calibration's band
+  BandPass band;                    // the calibration's band
+  int kin_inputs = nn::kKinInputs;  // the widest kinematic input the networks read (nn::kin_input)
 };
 
 /// From a network and a calibration (checks both; throws psp::Error). `kin_band_hz` (low, high):

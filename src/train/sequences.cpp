@@ -208,8 +208,8 @@ Sequence make_sequence(SubNet net, const SynthClip& c, const SequenceOptions& o)
         break;
       }
       case SubNet::kin:  // the same pose on the template: its relative accelerations
-        kin_input(in, c.fps, kin_state, buf);
-        append(s.x, buf, 90);
+        kin_input(in, c.fps, kin_state, buf, o.kin_inputs);
+        append(s.x, buf, o.kin_inputs);
         relative_acc(c.tmpl_imu[size_t(t)], buf);
         append(s.y, buf, 15);
         break;

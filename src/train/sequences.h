@@ -20,6 +20,9 @@ struct SequenceOptions {
   // shape estimate filters the measurement; RMS ~0.17 against the full band's 0.23, so no
   // rescaling); {0, 0}: the full band
   std::array<double, 2> kin_band_hz{0, 0};
+  // SubNet::kin: its input count, nn::kKinInputs or kKinInputsRatios (psp train --kin-ratios:
+  // the sensors' relative sizes as well, nn/pose_features.h)
+  int kin_inputs = nn::kKinInputs;
   // Simulated sensor drop-outs (psp train --gaps F): in a fraction F of the clips (chosen by a
   // hash of the clip's file name and gap_seed, so the same every epoch and wherever the data
   // folder lives) one sensor other than the
