@@ -129,7 +129,7 @@ TEST(PoseFeatures, BandPassedKinTargetsAreTheFullBandOnesFiltered) {
 
   // psp train --kin-ratios: every frame's 90 inputs and then the six relative sizes, which vary
   train::SequenceOptions r;
-  r.kin_inputs = nn::kKinInputsRatios;
+  r.kin_ratios = true;
   const nn::Sequence wide = train::make_sequence(nn::SubNet::kin, clip, r);
   ASSERT_EQ(wide.x.size(), size_t(240 * nn::kKinInputsRatios));
   EXPECT_EQ(wide.y, full.y);

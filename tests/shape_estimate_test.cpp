@@ -107,8 +107,8 @@ TEST(ShapeEstimate, TheKinematicInputIsTheSameOnASmallerBody) {
   float xa[nn::kKinInputsRatios], xc[nn::kKinInputsRatios], x90[nn::kKinInputs];
   double spread = 0;
   for (size_t t = 0; t < adult.size(); ++t) {
-    nn::kin_input(adult[t], 60, sa, xa, nn::kKinInputsRatios);
-    nn::kin_input(child[t], 60, sc, xc, nn::kKinInputsRatios);
+    nn::kin_input(adult[t], 60, sa, xa, true);
+    nn::kin_input(child[t], 60, sc, xc, true);
     nn::kin_input(adult[t], 60, s90, x90);
     // once walking (in the clean N-pose every acceleration is 0 and only the guard is left)
     for (int k = 0; k < nn::kKinInputsRatios && t >= 150; ++k)
@@ -118,8 +118,6 @@ TEST(ShapeEstimate, TheKinematicInputIsTheSameOnASmallerBody) {
       for (int i = 0; i < kImus; ++i) spread = std::max(spread, std::abs(double(xa[90 + i])));
   }
   EXPECT_GT(spread, 0.3);  // at least a factor 1.35 between a sensor's RMS and the mean
-  float x[100];
-  EXPECT_THROW(nn::kin_input(adult[0], 60, sa, x, 100), Error);
 }
 
 // A network trained on band-passed targets is compared as it is: the predicted energy is the sum

@@ -39,10 +39,9 @@ struct TrainArgs {
   nn::TrainParams train;
   nn::StreamParams stream;
   std::vector<double> kin_band;   // --kin-band LOW HIGH
-  bool kin_ratios = false;        // --kin-ratios: 96 inputs (nn::kin_input)
   std::string init;               // --init DIR: start from DIR/<subnet>.npz (fine-tune)
   std::vector<std::string> only;  // --only: train these sub-networks, take the others from --init
-  train::SequenceOptions seq;     // from kin_band
+  train::SequenceOptions seq;     // from kin_band; --kin-ratios
   std::string upstream;  // --upstream DIR: the estimator whose estimates vel / contact read
 };
 
@@ -201,8 +200,8 @@ void run_train(TrainArgs& a) {
   if (banded && !(band[0] > 0 && band[1] > band[0] && band[1] < 15))
     throw Error(fmt::format("psp train: --kin-band: {} {}: 0 < LOW < HIGH < 15 Hz expected",
                             band[0], band[1]));
-  if (a.kin_ratios && a.net != "kin") throw Error("psp train: --kin-ratios is for --net kin only");
-  a.seq.kin_inputs = a.kin_ratios ? nn::kKinInputsRatios : nn::kKinInputs;
+  if (a.seq.kin_ratios && a.net != "kin")
+    throw Error("psp train: --kin-ratios is for --net kin only");
   if (!a.upstream.empty() && a.net != "pnp")
     throw Error("psp train: --upstream is for --net pnp (its velocity and contact networks)");
   if (!(a.seq.upstream_gain >= 0 && a.seq.upstream_gain <= 10))
@@ -267,7 +266,7 @@ void run_train(TrainArgs& a) {
       continue;
     }
     nn::RnnConfig cfg = spec.config;
-    if (n == nn::SubNet::kin) cfg.in = a.seq.kin_inputs;
+    if (n == nn::SubNet::kin && a.seq.kin_ratios) cfg.in = nn::kKinInputsRatios;
     cfg.hidden = spec.loss == nn::Loss::bce ? a.contact_hidden : a.hidden;
     cfg.layers = cfg.kind == nn::NetKind::mlp ? spec.config.layers : a.layers;
     std::fprintf(stderr, "psp train: %s (%d -> %d, %s %d x %d)\n", spec.name, cfg.in, cfg.out,
@@ -403,7 +402,7 @@ void add_train(CLI::App& app) {
                   "kin: train on the relative accelerations band-passed to LOW HIGH Hz (the "
                   "band the stature estimate compares; default: the full band)")
       ->expected(2);
-  cmd->add_flag("--kin-ratios", a->kin_ratios,
+  cmd->add_flag("--kin-ratios", a->seq.kin_ratios,
                 "kin: six more inputs, the sensors' relative acceleration sizes (size-free; "
                 "96 inputs, docs/shape.md)");
   cmd->add_option("--batch", a->train.batch, "sequences per step")->capture_default_str();

@@ -42,9 +42,7 @@ void pnp_static(const ImuFrame& f, PnpStatic& s) {
   s.w_rr = Rt * f.gyro_m[kRootImu];
 }
 
-void kin_input(const ImuFrame& f, double fps, KinInputState& st, float* x, int n_in) {
-  if (n_in != kKinInputs && n_in != kKinInputsRatios)
-    throw Error("kin_input: " + std::to_string(n_in) + " inputs (90 or 96 expected)");
+void kin_input(const ImuFrame& f, double fps, KinInputState& st, float* x, bool relative_sizes) {
   const Mat3 Rt = f.R_mb[kRootImu].transpose();
   const double alpha = 1 - std::exp(-1 / (kKinRmsSeconds * fps));  // EMA of |a|^2
   for (int i = 0; i < kImus; ++i) {
@@ -59,7 +57,7 @@ void kin_input(const ImuFrame& f, double fps, KinInputState& st, float* x, int n
     put(Vec3(a / std::sqrt(ms + 1e-10)), x + 72 + 3 * i);
   }
   st.started = true;
-  if (n_in == kKinInputs) return;
+  if (!relative_sizes) return;
   double mean = 0;
   for (double ms : st.mean_sq) mean += ms / kImus;
   for (int i = 0; i < kImus; ++i)

@@ -62,9 +62,9 @@ struct KinInputState {
   std::array<double, kImus> mean_sq{};
   bool started = false;
 };
-/// `n_in`: kKinInputs or kKinInputsRatios (the network's input count); x has n_in floats.
+/// x: kKinInputs floats, or kKinInputsRatios with `relative_sizes` (the first 90 the same).
 void kin_input(const ImuFrame& f, double fps, KinInputState& state, float* x,
-               int n_in = kKinInputs);
+               bool relative_sizes = false);
 /// Leaf-minus-root accelerations in the root frame / 20 (15): the kinematic network's target on
 /// the template, and what the wearer's sensors measure of the same quantity.
 void relative_acc(const ImuFrame& f, float* a15);

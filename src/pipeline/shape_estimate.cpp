@@ -77,9 +77,7 @@ ShapeModel make_shape_model(std::vector<nn::FastNet> kin,
           fmt::format("the kinematic network {}: {} inputs, {} outputs (90 or 96 inputs "
                       "and 15 outputs expected; psp train --net kin)",
                       cal.networks[k], in, kin[k].config.out));
-    // the input with the sensors' relative sizes holds the plain one as its first 90, so the
-    // networks share one: the widest any of them reads
-    m.kin_inputs = std::max(m.kin_inputs, in);
+    m.kin_ratios = m.kin_ratios || in == nn::kKinInputsRatios;
     m.kin.push_back({std::move(kin[k]), banded});
   }
   m.cal = cal;
@@ -302,7 +300,7 @@ void shape_step(const ShapeModel& m, ShapeState& s, const ImuFrame& frame) {
   const ImuFrame& f = s.last;
   float x[nn::kKinInputsRatios], y[15], a[15];
   double mm[15];
-  nn::kin_input(f, m.fps, s.kin_input, x, m.kin_inputs);
+  nn::kin_input(f, m.fps, s.kin_input, x, m.kin_ratios);
   nn::relative_acc(f, a);
   const bool counts = double(s.frames) > m.cal.warmup_s * m.fps;
   double fastest = 0;

@@ -92,8 +92,10 @@ struct ShapeModel {
   std::vector<KinNetwork> kin;
   ShapeCalibration cal;
   double fps = 60;
-  BandPass band;                    // the calibration's band
-  int kin_inputs = nn::kKinInputs;  // the widest kinematic input the networks read (nn::kin_input)
+  BandPass band;  // the calibration's band
+  // some network reads the sensors' relative sizes (96 inputs): the input they all share is the
+  // wide one, whose first 90 are the plain one (nn::kin_input)
+  bool kin_ratios = false;
 };
 
 /// From a network and a calibration (checks both; throws psp::Error). `kin_band_hz` (low, high):

@@ -65,8 +65,8 @@ void kin_band_targets(const SynthClip& c, const std::array<double, 2>& band_hz,
 }  // namespace
 
 namespace {
-// a generator seeded by the clip's path and `seed` (FNV-1a over the path): the same every epoch
-// seeded by the clip's file name, not its whole path: the same draws wherever the folder lives
+// a generator seeded by the clip's file name and `seed` (FNV-1a): the same every epoch, and the
+// same wherever the data folder lives
 std::mt19937_64 clip_rng(const SynthClip& c, std::uint64_t seed) {
   std::uint64_t h = seed * 0x9E3779B97F4A7C15ull;
   for (unsigned char ch : std::filesystem::path(c.path).filename().string())
@@ -208,8 +208,8 @@ Sequence make_sequence(SubNet net, const SynthClip& c, const SequenceOptions& o)
         break;
       }
       case SubNet::kin:  // the same pose on the template: its relative accelerations
-        kin_input(in, c.fps, kin_state, buf, o.kin_inputs);
-        append(s.x, buf, o.kin_inputs);
+        kin_input(in, c.fps, kin_state, buf, o.kin_ratios);
+        append(s.x, buf, o.kin_ratios ? kKinInputsRatios : kKinInputs);
         relative_acc(c.tmpl_imu[size_t(t)], buf);
         append(s.y, buf, 15);
         break;

@@ -20,15 +20,15 @@ struct SequenceOptions {
   // shape estimate filters the measurement; RMS ~0.17 against the full band's 0.23, so no
   // rescaling); {0, 0}: the full band
   std::array<double, 2> kin_band_hz{0, 0};
-  // SubNet::kin: its input count, nn::kKinInputs or kKinInputsRatios (psp train --kin-ratios:
-  // the sensors' relative sizes as well, nn/pose_features.h)
-  int kin_inputs = nn::kKinInputs;
+  // SubNet::kin (psp train --kin-ratios): the sensors' relative sizes as six more inputs
+  // (kKinInputsRatios, nn/pose_features.h)
+  bool kin_ratios = false;
   // Simulated sensor drop-outs (psp train --gaps F): in a fraction F of the clips (chosen by a
   // hash of the clip's file name and gap_seed, so the same every epoch and wherever the data
-  // folder lives) one sensor other than the
-  // pelvis is lost for gap_s seconds at a random time, as psp live feeds a lost site (last
-  // orientation, zero acceleration and angular velocity; live/frame_assembler.h); the targets stay
-  // the truth, so the estimators learn to ride out a gap and forget it when the sensor returns.
+  // folder lives) one sensor other than the pelvis is lost for gap_s seconds at a random time, as
+  // psp live feeds a lost site (last orientation, zero acceleration and angular velocity;
+  // live/frame_assembler.h); the targets stay the truth, so the estimators learn to ride out a gap
+  // and forget it when the sensor returns.
   double gap_fraction = 0;
   std::array<double, 2> gap_s{0.3, 1.5};
   std::uint64_t gap_seed = 1;
