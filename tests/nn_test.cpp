@@ -519,6 +519,70 @@ TEST(Rnn, AccumulatedLossReachesTheLongerSumsItIsGiven) {
   EXPECT_NE(why.find("accumulate_to"), std::string::npos) << why;
 }
 
+// The energy term's value: 0 for a perfect prediction; for half the target in every group
+// exactly the two log ratios with the 5 % floor; the warm-up frames are not read; too short a
+// sequence counts nothing; bad sizes throw
+TEST(Rnn, EnergyRatioErrorIsTheLogRatiosTheStatureEstimateReads) {
+  const int frames = 200, out = 6, warmup = 60;
+  std::vector<float> y(size_t(frames) * out), half(y.size());
+  for (int t = 0; t < frames; ++t)
+    for (int k = 0; k < out; ++k) {  // equal energy per group
+      const size_t i = size_t(t) * out + size_t(k);
+      y[i] = float(std::sin(0.07 * t + 1.3 * (k % 3)));
+      half[i] = 0.5f * y[i];
+    }
+  EXPECT_NEAR(energy_ratio_error(y, y, frames, out, warmup), 0.0, 1e-10);
+  const double e1 = 0.5 * std::log((0.25 + 0.05) / 1.05), e2 = std::log((0.5 + 0.05) / 1.05);
+  EXPECT_NEAR(energy_ratio_error(half, y, frames, out, warmup), e1 * e1 + e2 * e2, 1e-5);
+  std::vector<float> wild = half;
+  for (size_t i = 0; i < size_t(warmup) * out; ++i) wild[i] = 100.0f;  // inside the warm-up
+  EXPECT_NEAR(energy_ratio_error(wild, y, frames, out, warmup), e1 * e1 + e2 * e2, 1e-5);
+  EXPECT_GT(energy_ratio_error(wild, y, frames, out, 0), 1.0);
+  const size_t short_n = size_t(warmup + 59) * out;  // under a second beyond the warm-up
+  EXPECT_EQ(energy_ratio_error({half.begin(), half.begin() + long(short_n)},
+                               {y.begin(), y.begin() + long(short_n)}, warmup + 59, out, warmup),
+            0.0);
+  EXPECT_THROW(energy_ratio_error(half, y, frames, 4, warmup), Error);
+  EXPECT_THROW(energy_ratio_error(half, y, frames + 1, out, warmup), Error);
+}
+
+// A target whose phase the input cannot tell: the MSE's best guess is a small output (the
+// shrinkage that biases the stature estimate); the energy term makes the network keep the
+// target's energy. It also enters the first loss, and needs padded windows.
+TEST(Rnn, EnergyWeightTeachesTheTargetsEnergy) {
+  RnnConfig c = small_lstm(1, 3, 16);
+  std::vector<Sequence> data;
+  for (int k = 0; k < 8; ++k) {
+    Sequence s;
+    s.frames = 160;
+    for (int t = 0; t < s.frames; ++t) {
+      s.x.push_back(float(std::sin(0.1 * t)));  // the same for every clip
+      for (int j = 0; j < 3; ++j) s.y.push_back(float(std::sin(0.1 * t + 0.8 * k + j)));
+    }
+    data.push_back(s);
+  }
+  double error[2], first[2];
+  for (int with = 0; with < 2; ++with) {
+    Rnn net(c, 3);
+    TrainParams p;
+    p.epochs = 60, p.batch = 4, p.window = 160, p.lr = 1e-2, p.progress = false, p.threads = 1;
+    p.padded = true;
+    p.energy_weight = with ? 1.0 : 0.0;
+    p.energy_warmup = 20;
+    first[with] = net.train(data, p).first_loss;
+    error[with] = 0;
+    for (const Sequence& s : data)
+      error[with] += energy_ratio_error(net.run(s.x, s.frames), s.y, s.frames, 3, 20) / 8;
+  }
+  EXPECT_GT(first[1], first[0] * 1.01);
+  EXPECT_LT(error[1], 0.5 * error[0]) << error[0] << " " << error[1];
+  TrainParams bad;
+  bad.energy_weight = 1;  // without padded windows
+  std::string why;
+  EXPECT_FALSE(bad.validate(&why));
+  EXPECT_NE(why.find("energy_weight"), std::string::npos) << why;
+}
+
 // A clock: zero input, target t / 40 from the clip's first frame. Half the clips are 10 frames:
 // cropped windows never go past frame 10, so the clock stops there; padded windows of 40 learn it
 // to the end, and their padding (zero input, zero target, like a real frame of a short clip) must

@@ -100,11 +100,15 @@ nlohmann::json stream_json(const nn::StreamStats& s) {
 nlohmann::json own_validation(const nn::Rnn& net, const nn::SubNetSpec& spec,
                               const std::vector<nn::Sequence>& val) {
   const int out = spec.config.out;
-  double sq = 0, base_sq = 0, bce = 0, correct = 0;
-  long n = 0;
+  double sq = 0, base_sq = 0, bce = 0, correct = 0, energy = 0;
+  long n = 0, energy_n = 0;
   for (const nn::Sequence& s : val) {
     const std::vector<float> p =
         net.run(s.x, s.frames, spec.config.init == nn::InitKind::output ? s.y.data() : nullptr);
+    if (spec.net == nn::SubNet::kin && s.frames >= 120) {  // what the stature estimate reads
+      energy += nn::energy_ratio_error(p, s.y, s.frames, out);
+      ++energy_n;
+    }
     for (int t = 0; t < s.frames; ++t)
       for (int k = 0; k < out; ++k) {
         const double y = s.y[size_t(t) * size_t(out) + size_t(k)],
@@ -132,6 +136,7 @@ nlohmann::json own_validation(const nn::Rnn& net, const nn::SubNetSpec& spec,
     return j;
   }
   j["mse"] = sq / double(n);
+  if (energy_n) j["energy_ratio_error"] = energy / double(energy_n);  // whole sequences
   // physical units: R_a m/s^2 (x 30), R_v m/s (x 2)
   const double unit = spec.net == nn::SubNet::ra   ? 30.0
                       : spec.net == nn::SubNet::rv ? nn::kRvVelScale
@@ -197,6 +202,10 @@ void run_train(TrainArgs& a) {
   const auto& band = a.seq.kin_band_hz;
   const bool banded = band[0] > 0 || band[1] > 0;
   if (banded && a.net != "kin") throw Error("psp train: --kin-band is for --net kin only");
+  if (a.train.energy_weight > 0 && a.net != "kin")
+    throw Error("psp train: --kin-energy is for --net kin only");
+  if (a.train.energy_weight > 0 && !a.train.padded)
+    throw Error("psp train: --kin-energy needs --padded-windows (whole windows, masked)");
   if (banded && !(band[0] > 0 && band[1] > band[0] && band[1] < 15))
     throw Error(fmt::format("psp train: --kin-band: {} {}: 0 < LOW < HIGH < 15 Hz expected",
                             band[0], band[1]));
@@ -342,6 +351,7 @@ void run_train(TrainArgs& a) {
                      {"window", p.window},
                      {"padded_windows", p.padded},
                      {"accumulate_to", p.accumulate_to},
+                     {"energy_weight", p.energy_weight},
                      {"threads", p.threads},
                      {"resumed_at_epoch", s.first_epoch}};
     if (!init.empty()) j["training"]["init"] = init;
@@ -405,6 +415,10 @@ void add_train(CLI::App& app) {
   cmd->add_flag("--kin-ratios", a->seq.kin_ratios,
                 "kin: six more inputs, the sensors' relative acceleration sizes (size-free; "
                 "96 inputs, docs/shape.md)");
+  cmd->add_option("--kin-energy", a->train.energy_weight,
+                  "kin: add W x the squared errors of the per-window log energy ratios the "
+                  "stature estimate reads to the loss (needs --padded-windows; docs/shape.md)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--batch", a->train.batch, "sequences per step")->capture_default_str();
   cmd->add_option("--window", a->train.window,
                   "frames per window (at most the batch's shortest clip unless "

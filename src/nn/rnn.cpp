@@ -136,7 +136,43 @@ torch::Tensor masked_loss_of(Loss kind, const torch::Tensor& pred, const torch::
   }
   return total;
 }
+// TrainParams::energy_weight: what the stature estimate reads (docs/shape.md "How it works" 2),
+// per window b and output group g (a leaf sensor's 3 components) over its real frames after the
+// warm-up: the energies E_pp, E_yy and the cross energy E_py (means per frame), the errors of its
+// two scale estimates e1 = 0.5 ln(E_pp / E_yy) and e2 = ln(E_py / E_yy), E_py bounded below by a
+// correlation of 0.1 as there; mean of e1^2 + e2^2 over the windows with a second of signal.
+// The floor (5 % of the batch's mean target energy) keeps a still window's ratio from ruling.
+constexpr int64_t kEnergyMinFrames = 60;
+torch::Tensor energy_ratio_loss(const torch::Tensor& pred, const torch::Tensor& y,
+                                const torch::Tensor& mask, int warmup) {
+  const int64_t B = pred.size(0), T = pred.size(1), G = pred.size(2) / 3;
+  torch::Tensor m = mask.clone();  // [B, T, 1]
+  if (warmup > 0) m.narrow(1, 0, std::min<int64_t>(warmup, T)).zero_();
+  const torch::Tensor n = m.sum(1);  // [B, 1]
+  auto energy = [&](const torch::Tensor& a, const torch::Tensor& b) {
+    return (a * b * m).reshape({B, T, G, 3}).sum(3).sum(1) / n.clamp_min(1.0);  // [B, G]
+  };
+  const torch::Tensor epp = energy(pred, pred), eyy = energy(y, y), epy = energy(pred, y);
+  const torch::Tensor floor = 0.05 * eyy.mean().detach() + 1e-12;
+  const torch::Tensor e1 = 0.5 * torch::log((epp + floor) / (eyy + floor));
+  const torch::Tensor cross = torch::maximum(epy, 0.1 * torch::sqrt(epp * eyy + 1e-20));
+  const torch::Tensor e2 = torch::log((cross + floor) / (eyy + floor));
+  const torch::Tensor valid = (n >= double(kEnergyMinFrames)).to(pred.dtype());  // [B, 1]
+  return ((e1.pow(2) + e2.pow(2)) * valid).sum() / (valid.sum() * double(G)).clamp_min(1.0);
+}
 }  // namespace
+
+double energy_ratio_error(const std::vector<float>& pred, const std::vector<float>& y, int frames,
+                          int out, int warmup) {
+  if (frames <= 0 || out <= 0 || out % 3 || pred.size() != size_t(frames) * size_t(out) ||
+      y.size() != pred.size())
+    throw Error("energy_ratio_error: sizes do not match frames x out (out a multiple of 3)");
+  c10::InferenceMode guard;
+  auto t = [&](const std::vector<float>& v) {
+    return torch::from_blob(const_cast<float*>(v.data()), {1, frames, out}, torch::kFloat32);
+  };
+  return energy_ratio_loss(t(pred), t(y), torch::ones({1, frames, 1}), warmup).item<double>();
+}
 
 struct Rnn::Impl {
   explicit Impl(const RnnConfig& c) : net(c) {}
@@ -247,6 +283,8 @@ TrainSummary Rnn::train(SequenceSource& data, const TrainParams& p) {
   const RnnConfig& c = config();
   if (!p.noise_per_input.empty() && int(p.noise_per_input.size()) != c.in)
     throw Error("training: noise_per_input must have one value per input");
+  if (p.energy_weight > 0 && c.out % 3)
+    throw Error("training: energy_weight needs outputs in groups of 3 (sensor vectors)");
   if (data.epoch_sequences() < 1) throw Error("training data: no sequences");
   torch::set_num_threads(p.threads);
   torch::manual_seed(p.seed);
@@ -356,9 +394,13 @@ TrainSummary Rnn::train(SequenceSource& data, const TrainParams& p) {
       opt.zero_grad();
       const torch::Tensor pred =
           std::get<0>(impl_->net->forward(X, first_state(impl_->net, Y.select(1, 0))));
-      const torch::Tensor loss = mask.defined()
-                                     ? masked_loss_of(p.loss, pred, Y, mask, p.accumulate_to)
-                                     : loss_of(p.loss, pred, Y, p.accumulate_to);
+      const torch::Tensor fit = mask.defined()
+                                    ? masked_loss_of(p.loss, pred, Y, mask, p.accumulate_to)
+                                    : loss_of(p.loss, pred, Y, p.accumulate_to);
+      const torch::Tensor loss =
+          p.energy_weight > 0
+              ? fit + p.energy_weight * energy_ratio_loss(pred, Y, mask, p.energy_warmup)
+              : fit;
       if (average) {  // the gradients averaged over the ranks while backward runs
         average->before_backward(pred);
         average->backward(loss);

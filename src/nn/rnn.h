@@ -62,8 +62,14 @@ struct TrainParams {
   /// Loss::accumulated sums over n = 1, 3, 9, ... frames up to this (TransPose Eq. 8: 27); 81 or
   /// 243 penalise the drift of 1.35 or 4 s, which needs windows that long (`padded`).
   int accumulate_to = 27;
-  double lr = 1e-3;     // Adam
-  double lr_final = 0;  // > 0: the learning rate decays exponentially to this by the last epoch
+  /// > 0 (padded windows, outputs in groups of 3, e.g. the kinematic network's five leaf sensors):
+  /// adds this times the squared errors of the log energy ratios the stature estimate reads, per
+  /// window and group after `energy_warmup` frames (docs/shape.md "How it works" 2, nn::
+  /// energy_ratio_loss). The MSE alone lets the predicted amplitude err differently per motion.
+  double energy_weight = 0;
+  int energy_warmup = 60;  // 1 s at 60 Hz: the estimate's warm-up
+  double lr = 1e-3;        // Adam
+  double lr_final = 0;     // > 0: the learning rate decays exponentially to this by the last epoch
   double input_noise = 0.0;            // Gaussian augmentation on the inputs (std)
   std::vector<float> noise_per_input;  // if set (size in): a std per input, replaces input_noise
   Loss loss = Loss::mse;
@@ -133,6 +139,12 @@ class Rnn {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+/// The band-energy term of TrainParams::energy_weight on one whole sequence (frames x out, out a
+/// multiple of 3, row-major): the mean squared error of the log energy ratios (rnn.cpp), 0 for a
+/// sequence of fewer than warmup + 60 frames. For reports and tests; throws on bad sizes.
+double energy_ratio_error(const std::vector<float>& pred, const std::vector<float>& y, int frames,
+                          int out, int warmup = 60);
 
 /// Sets LibTorch's thread count (1 for real-time inference, 2 for training).
 void set_threads(int n);

@@ -26,6 +26,9 @@ bool TrainParams::validate(std::string* error) const {
   c.need(window > 1, "window", window, "> 1").need(lr > 0, "lr", lr, "> 0");
   c.need(input_noise >= 0, "input_noise", input_noise, ">= 0");
   c.need(accumulate_to >= 1 && accumulate_to <= 2187, "accumulate_to", accumulate_to, "1..2187");
+  c.need(energy_weight >= 0, "energy_weight", energy_weight, ">= 0");
+  c.need(energy_weight == 0 || padded, "energy_weight", energy_weight, "0 without padded windows");
+  c.need(energy_warmup >= 0, "energy_warmup", energy_warmup, ">= 0");
   return c.ok();
 }
 
