@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "body/kinematics.h"
+#include "core/biquad.h"
 #include "core/error.h"
 #include "eval/track_eval.h"
 #include "io/npz.h"
@@ -544,6 +545,30 @@ TEST(Rnn, EnergyRatioErrorIsTheLogRatiosTheStatureEstimateReads) {
             0.0);
   EXPECT_THROW(energy_ratio_error(half, y, frames, 4, warmup), Error);
   EXPECT_THROW(energy_ratio_error(half, y, frames + 1, out, warmup), Error);
+}
+
+// With a band filter the energies are those of the filtered signals: a 5 Hz disturbance on the
+// prediction counts unfiltered and hardly through 0.3-1 Hz; a unit impulse is no filter
+TEST(Rnn, EnergyRatioErrorThroughABandFilterIgnoresWhatTheBandRemoves) {
+  const int frames = 600, out = 3;
+  std::vector<float> y, noisy;
+  for (int t = 0; t < frames; ++t)
+    for (int k = 0; k < out; ++k) {
+      y.push_back(float(std::sin(2 * M_PI * 0.6 * t / 60 + k)));
+      noisy.push_back(y.back() + float(std::sin(2 * M_PI * 5.0 * t / 60)));
+    }
+  const BandPass q = band_pass(0.3, 1.0, 60);
+  const std::vector<float> band = band_pass_impulse(q, 360);
+  BandPassState st;  // the FIR is the streamed filter (to its 6 s of memory)
+  for (int t = 0; t < 300; ++t) {
+    double fir = 0;
+    for (int k = 0; k <= t; ++k) fir += double(band[size_t(k)]) * noisy[size_t(t - k) * out];
+    ASSERT_NEAR(fir, band_step(q, st, noisy[size_t(t) * out]), 1e-5) << t;
+  }
+  EXPECT_GT(energy_ratio_error(noisy, y, frames, out), 0.05);
+  EXPECT_LT(energy_ratio_error(noisy, y, frames, out, 60, band), 0.002);
+  EXPECT_NEAR(energy_ratio_error(noisy, y, frames, out, 60, {1.0f}),
+              energy_ratio_error(noisy, y, frames, out), 1e-9);
 }
 
 // A target whose phase the input cannot tell: the MSE's best guess is a small output (the

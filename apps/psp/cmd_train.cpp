@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "apps/psp/commands.h"
+#include "core/biquad.h"
 #include "core/error.h"
 #include "core/progress.h"
 #include "core/text_reader.h"
@@ -38,10 +39,11 @@ struct TrainArgs {
       max_clips = 0;
   nn::TrainParams train;
   nn::StreamParams stream;
-  std::vector<double> kin_band;   // --kin-band LOW HIGH
-  std::string init;               // --init DIR: start from DIR/<subnet>.npz (fine-tune)
-  std::vector<std::string> only;  // --only: train these sub-networks, take the others from --init
-  train::SequenceOptions seq;     // from kin_band; --kin-ratios
+  std::vector<double> kin_band;     // --kin-band LOW HIGH
+  std::vector<double> energy_band;  // --kin-energy-band LOW HIGH
+  std::string init;                 // --init DIR: start from DIR/<subnet>.npz (fine-tune)
+  std::vector<std::string> only;    // --only: train these sub-networks, take the others from --init
+  train::SequenceOptions seq;       // from kin_band; --kin-ratios
   std::string upstream;  // --upstream DIR: the estimator whose estimates vel / contact read
 };
 
@@ -97,8 +99,16 @@ nlohmann::json stream_json(const nn::StreamStats& s) {
 }
 
 // validation of one network on its own inputs: its loss, and an error in physical units
+// A band as a causal FIR at 60 Hz: 6 s of impulse response, by when the 0.3 Hz high-pass has
+// decayed below 1e-4
+std::vector<float> band_fir(double low_hz, double high_hz) {
+  return band_pass_impulse(band_pass(low_hz, high_hz, 60.0), 360);
+}
+
+// `energy_filter`: for a kinematic network, the FIR its energy ratios are read through
 nlohmann::json own_validation(const nn::Rnn& net, const nn::SubNetSpec& spec,
-                              const std::vector<nn::Sequence>& val) {
+                              const std::vector<nn::Sequence>& val,
+                              const std::vector<float>& energy_filter = {}) {
   const int out = spec.config.out;
   double sq = 0, base_sq = 0, bce = 0, correct = 0, energy = 0;
   long n = 0, energy_n = 0;
@@ -106,7 +116,7 @@ nlohmann::json own_validation(const nn::Rnn& net, const nn::SubNetSpec& spec,
     const std::vector<float> p =
         net.run(s.x, s.frames, spec.config.init == nn::InitKind::output ? s.y.data() : nullptr);
     if (spec.net == nn::SubNet::kin && s.frames >= 120) {  // what the stature estimate reads
-      energy += nn::energy_ratio_error(p, s.y, s.frames, out);
+      energy += nn::energy_ratio_error(p, s.y, s.frames, out, 60, energy_filter);
       ++energy_n;
     }
     for (int t = 0; t < s.frames; ++t)
@@ -194,6 +204,21 @@ void copy_from_init(const TrainArgs& a, const std::string& name, const std::stri
                a.init.c_str());
 }
 
+// --kin-energy, --kin-energy-band: the kinematic network's energy term (nn/rnn.h), its FIR set
+void check_energy_options(TrainArgs& a, bool banded) {
+  if (a.train.energy_weight > 0 && a.net != "kin")
+    throw Error("psp train: --kin-energy is for --net kin only");
+  if (a.train.energy_weight > 0 && !a.train.padded)
+    throw Error("psp train: --kin-energy needs --padded-windows (whole windows, masked)");
+  if (a.energy_band.empty()) return;
+  const double lo = a.energy_band[0], hi = a.energy_band[1];
+  if (a.train.energy_weight <= 0 || banded)
+    throw Error("psp train: --kin-energy-band is for --kin-energy on a full-band network");
+  if (!(lo > 0 && hi > lo && hi < 15))
+    throw Error(fmt::format("psp train: --kin-energy-band: {} {}: 0 < LOW < HIGH < 15 Hz", lo, hi));
+  a.train.energy_filter = band_fir(lo, hi);
+}
+
 void run_train(TrainArgs& a) {
   const std::vector<nn::SubNet> nets = nn::subnets_of(a.net);  // validates --net
   std::string err;
@@ -202,10 +227,12 @@ void run_train(TrainArgs& a) {
   const auto& band = a.seq.kin_band_hz;
   const bool banded = band[0] > 0 || band[1] > 0;
   if (banded && a.net != "kin") throw Error("psp train: --kin-band is for --net kin only");
-  if (a.train.energy_weight > 0 && a.net != "kin")
-    throw Error("psp train: --kin-energy is for --net kin only");
-  if (a.train.energy_weight > 0 && !a.train.padded)
-    throw Error("psp train: --kin-energy needs --padded-windows (whole windows, masked)");
+  check_energy_options(a, banded);
+  // what the estimate reads of a kinematic network: its output band-passed unless already banded
+  // (ShapeCalibration's default band, 0.3-1 Hz) or the energy term's own band
+  const std::vector<float> report_filter = a.net != "kin" || banded        ? std::vector<float>{}
+                                           : a.train.energy_filter.empty() ? band_fir(0.3, 1.0)
+                                                                           : a.train.energy_filter;
   if (banded && !(band[0] > 0 && band[1] > band[0] && band[1] < 15))
     throw Error(fmt::format("psp train: --kin-band: {} {}: 0 < LOW < HIGH < 15 Hz expected",
                             band[0], band[1]));
@@ -302,7 +329,7 @@ void run_train(TrainArgs& a) {
     const bool chain =
         is_estimator(a.net) && (n == nn::SubNet::pip_rot || n == nn::SubNet::pnp_rot);
     p.on_epoch = [&](int epoch) {
-      nlohmann::json h = own_validation(net, spec, vq);
+      nlohmann::json h = own_validation(net, spec, vq, report_filter);
       h["epoch"] = epoch;
       if (chain) {  // the pose is complete once the rotation net exists: the paper's metrics
         net.export_npz(base + ".npz");
@@ -352,6 +379,7 @@ void run_train(TrainArgs& a) {
                      {"padded_windows", p.padded},
                      {"accumulate_to", p.accumulate_to},
                      {"energy_weight", p.energy_weight},
+                     {"energy_band_hz", a.energy_band},
                      {"threads", p.threads},
                      {"resumed_at_epoch", s.first_epoch}};
     if (!init.empty()) j["training"]["init"] = init;
@@ -364,7 +392,7 @@ void run_train(TrainArgs& a) {
       j["target_band_hz"] = a.seq.kin_band_hz;
     j["history"] = history;
     const std::vector<nn::Sequence> vall = sequences(n, val, val_seq);
-    j["validation"] = own_validation(net, spec, vall);
+    j["validation"] = own_validation(net, spec, vall, report_filter);
     if (n == nn::SubNet::ra || n == nn::SubNet::rv)  // streamed through the run-time inference
       j["validation"]["streamed"] = eval::retarget_score(nn::load_fast_net(base + ".npz"), n, val);
     write_text_file(base + ".json", j.dump(2) + "\n");
@@ -419,6 +447,11 @@ void add_train(CLI::App& app) {
                   "kin: add W x the squared errors of the per-window log energy ratios the "
                   "stature estimate reads to the loss (needs --padded-windows; docs/shape.md)")
       ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--kin-energy-band", a->energy_band,
+                  "kin, with --kin-energy: band-pass prediction and target to LOW HIGH Hz within "
+                  "each window before their energies (for a full-band network, whose output the "
+                  "estimate band-passes)")
+      ->expected(2);
   cmd->add_option("--batch", a->train.batch, "sequences per step")->capture_default_str();
   cmd->add_option("--window", a->train.window,
                   "frames per window (at most the batch's shortest clip unless "

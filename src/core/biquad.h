@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cmath>
+#include <vector>
 
 namespace psp {
 
@@ -49,6 +50,15 @@ inline BandPass band_pass(double low_hz, double high_hz, double fps) {
 
 inline double band_step(const BandPass& q, BandPassState& s, double x) {
   return biquad_step(q.low_pass, s.low, biquad_step(q.high_pass, s.high, x));
+}
+
+/// The band's first n samples of impulse response (zero state): the band as a causal FIR, for
+/// filtering whole windows at once (the kinematic network's energy loss, nn/rnn.h).
+inline std::vector<float> band_pass_impulse(const BandPass& q, int n) {
+  std::vector<float> h;
+  BandPassState s;
+  for (int t = 0; t < n; ++t) h.push_back(float(band_step(q, s, t == 0 ? 1.0 : 0.0)));
+  return h;
 }
 
 }  // namespace psp

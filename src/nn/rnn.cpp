@@ -143,8 +143,21 @@ torch::Tensor masked_loss_of(Loss kind, const torch::Tensor& pred, const torch::
 // correlation of 0.1 as there; mean of e1^2 + e2^2 over the windows with a second of signal.
 // The floor (5 % of the batch's mean target energy) keeps a still window's ratio from ruling.
 constexpr int64_t kEnergyMinFrames = 60;
-torch::Tensor energy_ratio_loss(const torch::Tensor& pred, const torch::Tensor& y,
-                                const torch::Tensor& mask, int warmup) {
+
+// [B, T, C] through a causal FIR h [L] along T (zero history): one depthwise convolution
+torch::Tensor causal_fir(const torch::Tensor& a, const torch::Tensor& h) {
+  const int64_t C = a.size(2), L = h.size(0);
+  const torch::Tensor x = torch::constant_pad_nd(a.permute({0, 2, 1}), {L - 1, 0});
+  const torch::Tensor w = h.flip(0).reshape({1, 1, L}).expand({C, 1, L}).contiguous();
+  namespace F = torch::nn::functional;
+  return F::conv1d(x, w, F::Conv1dFuncOptions().groups(C)).permute({0, 2, 1});
+}
+
+torch::Tensor energy_ratio_loss(const torch::Tensor& pred_in, const torch::Tensor& y_in,
+                                const torch::Tensor& mask, int warmup,
+                                const torch::Tensor& filter) {
+  const torch::Tensor pred = filter.defined() ? causal_fir(pred_in, filter) : pred_in;
+  const torch::Tensor y = filter.defined() ? causal_fir(y_in, filter) : y_in;
   const int64_t B = pred.size(0), T = pred.size(1), G = pred.size(2) / 3;
   torch::Tensor m = mask.clone();  // [B, T, 1]
   if (warmup > 0) m.narrow(1, 0, std::min<int64_t>(warmup, T)).zero_();
@@ -160,10 +173,18 @@ torch::Tensor energy_ratio_loss(const torch::Tensor& pred, const torch::Tensor& 
   const torch::Tensor valid = (n >= double(kEnergyMinFrames)).to(pred.dtype());  // [B, 1]
   return ((e1.pow(2) + e2.pow(2)) * valid).sum() / (valid.sum() * double(G)).clamp_min(1.0);
 }
+
+// an FIR as a tensor (undefined when empty)
+torch::Tensor filter_tensor(const std::vector<float>& h) {
+  if (h.empty()) return {};
+  return torch::from_blob(const_cast<float*>(h.data()), {int64_t(h.size())}, torch::kFloat32)
+      .clone();
+}
+
 }  // namespace
 
 double energy_ratio_error(const std::vector<float>& pred, const std::vector<float>& y, int frames,
-                          int out, int warmup) {
+                          int out, int warmup, const std::vector<float>& filter) {
   if (frames <= 0 || out <= 0 || out % 3 || pred.size() != size_t(frames) * size_t(out) ||
       y.size() != pred.size())
     throw Error("energy_ratio_error: sizes do not match frames x out (out a multiple of 3)");
@@ -171,7 +192,9 @@ double energy_ratio_error(const std::vector<float>& pred, const std::vector<floa
   auto t = [&](const std::vector<float>& v) {
     return torch::from_blob(const_cast<float*>(v.data()), {1, frames, out}, torch::kFloat32);
   };
-  return energy_ratio_loss(t(pred), t(y), torch::ones({1, frames, 1}), warmup).item<double>();
+  return energy_ratio_loss(t(pred), t(y), torch::ones({1, frames, 1}), warmup,
+                           filter_tensor(filter))
+      .item<double>();
 }
 
 struct Rnn::Impl {
@@ -329,6 +352,7 @@ TrainSummary Rnn::train(SequenceSource& data, const TrainParams& p) {
   }
   sum.first_epoch = first_epoch;
   sum.epochs_done = first_epoch;
+  const torch::Tensor energy_filter = filter_tensor(p.energy_filter);
   torch::Tensor noise;  // [in], broadcast over batch and time
   if (!p.noise_per_input.empty())
     noise = torch::from_blob(const_cast<float*>(p.noise_per_input.data()), {c.in}, torch::kFloat32)
@@ -399,7 +423,8 @@ TrainSummary Rnn::train(SequenceSource& data, const TrainParams& p) {
                                     : loss_of(p.loss, pred, Y, p.accumulate_to);
       const torch::Tensor loss =
           p.energy_weight > 0
-              ? fit + p.energy_weight * energy_ratio_loss(pred, Y, mask, p.energy_warmup)
+              ? fit + p.energy_weight *
+                          energy_ratio_loss(pred, Y, mask, p.energy_warmup, energy_filter)
               : fit;
       if (average) {  // the gradients averaged over the ranks while backward runs
         average->before_backward(pred);

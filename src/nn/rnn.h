@@ -68,8 +68,12 @@ struct TrainParams {
   /// energy_ratio_loss). The MSE alone lets the predicted amplitude err differently per motion.
   double energy_weight = 0;
   int energy_warmup = 60;  // 1 s at 60 Hz: the estimate's warm-up
-  double lr = 1e-3;        // Adam
-  double lr_final = 0;     // > 0: the learning rate decays exponentially to this by the last epoch
+  /// If set: a causal FIR (its impulse response, e.g. core/biquad.h band_pass_impulse) applied
+  /// within each window to prediction and target before their energies, for a network whose
+  /// output the estimate band-passes (the full-band kinematic network).
+  std::vector<float> energy_filter;
+  double lr = 1e-3;     // Adam
+  double lr_final = 0;  // > 0: the learning rate decays exponentially to this by the last epoch
   double input_noise = 0.0;            // Gaussian augmentation on the inputs (std)
   std::vector<float> noise_per_input;  // if set (size in): a std per input, replaces input_noise
   Loss loss = Loss::mse;
@@ -142,9 +146,10 @@ class Rnn {
 
 /// The band-energy term of TrainParams::energy_weight on one whole sequence (frames x out, out a
 /// multiple of 3, row-major): the mean squared error of the log energy ratios (rnn.cpp), 0 for a
-/// sequence of fewer than warmup + 60 frames. For reports and tests; throws on bad sizes.
+/// sequence of fewer than warmup + 60 frames; `filter` as TrainParams::energy_filter. For reports
+/// and tests; throws on bad sizes.
 double energy_ratio_error(const std::vector<float>& pred, const std::vector<float>& y, int frames,
-                          int out, int warmup = 60);
+                          int out, int warmup = 60, const std::vector<float>& filter = {});
 
 /// Sets LibTorch's thread count (1 for real-time inference, 2 for training).
 void set_threads(int n);
