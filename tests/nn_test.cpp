@@ -571,6 +571,27 @@ TEST(Rnn, EnergyRatioErrorThroughABandFilterIgnoresWhatTheBandRemoves) {
               energy_ratio_error(noisy, y, frames, out), 1e-9);
 }
 
+// energy_block sums frames first: a prediction that jitters +-1 about nothing has the per-frame
+// energy of a steady unit velocity but none of its displacement (the shrunk path of a velocity
+// network), which only the 60-frame sums see
+TEST(Rnn, EnergyRatioErrorOnBlockSumsSeesAPathThatGoesNowhere) {
+  const int frames = 300, out = 3;
+  std::vector<float> y, jitter;
+  for (int t = 0; t < frames; ++t)
+    for (int k = 0; k < out; ++k) {
+      y.push_back(k == 0 ? 1.0f : 0.0f);
+      jitter.push_back(k == 0 ? (t % 2 ? 1.0f : -1.0f) : 0.0f);
+    }
+  const double corr = std::log((0.1 + 0.05) / 1.05);  // the cross energy at its bound
+  EXPECT_NEAR(energy_ratio_error(jitter, y, frames, out, 60), corr * corr, 1e-5);
+  const double e1 = 0.5 * std::log(0.05 / 1.05);  // sums of 60: no energy, no cross energy
+  EXPECT_NEAR(energy_ratio_error(jitter, y, frames, out, 60, {}, 60), 5 * e1 * e1, 1e-4);
+  EXPECT_NEAR(energy_ratio_error(y, y, frames, out, 60, {}, 60), 0.0, 1e-10);
+  const std::vector<float> j110(jitter.begin(), jitter.begin() + 110 * out),
+      y110(y.begin(), y.begin() + 110 * out);
+  EXPECT_EQ(energy_ratio_error(j110, y110, 110, out, 60, {}, 60), 0.0);  // no whole second left
+}
+
 // A target whose phase the input cannot tell: the MSE's best guess is a small output (the
 // shrinkage that biases the stature estimate); the energy term makes the network keep the
 // target's energy. It also enters the first loss, and needs padded windows.

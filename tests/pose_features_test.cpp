@@ -301,6 +301,30 @@ TEST(TranslationMetrics, HalfSpeedLosesHalfOfEveryMetre) {
   std::vector<Vec3> still(100, Vec3::Zero());  // no travel: no pairs, no error
   EXPECT_EQ(eval::translation_errors(still, still).pairs[0], 0);
   EXPECT_NEAR(eval::mean_translation({e, same}).per_metre, 0.25, 1e-9);
+  EXPECT_NEAR(e.along_per_metre, -0.5, 1e-9);  // all of it a shrunk speed
+  EXPECT_NEAR(e.across_per_metre, 0, 1e-9);
+}
+
+// The error of a path turned by 30 degrees at the true speed is mostly across it; back and forth
+// on the spot has no direction to split along
+TEST(TranslationMetrics, ATurnedPathErrsAcrossAShortOneAlong) {
+  std::vector<Vec3> gt, turned, longer, pace, pace_pred;
+  const double a = M_PI / 6;
+  for (int t = 0; t < 600; ++t) {
+    const double s = 1.2 * t / 60.0;
+    gt.push_back(Vec3(0, 1, s));
+    turned.push_back(Vec3(s * std::sin(a), 1, s * std::cos(a)));
+    longer.push_back(Vec3(0, 1, 1.5 * s));
+    pace.push_back(Vec3(0, 1, 0.02 * std::sin(t / 3.0)));  // 4 cm back and forth, 2.5 m
+    pace_pred.push_back(Vec3(0, 1, 0));
+  }
+  const eval::TranslationErrors e = eval::translation_errors(turned, gt);
+  EXPECT_NEAR(e.across_per_metre, std::sin(a), 1e-9);
+  EXPECT_NEAR(e.along_per_metre, std::cos(a) - 1, 1e-9);
+  EXPECT_NEAR(eval::translation_errors(longer, gt).along_per_metre, 0.5, 1e-9);
+  const eval::TranslationErrors p = eval::translation_errors(pace_pred, pace);
+  EXPECT_GT(p.per_metre, 0.0);
+  EXPECT_EQ(p.along_per_metre, 0.0);
 }
 
 }  // namespace

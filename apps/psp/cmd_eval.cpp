@@ -114,6 +114,8 @@ nlohmann::json score_json(const eval::TrackScore& s) {
           {"joint_cm", s.pose.joint_cm},
           {"jitter_kms3", s.pose.jitter_kms3},
           {"translation_cm_per_m", s.translation.per_metre * 100},
+          {"translation_along_cm_per_m", s.translation.along_per_metre * 100},
+          {"translation_across_cm_per_m", s.translation.across_per_metre * 100},
           {"translation_error_m_at_1_to_7m", w},
           {"sequences", s.sequences},
           {"frames", s.pose.frames},
@@ -202,7 +204,7 @@ void run_eval(const EvalArgs& a) {
       by_height;  // method -> (height, errors)
   std::ostringstream md, csv, clip_csv;
   clip_csv << "group,method,clip,height_m,frames,travelled_m,translation_cm_per_m,sip_deg,"
-              "joint_cm\n";
+              "joint_cm,along_cm_per_m,across_cm_per_m\n";
   csv << "group,method,sip_deg,angle_deg,joint_cm,jitter_kms3,translation_cm_per_m,sequences,"
          "frames,us_per_frame\n";
   synth::SynthClip fig3;  // the smallest body's clip, for paper Fig. 3
@@ -232,11 +234,12 @@ void run_eval(const EvalArgs& a) {
         by_height[name].push_back({g.bodies[i].height_m, s.per_sequence[i]});
         const eval::TranslationErrors& t = s.per_sequence_translation[i];
         const bool has_pairs = t.pairs[0] > 0;  // under 1 m travelled: no translation error
-        clip_csv << fmt::format("{},{},{},{:.3f},{},{:.2f},{},{:.3f},{:.3f}\n", g.name, name,
+        auto cm = [has_pairs](double v) { return has_pairs ? fmt::format("{:.2f}", v * 100) : ""; };
+        clip_csv << fmt::format("{},{},{},{:.3f},{},{:.2f},{},{:.3f},{:.3f},{},{}\n", g.name, name,
                                 fs::path(g.clips[i].path).filename().string(), g.bodies[i].height_m,
-                                s.per_sequence[i].frames, t.travelled_m,
-                                has_pairs ? fmt::format("{:.2f}", t.per_metre * 100) : "",
-                                s.per_sequence[i].sip_deg, s.per_sequence[i].joint_cm);
+                                s.per_sequence[i].frames, t.travelled_m, cm(t.per_metre),
+                                s.per_sequence[i].sip_deg, s.per_sequence[i].joint_cm,
+                                cm(t.along_per_metre), cm(t.across_per_metre));
       }
       nlohmann::json j = score_json(s);
       if (a.data.size() == 1)

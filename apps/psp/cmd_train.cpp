@@ -41,6 +41,8 @@ struct TrainArgs {
   nn::StreamParams stream;
   std::vector<double> kin_band;     // --kin-band LOW HIGH
   std::vector<double> energy_band;  // --kin-energy-band LOW HIGH
+  double vel_energy = 0;            // --vel-energy W (pnp_vel's energy term)
+  int vel_block = 60;               // --vel-energy-block N
   std::string init;                 // --init DIR: start from DIR/<subnet>.npz (fine-tune)
   std::vector<std::string> only;    // --only: train these sub-networks, take the others from --init
   train::SequenceOptions seq;       // from kin_band; --kin-ratios
@@ -117,6 +119,10 @@ nlohmann::json own_validation(const nn::Rnn& net, const nn::SubNetSpec& spec,
         net.run(s.x, s.frames, spec.config.init == nn::InitKind::output ? s.y.data() : nullptr);
     if (spec.net == nn::SubNet::kin && s.frames >= 120) {  // what the stature estimate reads
       energy += nn::energy_ratio_error(p, s.y, s.frames, out, 60, energy_filter);
+      ++energy_n;
+    }
+    if (spec.net == nn::SubNet::pnp_vel && s.frames >= 120) {  // 1 s displacements' energies
+      energy += nn::energy_ratio_error(p, s.y, s.frames, out, 60, {}, 60);
       ++energy_n;
     }
     for (int t = 0; t < s.frames; ++t)
@@ -210,6 +216,10 @@ void check_energy_options(TrainArgs& a, bool banded) {
     throw Error("psp train: --kin-energy is for --net kin only");
   if (a.train.energy_weight > 0 && !a.train.padded)
     throw Error("psp train: --kin-energy needs --padded-windows (whole windows, masked)");
+  if (a.vel_energy > 0 && a.net != "pnp")
+    throw Error("psp train: --vel-energy is for --net pnp (its velocity network)");
+  if (a.vel_energy > 0 && !a.train.padded)
+    throw Error("psp train: --vel-energy needs --padded-windows (whole windows, masked)");
   if (a.energy_band.empty()) return;
   const double lo = a.energy_band[0], hi = a.energy_band[1];
   if (a.train.energy_weight <= 0 || banded)
@@ -325,6 +335,8 @@ void run_train(TrainArgs& a) {
     p.loss = spec.loss;
     p.noise_per_input = spec.noise;
     p.checkpoint = base + ".ckpt";
+    if (n == nn::SubNet::pnp_vel && a.vel_energy > 0)  // on its displacements (docs/nn.md)
+      p.energy_weight = a.vel_energy, p.energy_block = a.vel_block;
     nlohmann::json history = nlohmann::json::array();
     const bool chain =
         is_estimator(a.net) && (n == nn::SubNet::pip_rot || n == nn::SubNet::pnp_rot);
@@ -379,6 +391,7 @@ void run_train(TrainArgs& a) {
                      {"padded_windows", p.padded},
                      {"accumulate_to", p.accumulate_to},
                      {"energy_weight", p.energy_weight},
+                     {"energy_block", p.energy_block},
                      {"energy_band_hz", a.energy_band},
                      {"threads", p.threads},
                      {"resumed_at_epoch", s.first_epoch}};
@@ -447,6 +460,13 @@ void add_train(CLI::App& app) {
                   "kin: add W x the squared errors of the per-window log energy ratios the "
                   "stature estimate reads to the loss (needs --padded-windows; docs/shape.md)")
       ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--vel-energy", a->vel_energy,
+                  "pnp: add W x the same energy term to the velocity network's loss, on its "
+                  "--vel-energy-block frame sums (displacements; needs --padded-windows)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--vel-energy-block", a->vel_block, "frames per displacement of --vel-energy")
+      ->check(CLI::Range(1, 600))
+      ->capture_default_str();
   cmd->add_option("--kin-energy-band", a->energy_band,
                   "kin, with --kin-energy: band-pass prediction and target to LOW HIGH Hz within "
                   "each window before their energies (for a full-band network, whose output the "

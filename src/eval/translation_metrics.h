@@ -15,6 +15,11 @@ struct TranslationErrors {
   std::array<long, 7> pairs{};
   double per_metre = 0;    // mean over all pairs of error / W (m per m travelled)
   double travelled_m = 0;  // ground-truth path length
+  /// The same pairs' error split along the true displacement and across it, per metre of path:
+  /// along is signed (< 0: the prediction moved less far that way, a shrunk velocity), across
+  /// unsigned (a turned one). Pairs whose true displacement is under a tenth of their path (back
+  /// and forth) have no direction and count in neither.
+  double along_per_metre = 0, across_per_metre = 0;
 };
 
 TranslationErrors translation_errors(const std::vector<Vec3>& pred, const std::vector<Vec3>& gt);

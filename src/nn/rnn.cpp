@@ -154,16 +154,20 @@ torch::Tensor causal_fir(const torch::Tensor& a, const torch::Tensor& h) {
 }
 
 torch::Tensor energy_ratio_loss(const torch::Tensor& pred_in, const torch::Tensor& y_in,
-                                const torch::Tensor& mask, int warmup,
-                                const torch::Tensor& filter) {
-  const torch::Tensor pred = filter.defined() ? causal_fir(pred_in, filter) : pred_in;
-  const torch::Tensor y = filter.defined() ? causal_fir(y_in, filter) : y_in;
-  const int64_t B = pred.size(0), T = pred.size(1), G = pred.size(2) / 3;
+                                const torch::Tensor& mask, int warmup, const torch::Tensor& filter,
+                                int block) {
+  torch::Tensor pred = filter.defined() ? causal_fir(pred_in, filter) : pred_in;
+  torch::Tensor y = filter.defined() ? causal_fir(y_in, filter) : y_in;
   torch::Tensor m = mask.clone();  // [B, T, 1]
-  if (warmup > 0) m.narrow(1, 0, std::min<int64_t>(warmup, T)).zero_();
-  const torch::Tensor n = m.sum(1);  // [B, 1]
+  if (warmup > 0) m.narrow(1, 0, std::min<int64_t>(warmup, m.size(1))).zero_();
+  if (block > 1) {  // n-frame sums; a sum counts only when all its frames do
+    pred = block_sums(pred, block), y = block_sums(y, block);
+    m = (block_sums(m, block) > block - 0.5).to(m.dtype());
+  }
+  const int64_t B = pred.size(0), T = pred.size(1), G = pred.size(2) / 3;
+  const torch::Tensor n = m.sum(1) * double(block);  // [B, 1]: frames counted
   auto energy = [&](const torch::Tensor& a, const torch::Tensor& b) {
-    return (a * b * m).reshape({B, T, G, 3}).sum(3).sum(1) / n.clamp_min(1.0);  // [B, G]
+    return (a * b * m).reshape({B, T, G, 3}).sum(3).sum(1) / m.sum(1).clamp_min(1.0);  // [B, G]
   };
   const torch::Tensor epp = energy(pred, pred), eyy = energy(y, y), epy = energy(pred, y);
   const torch::Tensor floor = 0.05 * eyy.mean().detach() + 1e-12;
@@ -184,16 +188,16 @@ torch::Tensor filter_tensor(const std::vector<float>& h) {
 }  // namespace
 
 double energy_ratio_error(const std::vector<float>& pred, const std::vector<float>& y, int frames,
-                          int out, int warmup, const std::vector<float>& filter) {
-  if (frames <= 0 || out <= 0 || out % 3 || pred.size() != size_t(frames) * size_t(out) ||
-      y.size() != pred.size())
+                          int out, int warmup, const std::vector<float>& filter, int block) {
+  if (frames <= 0 || out <= 0 || out % 3 || block < 1 ||
+      pred.size() != size_t(frames) * size_t(out) || y.size() != pred.size())
     throw Error("energy_ratio_error: sizes do not match frames x out (out a multiple of 3)");
   c10::InferenceMode guard;
   auto t = [&](const std::vector<float>& v) {
     return torch::from_blob(const_cast<float*>(v.data()), {1, frames, out}, torch::kFloat32);
   };
   return energy_ratio_loss(t(pred), t(y), torch::ones({1, frames, 1}), warmup,
-                           filter_tensor(filter))
+                           filter_tensor(filter), block)
       .item<double>();
 }
 
@@ -423,8 +427,8 @@ TrainSummary Rnn::train(SequenceSource& data, const TrainParams& p) {
                                     : loss_of(p.loss, pred, Y, p.accumulate_to);
       const torch::Tensor loss =
           p.energy_weight > 0
-              ? fit + p.energy_weight *
-                          energy_ratio_loss(pred, Y, mask, p.energy_warmup, energy_filter)
+              ? fit + p.energy_weight * energy_ratio_loss(pred, Y, mask, p.energy_warmup,
+                                                          energy_filter, p.energy_block)
               : fit;
       if (average) {  // the gradients averaged over the ranks while backward runs
         average->before_backward(pred);

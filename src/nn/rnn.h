@@ -72,6 +72,9 @@ struct TrainParams {
   /// within each window to prediction and target before their energies, for a network whose
   /// output the estimate band-passes (the full-band kinematic network).
   std::vector<float> energy_filter;
+  /// Frames summed into one before the energies (after the filter): > 1 for a velocity network,
+  /// whose n-frame sums are displacements (a shrunk velocity is a shrunk path, docs/tracker.md).
+  int energy_block = 1;
   double lr = 1e-3;     // Adam
   double lr_final = 0;  // > 0: the learning rate decays exponentially to this by the last epoch
   double input_noise = 0.0;            // Gaussian augmentation on the inputs (std)
@@ -146,10 +149,12 @@ class Rnn {
 
 /// The band-energy term of TrainParams::energy_weight on one whole sequence (frames x out, out a
 /// multiple of 3, row-major): the mean squared error of the log energy ratios (rnn.cpp), 0 for a
-/// sequence of fewer than warmup + 60 frames; `filter` as TrainParams::energy_filter. For reports
+/// sequence of fewer than warmup + 60 frames; `filter`, `block` as TrainParams::energy_filter,
+/// energy_block. For reports
 /// and tests; throws on bad sizes.
 double energy_ratio_error(const std::vector<float>& pred, const std::vector<float>& y, int frames,
-                          int out, int warmup = 60, const std::vector<float>& filter = {});
+                          int out, int warmup = 60, const std::vector<float>& filter = {},
+                          int block = 1);
 
 /// Sets LibTorch's thread count (1 for real-time inference, 2 for training).
 void set_threads(int n);

@@ -29,6 +29,7 @@ bool TrainParams::validate(std::string* error) const {
   c.need(energy_weight >= 0, "energy_weight", energy_weight, ">= 0");
   c.need(energy_weight == 0 || padded, "energy_weight", energy_weight, "0 without padded windows");
   c.need(energy_warmup >= 0, "energy_warmup", energy_warmup, ">= 0");
+  c.need(energy_block >= 1 && energy_block <= 600, "energy_block", energy_block, "1..600");
   return c.ok();
 }
 
