@@ -10,6 +10,7 @@
 #include "body/kinematics.h"
 #include "body/skinning.h"
 #include "core/error.h"
+#include "io/csv_field.h"
 #include "io/gltf.h"
 #include "io/smpl_npz.h"
 #include "pipeline/offline.h"
@@ -21,6 +22,14 @@ using namespace psp::retarget;  // these tests read files and retarget them
 namespace {
 
 namespace fs = std::filesystem;
+
+// psp eval's CSV columns stay columns whatever a method is called
+TEST(CsvField, QuotesWhatWouldSplitARow) {
+  EXPECT_EQ(csv_field("psp"), "psp");
+  EXPECT_EQ(csv_field("psp [true velocity,contact]"), "\"psp [true velocity,contact]\"");
+  EXPECT_EQ(csv_field("a \"b\""), "\"a \"\"b\"\"\"");
+  EXPECT_EQ(csv_field("two\nlines"), "\"two\nlines\"");
+}
 
 // joint positions from a glb's nodes: rest translations, animated rotations and root translation
 std::vector<Vec3> glb_joints(const GlbContents& g, int frame) {

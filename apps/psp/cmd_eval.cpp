@@ -19,6 +19,7 @@
 #include "core/text_reader.h"
 #include "eval/figures.h"
 #include "eval/track_eval.h"
+#include "io/csv_field.h"
 #include "io/data_dir.h"
 #include "nn/fast_net.h"
 #include "physics/optimizer.h"
@@ -227,19 +228,21 @@ void run_eval(const EvalArgs& a) {
           s.pose.vertex_cm >= 0 ? fmt::format("{:.2f}", s.pose.vertex_cm) : "-", s.pose.jitter_kms3,
           s.translation.per_metre * 100, s.contact.median_ms(), s.contact.matched,
           s.contact.onsets);
-      csv << fmt::format("{},{},{:.4f},{:.4f},{:.4f},{:.5f},{:.3f},{},{},{:.1f}\n", g.name, name,
-                         s.pose.sip_deg, s.pose.angle_deg, s.pose.joint_cm, s.pose.jitter_kms3,
+      csv << fmt::format("{},{},{:.4f},{:.4f},{:.4f},{:.5f},{:.3f},{},{},{:.1f}\n",
+                         io::csv_field(g.name), io::csv_field(name), s.pose.sip_deg,
+                         s.pose.angle_deg, s.pose.joint_cm, s.pose.jitter_kms3,
                          s.translation.per_metre * 100, s.sequences, s.pose.frames, s.us_per_frame);
       for (size_t i = 0; i < s.per_sequence.size(); ++i) {
         by_height[name].push_back({g.bodies[i].height_m, s.per_sequence[i]});
         const eval::TranslationErrors& t = s.per_sequence_translation[i];
         const bool has_pairs = t.pairs[0] > 0;  // under 1 m travelled: no translation error
         auto cm = [has_pairs](double v) { return has_pairs ? fmt::format("{:.2f}", v * 100) : ""; };
-        clip_csv << fmt::format("{},{},{},{:.3f},{},{:.2f},{},{:.3f},{:.3f},{},{}\n", g.name, name,
-                                fs::path(g.clips[i].path).filename().string(), g.bodies[i].height_m,
-                                s.per_sequence[i].frames, t.travelled_m, cm(t.per_metre),
-                                s.per_sequence[i].sip_deg, s.per_sequence[i].joint_cm,
-                                cm(t.along_per_metre), cm(t.across_per_metre));
+        clip_csv << fmt::format(
+            "{},{},{},{:.3f},{},{:.2f},{},{:.3f},{:.3f},{},{}\n", io::csv_field(g.name),
+            io::csv_field(name), io::csv_field(fs::path(g.clips[i].path).filename().string()),
+            g.bodies[i].height_m, s.per_sequence[i].frames, t.travelled_m, cm(t.per_metre),
+            s.per_sequence[i].sip_deg, s.per_sequence[i].joint_cm, cm(t.along_per_metre),
+            cm(t.across_per_metre));
       }
       nlohmann::json j = score_json(s);
       if (a.data.size() == 1)
