@@ -23,6 +23,7 @@
 #include "nn/pose_features.h"
 #include "nn/rnn.h"
 #include "nn/sequence_stream.h"
+#include "pipeline/shape_estimate.h"
 #include "synth/synth_clip.h"
 #include "train/sequences.h"
 
@@ -100,13 +101,13 @@ nlohmann::json stream_json(const nn::StreamStats& s) {
           {"skipped", s.skipped},   {"peak_mb", s.peak_mb},         {"wait_s", s.wait_s}};
 }
 
-// validation of one network on its own inputs: its loss, and an error in physical units
-// A band as a causal FIR at 60 Hz: 6 s of impulse response, by when the 0.3 Hz high-pass has
+// A band as a causal FIR at 60 Hz: 6 s of impulse response, by when a 0.3 Hz high-pass has
 // decayed below 1e-4
 std::vector<float> band_fir(double low_hz, double high_hz) {
   return band_pass_impulse(band_pass(low_hz, high_hz, 60.0), 360);
 }
 
+// validation of one network on its own inputs: its loss, and an error in physical units;
 // `energy_filter`: for a kinematic network, the FIR its energy ratios are read through
 nlohmann::json own_validation(const nn::Rnn& net, const nn::SubNetSpec& spec,
                               const std::vector<nn::Sequence>& val,
@@ -210,7 +211,8 @@ void copy_from_init(const TrainArgs& a, const std::string& name, const std::stri
                a.init.c_str());
 }
 
-// --kin-energy, --kin-energy-band: the kinematic network's energy term (nn/rnn.h), its FIR set
+// --kin-energy, --kin-energy-band, --vel-energy: the energy term (nn/rnn.h) of the kinematic or
+// velocity network; sets the kinematic one's FIR
 void check_energy_options(TrainArgs& a, bool banded) {
   if (a.train.energy_weight > 0 && a.net != "kin")
     throw Error("psp train: --kin-energy is for --net kin only");
@@ -238,11 +240,14 @@ void run_train(TrainArgs& a) {
   const bool banded = band[0] > 0 || band[1] > 0;
   if (banded && a.net != "kin") throw Error("psp train: --kin-band is for --net kin only");
   check_energy_options(a, banded);
-  // what the estimate reads of a kinematic network: its output band-passed unless already banded
-  // (ShapeCalibration's default band, 0.3-1 Hz) or the energy term's own band
-  const std::vector<float> report_filter = a.net != "kin" || banded        ? std::vector<float>{}
-                                           : a.train.energy_filter.empty() ? band_fir(0.3, 1.0)
-                                                                           : a.train.energy_filter;
+  // what the estimate reads of a kinematic network: its output band-passed (the calibration's
+  // default band) unless already banded, or through the energy term's own band
+  const pipeline::ShapeCalibration shape_defaults;
+  const std::vector<float> report_filter =
+      a.net != "kin" || banded ? std::vector<float>{}
+      : a.train.energy_filter.empty()
+          ? band_fir(shape_defaults.band_low_hz, shape_defaults.band_high_hz)
+          : a.train.energy_filter;
   if (banded && !(band[0] > 0 && band[1] > band[0] && band[1] < 15))
     throw Error(fmt::format("psp train: --kin-band: {} {}: 0 < LOW < HIGH < 15 Hz expected",
                             band[0], band[1]));

@@ -41,8 +41,10 @@ TranslationErrors translation_errors(const std::vector<Vec3>& pred, const std::v
     r.error_m[size_t(w - 1)] = pairs ? sum / double(pairs) : 0.0;
   }
   r.per_metre = all ? sum_per_m / double(all) : 0.0;
-  if (directed)
-    r.along_per_metre = along / double(directed), r.across_per_metre = across / double(directed);
+  if (directed) {
+    r.along_per_metre = along / double(directed);
+    r.across_per_metre = across / double(directed);
+  }
   return r;
 }
 

@@ -136,13 +136,6 @@ torch::Tensor masked_loss_of(Loss kind, const torch::Tensor& pred, const torch::
   }
   return total;
 }
-// TrainParams::energy_weight: what the stature estimate reads (docs/shape.md "How it works" 2),
-// per window b and output group g (a leaf sensor's 3 components) over its real frames after the
-// warm-up: the energies E_pp, E_yy and the cross energy E_py (means per frame), the errors of its
-// two scale estimates e1 = 0.5 ln(E_pp / E_yy) and e2 = ln(E_py / E_yy), E_py bounded below by a
-// correlation of 0.1 as there; mean of e1^2 + e2^2 over the windows with a second of signal.
-// The floor (5 % of the batch's mean target energy) keeps a still window's ratio from ruling.
-constexpr int64_t kEnergyMinFrames = 60;
 
 // [B, T, C] through a causal FIR h [L] along T (zero history): one depthwise convolution
 torch::Tensor causal_fir(const torch::Tensor& a, const torch::Tensor& h) {
@@ -152,6 +145,15 @@ torch::Tensor causal_fir(const torch::Tensor& a, const torch::Tensor& h) {
   namespace F = torch::nn::functional;
   return F::conv1d(x, w, F::Conv1dFuncOptions().groups(C)).permute({0, 2, 1});
 }
+
+// TrainParams::energy_weight: what the stature estimate reads (docs/shape.md "How it works" 2),
+// per window b and output group g (a leaf sensor's 3 components) over its real frames after the
+// warm-up: the energies E_pp, E_yy and the cross energy E_py (means per frame), the errors of its
+// two scale estimates e1 = 0.5 ln(E_pp / E_yy) and e2 = ln(E_py / E_yy), E_py bounded below by a
+// correlation of 0.1 as there; mean of e1^2 + e2^2 over the windows with a second of signal.
+// The floor (5 % of the batch's mean target energy) keeps a still window's ratio from ruling.
+// With `block` > 1 the same on block-frame sums (a velocity network's displacements).
+constexpr int64_t kEnergyMinFrames = 60;  // a second of signal
 
 torch::Tensor energy_ratio_loss(const torch::Tensor& pred_in, const torch::Tensor& y_in,
                                 const torch::Tensor& mask, int warmup, const torch::Tensor& filter,
@@ -165,16 +167,17 @@ torch::Tensor energy_ratio_loss(const torch::Tensor& pred_in, const torch::Tenso
     m = (block_sums(m, block) > block - 0.5).to(m.dtype());
   }
   const int64_t B = pred.size(0), T = pred.size(1), G = pred.size(2) / 3;
-  const torch::Tensor n = m.sum(1) * double(block);  // [B, 1]: frames counted
+  const torch::Tensor count = m.sum(1);  // [B, 1]: frames (or sums) counted
   auto energy = [&](const torch::Tensor& a, const torch::Tensor& b) {
-    return (a * b * m).reshape({B, T, G, 3}).sum(3).sum(1) / m.sum(1).clamp_min(1.0);  // [B, G]
+    return (a * b * m).reshape({B, T, G, 3}).sum(3).sum(1) / count.clamp_min(1.0);  // [B, G]
   };
   const torch::Tensor epp = energy(pred, pred), eyy = energy(y, y), epy = energy(pred, y);
   const torch::Tensor floor = 0.05 * eyy.mean().detach() + 1e-12;
   const torch::Tensor e1 = 0.5 * torch::log((epp + floor) / (eyy + floor));
   const torch::Tensor cross = torch::maximum(epy, 0.1 * torch::sqrt(epp * eyy + 1e-20));
   const torch::Tensor e2 = torch::log((cross + floor) / (eyy + floor));
-  const torch::Tensor valid = (n >= double(kEnergyMinFrames)).to(pred.dtype());  // [B, 1]
+  const torch::Tensor valid =
+      (count * double(block) >= double(kEnergyMinFrames)).to(pred.dtype());  // [B, 1]
   return ((e1.pow(2) + e2.pow(2)) * valid).sum() / (valid.sum() * double(G)).clamp_min(1.0);
 }
 

@@ -150,8 +150,7 @@ class Rnn {
 /// The band-energy term of TrainParams::energy_weight on one whole sequence (frames x out, out a
 /// multiple of 3, row-major): the mean squared error of the log energy ratios (rnn.cpp), 0 for a
 /// sequence of fewer than warmup + 60 frames; `filter`, `block` as TrainParams::energy_filter,
-/// energy_block. For reports
-/// and tests; throws on bad sizes.
+/// energy_block. For reports and tests; throws on bad sizes.
 double energy_ratio_error(const std::vector<float>& pred, const std::vector<float>& y, int frames,
                           int out, int warmup = 60, const std::vector<float>& filter = {},
                           int block = 1);
