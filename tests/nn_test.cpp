@@ -796,6 +796,24 @@ TEST(Tracker, ScoringDoesNotDependOnThreads) {
   EXPECT_EQ(one.pose.frames, 150);
 }
 
+// psp eval --roots: the kept roots are the ones scored, one per frame; none unless asked
+TEST(Tracker, KeptRootsAreTheScoredOnes) {
+  const ScoringSet set;
+  const pipeline::TrackerParams p;
+  eval::ScoreOptions o{false, 1};
+  EXPECT_TRUE(set.score(p, o).per_sequence_root_w.empty());
+  o.keep_roots = true;
+  const eval::TrackScore s = set.score(p, o);
+  ASSERT_EQ(s.per_sequence_root_w.size(), set.clips.size());
+  for (size_t i = 0; i < set.clips.size(); ++i) {
+    const std::vector<Vec3>& root = s.per_sequence_root_w[i];
+    ASSERT_EQ(root.size(), size_t(set.clips[i].frames));
+    for (const Vec3& r : root) ASSERT_TRUE(r.allFinite());
+    EXPECT_EQ(eval::translation_errors(root, set.clips[i].tgt_trans).per_metre,
+              s.per_sequence_translation[i].per_metre);
+  }
+}
+
 // psp eval --oracle: the true pose through an untrained estimator is the truth exactly without
 // physics, and physics on the true pose, velocities and contacts is far better than on the
 // untrained networks' output

@@ -35,7 +35,7 @@ namespace {
 
 struct EvalArgs {
   std::vector<std::string> data;
-  std::string models, methods = "pip,pnp,pnp+r,psp", json, csv, plots, per_clip;
+  std::string models, methods = "pip,pnp,pnp+r,psp", json, csv, plots, per_clip, roots;
   bool no_physics = false, with_no_physics = false, no_vertex = false;
   std::string data_dir;
   int max_clips = 0;
@@ -129,6 +129,17 @@ nlohmann::json score_json(const eval::TrackScore& s) {
           {"physics_fallbacks", s.physics_fallbacks}};
 }
 
+// --roots: one row per frame, the tracked root beside the clip's true one
+void write_roots(std::ostringstream& out, const std::string& group, const std::string& method,
+                 const synth::SynthClip& clip, const std::vector<Vec3>& root_w) {
+  const std::string head = fmt::format("{},{},{}", io::csv_field(group), io::csv_field(method),
+                                       io::csv_field(fs::path(clip.path).filename().string()));
+  for (size_t t = 0; t < root_w.size() && t < clip.tgt_trans.size(); ++t)
+    out << fmt::format("{},{},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f}\n", head, t, root_w[t].x(),
+                       root_w[t].y(), root_w[t].z(), clip.tgt_trans[t].x(), clip.tgt_trans[t].y(),
+                       clip.tgt_trans[t].z());
+}
+
 // joint and SIP error against stature, 10 cm bins, one line per method
 void plot_against_height(
     const std::map<std::string, std::vector<std::pair<double, eval::PoseErrors>>>& data,
@@ -203,7 +214,8 @@ void run_eval(const EvalArgs& a) {
   nlohmann::json all;
   std::map<std::string, std::vector<std::pair<double, eval::PoseErrors>>>
       by_height;  // method -> (height, errors)
-  std::ostringstream md, csv, clip_csv;
+  std::ostringstream md, csv, clip_csv, roots_csv;
+  roots_csv << "group,method,clip,frame,x_m,y_m,z_m,true_x_m,true_y_m,true_z_m\n";
   clip_csv << "group,method,clip,height_m,frames,travelled_m,translation_cm_per_m,sip_deg,"
               "joint_cm,along_cm_per_m,across_cm_per_m\n";
   csv << "group,method,sip_deg,angle_deg,joint_cm,jitter_kms3,translation_cm_per_m,sequences,"
@@ -220,8 +232,8 @@ void run_eval(const EvalArgs& a) {
        << "|---|---|---|---|---|---|---|---|\n";
     const std::vector<body::BodySpec> told = told_bodies(a, g);
     for (const auto& [name, p] : methods) {
-      const eval::TrackScore s =
-          eval::score_tracker(models, p, g.clips, g.bodies, {true, 2, assets.get(), &told, oracle});
+      const eval::TrackScore s = eval::score_tracker(
+          models, p, g.clips, g.bodies, {true, 2, assets.get(), &told, oracle, !a.roots.empty()});
       md << fmt::format(
           "| {} | {:.2f} | {:.2f} | {:.2f} | {} | {:.3f} | {:.1f} | {:.0f} ({}/{}) |\n", name,
           s.pose.sip_deg, s.pose.angle_deg, s.pose.joint_cm,
@@ -244,6 +256,8 @@ void run_eval(const EvalArgs& a) {
             s.per_sequence[i].sip_deg, s.per_sequence[i].joint_cm, cm(t.along_per_metre),
             cm(t.across_per_metre));
       }
+      for (size_t i = 0; i < s.per_sequence_root_w.size(); ++i)
+        write_roots(roots_csv, g.name, name, g.clips[i], s.per_sequence_root_w[i]);
       nlohmann::json j = score_json(s);
       if (a.data.size() == 1)
         all[name] = j;
@@ -255,6 +269,7 @@ void run_eval(const EvalArgs& a) {
   if (!a.json.empty()) write_text_file(a.json, all.dump(2) + "\n");
   if (!a.csv.empty()) write_text_file(a.csv, csv.str());
   if (!a.per_clip.empty()) write_text_file(a.per_clip, clip_csv.str());
+  if (!a.roots.empty()) write_text_file(a.roots, roots_csv.str());
   if (!a.plots.empty()) {
     plot_against_height(by_height, a.plots);
     if (!fig3.path.empty()) {
@@ -290,6 +305,9 @@ void add_eval(CLI::App& app) {
   cmd->add_option("--csv", a->csv, "write the scores as CSV");
   cmd->add_option("--per-clip", a->per_clip,
                   "write every clip's scores as CSV (translation empty under 1 m travelled)");
+  cmd->add_option("--roots", a->roots,
+                  "write every clip's tracked and true root position per frame as CSV "
+                  "(world frame, m; diagnosis of the translation)");
   cmd->add_option("--track-body", a->track_body,
                   "what the tracker is told of each wearer: true (the body), sensors (the "
                   "stature estimated from the clip's own signals, docs/shape.md) or template (the "

@@ -112,6 +112,7 @@ TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerPa
   const size_t n = clips.size();
   std::vector<PoseErrors> pose(n);
   std::vector<TranslationErrors> trans(n);
+  std::vector<std::vector<Vec3>> roots(opt.keep_roots ? n : 0);
   std::vector<ContactTiming> timing(n);
   std::vector<double> seconds(n, 0.0);
   std::vector<long> nonfinite(n, 0), fallbacks(n, 0);
@@ -150,6 +151,7 @@ TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerPa
         if (assets)
           pose[i].vertex_cm = vertex_error_cm(body::mesh_body(*assets, bodies[i]), pred, gt);
         trans[i] = translation_errors(root, c.tgt_trans);
+        if (opt.keep_roots) roots[i] = std::move(root);
         timing[i] = contact_timing(c.foot_contact, contact, c.fps);
         nonfinite[i] = st.est.nonfinite;
         fallbacks[i] = st.physics_fallbacks;
@@ -173,6 +175,7 @@ TrackScore score_tracker(const std::string& model_dir, const pipeline::TrackerPa
   sc.sequences = long(n);
   sc.per_sequence = pose;
   sc.per_sequence_translation = trans;
+  sc.per_sequence_root_w = std::move(roots);
   double sec = 0;
   long frames = 0;
   for (size_t i = 0; i < n; ++i) {

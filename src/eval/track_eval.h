@@ -39,6 +39,8 @@ struct TrackScore {
   std::vector<PoseErrors> per_sequence;                     // in clip order
   std::vector<TranslationErrors> per_sequence_translation;  // in clip order; `translation` is
                                                             // their mean_translation
+  // with ScoreOptions::keep_roots: every clip's tracked root, world frame, one per frame (m)
+  std::vector<std::vector<Vec3>> per_sequence_root_w;
 };
 
 /// Diagnosis (psp eval --oracle): which stages get the truth instead of the networks' output
@@ -59,6 +61,7 @@ struct ScoreOptions {
   // on the true bodies
   const std::vector<body::BodySpec>* track_bodies = nullptr;
   OracleStages oracle;
+  bool keep_roots = false;  // fill TrackScore::per_sequence_root_w (diagnosis: psp eval --roots)
 };
 
 /// Scores one method on the clips (bodies[i] is clips[i]'s body), started from the first
