@@ -154,6 +154,14 @@ add_test(NAME cli.synth_froude_tempo
          COMMAND ${PSP_EXPECT} ok "\"augment\": *\"speed 1\\.268\""
                  sh -c "$<TARGET_FILE:psp_cli> synth --motions ${SAMPLE} --bodies 1 --mode paper --height-range 110 110 --froude --out ${CMAKE_CURRENT_BINARY_DIR}/synth_froude_out > /dev/null && cat ${CMAKE_CURRENT_BINARY_DIR}/synth_froude_out/manifest.json")
 set_tests_properties(cli.synth_froude_tempo PROPERTIES LABELS "cli;quick")
+# --clips: only the files whose name matches (the manifest says so); none matching is an error
+add_test(NAME cli.synth_clips_selects
+         COMMAND ${PSP_EXPECT} ok "synthesised 1 sequences from 1 clips.*\"clips\": *\\[[^]]*\"hop_\\*\""
+                 sh -c "$<TARGET_FILE:psp_cli> synth --motions ${SAMPLE} --bodies 1 --clips 'nothing*' 'hop_*' --out ${CMAKE_CURRENT_BINARY_DIR}/synth_clips_out && cat ${CMAKE_CURRENT_BINARY_DIR}/synth_clips_out/manifest.json")
+add_test(NAME cli.synth_clips_none_match
+         COMMAND ${PSP_EXPECT} fail "no motion files to synthesise \\(check --motions, --split, --clips"
+                 $<TARGET_FILE:psp_cli> synth --motions ${SAMPLE} --bodies 1 --clips "walk_*" --out ${CMAKE_CURRENT_BINARY_DIR}/synth_clips_none)
+set_tests_properties(cli.synth_clips_selects cli.synth_clips_none_match PROPERTIES LABELS "cli;quick")
 add_test(NAME cli.synth_series_sample
          COMMAND ${PSP_EXPECT} ok "synthesised 12 sequences"
                  $<TARGET_FILE:psp_cli> synth --motions ${SAMPLE} --split train --series 6 --bodies 12 --noise realistic

@@ -1,6 +1,7 @@
 // psp synth: training / evaluation data from motion capture on sampled bodies. One .npz per
 // (clip, body) under OUT/<split>/, plus OUT/manifest.json (docs/synth.md).
 #include <fmt/format.h>
+#include <fnmatch.h>
 
 #include <atomic>
 #include <chrono>
@@ -35,6 +36,7 @@ constexpr const char* kDatasetVersion = "psp-synth-1";
 
 struct SynthArgs {
   std::vector<std::string> motions;
+  std::vector<std::string> clips;  // file-name globs (none: every file)
   std::string out, mode = "paper", noise = "clean", split, shard, data;
   int bodies = 4, threads = 2;
   std::uint64_t seed = 1;
@@ -47,6 +49,15 @@ struct SynthArgs {
   bool froude = false;  // tempo scaled to the body (synth::froude_speed)
   double series = 0;    // > 0: --bodies series of one body each doing clips for this many seconds
 };
+
+// --clips: a file is kept when its name matches one of the globs (all when none is given)
+bool selected(const std::string& file, const std::vector<std::string>& globs) {
+  if (globs.empty()) return true;
+  const std::string name = fs::path(file).filename().string();
+  for (const std::string& g : globs)
+    if (fnmatch(g.c_str(), name.c_str(), 0) == 0) return true;
+  return false;
+}
 
 std::pair<int, int> parse_shard(const std::string& s) {
   if (s.empty()) return {0, 1};
@@ -134,12 +145,12 @@ void run_synth(const SynthArgs& a) {
 
   std::vector<std::string> files;
   for (const auto& f : collect_motion_files(a.motions))
-    if (!only || synth::split_of(f) == *only) files.push_back(f);
+    if ((!only || synth::split_of(f) == *only) && selected(f, a.clips)) files.push_back(f);
   std::vector<std::string> mine;
   for (size_t i = 0; i < files.size(); ++i)
     if (int(i % size_t(shard_n)) == shard_i) mine.push_back(files[i]);
   if (mine.empty())
-    throw Error("no motion files to synthesise (check --motions, --split and --shard)");
+    throw Error("no motion files to synthesise (check --motions, --split, --clips and --shard)");
   fs::create_directories(a.out);
   nlohmann::json args = {{"mode", a.mode},
                          {"noise", a.noise},
@@ -151,8 +162,9 @@ void run_synth(const SynthArgs& a) {
                          {"mirror", a.mirror},
                          {"speed_range", {draw.speed_min, draw.speed_max}},
                          {"random_heading", a.random_heading}};
-  if (a.froude) args["froude"] = true;          // absent otherwise: older folders stay valid
-  if (a.series > 0) args["series"] = a.series;  // absent otherwise: older folders stay valid
+  if (a.froude) args["froude"] = true;            // absent otherwise: older folders stay valid
+  if (!a.clips.empty()) args["clips"] = a.clips;  // likewise
+  if (a.series > 0) args["series"] = a.series;    // absent otherwise: older folders stay valid
   if (a.series > 0 && (a.split.empty() || a.mirror))
     throw Error("--series: needs --split (the series' clips are of one split) and no --mirror");
   const std::string mpath =
@@ -352,6 +364,8 @@ void add_synth(CLI::App& app) {
   cmd->add_option("--noise", a->noise, "clean or realistic target-body signals")
       ->capture_default_str();
   cmd->add_option("--split", a->split, "only clips of this split: train, val or test");
+  cmd->add_option("--clips", a->clips,
+                  "only motion files whose name matches one of these globs (e.g. '005_1[67].bvh')");
   cmd->add_option("--shard", a->shard, "i/n: this machine's share of the clips");
   cmd->add_option("--seed", a->seed, "master seed")->capture_default_str();
   cmd->add_option("--threads", a->threads, "worker threads")
