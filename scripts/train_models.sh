@@ -58,6 +58,13 @@ done
 # four val sets, docs/tracker.md); the contact network stays (its fine-tune so was worse on val)
 "$P" train "${PNP[@]}" --init "$M" --only vel --upstream "$M" --upstream-gain 1 --out vel_upstream --epochs 6 --lr 1e-4 --lr-final 3e-5
 cp vel_upstream/pnp_vel.{npz,json} "$M/"
+# (session 15) then six more with the 12 train dance trials oversampled (16 bodies each, mirrored,
+# 0.8-1.25x, turned: est_dance, ~46 min of motion beside est's): the same recipe from scratch
+# took an unseen dance val set from 24.5 to 19.0 cm/m and every val set down (docs/tracker.md,
+# "Dance-like motion for the velocity network")
+synth est_dance --motions "$CMU" --clips '005_*' --split train --bodies 16 --mode paper --height-range 176.8 176.8 --noise realistic --seed 71 "${AUG[@]}" --random-heading
+"$P" train --net pnp --data est est_dance --val val_adult --hidden 256 --layers 3 --threads 1 --resume --init "$M" --only vel --upstream "$M" --upstream-gain 1 --out vel_dance --epochs 6 --lr 3e-4 --lr-final 3e-5
+cp vel_dance/pnp_vel.{npz,json} "$M/"
 "$P" train --net pip --data est --val val_adult --out "$M" --epochs "$E" --lr 2e-3 --resume
 for v in val_child_paper val_child_real; do "$P" net-eval --models "$M" --data $v --nets ra,rv --json "$M/eval_$v.json" > /dev/null; done
 "$P" net-eval --models "$M" --data val_adult --nets pnp,pip --json "$M/eval_val_adult.json" > /dev/null
