@@ -41,7 +41,8 @@ synth val_wide --motions "$H" "$CMU" "${NEW[@]}" --split val --bodies 4 --mode p
 "$P" train --net rv --data ra_paper ra_real ra_b2 --val val_child_paper --out "$M" --epochs 20 --lr 2e-3 --resume
 # the PNP-style estimator at 3 x 256 (the size study, docs/tracker.md: better tracking on val than
 # 2 x 128, 0.95 ms per psp frame); one thread per job: the other core is free for a second one
-PNP=(--net pnp --data est --val val_adult --hidden 256 --layers 3 --threads 1 --resume)
+PNP_NET=(--net pnp --val val_adult --hidden 256 --layers 3 --threads 1 --resume)  # --data apart: a step can read other data
+PNP=("${PNP_NET[@]}" --data est)
 S1=$W/pnp_stage1
 "$P" train "${PNP[@]}" --out "$S1" --epochs "$E" --lr 2e-3
 # then ten more epochs from those checkpoints at a decaying learning rate (the schedule 5e-4 ->
@@ -63,7 +64,7 @@ cp vel_upstream/pnp_vel.{npz,json} "$M/"
 # took an unseen dance val set from 24.5 to 19.0 cm/m and every val set down (docs/tracker.md,
 # "Dance-like motion for the velocity network")
 synth est_dance --motions "$CMU" --clips '005_*' --split train --bodies 16 --mode paper --height-range 176.8 176.8 --noise realistic --seed 71 "${AUG[@]}" --random-heading
-"$P" train --net pnp --data est est_dance --val val_adult --hidden 256 --layers 3 --threads 1 --resume --init "$M" --only vel --upstream "$M" --upstream-gain 1 --out vel_dance --epochs 6 --lr 3e-4 --lr-final 3e-5
+"$P" train "${PNP_NET[@]}" --data est est_dance --init "$M" --only vel --upstream "$M" --upstream-gain 1 --out vel_dance --epochs 6 --lr 3e-4 --lr-final 3e-5
 cp vel_dance/pnp_vel.{npz,json} "$M/"
 "$P" train --net pip --data est --val val_adult --out "$M" --epochs "$E" --lr 2e-3 --resume
 for v in val_child_paper val_child_real; do "$P" net-eval --models "$M" --data $v --nets ra,rv --json "$M/eval_$v.json" > /dev/null; done
