@@ -176,9 +176,16 @@ set_tests_properties(cli.train_kin_sample PROPERTIES FIXTURES_REQUIRED synth_sam
 add_test(NAME cli.shape_fit_sample
          COMMAND ${PSP_EXPECT} ok "fit after .* s of motion: ln h = .*wrote .*shape_calibration.json"
                  $<TARGET_FILE:psp_cli> shape-fit --data ${CMAKE_CURRENT_BINARY_DIR}/series12_out
-                 --models ${CMAKE_CURRENT_BINARY_DIR}/shape_out --seconds 4 6)
+                 --models ${CMAKE_CURRENT_BINARY_DIR}/shape_out --seconds 4 6 --segment 2 --segment-power 16)
 set_tests_properties(cli.shape_fit_sample PROPERTIES FIXTURES_REQUIRED "series_sample;kin_net"
                      FIXTURES_SETUP shape_net LABELS "cli")
+# the energy sums once a second, for studies of other weightings (docs/shape.md)
+add_test(NAME cli.shape_fit_dump_blocks
+         COMMAND ${PSP_EXPECT} ok "wrote .*blocks.csv \\([1-9][0-9]* rows"
+                 $<TARGET_FILE:psp_cli> shape-fit --data ${CMAKE_CURRENT_BINARY_DIR}/series12_out
+                 --models ${CMAKE_CURRENT_BINARY_DIR}/shape_out --dump-blocks ${CMAKE_CURRENT_BINARY_DIR}/shape_out/blocks.csv)
+set_tests_properties(cli.shape_fit_dump_blocks PROPERTIES FIXTURES_REQUIRED "series_sample;kin_net"
+                     LABELS "cli")
 add_test(NAME cli.shape_demo
          COMMAND ${PSP_EXPECT} ok "stature [0-9.]+ cm \\+- [0-9.]+ cm .*wrote .*demo_body.json"
                  $<TARGET_FILE:psp_cli> shape ${PROJECT_SOURCE_DIR}/samples/demo_child.npz --models ${CMAKE_CURRENT_BINARY_DIR}/shape_out

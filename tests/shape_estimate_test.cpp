@@ -58,7 +58,8 @@ std::vector<ImuFrame> session(double stand_s, double walk_s, double k = 1) {
 // with a full-band network (its prediction band-passed like the measurement), with one
 // trained on band-passed targets (compared as it is), and with one that reads the sensors'
 // relative sizes too (96 inputs)
-enum class KinVariant { full_band, band_passed, ratios };
+// and with the energies weighted per segment (ShapeCalibration::segment_s)
+enum class KinVariant { full_band, band_passed, ratios, segmented };
 class ShapeScale : public ::testing::TestWithParam<KinVariant> {};
 
 TEST_P(ShapeScale, ABodyKTimesTheSizeHasEveryRatioLnKLarger) {
@@ -67,10 +68,11 @@ TEST_P(ShapeScale, ABodyKTimesTheSizeHasEveryRatioLnKLarger) {
   const std::vector<ImuFrame> frames = session(2, 18);
   pipeline::ShapeCalibration
       cal;  // the adult at 1.7 m (an untrained network's ratios are arbitrary)
+  if (GetParam() == KinVariant::segmented) cal.segment_s = 3, cal.segment_power = 4;
   pipeline::ShapeCalibration::Row& row = cal.rows[0];
   row.c0 = std::log(1.7);
   const pipeline::ShapeEstimate raw =
-      pipeline::estimate_stature(tiny_model({}, kin_band, n_in), frames);
+      pipeline::estimate_stature(tiny_model(cal, kin_band, n_in), frames);
   for (int i = 0; i < pipeline::kShapeFeatures; ++i)
     row.c0 -= row.w[size_t(i)] * raw.features[size_t(i)];
   const pipeline::ShapeModel m = tiny_model(cal, kin_band, n_in);
@@ -90,11 +92,12 @@ TEST_P(ShapeScale, ABodyKTimesTheSizeHasEveryRatioLnKLarger) {
 
 INSTANTIATE_TEST_SUITE_P(KinTarget, ShapeScale,
                          ::testing::Values(KinVariant::full_band, KinVariant::band_passed,
-                                           KinVariant::ratios),
+                                           KinVariant::ratios, KinVariant::segmented),
                          [](const auto& i) {
                            return i.param == KinVariant::full_band     ? "FullBand"
                                   : i.param == KinVariant::band_passed ? "BandPassed"
-                                                                       : "WithRatios";
+                                  : i.param == KinVariant::ratios      ? "WithRatios"
+                                                                       : "Segmented";
                          });
 
 // The kinematic input carries no size: the same walk on a body 0.6 times the size gives the same
@@ -218,6 +221,80 @@ TEST(ShapeEstimate, TheNetworksBandIsReadAndMustBeTheCalibrations) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("0.3-1 Hz"), std::string::npos) << e.what();
   }
+}
+
+// Segments (ShapeCalibration::segment_s): each segment's energies enter a leaf sensor's sums
+// weighted by max(0, c)^p, c the segment's correlation of prediction and measurement, and the
+// unfinished segment by its own. Recomputed here from the unweighted sums read at every segment's
+// end; one segment longer than the recording changes no feature (its weight cancels in each ratio).
+TEST(ShapeEstimate, SegmentsWeighTheirEnergiesByThePredictionsCorrelation) {
+  const std::vector<ImuFrame> frames = session(2, 15.5);  // 16.5 s counted: 5 segments and a half
+  pipeline::ShapeCalibration seg;
+  seg.segment_s = 3;
+  seg.segment_power = 2;
+  const pipeline::ShapeModel off = tiny_model(), on = tiny_model(seg);
+  pipeline::ShapeState s = pipeline::make_shape_state(off);
+  using Sums = std::array<double, 3 * pipeline::kLeafImus>;  // mm, pp, mp per leaf
+  auto sums = [&s] {
+    Sums x{};
+    for (int i = 0; i < pipeline::kLeafImus; ++i) {
+      x[size_t(i)] = s.e_mm[size_t(i)];
+      x[size_t(5 + i)] = s.kin[0].e_pp[size_t(i)];
+      x[size_t(10 + i)] = s.kin[0].e_mp[size_t(i)];
+    }
+    return x;
+  };
+  std::vector<Sums> ends;  // the unweighted sums at every segment's end, then at the last frame
+  const size_t warmup = 60, per_segment = 180;
+  for (size_t t = 0; t < frames.size(); ++t) {
+    pipeline::shape_step(off, s, frames[t]);
+    if (t + 1 > warmup && (t + 1 - warmup) % per_segment == 0) ends.push_back(sums());
+  }
+  ends.push_back(sums());
+  ASSERT_EQ(ends.size(), 6u);
+  Sums total{}, before{};
+  double lowest = 1;
+  for (const Sums& e : ends) {
+    for (int i = 0; i < pipeline::kLeafImus; ++i) {
+      const double mm = e[size_t(i)] - before[size_t(i)],
+                   pp = e[size_t(5 + i)] - before[size_t(5 + i)],
+                   mp = e[size_t(10 + i)] - before[size_t(10 + i)];
+      const double c = std::clamp(mp / std::sqrt(mm * pp), 0.0, 1.0), w = std::max(c * c, 1e-6);
+      lowest = std::min(lowest, c);
+      total[size_t(i)] += w * mm;
+      total[size_t(5 + i)] += w * pp;
+      total[size_t(10 + i)] += w * mp;
+    }
+    before = e;
+  }
+  EXPECT_LT(lowest, 0.9);  // the weights differ: the check below is not the unweighted one
+  const pipeline::ShapeEstimate e = pipeline::estimate_stature(on, frames),
+                                plain = pipeline::estimate_stature(off, frames);
+  ASSERT_TRUE(e.informative);
+  double moved = 0;
+  for (int i = 0; i < pipeline::kLeafImus; ++i) {
+    const double mm = total[size_t(i)], pp = total[size_t(5 + i)],
+                 mp = std::max(total[size_t(10 + i)], 0.1 * std::sqrt(mm * pp));
+    EXPECT_NEAR(e.features[size_t(i)], 0.5 * std::log(mm / pp), 1e-9) << i;
+    EXPECT_NEAR(e.features[size_t(5 + i)], std::log(mm / mp), 1e-9) << i;
+    moved += std::abs(e.features[size_t(i)] - plain.features[size_t(i)]);
+  }
+  EXPECT_GT(moved, 1e-4);
+  pipeline::ShapeCalibration one = seg;
+  one.segment_s = 100;
+  const pipeline::ShapeEstimate whole = pipeline::estimate_stature(tiny_model(one), frames);
+  for (int i = 0; i < pipeline::kShapeFeatures; ++i)
+    EXPECT_NEAR(whole.features[size_t(i)], plain.features[size_t(i)], 1e-9) << i;
+  // the file keeps them; an older file (none) reads as off
+  const std::string path = ::testing::TempDir() + "/seg_cal.json";
+  pipeline::write_shape_calibration(seg, path);
+  const pipeline::ShapeCalibration back = pipeline::read_shape_calibration(path);
+  EXPECT_EQ(back.segment_s, 3);
+  EXPECT_EQ(back.segment_power, 2);
+  seg.segment_s = -1;
+  std::string why;
+  EXPECT_FALSE(seg.validate(&why));
+  EXPECT_NE(why.find("segment_s"), std::string::npos) << why;
 }
 
 TEST(ShapeEstimate, AStillWearerGetsThePriorWithALargeUncertaintyAndAMessage) {
@@ -357,6 +434,7 @@ TEST(ShapeEstimate, ALinearCalibrationOfTheOlderFormatReadsAsLinear) {
   EXPECT_NEAR(pipeline::log_stature(c, x, 5, &sigma), 0.5 + 0.1 * 30, 1e-12);
   EXPECT_NEAR(sigma, 0.05, 1e-12);
   EXPECT_EQ(c.networks, std::vector<std::string>{"kin"});
+  EXPECT_EQ(c.segment_s, 0);  // every frame alike
 }
 
 TEST(ShapeEstimate, ABadCalibrationFileNamesTheFileAndTheField) {

@@ -4,6 +4,7 @@
 // DIR/shape_calibration.json (or --out) and scores the fit on --val series (docs/shape.md).
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -22,7 +23,7 @@ namespace {
 
 struct ShapeFitArgs {
   std::vector<std::string> data, val;
-  std::string models, out, split = "train", dump;
+  std::string models, out, split = "train", dump, dump_blocks;
   std::vector<double> seconds = {5, 10, 20, 40};
   int max_files = 0;
   pipeline::ShapeCalibration base;
@@ -60,6 +61,30 @@ std::vector<pipeline::ShapeSample> samples_of(const std::vector<std::string>& fo
   }
   bar.done();
   return out;
+}
+
+// every series' energy sums once a second (cumulative, after the warm-up), for studies of other
+// ways of weighing the motion (docs/shape.md)
+void dump_blocks(const std::vector<std::string>& folders, const char* split, const ShapeFitArgs& a,
+                 const pipeline::ShapeModel& m, std::string& csv) {
+  const int per_s = int(std::lround(m.fps));
+  for (const std::string& d : folders) {
+    std::vector<std::string> files = synth::synth_files(d, split);
+    if (a.max_files > 0 && int(files.size()) > a.max_files) files.resize(size_t(a.max_files));
+    for (size_t k = 0; k < files.size(); ++k) {
+      const synth::SynthClip c = synth::load_synth_clip(files[k]);
+      pipeline::ShapeState s = pipeline::make_shape_state(m);
+      for (size_t t = 0; t < c.tgt_imu.size(); ++t) {
+        pipeline::shape_step(m, s, c.tgt_imu[t]);
+        if ((t + 1) % size_t(per_s)) continue;
+        csv += fmt::format("{},{},{},{},{},{},{}", split, d, k, c.tgt_height, (t + 1) / per_s,
+                           double(s.moving_frames) / m.fps, fmt::join(s.e_mm, ","));
+        for (const auto& n : s.kin)
+          csv += fmt::format(",{},{}", fmt::join(n.e_pp, ","), fmt::join(n.e_mp, ","));
+        csv += "\n";
+      }
+    }
+  }
 }
 
 void report(const char* what, const std::vector<pipeline::ShapeSample>& samples,
@@ -101,6 +126,19 @@ void run_shape_fit(const ShapeFitArgs& a) {
     }
   }
   pipeline::ShapeModel m = pipeline::load_shape_model(dir, base, 60);
+  if (!a.dump_blocks.empty()) {
+    std::string csv = "set,folder,series,height_m,second,moving_s,mm0,mm1,mm2,mm3,mm4";
+    for (size_t n = 0; n < m.kin.size(); ++n)
+      for (const char* q : {"pp", "mp"})
+        for (int i = 0; i < pipeline::kLeafImus; ++i) csv += fmt::format(",{}{}_{}", q, n, i);
+    csv += "\n";
+    dump_blocks(a.data, a.split.c_str(), a, m, csv);
+    if (!a.val.empty()) dump_blocks(a.val, "val", a, m, csv);
+    write_text_file(a.dump_blocks, csv);
+    const long n = long(std::count(csv.begin(), csv.end(), '\n')) - 1;
+    std::printf("wrote %s (%ld rows: series x seconds)\n", a.dump_blocks.c_str(), n);
+    return;
+  }
   std::vector<SampleSource> train_src, val_src;
   const auto train = samples_of(a.data, a.split.c_str(), a, m, &train_src);
   pipeline::ShapeCalibration c = pipeline::fit_shape_calibration(train, base);
@@ -150,11 +188,19 @@ void add_shape_fit(CLI::App& app) {
       ->delimiter(',')
       ->capture_default_str();
   cmd->add_option("--dump", a->dump, "write every sample's features (train and val) as CSV");
+  cmd->add_option("--dump-blocks", a->dump_blocks,
+                  "only write every series' energy sums once a second as CSV (no fit)");
   cmd->add_option("--max-files", a->max_files, "series per folder at most (0 = all)")
       ->capture_default_str();
   cmd->add_option("--band", a->base.band_high_hz, "upper edge of the compared band, Hz")
       ->capture_default_str();
   cmd->add_option("--band-low", a->base.band_low_hz, "lower edge, Hz")->capture_default_str();
+  cmd->add_option("--segment", a->base.segment_s,
+                  "segments of S s weighted by the prediction's correlation (0: off)")
+      ->capture_default_str();
+  cmd->add_option("--segment-power", a->base.segment_power,
+                  "a segment's weight: max(0, correlation)^P")
+      ->capture_default_str();
   cmd->callback([a] { run_shape_fit(*a); });
 }
 

@@ -33,6 +33,8 @@ bool ShapeCalibration::validate(std::string* error) const {
             "above band_low_hz, < 15 Hz")
       .need(warmup_s >= 0, "warmup_s", warmup_s, ">= 0 s")
       .need(still_gyro >= 0, "still_gyro", still_gyro, ">= 0 rad/s")
+      .need(segment_s >= 0, "segment_s", segment_s, ">= 0 s (0: off)")
+      .need(segment_power >= 0, "segment_power", segment_power, ">= 0")
       .need(rows_ok, "rows", double(rows.size()),
             "at least one; finite, lo <= hi, sigma_log > 0, moving_s > 0 and ascending")
       .need(!networks.empty() && networks.size() <= 4, "networks", double(networks.size()),
@@ -111,6 +113,10 @@ ShapeCalibration read_shape_calibration(const std::string& path) {
       field = name;
       *v = j.at(name).get<double>();
     }
+    field = "segment_s";  // older files: off
+    c.segment_s = j.value("segment_s", 0.0);
+    field = "segment_power";
+    c.segment_power = j.value("segment_power", 1.0);
     c.rows.clear();
     for (size_t k = 0; k < j.at("rows").size(); ++k) {
       const nlohmann::json& r = j.at("rows")[k];
@@ -171,6 +177,8 @@ void write_shape_calibration(const ShapeCalibration& c, const std::string& path)
                             {"band_high_hz", c.band_high_hz},
                             {"warmup_s", c.warmup_s},
                             {"still_gyro", c.still_gyro},
+                            {"segment_s", c.segment_s},
+                            {"segment_power", c.segment_power},
                             {"rows", rows},
                             {"networks", c.networks},
                             {"fitted_on", c.fitted_on}};
@@ -272,12 +280,12 @@ void shape_reset(const ShapeModel& m, ShapeState& s) {
   for (size_t k = 0; k < m.kin.size(); ++k) {
     nn::fast_reset(m.kin[k].net, s.kin[k].net);
     s.kin[k].predicted = {};
-    s.kin[k].e_pp = {};
-    s.kin[k].e_mp = {};
+    s.kin[k].e_pp = s.kin[k].e_mp = s.kin[k].seg_pp = s.kin[k].seg_mp = {};
   }
   s.kin_input = {};
   s.measured = {};
-  s.e_mm = {};
+  s.e_mm = s.seg_mm = {};
+  s.segment_frames = 0;
   s.have = false;
   s.frames = s.moving_frames = s.held_frames = 0;
 }
@@ -285,6 +293,35 @@ void shape_reset(const ShapeModel& m, ShapeState& s) {
 namespace {
 
 constexpr double kMinCorrelation = 0.1;
+// the least weight of a segment: where no segment matches, the sums are the unweighted ones
+constexpr double kMinSegmentWeight = 1e-6;
+
+// the current segment's weight for leaf sensor i (1 when segments are off)
+double segment_weight(const ShapeModel& m, const ShapeState& s, int i) {
+  if (m.cal.segment_s <= 0) return 1;
+  double c = 0;
+  const double mm = s.seg_mm[size_t(i)];
+  for (const ShapeState::Kin& k : s.kin) {
+    const double pp = k.seg_pp[size_t(i)], den = std::sqrt(mm * pp);
+    if (den > 0 && std::isfinite(den)) c += std::clamp(k.seg_mp[size_t(i)] / den, 0.0, 1.0);
+  }
+  return std::max(std::pow(c / double(s.kin.size()), m.cal.segment_power), kMinSegmentWeight);
+}
+
+// the current segment into the sums, weighted; a new segment starts
+void flush_segment(const ShapeModel& m, ShapeState& s) {
+  for (int i = 0; i < kLeafImus; ++i) {
+    const double w = segment_weight(m, s, i);
+    s.e_mm[size_t(i)] += w * s.seg_mm[size_t(i)];
+    for (ShapeState::Kin& k : s.kin) {
+      k.e_pp[size_t(i)] += w * k.seg_pp[size_t(i)];
+      k.e_mp[size_t(i)] += w * k.seg_mp[size_t(i)];
+    }
+  }
+  s.seg_mm = {};
+  for (ShapeState::Kin& k : s.kin) k.seg_pp = k.seg_mp = {};
+  s.segment_frames = 0;
+}
 
 }  // namespace
 
@@ -308,7 +345,7 @@ void shape_step(const ShapeModel& m, ShapeState& s, const ImuFrame& frame) {
   if (counts && fastest >= m.cal.still_gyro) ++s.moving_frames;
   for (int k = 0; k < 15; ++k) {
     mm[k] = band_step(m.band, s.measured[size_t(k)], double(a[k]));
-    if (counts) s.e_mm[size_t(k / 3)] += mm[k] * mm[k];
+    if (counts) s.seg_mm[size_t(k / 3)] += mm[k] * mm[k];
   }
   for (size_t n = 0; n < m.kin.size(); ++n) {
     ShapeState::Kin& st = s.kin[n];
@@ -318,10 +355,14 @@ void shape_step(const ShapeModel& m, ShapeState& s, const ImuFrame& frame) {
                             ? double(y[k])
                             : band_step(m.band, st.predicted[size_t(k)], double(y[k]));
       if (!counts) continue;
-      st.e_pp[size_t(k / 3)] += pp * pp;
-      st.e_mp[size_t(k / 3)] += mm[k] * pp;
+      st.seg_pp[size_t(k / 3)] += pp * pp;
+      st.seg_mp[size_t(k / 3)] += mm[k] * pp;
     }
   }
+  if (!counts) return;
+  ++s.segment_frames;
+  if (m.cal.segment_s <= 0 || double(s.segment_frames) >= m.cal.segment_s * m.fps)
+    flush_segment(m, s);
 }
 
 ShapeEstimate shape_current(const ShapeModel& m, const ShapeState& s, const ShapeParams& p) {
@@ -334,13 +375,16 @@ ShapeEstimate shape_current(const ShapeModel& m, const ShapeState& s, const Shap
   const double share = 1.0 / double(m.kin.size());  // the networks' features averaged
   for (size_t n = 0; n < m.kin.size() && ratios; ++n)
     for (int i = 0; i < kLeafImus; ++i) {
-      const double mm = s.e_mm[size_t(i)], pp = s.kin[n].e_pp[size_t(i)];
+      const double w = segment_weight(m, s, i);  // the unfinished segment, weighted as it stands
+      const auto& k = s.kin[n];
+      const size_t j = size_t(i);
+      const double mm = s.e_mm[j] + w * s.seg_mm[j], pp = k.e_pp[j] + w * k.seg_pp[j];
       ratios = ratios && mm > 0 && pp > 0 && std::isfinite(mm) && std::isfinite(pp);
       if (!ratios) break;
       // a prediction hardly correlated with the measurement (correlation < kMinCorrelation)
       // gives no cross-energy estimate: bounded there instead of the logarithm of a tiny (or
       // negative) mp
-      const double mp = std::max(s.kin[n].e_mp[size_t(i)], kMinCorrelation * std::sqrt(mm * pp));
+      const double mp = std::max(k.e_mp[j] + w * k.seg_mp[j], kMinCorrelation * std::sqrt(mm * pp));
       e.features[size_t(i)] += share * 0.5 * std::log(mm / pp);
       e.features[size_t(kLeafImus + i)] += share * std::log(mm / mp);
     }

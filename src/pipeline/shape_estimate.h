@@ -41,6 +41,11 @@ struct ShapeCalibration {
   double band_low_hz = 0.3, band_high_hz = 1.0;  // the band both accelerations are compared in
   double warmup_s = 1.0;                         // the filters settle before energies count
   double still_gyro = 0.5;  // rad/s: a frame whose fastest sensor turns slower is still
+  // segments of segment_s seconds (0: off, every frame counts alike) enter a leaf sensor's
+  // energies weighted by max(0, c)^segment_power (at least 1e-6), c the segment's correlation of
+  // prediction and measurement (the networks' mean): motion the network predicts poorly counts
+  // less
+  double segment_s = 0, segment_power = 1;
   // after `moving_s` seconds of motion: ln(height_m) = c0 + sum_i w_i feature_i + sum_k q_k
   // pair_k (shape_pairs), the features first clamped to the range the fit saw (no quadratic
   // extrapolation); 1 sigma of ln height: sigma_log + sigma_slope (d - d_mean), at least half
@@ -123,14 +128,18 @@ struct ShapeState {
   nn::KinInputState kin_input;
   // 15 channels (5 sensors x 3 axes), each through a high-pass then a low-pass section
   std::array<BandPassState, 15> measured;
-  std::array<double, kLeafImus> e_mm{};  // band-passed energy of the measurement
-  struct Kin {                           // one per network
+  // band-passed energy of the measurement: the weighted sum of the segments so far, and the
+  // current segment's (ShapeCalibration::segment_s)
+  std::array<double, kLeafImus> e_mm{}, seg_mm{};
+  struct Kin {  // one per network
     nn::FastState net;
     std::array<BandPassState, 15> predicted;
-    std::array<double, kLeafImus> e_pp{}, e_mp{};  // predicted, and cross energy with measured
+    // predicted, and cross energy with measured: sums so far and the current segment's
+    std::array<double, kLeafImus> e_pp{}, e_mp{}, seg_pp{}, seg_mp{};
   };
   std::vector<Kin> kin;
-  ImuFrame last;  // the last frame with every sample finite
+  long segment_frames = 0;  // counted frames in the current segment
+  ImuFrame last;            // the last frame with every sample finite
   bool have = false;
   long frames = 0, moving_frames = 0, held_frames = 0;
 };
