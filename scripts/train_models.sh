@@ -105,5 +105,5 @@ synth series_val_real --motions "${ALL[@]}" --split val --series 40 --bodies 100
 # float16 weights: half the size, the same scores (docs/model-card.md); before the fit, so the
 # calibration is fitted on the kinematic network as shipped
 "$P" shrink-models "$M"
-"$P" shape-fit --models "$M" --nets kin,kin_band --data series_train_paper series_train_real fseries_train_paper fseries_train_real --val series_val_paper series_val_real > "$M/shape_fit.txt"
+"$P" shape-fit --models "$M" --nets kin,kin_band --segment 3 --segment-power 16 --data series_train_paper series_train_real fseries_train_paper fseries_train_real --val series_val_paper series_val_real > "$M/shape_fit.txt"
 echo "models in $M"
