@@ -54,18 +54,19 @@ for n in leaf joint rot vel contact; do
   [ -f "$M/pnp_$n.json" ] || [ -f "$M/pnp_$n.ckpt" ] || cp "$S1/pnp_$n.ckpt" "$M/"
 done
 "$P" train "${PNP[@]}" --out "$M" --epochs $((E + 10)) --lr 5e-4 --lr-final 1e-4
-# (session 11) the velocity network six more epochs reading the estimator's own pose estimates in
-# place of the truth (psp train --upstream, docs/nn.md; val translation 12.5 -> 12.2 cm/m over the
-# four val sets, docs/tracker.md); the contact network stays (its fine-tune so was worse on val)
-"$P" train "${PNP[@]}" --init "$M" --only vel --upstream "$M" --upstream-gain 1 --out vel_upstream --epochs 6 --lr 1e-4 --lr-final 3e-5
-cp vel_upstream/pnp_vel.{npz,json} "$M/"
-# (session 15) then six more with the 12 train dance trials oversampled (16 bodies each, mirrored,
-# 0.8-1.25x, turned: est_dance, ~46 min of motion beside est's): the same recipe from scratch
-# took an unseen dance val set from 24.5 to 19.0 cm/m and every val set down (docs/tracker.md,
-# "Dance-like motion for the velocity network")
+# (session 16) the velocity network from scratch, reading the estimator's own pose estimates in
+# place of the truth (psp train --upstream, docs/nn.md; session 11: val translation 12.5 -> 12.2
+# cm/m as a fine-tune), with the 12 train dance trials oversampled (16 bodies each, mirrored,
+# 0.8-1.25x, turned: est_dance, ~46 min of motion beside est's); 30 epochs. Session 15 showed
+# that from scratch this data generalises more than as a fine-tune (an unseen dance val set
+# 24.5 -> 19.0 cm/m); the stages' velocity network above is replaced (docs/tracker.md, "Dance-like
+# motion for the velocity network")
 synth est_dance --motions "$CMU" --clips '005_*' --split train --bodies 16 --mode paper --height-range 176.8 176.8 --noise realistic --seed 71 "${AUG[@]}" --random-heading
-"$P" train "${PNP_NET[@]}" --data est est_dance --init "$M" --only vel --upstream "$M" --upstream-gain 1 --out vel_dance --epochs 6 --lr 3e-4 --lr-final 3e-5
-cp vel_dance/pnp_vel.{npz,json} "$M/"
+VD=$W/vel_dance
+mkdir -p "$VD"
+for n in fict leaf joint rot contact; do cp "$M/pnp_$n".{npz,json} "$VD/"; done
+"$P" train "${PNP_NET[@]}" --data est est_dance --upstream "$M" --upstream-gain 1 --out "$VD" --epochs 30 --lr 2e-3 --lr-final 5e-5
+cp "$VD/pnp_vel".{npz,json} "$M/"
 "$P" train --net pip --data est --val val_adult --out "$M" --epochs "$E" --lr 2e-3 --resume
 for v in val_child_paper val_child_real; do "$P" net-eval --models "$M" --data $v --nets ra,rv --json "$M/eval_$v.json" > /dev/null; done
 "$P" net-eval --models "$M" --data val_adult --nets pnp,pip --json "$M/eval_val_adult.json" > /dev/null
