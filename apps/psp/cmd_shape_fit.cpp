@@ -26,7 +26,14 @@ struct ShapeFitArgs {
   std::string models, out, split = "train", dump, dump_blocks;
   std::vector<double> seconds = {5, 10, 20, 40};
   int max_files = 0;
-  pipeline::ShapeCalibration base;
+  // the shipped weighting (docs/shape.md, session 16): segments of 3 s weighted by c^16; the
+  // library's default (and an older file's) is off
+  pipeline::ShapeCalibration base = [] {
+    pipeline::ShapeCalibration c;
+    c.segment_s = 3;
+    c.segment_power = 16;
+    return c;
+  }();
 };
 
 // where a sample came from, for --dump (studies of other fits)
@@ -196,7 +203,7 @@ void add_shape_fit(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--band-low", a->base.band_low_hz, "lower edge, Hz")->capture_default_str();
   cmd->add_option("--segment", a->base.segment_s,
-                  "segments of S s weighted by the prediction's correlation (0: off)")
+                  "segments of S s weighted by the prediction's correlation (0: every frame alike)")
       ->capture_default_str();
   cmd->add_option("--segment-power", a->base.segment_power,
                   "a segment's weight: max(0, correlation)^P")
