@@ -132,6 +132,7 @@ void run_shape_fit(const ShapeFitArgs& a) {
                    name.c_str(), b[0], b[1]);
     }
   }
+  if (!a.dump_blocks.empty()) base.segment_s = 0;  // the plain sums: any weighting is the study's
   pipeline::ShapeModel m = pipeline::load_shape_model(dir, base, 60);
   if (!a.dump_blocks.empty()) {
     std::string csv = "set,folder,series,height_m,second,moving_s,mm0,mm1,mm2,mm3,mm4";
@@ -196,7 +197,7 @@ void add_shape_fit(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--dump", a->dump, "write every sample's features (train and val) as CSV");
   cmd->add_option("--dump-blocks", a->dump_blocks,
-                  "only write every series' energy sums once a second as CSV (no fit)");
+                  "only write every series' unweighted energy sums once a second as CSV (no fit)");
   cmd->add_option("--max-files", a->max_files, "series per folder at most (0 = all)")
       ->capture_default_str();
   cmd->add_option("--band", a->base.band_high_hz, "upper edge of the compared band, Hz")
