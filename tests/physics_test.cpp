@@ -170,6 +170,42 @@ TEST(Optimizer, UpwardBiasedVelocitiesDoNotLiftAStandingBody) {
   EXPECT_LT(std::abs(ours), 0.01);
 }
 
+// coeff_jvel_root weighs the pelvis's velocity row against the other joints': asked to move while
+// every other joint is asked to stay, a heavier pelvis row carries the body further towards it
+TEST(Optimizer, ThePelvisRowWeightTradesItsVelocityAgainstTheOthers) {
+  const body::BodyShape shape = body::embedded_tables().template_body.shape;
+  Rig rig(shape, body::template_segments_at(shape.height));
+  std::array<Vec3, body::kNumJoints> v_ref;
+  v_ref.fill(Vec3::Zero());
+  v_ref[0] = Vec3(0.5, 0, 0);  // the pelvis sideways at 0.5 m/s
+  auto moved = [&](double root_weight) {
+    OptimizerParams p;
+    p.coeff_jvel_root = root_weight;
+    OptimizerState s(rig.model);
+    optimizer_reset(rig.model, s, rig.rest.data(), Vec3::Zero());
+    FrameInput in;
+    in.R_local_ref = rig.rest.data();
+    in.v_ref = &v_ref;
+    in.contact[0] = in.contact[1] = 1.0;
+    FrameOutput out;
+    optimizer_step(rig.model, p, s, in, out);
+    const double x0 = out.root_w.x();
+    for (int f = 1; f < 60; ++f) optimizer_step(rig.model, p, s, in, out);
+    EXPECT_EQ(s.qp_failures, 0);
+    return out.root_w.x() - x0;
+  };
+  const double plain = moved(1), heavy = moved(16);
+  std::printf(
+      "[ physics ] 1 s of the pelvis alone asked to move 0.5 m: %.1f cm, x16 weight %.1f cm\n",
+      100 * plain, 100 * heavy);
+  EXPECT_GT(heavy, 1.5 * plain);
+  EXPECT_LT(heavy, 0.5);  // never further than asked
+  OptimizerParams bad;
+  bad.coeff_jvel_root = -1;
+  std::string why;
+  EXPECT_FALSE(bad.validate(&why));
+}
+
 }  // namespace
 }  // namespace psp::physics
 

@@ -19,6 +19,7 @@ bool OptimizerParams::validate(std::string* error) const {
       .need(kp_linear >= 0, "kp_linear", kp_linear, ">= 0")
       .need(kd_linear >= 0, "kd_linear", kd_linear, ">= 0")
       .need(coeff_jvel >= 0, "coeff_jvel", coeff_jvel, ">= 0")
+      .need(coeff_jvel_root >= 0, "coeff_jvel_root", coeff_jvel_root, ">= 0")
       .need(coeff_lambda > 0, "coeff_lambda", coeff_lambda, "> 0")
       .need(coeff_floor >= 0, "coeff_floor", coeff_floor, ">= 0")
       .need(kp_floor >= 0, "kp_floor", kp_floor, ">= 0")
@@ -38,6 +39,7 @@ void set_optimizer_params(OptimizerParams& p, const std::string& list) {
                                                      {"kp_linear", &p.kp_linear},
                                                      {"kd_linear", &p.kd_linear},
                                                      {"coeff_jvel", &p.coeff_jvel},
+                                                     {"coeff_jvel_root", &p.coeff_jvel_root},
                                                      {"coeff_lambda", &p.coeff_lambda},
                                                      {"signorini_floor", &p.signorini_floor},
                                                      {"coeff_virtual", &p.coeff_virtual},
@@ -231,8 +233,8 @@ void velocity_pd_rows(const PhysicsModel& model, const OptimizerParams& p, Optim
     point_jacobian(m, d, joint_position(model, s.phys, j), bj, s.J3.data());
     const Vec3 v = s.J3 * s.qvel, jd = jdot_qdot(m, d, bj);
     const Vec3 a_des = p.kp_linear * ((*in.v_ref)[size_t(j)] * p.dt) - p.kd_linear * v - jd;
-    const double sw = std::sqrt(p.coeff_jvel);
-    for (int k = 0; k < 3; ++k) r.A.row(r.next(a_des[k], p.coeff_jvel)).head(nv) = sw * s.J3.row(k);
+    const double w = p.coeff_jvel * (j == 0 ? p.coeff_jvel_root : 1), sw = std::sqrt(w);
+    for (int k = 0; k < 3; ++k) r.A.row(r.next(a_des[k], w)).head(nv) = sw * s.J3.row(k);
   }
 }
 

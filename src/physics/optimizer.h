@@ -22,17 +22,18 @@ struct OptimizerParams {
   double kp_angular = 2400, kd_angular = 60;  // rotation PD (digest 2.5 term 1)
   double kp_linear = 3600, kd_linear = 60;    // joint-position PD from velocities (term 2)
   double coeff_jvel = 1;                      // weight of the position PD rows
-  double coeff_lambda = 10;                   // Signorini-style force weight (term 3) ...
-  double signorini_floor = 0.001;             // ... x max(height, this) m. PIP: 0.005, which leaves
-                                              // ~6 % of the weight on the root's residual force
-                                              // when standing; 0.001 leaves ~1.2 %
-  double coeff_virtual = 0.1;                 // root (residual) torque regularisation (term 4)
-  double coeff_tau = 0.01;                    // joint torque regularisation
-  double mu = 0.6;                            // friction pyramid (digest 2.6)
-  double support_half = 0.1;             // half side of the support square at the adult template, m
-  double foot_margin = 0.03;             // contact when the sole is this close to the floor, m
-  double contact_threshold = 0.5;        // foot contact probability threshold
-  double coeff_floor = 10;               // ours: a foot predicted in contact is pulled onto the
+  double coeff_jvel_root = 1;      // ours: the pelvis row's weight, x coeff_jvel (its translation)
+  double coeff_lambda = 10;        // Signorini-style force weight (term 3) ...
+  double signorini_floor = 0.001;  // ... x max(height, this) m. PIP: 0.005, which leaves
+                                   // ~6 % of the weight on the root's residual force
+                                   // when standing; 0.001 leaves ~1.2 %
+  double coeff_virtual = 0.1;      // root (residual) torque regularisation (term 4)
+  double coeff_tau = 0.01;         // joint torque regularisation
+  double mu = 0.6;                 // friction pyramid (digest 2.6)
+  double support_half = 0.1;       // half side of the support square at the adult template, m
+  double foot_margin = 0.03;       // contact when the sole is this close to the floor, m
+  double contact_threshold = 0.5;  // foot contact probability threshold
+  double coeff_floor = 10;         // ours: a foot predicted in contact is pulled onto the
   double kp_floor = 400, kd_floor = 40;  // floor (vertical PD on its sole; 0 = PIP's behaviour)
   double th_saturation = 0.85;           // th = -ln(min(c, 0.84999) / 0.85)
   double dt = 1.0 / 60;
