@@ -137,6 +137,24 @@ TEST(Optimizer, StandingStaysPutAndCarriesItsWeight) {
   }
 }
 
+// the rest pose held with the same reference velocities and foot contact in every frame from the
+// origin: how far the root goes between the first and the last of `frames` frames (no QP fails)
+Vec3 root_travel(const Rig& rig, const OptimizerParams& p,
+                 const std::array<Vec3, body::kNumJoints>& v_ref, double contact, int frames) {
+  OptimizerState s(rig.model);
+  optimizer_reset(rig.model, s, rig.rest.data(), Vec3::Zero());
+  FrameInput in;
+  in.R_local_ref = rig.rest.data();
+  in.v_ref = &v_ref;
+  in.contact[0] = in.contact[1] = contact;
+  FrameOutput out;
+  optimizer_step(rig.model, p, s, in, out);
+  const Vec3 start = out.root_w;
+  for (int f = 1; f < frames; ++f) optimizer_step(rig.model, p, s, in, out);
+  EXPECT_EQ(s.qp_failures, 0);
+  return out.root_w - start;
+}
+
 // the reference velocities of the networks carry biases: upward, they used to lift the body off
 // the floor (the soles leave the contact margin, the root's residual force carries it); a foot
 // predicted in contact is now pulled onto the floor (OptimizerParams::coeff_floor)
@@ -149,17 +167,8 @@ TEST(Optimizer, UpwardBiasedVelocitiesDoNotLiftAStandingBody) {
   auto rise = [&](double coeff_floor) {
     OptimizerParams p;
     p.coeff_floor = coeff_floor;
-    OptimizerState s(rig.model);
-    optimizer_reset(rig.model, s, rig.rest.data(), Vec3::Zero());
-    FrameInput in;
-    in.R_local_ref = rig.rest.data();
-    in.v_ref = &v_bias;
-    in.contact[0] = in.contact[1] = 0.7;  // in contact, not certain (the foot bounds let it move)
-    FrameOutput out;
-    optimizer_step(rig.model, p, s, in, out);
-    const double y0 = out.root_w.y();
-    for (int f = 1; f < 600; ++f) optimizer_step(rig.model, p, s, in, out);
-    return out.root_w.y() - y0;
+    // in contact, not certain (the foot bounds let it move)
+    return root_travel(rig, p, v_bias, 0.7, 600).y();
   };
   const double pip_like = rise(0), ours = rise(OptimizerParams{}.coeff_floor);
   std::printf(
@@ -181,18 +190,7 @@ TEST(Optimizer, ThePelvisRowWeightTradesItsVelocityAgainstTheOthers) {
   auto moved = [&](double root_weight) {
     OptimizerParams p;
     p.coeff_jvel_root = root_weight;
-    OptimizerState s(rig.model);
-    optimizer_reset(rig.model, s, rig.rest.data(), Vec3::Zero());
-    FrameInput in;
-    in.R_local_ref = rig.rest.data();
-    in.v_ref = &v_ref;
-    in.contact[0] = in.contact[1] = 1.0;
-    FrameOutput out;
-    optimizer_step(rig.model, p, s, in, out);
-    const double x0 = out.root_w.x();
-    for (int f = 1; f < 60; ++f) optimizer_step(rig.model, p, s, in, out);
-    EXPECT_EQ(s.qp_failures, 0);
-    return out.root_w.x() - x0;
+    return root_travel(rig, p, v_ref, 1.0, 60).x();
   };
   const double plain = moved(1), heavy = moved(16);
   std::printf(

@@ -42,18 +42,25 @@ struct SampleSource {
   std::array<float, body::kNumBones> b{};  // the series' body, m
 };
 
+// (folder, file) of every series in the folders' split, at most max_files per folder (0: all)
+std::vector<std::pair<std::string, std::string>> series_files(
+    const std::vector<std::string>& folders, const char* split, int max_files) {
+  std::vector<std::pair<std::string, std::string>> files;
+  for (const std::string& d : folders) {
+    std::vector<std::string> f = synth::synth_files(d, split);
+    if (max_files > 0 && int(f.size()) > max_files) f.resize(size_t(max_files));
+    for (std::string& x : f) files.emplace_back(d, std::move(x));
+  }
+  if (files.empty()) throw Error("shape-fit: no series in " + folders[0] + " (" + split + ")");
+  return files;
+}
+
 // every series' estimate state read at each window length, as fitting samples
 std::vector<pipeline::ShapeSample> samples_of(const std::vector<std::string>& folders,
                                               const char* split, const ShapeFitArgs& a,
                                               const pipeline::ShapeModel& m,
                                               std::vector<SampleSource>* sources = nullptr) {
-  std::vector<std::pair<std::string, std::string>> files;  // folder, file
-  for (const std::string& d : folders) {
-    std::vector<std::string> f = synth::synth_files(d, split);
-    if (a.max_files > 0 && int(f.size()) > a.max_files) f.resize(size_t(a.max_files));
-    for (std::string& x : f) files.emplace_back(d, std::move(x));
-  }
-  if (files.empty()) throw Error("shape-fit: no series in " + folders[0] + " (" + split + ")");
+  const auto files = series_files(folders, split, a.max_files);
   std::vector<pipeline::ShapeSample> out;
   Progress bar(std::string("series ") + split, long(files.size()));
   for (const auto& [folder, f] : files) {
@@ -75,23 +82,23 @@ std::vector<pipeline::ShapeSample> samples_of(const std::vector<std::string>& fo
 void dump_blocks(const std::vector<std::string>& folders, const char* split, const ShapeFitArgs& a,
                  const pipeline::ShapeModel& m, std::string& csv) {
   const int per_s = int(std::lround(m.fps));
-  for (const std::string& d : folders) {
-    std::vector<std::string> files = synth::synth_files(d, split);
-    if (a.max_files > 0 && int(files.size()) > a.max_files) files.resize(size_t(a.max_files));
-    for (size_t k = 0; k < files.size(); ++k) {
-      const synth::SynthClip c = synth::load_synth_clip(files[k]);
-      pipeline::ShapeState s = pipeline::make_shape_state(m);
-      for (size_t t = 0; t < c.tgt_imu.size(); ++t) {
-        pipeline::shape_step(m, s, c.tgt_imu[t]);
-        if ((t + 1) % size_t(per_s)) continue;
-        csv += fmt::format("{},{},{},{},{},{},{}", split, d, k, c.tgt_height, (t + 1) / per_s,
-                           double(s.moving_frames) / m.fps, fmt::join(s.e_mm, ","));
-        for (const auto& n : s.kin)
-          csv += fmt::format(",{},{}", fmt::join(n.e_pp, ","), fmt::join(n.e_mp, ","));
-        csv += "\n";
-      }
+  const auto files = series_files(folders, split, a.max_files);
+  Progress bar(std::string("series ") + split, long(files.size()));
+  for (size_t k = 0; k < files.size(); ++k) {
+    const synth::SynthClip c = synth::load_synth_clip(files[k].second);
+    pipeline::ShapeState s = pipeline::make_shape_state(m);
+    for (size_t t = 0; t < c.tgt_imu.size(); ++t) {
+      pipeline::shape_step(m, s, c.tgt_imu[t]);
+      if ((t + 1) % size_t(per_s)) continue;
+      csv += fmt::format("{},{},{},{},{},{},{}", split, files[k].first, k, c.tgt_height,
+                         (t + 1) / per_s, double(s.moving_frames) / m.fps, fmt::join(s.e_mm, ","));
+      for (const auto& n : s.kin)
+        csv += fmt::format(",{},{}", fmt::join(n.e_pp, ","), fmt::join(n.e_mp, ","));
+      csv += "\n";
     }
+    bar.tick();
   }
+  bar.done();
 }
 
 void report(const char* what, const std::vector<pipeline::ShapeSample>& samples,
