@@ -13,7 +13,9 @@
 #include <sstream>
 #include <thread>
 
+#include "body/body_tables.h"
 #include "body/kinematics.h"
+#include "body/skeleton.h"
 #include "core/biquad.h"
 #include "core/error.h"
 #include "eval/track_eval.h"
@@ -951,6 +953,79 @@ TEST(UpstreamEstimates, VelocityAndContactReadTheEstimatorsOwnPose) {
   EXPECT_THROW(train::upstream_joints(pip, clip, clip.tgt_imu), Error);
   const std::vector<ImuFrame> short_in(clip.tgt_imu.begin(), clip.tgt_imu.end() - 1);
   EXPECT_THROW(train::upstream_joints(est, clip, short_in), Error);
+}
+
+// psp train --net rv --upstream: R_v reads truth + K (estimate - truth), the estimate being the
+// template velocities the pnp+r chain (R_a, then the estimator) predicts from the clip's signals,
+// exactly what the tracker feeds R_v at run time
+TEST(UpstreamEstimates, RvReadsTheTrackersOwnVelocityEstimates) {
+  const std::string dir = ::testing::TempDir() + "/upstream_rv_models";
+  std::filesystem::create_directories(dir);
+  std::vector<SubNet> nets = subnets_of("pnp");
+  nets.push_back(SubNet::ra);
+  nets.push_back(SubNet::rv);
+  for (SubNet n : nets) {  // small untrained networks: an estimate far off
+    SubNetSpec spec = subnet_spec(n);
+    spec.config.hidden = 16;
+    if (spec.config.kind == NetKind::lstm) spec.config.layers = 1;
+    Rnn(spec.config, 11).export_npz(dir + "/" + spec.name + ".npz");
+  }
+  body::Motion m;
+  m.fps = 60;
+  m.resize(90);
+  for (int t = 0; t < 90; ++t) {
+    const double s = std::sin(2 * M_PI * 0.8 * t / 60.0);
+    for (int j : {1, 2, 4, 5, 16, 17}) m.frame(t)[size_t(j)] = axis_rotation(0, 0.4 * s);
+    m.root_w[size_t(t)] = Vec3(0, 1.0, 0.4 * t / 60.0);
+  }
+  const synth::SynthClip clip = test::template_clip(m, "upstream_rv");
+  const auto chain = pipeline::load_networks(dir, pipeline::Method::pnp_r);
+  const auto up = train::upstream_rv_inputs(chain, clip, clip.tgt_imu);
+  ASSERT_EQ(up.size(), size_t(clip.frames));
+  // the tracker's own R_v input, frame by frame (pnp+r, no physics, from the first true pose)
+  body::UserBody u;
+  u.shape = body::scale_to_height(body::template_body(), clip.tgt_height);
+  u.segments = body::template_segments_at(clip.tgt_height);
+  u.b = clip.tgt_b;
+  pipeline::TrackerParams p;
+  p.method = pipeline::Method::pnp_r;
+  p.physics = false;
+  const pipeline::TrackerModel tm(chain, u, p);
+  pipeline::TrackerState ts = pipeline::make_state(tm);
+  pipeline::tracker_reset(tm, ts, clip.R_local[0].data());
+  pipeline::TrackerOutput out;
+  double off = 0;
+  for (int t = 0; t < clip.frames; ++t) {
+    pipeline::tracker_step(tm, ts, clip.tgt_imu[size_t(t)], out);
+    for (int k = 0; k < 72; ++k) {
+      ASSERT_TRUE(std::isfinite(up[size_t(t)][size_t(k)]));
+      ASSERT_FLOAT_EQ(up[size_t(t)][size_t(k)], ts.rv_in[size_t(k)]) << "t " << t << " k " << k;
+      off += std::abs(up[size_t(t)][size_t(k)] -
+                      float(clip.tmpl_vel_r[size_t(t)][size_t(k / 3)][k % 3]) / kRvVelScale);
+    }
+  }
+  EXPECT_GT(off / (72.0 * clip.frames), 0.01);  // an untrained estimate: far from the truth
+  train::SequenceOptions o;
+  o.upstream_rv = chain;
+  const Sequence truth = train::make_sequence(SubNet::rv, clip);
+  const int in = subnet_spec(SubNet::rv).config.in;
+  for (double gain : {0.0, 1.0, 2.0}) {
+    o.upstream_gain = gain;
+    const Sequence s = train::make_sequence(SubNet::rv, clip, o);
+    EXPECT_EQ(s.y, truth.y);  // the targets stay the truth
+    for (int t : {0, 40, 89})
+      for (int k = 0; k < in; ++k) {  // the velocities blended, the bone lengths as they were
+        const size_t i = size_t(t * in + k);
+        const float tr = truth.x[i];
+        const float want = k < 72 ? float(tr + gain * (up[size_t(t)][size_t(k)] - tr)) : tr;
+        ASSERT_NEAR(s.x[i], want, 1e-5) << "gain " << gain << " t " << t << " k " << k;
+      }
+  }
+  EXPECT_EQ(train::make_sequence(SubNet::ra, clip, o).x, train::make_sequence(SubNet::ra, clip).x);
+  const auto pnp_only = pipeline::load_networks(dir, pipeline::Method::pnp);
+  EXPECT_THROW(train::upstream_rv_inputs(pnp_only, clip, clip.tgt_imu), Error);
+  const std::vector<ImuFrame> short_in(clip.tgt_imu.begin(), clip.tgt_imu.end() - 1);
+  EXPECT_THROW(train::upstream_rv_inputs(chain, clip, short_in), Error);
 }
 
 }  // namespace

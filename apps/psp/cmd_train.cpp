@@ -24,6 +24,7 @@
 #include "nn/rnn.h"
 #include "nn/sequence_stream.h"
 #include "pipeline/shape_estimate.h"
+#include "pipeline/tracker.h"
 #include "synth/synth_clip.h"
 #include "train/sequences.h"
 
@@ -253,12 +254,15 @@ void run_train(TrainArgs& a) {
                             band[0], band[1]));
   if (a.seq.kin_ratios && a.net != "kin")
     throw Error("psp train: --kin-ratios is for --net kin only");
-  if (!a.upstream.empty() && a.net != "pnp")
-    throw Error("psp train: --upstream is for --net pnp (its velocity and contact networks)");
+  if (!a.upstream.empty() && a.net != "pnp" && a.net != "rv")
+    throw Error(
+        "psp train: --upstream is for --net pnp (its velocity and contact networks) and --net rv");
   if (!(a.seq.upstream_gain >= 0 && a.seq.upstream_gain <= 10))
     throw Error(fmt::format("psp train: --upstream-gain: {}: 0..10 expected", a.seq.upstream_gain));
   nn::EstimatorModel upstream;  // outlives the streams that read it
-  if (!a.upstream.empty()) {
+  if (!a.upstream.empty() && a.net == "rv") {
+    a.seq.upstream_rv = pipeline::load_networks(a.upstream, pipeline::Method::pnp_r);
+  } else if (!a.upstream.empty()) {
     upstream = nn::load_estimator(a.upstream, nn::EstimatorKind::pnp);
     a.seq.upstream = &upstream;
   }
@@ -404,7 +408,8 @@ void run_train(TrainArgs& a) {
     if (a.seq.gap_fraction > 0)
       j["training"]["gaps"] = {{"fraction", a.seq.gap_fraction}, {"seconds", a.seq.gap_s}};
     if (a.seq.hold_rate > 0) j["training"]["hold_rate"] = a.seq.hold_rate;
-    if (a.seq.upstream && (n == nn::SubNet::pnp_vel || n == nn::SubNet::pnp_contact))
+    if ((a.seq.upstream && (n == nn::SubNet::pnp_vel || n == nn::SubNet::pnp_contact)) ||
+        (a.seq.upstream_rv && n == nn::SubNet::rv))
       j["training"]["upstream"] = {{"models", a.upstream}, {"gain", a.seq.upstream_gain}};
     if (n == nn::SubNet::kin && banded)  // the shape estimate compares it unfiltered
       j["target_band_hz"] = a.seq.kin_band_hz;
@@ -522,7 +527,8 @@ void add_train(CLI::App& app) {
   cmd->add_option("--upstream", a->upstream,
                   "pnp: the velocity and contact networks read the joint positions of the pose "
                   "this model folder's estimator predicts from each clip, as at run time, instead "
-                  "of the truth (docs/nn.md)");
+                  "of the truth; rv: R_v reads the joint velocities this folder's R_a and "
+                  "estimator predict from each clip's own signals (docs/nn.md)");
   cmd->add_option("--upstream-gain", a->seq.upstream_gain,
                   "with --upstream: read truth + K (estimate - truth), K > 1 amplifying the "
                   "estimator's own error")

@@ -5,10 +5,13 @@
 #include <filesystem>
 #include <random>
 
+#include "body/body_tables.h"
+#include "body/skeleton.h"
 #include "core/biquad.h"
 #include "core/error.h"
 #include "core/flat.h"
 #include "nn/estimator.h"
+#include "pipeline/tracker.h"
 #include "synth/imu_sim.h"
 
 namespace psp::train {
@@ -136,6 +139,34 @@ std::vector<std::array<float, 69>> upstream_joints(const EstimatorModel& m, cons
   return j;
 }
 
+std::vector<std::array<float, 72>> upstream_rv_inputs(
+    const std::shared_ptr<const pipeline::TrackerNetworks>& nets, const SynthClip& c,
+    const std::vector<ImuFrame>& in) {
+  if (!nets || nets->method != pipeline::Method::pnp_r)
+    throw Error("upstream R_v inputs: networks loaded for pnp+r expected");
+  if (in.size() != size_t(c.frames))
+    throw Error("upstream R_v inputs: " + c.path + ": frame count");
+  // R_a reads the bone lengths b; the stature only places the root, which R_v's inputs ignore
+  body::UserBody u;
+  const double h = c.tgt_height > 0 ? c.tgt_height : body::template_body().height;
+  u.shape = body::scale_to_height(body::template_body(), h);
+  u.segments = body::template_segments_at(h);
+  u.b = c.tgt_b;
+  pipeline::TrackerParams p;
+  p.method = pipeline::Method::pnp_r;
+  p.physics = false;
+  const pipeline::TrackerModel m(nets, u, p);
+  pipeline::TrackerState s = pipeline::make_state(m);
+  if (c.frames) pipeline::tracker_reset(m, s, c.R_local[0].data());
+  pipeline::TrackerOutput out;
+  std::vector<std::array<float, 72>> v(size_t(c.frames));
+  for (int t = 0; t < c.frames; ++t) {
+    pipeline::tracker_step(m, s, in[size_t(t)], out);
+    std::copy(s.rv_in.begin(), s.rv_in.begin() + 72, v[size_t(t)].begin());
+  }
+  return v;
+}
+
 Sequence make_sequence(SubNet net, const SynthClip& c, const SequenceOptions& o) {
   Sequence s;
   s.frames = c.frames;
@@ -154,6 +185,10 @@ Sequence make_sequence(SubNet net, const SynthClip& c, const SequenceOptions& o)
   const std::vector<std::array<float, 69>> up =
       upstream ? upstream_joints(*o.upstream, c, as_live ? live : c.tgt_imu)
                : std::vector<std::array<float, 69>>{};
+  const std::vector<std::array<float, 72>> up_rv =
+      net == SubNet::rv && o.upstream_rv
+          ? upstream_rv_inputs(o.upstream_rv, c, as_live ? live : c.tgt_imu)
+          : std::vector<std::array<float, 72>>{};
   for (int t = 0; t < c.frames; ++t) {
     const ImuFrame& in = as_live ? live[size_t(t)] : c.tgt_imu[size_t(t)];
     const auto& jr = c.tmpl_joints_r[size_t(t)];
@@ -173,7 +208,11 @@ Sequence make_sequence(SubNet net, const SynthClip& c, const SequenceOptions& o)
       case SubNet::rv:
         for (int j = 0; j < body::kNumJoints; ++j)
           for (int k = 0; k < 3; ++k) {
-            s.x.push_back(float(c.tmpl_vel_r[size_t(t)][size_t(j)][k]) / kRvVelScale);
+            const float truth = float(c.tmpl_vel_r[size_t(t)][size_t(j)][k]) / kRvVelScale;
+            s.x.push_back(up_rv.empty()
+                              ? truth
+                              : truth + float(o.upstream_gain) *
+                                            (up_rv[size_t(t)][size_t(3 * j + k)] - truth));
             s.y.push_back(float(c.tgt_vel_r[size_t(t)][size_t(j)][k]) / kRvVelScale);
           }
         append(s.x, c.tgt_b.data(), 23);

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "nn/pose_features.h"
@@ -11,6 +12,9 @@
 
 namespace psp::nn {
 struct EstimatorModel;
+}
+namespace psp::pipeline {
+struct TrackerNetworks;
 }
 
 namespace psp::train {
@@ -45,6 +49,11 @@ struct SequenceOptions {
   // unlike the training clips gives it (on train clips the error is smaller than on any other).
   const nn::EstimatorModel* upstream = nullptr;
   double upstream_gain = 1;
+  // R_v's upstream (psp train --net rv --upstream DIR): at run time R_v reads the template joint
+  // velocities the PNP-style estimator predicts from R_a's retargeted signals, not the template's
+  // true ones. With `upstream_rv` set (networks loaded for pnp+r), that chain runs over the clip's
+  // inputs and R_v reads truth + upstream_gain (estimate - truth); its targets stay the truth.
+  std::shared_ptr<const pipeline::TrackerNetworks> upstream_rv;
 };
 
 /// The joint positions (root frame, root-relative, joints 1..23 flat) of the pose `upstream`
@@ -53,6 +62,13 @@ struct SequenceOptions {
 std::vector<std::array<float, 69>> upstream_joints(const nn::EstimatorModel& upstream,
                                                    const synth::SynthClip& clip,
                                                    const std::vector<ImuFrame>& in);
+
+/// R_v's inputs (24 joints x 3: the template's joint velocities, root frame, / kRvVelScale) as
+/// the pnp+r and psp trackers feed them from the clip's inputs `in` (R_a on the clip's body, then
+/// the estimator, no physics), from the clip's first true pose on.
+std::vector<std::array<float, 72>> upstream_rv_inputs(
+    const std::shared_ptr<const pipeline::TrackerNetworks>& nets, const synth::SynthClip& clip,
+    const std::vector<ImuFrame>& in);
 
 /// The simulated gap of a clip under `options` ({site, first frame, frames}; frames 0: none).
 struct SensorGap {
