@@ -13,9 +13,7 @@
 #include <sstream>
 #include <thread>
 
-#include "body/body_tables.h"
 #include "body/kinematics.h"
-#include "body/skeleton.h"
 #include "core/biquad.h"
 #include "core/error.h"
 #include "eval/track_eval.h"
@@ -884,27 +882,37 @@ TEST(Tracker, TheAccelerationOracleReplacesRetargeting) {
   }
 }
 
+// small untrained networks of these kinds in `dir`: estimates far off the truth
+void write_small_untrained(const std::string& dir, const std::vector<SubNet>& nets, int seed) {
+  for (SubNet n : nets) {
+    SubNetSpec spec = subnet_spec(n);
+    spec.config.hidden = 16;
+    if (spec.config.kind == NetKind::lstm) spec.config.layers = 1;
+    Rnn(spec.config, seed).export_npz(dir + "/" + spec.name + ".npz");
+  }
+}
+
+// a template clip of legs and arms swinging at 0.8 Hz while the root walks forward at 0.4 m/s
+synth::SynthClip swaying_walk_clip(int frames, const std::string& name) {
+  body::Motion m;
+  m.fps = 60;
+  m.resize(frames);
+  for (int t = 0; t < frames; ++t) {
+    const double s = std::sin(2 * M_PI * 0.8 * t / 60.0);
+    for (int j : {1, 2, 4, 5, 16, 17}) m.frame(t)[size_t(j)] = axis_rotation(0, 0.4 * s);
+    m.root_w[size_t(t)] = Vec3(0, 1.0, 0.4 * t / 60.0);
+  }
+  return test::template_clip(m, name);
+}
+
 // psp train --upstream: the velocity and contact networks read truth + K (estimate - truth), the
 // estimate being the joint positions of the pose the estimator predicts from the clip's inputs
 TEST(UpstreamEstimates, VelocityAndContactReadTheEstimatorsOwnPose) {
   const std::string dir = ::testing::TempDir() + "/upstream_models";
   std::filesystem::create_directories(dir);
-  for (SubNet n : subnets_of("pnp")) {  // small untrained networks: an estimate far off
-    SubNetSpec spec = subnet_spec(n);
-    spec.config.hidden = 16;
-    if (spec.config.kind == NetKind::lstm) spec.config.layers = 1;
-    Rnn(spec.config, 7).export_npz(dir + "/" + spec.name + ".npz");
-  }
+  write_small_untrained(dir, subnets_of("pnp"), 7);
   const EstimatorModel est = load_estimator(dir, EstimatorKind::pnp);
-  body::Motion m;
-  m.fps = 60;
-  m.resize(120);
-  for (int t = 0; t < 120; ++t) {
-    const double s = std::sin(2 * M_PI * 0.8 * t / 60.0);
-    for (int j : {1, 2, 4, 5, 16, 17}) m.frame(t)[size_t(j)] = axis_rotation(0, 0.4 * s);
-    m.root_w[size_t(t)] = Vec3(0, 1.0, 0.4 * t / 60.0);
-  }
-  const synth::SynthClip clip = test::template_clip(m, "upstream");
+  const synth::SynthClip clip = swaying_walk_clip(120, "upstream");
   const auto up = train::upstream_joints(est, clip, clip.tgt_imu);
   ASSERT_EQ(up.size(), size_t(clip.frames));
   double off = 0;
@@ -964,29 +972,15 @@ TEST(UpstreamEstimates, RvReadsTheTrackersOwnVelocityEstimates) {
   std::vector<SubNet> nets = subnets_of("pnp");
   nets.push_back(SubNet::ra);
   nets.push_back(SubNet::rv);
-  for (SubNet n : nets) {  // small untrained networks: an estimate far off
-    SubNetSpec spec = subnet_spec(n);
-    spec.config.hidden = 16;
-    if (spec.config.kind == NetKind::lstm) spec.config.layers = 1;
-    Rnn(spec.config, 11).export_npz(dir + "/" + spec.name + ".npz");
-  }
-  body::Motion m;
-  m.fps = 60;
-  m.resize(90);
-  for (int t = 0; t < 90; ++t) {
-    const double s = std::sin(2 * M_PI * 0.8 * t / 60.0);
-    for (int j : {1, 2, 4, 5, 16, 17}) m.frame(t)[size_t(j)] = axis_rotation(0, 0.4 * s);
-    m.root_w[size_t(t)] = Vec3(0, 1.0, 0.4 * t / 60.0);
-  }
-  const synth::SynthClip clip = test::template_clip(m, "upstream_rv");
+  write_small_untrained(dir, nets, 11);
+  const synth::SynthClip clip = swaying_walk_clip(90, "upstream_rv");
   const auto chain = pipeline::load_networks(dir, pipeline::Method::pnp_r);
   const auto up = train::upstream_rv_inputs(chain, clip, clip.tgt_imu);
   ASSERT_EQ(up.size(), size_t(clip.frames));
   // the tracker's own R_v input, frame by frame (pnp+r, no physics, from the first true pose)
-  body::UserBody u;
-  u.shape = body::scale_to_height(body::template_body(), clip.tgt_height);
-  u.segments = body::template_segments_at(clip.tgt_height);
-  u.b = clip.tgt_b;
+  const body::UserBody u = train::retarget_body(clip);
+  EXPECT_EQ(u.b, clip.tgt_b);  // what R_a and R_v read of the body
+  EXPECT_NEAR(u.shape.height, clip.tgt_height, 1e-9);
   pipeline::TrackerParams p;
   p.method = pipeline::Method::pnp_r;
   p.physics = false;

@@ -139,6 +139,15 @@ std::vector<std::array<float, 69>> upstream_joints(const EstimatorModel& m, cons
   return j;
 }
 
+body::UserBody retarget_body(const SynthClip& c) {
+  body::UserBody u;
+  const double h = c.tgt_height > 0 ? c.tgt_height : body::template_body().height;
+  u.shape = body::scale_to_height(body::template_body(), h);
+  u.segments = body::template_segments_at(h);
+  u.b = c.tgt_b;
+  return u;
+}
+
 std::vector<std::array<float, 72>> upstream_rv_inputs(
     const std::shared_ptr<const pipeline::TrackerNetworks>& nets, const SynthClip& c,
     const std::vector<ImuFrame>& in) {
@@ -146,16 +155,10 @@ std::vector<std::array<float, 72>> upstream_rv_inputs(
     throw Error("upstream R_v inputs: networks loaded for pnp+r expected");
   if (in.size() != size_t(c.frames))
     throw Error("upstream R_v inputs: " + c.path + ": frame count");
-  // R_a reads the bone lengths b; the stature only places the root, which R_v's inputs ignore
-  body::UserBody u;
-  const double h = c.tgt_height > 0 ? c.tgt_height : body::template_body().height;
-  u.shape = body::scale_to_height(body::template_body(), h);
-  u.segments = body::template_segments_at(h);
-  u.b = c.tgt_b;
   pipeline::TrackerParams p;
   p.method = pipeline::Method::pnp_r;
   p.physics = false;
-  const pipeline::TrackerModel m(nets, u, p);
+  const pipeline::TrackerModel m(nets, retarget_body(c), p);
   pipeline::TrackerState s = pipeline::make_state(m);
   if (c.frames) pipeline::tracker_reset(m, s, c.R_local[0].data());
   pipeline::TrackerOutput out;

@@ -7,6 +7,7 @@
 #include <memory>
 #include <vector>
 
+#include "body/user_body.h"
 #include "nn/pose_features.h"
 #include "synth/synth_clip.h"
 
@@ -62,6 +63,10 @@ struct SequenceOptions {
 std::vector<std::array<float, 69>> upstream_joints(const nn::EstimatorModel& upstream,
                                                    const synth::SynthClip& clip,
                                                    const std::vector<ImuFrame>& in);
+
+/// The clip's target body as R_a and R_v see it: its bone lengths b, and the template scaled to
+/// its stature for the rest (only the no-physics root integration reads it).
+body::UserBody retarget_body(const synth::SynthClip& clip);
 
 /// R_v's inputs (24 joints x 3: the template's joint velocities, root frame, / kRvVelScale) as
 /// the pnp+r and psp trackers feed them from the clip's inputs `in` (R_a on the clip's body, then
