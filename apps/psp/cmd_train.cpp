@@ -262,7 +262,7 @@ void run_train(TrainArgs& a) {
   nn::EstimatorModel upstream;  // outlives the streams that read it
   if (!a.upstream.empty() && a.net == "rv") {
     a.seq.upstream_rv = pipeline::load_networks(a.upstream, pipeline::Method::pnp_r);
-  } else if (!a.upstream.empty()) {
+  } else if (!a.upstream.empty()) {  // pnp
     upstream = nn::load_estimator(a.upstream, nn::EstimatorKind::pnp);
     a.seq.upstream = &upstream;
   }

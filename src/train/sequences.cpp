@@ -162,10 +162,11 @@ std::vector<std::array<float, 72>> upstream_rv_inputs(
   pipeline::TrackerState s = pipeline::make_state(m);
   if (c.frames) pipeline::tracker_reset(m, s, c.R_local[0].data());
   pipeline::TrackerOutput out;
+  static_assert(3 * body::kNumJoints == 72, "R_v's velocity inputs: 24 joints x 3");
   std::vector<std::array<float, 72>> v(size_t(c.frames));
   for (int t = 0; t < c.frames; ++t) {
     pipeline::tracker_step(m, s, in[size_t(t)], out);
-    std::copy(s.rv_in.begin(), s.rv_in.begin() + 72, v[size_t(t)].begin());
+    std::copy_n(s.rv_in.begin(), v[size_t(t)].size(), v[size_t(t)].begin());  // the velocities
   }
   return v;
 }
