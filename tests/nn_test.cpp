@@ -350,6 +350,51 @@ TEST(FastNet, EqualsTorchForEveryBlock) {
 }
 
 // psp shrink-models: float16 weights change the outputs by their rounding only (and not 0)
+// fast_step_pair (the mirrored pass): two streams of one network, each what fast_step gives it,
+// for every block, widths that are not multiples of the SIMD width, and different inputs
+TEST(FastNet, PairedStreamsEqualSingleStreams) {
+  RnnConfig c = small_block();
+  c.in = 41;
+  c.hidden = 21;
+  std::vector<RnnConfig> blocks;
+  blocks.push_back(c);  // RNN block
+  c.input_linear = false;
+  c.init = InitKind::output;
+  blocks.push_back(c);  // raw-input LSTM initialised from the first output
+  c.init = InitKind::zero;
+  blocks.push_back(c);
+  c.init = InitKind::none;
+  c.kind = NetKind::mlp;
+  blocks.push_back(c);
+  for (size_t b = 0; b < blocks.size(); ++b) {
+    const RnnConfig& cfg = blocks[b];
+    const std::string path = ::testing::TempDir() + "/pair" + std::to_string(b) + ".npz";
+    Rnn(cfg, 30 + b).export_npz(path);
+    const FastNet net = load_fast_net(path);
+    const Sequence u = toy(30, cfg.in, cfg.out, 1), v = toy(30, cfg.in, cfg.out, 2);
+    std::vector<float> init(size_t(cfg.out), 0.1f);
+    FastState s1 = make_state(net), s2 = make_state(net), p1 = make_state(net),
+              p2 = make_state(net);
+    for (FastState* s : {&s1, &s2, &p1, &p2}) fast_reset(net, *s, init.data());
+    std::vector<float> y1(size_t(cfg.out)), y2(y1), q1(y1), q2(y1);
+    double worst = 0, apart = 0;
+    for (int t = 0; t < u.frames; ++t) {
+      const float* xu = u.x.data() + size_t(t) * size_t(cfg.in);
+      const float* xv = v.x.data() + size_t(t) * size_t(cfg.in);
+      fast_step(net, s1, xu, y1.data());
+      fast_step(net, s2, xv, y2.data());
+      fast_step_pair(net, p1, p2, xu, xv, q1.data(), q2.data());
+      for (int k = 0; k < cfg.out; ++k) {
+        worst = std::max({worst, double(std::abs(q1[size_t(k)] - y1[size_t(k)])),
+                          double(std::abs(q2[size_t(k)] - y2[size_t(k)]))});
+        apart = std::max(apart, double(std::abs(y1[size_t(k)] - y2[size_t(k)])));
+      }
+    }
+    EXPECT_LT(worst, 1e-5) << "block " << b;
+    EXPECT_GT(apart, 1e-2) << "block " << b;  // the two streams really differ
+  }
+}
+
 TEST(FastNet, HalfWeightsGiveNearlyTheSameOutputs) {
   RnnConfig c = small_block();
   const double err = fast_vs_torch(c, 1, true);
@@ -698,6 +743,60 @@ TEST(Estimator, StreamsBothKindsWithoutAllocatingOrNaN) {
     EXPECT_EQ(st.nonfinite, 1) << kind;
   }
   EXPECT_THROW(load_estimator("/nonexistent", EstimatorKind::pnp), Error);
+}
+
+// estimator_step_pair: two streams, each what estimator_step gives it (a NaN frame in one of
+// them held and counted in that one only), without allocating
+TEST(Estimator, PairedStreamsEqualSingleStreams) {
+  for (const char* kind : {"pip", "pnp"}) {
+    const std::string dir = ::testing::TempDir() + "/est_pair_" + kind;
+    std::filesystem::create_directories(dir);
+    for (SubNet n : subnets_of(kind)) {
+      SubNetSpec spec = subnet_spec(n);
+      spec.config.hidden = 20;
+      if (spec.config.kind == NetKind::lstm) spec.config.layers = 2;
+      Rnn(spec.config, 9).export_npz(dir + "/" + spec.name + ".npz");
+    }
+    const EstimatorModel m = load_estimator(dir, estimator_kind(kind));
+    EstimatorState a = make_state(m), b = make_state(m), pa = make_state(m), pb = make_state(m);
+    EstimatorOutput oa, ob, qa, qb;
+    ImuFrame f, g;
+    double worst = 0;
+    long allocs = 0;
+    for (int t = 0; t < 40; ++t) {
+      for (int i = 0; i < kImus; ++i) {
+        f.R_mb[size_t(i)] = so3_exp(Vec3(0.01 * t, 0.3 * i, 0.1));
+        f.acc_m[size_t(i)] = Vec3(std::sin(0.1 * t), 0.5, i);
+        f.gyro_m[size_t(i)] = Vec3(0.1, 0.2, 0.3);
+        g.R_mb[size_t(i)] = so3_exp(Vec3(-0.02 * t, 0.1 * i, 0.4));
+        g.acc_m[size_t(i)] = Vec3(0.3, std::cos(0.2 * t), -i);
+        g.gyro_m[size_t(i)] = Vec3(-0.3, 0.1, 0.0);
+      }
+      if (t == 25) g.acc_m[1].x() = std::nan("");
+      estimator_step(m, a, f, oa);
+      estimator_step(m, b, g, ob);
+      g_allocs = 0;
+      g_count_allocs = true;
+      estimator_step_pair(m, pa, pb, f, g, qa, qb);
+      g_count_allocs = false;
+      allocs += g_allocs;
+      for (int j = 0; j < body::kNumJoints; ++j) {
+        worst = std::max({worst, (qa.R_local[size_t(j)] - oa.R_local[size_t(j)]).norm(),
+                          (qb.R_local[size_t(j)] - ob.R_local[size_t(j)]).norm(),
+                          (qa.vel_w[size_t(j)] - oa.vel_w[size_t(j)]).norm(),
+                          (qb.vel_w[size_t(j)] - ob.vel_w[size_t(j)]).norm(),
+                          (qb.joints_r[size_t(j)] - ob.joints_r[size_t(j)]).norm()});
+      }
+      worst = std::max({worst, std::abs(qa.contact[0] - oa.contact[0]),
+                        std::abs(qb.contact[1] - ob.contact[1])});
+    }
+    EXPECT_LT(worst, 1e-4) << kind;
+    EXPECT_GT((oa.R_local[4] - ob.R_local[4]).norm(), 1e-3) << kind;  // the streams differ
+    EXPECT_EQ(allocs, 0) << kind;
+    EXPECT_EQ(pa.nonfinite, 0) << kind;
+    EXPECT_EQ(pb.nonfinite, b.nonfinite) << kind;
+    EXPECT_EQ(pb.nonfinite, 1) << kind;
+  }
 }
 
 // a full model set of small untrained networks (sizes matter here, not values), in a folder of

@@ -24,20 +24,36 @@ bool finite_output(const EstimatorOutput& o) {
   return std::isfinite(o.contact[0]) && std::isfinite(o.contact[1]);
 }
 
-void velocities_and_contacts(const EstimatorModel& m, EstimatorState& s, size_t k, const float* x,
-                             float vel_scale, const Mat3& R_root, float* y, EstimatorOutput& out) {
-  if (m.nets.size() < k + 2) {  // a partial model (validation while training)
-    out.vel_w.fill(Vec3::Zero());
-    out.contact = {0.5, 0.5};
-    return;
+// Up to two streams of one estimator, stepped together (estimator_step, estimator_step_pair)
+struct Streams {
+  int n = 1;
+  EstimatorState* s[2]{};
+  EstimatorOutput* out[2]{};
+  // sub-network k of every stream: x[i] -> y[i] (fast_step_pair for two: the weights read once)
+  void step(const EstimatorModel& m, size_t k, const float* const* x, float* const* y) const {
+    if (n == 2)
+      fast_step_pair(m.nets[k], s[0]->nets[k], s[1]->nets[k], x[0], x[1], y[0], y[1]);
+    else
+      fast_step(m.nets[k], s[0]->nets[k], x[0], y[0]);
   }
-  const FastNet &vel = m.nets[k], &con = m.nets[k + 1];
-  FastState &sv = s.nets[k], &sc = s.nets[k + 1];
-  fast_step(vel, sv, x, y);
-  for (int j = 0; j < body::kNumJoints; ++j)
-    out.vel_w[size_t(j)] = R_root * Vec3(y[3 * j], y[3 * j + 1], y[3 * j + 2]) * double(vel_scale);
-  fast_step(con, sc, x, y);
-  out.contact = {sigmoid(y[0]), sigmoid(y[1])};
+};
+
+void velocities_and_contacts(const EstimatorModel& m, const Streams& st, size_t k,
+                             const float* const* x, float vel_scale, float* const* y) {
+  for (int i = 0; i < st.n && m.nets.size() < k + 2; ++i) {  // a partial model (validation)
+    st.out[i]->vel_w.fill(Vec3::Zero());
+    st.out[i]->contact = {0.5, 0.5};
+  }
+  if (m.nets.size() < k + 2) return;
+  st.step(m, k, x, y);
+  for (int i = 0; i < st.n; ++i) {
+    const Mat3& R_root = st.s[i]->last_input.R_mb[kRootImu];
+    for (int j = 0; j < body::kNumJoints; ++j)
+      st.out[i]->vel_w[size_t(j)] =
+          R_root * Vec3(y[i][3 * j], y[i][3 * j + 1], y[i][3 * j + 2]) * double(vel_scale);
+  }
+  st.step(m, k + 1, x, y);
+  for (int i = 0; i < st.n; ++i) st.out[i]->contact = {sigmoid(y[i][0]), sigmoid(y[i][1])};
 }
 
 }  // namespace
@@ -164,65 +180,128 @@ bool condition_input(const ImuFrame& f, EstimatorState& s) {
 
 }  // namespace
 
-void estimator_step(const EstimatorModel& m, EstimatorState& s, const ImuFrame& f_in,
-                    EstimatorOutput& out) {
-  const bool good_input = condition_input(f_in, s);
-  if (!good_input) ++s.nonfinite;
-  const ImuFrame& f = s.last_input;
-  float* x = s.x.data();
-  float* y = s.y.data();
-  const Mat3& R_root = f.R_mb[kRootImu];
-  float j69[69], r90[90];
-  if (m.kind == EstimatorKind::pip) {
-    pip_imu_input(f, x);
-    fast_step(m.nets[0], s.nets[0], x, x + 72);  // leaf joints -> x[72..87)
-    fast_step(m.nets[1], s.nets[1], x, j69);     // all joints
-    std::copy(j69, j69 + 69, x + 72);
-    fast_step(m.nets[2], s.nets[2], x, r90);
-    velocities_and_contacts(m, s, 3, x, kPipVelScale, R_root, y, out);
-    assemble_pose(r90, R_root, out.R_local.data());
-  } else {
-    PnpStatic st;
-    pnp_static(f, st);
-    const Vec3 w_dot = s.frames ? Vec3((st.w_rr - s.w_rr_prev) * kFps) : Vec3::Zero();
-    float v15[15], a15[15];
+namespace {
+
+void pip_streams(const EstimatorModel& m, const Streams& st, float* const* x, float* const* y,
+                 float (*j69)[69]) {
+  float r90[2][90];
+  float *x72[2], *j[2] = {j69[0], j69[1]}, *r[2] = {r90[0], r90[1]};
+  for (int i = 0; i < st.n; ++i) {
+    pip_imu_input(st.s[i]->last_input, x[i]);
+    x72[i] = x[i] + 72;
+  }
+  st.step(m, 0, x, x72);  // leaf joints -> x[72..87)
+  st.step(m, 1, x, j);    // all joints
+  for (int i = 0; i < st.n; ++i) std::copy(j69[i], j69[i] + 69, x[i] + 72);
+  st.step(m, 2, x, r);
+  velocities_and_contacts(m, st, 3, x, kPipVelScale, y);
+  for (int i = 0; i < st.n; ++i)
+    assemble_pose(r90[i], st.s[i]->last_input.R_mb[kRootImu], st.out[i]->R_local.data());
+}
+
+void pnp_streams(const EstimatorModel& m, const Streams& st, float* const* x, float* const* y,
+                 float (*j69)[69]) {
+  PnpStatic ps[2];
+  float r90[2][90];
+  float *j[2] = {j69[0], j69[1]}, *r[2] = {r90[0], r90[1]}, *leaf[2];
+  for (int i = 0; i < st.n; ++i) {
+    EstimatorState& s = *st.s[i];
+    pnp_static(s.last_input, ps[i]);
+    const Vec3 w_dot = s.frames ? Vec3((ps[i].w_rr - s.w_rr_prev) * kFps) : Vec3::Zero();
+    float v15[15];
     for (int k = 0; k < 15; ++k)
       v15[k] = float((s.p_rb[size_t(k)] - s.p_rb_prev[size_t(k)]) * kFps);
-    pnp_fict_input(st, w_dot, v15, s.p_rb.data(), x);
-    fast_step(m.nets[0], s.nets[0], x, y);  // fictitious acceleration / 5
-    pnp_dyn_acc(st, y, a15);
-    std::copy(a15, a15 + 15, x);
-    std::copy(st.R_sta.begin(), st.R_sta.begin() + 45, x + 15);
-    s.p_rb_prev = s.p_rb;
-    fast_step(m.nets[1], s.nets[1], x, s.p_rb.data());  // leaf sites (auto-regressive state)
-    std::copy(st.R_sta.begin(), st.R_sta.begin() + 45, x);
-    std::copy(s.p_rb.begin(), s.p_rb.end(), x + 45);
-    fast_step(m.nets[2], s.nets[2], x, j69);
-    std::copy(j69, j69 + 69, x + 45);
-    fast_step(m.nets[3], s.nets[3], x, r90);
-    assemble_pose(r90, R_root, out.R_local.data());
-    std::copy(st.a_sta.begin(), st.a_sta.end(), x);
-    std::copy(st.R_sta.begin(), st.R_sta.end(), x + 18);
-    for (int k = 0; k < 3; ++k) x[72 + k] = float(st.w_rr[k] / kPnpGyroScale);
-    pose_joints69(m, out.R_local.data(), x + 75);
-    velocities_and_contacts(m, s, 4, x, kPnpVelScale, R_root, y, out);
-    s.w_rr_prev = st.w_rr;
+    pnp_fict_input(ps[i], w_dot, v15, s.p_rb.data(), x[i]);
+    leaf[i] = s.p_rb.data();
   }
+  st.step(m, 0, x, y);  // fictitious acceleration / 5
+  for (int i = 0; i < st.n; ++i) {
+    float a15[15];
+    pnp_dyn_acc(ps[i], y[i], a15);
+    std::copy(a15, a15 + 15, x[i]);
+    std::copy(ps[i].R_sta.begin(), ps[i].R_sta.begin() + 45, x[i] + 15);
+    st.s[i]->p_rb_prev = st.s[i]->p_rb;
+  }
+  st.step(m, 1, x, leaf);  // leaf sites (auto-regressive state)
+  for (int i = 0; i < st.n; ++i) {
+    std::copy(ps[i].R_sta.begin(), ps[i].R_sta.begin() + 45, x[i]);
+    std::copy(st.s[i]->p_rb.begin(), st.s[i]->p_rb.end(), x[i] + 45);
+  }
+  st.step(m, 2, x, j);
+  for (int i = 0; i < st.n; ++i) std::copy(j69[i], j69[i] + 69, x[i] + 45);
+  st.step(m, 3, x, r);
+  for (int i = 0; i < st.n; ++i) {
+    EstimatorOutput& out = *st.out[i];
+    assemble_pose(r90[i], st.s[i]->last_input.R_mb[kRootImu], out.R_local.data());
+    std::copy(ps[i].a_sta.begin(), ps[i].a_sta.end(), x[i]);
+    std::copy(ps[i].R_sta.begin(), ps[i].R_sta.end(), x[i] + 18);
+    for (int k = 0; k < 3; ++k) x[i][72 + k] = float(ps[i].w_rr[k] / kPnpGyroScale);
+    pose_joints69(m, out.R_local.data(), x[i] + 75);
+  }
+  velocities_and_contacts(m, st, 4, x, kPnpVelScale, y);
+  for (int i = 0; i < st.n; ++i) st.s[i]->w_rr_prev = ps[i].w_rr;
+}
+
+// the joints, the frame count, and the fallback on a non-finite output: the last good output,
+// networks restarted from it (never emit NaN)
+void finish_stream(const EstimatorModel& m, EstimatorState& s, bool good_input, const float* j69,
+                   EstimatorOutput& out) {
   out.joints_r[0].setZero();
   for (int j = 1; j < body::kNumJoints; ++j)
     out.joints_r[size_t(j)] = Vec3(j69[3 * (j - 1)], j69[3 * (j - 1) + 1], j69[3 * (j - 1) + 2]);
   ++s.frames;
   if (finite_output(out)) {
     s.last = out;
-  } else {  // numerical trouble: the last good output, networks restarted from it (never emit NaN)
-    if (good_input) ++s.nonfinite;
-    out = s.last;
-    const long frames = s.frames, bad = s.nonfinite;
-    estimator_reset(m, s, s.last.R_local.data());
-    s.frames = frames;
-    s.nonfinite = bad;
-    s.last = out;
+    return;
   }
+  if (good_input) ++s.nonfinite;
+  out = s.last;
+  const long frames = s.frames, bad = s.nonfinite;
+  estimator_reset(m, s, s.last.R_local.data());
+  s.frames = frames;
+  s.nonfinite = bad;
+  s.last = out;
+}
+
+void step_streams(const EstimatorModel& m, const Streams& st, const ImuFrame* const* f) {
+  bool good[2];
+  float *x[2], *y[2];
+  for (int i = 0; i < st.n; ++i) {
+    good[i] = condition_input(*f[i], *st.s[i]);
+    if (!good[i]) ++st.s[i]->nonfinite;
+    x[i] = st.s[i]->x.data();
+    y[i] = st.s[i]->y.data();
+  }
+  float j69[2][69];
+  if (m.kind == EstimatorKind::pip)
+    pip_streams(m, st, x, y, j69);
+  else
+    pnp_streams(m, st, x, y, j69);
+  for (int i = 0; i < st.n; ++i) finish_stream(m, *st.s[i], good[i], j69[i], *st.out[i]);
+}
+
+}  // namespace
+
+void estimator_step(const EstimatorModel& m, EstimatorState& s, const ImuFrame& f,
+                    EstimatorOutput& out) {
+  Streams st;
+  st.s[0] = &s;
+  st.out[0] = &out;
+  const ImuFrame* fp = &f;
+  step_streams(m, st, &fp);
+}
+
+void estimator_step_pair(const EstimatorModel& m, EstimatorState& s1, EstimatorState& s2,
+                         const ImuFrame& f1, const ImuFrame& f2, EstimatorOutput& out1,
+                         EstimatorOutput& out2) {
+  Streams st;
+  st.n = 2;
+  st.s[0] = &s1;
+  st.s[1] = &s2;
+  st.out[0] = &out1;
+  st.out[1] = &out2;
+  const ImuFrame* fp[2] = {&f1, &f2};
+  step_streams(m, st, fp);
 }
 
 }  // namespace psp::nn

@@ -71,5 +71,10 @@ void estimator_reset(const EstimatorModel& m, EstimatorState& s, const Mat3* R_l
 /// One calibrated frame -> pose, velocities, contacts. Allocates nothing.
 void estimator_step(const EstimatorModel& m, EstimatorState& s, const ImuFrame& f,
                     EstimatorOutput& out);
+/// Two streams of one estimator in one step (the tracker's mirrored pass): estimator_step on each,
+/// every weight read once for both (fast_step_pair). Allocates nothing.
+void estimator_step_pair(const EstimatorModel& m, EstimatorState& s1, EstimatorState& s2,
+                         const ImuFrame& f1, const ImuFrame& f2, EstimatorOutput& out1,
+                         EstimatorOutput& out2);
 
 }  // namespace psp::nn

@@ -1,5 +1,9 @@
 #include "nn/fast_net.h"
 
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
+
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -188,55 +192,131 @@ void fast_reset(const FastNet& n, FastState& s, const float* init) {
   init_state(n, s, init);
 }
 
-void fast_step(const FastNet& n, FastState& s, const float* x_in, float* y_out) {
+namespace {
+
+// y_i = W x_i (+ y_i when `add`) for two streams, every weight row read once for both: the
+// estimator's weights (~34 MB in float32) do not stay in cache, so a second stream through the
+// same network costs far less than a second pass (docs/tracker.md, "Mirror averaging")
+void matvec2(const RowMatF& W, const float* x1, const float* x2, float* y1, float* y2, bool add) {
+  const int R = int(W.rows()), C = int(W.cols());
+  for (int r = 0; r < R; ++r) {
+    const float* w = W.data() + size_t(r) * size_t(C);
+    float d1, d2;
+#if defined(__AVX512F__)
+    __m512 a = _mm512_setzero_ps(), b = _mm512_setzero_ps();
+    for (int c = 0; c < C; c += 16) {
+      const __mmask16 k = C - c >= 16 ? __mmask16(0xffff) : __mmask16((1u << (C - c)) - 1);
+      const __m512 wv = _mm512_maskz_loadu_ps(k, w + c);
+      a = _mm512_fmadd_ps(wv, _mm512_maskz_loadu_ps(k, x1 + c), a);
+      b = _mm512_fmadd_ps(wv, _mm512_maskz_loadu_ps(k, x2 + c), b);
+    }
+    d1 = _mm512_reduce_add_ps(a);
+    d2 = _mm512_reduce_add_ps(b);
+#else
+    const Eigen::Map<const Eigen::VectorXf> wr(w, C);
+    d1 = wr.dot(Eigen::Map<const Eigen::VectorXf>(x1, C));
+    d2 = wr.dot(Eigen::Map<const Eigen::VectorXf>(x2, C));
+#endif
+    y1[r] = add ? y1[r] + d1 : d1;
+    y2[r] = add ? y2[r] + d2 : d2;
+  }
+}
+
+// y_i = W x_i (+ y_i) for k = 1 or 2 streams; one stream: Eigen's product, as it always was
+void matvec(const RowMatF& W, int k, const float* const* x, float* const* y, bool add) {
+  if (k == 2) return matvec2(W, x[0], x[1], y[0], y[1], add);
+  const Eigen::Map<const Eigen::VectorXf> xv(x[0], W.cols());
+  Eigen::Map<Eigen::VectorXf> yv(y[0], W.rows());
+  if (add)
+    yv.noalias() += W * xv;
+  else
+    yv.noalias() = W * xv;
+}
+
+// fast_step for k streams of one network (k = 1 or 2)
+void step_streams(const FastNet& n, int k, FastState* const* s, const float* const* x_in,
+                  float* const* y_out) {
   const RnnConfig& c = n.config;
-  const Eigen::Map<const Eigen::VectorXf> x(x_in, c.in);
-  Eigen::Map<Eigen::VectorXf> y(y_out, c.out);
   const int H = c.hidden;
+  const float* in[2];
+  float* out[2];
+  auto bind = [&](auto&& src, auto&& dst) {  // in / out pointers of every stream
+    for (int i = 0; i < k; ++i) {
+      in[i] = src(*s[i], i);
+      out[i] = dst(*s[i], i);
+    }
+  };
   if (c.kind == NetKind::mlp) {
     // ping-pong between the two scratch vectors; dropout is identity at inference
-    s.a.head(c.in) = x;
-    int w = c.in;
-    for (size_t k = 0; k < n.hidden_w.size(); ++k, w = H) {
-      s.b.head(H).noalias() = n.hidden_w[k] * s.a.head(w);
-      s.b.head(H) = (s.b.head(H) + n.hidden_b[k]).cwiseMax(0.0f);
-      s.a.head(H) = s.b.head(H);
+    for (int i = 0; i < k; ++i)
+      s[i]->a.head(c.in) = Eigen::Map<const Eigen::VectorXf>(x_in[i], c.in);
+    for (size_t l = 0; l < n.hidden_w.size(); ++l) {
+      bind([](FastState& t, int) { return t.a.data(); },
+           [](FastState& t, int) { return t.b.data(); });
+      matvec(n.hidden_w[l], k, in, out, false);
+      for (int i = 0; i < k; ++i) {
+        s[i]->b.head(H) = (s[i]->b.head(H) + n.hidden_b[l]).cwiseMax(0.0f);
+        s[i]->a.head(H) = s[i]->b.head(H);
+      }
     }
-    y.noalias() = n.lin_out_w * s.a.head(w);
-    y += n.lin_out_b;
+    bind([](FastState& t, int) { return t.a.data(); }, [&](FastState&, int i) { return y_out[i]; });
+    matvec(n.lin_out_w, k, in, out, false);
+    for (int i = 0; i < k; ++i) Eigen::Map<Eigen::VectorXf>(y_out[i], c.out) += n.lin_out_b;
     return;
   }
-  if (!s.started) fast_reset(n, s);  // zeros or the learned zero-init state
-  int w;
+  for (int i = 0; i < k; ++i)
+    if (!s[i]->started) fast_reset(n, *s[i]);  // zeros or the learned zero-init state
   if (c.input_linear) {
-    s.a.head(H).noalias() = n.lin_in_w * x;
-    s.a.head(H) = (s.a.head(H) + n.lin_in_b).cwiseMax(0.0f);
-    w = H;
+    bind([&](FastState&, int i) { return x_in[i]; }, [](FastState& t, int) { return t.a.data(); });
+    matvec(n.lin_in_w, k, in, out, false);
+    for (int i = 0; i < k; ++i) s[i]->a.head(H) = (s[i]->a.head(H) + n.lin_in_b).cwiseMax(0.0f);
   } else {
-    s.a.head(c.in) = x;
-    w = c.in;
+    for (int i = 0; i < k; ++i)
+      s[i]->a.head(c.in) = Eigen::Map<const Eigen::VectorXf>(x_in[i], c.in);
   }
   for (int l = 0; l < c.layers; ++l) {
-    auto h = s.h.segment(l * H, H);
-    auto cc = s.c.segment(l * H, H);
-    s.gates.noalias() = n.w_ih[size_t(l)] * s.a.head(w);
-    s.gates.noalias() += n.w_hh[size_t(l)] * h;
-    s.gates += n.b_gates[size_t(l)];
-    // PyTorch gate order: input, forget, cell, output; Eigen's vectorised logistic and tanh (the
-    // scalar std::exp / std::tanh loop was a seventh of an estimator frame)
-    auto ifg = s.gates.head(2 * H).array();
-    ifg = ifg.logistic();
-    auto g = s.gates.segment(2 * H, H).array();
-    g = g.tanh();
-    auto o = s.gates.segment(3 * H, H).array();
-    o = o.logistic();
-    cc.array() = s.gates.segment(H, H).array() * cc.array() + s.gates.head(H).array() * g;
-    h.array() = o * cc.array().tanh();
-    s.a.head(H) = h;
-    w = H;
+    bind([](FastState& t, int) { return t.a.data(); },
+         [](FastState& t, int) { return t.gates.data(); });
+    matvec(n.w_ih[size_t(l)], k, in, out, false);
+    bind([&](FastState& t, int) { return t.h.data() + l * H; },
+         [](FastState& t, int) { return t.gates.data(); });
+    matvec(n.w_hh[size_t(l)], k, in, out, true);
+    for (int i = 0; i < k; ++i) {
+      FastState& t = *s[i];
+      auto h = t.h.segment(l * H, H);
+      auto cc = t.c.segment(l * H, H);
+      t.gates += n.b_gates[size_t(l)];
+      // PyTorch gate order: input, forget, cell, output; Eigen's vectorised logistic and tanh
+      // (the scalar std::exp / std::tanh loop was a seventh of an estimator frame)
+      auto ifg = t.gates.head(2 * H).array();
+      ifg = ifg.logistic();
+      auto g = t.gates.segment(2 * H, H).array();
+      g = g.tanh();
+      auto o = t.gates.segment(3 * H, H).array();
+      o = o.logistic();
+      cc.array() = t.gates.segment(H, H).array() * cc.array() + t.gates.head(H).array() * g;
+      h.array() = o * cc.array().tanh();
+      t.a.head(H) = h;
+    }
   }
-  y.noalias() = n.lin_out_w * s.a.head(H);
-  y += n.lin_out_b;
+  bind([](FastState& t, int) { return t.a.data(); }, [&](FastState&, int i) { return y_out[i]; });
+  matvec(n.lin_out_w, k, in, out, false);
+  for (int i = 0; i < k; ++i) Eigen::Map<Eigen::VectorXf>(y_out[i], c.out) += n.lin_out_b;
+}
+
+}  // namespace
+
+void fast_step(const FastNet& n, FastState& s, const float* x, float* y) {
+  FastState* st[1] = {&s};
+  step_streams(n, 1, st, &x, &y);
+}
+
+void fast_step_pair(const FastNet& n, FastState& s1, FastState& s2, const float* x1,
+                    const float* x2, float* y1, float* y2) {
+  FastState* st[2] = {&s1, &s2};
+  const float* x[2] = {x1, x2};
+  float* y[2] = {y1, y2};
+  step_streams(n, 2, st, x, y);
 }
 
 }  // namespace psp::nn

@@ -55,5 +55,9 @@ FastState make_state(const FastNet& net);
 void fast_reset(const FastNet& net, FastState& s, const float* init = nullptr);
 /// One frame: x (in) -> y (out). No allocation.
 void fast_step(const FastNet& net, FastState& s, const float* x, float* y);
+/// One frame of two streams of the same network (the tracker's mirrored pass): fast_step on each,
+/// every weight read once for both (outputs equal fast_step's up to the summation order).
+void fast_step_pair(const FastNet& net, FastState& s1, FastState& s2, const float* x1,
+                    const float* x2, float* y1, float* y2);
 
 }  // namespace psp::nn
