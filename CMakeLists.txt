@@ -168,6 +168,7 @@ psp_layer(psp_runtime
     src/nn/pose_features.cpp
     src/nn/estimator.cpp
     src/pipeline/tracker.cpp
+    src/pipeline/mirror.cpp
     src/pipeline/offline.cpp
     src/pipeline/start_pose.cpp
     src/pipeline/shape_estimate.cpp

@@ -319,11 +319,13 @@ void BM_EstimatorStep(benchmark::State& state) {
 BENCHMARK(BM_EstimatorStep)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 // the whole tracker frame with the shipped networks, 1 thread; arg: 0 pip, 1 pnp, 2 pnp+r, 3 psp;
-// second arg 1 = with physics. A 110 cm child (paper Eq. 1 body).
+// second arg 1 = with physics; third 1 = the method's own mirror averaging (psp's on), 0 = off.
+// A 110 cm child (paper Eq. 1 body).
 void BM_TrackerStep(benchmark::State& state) {
   pipeline::TrackerParams p;
   p.method = pipeline::Method(state.range(0));
   p.physics = state.range(1) != 0;
+  if (state.range(2) == 0) p.mirror_average = false;
   body::BodySpec spec;
   spec.height_m = 1.1;
   std::unique_ptr<pipeline::TrackerModel> m;
@@ -332,7 +334,8 @@ void BM_TrackerStep(benchmark::State& state) {
   } catch (const Error& e) {
     return state.SkipWithError(e.what());
   }
-  state.SetLabel(std::string(pipeline::method_name(p.method)) + (p.physics ? "" : " no physics"));
+  state.SetLabel(std::string(pipeline::method_name(p.method)) + (p.physics ? "" : " no physics") +
+                 (m->mirrors() ? " mirrored" : ""));
   pipeline::TrackerState s = pipeline::make_state(*m);
   pipeline::TrackerOutput out;
   ImuFrame f;
@@ -349,11 +352,12 @@ void BM_TrackerStep(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_TrackerStep)
-    ->Args({0, 1})
-    ->Args({1, 1})
-    ->Args({2, 1})
-    ->Args({3, 1})
-    ->Args({3, 0})
+    ->Args({0, 1, 1})
+    ->Args({1, 1, 1})
+    ->Args({2, 1, 1})
+    ->Args({3, 1, 1})
+    ->Args({3, 0, 1})
+    ->Args({3, 1, 0})
     ->Unit(benchmark::kMicrosecond);
 
 // the stature estimate's per-frame cost (issue 18): the kinematic network and the band-pass

@@ -6,6 +6,7 @@
 
 #include "body/kinematics.h"
 #include "core/error.h"
+#include "pipeline/mirror.h"
 #include "synth/imu_sim.h"
 #include "test_util.h"
 
@@ -80,6 +81,21 @@ TEST(Augment, MirroredSensorsAreTheOtherSideReflected) {
       ASSERT_LT((g.gyro_m[size_t(t)][size_t(k)] + kS * f.gyro_m[size_t(t)][size_t(o)]).norm(),
                 1e-7);
     }
+  // the tracker's test-time mirroring (pipeline/mirror.h) maps a frame to the mirrored synthesis'
+  for (int t = 0; t < f.n_frames(); t += 7) {
+    ImuFrame a, b;
+    for (int k = 0; k < kImus; ++k) {
+      a.R_mb[size_t(k)] = f.R_mb[size_t(t)][size_t(k)];
+      a.acc_m[size_t(k)] = f.acc_m[size_t(t)][size_t(k)];
+      a.gyro_m[size_t(k)] = f.gyro_m[size_t(t)][size_t(k)];
+    }
+    pipeline::mirror_frame(a, b);
+    for (int k = 0; k < kImus; ++k) {
+      ASSERT_LT((b.R_mb[size_t(k)] - g.R_mb[size_t(t)][size_t(k)]).norm(), 1e-9) << t << " " << k;
+      ASSERT_LT((b.acc_m[size_t(k)] - g.acc_m[size_t(t)][size_t(k)]).norm(), 1e-7);
+      ASSERT_LT((b.gyro_m[size_t(k)] - g.gyro_m[size_t(t)][size_t(k)]).norm(), 1e-7);
+    }
+  }
   const Motion back = mirror_motion(mm);
   for (size_t i = 0; i < m.R_local.size(); ++i)
     ASSERT_LT((back.R_local[i] - m.R_local[i]).norm(), 1e-15);

@@ -23,6 +23,7 @@
 #include "nn/fast_net.h"
 #include "nn/rnn.h"
 #include "nn/sequence_source.h"
+#include "pipeline/mirror.h"
 #include "pipeline/tracker.h"
 #include "synth/dataset.h"
 #include "synth/synth_clip.h"
@@ -978,6 +979,68 @@ TEST(Tracker, TheAccelerationOracleReplacesRetargeting) {
   for (int i = 0; i < kImus; ++i) {
     EXPECT_EQ(s.frame.acc_m[size_t(i)], tmpl[size_t(i)]) << i;
     EXPECT_GT((own.frame.acc_m[size_t(i)] - tmpl[size_t(i)]).norm(), 0.1) << i;  // R_a's own
+  }
+}
+
+// TrackerParams::mirror_average: the tracker then answers the mirror image of a stream with the
+// mirror image of its pose and contacts (exactly: both streams run, their roles swapped), which
+// the networks alone do not; the velocities stay the direct stream's. The body's bones made
+// symmetric, as the mirrored stream needs. On by default for psp only.
+TEST(Tracker, MirrorAveragingAnswersTheMirroredStreamWithTheMirroredPose) {
+  const std::string dir = untrained_models();
+  body::UserBody body = body::make_body({});
+  const std::array<float, body::kNumBones> mirrored = pipeline::mirror_bones(body.b);
+  for (int k = 0; k < body::kNumBones; ++k)
+    body.b[size_t(k)] = std::max(body.b[size_t(k)], mirrored[size_t(k)]);
+  ASSERT_EQ(pipeline::mirror_bones(body.b), body.b);
+  const Mat3 S = Vec3(-1, 1, 1).asDiagonal();
+  pipeline::TrackerParams p;
+  p.method = pipeline::Method::psp;
+  p.physics = false;
+  p.standing_prior = false;
+  EXPECT_TRUE(pipeline::TrackerModel(dir, body, p).mirrors());
+  p.mirror_average = false;
+  const pipeline::TrackerModel direct(dir, body, p);
+  EXPECT_FALSE(direct.mirrors());
+  for (bool average : {true, false}) {
+    p.mirror_average = average;
+    const pipeline::TrackerModel m(dir, body, p);
+    pipeline::TrackerState a = pipeline::make_state(m), b = pipeline::make_state(m),
+                           d = pipeline::make_state(direct);
+    EXPECT_EQ(a.mirror != nullptr, average);
+    pipeline::TrackerOutput oa, ob, od;
+    ImuFrame f, g;
+    double worst = 0;
+    for (int t = 0; t < 30; ++t) {
+      for (int i = 0; i < kImus; ++i) {  // every sensor on its own, asymmetric path
+        f.R_mb[size_t(i)] = so3_exp(Vec3(0.03 * t, 0.1 * i + 0.02 * t, 0.05 * i));
+        f.acc_m[size_t(i)] = Vec3(0.4 * std::sin(0.2 * t + i), 0.1 * i, 0.2);
+        f.gyro_m[size_t(i)] = Vec3(0.1 * i, 0.3, -0.2);
+      }
+      pipeline::mirror_frame(f, g);
+      pipeline::tracker_step(m, a, f, oa);
+      pipeline::tracker_step(m, b, g, ob);
+      pipeline::tracker_step(direct, d, f, od);
+      for (int j = 0; j < body::kNumJoints; ++j) {
+        const int k = body::mirror_joint(j);
+        worst = std::max(worst, (ob.R_local[size_t(j)] - S * oa.R_local[size_t(k)] * S).norm());
+        // the direct stream's velocities (paired with the mirrored one: the summation order
+        // differs, nothing else)
+        ASSERT_LT((oa.vel_w[size_t(j)] - od.vel_w[size_t(j)]).norm(), 1e-4) << t << " " << j;
+      }
+      worst = std::max(worst, std::abs(ob.contact[0] - oa.contact[1]));
+      for (const Mat3& R : oa.R_local)
+        ASSERT_NEAR((R.transpose() * R - Mat3::Identity()).norm(), 0, 1e-9);
+    }
+    if (average)
+      EXPECT_LT(worst, 1e-9);
+    else
+      EXPECT_GT(worst, 1e-3);  // untrained networks are not mirror-symmetric on their own
+  }
+  for (pipeline::Method baseline : {pipeline::Method::pip, pipeline::Method::pnp}) {
+    pipeline::TrackerParams q;
+    q.method = baseline;
+    EXPECT_FALSE(pipeline::TrackerModel(dir, body, q).mirrors());
   }
 }
 

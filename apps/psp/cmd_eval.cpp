@@ -37,6 +37,7 @@ struct EvalArgs {
   std::vector<std::string> data;
   std::string models, methods = "pip,pnp,pnp+r,psp", json, csv, plots, per_clip, roots;
   bool no_physics = false, with_no_physics = false, no_vertex = false;
+  std::string mirror;  // --mirror-average on | off; empty: each method's own
   std::string data_dir;
   int max_clips = 0;
   std::string track_body = "true";  // true | sensors: what the tracker is told of the wearer
@@ -188,6 +189,7 @@ void run_eval(const EvalArgs& a) {
     pipeline::TrackerParams p;
     p.method = pipeline::parse_method(m);
     p.physics = !a.no_physics;
+    if (!a.mirror.empty()) p.mirror_average = a.mirror == "on";
     if (!a.physics_set.empty()) {  // on top of the method's own
       p.optimizer = pipeline::optimizer_params(p.method);
       physics::set_optimizer_params(*p.optimizer, a.physics_set);
@@ -202,6 +204,8 @@ void run_eval(const EvalArgs& a) {
     for (auto& m : methods) m.first += " [true " + a.oracle + "]";
   if (!a.physics_set.empty())
     for (auto& m : methods) m.first += " [" + a.physics_set + "]";
+  if (!a.mirror.empty())
+    for (auto& m : methods) m.first += " [mirror " + a.mirror + "]";
   // the vertex error needs the MPFB2 mesh (../shared/data); without it that column stays empty
   std::shared_ptr<const body::Mpfb2Assets> assets;
   if (!a.no_vertex) {
@@ -292,6 +296,10 @@ void add_eval(CLI::App& app) {
   cmd->add_option("--methods", a->methods, "comma list of pip, pnp, pnp+r, psp")
       ->capture_default_str();
   cmd->add_flag("--no-physics", a->no_physics, "every method without the physics optimizer");
+  cmd->add_option("--mirror-average", a->mirror,
+                  "on | off for every method: the networks also on the mirrored signals, the pose "
+                  "averaged (default: each method's own, psp on, the baselines off)")
+      ->check(CLI::IsMember({"on", "off"}));
   cmd->add_flag("--ablations", a->with_no_physics, "also each method without physics");
   cmd->add_flag("--no-vertex", a->no_vertex,
                 "skip the vertex error (it needs the MPFB2 mesh from the data folder)");

@@ -36,7 +36,8 @@ struct LiveArgs {
   double age = -1, status = 1, idle_stop = 0, lag_ms = 35, max_motion = 8;
   int ws = -1, max_hold = 6;
   long max_frames = 0;
-  bool assign = false, no_physics = false, per_sensor = false, npose = false, json = false;
+  bool assign = false, no_physics = false, no_mirror = false, per_sensor = false, npose = false,
+       json = false;
 };
 
 live::LiveControl* g_control = nullptr;
@@ -115,6 +116,7 @@ void run_live_cmd(const LiveArgs& a) {
   pipeline::TrackerParams tp;
   tp.method = pipeline::parse_method(a.method);
   tp.physics = !a.no_physics;
+  if (a.no_mirror) tp.mirror_average = false;
   const pipeline::TrackerModel model(io::resolve_model_dir(a.models), body, tp);
 
   live::LiveControl control;
@@ -230,6 +232,9 @@ void add_live(CLI::App& app) {
   cmd->add_option("--body", a->body_file, "a body file from psp body --json");
   cmd->add_option("--method", a->method, "pip, pnp, pnp+r or psp")->capture_default_str();
   cmd->add_flag("--no-physics", a->no_physics, "no physics optimizer");
+  cmd->add_flag("--no-mirror-average", a->no_mirror,
+                "psp: skip the mirrored network pass (half the network time, 2-6 % more joint "
+                "error on val; docs/tracker.md)");
   cmd->add_option("--models", a->models, "network folder (default: the shipped models/)");
   cmd->add_option("--calibration", a->calibration,
                   "calibration JSON: used if it exists, else calibrated live and written there");

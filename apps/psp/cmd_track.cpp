@@ -43,7 +43,7 @@ struct TrackArgs {
   HeightOption height;
   double age = -1;
   std::string sex = "m";
-  bool no_physics = false, quiet = false, tpose_start = false;
+  bool no_physics = false, no_mirror = false, quiet = false, tpose_start = false;
 };
 
 // --csv / --plot: joint positions and clinical angles (body/joint_angles.h) as a table and a plot
@@ -118,6 +118,7 @@ void run_track(const TrackArgs& a) {
   pipeline::TrackerParams p;
   p.method = pipeline::parse_method(a.method);
   p.physics = !a.no_physics;
+  if (a.no_mirror) p.mirror_average = false;
   const pipeline::TrackerModel model(io::resolve_model_dir(a.models), body, p);
   const pipeline::StartPose start =
       a.tpose_start ? pipeline::StartPose::tpose : pipeline::parse_start_pose(a.start);
@@ -176,6 +177,9 @@ void add_track(CLI::App& app) {
   cmd->add_option("--method", a->method, "pip, pnp, pnp+r or psp")->capture_default_str();
   cmd->add_flag("--no-physics", a->no_physics,
                 "the estimator's pose and integrated root velocity, no physics optimizer");
+  cmd->add_flag("--no-mirror-average", a->no_mirror,
+                "psp: skip the mirrored network pass (half the network time, 2-6 % more joint "
+                "error on val; docs/tracker.md)");
   cmd->add_option("--start", a->start,
                   "the pose tracking starts from: auto (the ground truth's first frame, else "
                   "standing), gt, tpose, npose (arms down), standing (as the first frame's "

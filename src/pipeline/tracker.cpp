@@ -12,6 +12,7 @@
 #include "core/field_check.h"
 #include "core/text_reader.h"
 #include "physics/physics_model.h"
+#include "pipeline/mirror.h"
 
 namespace psp::pipeline {
 
@@ -89,6 +90,7 @@ TrackerModel::TrackerModel(std::shared_ptr<const TrackerNetworks> nets, const bo
                            const TrackerParams& p)
     : params_(p),
       optimizer_(p.optimizer ? *p.optimizer : optimizer_params(p.method)),
+      mirrors_(p.mirror_average.value_or(p.method == Method::psp)),
       body_(body),
       nets_(std::move(nets)) {
   std::string err;
@@ -116,12 +118,30 @@ TrackerState::TrackerState() = default;
 TrackerState::~TrackerState() = default;
 TrackerState::TrackerState(TrackerState&&) noexcept = default;
 
-TrackerState make_state(const TrackerModel& m) {
-  TrackerState s;
+namespace {
+void make_net_states(const TrackerModel& m, TrackerState& s) {
   s.est = nn::make_state(m.estimator());
   if (m.retargets()) {
     s.ra = nn::make_state(m.ra());
     s.rv = nn::make_state(m.rv());
+  }
+}
+
+void reset_nets(const TrackerModel& m, TrackerState& s, const Mat3* R24) {
+  nn::estimator_reset(m.estimator(), s.est, R24);
+  if (m.retargets()) {
+    nn::fast_reset(m.ra(), s.ra);
+    nn::fast_reset(m.rv(), s.rv);
+  }
+}
+}  // namespace
+
+TrackerState make_state(const TrackerModel& m) {
+  TrackerState s;
+  make_net_states(m, s);
+  if (m.mirrors()) {
+    s.mirror = std::make_unique<TrackerState>();
+    make_net_states(m, *s.mirror);
   }
   if (m.physics()) s.opt = std::make_unique<physics::OptimizerState>(*m.physics());
   tracker_reset(m, s);
@@ -133,10 +153,11 @@ void tracker_reset(const TrackerModel& m, TrackerState& s, const Mat3* R_local,
   std::array<Mat3, body::kNumJoints> R;
   R.fill(Mat3::Identity());
   if (R_local) std::copy(R_local, R_local + body::kNumJoints, R.begin());
-  nn::estimator_reset(m.estimator(), s.est, R.data());
-  if (m.retargets()) {
-    nn::fast_reset(m.ra(), s.ra);
-    nn::fast_reset(m.rv(), s.rv);
+  reset_nets(m, s, R.data());
+  if (s.mirror) {
+    std::array<Mat3, body::kNumJoints> R_mirror;
+    mirror_pose(R.data(), R_mirror.data());
+    reset_nets(m, *s.mirror, R_mirror.data());
   }
   if (s.opt) physics::optimizer_reset(*m.physics(), *s.opt, R.data(), root_xz);
   s.root_w = Vec3(root_xz.x(), standing_height(m.body().shape, R.data()), root_xz.z());
@@ -154,24 +175,45 @@ void tracker_handover(const TrackerModel& to, TrackerState& s, TrackerState& fre
 
 namespace {
 
-// Stage 1, R_a (paper Sec. 3.1): the accelerations the template would measure, into s.frame; a
-// non-finite sample goes on unchanged (the estimator holds it, nn/estimator.h)
-void retarget_accelerations(const TrackerModel& m, TrackerState& s, const ImuFrame& f) {
+// Stage 1, R_a (paper Sec. 3.1): R_a's input from a frame and the body's bones; false when a
+// sample is non-finite: that stream's accelerations go on unchanged (the estimator holds them,
+// nn/estimator.h)
+bool ra_input(const std::array<float, body::kNumBones>& b, TrackerState& s, const ImuFrame& f) {
   for (int i = 0; i < kImus; ++i)
     for (int k = 0; k < 3; ++k)
       s.ra_in[size_t(3 * i + k)] = float(f.acc_m[size_t(i)][k]) / nn::kRaAccScale;
-  std::copy(m.body().b.begin(), m.body().b.end(), s.ra_in.begin() + 3 * kImus);
+  std::copy(b.begin(), b.end(), s.ra_in.begin() + 3 * kImus);
   for (int k = 0; k < 3 * kImus; ++k)
-    if (!std::isfinite(s.ra_in[size_t(k)])) return;
-  nn::fast_step(m.ra(), s.ra, s.ra_in.data(), s.ra_out.data());
+    if (!std::isfinite(s.ra_in[size_t(k)])) return false;
+  return true;
+}
+
+// R_a's output: the accelerations the template would measure, into s.frame
+void ra_output(TrackerState& s) {
   for (int i = 0; i < kImus; ++i)
     for (int k = 0; k < 3; ++k)
       s.frame.acc_m[size_t(i)][k] = double(s.ra_out[size_t(3 * i + k)]) * nn::kRaAccScale;
 }
 
-// Stage 3, R_v (paper Sec. 3.3): the template's joint velocities to the user's body, in out.vel_w
-void retarget_velocities(const TrackerModel& m, TrackerState& s, const Mat3& R_root,
-                         const nn::EstimatorOutput& e, TrackerOutput& out) {
+// Stage 1 on the direct stream and, when there is one, the mirrored one (weights read once)
+void retarget_accelerations(const TrackerModel& m, TrackerState& s, TrackerState* ms) {
+  const bool ok = ra_input(m.body().b, s, s.frame);
+  const bool ok_m = ms && ra_input(mirror_bones(m.body().b), *ms, ms->frame);
+  if (ok && ok_m) {
+    nn::fast_step_pair(m.ra(), s.ra, ms->ra, s.ra_in.data(), ms->ra_in.data(), s.ra_out.data(),
+                       ms->ra_out.data());
+  } else {
+    if (ok) nn::fast_step(m.ra(), s.ra, s.ra_in.data(), s.ra_out.data());
+    if (ok_m) nn::fast_step(m.ra(), ms->ra, ms->ra_in.data(), ms->ra_out.data());
+  }
+  if (ok) ra_output(s);
+  if (ok_m) ra_output(*ms);
+}
+
+// Stage 3, R_v (paper Sec. 3.3): the template's joint velocities (e.vel_w) to the user's body,
+// in place
+void retarget_velocities(const TrackerModel& m, TrackerState& s, nn::EstimatorOutput& e) {
+  const Mat3& R_root = e.R_local[0];
   for (int j = 0; j < body::kNumJoints; ++j) {
     const Vec3 v = R_root.transpose() * e.vel_w[size_t(j)] / double(nn::kRvVelScale);
     for (int k = 0; k < 3; ++k) s.rv_in[size_t(3 * j + k)] = float(v[k]);
@@ -179,7 +221,7 @@ void retarget_velocities(const TrackerModel& m, TrackerState& s, const Mat3& R_r
   std::copy(m.body().b.begin(), m.body().b.end(), s.rv_in.begin() + 3 * body::kNumJoints);
   nn::fast_step(m.rv(), s.rv, s.rv_in.data(), s.rv_out.data());
   for (int j = 0; j < body::kNumJoints; ++j)
-    out.vel_w[size_t(j)] =
+    e.vel_w[size_t(j)] =
         R_root *
         Vec3(s.rv_out[size_t(3 * j)], s.rv_out[size_t(3 * j + 1)], s.rv_out[size_t(3 * j + 2)]) *
         double(nn::kRvVelScale);
@@ -257,19 +299,43 @@ void standing_prior(const TrackerModel& m, TrackerState& s, const ImuFrame& f,
   }
 }
 
+// Stages 1-3: pose, contacts and the user body's joint velocities in e. With
+// TrackerParams::mirror_average the mirrored stream runs beside the direct one (R_a and the
+// estimator, their weights read once for both), and its pose and contacts, mirrored back, are
+// averaged into e; its velocities are not used, so its R_v does not run.
+void network_stages(const TrackerModel& m, TrackerState& s, const ImuFrame& f,
+                    const TrackerOracle* oracle, nn::EstimatorOutput& e) {
+  TrackerState* ms = s.mirror.get();
+  s.frame = f;
+  if (ms) mirror_frame(f, ms->frame);
+  if (m.retargets()) retarget_accelerations(m, s, ms);
+  if (oracle && oracle->acc_m) {
+    s.frame.acc_m = *oracle->acc_m;
+    if (ms)
+      for (int i = 0; i < kImus; ++i)
+        ms->frame.acc_m[size_t(i)] =
+            Vec3(-1, 1, 1).cwiseProduct((*oracle->acc_m)[size_t(mirror_imu(i))]);
+  }
+  nn::EstimatorOutput em, back;
+  if (ms)
+    nn::estimator_step_pair(m.estimator(), s.est, ms->est, s.frame, ms->frame, e, em);
+  else
+    nn::estimator_step(m.estimator(), s.est, s.frame, e);
+  if (m.retargets()) retarget_velocities(m, s, e);
+  if (!ms) return;
+  mirror_output(em, back);
+  average_pose_into(e, back);
+}
+
 }  // namespace
 
 void tracker_step(const TrackerModel& m, TrackerState& s, const ImuFrame& f, TrackerOutput& out,
                   const TrackerOracle* oracle) {
-  s.frame = f;
-  if (m.retargets()) retarget_accelerations(m, s, f);
-  if (oracle && oracle->acc_m) s.frame.acc_m = *oracle->acc_m;
   nn::EstimatorOutput e;
-  nn::estimator_step(m.estimator(), s.est, s.frame, e);
+  network_stages(m, s, f, oracle, e);
   if (m.params().standing_prior && m.params().method == Method::psp) standing_prior(m, s, f, e);
   out.contact = e.contact;
   out.vel_w = e.vel_w;
-  if (m.retargets()) retarget_velocities(m, s, e.R_local[0], e, out);
   if (oracle && oracle->R_local) e.R_local = *oracle->R_local;
   if (oracle && oracle->vel_w) out.vel_w = *oracle->vel_w;
   if (oracle && oracle->contact) out.contact = e.contact = *oracle->contact;

@@ -43,6 +43,13 @@ struct TrackerParams {
   bool standing_prior = true;
   double still_gyro = 0.3, still_acc = 0.8;  // rad/s, m/s^2 (free acceleration)
   double still_delay_s = 0.25, ramp_s = 0.5;
+  /// Test-time mirroring: R_a and the estimator also run on the mirror image of the signals
+  /// (pipeline/mirror.h) in a second stream, and its pose and contacts, mirrored back, are averaged
+  /// with the direct ones before physics; the velocities stay the direct stream's (averaging them
+  /// cost dance translation on val). On the val split psp's joint error fell 2-6 %, SIP 2-3 %
+  /// (docs/tracker.md, "Mirror averaging"); it doubles R_a's and the estimator's time. Empty: the
+  /// method's own choice, on for psp, off for the baselines (as published).
+  std::optional<bool> mirror_average;
   /// The physics optimizer's parameters; empty: the method's own (optimizer_params(method)).
   std::optional<physics::OptimizerParams> optimizer;
 };
@@ -72,6 +79,7 @@ class TrackerModel {
   ~TrackerModel();
   const TrackerParams& params() const { return params_; }
   const physics::OptimizerParams& optimizer() const { return optimizer_; }  // resolved
+  bool mirrors() const { return mirrors_; }  // TrackerParams::mirror_average, resolved
   const body::UserBody& body() const { return body_; }
   const nn::EstimatorModel& estimator() const { return nets_->estimator; }
   const nn::FastNet& ra() const { return nets_->ra; }
@@ -85,6 +93,7 @@ class TrackerModel {
  private:
   TrackerParams params_;
   physics::OptimizerParams optimizer_;
+  bool mirrors_ = false;
   body::UserBody body_;
   std::shared_ptr<const TrackerNetworks> nets_;
   std::unique_ptr<physics::PhysicsModel> phys_;
@@ -113,6 +122,9 @@ struct TrackerState {
   long frames = 0;
   int still_frames = 0;        // frames every sensor has been still (the standing prior)
   long physics_fallbacks = 0;  // frames whose physics output was not finite (estimator pose used)
+  /// TrackerParams::mirror_average: the mirrored stream's network states and buffers (its own
+  /// ra, rv, est, frame and the four arrays; nothing else of it is used), else null
+  std::unique_ptr<TrackerState> mirror;
   TrackerState();
   ~TrackerState();
   TrackerState(TrackerState&&) noexcept;
