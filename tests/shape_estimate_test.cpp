@@ -17,6 +17,7 @@
 #include "gait_fixture.h"
 #include "nn/pose_features.h"
 #include "nn/rnn.h"
+#include "pipeline/mirror.h"
 
 namespace psp {
 namespace {
@@ -58,8 +59,9 @@ std::vector<ImuFrame> session(double stand_s, double walk_s, double k = 1) {
 // with a full-band network (its prediction band-passed like the measurement), with one
 // trained on band-passed targets (compared as it is), and with one that reads the sensors'
 // relative sizes too (96 inputs)
-// and with the energies weighted per segment (ShapeCalibration::segment_s)
-enum class KinVariant { full_band, band_passed, ratios, segmented };
+// and with the energies weighted per segment (ShapeCalibration::segment_s), and with the mirrored
+// pass (ShapeCalibration::mirror)
+enum class KinVariant { full_band, band_passed, ratios, segmented, mirrored };
 class ShapeScale : public ::testing::TestWithParam<KinVariant> {};
 
 TEST_P(ShapeScale, ABodyKTimesTheSizeHasEveryRatioLnKLarger) {
@@ -69,6 +71,7 @@ TEST_P(ShapeScale, ABodyKTimesTheSizeHasEveryRatioLnKLarger) {
   pipeline::ShapeCalibration
       cal;  // the adult at 1.7 m (an untrained network's ratios are arbitrary)
   if (GetParam() == KinVariant::segmented) cal.segment_s = 3, cal.segment_power = 4;
+  cal.mirror = GetParam() == KinVariant::mirrored;
   pipeline::ShapeCalibration::Row& row = cal.rows[0];
   row.c0 = std::log(1.7);
   const pipeline::ShapeEstimate raw =
@@ -92,13 +95,48 @@ TEST_P(ShapeScale, ABodyKTimesTheSizeHasEveryRatioLnKLarger) {
 
 INSTANTIATE_TEST_SUITE_P(KinTarget, ShapeScale,
                          ::testing::Values(KinVariant::full_band, KinVariant::band_passed,
-                                           KinVariant::ratios, KinVariant::segmented),
+                                           KinVariant::ratios, KinVariant::segmented,
+                                           KinVariant::mirrored),
                          [](const auto& i) {
                            return i.param == KinVariant::full_band     ? "FullBand"
                                   : i.param == KinVariant::band_passed ? "BandPassed"
                                   : i.param == KinVariant::ratios      ? "WithRatios"
-                                                                       : "Segmented";
+                                  : i.param == KinVariant::segmented   ? "Segmented"
+                                                                       : "Mirrored";
                          });
+
+// ShapeCalibration::mirror: every network also on the mirrored signals, as a second source of
+// features; the mirror image of a session then gives exactly the features of the session with
+// left and right swapped, which one untrained network alone does not; the flag round-trips
+TEST(ShapeEstimate, TheMirroredPassAnswersAMirroredSessionWithLeftAndRightSwapped) {
+  const std::vector<ImuFrame> frames = session(2, 10);
+  std::vector<ImuFrame> mirrored(frames.size());
+  for (size_t t = 0; t < frames.size(); ++t) pipeline::mirror_frame(frames[t], mirrored[t]);
+  for (bool mirror : {true, false}) {
+    pipeline::ShapeCalibration cal;
+    cal.mirror = mirror;
+    const pipeline::ShapeModel m = tiny_model(cal);
+    EXPECT_EQ(pipeline::shape_sources(m), mirror ? 2u : 1u);
+    const auto a = pipeline::estimate_stature(m, frames),
+               b = pipeline::estimate_stature(m, mirrored);
+    ASSERT_TRUE(a.informative && b.informative);
+    double worst = 0;
+    for (int i = 0; i < pipeline::kShapeFeatures; ++i) {
+      const int leaf = i % pipeline::kLeafImus, other = pipeline::mirror_imu(leaf);
+      worst =
+          std::max(worst, std::abs(b.features[size_t(i)] - a.features[size_t(i - leaf + other)]));
+    }
+    if (mirror)
+      EXPECT_LT(worst, 1e-6);
+    else
+      EXPECT_GT(worst, 1e-4);
+  }
+  pipeline::ShapeCalibration cal;
+  cal.mirror = true;
+  const std::string path = ::testing::TempDir() + "/mirror_cal.json";
+  pipeline::write_shape_calibration(cal, path);
+  EXPECT_TRUE(pipeline::read_shape_calibration(path).mirror);
+}
 
 // The kinematic input carries no size: the same walk on a body 0.6 times the size gives the same
 // 96 numbers once it moves (the shapes and the relative sizes), and the relative sizes do tell the

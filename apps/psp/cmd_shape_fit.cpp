@@ -143,7 +143,7 @@ void run_shape_fit(const ShapeFitArgs& a) {
   pipeline::ShapeModel m = pipeline::load_shape_model(dir, base, 60);
   if (!a.dump_blocks.empty()) {
     std::string csv = "set,folder,series,height_m,second,moving_s,mm0,mm1,mm2,mm3,mm4";
-    for (size_t n = 0; n < m.kin.size(); ++n)
+    for (size_t n = 0; n < pipeline::shape_sources(m); ++n)
       for (const char* q : {"pp", "mp"})
         for (int i = 0; i < pipeline::kLeafImus; ++i) csv += fmt::format(",{}{}_{}", q, n, i);
     csv += "\n";
@@ -216,6 +216,8 @@ void add_shape_fit(CLI::App& app) {
   cmd->add_option("--segment-power", a->base.segment_power,
                   "a segment's weight: max(0, correlation)^P")
       ->capture_default_str();
+  cmd->add_flag("--mirror", a->base.mirror,
+                "every network also on the mirrored signals: twice the feature sources, averaged");
   cmd->callback([a] { run_shape_fit(*a); });
 }
 

@@ -27,6 +27,15 @@ std::array<float, body::kNumBones> mirror_bones(const std::array<float, body::kN
   return out;
 }
 
+void mirror_leaf_vectors(const float* in, float* out) {
+  for (int i = 0; i < kImus - 1; ++i) {
+    const int k = mirror_imu(i);
+    out[3 * i] = -in[3 * k];
+    out[3 * i + 1] = in[3 * k + 1];
+    out[3 * i + 2] = in[3 * k + 2];
+  }
+}
+
 void mirror_pose(const Mat3* R, Mat3* out) {
   for (int j = 0; j < body::kNumJoints; ++j) out[j] = kS * R[body::mirror_joint(j)] * kS;
 }
@@ -51,7 +60,8 @@ void average_pose_into(nn::EstimatorOutput& a, const nn::EstimatorOutput& b) {
     a.R_local[u] = Quat(qa.coeffs() + qb.coeffs()).normalized().toRotationMatrix();
     a.joints_r[u] = 0.5 * (a.joints_r[u] + b.joints_r[u]);
   }
-  for (int k = 0; k < 2; ++k) a.contact[size_t(k)] = 0.5 * (a.contact[size_t(k)] + b.contact[size_t(k)]);
+  for (int k = 0; k < 2; ++k)
+    a.contact[size_t(k)] = 0.5 * (a.contact[size_t(k)] + b.contact[size_t(k)]);
 }
 
 }  // namespace psp::pipeline

@@ -24,6 +24,10 @@ void mirror_pose(const Mat3* R_local24, Mat3* out24);
 void mirror_vectors(const Vec3* v24, Vec3* out24);
 /// An estimator output of the mirrored stream, mirrored back (pose, joints, velocities, contacts).
 void mirror_output(const nn::EstimatorOutput& in, nn::EstimatorOutput& out);
+/// Five leaf-sensor vectors (the forearms, lower legs, head; 5 x 3 floats, e.g. leaf-minus-root
+/// accelerations in the root frame, which a reflection maps like world vectors) of the mirrored
+/// stream, mirrored back. `out` may not alias `in`.
+void mirror_leaf_vectors(const float* in15, float* out15);
 /// `a`'s pose becomes the mean of `a`'s and `b`'s: rotations by their normalised quaternion sum
 /// (the same hemisphere), joints and contact probabilities arithmetically; velocities stay `a`'s.
 void average_pose_into(nn::EstimatorOutput& a, const nn::EstimatorOutput& b);

@@ -13,6 +13,7 @@
 #include "core/field_check.h"
 #include "core/text_reader.h"
 #include "nn/pose_features.h"
+#include "pipeline/mirror.h"
 
 namespace psp::pipeline {
 
@@ -117,6 +118,8 @@ ShapeCalibration read_shape_calibration(const std::string& path) {
     c.segment_s = j.value("segment_s", 0.0);
     field = "segment_power";
     c.segment_power = j.value("segment_power", 1.0);
+    field = "mirror";  // older files: no mirrored pass
+    c.mirror = j.value("mirror", false);
     c.rows.clear();
     for (size_t k = 0; k < j.at("rows").size(); ++k) {
       const nlohmann::json& r = j.at("rows")[k];
@@ -179,6 +182,7 @@ void write_shape_calibration(const ShapeCalibration& c, const std::string& path)
                             {"still_gyro", c.still_gyro},
                             {"segment_s", c.segment_s},
                             {"segment_power", c.segment_power},
+                            {"mirror", c.mirror},
                             {"rows", rows},
                             {"networks", c.networks},
                             {"fitted_on", c.fitted_on}};
@@ -269,20 +273,23 @@ ShapeModel load_shape_model(const std::string& dir, const ShapeCalibration& cal,
   }
 }
 
+size_t shape_sources(const ShapeModel& m) { return m.kin.size() * (m.cal.mirror ? 2 : 1); }
+
 ShapeState make_shape_state(const ShapeModel& m) {
   ShapeState s;
-  for (const KinNetwork& k : m.kin) s.kin.push_back({nn::make_state(k.net), {}, {}, {}});
+  for (size_t k = 0; k < shape_sources(m); ++k)
+    s.kin.push_back({nn::make_state(m.kin[k % m.kin.size()].net), {}, {}, {}});
   shape_reset(m, s);
   return s;
 }
 
 void shape_reset(const ShapeModel& m, ShapeState& s) {
-  for (size_t k = 0; k < m.kin.size(); ++k) {
-    nn::fast_reset(m.kin[k].net, s.kin[k].net);
+  for (size_t k = 0; k < s.kin.size(); ++k) {
+    nn::fast_reset(m.kin[k % m.kin.size()].net, s.kin[k].net);
     s.kin[k].predicted = {};
     s.kin[k].e_pp = s.kin[k].e_mp = s.kin[k].seg_pp = s.kin[k].seg_mp = {};
   }
-  s.kin_input = {};
+  s.kin_input = s.kin_input_mirror = {};
   s.measured = {};
   s.e_mm = s.seg_mm = {};
   s.segment_frames = 0;
@@ -347,17 +354,34 @@ void shape_step(const ShapeModel& m, ShapeState& s, const ImuFrame& frame) {
     mm[k] = band_step(m.band, s.measured[size_t(k)], double(a[k]));
     if (counts) s.seg_mm[size_t(k / 3)] += mm[k] * mm[k];
   }
-  for (size_t n = 0; n < m.kin.size(); ++n) {
-    ShapeState::Kin& st = s.kin[n];
-    nn::fast_step(m.kin[n].net, st.net, x, y);
+  // one source's prediction against the measurement: its segment's energies
+  auto accumulate = [&](const KinNetwork& net, ShapeState::Kin& st, const float* pred) {
     for (int k = 0; k < 15; ++k) {
-      const double pp = m.kin[n].band_passed
-                            ? double(y[k])
-                            : band_step(m.band, st.predicted[size_t(k)], double(y[k]));
+      const double pp = net.band_passed
+                            ? double(pred[k])
+                            : band_step(m.band, st.predicted[size_t(k)], double(pred[k]));
       if (!counts) continue;
       st.seg_pp[size_t(k / 3)] += pp * pp;
       st.seg_mp[size_t(k / 3)] += mm[k] * pp;
     }
+  };
+  float xm[nn::kKinInputsRatios], ym[15], back[15];
+  if (m.cal.mirror) {
+    ImuFrame fm;
+    mirror_frame(f, fm);
+    nn::kin_input(fm, m.fps, s.kin_input_mirror, xm, m.kin_ratios);
+  }
+  const size_t N = m.kin.size();
+  for (size_t n = 0; n < N; ++n) {
+    if (!m.cal.mirror) {
+      nn::fast_step(m.kin[n].net, s.kin[n].net, x, y);
+      accumulate(m.kin[n], s.kin[n], y);
+      continue;
+    }
+    nn::fast_step_pair(m.kin[n].net, s.kin[n].net, s.kin[N + n].net, x, xm, y, ym);
+    mirror_leaf_vectors(ym, back);
+    accumulate(m.kin[n], s.kin[n], y);
+    accumulate(m.kin[n], s.kin[N + n], back);
   }
   if (!counts) return;
   ++s.segment_frames;
@@ -372,8 +396,8 @@ ShapeEstimate shape_current(const ShapeModel& m, const ShapeState& s, const Shap
   e.seconds = double(s.frames) / m.fps;
   e.moving_seconds = double(s.moving_frames) / m.fps;
   bool ratios = true;
-  const double share = 1.0 / double(m.kin.size());  // the networks' features averaged
-  for (size_t n = 0; n < m.kin.size() && ratios; ++n)
+  const double share = 1.0 / double(s.kin.size());  // the sources' features averaged
+  for (size_t n = 0; n < s.kin.size() && ratios; ++n)
     for (int i = 0; i < kLeafImus; ++i) {
       const double w = segment_weight(m, s, i);  // the unfinished segment, weighted as it stands
       const auto& k = s.kin[n];

@@ -46,6 +46,9 @@ struct ShapeCalibration {
   // prediction and measurement (the networks' mean): motion the network predicts poorly counts
   // less
   double segment_s = 0, segment_power = 1;
+  // every network also on the mirror image of the signals (pipeline/mirror.h), its prediction
+  // mirrored back: one more source of the ten features per network, averaged with the others
+  bool mirror = false;
   // after `moving_s` seconds of motion: ln(height_m) = c0 + sum_i w_i feature_i + sum_k q_k
   // pair_k (shape_pairs), the features first clamped to the range the fit saw (no quadratic
   // extrapolation); 1 sigma of ln height: sigma_log + sigma_slope (d - d_mean), at least half
@@ -125,7 +128,7 @@ ShapeCalibration read_shape_calibration(const std::string& json_path);
 void write_shape_calibration(const ShapeCalibration& cal, const std::string& json_path);
 
 struct ShapeState {
-  nn::KinInputState kin_input;
+  nn::KinInputState kin_input, kin_input_mirror;  // the direct and (cal.mirror) mirrored signals
   // 15 channels (5 sensors x 3 axes), each through a high-pass then a low-pass section
   std::array<BandPassState, 15> measured;
   // band-passed energy of the measurement: the weighted sum of the segments so far, and the
@@ -137,13 +140,15 @@ struct ShapeState {
     // predicted, and cross energy with measured: sums so far and the current segment's
     std::array<double, kLeafImus> e_pp{}, e_mp{}, seg_pp{}, seg_mp{};
   };
-  std::vector<Kin> kin;
+  std::vector<Kin> kin;     // per source: every network, then (cal.mirror) every network mirrored
   long segment_frames = 0;  // counted frames in the current segment
   ImuFrame last;            // the last frame with every sample finite
   bool have = false;
   long frames = 0, moving_frames = 0, held_frames = 0;
 };
 
+/// The feature sources: the networks, twice with ShapeCalibration::mirror.
+size_t shape_sources(const ShapeModel& model);
 ShapeState make_shape_state(const ShapeModel& model);
 void shape_reset(const ShapeModel& model, ShapeState& state);
 /// One frame (non-finite samples: the last good frame again, counted). No allocation.
