@@ -704,29 +704,40 @@ TEST(Rnn, PaddedWindowsTeachFramesBeyondTheShortestClip) {
   EXPECT_GT(late_error[0], 3 * late_error[1]);
 }
 
+// an untrained estimator of `kind` (LSTMs of 2 x hidden), exported into a folder of its own
+// (TAG_KIND) and loaded
+EstimatorModel untrained_estimator(const char* kind, const std::string& tag, int hidden, int seed) {
+  const std::string dir = ::testing::TempDir() + "/" + tag + "_" + kind;
+  std::filesystem::create_directories(dir);
+  for (SubNet n : subnets_of(kind)) {
+    SubNetSpec spec = subnet_spec(n);
+    spec.config.hidden = hidden;
+    if (spec.config.kind == NetKind::lstm) spec.config.layers = 2;
+    Rnn(spec.config, seed).export_npz(dir + "/" + spec.name + ".npz");
+  }
+  return load_estimator(dir, estimator_kind(kind));
+}
+
+// frame t of a slow turn of every sensor, each its own way
+void estimator_test_frame(int t, ImuFrame& f) {
+  for (int i = 0; i < kImus; ++i) {
+    f.R_mb[size_t(i)] = so3_exp(Vec3(0.01 * t, 0.3 * i, 0.1));
+    f.acc_m[size_t(i)] = Vec3(std::sin(0.1 * t), 0.5, i);
+    f.gyro_m[size_t(i)] = Vec3(0.1, 0.2, 0.3);
+  }
+}
+
 // untrained estimators of both kinds, exported and streamed: finite, proper rotations, the measured
 // root orientation, no allocation per frame, and a NaN frame held and counted
 TEST(Estimator, StreamsBothKindsWithoutAllocatingOrNaN) {
   for (const char* kind : {"pip", "pnp"}) {
-    const std::string dir = ::testing::TempDir() + "/est_" + kind;
-    std::filesystem::create_directories(dir);
-    for (SubNet n : subnets_of(kind)) {
-      SubNetSpec spec = subnet_spec(n);
-      spec.config.hidden = 16;
-      if (spec.config.kind == NetKind::lstm) spec.config.layers = 2;
-      Rnn(spec.config, 3).export_npz(dir + "/" + spec.name + ".npz");
-    }
-    const EstimatorModel m = load_estimator(dir, estimator_kind(kind));
+    const EstimatorModel m = untrained_estimator(kind, "est", 16, 3);
     EstimatorState st = make_state(m);
     EstimatorOutput out;
     ImuFrame f;
     long allocs = 0;
     for (int t = 0; t < 50; ++t) {
-      for (int i = 0; i < kImus; ++i) {
-        f.R_mb[size_t(i)] = so3_exp(Vec3(0.01 * t, 0.3 * i, 0.1));
-        f.acc_m[size_t(i)] = Vec3(std::sin(0.1 * t), 0.5, i);
-        f.gyro_m[size_t(i)] = Vec3(0.1, 0.2, 0.3);
-      }
+      estimator_test_frame(t, f);
       if (t == 30) f.acc_m[2].x() = std::nan("");
       g_allocs = 0;
       g_count_allocs = true;
@@ -750,25 +761,15 @@ TEST(Estimator, StreamsBothKindsWithoutAllocatingOrNaN) {
 // them held and counted in that one only), without allocating
 TEST(Estimator, PairedStreamsEqualSingleStreams) {
   for (const char* kind : {"pip", "pnp"}) {
-    const std::string dir = ::testing::TempDir() + "/est_pair_" + kind;
-    std::filesystem::create_directories(dir);
-    for (SubNet n : subnets_of(kind)) {
-      SubNetSpec spec = subnet_spec(n);
-      spec.config.hidden = 20;
-      if (spec.config.kind == NetKind::lstm) spec.config.layers = 2;
-      Rnn(spec.config, 9).export_npz(dir + "/" + spec.name + ".npz");
-    }
-    const EstimatorModel m = load_estimator(dir, estimator_kind(kind));
+    const EstimatorModel m = untrained_estimator(kind, "est_pair", 20, 9);
     EstimatorState a = make_state(m), b = make_state(m), pa = make_state(m), pb = make_state(m);
     EstimatorOutput oa, ob, qa, qb;
     ImuFrame f, g;
     double worst = 0;
     long allocs = 0;
     for (int t = 0; t < 40; ++t) {
+      estimator_test_frame(t, f);
       for (int i = 0; i < kImus; ++i) {
-        f.R_mb[size_t(i)] = so3_exp(Vec3(0.01 * t, 0.3 * i, 0.1));
-        f.acc_m[size_t(i)] = Vec3(std::sin(0.1 * t), 0.5, i);
-        f.gyro_m[size_t(i)] = Vec3(0.1, 0.2, 0.3);
         g.R_mb[size_t(i)] = so3_exp(Vec3(-0.02 * t, 0.1 * i, 0.4));
         g.acc_m[size_t(i)] = Vec3(0.3, std::cos(0.2 * t), -i);
         g.gyro_m[size_t(i)] = Vec3(-0.3, 0.1, 0.0);
