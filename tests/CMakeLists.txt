@@ -161,7 +161,15 @@ add_test(NAME cli.synth_clips_selects
 add_test(NAME cli.synth_clips_none_match
          COMMAND ${PSP_EXPECT} fail "no motion files to synthesise \\(check --motions, --split, --clips"
                  $<TARGET_FILE:psp_cli> synth --motions ${SAMPLE} --bodies 1 --clips "walk_*" --out ${CMAKE_CURRENT_BINARY_DIR}/synth_clips_none)
-set_tests_properties(cli.synth_clips_selects cli.synth_clips_none_match PROPERTIES LABELS "cli;quick")
+# --exclude: a matching file is left out (none left is the same error), and the manifest says so
+add_test(NAME cli.synth_exclude_keeps_the_rest
+         COMMAND ${PSP_EXPECT} ok "synthesised 1 sequences from 1 clips.*\"exclude\": *\\[[^]]*\"walk_\\*\""
+                 sh -c "$<TARGET_FILE:psp_cli> synth --motions ${SAMPLE} --bodies 1 --exclude 'walk_*' --out ${CMAKE_CURRENT_BINARY_DIR}/synth_exclude_out && cat ${CMAKE_CURRENT_BINARY_DIR}/synth_exclude_out/manifest.json")
+add_test(NAME cli.synth_exclude_all
+         COMMAND ${PSP_EXPECT} fail "no motion files to synthesise \\(check --motions, --split, --clips, --exclude"
+                 $<TARGET_FILE:psp_cli> synth --motions ${SAMPLE} --bodies 1 --clips "hop_*" --exclude "hop_w*" --out ${CMAKE_CURRENT_BINARY_DIR}/synth_exclude_none)
+set_tests_properties(cli.synth_clips_selects cli.synth_clips_none_match cli.synth_exclude_keeps_the_rest
+                     cli.synth_exclude_all PROPERTIES LABELS "cli;quick")
 add_test(NAME cli.synth_series_sample
          COMMAND ${PSP_EXPECT} ok "synthesised 12 sequences"
                  $<TARGET_FILE:psp_cli> synth --motions ${SAMPLE} --split train --series 6 --bodies 12 --noise realistic

@@ -36,7 +36,8 @@ constexpr const char* kDatasetVersion = "psp-synth-1";
 
 struct SynthArgs {
   std::vector<std::string> motions;
-  std::vector<std::string> clips;  // file-name globs (none: every file)
+  std::vector<std::string> clips;    // file-name globs (none: every file)
+  std::vector<std::string> exclude;  // file-name globs left out (held-out trials)
   std::string out, mode = "paper", noise = "clean", split, shard, data;
   int bodies = 4, threads = 2;
   std::uint64_t seed = 1;
@@ -50,13 +51,17 @@ struct SynthArgs {
   double series = 0;    // > 0: --bodies series of one body each doing clips for this many seconds
 };
 
-// --clips: a file is kept when its name matches one of the globs (all when none is given)
-bool selected(const std::string& file, const std::vector<std::string>& globs) {
-  if (globs.empty()) return true;
+bool matches_any(const std::string& file, const std::vector<std::string>& globs) {
   const std::string name = fs::path(file).filename().string();
   for (const std::string& g : globs)
     if (fnmatch(g.c_str(), name.c_str(), 0) == 0) return true;
   return false;
+}
+
+// --clips / --exclude: a file is kept when its name matches one of the --clips globs (all when
+// none is given) and none of the --exclude ones
+bool selected(const std::string& file, const SynthArgs& a) {
+  return (a.clips.empty() || matches_any(file, a.clips)) && !matches_any(file, a.exclude);
 }
 
 std::pair<int, int> parse_shard(const std::string& s) {
@@ -145,12 +150,13 @@ void run_synth(const SynthArgs& a) {
 
   std::vector<std::string> files;
   for (const auto& f : collect_motion_files(a.motions))
-    if ((!only || synth::split_of(f) == *only) && selected(f, a.clips)) files.push_back(f);
+    if ((!only || synth::split_of(f) == *only) && selected(f, a)) files.push_back(f);
   std::vector<std::string> mine;
   for (size_t i = 0; i < files.size(); ++i)
     if (int(i % size_t(shard_n)) == shard_i) mine.push_back(files[i]);
   if (mine.empty())
-    throw Error("no motion files to synthesise (check --motions, --split, --clips and --shard)");
+    throw Error(
+        "no motion files to synthesise (check --motions, --split, --clips, --exclude and --shard)");
   fs::create_directories(a.out);
   nlohmann::json args = {{"mode", a.mode},
                          {"noise", a.noise},
@@ -164,7 +170,8 @@ void run_synth(const SynthArgs& a) {
                          {"random_heading", a.random_heading}};
   if (a.froude) args["froude"] = true;            // absent otherwise: older folders stay valid
   if (!a.clips.empty()) args["clips"] = a.clips;  // likewise
-  if (a.series > 0) args["series"] = a.series;    // absent otherwise: older folders stay valid
+  if (!a.exclude.empty()) args["exclude"] = a.exclude;
+  if (a.series > 0) args["series"] = a.series;  // absent otherwise: older folders stay valid
   if (a.series > 0 && (a.split.empty() || a.mirror))
     throw Error("--series: needs --split (the series' clips are of one split) and no --mirror");
   const std::string mpath =
@@ -366,6 +373,8 @@ void add_synth(CLI::App& app) {
   cmd->add_option("--split", a->split, "only clips of this split: train, val or test");
   cmd->add_option("--clips", a->clips,
                   "only motion files whose name matches one of these globs (e.g. '005_1[67].bvh')");
+  cmd->add_option("--exclude", a->exclude,
+                  "leave out motion files whose name matches one of these globs (held-out trials)");
   cmd->add_option("--shard", a->shard, "i/n: this machine's share of the clips");
   cmd->add_option("--seed", a->seed, "master seed")->capture_default_str();
   cmd->add_option("--threads", a->threads, "worker threads")
