@@ -40,11 +40,13 @@ struct Streams {
 
 void velocities_and_contacts(const EstimatorModel& m, const Streams& st, size_t k,
                              const float* const* x, float vel_scale, float* const* y) {
-  for (int i = 0; i < st.n && m.nets.size() < k + 2; ++i) {  // a partial model (validation)
-    st.out[i]->vel_w.fill(Vec3::Zero());
-    st.out[i]->contact = {0.5, 0.5};
+  if (m.nets.size() < k + 2) {  // a partial model (validation while training)
+    for (int i = 0; i < st.n; ++i) {
+      st.out[i]->vel_w.fill(Vec3::Zero());
+      st.out[i]->contact = {0.5, 0.5};
+    }
+    return;
   }
-  if (m.nets.size() < k + 2) return;
   st.step(m, k, x, y);
   for (int i = 0; i < st.n; ++i) {
     const Mat3& R_root = st.s[i]->last_input.R_mb[kRootImu];

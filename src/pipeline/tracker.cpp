@@ -91,6 +91,7 @@ TrackerModel::TrackerModel(std::shared_ptr<const TrackerNetworks> nets, const bo
     : params_(p),
       optimizer_(p.optimizer ? *p.optimizer : optimizer_params(p.method)),
       mirrors_(p.mirror_average.value_or(p.method == Method::psp)),
+      b_mirrored_(mirror_bones(body.b)),
       body_(body),
       nets_(std::move(nets)) {
   std::string err;
@@ -119,29 +120,26 @@ TrackerState::~TrackerState() = default;
 TrackerState::TrackerState(TrackerState&&) noexcept = default;
 
 namespace {
-void make_net_states(const TrackerModel& m, TrackerState& s) {
+// the networks' states of a stream; the mirrored one (with_rv false) has no R_v
+void make_net_states(const TrackerModel& m, TrackerState& s, bool with_rv) {
   s.est = nn::make_state(m.estimator());
-  if (m.retargets()) {
-    s.ra = nn::make_state(m.ra());
-    s.rv = nn::make_state(m.rv());
-  }
+  if (m.retargets()) s.ra = nn::make_state(m.ra());
+  if (m.retargets() && with_rv) s.rv = nn::make_state(m.rv());
 }
 
-void reset_nets(const TrackerModel& m, TrackerState& s, const Mat3* R24) {
+void reset_nets(const TrackerModel& m, TrackerState& s, const Mat3* R24, bool with_rv) {
   nn::estimator_reset(m.estimator(), s.est, R24);
-  if (m.retargets()) {
-    nn::fast_reset(m.ra(), s.ra);
-    nn::fast_reset(m.rv(), s.rv);
-  }
+  if (m.retargets()) nn::fast_reset(m.ra(), s.ra);
+  if (m.retargets() && with_rv) nn::fast_reset(m.rv(), s.rv);
 }
 }  // namespace
 
 TrackerState make_state(const TrackerModel& m) {
   TrackerState s;
-  make_net_states(m, s);
+  make_net_states(m, s, true);
   if (m.mirrors()) {
     s.mirror = std::make_unique<TrackerState>();
-    make_net_states(m, *s.mirror);
+    make_net_states(m, *s.mirror, false);
   }
   if (m.physics()) s.opt = std::make_unique<physics::OptimizerState>(*m.physics());
   tracker_reset(m, s);
@@ -153,11 +151,11 @@ void tracker_reset(const TrackerModel& m, TrackerState& s, const Mat3* R_local,
   std::array<Mat3, body::kNumJoints> R;
   R.fill(Mat3::Identity());
   if (R_local) std::copy(R_local, R_local + body::kNumJoints, R.begin());
-  reset_nets(m, s, R.data());
+  reset_nets(m, s, R.data(), true);
   if (s.mirror) {
     std::array<Mat3, body::kNumJoints> R_mirror;
     mirror_pose(R.data(), R_mirror.data());
-    reset_nets(m, *s.mirror, R_mirror.data());
+    reset_nets(m, *s.mirror, R_mirror.data(), false);
   }
   if (s.opt) physics::optimizer_reset(*m.physics(), *s.opt, R.data(), root_xz);
   s.root_w = Vec3(root_xz.x(), standing_height(m.body().shape, R.data()), root_xz.z());
@@ -198,7 +196,7 @@ void ra_output(TrackerState& s) {
 // Stage 1 on the direct stream and, when there is one, the mirrored one (weights read once)
 void retarget_accelerations(const TrackerModel& m, TrackerState& s, TrackerState* ms) {
   const bool ok = ra_input(m.body().b, s, s.frame);
-  const bool ok_m = ms && ra_input(mirror_bones(m.body().b), *ms, ms->frame);
+  const bool ok_m = ms && ra_input(m.b_mirrored(), *ms, ms->frame);
   if (ok && ok_m) {
     nn::fast_step_pair(m.ra(), s.ra, ms->ra, s.ra_in.data(), ms->ra_in.data(), s.ra_out.data(),
                        ms->ra_out.data());

@@ -80,6 +80,8 @@ class TrackerModel {
   const TrackerParams& params() const { return params_; }
   const physics::OptimizerParams& optimizer() const { return optimizer_; }  // resolved
   bool mirrors() const { return mirrors_; }  // TrackerParams::mirror_average, resolved
+  /// The mirrored body's bone lengths (R_a's input on the mirrored stream), derived once.
+  const std::array<float, body::kNumBones>& b_mirrored() const { return b_mirrored_; }
   const body::UserBody& body() const { return body_; }
   const nn::EstimatorModel& estimator() const { return nets_->estimator; }
   const nn::FastNet& ra() const { return nets_->ra; }
@@ -94,6 +96,7 @@ class TrackerModel {
   TrackerParams params_;
   physics::OptimizerParams optimizer_;
   bool mirrors_ = false;
+  std::array<float, body::kNumBones> b_mirrored_{};
   body::UserBody body_;
   std::shared_ptr<const TrackerNetworks> nets_;
   std::unique_ptr<physics::PhysicsModel> phys_;
@@ -123,7 +126,7 @@ struct TrackerState {
   int still_frames = 0;        // frames every sensor has been still (the standing prior)
   long physics_fallbacks = 0;  // frames whose physics output was not finite (estimator pose used)
   /// TrackerParams::mirror_average: the mirrored stream's network states and buffers (its own
-  /// ra, rv, est, frame and the four arrays; nothing else of it is used), else null
+  /// ra, est, frame and R_a's arrays; its R_v does not run, nothing else of it is used), else null
   std::unique_ptr<TrackerState> mirror;
   TrackerState();
   ~TrackerState();
